@@ -1,0 +1,3 @@
+from kinteach.cli.main import main
+
+main()
