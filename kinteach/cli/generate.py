@@ -1,0 +1,36 @@
+"""``kinteach generate``: write a primitive's trajectory with its variance and tube."""
+
+from __future__ import annotations
+
+import click
+
+from kinteach.cli.options import force_option, output_option, say
+
+
+@click.command()
+@click.argument("primitive", type=click.Path(dir_okay=False))
+@output_option("CSV to write: t, the dims, var_<dim>, tube_<dim> ('-' for stdout).")
+@click.option("--method", type=click.Choice(["continuous", "duration"]), default="continuous",
+              show_default=True, help="continuous: seed 001 IV-B; duration: seed 000 III-A.")
+@click.option("--dt", type=float, default=None, help="Sample period in s (default: the primitive's).")
+@click.option("--epsilon", type=float, default=0.0, show_default=True,
+              help="Minimum tube allowance epsilon in the dims' units (seed 001 eq. 4).")
+@force_option
+def generate(primitive, output, method, dt, epsilon, force):
+    """Generate the smooth trajectory of PRIMITIVE with its conditional variance and tube radius.
+
+    \b
+    Example:
+      kinteach generate primitives/pick.json -o pick_traj.csv --method continuous
+    """
+    from kinteach.fileio import atomic_write
+    from kinteach.primitive import load_primitive
+    from kinteach.primitive.ops import generate_primitive, trajectory_csv
+
+    prim = load_primitive(primitive)
+    traj = generate_primitive(prim, method=method, dt=dt, epsilon=epsilon)
+    atomic_write(output, trajectory_csv(prim, traj), force=force)
+    if output != "-":
+        std = float((traj.var.max()) ** 0.5)
+        say(f"generated {output}: {len(traj.t)} samples over {traj.t[-1]:.3f} s ({method}), "
+            f"max conditional std {std:.4g}")

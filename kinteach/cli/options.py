@@ -1,0 +1,39 @@
+"""Options shared by several commands, defined once (the pip-tools idiom)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Mapping
+from typing import Any
+
+import click
+
+force_option = click.option(
+    "--force", is_flag=True, help="Overwrite the output file if it exists (default: refuse)."
+)
+json_option = click.option(
+    "--json", "as_json", is_flag=True, help="Print one JSON document on stdout instead of a table."
+)
+
+
+def output_option(help_text: str, required: bool = True):  # noqa: ANN201 - click decorator
+    return click.option(
+        "-o",
+        "--output",
+        "output",
+        required=required,
+        type=click.Path(dir_okay=False, allow_dash=True),
+        help=help_text,
+    )
+
+
+def say(message: str) -> None:
+    """A human line on stderr."""
+    click.echo(message, err=True)
+
+
+def emit_json(doc: Mapping[str, Any]) -> None:
+    """One JSON document on stdout."""
+    sys.stdout.write(json.dumps(doc, sort_keys=True, indent=1, allow_nan=False) + "\n")
+    sys.stdout.flush()

@@ -1,0 +1,255 @@
+"""Learning, refining and generating primitives from demonstrations: the library calls behind
+``kinteach learn``, ``kinteach refine`` and ``kinteach generate``.
+
+Time: every demo's ``t`` is shifted to start at 0 (seconds). Sampling: the demos learned together
+must share their sample period (within ``RATE_TOLERANCE``), because the HMM's transition
+probabilities are per sample; a refinement demo at another rate (a run log, say) is resampled to
+the primitive's period by linear interpolation.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from kinteach import __version__
+from kinteach.demo.types import Demo
+from kinteach.errors import InputError
+from kinteach.fileio import sha256_file
+from kinteach.hmm import generate, learn, refine
+from kinteach.hmm.generate import Trajectory
+from kinteach.hmm.learn import FitReport
+from kinteach.hmm.incremental import RefineReport
+from kinteach.primitive.types import Primitive
+
+RATE_TOLERANCE = 0.05  # relative difference of median sample periods accepted as "the same rate"
+MIN_SAMPLES_PER_STATE = 2
+MAX_STATES = 200
+
+
+def _period(demo: Demo) -> float:
+    return float(np.median(np.diff(demo.t)))
+
+
+def _source_entry(demo: Demo) -> dict[str, str]:
+    p = Path(demo.source)
+    digest = sha256_file(p) if p.is_file() else ""
+    return {"file": p.name, "sha256": digest}
+
+
+def default_units(columns: Sequence[str]) -> tuple[str, ...]:
+    """``m`` for position-like names (x, y, z, or ending in .x/.y/.z), ``rad`` otherwise."""
+    out = []
+    for c in columns:
+        leaf = c.rsplit(".", 1)[-1]
+        out.append("m" if leaf in ("x", "y", "z") else "rad")
+    return tuple(out)
+
+
+def learn_primitive(
+    demos: Sequence[Demo],
+    *,
+    n_states: int = 7,
+    n_gaussians: int = 1,
+    seed: int = 0,
+    name: str = "primitive",
+    frame: str = "ee",
+    units: Sequence[str] | None = None,
+    max_iter: int = 100,
+) -> tuple[Primitive, FitReport]:
+    """Batch-learn a primitive from ``demos`` (which share their columns).
+
+    Raises InputError for too few samples for ``n_states`` or demos at different sample rates.
+    """
+    if not demos:
+        raise InputError("no demonstrations given")
+    if not 1 <= n_states <= MAX_STATES:
+        raise InputError(f"--states must be in [1, {MAX_STATES}], got {n_states}")
+    if not 1 <= n_gaussians <= 16:
+        raise InputError(f"--gaussians must be in [1, 16], got {n_gaussians}")
+    need = MIN_SAMPLES_PER_STATE * n_states
+    for d in demos:
+        if d.t.size < need:
+            raise InputError(
+                f"has {d.t.size} samples; {n_states} states need at least {need} "
+                f"({MIN_SAMPLES_PER_STATE} per state)",
+                path=d.source,
+            )
+    periods = [_period(d) for d in demos]
+    ref = periods[0]
+    for d, h in zip(demos, periods):
+        if abs(h - ref) > RATE_TOLERANCE * ref:
+            raise InputError(
+                f"is sampled every {h:.6g} s but {Path(demos[0].source).name} every {ref:.6g} s; "
+                "demos learned together must share their sample rate",
+                path=d.source,
+            )
+    columns = demos[0].columns
+    units = tuple(units) if units else default_units(columns)
+    if len(units) != len(columns):
+        raise InputError(f"--units has {len(units)} entries for {len(columns)} columns")
+    rng = np.random.default_rng(seed)
+    sequences = [(d.t - d.t[0], d.data) for d in demos]
+    try:
+        model, report = learn(sequences, n_states, n_gaussians, max_iter=max_iter, rng=rng)
+    except ValueError as e:
+        raise InputError(f"cannot learn from these demonstrations: {e}") from None
+    provenance = {
+        "command": "learn",
+        "kinteach_version": __version__,
+        "sources": [_source_entry(d) for d in demos],
+        "columns": list(columns),
+        "states": n_states,
+        "gaussians": n_gaussians,
+        "seed": seed,
+        "fit": _fit_summary(report),
+    }
+    prim = Primitive(
+        model=model,
+        dims=columns,
+        frame=frame,
+        units=units,
+        name=name,
+        revision=1,
+        parent_sha256=None,
+        provenance=provenance,
+    )
+    return prim, report
+
+
+def _fit_summary(report: FitReport | RefineReport) -> dict:
+    ll = report.log_likelihoods
+    out = {
+        "iterations": int(report.iterations),
+        "converged": bool(report.converged),
+        "likelihood_fell": bool(report.fell),
+        "log_likelihood": float(ll[-1]) if ll else None,
+    }
+    return out
+
+
+def correction_window(demo: Demo) -> tuple[float, float] | None:
+    """The time span (from the demo's start, s) in which a teacher interacted, or None.
+
+    The hull of all masked samples: from the first to the last sample with mask True. A demo
+    without a mask (a plain CSV) gives None: the whole demonstration counts as the correction.
+    """
+    if demo.mask is None:
+        return None
+    idx = np.flatnonzero(demo.mask)
+    if idx.size == 0:
+        raise InputError(
+            "has no interaction (its mask is all false), so nothing was taught; "
+            "pass --window all to refine from the whole demonstration",
+            path=demo.source,
+        )
+    t = demo.t - demo.t[0]
+    return float(t[idx[0]]), float(t[idx[-1]])
+
+
+def _resample(demo: Demo, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    t = demo.t - demo.t[0]
+    if abs(_period(demo) - dt) <= RATE_TOLERANCE * dt:
+        return t, demo.data
+    n = int(np.floor(t[-1] / dt + 1e-9)) + 1
+    tq = np.arange(n) * dt  # (T',)
+    X = np.column_stack([np.interp(tq, t, demo.data[:, k]) for k in range(demo.data.shape[1])])
+    return tq, X
+
+
+def refine_primitive(
+    prim: Primitive,
+    demo: Demo,
+    *,
+    eta: float,
+    window: tuple[float, float] | str | None = "auto",
+) -> tuple[Primitive, RefineReport]:
+    """One incremental refinement of ``prim`` with ``demo`` and forgetting factor ``eta``.
+
+    ``window``: ``(t0, t1)`` seconds, ``"all"`` (update every state), or ``"auto"`` (the demo's
+    interaction mask, see ``correction_window``; no mask means the whole demo).
+    """
+    if not (isinstance(eta, (int, float)) and 0.0 <= eta <= 1.0):
+        raise InputError(f"--eta must be in [0, 1], got {eta}")
+    missing = [c for c in prim.dims if c not in demo.columns]
+    if missing:
+        raise InputError(
+            f"has no column {missing[0]!r} of the primitive's dims {list(prim.dims)}; "
+            f"it has {list(demo.columns)}",
+            path=demo.source,
+        )
+    d = demo.select(prim.dims)
+    if window == "auto":
+        win = correction_window(d)
+    elif window == "all" or window is None:
+        win = None
+    else:
+        t0, t1 = window  # type: ignore[misc]
+        if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 < t1):
+            raise InputError(f"--window must be T0:T1 with 0 <= T0 < T1, got {t0}:{t1}")
+        win = (float(t0), float(t1))
+    t, X = _resample(d, prim.model.dt)
+    if t.size < 2 * prim.model.n_states:
+        raise InputError(
+            f"has {t.size} samples; the primitive's {prim.model.n_states} states need at least "
+            f"{2 * prim.model.n_states}",
+            path=demo.source,
+        )
+    try:
+        model, report = refine(prim.model, t, X, eta=float(eta), window=win)
+    except ValueError as e:
+        raise InputError(f"cannot refine with this demonstration: {e}", path=demo.source) from None
+    provenance = {
+        "command": "refine",
+        "kinteach_version": __version__,
+        "parent": {"name": prim.name, "revision": prim.revision, "sha256": prim.content_sha256},
+        "sources": [_source_entry(demo)],
+        "columns": list(prim.dims),
+        "states": prim.model.n_states,
+        "gaussians": prim.model.n_gaussians,
+        "eta": float(eta),
+        "window": list(win) if win is not None else None,
+        "updated_states": [int(i) for i in report.updated_states],
+        "fit": _fit_summary(report),
+        "history": list(prim.provenance.get("history", []))
+        + [{k: v for k, v in prim.provenance.items() if k not in ("history",)}],
+    }
+    new = Primitive(
+        model=model,
+        dims=prim.dims,
+        frame=prim.frame,
+        units=prim.units,
+        name=prim.name,
+        revision=prim.revision + 1,
+        parent_sha256=prim.content_sha256,
+        provenance=provenance,
+    )
+    return new, report
+
+
+def generate_primitive(
+    prim: Primitive, *, method: str = "continuous", dt: float | None = None, epsilon: float = 0.0
+) -> Trajectory:
+    """The generated trajectory of ``prim`` with its conditional variance and tube."""
+    if method not in ("continuous", "duration"):
+        raise InputError(f"--method must be 'continuous' or 'duration', got {method!r}")
+    if dt is not None and not (0 < dt <= 10):
+        raise InputError(f"--dt must be in (0, 10] s, got {dt}")
+    if not (np.isfinite(epsilon) and epsilon >= 0):
+        raise InputError(f"--epsilon must be >= 0, got {epsilon}")
+    return generate(prim.model, method=method, dt=dt, epsilon=epsilon)
+
+
+def trajectory_csv(prim: Primitive, traj: Trajectory) -> bytes:
+    """CSV of a generated trajectory: ``t``, the dims, ``var_<dim>``, ``tube_<dim>`` (DESIGN 3.1)."""
+    header = ["t", *prim.dims, *(f"var_{d}" for d in prim.dims), *(f"tube_{d}" for d in prim.dims)]
+    table = np.column_stack([traj.t, traj.mean, traj.var, traj.tube])  # (T, 1+3D)
+    buf = io.StringIO()
+    buf.write(f"# kinteach {__version__} generate: {prim.name} rev {prim.revision}\n")
+    buf.write(f"# primitive content_sha256 {prim.content_sha256}\n")
+    buf.write(",".join(header) + "\n")
+    np.savetxt(buf, table, delimiter=",", fmt="%.10g")
+    return buf.getvalue().encode("utf-8")
