@@ -1,0 +1,132 @@
+"""The scripted teacher: the forces a teach script applies, one control step at a time."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinteach.teach.guide import fade, spring_force
+from kinteach.teach.profile import LowPassFilter
+from kinteach.teach.script import ForceSpec, GuideSpec, TeachScript
+
+FORCE_EPS = 1e-6  # N, forces below this are not reported (a filter's decaying tail)
+DT_REL_TOL = 1e-6  # relative tolerance on the spacing of successive calls
+
+
+@dataclass(frozen=True, slots=True)
+class AppliedForce:
+    """A force to apply this step.
+
+    Attributes:
+        frame: the frame it acts on.
+        point_offset: (3,) application point in that frame, m.
+        force: (3,) world frame, N.
+        label: which script entry produced it ("force[0]", "guide[1]").
+    """
+
+    frame: str
+    point_offset: np.ndarray
+    force: np.ndarray
+    label: str = ""
+
+
+PointState = tuple[Sequence[float], Sequence[float], Sequence[float] | None]
+
+
+class Teacher:
+    """Steps a teach script at a fixed dt.
+
+    Call ``forces(t, points)`` exactly once per control step, with t advancing by ``dt`` (the
+    filters and the escalation integrate per call; a different spacing raises ValueError).
+    ``points`` maps each guided frame to (pos (3,), vel (3,), ref_pos (3,) or None), world frame,
+    m and m/s; it is needed only for frames with an active guide (ref_pos only for guides with
+    an ``offset``).
+    """
+
+    def __init__(self, script: TeachScript, dt: float) -> None:
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+        self.script = script
+        self.dt = float(dt)
+        self._filters = [
+            None if f.filter is None else LowPassFilter(f.filter, self.dt) for f in script.forces
+        ]
+        self._firmness = [0.0] * len(script.guides)  # E, N (escalation)
+        self._last_t: float | None = None
+
+    def forces(
+        self, t: float, points: Mapping[str, PointState] | None = None
+    ) -> list[AppliedForce]:
+        """The forces at time t (s), advancing the teacher's state by one dt."""
+        if self._last_t is not None:
+            step = t - self._last_t
+            if abs(step - self.dt) > DT_REL_TOL * self.dt + 1e-12:
+                raise ValueError(
+                    f"Teacher.forces called at t={t} after t={self._last_t}; "
+                    f"calls must be dt={self.dt} apart"
+                )
+        self._last_t = t
+        out: list[AppliedForce] = []
+        for i, spec in enumerate(self.script.forces):
+            m = self._force_magnitude(i, spec, t)
+            if abs(m) >= FORCE_EPS:
+                u = spec.direction
+                out.append(
+                    AppliedForce(
+                        spec.frame,
+                        np.array(spec.point),
+                        np.array((m * u[0], m * u[1], m * u[2])),
+                        f"force[{i}]",
+                    )
+                )
+        for i, g in enumerate(self.script.guides):
+            f = self._guide_force(i, g, t, points or {})
+            if f is not None and math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) >= FORCE_EPS:
+                out.append(AppliedForce(g.frame, np.zeros(3), np.array(f), f"guide[{i}]"))
+        return out
+
+    def firmness(self, i: int) -> float:
+        """Guide i's escalation E, N (0 when it does not escalate)."""
+        return self._firmness[i]
+
+    def _force_magnitude(self, i: int, spec: ForceSpec, t: float) -> float:
+        u = spec.profile.magnitude(t)
+        flt = self._filters[i]
+        if flt is None:
+            return u
+        y = flt.output()
+        flt.step(u)
+        return y
+
+    def _guide_force(
+        self, i: int, g: GuideSpec, t: float, points: Mapping[str, PointState]
+    ) -> tuple[float, float, float] | None:
+        w = fade(t, g.start, g.stop, g.ramp)
+        if w == 0.0:
+            return None
+        if g.frame not in points:
+            raise ValueError(
+                f"guide[{i}] acts on frame {g.frame!r} at t={t}, but points has only "
+                f"{sorted(points)}"
+            )
+        pos, vel, ref = points[g.frame]
+        x = (float(pos[0]), float(pos[1]), float(pos[2]))
+        xdot = (float(vel[0]), float(vel[1]), float(vel[2]))
+        if g.target is not None:
+            x_d = g.target
+        else:
+            if ref is None:
+                raise ValueError(f"guide[{i}] has an offset but frame {g.frame!r} has no ref_pos")
+            o = g.offset  # (3,)
+            x_d = (float(ref[0]) + o[0], float(ref[1]) + o[1], float(ref[2]) + o[2])
+        E = self._firmness[i]
+        s = 1.0 + E / g.max_force if g.max_force > 0 else 1.0
+        f = spring_force(x_d, x, xdot, g.stiffness, g.damping, g.max_force, s)
+        if g.escalate > 0.0:
+            err = math.sqrt(sum((a - b) ** 2 for a, b in zip(x_d, x, strict=True)))
+            if err > g.escalate_above:
+                self._firmness[i] = min(E + g.escalate * self.dt, g.escalate_max - g.max_force)
+        return (w * f[0], w * f[1], w * f[2])
