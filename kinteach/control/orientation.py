@@ -1,0 +1,94 @@
+"""Rotation errors for the control tasks: the SO(3) log map written out by hand.
+
+The error between a frame's rotation ``R`` and its reference ``R_d`` is taken in the world frame,
+``E = R R_d^T = exp(theta [a]_x)`` (rotation angle ``theta`` in [0, pi], unit axis ``a`` in world
+coordinates). With world-aligned Jacobians (angular velocity ``omega`` in world coordinates,
+``Rdot = [omega]_x R``), a left perturbation ``E -> exp([omega dt]_x) E`` changes the angle by
+``dtheta = a . omega dt``: this is what makes ``a`` the gradient direction of a potential on
+``theta`` (used by :mod:`kinteach.control.stiffness`) and ``theta a`` the feedback direction of
+the end-effector task (:mod:`kinteach.control.tasks`).
+
+These are plain-Python formulas on 3x3 arrays: on such tiny arrays a numpy call costs ~1 us,
+so the hand-written version (about 2 us) is several times faster than ``scipy`` rotations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# Below this sin(theta) the axis is read from the symmetric part of E instead of its skew part
+# (near theta = pi the skew part vanishes and loses the axis).
+_SIN_SMALL = 1e-6
+
+
+def rotation_angle_axis(E: np.ndarray) -> tuple[float, np.ndarray]:
+    """Angle and axis of a rotation matrix: ``E = exp(theta [a]_x)``.
+
+    Args:
+        E: (3, 3) rotation matrix.
+
+    Returns:
+        ``(theta, a)``: angle in rad in [0, pi] and (3,) unit axis. For ``theta = 0`` the axis is
+        undefined and returned as ``[0, 0, 0]`` (so ``theta * a`` is the correct zero rotation
+        vector); near ``theta = pi`` it is recovered from the symmetric part of ``E`` (its
+        sign is then arbitrary, as it must be: both signs give the same rotation).
+    """
+    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = E.tolist()
+    vx, vy, vz = e21 - e12, e02 - e20, e10 - e01  # 2 sin(theta) a
+    c = 0.5 * (e00 + e11 + e22 - 1.0)  # cos(theta)
+    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
+    s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(theta)
+    theta = math.atan2(0.5 * s2, c)
+    if c > 0.0 or 0.5 * s2 > _SIN_SMALL:
+        if s2 == 0.0:  # theta = 0: the axis is undefined, theta * a = 0
+            return theta, np.zeros(3)
+        return theta, np.array([vx / s2, vy / s2, vz / s2])
+    # theta ~ pi: (E + E^T) / 2 - c I = (1 - c) a a^T; take the largest diagonal's column.
+    one_c = 1.0 - c
+    d = (e00 - c, e11 - c, e22 - c)
+    i = max(range(3), key=d.__getitem__)
+    B = ((e00 - c, 0.5 * (e01 + e10), 0.5 * (e02 + e20)),
+         (0.5 * (e01 + e10), e11 - c, 0.5 * (e12 + e21)),
+         (0.5 * (e02 + e20), 0.5 * (e12 + e21), e22 - c))  # fmt: skip
+    col = B[i]
+    scale = 1.0 / math.sqrt(max(d[i], 1e-300) * one_c) if one_c > 0.0 else 0.0
+    a = np.array([col[0] * scale, col[1] * scale, col[2] * scale])
+    if a[0] * vx + a[1] * vy + a[2] * vz < 0.0:  # keep the sign the skew part still carries
+        a = -a
+    return theta, a / math.sqrt(float(a @ a))
+
+
+def rotation_log(E: np.ndarray) -> np.ndarray:
+    """Rotation vector ``theta a = vee(log(E))`` of a (3, 3) rotation matrix, in rad, (3,)."""
+    theta, a = rotation_angle_axis(E)
+    return theta * a
+
+
+def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
+    """World-frame rotation vector that takes ``R`` to ``R_d``: ``vee(log(R_d R^T))``, rad (3,).
+
+    This is the feedback direction of an orientation task: ``omega = K_o * orientation_error``
+    turns ``R`` towards ``R_d`` (``R_d R^T`` is the inverse of the error ``E = R R_d^T``).
+    """
+    return rotation_log(R_d @ R.T)
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """(3, 3) cross-product matrix ``[v]_x`` of a (3,) vector."""
+    x, y, z = v.tolist()
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def rotation_exp(phi: np.ndarray) -> np.ndarray:
+    """Rodrigues' formula: (3, 3) rotation ``exp([phi]_x)`` of a (3,) rotation vector in rad."""
+    theta = math.sqrt(float(phi @ phi))
+    P = skew(phi)
+    if theta < 1e-8:
+        return np.eye(3) + P + 0.5 * (P @ P)
+    return (
+        np.eye(3)
+        + (math.sin(theta) / theta) * P
+        + ((1.0 - math.cos(theta)) / (theta * theta)) * (P @ P)
+    )

@@ -1,0 +1,138 @@
+"""Prioritized inverse kinematics by successive null-space projection.
+
+Recursive form ([Siciliano1991], used by [Saveriano2015] Sec. IV-A for each task definition)::
+
+    qdot_0 = 0,  N_0 = I
+    Jbar_k = J_k N_{k-1}                                    # (m_k, nv)
+    qdot_k = qdot_{k-1} + Jbar_k^# (xdot_k - J_k qdot_{k-1})
+    N_k    = N_{k-1} - pinv(Jbar_k) Jbar_k                  # exact orthogonal projector
+
+``Jbar_k^#`` is a damped least-squares inverse with *selective* damping: from the SVD
+``Jbar_k = U diag(sigma) V^T`` each singular direction is inverted with the gain
+``sigma / (sigma^2 + lambda(sigma)^2)``, ``lambda(sigma)^2 = lambda^2 (1 - sigma^2 / eps^2)`` for
+``sigma < eps = sqrt(2) lambda`` and 0 above. So
+
+- directions with ``sigma >= eps`` are inverted exactly (a well-conditioned task is met exactly);
+- the gain is continuous in ``sigma`` and never exceeds ``1 / eps = 1 / (sqrt(2) lambda)`` (it
+  rises monotonically to that value at ``sigma = eps`` and falls as ``1 / sigma`` above), so
+  ``||qdot_k - qdot_{k-1}|| <= ||xdot_k - J_k qdot_{k-1}|| / (sqrt(2) lambda)``: bounded
+  through singularities (:func:`damped_gain_bound`).
+
+Singular values below the rank tolerance ``rank_tol * max(1, sigma_max)`` count as zero both in
+the inverse and in the projector. Because every inverse direction ``V`` lies in the range of
+``N_{k-1}`` and ``J_i N_{k-1} = 0`` for higher-priority tasks ``i < k`` (exactly, when those
+tasks are not rank-deficient), lower-priority tasks never change the velocity of a higher one.
+
+Cost: one LAPACK ``dgesdd`` (about 7 us on 6x7) and a few small products per task.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy.linalg import lapack
+
+DEFAULT_DAMPING = 0.02
+"""``lambda`` of the damped inverse, in the task's units (m/rad per unit of qdot): with
+``eps = sqrt(2) lambda ~ 0.028`` only directions within ~3 % of a unit-Jacobian's scale are damped;
+the inverse gain is at most ``1 / eps ~ 35``."""
+
+DEFAULT_RANK_TOL = 1e-9
+"""Singular values below ``rank_tol * max(1, sigma_max)`` are treated as exact zeros."""
+
+_gesdd = lapack.dgesdd
+
+
+class TaskTerm(NamedTuple):
+    """One task at the velocity level: ``J qdot = xdot`` is wanted ([Saveriano2015] IV-A).
+
+    Attributes:
+        J: (m, nv) task Jacobian.
+        xdot: (m,) desired task velocity (units of the task: m/s, rad/s).
+    """
+
+    J: np.ndarray
+    xdot: np.ndarray
+
+
+def damped_gain_bound(damping: float = DEFAULT_DAMPING) -> float:
+    """Upper bound ``1 / (sqrt(2) lambda)`` on every singular gain of the damped inverse."""
+    return 1.0 / (math.sqrt(2.0) * damping)
+
+
+def _svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Thin SVD ``A = U diag(s) Vt``; LAPACK gesdd directly (np.linalg.svd costs ~2x more)."""
+    U, s, Vt, info = _gesdd(A, compute_uv=1, full_matrices=0)
+    if info != 0:  # gesdd did not converge (rare): fall back to the QR-iteration driver
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    return U, s, Vt
+
+
+def damped_gains(s: np.ndarray, damping: float, rank_tol: float) -> tuple[np.ndarray, int]:
+    """Selective damped inverse gains ``sigma / (sigma^2 + lambda(sigma)^2)`` and the rank.
+
+    Args:
+        s: (r,) singular values, descending.
+        damping: ``lambda`` (> 0).
+        rank_tol: relative rank tolerance.
+
+    Returns:
+        ``(g, rank)``: (rank,) gains of the retained singular values and the numerical rank.
+    """
+    tol = rank_tol * max(1.0, float(s[0])) if s.size else 0.0
+    rank = int(np.count_nonzero(s > tol))
+    sr = s[:rank]  # (rank,)
+    eps2 = 2.0 * damping * damping  # eps^2 = 2 lambda^2
+    lam2 = np.maximum(damping * damping * (1.0 - sr * sr / eps2), 0.0)  # (rank,)
+    return sr / (sr * sr + lam2), rank
+
+
+def prioritized_velocity(
+    tasks: Sequence[TaskTerm],
+    nv: int,
+    *,
+    damping: float = DEFAULT_DAMPING,
+    rank_tol: float = DEFAULT_RANK_TOL,
+) -> np.ndarray:
+    """Joint velocity of a prioritized task stack (first task = highest priority).
+
+    Args:
+        tasks: the stack, highest priority first; each ``J`` is (m_k, nv).
+        nv: number of joint velocities.
+        damping: ``lambda`` of the selective damped inverse (see the module docstring).
+        rank_tol: relative rank tolerance for the projectors.
+
+    Returns:
+        (nv,) joint velocity ``qdot`` in rad/s (or the joints' units).
+    """
+    qdot = np.zeros(nv)  # (nv,)
+    N: np.ndarray | None = None  # None stands for the identity
+    last = len(tasks) - 1
+    for k, (J, xdot) in enumerate(tasks):
+        Jbar = J if N is None else J @ N  # (m, nv)
+        U, s, Vt = _svd(Jbar)
+        g, rank = damped_gains(s, damping, rank_tol)
+        if rank == 0:
+            continue  # the task has no direction left in the null space
+        Vr = Vt[:rank]  # (rank, nv)
+        r = xdot - J @ qdot if k else xdot  # (m,) residual of this task
+        qdot = qdot + Vr.T @ (g * (U[:, :rank].T @ r))
+        if k < last:
+            P = Vr.T @ Vr  # (nv, nv) projector onto the row space of Jbar
+            N = np.eye(nv) - P if N is None else N - P
+    return qdot
+
+
+def nullspace_projector(
+    J: np.ndarray, N: np.ndarray | None = None, *, rank_tol: float = DEFAULT_RANK_TOL
+) -> np.ndarray:
+    """Exact projector ``N - pinv(J N) J N`` onto the null space of ``J`` within ``N``, (nv, nv)."""
+    nv = J.shape[1]
+    Nk = np.eye(nv) if N is None else N
+    _, s, Vt = _svd(J @ Nk)
+    tol = rank_tol * max(1.0, float(s[0])) if s.size else 0.0
+    Vr = Vt[: int(np.count_nonzero(s > tol))]  # (rank, nv)
+    return Nk - Vr.T @ Vr

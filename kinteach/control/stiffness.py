@@ -1,0 +1,277 @@
+"""The refinement tube's nonlinear stiffness ([Lee2011] eqs. 8-10).
+
+Scalar force law (eq. 8), with ``chi = (k0, kl, Fmax, delta)``::
+
+    f(x)   = Fmax tanh(k0 x / Fmax) + f_l(x)
+    f_l(x) = 0                                                   |x| <  delta
+           = sign(x) Fmax ln(cosh(kl (|x| - delta) / Fmax))      |x| >= delta
+
+**Which reading.** The extracted text prints ``f_l = sign(x) ln(cosh(kl (delta - |x|)))`` (and
+``tau_max`` for ``Fmax`` inside the tanh). ``ln cosh`` of a quantity with units is meaningless and
+would make the wall force independent of ``Fmax``; scaling by ``Fmax`` (DESIGN.md 4.6) fixes the
+units (N or Nm) and keeps the wall *soft*: ``ln cosh`` is even, so ``delta - |x|`` and
+``|x| - delta`` agree, ``f_l`` and ``f_l'`` vanish at ``|x| = delta`` (f is C^1 there), and since
+``ln cosh u = |u| - ln 2 + ln(1 + e^{-2|u|})`` the wall force grows with slope ``kl`` far out:
+``f'(x) -> kl`` as ``|x| -> inf``. Inside, ``f'(0) = k0`` (stiff at the reference) and the tanh
+saturates at ``Fmax`` (the "coaching area": almost no stiffness, a constant pull back).
+
+Derivative and potential ``V_s(x) = int_0^x f`` (closed form, even in x)::
+
+    f'(x)  = k0 sech^2(k0 x / Fmax) + [|x| >= delta] kl tanh(kl (|x| - delta) / Fmax)
+    V_s(x) = (Fmax^2 / k0) ln cosh(k0 x / Fmax)
+           + [|x| >= delta] (Fmax^2 / kl) L(kl (|x| - delta) / Fmax)
+    L(u)   = int_0^u ln cosh v dv = u^2 / 2 - u ln 2 + Li2(-e^{-2u}) / 2 + pi^2 / 24     (u >= 0)
+
+(``d/du Li2(-e^{-2u}) / 2 = ln(1 + e^{-2u})`` and ``Li2(-1) = -pi^2 / 12``); ``Li2(z)`` is
+``scipy.special.spence(1 - z)``.
+
+The Cartesian stiffness term (eqs. 9-10) on frame errors: :func:`tube_torque` and
+:func:`tube_stiffness_matrix` below.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from kinteach.control.orientation import rotation_angle_axis
+from kinteach.errors import InputError
+
+LN2 = math.log(2.0)
+_PI2_24 = math.pi**2 / 24.0
+
+
+def _logcosh(u: float) -> float:
+    """``ln cosh u`` without overflow (scalar)."""
+    u = abs(u)
+    return u + math.log1p(math.exp(-2.0 * u)) - LN2
+
+
+def _sech2(u: float) -> float:
+    """``sech^2 u = 4 e^{-2|u|} / (1 + e^{-2|u|})^2`` without overflow (scalar)."""
+    z = math.exp(-2.0 * abs(u))
+    return 4.0 * z / ((1.0 + z) * (1.0 + z))
+
+
+def _np_logcosh(u: np.ndarray) -> np.ndarray:
+    a = np.abs(u)
+    return a + np.log1p(np.exp(-2.0 * a)) - LN2
+
+
+def logcosh_integral(u: np.ndarray | float) -> np.ndarray:
+    """``L(u) = int_0^u ln cosh v dv`` for ``u >= 0`` in closed form (dilogarithm)."""
+    from scipy.special import spence
+
+    u = np.asarray(u, dtype=float)
+    # Li2(-e^{-2u}) = spence(1 + e^{-2u}); the O(1) terms cancel for small u, where the series
+    # of ln cosh v = v^2/2 - v^4/12 + ... integrates to u^3/6 - u^5/60 (next term u^7/315).
+    closed = 0.5 * u * u - LN2 * u + 0.5 * spence(1.0 + np.exp(-2.0 * u)) + _PI2_24
+    u3 = u * u * u
+    return np.where(u < 1e-3, u3 / 6.0 - u3 * u * u / 60.0, closed)
+
+
+@dataclass(frozen=True, slots=True)
+class TubeStiffness:
+    """Parameters ``chi = (k0, kl, Fmax, delta)`` of [Lee2011] eq. 8, and the force law.
+
+    Attributes:
+        k0: stiffness at the reference, N/m (translation) or Nm/rad (rotation).
+        kl: far-out stiffness of the tube wall, same units.
+        Fmax: saturation force (N) or torque (Nm) of the tanh part.
+        delta: tube radius, m or rad (0: no coaching area beyond the tanh; inf: no wall).
+    """
+
+    k0: float
+    kl: float
+    Fmax: float
+    delta: float
+
+    def __post_init__(self) -> None:
+        for name in ("k0", "kl", "Fmax"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise InputError(f"tube stiffness {name} = {value!r}: must be a finite number > 0")
+        d = self.delta
+        if not (isinstance(d, (int, float)) and not math.isnan(d) and d >= 0.0):
+            raise InputError(f"tube stiffness delta = {d!r}: must be >= 0 (m or rad; inf allowed)")
+
+    # --- scalar versions (plain math, ~0.3 us) -------------------------------------------------
+    def force_scalar(self, x: float) -> float:
+        """``f(x)`` (eq. 8) for a float x, N or Nm."""
+        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
+        f = F * math.tanh(k0 * x / F)
+        ax = abs(x)
+        if ax >= delta:
+            f += math.copysign(F * _logcosh(kl * (ax - delta) / F), x)
+        return f
+
+    def stiffness_scalar(self, x: float) -> float:
+        """``df/dx`` for a float x, N/m or Nm/rad."""
+        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
+        k = k0 * _sech2(k0 * x / F)
+        ax = abs(x)
+        if ax >= delta:
+            k += kl * math.tanh(kl * (ax - delta) / F)
+        return k
+
+    def force_over_x_scalar(self, x: float) -> float:
+        """``f(x) / x`` (the tangential stiffness of a potential on a norm); ``k0`` at x = 0."""
+        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
+        u = k0 * x / F
+        g = k0 * (1.0 - u * u / 3.0) if abs(u) < 1e-6 else F * math.tanh(u) / x  # tanh(u)/u
+        ax = abs(x)
+        if ax >= delta and ax > 0.0:  # f_l / x; -> 0 as x -> 0 when delta = 0
+            g += F * _logcosh(kl * (ax - delta) / F) / ax
+        return g
+
+    # --- vectorised versions ------------------------------------------------------------------
+    def force(self, x: np.ndarray | float) -> np.ndarray:
+        """``f(x)`` (eq. 8), elementwise, N or Nm."""
+        x = np.asarray(x, dtype=float)
+        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
+        outside = np.maximum(np.abs(x) - delta, 0.0)  # 0 inside the tube
+        return F * np.tanh(k0 * x / F) + np.sign(x) * F * _np_logcosh(kl * outside / F)
+
+    def stiffness(self, x: np.ndarray | float) -> np.ndarray:
+        """``df/dx``, elementwise, N/m or Nm/rad."""
+        x = np.asarray(x, dtype=float)
+        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
+        z = np.exp(-2.0 * np.abs(k0 * x / F))
+        outside = np.maximum(np.abs(x) - delta, 0.0)
+        return k0 * 4.0 * z / (1.0 + z) ** 2 + kl * np.tanh(kl * outside / F)
+
+    def potential(self, x: np.ndarray | float) -> np.ndarray:
+        """``V_s(x) = int_0^x f`` in closed form, elementwise, J (N m or Nm rad)."""
+        x = np.asarray(x, dtype=float)
+        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
+        outside = np.maximum(np.abs(x) - delta, 0.0)
+        return (F * F / k0) * _np_logcosh(k0 * x / F) + (F * F / kl) * logcosh_integral(
+            kl * outside / F
+        )
+
+
+# --- Cartesian potentials on frame errors ([Lee2011] eqs. 9-10) --------------------------------
+
+
+class FrameError(NamedTuple):
+    """One reference frame of the tube controller at the current configuration.
+
+    Attributes:
+        J: (6, nv) world-aligned frame Jacobian, rows ``[v; omega]`` (Pinocchio
+            ``LOCAL_WORLD_ALIGNED``).
+        p: (3,) frame position, m. p_d: (3,) desired position (FK of ``q_d``), m.
+        R: (3, 3) frame rotation. R_d: (3, 3) desired rotation (either may be None when
+            ``rotation`` is None).
+        translation: ``chi_t`` for ``e_t = ||p - p_d||``, or None (no translation potential).
+        rotation: ``chi_r`` for ``e_r = ||log(R_d^T R)||`` (the angle), or None.
+    """
+
+    J: np.ndarray
+    p: np.ndarray | None
+    p_d: np.ndarray | None
+    R: np.ndarray | None
+    R_d: np.ndarray | None
+    translation: TubeStiffness | None
+    rotation: TubeStiffness | None
+
+
+def _half_cot_ratio(theta: float) -> float:
+    """``(theta / 2) cot(theta / 2)``: 1 at 0, 0 at pi (the SO(3) tangential factor)."""
+    if theta < 1e-4:
+        return 1.0 - theta * theta / 12.0
+    h = 0.5 * theta
+    return h * math.cos(h) / math.sin(h)
+
+
+def _frame_wrench(fe: FrameError) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient ``w = [f(e_t) n; f(e_r) a]`` (6,) of ``V_c`` w.r.t. the frame twist and the
+    (6, 6) symmetric Cartesian Hessian ``H``.
+
+    Translation: ``n = (p - p_d) / e_t``, Hessian ``f'(e_t) n n^T + f(e_t)/e_t (I - n n^T)``
+    (radial / tangential). Rotation: ``E = R R_d^T = exp(e_r [a]_x)`` (world frame; same angle as
+    ``R_d^T R``); ``d e_r = a . omega`` for a world angular velocity, so the gradient is
+    ``f(e_r) a``; the Hessian along ``exp([omega]_x) E`` is ``[f' a a^T + f/e_r (I - a a^T)]
+    J_l^{-1}(e_r a)``, whose symmetric part is ``f'(e_r) a a^T + f(e_r)/e_r (e_r/2) cot(e_r/2)
+    (I - a a^T)`` -- the tangential term ``f/e`` of the brief times ``(e/2) cot(e/2)`` (1 at 0);
+    the symmetric part is what is used (the skew part does no work in a quadratic form).
+    """
+    w = np.zeros(6)  # (6,)
+    H = np.zeros((6, 6))  # (6, 6)
+    chi = fe.translation
+    if chi is not None:
+        d = fe.p - fe.p_d  # (3,)
+        e = math.sqrt(float(d @ d))
+        g = chi.force_over_x_scalar(e)  # f(e) / e
+        w[:3] = g * d
+        H[:3, :3] = g * np.eye(3)
+        if e > 0.0:
+            n = d / e
+            H[:3, :3] += (chi.stiffness_scalar(e) - g) * np.outer(n, n)
+    chi = fe.rotation
+    if chi is not None:
+        theta, a = rotation_angle_axis(fe.R @ fe.R_d.T)
+        f = chi.force_scalar(theta)
+        w[3:] = f * a
+        kt = chi.force_over_x_scalar(theta) * _half_cot_ratio(theta)  # tangential
+        H[3:, 3:] = kt * np.eye(3) + (chi.stiffness_scalar(theta) - kt) * np.outer(a, a)
+    return w, H
+
+
+def tube_torque(frames: Sequence[FrameError]) -> np.ndarray:
+    """Stiffness torque ``s(q, q_d) = d/dq sum_i V_c,i(q)`` ([Lee2011] eqs. 9-10), (nv,) Nm.
+
+    ``V_c,i = V_s(e_t,i; chi_t,i) + V_s(e_r,i; chi_r,i)`` and ``s = sum_i J_i^T w_i`` with
+    ``w_i = [f(e_t) n; f(e_r) a]`` (see :func:`_frame_wrench`). At zero error ``n`` and ``a`` are
+    undefined but ``f(0) = 0``: the term is 0, computed without NaN. The controller applies
+    ``-s`` ([Lee2011] eq. 7).
+    """
+    s = None
+    for fe in frames:
+        w = _frame_wrench(fe)[0]
+        term = fe.J.T @ w  # (nv,)
+        s = term if s is None else s + term
+    if s is None:
+        raise ValueError("tube_torque needs at least one frame")
+    return s
+
+
+def tube_stiffness_matrix(frames: Sequence[FrameError]) -> np.ndarray:
+    """``K ~ ds/dq`` in Gauss-Newton form ``sum_i J_i^T H_i J_i``, (nv, nv) Nm/rad, symmetric PSD.
+
+    ``H_i`` is the symmetric Cartesian Hessian of ``V_c,i`` (radial stiffness ``f'(e)``,
+    tangential ``f(e)/e``, times ``(e/2) cot(e/2)`` for rotations; :func:`_frame_wrench`). The
+    dropped term ``sum_i (dJ_i^T/dq) w_i`` vanishes at zero error and is ``O(f)`` elsewhere; it
+    is not PSD in general, which the double diagonalization of :mod:`~kinteach.control.damping`
+    needs. ``f' >= 0`` and ``f/e >= 0`` make every ``H_i`` PSD.
+    """
+    return tube_terms(frames)[1]
+
+
+def tube_terms(frames: Sequence[FrameError]) -> tuple[np.ndarray, np.ndarray]:
+    """``(s, K)`` of :func:`tube_torque` and :func:`tube_stiffness_matrix` in one pass."""
+    s = K = None
+    for fe in frames:
+        w, H = _frame_wrench(fe)
+        J = fe.J  # (6, nv)
+        JT = J.T  # (nv, 6)
+        sk, Kk = JT @ w, JT @ (H @ J)  # (nv,), (nv, nv)
+        s, K = (sk, Kk) if s is None else (s + sk, K + Kk)
+    if s is None:
+        raise ValueError("tube_terms needs at least one frame")
+    return s, K
+
+
+def tube_potential(frames: Sequence[FrameError]) -> float:
+    """``sum_i V_c,i`` ([Lee2011] eq. 9), J."""
+    V = 0.0
+    for fe in frames:
+        if fe.translation is not None:
+            V += float(fe.translation.potential(float(np.linalg.norm(fe.p - fe.p_d))))
+        if fe.rotation is not None:
+            theta, _ = rotation_angle_axis(fe.R @ fe.R_d.T)
+            V += float(fe.rotation.potential(theta))
+    return V
