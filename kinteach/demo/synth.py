@@ -9,11 +9,13 @@ A demonstration is what a person guiding a robot's tool from a start to a goal w
   asymmetric bell), and with probability 0.6 a short hesitation: the phase speed dips by
   50-85 % for ~0.1 of the movement somewhere in its middle. The phase is the normalised
   integral of that speed, so speed and acceleration stay continuous and zero at both ends;
-- **path** (a function of the phase): ``pick`` lifts first, then moves across, then lowers
-  (z rises to a peak of ``lift`` m with a minimum-jerk profile and falls to the goal, the
-  horizontal motion starts a little later and ends a little earlier); ``p2p`` is a straight
-  line. Both bow sideways through a via point (a lateral offset of up to ``curvature`` m,
-  perpendicular to the start-goal line in the horizontal plane, away from the robot base);
+- **path**: ``p2p`` follows the phase along the straight line. ``pick`` lifts, moves across and
+  lowers: z rises with a minimum-jerk profile to a peak of ``lift`` m near the middle of the
+  movement and falls to the goal; the horizontal motion follows the phase over a shorter
+  interval (starting 5-12 % of the movement later and ending 5-12 % earlier), so the tool
+  leaves and reaches the table vertically. Both bow sideways through a via point (a lateral
+  offset of up to ``curvature`` m, perpendicular to the start-goal line in the horizontal
+  plane, away from the robot base);
 - **tremor**: physiological tremor, per axis a sinusoid of 8-12 Hz (slowly drifting frequency
   and amplitude) of 0.2-0.8 mm peak (``tremor_amplitude`` scales it);
 - **sensor noise**: white Gaussian, ``noise_std`` m (0.1 mm by default).
@@ -32,7 +34,7 @@ Demo ``i`` of a set made with ``seed`` uses the ``i``-th child of
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,8 +121,8 @@ def _min_jerk(w: np.ndarray) -> np.ndarray:
     return w**3 * (10.0 + w * (-15.0 + 6.0 * w))
 
 
-def _phase(tau: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Phase s(tau) in [0, 1] of the movement over normalised time tau in [0, 1].
+def _phase(rng: np.random.Generator) -> Callable[[np.ndarray], np.ndarray]:
+    """A phase function s(tau): [0, 1] -> [0, 1] over normalised movement time tau.
 
     Speed ds/dtau = mj'(w(tau)) w'(tau) (1 - h exp(-(tau - tau_h)^2 / (2 sigma_h^2))), integrated
     and normalised; h = 0 without a hesitation.
@@ -136,7 +138,8 @@ def _phase(tau: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     dip = 1.0 - h * np.exp(-0.5 * ((g - tau_h) / sigma_h) ** 2)  # hesitation (G,)
     speed = 30.0 * w**2 * (1.0 - w) ** 2 * dw * dip
     s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(g))])
-    return np.interp(tau, g, s / s[-1])
+    s = s / s[-1]
+    return lambda tau: np.interp(tau, g, s)
 
 
 def _lateral(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
@@ -149,23 +152,24 @@ def _lateral(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
     return n if n[:2] @ mid >= 0.0 else -n
 
 
-def _path(spec: SynthSpec, s: np.ndarray, p0: np.ndarray, p1: np.ndarray, rng) -> np.ndarray:
-    """Positions (T, 3) along the phase s (T,) from p0 to p1."""
+def _path(spec: SynthSpec, tau: np.ndarray, p0: np.ndarray, p1: np.ndarray, rng) -> np.ndarray:
+    """Positions (T, 3) over the normalised movement time tau (T,) in [0, 1], p0 to p1."""
+    phase = _phase(rng)
     bow = rng.uniform(0.25, 1.0) * spec.curvature  # m
     n = _lateral(p0, p1)  # (3,)
     if spec.kind == "p2p":
+        s = phase(tau)  # (T,)
         return p0 + np.outer(s, p1 - p0) + np.outer(bow * np.sin(np.pi * s), n)
-    a0, a1 = rng.uniform(0.08, 0.15), rng.uniform(0.08, 0.15)  # lift first, lower last
-    s_top = rng.uniform(0.42, 0.58)
+    b0, b1 = rng.uniform(0.05, 0.12), rng.uniform(0.05, 0.12)  # lift first, lower last
+    tau_top = rng.uniform(0.42, 0.58)
     z_top = rng.uniform(*spec.lift)
-    sh = _min_jerk((s - a0) / (1.0 - a0 - a1))  # horizontal phase (T,)
-    X = np.empty((s.size, 3))
+    sh = phase(np.clip((tau - b0) / (1.0 - b0 - b1), 0.0, 1.0))  # horizontal phase (T,)
+    X = np.empty((tau.size, 3))
     X[:, :2] = p0[:2] + np.outer(sh, p1[:2] - p0[:2]) + np.outer(bow * np.sin(np.pi * sh), n[:2])
-    up = s < s_top
     X[:, 2] = np.where(
-        up,
-        p0[2] + (z_top - p0[2]) * _min_jerk(s / s_top),
-        z_top + (p1[2] - z_top) * _min_jerk((s - s_top) / (1.0 - s_top)),
+        tau < tau_top,
+        p0[2] + (z_top - p0[2]) * _min_jerk(tau / tau_top),
+        z_top + (p1[2] - z_top) * _min_jerk((tau - tau_top) / (1.0 - tau_top)),
     )
     return X
 
@@ -191,10 +195,9 @@ def synthesize_demo(spec: SynthSpec, rng: np.random.Generator, *, source: str = 
     t = np.arange(n) * dt  # (T,)
     rest0, rest1 = rng.uniform(0.2, 0.6), rng.uniform(0.3, 0.8)  # s
     tau = (t - rest0) / (t[-1] - rest0 - rest1)  # (T,) normalised movement time
-    s = _phase(np.clip(tau, 0.0, 1.0), rng)
     p0 = np.asarray(spec.start) + rng.normal(0.0, spec.start_spread, 3)
     p1 = np.asarray(spec.goal) + rng.normal(0.0, spec.goal_spread, 3) * np.array([1, 1, 0.25])
-    X = _path(spec, s, p0, p1, rng)  # (T, 3)
+    X = _path(spec, np.clip(tau, 0.0, 1.0), p0, p1, rng)  # (T, 3)
     X = X + _tremor(spec, t, rng) + rng.normal(0.0, spec.noise_std, X.shape)
     return Demo(t, X, COLUMNS, source=source)
 
