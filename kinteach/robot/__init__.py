@@ -1,0 +1,20 @@
+"""Robot descriptions: URDF + robot.toml -> Pinocchio model, MuJoCo model, semantic frames.
+
+``load_robot("lwr4")`` (or a path to any URDF built from primitive shapes or STL/OBJ meshes)
+returns a ``Robot``; ``robot.pinocchio()`` and ``robot.mujoco(obstacles)`` build fresh models
+with the same kinematics, inertias, armature and damping. q, qd and tau are always in
+``robot.joint_names`` order (Pinocchio's), mapped by name into MuJoCo.
+
+Notation
+--------
+q, qd, tau   joint positions (rad), velocities (rad/s), torques (N m), (nq,)
+T_a_b        pose of frame b in frame a, (4, 4)
+M, g         joint-space mass matrix (nq, nq) incl. armature, gravity torque (nq,)
+
+Heavy libraries (pinocchio, mujoco) are imported only inside the functions that use them.
+"""
+
+from kinteach.robot.mujoco_model import MujocoRobot, Obstacle
+from kinteach.robot.robot import Robot, available_robots, load_robot
+
+__all__ = ["MujocoRobot", "Obstacle", "Robot", "available_robots", "load_robot"]

@@ -1,0 +1,345 @@
+"""The MuJoCo model of a Robot, built with ``mujoco.MjSpec`` from kinteach's own URDF reading.
+
+One body per URDF link (nothing fused, visuals kept), the link's inertial as given (geoms add no
+mass: ``inertiafromgeom`` is off, so a link without ``<inertial>`` is massless, as in Pinocchio),
+a site named after every link at its origin, one torque motor per actuated joint
+(ctrl = joint torque in N m, ctrlrange = the URDF effort limit), armature and damping from
+robot.toml, timestep 1 ms by default, gravity -9.81 m/s^2 along z. ``<mimic>`` joints become
+hinge/slide joints tied to their leader by a joint equality constraint.
+
+Self-collision: link pairs in the same rigid group (joined by fixed joints) or at most two
+moving joints apart are excluded (they overlap by construction at shared joints); everything
+else collides, with each other and with the obstacles.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from kinteach.errors import InputError
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from kinteach.robot.robot import Robot
+    from kinteach.robot.urdf import Shape
+
+EXCLUDE_HOPS = 2  # link pairs at most this many moving joints apart do not collide
+OBSTACLE_SHAPES = ("box", "sphere", "cylinder", "capsule")
+OBSTACLE_SIZE_LEN = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2}
+VISUAL_GROUP, COLLISION_GROUP, SITE_GROUP = 2, 3, 4
+
+
+class Obstacle(Protocol):
+    """What ``Robot.mujoco`` reads from an obstacle (a scene's ``[[obstacle]]`` entry).
+
+    size: MuJoCo geom size: box half-extents (3,), sphere (r,), cylinder/capsule (r, half-length),
+    m. euler: degrees, MuJoCo's default intrinsic xyz sequence (optional, default 0).
+    """
+
+    name: str
+    shape: str
+    pos: Sequence[float]
+    size: Sequence[float]
+
+
+@dataclass(frozen=True)
+class MujocoRobot:
+    """A compiled MuJoCo model plus the maps from kinteach's (Pinocchio) joint order into it.
+
+    Attributes:
+        model: the MjModel.
+        qpos_index, dof_index: (nq,) int, qpos / dof address of each actuated joint.
+        actuator_index: (nq,) int, the motor of each actuated joint.
+        link_body: URDF link -> body id.   link_site: URDF link -> site id at the link origin.
+        obstacle_geom: obstacle name -> geom id.
+        mimic: (qpos address, dof address, leader index in q, multiplier, offset) per mimic joint.
+    """
+
+    model: mujoco.MjModel
+    qpos_index: np.ndarray
+    dof_index: np.ndarray
+    actuator_index: np.ndarray
+    link_body: Mapping[str, int]
+    link_site: Mapping[str, int]
+    obstacle_geom: Mapping[str, int]
+    mimic: tuple[tuple[int, int, int, float, float], ...] = ()
+
+    def set_state(self, data: mujoco.MjData, q: np.ndarray, qd: np.ndarray) -> None:
+        """Write q (rad) and qd (rad/s), in kinteach's order, into ``data``; then mj_forward."""
+        import mujoco
+
+        data.qpos[self.qpos_index] = q
+        data.qvel[self.dof_index] = qd
+        for qa, da, i, mult, off in self.mimic:
+            data.qpos[qa] = mult * q[i] + off
+            data.qvel[da] = mult * qd[i]
+        mujoco.mj_forward(self.model, data)
+
+    def get_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qd) in kinteach's order, copies."""
+        return data.qpos[self.qpos_index].copy(), data.qvel[self.dof_index].copy()
+
+    def coupling(self) -> np.ndarray:
+        """G (nv_mj, nq): MuJoCo joint velocities from kinteach's, qvel = G qd (mimic rows hold
+        the multiplier). Projects MuJoCo's dynamics: M = G^T M_mj G, g = G^T qfrc_bias."""
+        G = np.zeros((self.model.nv, len(self.dof_index)))  # (nv_mj, nq)
+        G[self.dof_index, np.arange(len(self.dof_index))] = 1.0
+        for _, da, i, mult, _ in self.mimic:
+            G[da, i] += mult
+        return G
+
+    def set_torque(self, data: mujoco.MjData, tau: np.ndarray) -> None:
+        """Joint torques (N m), kinteach's order, as motor controls (MuJoCo clamps to ctrlrange)."""
+        data.ctrl[self.actuator_index] = tau
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).reshape(9))
+    return q
+
+
+def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:  # noqa: ANN001
+    import mujoco
+
+    g = body.add_geom()
+    g.name = name
+    g.pos = shape.T_link_shape[:3, 3]
+    g.quat = _quat(shape.T_link_shape[:3, :3])
+    if shape.kind == "box":
+        g.type, g.size = mujoco.mjtGeom.mjGEOM_BOX, np.array(shape.size) / 2
+    elif shape.kind == "cylinder":
+        g.type, g.size = mujoco.mjtGeom.mjGEOM_CYLINDER, [shape.size[0], shape.size[1] / 2, 0]
+    elif shape.kind == "sphere":
+        g.type, g.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.size[0], 0, 0]
+    else:
+        mesh = spec.add_mesh()
+        mesh.name = f"{name}_mesh"
+        mesh.file = str(shape.mesh)
+        mesh.scale = shape.size
+        g.type, g.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh.name
+    g.mass = 0.0
+    if visual:
+        g.contype, g.conaffinity, g.group = 0, 0, VISUAL_GROUP
+        g.rgba = shape.rgba or (0.7, 0.7, 0.7, 1.0)
+    else:
+        g.contype, g.conaffinity, g.group = 1, 1, COLLISION_GROUP
+        g.rgba = (0.5, 0.5, 0.9, 0.4)
+
+
+def _set_inertial(body, link) -> None:  # noqa: ANN001
+    body.explicitinertial = True
+    if link.inertial is None or link.inertial.mass <= 0:
+        body.mass, body.inertia = 0.0, [0.0, 0.0, 0.0]
+        return
+    ine = link.inertial
+    R = ine.T_link_com[:3, :3]
+    I_link = R @ ine.inertia @ R.T  # (3, 3) about the CoM, link axes
+    lam, V = np.linalg.eigh(I_link)
+    if np.linalg.det(V) < 0:
+        V[:, 2] *= -1
+    body.mass = ine.mass
+    body.ipos = ine.T_link_com[:3, 3]
+    body.iquat = _quat(V)
+    body.inertia = np.maximum(lam, 0.0)
+
+
+def _groups(robot: Robot) -> tuple[dict[str, str], dict[str, str | None]]:
+    """Rigid group head of every link, and each head's parent head (None at the root)."""
+    urdf = robot.urdf
+    parent_joint = {j.child: j for j in urdf.joints.values()}
+    head: dict[str, str] = {}
+
+    def head_of(link: str) -> str:
+        if link not in head:
+            j = parent_joint.get(link)
+            head[link] = link if j is None or j.type != "fixed" else head_of(j.parent)
+        return head[link]
+
+    for link in urdf.links:
+        head_of(link)
+    up = {
+        h: (None if h not in parent_joint else head[parent_joint[h].parent])
+        for h in set(head.values())
+    }
+    return head, up
+
+
+def _hops(a: str, b: str, up: dict[str, str | None]) -> int:
+    path_a = [a]
+    while up[path_a[-1]] is not None:
+        path_a.append(up[path_a[-1]])
+    depth = {h: i for i, h in enumerate(path_a)}
+    n, h = 0, b
+    while h not in depth:
+        h, n = up[h], n + 1
+    return n + depth[h]
+
+
+def build_mujoco(
+    robot: Robot, obstacles: Sequence[Obstacle] = (), timestep: float = 0.001
+) -> MujocoRobot:
+    """Compile ``robot`` plus static ``obstacles`` into a MujocoRobot (see the module docstring)."""
+    import mujoco
+
+    if not timestep > 0:
+        raise ValueError(f"timestep must be > 0, got {timestep}")
+    urdf = robot.urdf
+    spec = mujoco.MjSpec()
+    spec.modelname = robot.name
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.timestep = timestep
+    spec.option.gravity = [0.0, 0.0, -9.81]
+    arm = dict(zip(robot.joint_names, robot.armature, strict=True))
+    damp = dict(zip(robot.joint_names, robot.damping, strict=True))
+
+    def add_link(parent_body, name: str, T_parent_link: np.ndarray, joint) -> None:  # noqa: ANN001
+        link = urdf.links[name]
+        body = parent_body.add_body()
+        body.name = name
+        body.pos = T_parent_link[:3, 3]
+        body.quat = _quat(T_parent_link[:3, :3])
+        _set_inertial(body, link)
+        if joint is not None and joint.type != "fixed":
+            jt = body.add_joint()
+            jt.name = joint.name
+            slide = joint.type == "prismatic"
+            jt.type = mujoco.mjtJoint.mjJNT_SLIDE if slide else mujoco.mjtJoint.mjJNT_HINGE
+            jt.axis = joint.axis
+            if np.isfinite(joint.lower) and np.isfinite(joint.upper):
+                jt.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+                jt.range = [joint.lower, joint.upper]
+            else:
+                jt.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+            leader = joint.name if joint.mimic is None else joint.mimic.joint
+            jt.armature = float(arm.get(leader, 0.0))
+            jt.damping = [float(damp.get(leader, 0.0)), 0.0, 0.0]
+        for i, s in enumerate(link.visuals):
+            _add_shape(spec, body, s, f"{name}/visual{i}", visual=True)
+        for i, s in enumerate(link.collisions):
+            _add_shape(spec, body, s, f"{name}/collision{i}", visual=False)
+        site = body.add_site()
+        site.name, site.size, site.group = name, [0.005, 0.005, 0.005], SITE_GROUP
+        for j in urdf.child_joints(name):
+            add_link(body, j.child, j.T_parent_joint, j)
+
+    add_link(spec.worldbody, urdf.root, np.eye(4), None)
+
+    for name in robot.joint_names:
+        a = spec.add_actuator()
+        a.name, a.target = name, name
+        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        a.set_to_motor()
+        e = float(urdf.joints[name].effort)
+        if np.isfinite(e):
+            a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            a.ctrlrange = [-e, e]
+        else:
+            a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    for j in urdf.moving_joints():
+        if j.mimic is not None:
+            eq = spec.add_equality()
+            eq.name = f"mimic_{j.name}"
+            eq.type = mujoco.mjtEq.mjEQ_JOINT
+            eq.objtype = mujoco.mjtObj.mjOBJ_JOINT
+            eq.name1, eq.name2 = j.name, j.mimic.joint
+            data = np.zeros(len(eq.data))
+            data[:2] = [j.mimic.offset, j.mimic.multiplier]
+            eq.data = data
+
+    head, up = _groups(robot)
+    colliders = [n for n, link in urdf.links.items() if link.collisions]
+    for i, a in enumerate(colliders):
+        for b in colliders[i + 1 :]:
+            if _hops(head[a], head[b], up) <= EXCLUDE_HOPS:
+                ex = spec.add_exclude()
+                ex.bodyname1, ex.bodyname2 = a, b
+
+    _add_obstacles(spec, obstacles, robot)
+    try:
+        model = spec.compile()
+    except ValueError as e:
+        raise InputError(f"MuJoCo cannot compile it: {e}", path=robot.urdf_path) from None
+    return _index(robot, model, [o.name for o in obstacles])
+
+
+def _add_obstacles(spec, obstacles: Sequence[Obstacle], robot: Robot) -> None:  # noqa: ANN001
+    import mujoco
+
+    types = {
+        "box": mujoco.mjtGeom.mjGEOM_BOX,
+        "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+        "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+        "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+    }
+    seen = set()
+    for ob in obstacles:
+        size = np.asarray(ob.size, dtype=float).ravel()
+        euler = np.asarray(getattr(ob, "euler", None) or (0.0, 0.0, 0.0), dtype=float)
+        pos = np.asarray(ob.pos, dtype=float).ravel()
+        if ob.shape not in types or size.size != OBSTACLE_SIZE_LEN[ob.shape]:
+            raise ValueError(
+                f"obstacle {ob.name!r}: shape {ob.shape!r} with size {size.tolist()}; allowed "
+                + ", ".join(f"{k} ({n} numbers)" for k, n in OBSTACLE_SIZE_LEN.items())
+            )
+        if ob.name in seen or ob.name in robot.urdf.links or pos.size != 3 or euler.size != 3:
+            raise ValueError(f"obstacle {ob.name!r}: repeated name or bad pos/euler")
+        seen.add(ob.name)
+        g = spec.worldbody.add_geom()
+        g.name, g.type = ob.name, types[ob.shape]
+        g.size = np.r_[size, np.zeros(3 - size.size)]
+        g.pos = pos
+        quat = np.zeros(4)
+        mujoco.mju_euler2Quat(quat, np.radians(euler), "xyz")
+        g.quat = quat
+        g.contype, g.conaffinity, g.group = 1, 1, 0
+        g.rgba = (0.8, 0.3, 0.3, 1.0)
+
+
+def _index(robot: Robot, model: mujoco.MjModel, obstacle_names: list[str]) -> MujocoRobot:
+    import mujoco
+
+    def jid(name: str) -> int:
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    q_index = {n: i for i, n in enumerate(robot.joint_names)}
+    mimic = []
+    for j in robot.urdf.moving_joints():
+        if j.mimic is not None:
+            k = jid(j.name)
+            mimic.append(
+                (
+                    int(model.jnt_qposadr[k]),
+                    int(model.jnt_dofadr[k]),
+                    q_index[j.mimic.joint],
+                    j.mimic.multiplier,
+                    j.mimic.offset,
+                )
+            )
+    ids = [jid(n) for n in robot.joint_names]
+    return MujocoRobot(
+        model=model,
+        qpos_index=np.array([model.jnt_qposadr[k] for k in ids], dtype=int),
+        dof_index=np.array([model.jnt_dofadr[k] for k in ids], dtype=int),
+        actuator_index=np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in robot.joint_names],
+            dtype=int,
+        ),
+        link_body={
+            n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in robot.urdf.links
+        },
+        link_site={
+            n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n) for n in robot.urdf.links
+        },
+        obstacle_geom={
+            n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in obstacle_names
+        },
+        mimic=tuple(mimic),
+    )
