@@ -1,0 +1,105 @@
+"""What a closed-loop run takes (``RunConfig``) and what it returns (``RunResult``)."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from kinteach.sim.stats import F_INTERACTION_N
+
+DT_S = 0.001  # control and physics period
+LOG_RATE_HZ = 100.0  # heavy topics: /joint_states, /frames, /tf, /wrench, /interaction
+SETTLE_S = 1.0  # default duration = the primitive's generated duration + this settling time
+
+STATUSES = ("ok", "diverged", "interrupted")
+
+PathOrObject = Any  # a path (str | PathLike) or an already loaded object (Primitive, ...)
+
+
+@dataclass(frozen=True, slots=True)
+class RunConfig:
+    """One closed-loop run.
+
+    Attributes:
+        robot: a shipped robot name (``lwr4``, ``justin19``), a robot folder or a URDF path.
+        primitive: the end-effector primitive: a file path or a ``Primitive``. Its ``frame``
+            (``ee`` by default) is the robot frame it drives; dims ``x, y, z`` in m, world frame.
+        controller: ``position``, ``impedance``, ``ttc`` or ``tube``.
+        frames: semantic frame -> URDF link overrides (``--frame ee=LINK``).
+        nullspace: an optional second primitive for another frame (e.g. the elbow).
+        controller_options: keyword options handed to the controller's factory.
+        teach_script: a teach-script path or a loaded ``TeachScript``, or None (no teacher).
+        scene: a scene TOML path or a loaded ``Scene``, or None (no obstacles).
+        duration: sim time [s]; None = the primitive's generated duration + ``SETTLE_S``.
+        dt: control and physics period [s] (1 ms).
+        log_rate: rate of the logged topics [Hz]; must divide 1/dt.
+        f_interaction: interaction threshold f_i [N] on the applied force norm at a frame.
+        seed: seed of any randomness (none of the current components draw random numbers).
+    """
+
+    robot: str | os.PathLike[str]
+    primitive: PathOrObject
+    controller: str = "impedance"
+    frames: Mapping[str, str] = field(default_factory=dict)
+    nullspace: PathOrObject | None = None
+    controller_options: Mapping[str, Any] = field(default_factory=dict)
+    teach_script: PathOrObject | None = None
+    scene: PathOrObject | None = None
+    duration: float | None = None
+    dt: float = DT_S
+    log_rate: float = LOG_RATE_HZ
+    f_interaction: float = F_INTERACTION_N
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "frames", MappingProxyType(dict(self.frames)))
+        object.__setattr__(
+            self, "controller_options", MappingProxyType(dict(self.controller_options))
+        )
+        if not (math.isfinite(self.dt) and 0.0 < self.dt <= 0.01):
+            raise ValueError(f"RunConfig.dt must be in (0, 0.01] s, got {self.dt}")
+        if self.duration is not None and not (
+            math.isfinite(self.duration) and 0.0 < self.duration <= 1e5
+        ):
+            raise ValueError(f"RunConfig.duration must be in (0, 1e5] s, got {self.duration}")
+        if not (math.isfinite(self.log_rate) and 0.0 < self.log_rate <= 1.0 / self.dt):
+            raise ValueError(
+                f"RunConfig.log_rate must be in (0, {1.0 / self.dt:g}] Hz, got {self.log_rate}"
+            )
+        if not (math.isfinite(self.f_interaction) and self.f_interaction >= 0.0):
+            raise ValueError(f"RunConfig.f_interaction must be >= 0 N, got {self.f_interaction}")
+
+    @property
+    def log_every(self) -> int:
+        """Steps between two logged samples."""
+        return max(1, round(1.0 / (self.log_rate * self.dt)))
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """The outcome of ``simulate``.
+
+    Attributes:
+        status: ``ok``, ``diverged`` or ``interrupted``.
+        summary: the DESIGN.md §3.6 summary (with ``realtime_factor``, which the log omits).
+        steps: control steps taken.
+        wall_s: wall-clock time of the loop [s].
+        cause: a one-line reason when the status is not ``ok``.
+        taught: the primitive frame's motion at the log rate as columns
+            ``t, <dims...>, interaction`` (what ``--demo-out`` writes).
+    """
+
+    status: str
+    summary: Mapping[str, Any]
+    steps: int
+    wall_s: float
+    cause: str | None = None
+    taught: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"RunResult.status must be one of {STATUSES}, got {self.status!r}")

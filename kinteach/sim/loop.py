@@ -1,0 +1,346 @@
+"""The closed loop: MuJoCo physics, Pinocchio model, controller, teacher, observer, log.
+
+Each 1 ms step k at sim time ``t = k dt``:
+
+1. ``mj_step1``: MuJoCo's position and velocity stages for the current ``qpos``/``qvel``, so its
+   kinematics (``xipos``, ``site_xpos``) belong to the state being controlled (after a full
+   ``mj_step`` they lag ``qpos`` by one step, DESIGN.md §6);
+2. read ``q, qd`` in Pinocchio order; ``pin.computeAllTerms`` + ``pin.updateFramePlacements`` once;
+3. ``tau = controller.step(t, q, qd)``, clamped to ``robot.tau_max``;
+4. teacher forces at the frames' points -> ``xfrc_applied`` (force, plus the moment ``r x F`` of
+   the point's offset from the body CoM, :mod:`kinteach.sim.forces`);
+5. the force observer steps with the applied torque;
+6. torque into the actuators, ``mj_step2`` (acceleration and integration).
+
+Logged at ``config.log_rate`` (100 Hz by default): /joint_states, /frames, /tf (every link),
+/wrench (applied, estimated), /interaction, and TTC/tube telemetry when the controller has it.
+The per-step statistics (tracking errors, interaction windows) use every step.
+
+Stops: divergence (NaN, runaway velocity, joint-limit blow-through; :mod:`kinteach.sim.monitor`)
+writes the log with status ``diverged`` and raises ``DivergenceError`` (exit 3); Ctrl-C
+(``KeyboardInterrupt``, also from the ``progress`` callback) closes the log readably with status
+``interrupted`` and re-raises (the CLI exits 130).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from kinteach.errors import DivergenceError
+from kinteach.sim.clearance import ClearanceMonitor
+from kinteach.sim.config import RunConfig, RunResult
+from kinteach.sim.forces import ForceApplier
+from kinteach.sim.monitor import CHECK_EVERY, DivergenceMonitor
+from kinteach.sim.setup import RunSetup, prepare
+from kinteach.sim.stats import InteractionWindows, TrackingError
+
+PROGRESS_EVERY = 100  # steps between two progress callbacks (0.1 s of sim time)
+
+Progress = Callable[[float, float], None]  # (t [s], duration [s])
+
+
+def _index(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice when ``idx`` is contiguous (a view read costs less than fancy indexing)."""
+    idx = np.asarray(idx, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0] + idx.size))
+    return idx
+
+
+def _quat_wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
+    import pinocchio as pin
+
+    qv = pin.Quaternion(R).coeffs()  # x, y, z, w
+    return (float(qv[3]), float(qv[0]), float(qv[1]), float(qv[2]))
+
+
+class _Loop:
+    """One run's mutable state; ``run`` is the hot loop."""
+
+    def __init__(self, setup: RunSetup, log: Any, progress: Progress | None) -> None:
+        import mujoco
+
+        self.mujoco = mujoco
+        self.s = setup
+        self.log = log
+        self.progress = progress
+        self.cfg: RunConfig = setup.config
+        robot = setup.robot
+        mj = setup.mj
+        self.m = mj.model
+        self.d = mujoco.MjData(self.m)
+        self.qi = _index(mj.qpos_index)
+        self.vi = _index(mj.dof_index)
+        self.ai = _index(mj.actuator_index)
+        self.names = tuple(robot.joint_names)
+        self.tau_max = np.asarray(robot.tau_max, dtype=float)
+        nv = setup.pin_model.nv
+        self.nv = nv
+        # start at rest at q0
+        mj.set_state(self.d, setup.q0, np.zeros(nv))
+        mujoco.mj_forward(self.m, self.d)
+        # teacher force application
+        frames = setup.teach_script.frames if setup.teach_script is not None else ()
+        self.force_frames = tuple(frames)
+        link_of = {n: robot.frames.get(n, n) for n in frames}
+        self.applier = ForceApplier(
+            {n: int(mj.link_body[link_of[n]]) for n in frames},
+            {n: int(mj.link_site[link_of[n]]) for n in frames},
+        )
+        self.monitor = DivergenceMonitor(self.names, robot.q_min, robot.q_max, robot.v_max)
+        self.clearance = ClearanceMonitor(self.m, dict(getattr(mj, "obstacle_geom", {}) or {}))
+        self.errors = {d.name: TrackingError() for d in setup.driven}
+        self.windows = InteractionWindows(self.cfg.f_interaction)
+        self.interaction_frames = tuple(dict.fromkeys([*self.force_frames]))
+        # per-step reference tables (K+1, 3), held after their end
+        self.ref_tables = []
+        for dfr in setup.driven:
+            P = dfr.reference.table[0]
+            self.ref_tables.append((dfr.name, dfr.fid, P.tolist(), P.shape[0] - 1))
+        self.link_fids = [
+            (setup.pin_model.frames[i].name, i)
+            for i in range(setup.pin_model.nframes)
+            if setup.pin_model.frames[i].type == _pin_body_type()
+        ]
+        self.start_pos = {}
+        self.taught_t: list[float] = []
+        self.taught_p: list[tuple[float, float, float]] = []
+        self.taught_m: list[int] = []
+
+    # -- logging ------------------------------------------------------------------------------
+    def _log_sample(self, t, q, qd, tau, ref_now, applied, norms, est) -> None:  # noqa: ANN001
+        pd = self.s.pin_data
+        log = self.log
+        if log is None:
+            return
+        log.joint_state(t, self.names, q, qd, tau)
+        frames = {}
+        for name, fid in self.s.frame_ids.items():
+            M = pd.oMf[fid]
+            ref = ref_now.get(name)
+            frames[name] = (
+                M.translation.copy(),
+                _quat_wxyz(M.rotation),
+                None if ref is None else np.asarray(ref),
+                None,
+            )
+        log.frames(t, frames)
+        log.transforms(
+            t,
+            "world",
+            {
+                link: (pd.oMf[fid].translation.copy(), _quat_wxyz(pd.oMf[fid].rotation))
+                for link, fid in self.link_fids
+            },
+        )
+        log.wrench(
+            t,
+            applied=[a.as_dict() for a in applied],
+            tau_ext_est=None if est is None else est.get("tau_ext"),
+            f_est=None if est is None else est.get("f"),
+            contact_link=None if est is None else est.get("contact_link"),
+        )
+        for frame in self.interaction_frames:
+            f = norms.get(frame, 0.0)
+            log.interaction(t, frame, f > self.cfg.f_interaction, f)
+        tel = self.s.controller.telemetry() if hasattr(self.s.controller, "telemetry") else {}
+        if tel and "ttc_weights" in tel:
+            log.ttc(t, tel.get("ttc_definition", 0), tel["ttc_weights"])
+
+    # -- the loop -----------------------------------------------------------------------------
+    def run(self) -> RunResult:
+        import pinocchio as pin
+
+        mujoco = self.mujoco
+        m, d = self.m, self.d
+        s = self.s
+        pm, pd = s.pin_model, s.pin_data
+        ctrl = s.controller
+        est = s.estimator
+        teacher = s.teacher
+        dt = self.cfg.dt
+        steps = s.steps
+        log_every = self.cfg.log_every
+        qi, vi, ai = self.qi, self.vi, self.ai
+        tau_max = self.tau_max
+        neg_tau_max = -tau_max
+        qpos, qvel, dctrl = d.qpos, d.qvel, d.ctrl
+        computeAllTerms = pin.computeAllTerms
+        updateFramePlacements = pin.updateFramePlacements
+        getFrameVelocity = pin.getFrameVelocity
+        LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        mj_step1, mj_step2 = mujoco.mj_step1, mujoco.mj_step2
+        clip = np.clip
+        oMf = pd.oMf
+        ref_tables = self.ref_tables
+        errors = self.errors
+        windows = self.windows
+        applier = self.applier
+        force_frames = self.force_frames
+        ref_of = {name: (P, kend) for name, _, P, kend in ref_tables}
+        fid_of = s.frame_ids
+        primary = s.driven[0]
+        p_name, p_fid = primary.name, primary.fid
+        bad_qacc_w = mujoco.mjtWarning.mjWARN_BADQACC
+        tau = np.zeros(self.nv)
+        status, cause = "ok", None
+        applied: list = []
+        norms: dict[str, float] = {}
+        est_out = None
+        ctrl.reset(0.0, qpos[qi].copy(), qvel[vi].copy())
+        for name in force_frames:
+            self.start_pos[name] = oMf[fid_of[name]].translation.copy()
+        t0_wall = time.perf_counter()
+        k = 0
+        try:
+            for k in range(steps):
+                t = k * dt
+                mj_step1(m, d)
+                q = qpos[qi].copy()
+                qd = qvel[vi].copy()
+                computeAllTerms(pm, pd, q, qd)
+                updateFramePlacements(pm, pd)
+                tau = clip(ctrl.step(t, q, qd), neg_tau_max, tau_max)
+                ref_now = {}
+                for name, fid, P, kend in ref_tables:
+                    r = P[k if k < kend else kend]
+                    ref_now[name] = r
+                    pos = oMf[fid].translation
+                    errors[name].add(pos[0], pos[1], pos[2], r[0], r[1], r[2])
+                if teacher is not None:
+                    points = {}
+                    for name in force_frames:
+                        fid = fid_of[name]
+                        ref = ref_now.get(name)
+                        points[name] = (
+                            oMf[fid].translation,
+                            getFrameVelocity(pm, pd, fid, LWA).linear,
+                            self.start_pos[name] if ref is None else ref,
+                        )
+                    applied = applier.apply(d, teacher.forces(t, points))
+                    norms = _norms(applied)
+                    for name in force_frames:
+                        windows.add(t, name, norms.get(name, 0.0))
+                if est is not None:
+                    est_out = est.step(q, qd, tau, pd)
+                dctrl[ai] = tau
+                if k % log_every == 0:
+                    pos = oMf[p_fid].translation
+                    self.taught_t.append(t)
+                    self.taught_p.append((float(pos[0]), float(pos[1]), float(pos[2])))
+                    self.taught_m.append(
+                        int(any(v > self.cfg.f_interaction for v in norms.values()))
+                    )
+                    self.clearance.update(d)
+                    self._log_sample(
+                        t, q, qd, tau, ref_now, applied, norms, _est_dict(est, est_out)
+                    )
+                if k % CHECK_EVERY == 0:
+                    div = self.monitor.check(t, q, qd, int(d.warning[bad_qacc_w].number))
+                    if div is not None:
+                        status, cause = "diverged", div.cause
+                        break
+                if self.progress is not None and k % PROGRESS_EVERY == 0:
+                    self.progress(t, s.duration)
+                mj_step2(m, d)
+            else:
+                k = steps
+        except KeyboardInterrupt:
+            status, cause = "interrupted", f"interrupted by the user at t = {k * dt:.3f} s"
+        wall = time.perf_counter() - t0_wall
+        summary = self._summary(status, k, wall)
+        result = RunResult(
+            status=status,
+            summary=summary,
+            steps=k,
+            wall_s=wall,
+            cause=cause,
+            taught={
+                "t": self.taught_t,
+                "columns": tuple(primary.primitive.dims),
+                "positions": self.taught_p,
+                "interaction": self.taught_m,
+                "frame": p_name,
+            },
+        )
+        if self.log is not None:
+            self.log.summary({k_: v for k_, v in summary.items() if k_ != "realtime_factor"})
+            self.log.close(status)
+        if status == "diverged":
+            err = DivergenceError(f"simulation diverged: {cause}")
+            err.result = result  # type: ignore[attr-defined]
+            raise err
+        if status == "interrupted":
+            raise KeyboardInterrupt(cause)
+        return result
+
+    def _summary(self, status: str, steps: int, wall: float) -> dict:
+        dt = self.cfg.dt
+        sim_t = steps * dt
+        return {
+            "status": status,
+            "duration_s": round(sim_t, 9),
+            "steps": steps,
+            "realtime_factor": round(sim_t / wall, 2) if wall > 0 else math.inf,
+            "controller": self.cfg.controller,
+            "robot": str(self.s.robot.name),
+            "frames": {name: e.as_dict() for name, e in self.errors.items()},
+            "interaction": self.windows.finish(),
+            "obstacles": {n: c.as_dict() for n, c in self.clearance.result().items()},
+        }
+
+
+def _norms(applied: list) -> dict[str, float]:
+    acc: dict[str, list[float]] = {}
+    for a in applied:
+        f = a.force
+        s = acc.get(a.frame)
+        if s is None:
+            acc[a.frame] = [f[0], f[1], f[2]]
+        else:
+            s[0] += f[0]
+            s[1] += f[1]
+            s[2] += f[2]
+    return {k: math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) for k, v in acc.items()}
+
+
+def _est_dict(est: Any, out: Any) -> dict | None:
+    if est is None:
+        return None
+    tel = est.telemetry() if hasattr(est, "telemetry") else {}
+    return dict(tel) if tel else None
+
+
+def _pin_body_type() -> Any:
+    import pinocchio as pin
+
+    return pin.FrameType.BODY
+
+
+def simulate(
+    config: RunConfig | RunSetup, log: Any | None = None, progress: Progress | None = None
+) -> RunResult:
+    """Run the closed loop (see the module docstring).
+
+    Args:
+        config: a ``RunConfig`` (resolved here with ``prepare``) or an already prepared setup.
+        log: a ``kinteach.record.RunLogWriter`` (open), or None for no log. ``simulate`` writes
+            the summary and closes it with the run's status.
+        progress: called as ``progress(t, duration)`` every 0.1 s of sim time.
+
+    Returns:
+        The ``RunResult`` of a completed run.
+
+    Raises:
+        InputError: bad inputs (only when given a ``RunConfig``).
+        DivergenceError: the run diverged (the log is closed with status ``diverged``; the
+            result is attached as ``error.result``).
+        KeyboardInterrupt: Ctrl-C (the log is closed with status ``interrupted``).
+    """
+    setup = prepare(config) if isinstance(config, RunConfig) else config
+    return _Loop(setup, log, progress).run()

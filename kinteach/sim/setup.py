@@ -1,0 +1,274 @@
+"""Resolve a ``RunConfig`` into everything the loop needs, before any output file is opened.
+
+``prepare(config)`` loads and checks the robot, the primitives, the teach script and the scene,
+generates the references on the 1 kHz grid, finds the start configuration by IK and builds the
+controller. Every problem with the inputs is an ``InputError`` raised here (exit 2), so a bad run
+never leaves a log behind.
+
+Start state: the robot starts at rest at ``q0 = IK(home -> p_0)``: the primitive frame's
+reference at t = 0 with the frame's orientation at the robot's home configuration (and, with a
+null-space primitive, its frame's start position as a secondary task).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinteach.errors import InputError
+from kinteach.sim.config import SETTLE_S, RunConfig
+
+POSITION_DIMS = ("x", "y", "z")
+
+
+@dataclass(frozen=True, slots=True)
+class DrivenFrame:
+    """A frame driven by a primitive: its name, pin frame id and the reference (x_d, v_d, a_d)."""
+
+    name: str
+    fid: int
+    primitive: Any  # kinteach.primitive.Primitive
+    reference: Any  # kinteach.control.reference.CartesianReference
+    role: str  # "ee" or "nullspace"
+    duration_s: float
+
+
+@dataclass(slots=True)
+class RunSetup:
+    """A resolved run: loaded inputs and built components (not a value: holds live models)."""
+
+    config: RunConfig
+    robot: Any
+    pin_model: Any
+    pin_data: Any
+    mj: Any  # MujocoRobot
+    driven: tuple[DrivenFrame, ...]
+    teacher: Any | None
+    teach_script: Any | None
+    scene: Any | None
+    controller: Any
+    estimator: Any | None
+    q0: np.ndarray
+    duration: float
+    steps: int
+    frame_ids: dict[str, int] = field(default_factory=dict)  # every frame the run logs
+    metadata: dict[str, str] = field(default_factory=dict)
+
+
+def _load_primitive(spec: Any, what: str) -> Any:
+    from kinteach.primitive import Primitive, load_primitive
+
+    if isinstance(spec, Primitive):
+        return spec
+    p = Path(os.fspath(spec))
+    if not p.exists():
+        raise InputError(f"no such {what} file", path=p)
+    return load_primitive(p)
+
+
+def _position_dims(prim: Any, path: Any) -> None:
+    dims = tuple(prim.dims)
+    ok = dims == POSITION_DIMS or dims == tuple(f"{prim.frame}.{d}" for d in POSITION_DIMS)
+    if not ok:
+        raise InputError(
+            f"primitive dims {list(dims)} are not a position (x, y, z); kinteach run drives "
+            "frame positions only",
+            path=None if not isinstance(path, str | os.PathLike) else path,
+        )
+
+
+def _reference(prim: Any, dt: float) -> tuple[Any, float]:
+    """The primitive's generated mean (continuous method) as a reference on the dt grid."""
+    from kinteach.control.reference import CartesianReference
+
+    try:
+        from kinteach.hmm import generate
+    except ImportError:  # STAND-IN until kinteach.hmm.generate lands
+        from kinteach.sim._standin import standin_generate as generate
+
+    traj = generate(prim.model, dt=dt)
+    t = np.asarray(traj.t, dtype=float)  # (T,)
+    X = np.asarray(traj.mean, dtype=float)  # (T, 3)
+    t = t - t[0]
+    return CartesianReference(t, X, dt=dt), float(t[-1])
+
+
+def _frame_id(robot: Any, model: Any, name: str, path: Any) -> int:
+    try:
+        return int(robot.frame_id(model, name))
+    except (KeyError, ValueError, InputError) as e:
+        avail = ", ".join(sorted(robot.frames))
+        raise InputError(
+            f"robot {robot.name!r} has no frame {name!r}; its frames: {avail} "
+            f"(or any URDF link name; map one with --frame {name}=LINK)",
+            path=path,
+        ) from e
+
+
+def _path_or_none(spec: Any) -> str | None:
+    return os.fspath(spec) if isinstance(spec, str | os.PathLike) else None
+
+
+def prepare(config: RunConfig) -> RunSetup:
+    """Load, check and build everything for ``config`` (InputError on any bad input)."""
+    import pinocchio as pin
+
+    from kinteach.robot import load_robot
+    from kinteach.sim.controllers import build_controller, build_estimator
+
+    robot = load_robot(os.fspath(config.robot), frames=dict(config.frames) or None)
+    model, data = robot.pinocchio()
+
+    prim = _load_primitive(config.primitive, "primitive")
+    _position_dims(prim, _path_or_none(config.primitive))
+    specs = [(prim, "ee", _path_or_none(config.primitive))]
+    if config.nullspace is not None:
+        ns = _load_primitive(config.nullspace, "null-space primitive")
+        _position_dims(ns, _path_or_none(config.nullspace))
+        if ns.frame == prim.frame:
+            raise InputError(
+                f"the null-space primitive drives frame {ns.frame!r}, the same frame as the "
+                "main primitive",
+                path=_path_or_none(config.nullspace),
+            )
+        specs.append((ns, "nullspace", _path_or_none(config.nullspace)))
+    driven = []
+    for p, role, path in specs:
+        fid = _frame_id(robot, model, p.frame, path)
+        ref, T = _reference(p, config.dt)
+        driven.append(DrivenFrame(p.frame, fid, p, ref, role, T))
+
+    script = None
+    teacher = None
+    if config.teach_script is not None:
+        from kinteach.teach import Teacher, TeachScript, load_teach_script
+
+        if isinstance(config.teach_script, TeachScript):
+            script = config.teach_script
+        else:
+            names = set(robot.frames) | {model.frames[i].name for i in range(model.nframes)}
+            script = load_teach_script(os.fspath(config.teach_script), frames=names)
+        teacher = Teacher(script, config.dt)
+
+    scene = None
+    if config.scene is not None:
+        from kinteach.sim.scene import Scene, load_scene
+
+        scene = (
+            config.scene if isinstance(config.scene, Scene) else load_scene(os.fspath(config.scene))
+        )
+    obstacles = tuple(scene.obstacles) if scene is not None else ()
+    mj = robot.mujoco(obstacles=obstacles, timestep=config.dt)
+
+    q0 = start_configuration(robot, model, data, driven)
+    duration = config.duration
+    if duration is None:
+        duration = max(d.duration_s for d in driven) + SETTLE_S
+    steps = int(math.floor(duration / config.dt + 1e-9))
+
+    frame_ids = {d.name: d.fid for d in driven}
+    if script is not None:
+        for name in script.frames:
+            frame_ids.setdefault(
+                name, _frame_id(robot, model, name, _path_or_none(config.teach_script))
+            )
+    for name in robot.frames:
+        frame_ids.setdefault(name, _frame_id(robot, model, name, None))
+
+    # pin.forwardKinematics at q0 so the controller's construction sees the start pose
+    pin.computeAllTerms(model, data, q0, np.zeros(model.nv))
+    pin.updateFramePlacements(model, data)
+    controller = build_controller(
+        config.controller, robot, model, data, driven, q0, config.dt, config.controller_options
+    )
+    estimator = build_estimator(robot, model, data, config.dt)
+
+    setup = RunSetup(
+        config=config,
+        robot=robot,
+        pin_model=model,
+        pin_data=data,
+        mj=mj,
+        driven=tuple(driven),
+        teacher=teacher,
+        teach_script=script,
+        scene=scene,
+        controller=controller,
+        estimator=estimator,
+        q0=q0,
+        duration=float(duration),
+        steps=steps,
+        frame_ids=frame_ids,
+    )
+    setup.metadata = run_metadata(setup)
+    return setup
+
+
+def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFrame]) -> np.ndarray:
+    """``q0``: IK from home to the main primitive's start, the frame's home orientation held.
+
+    (A null-space primitive's start is not imposed: the redundancy stays near home.)
+    InputError when the start is out of reach.
+    """
+    import pinocchio as pin
+
+    from kinteach.control.ik import solve_ik
+
+    home = np.asarray(robot.home, dtype=float)
+    pin.framesForwardKinematics(model, data, home)
+    main = driven[0]
+    R_home = data.oMf[main.fid].rotation.copy()  # (3, 3)
+    p_start = np.asarray(main.reference.at(0.0)[0], dtype=float).copy()  # (3,)
+    q0 = solve_ik(
+        model,
+        main.fid,
+        p_start,
+        R_home,
+        home,
+        robot.q_min,
+        robot.q_max,
+        robot_name=str(robot.name),
+        frame_name=main.name,
+    )
+    return np.asarray(q0, dtype=float)
+
+
+def run_metadata(setup: RunSetup) -> dict[str, str]:
+    """Resolved configuration for the log's metadata (no wall-clock or host values)."""
+    c = setup.config
+    meta: dict[str, str] = {
+        "robot": str(setup.robot.name),
+        "controller": c.controller,
+        "controller_options": _json(dict(c.controller_options)),
+        "dt": repr(c.dt),
+        "log_rate_hz": repr(c.log_rate),
+        "duration_s": repr(setup.duration),
+        "steps": str(setup.steps),
+        "seed": str(c.seed),
+        "f_interaction_n": repr(c.f_interaction),
+        "frames": _json(dict(setup.robot.frames)),
+        "joint_names": _json(list(setup.robot.joint_names)),
+        "q0": _json([float(v) for v in setup.q0]),
+        "teach_script": "" if setup.teach_script is None else str(setup.teach_script.name),
+        "scene": _json([o.name for o in setup.scene.obstacles]) if setup.scene else "[]",
+    }
+    for d in setup.driven:
+        key = "primitive" if d.role == "ee" else "nullspace"
+        meta[f"{key}.frame"] = d.name
+        meta[f"{key}.name"] = str(d.primitive.name)
+        meta[f"{key}.content_sha256"] = str(d.primitive.content_sha256 or "")
+        meta[f"{key}.revision"] = str(d.primitive.revision)
+        meta[f"{key}.dims"] = _json(list(d.primitive.dims))
+    return meta
+
+
+def _json(obj: Mapping | list) -> str:
+    import json
+
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
