@@ -1,0 +1,124 @@
+"""The controller contract between the closed loop (``kinteach.sim.loop``) and the controllers.
+
+Contract, per control step at sim time ``t`` (seconds from the run's start):
+
+1. Before calling any controller or observer, the loop has called
+   ``pin.computeAllTerms(model, data, q, qd)`` and ``pin.updateFramePlacements(model, data)``
+   with the current state, so ``data.M`` (only the upper triangle is guaranteed: symmetrize with
+   :func:`full_mass_matrix`), ``data.nle`` (``C(q, qd) qd + g(q)``), ``data.g``, ``data.J``
+   (joint Jacobians) and ``data.oMf`` (frame placements) are fresh. Components may call
+   ``pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)`` and
+   ``pin.getJointJacobian`` (cheap reads of ``data.J``) but must not change ``data``'s state.
+2. ``tau = controller.step(t, q, qd)`` returns the commanded joint torque (nv,) in Nm (Pinocchio
+   joint order). The loop clamps it to ``robot.tau_max`` and hands the *applied* (clamped) torque
+   to the force observer (``ForceEstimator.step(q, qd, tau_applied, data)``), then steps MuJoCo
+   with it.
+3. ``controller.telemetry()`` (called after ``step``) returns the reference poses, errors and any
+   other values the run log wants for this step. It must not recompute anything expensive.
+4. ``controller.reset(t0, q0, qd0)`` is called once before the first step (and again to restart).
+
+Cost budget: a 1 kHz Python loop must run >= 20x real time for 7 DoF, so a controller's
+``step`` should take about 15-20 us and the observer's about 10 us (small numpy calls cost
+1-8 us each; Pinocchio reads 0.3-3 us). Controllers precompute their references on the loop's
+time grid at construction or reset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A joint-torque controller driven by the closed loop (see the module docstring)."""
+
+    name: str
+
+    def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
+        """Start (or restart) at sim time ``t0`` [s] in state ``q0`` [rad], ``qd0`` [rad/s]."""
+        ...
+
+    def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Commanded joint torque (nv,) [Nm] at sim time ``t`` [s] in state ``q``, ``qd``."""
+        ...
+
+    def telemetry(self) -> Mapping[str, Any]:
+        """Values of the last step for the log (reference poses, errors, ...)."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerContext:
+    """What a controller gets at construction.
+
+    ``model``/``data``: the Pinocchio model and the data the loop keeps fresh (see the module
+    docstring); ``robot``: the ``kinteach.robot.Robot`` (limits, gains, frames; may be ``None``
+    in unit tests, then controllers use their documented defaults); ``dt``: the control period [s].
+    """
+
+    model: Any
+    data: Any
+    robot: Any
+    dt: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.dt) and self.dt > 0.0):
+            raise ValueError(f"ControllerContext.dt must be a positive period, got {self.dt}")
+
+
+class MassMatrixView:
+    """Full symmetric mass matrix from ``data.M`` whose upper triangle is valid (~0.6 us).
+
+    ``pin.crba`` fills only the upper triangle on some Pinocchio versions; this copies the upper
+    triangle onto the lower one with precomputed flat indices (``np.triu`` costs ~12 us).
+    """
+
+    __slots__ = ("_lower", "_upper")
+
+    def __init__(self, nv: int) -> None:
+        il = np.tril_indices(nv, -1)
+        self._lower = np.ravel_multi_index(il, (nv, nv))  # flat indices below the diagonal
+        self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))  # their mirror images
+
+    def __call__(self, M_upper: np.ndarray) -> np.ndarray:
+        M = np.array(M_upper, dtype=float)  # (nv, nv) copy
+        flat = M.reshape(-1)
+        flat[self._lower] = flat[self._upper]
+        return M
+
+
+def full_mass_matrix(M_upper: np.ndarray) -> np.ndarray:
+    """Symmetric mass matrix from one whose upper triangle is valid (convenience, not per-step)."""
+    return MassMatrixView(M_upper.shape[0])(M_upper)
+
+
+def default_joint_gains(robot: Any, M: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Stiff joint PD gains ``(Kp [Nm/rad], Kd [Nm s/rad])``, each (nv,).
+
+    From the robot's ``gains["joint_kp"]``/``["joint_kd"]`` (robot.toml ``[gains]``; ``"kp"``/
+    ``"kd"`` are accepted too) when it has them. Otherwise ``Kp = 2500 * tau_max / max(tau_max)``
+    (2500 Nm/rad on the big joints, ~540 Nm/rad on a 38 Nm wrist joint; 2500 for all joints
+    without a robot) and ``Kd = 2 * 0.7 * sqrt(Kp * M_ii)`` (damping ratio 0.7 on each joint's
+    own inertia ``M_ii`` [kg m^2] at the configuration given; 0.5 kg m^2 without ``M``).
+    """
+    gains = getattr(robot, "gains", None) or {}
+    for kp_key, kd_key in (("joint_kp", "joint_kd"), ("kp", "kd")):
+        if kp_key in gains and kd_key in gains:
+            Kp = np.asarray(gains[kp_key], dtype=float).reshape(-1).copy()  # (nv,)
+            Kd = np.asarray(gains[kd_key], dtype=float).reshape(-1).copy()  # (nv,)
+            return Kp, Kd
+    tau_max = getattr(robot, "tau_max", None)
+    if tau_max is not None:
+        tau_max = np.asarray(tau_max, dtype=float)
+        Kp = 2500.0 * tau_max / float(np.max(tau_max))  # (nv,)
+    elif M is not None:
+        Kp = np.full(M.shape[0], 2500.0)
+    else:
+        raise ValueError("default_joint_gains needs a robot with gains or tau_max, or M")
+    M_ii = np.full(Kp.shape, 0.5) if M is None else np.diag(M).astype(float)  # (nv,)
+    Kd = 2.0 * 0.7 * np.sqrt(Kp * M_ii)
+    return Kp, Kd

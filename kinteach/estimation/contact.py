@@ -1,0 +1,191 @@
+"""Contact link and Cartesian contact force from the external joint torque ([Saveriano2015] IV-B).
+
+A force on the link moved by joint ``j`` produces torque on ``j`` and the joints before it, none
+on the joints after it, so the contact link is the one after the *last* joint (walking a chain
+from the root toward a frame) whose ``|tau_e|`` exceeds its threshold. The paper assumes the
+contact "always occurs at the end of the contact link": here the next joint's origin, or the
+chain's tip frame (``ee``) for the last link. The force ``f_e`` (3,) solves
+``tau_e = J_C^T f_e`` by damped least squares (``J_C`` the (3, nv) Jacobian of that point).
+
+Geometry can hide a contact from the threshold rule: on the LWR the flange lies on the A7 axis,
+so a push on the flange gives ``tau_7 = 0`` and the rule says "link 6". ``ForceEstimator``
+therefore also tries the more distal links of the chain when the chosen one explains
+``tau_e`` poorly, and takes one that explains it (residual below ``RESIDUAL_REL`` of
+``|tau_e|``) -- see ``resolve_contact``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+DEFAULT_THRESHOLD = 0.1  # per-joint |tau_e| threshold [Nm]; see ForceEstimator
+FORCE_DAMPING = 5e-3  # DLS damping lambda [m] of tau_e = J_C^T f_e (bias < 0.25 % if sigma > 0.1 m)
+RESIDUAL_REL = 0.05  # a contact point "explains" tau_e when |tau_e - J_C^T f_e| < 5 % |tau_e|
+
+
+@dataclass(frozen=True, slots=True)
+class ContactChain:
+    """Joints from the root to a tip frame, with the link after each and its contact point.
+
+    ``joints`` Pinocchio joint ids, ``dofs`` their velocity indices, ``links`` the link (body
+    frame) each joint moves, ``offsets`` (n, 3) [m] the contact point of each link in its joint's
+    frame (the next joint's origin; the tip frame's origin for the last one), ``tip`` the frame.
+    """
+
+    tip: str
+    joints: tuple[int, ...]
+    dofs: tuple[int, ...]
+    links: tuple[str, ...]
+    offsets: np.ndarray
+
+
+def build_chain(model, tip_frame_id: int) -> ContactChain:
+    """The 1-DoF joints from the root to frame ``tip_frame_id`` (0-DoF and multi-DoF skipped)."""
+    import pinocchio as pin
+
+    path = []
+    j = model.frames[tip_frame_id].parentJoint
+    while j > 0:
+        if model.nvs[j] == 1:
+            path.append(j)
+        j = model.parents[j]
+    path.reverse()
+    if not path:
+        raise ValueError(f"frame {model.frames[tip_frame_id].name} is not moved by any joint")
+    links = []
+    for j in path:
+        body = [
+            f.name
+            for f in model.frames
+            if f.type == pin.FrameType.BODY
+            and f.parentJoint == j
+            and model.frames[f.parentFrame].type == pin.FrameType.JOINT
+        ]
+        links.append(body[0] if body else model.names[j])
+    offsets = np.zeros((len(path), 3))
+    for i, j in enumerate(path):
+        if i + 1 < len(path):  # next joint origin, expressed in joint j's frame
+            placement = pin.SE3.Identity()
+            k = path[i + 1]
+            while k != j:
+                placement = model.jointPlacements[k] * placement
+                k = model.parents[k]
+            offsets[i] = placement.translation
+        else:
+            offsets[i] = model.frames[tip_frame_id].placement.translation
+    offsets.flags.writeable = False
+    return ContactChain(
+        tip=model.frames[tip_frame_id].name,
+        joints=tuple(path),
+        dofs=tuple(int(model.idx_vs[j]) for j in path),
+        links=tuple(links),
+        offsets=offsets,
+    )
+
+
+def contact_index(tau_e: np.ndarray, thresholds: np.ndarray, chain: ContactChain) -> int | None:
+    """Position in ``chain`` of the last joint with ``|tau_e| > thresholds`` (nv,), else None."""
+    over = np.abs(tau_e) > thresholds  # (nv,)
+    for i in range(len(chain.dofs) - 1, -1, -1):
+        if over[chain.dofs[i]]:
+            return i
+    return None
+
+
+def contact_link(tau_e: np.ndarray, thresholds: np.ndarray, chain: ContactChain) -> str | None:
+    """The link after the last joint of ``chain`` whose ``|tau_e|`` (nv,) [Nm] exceeds its
+    threshold (nv,) [Nm] ([Saveriano2015] IV-B thresholding), or ``None`` (no contact)."""
+    i = contact_index(tau_e, thresholds, chain)
+    return None if i is None else chain.links[i]
+
+
+def contact_point(data, chain: ContactChain, i: int) -> np.ndarray:
+    """World position (3,) [m] of the end of link ``i`` of ``chain`` (``data.oMi`` fresh)."""
+    return data.oMi[chain.joints[i]].act(chain.offsets[i])
+
+
+def point_jacobian(model, data, joint: int, point: np.ndarray) -> np.ndarray:
+    """(3, nv) Jacobian of the world point ``point`` (3,) [m] fixed to joint ``joint``'s body.
+
+    ``v_p = v_o + w x (p - o) = (Jv - [p - o]_x Jw) qd`` with ``[Jv; Jw]`` the joint's
+    LOCAL_WORLD_ALIGNED Jacobian (needs ``data.J`` fresh, e.g. after ``computeAllTerms``).
+    """
+    import pinocchio as pin
+
+    J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
+    rx, ry, rz = point - data.oMi[joint].translation  # r = p - o
+    Jv, Jw = J[:3], J[3:]
+    # [r]_x Jw written out (np.cross costs ~24 us)
+    rxJw = np.stack(
+        [ry * Jw[2] - rz * Jw[1], rz * Jw[0] - rx * Jw[2], rx * Jw[1] - ry * Jw[0]]
+    )  # (3, nv)
+    return Jv - rxJw
+
+
+def force_from_torque(
+    J_C: np.ndarray, tau_e: np.ndarray, damping: float = FORCE_DAMPING
+) -> tuple[np.ndarray, float]:
+    """``f_e = (J_C J_C^T + lambda^2 I)^-1 J_C tau_e`` (3,) [N] and the residual norm
+    ``|tau_e - J_C^T f_e|`` [Nm] (the part of ``tau_e`` a force at that point cannot explain)."""
+    A = J_C @ J_C.T  # (3, 3)
+    A[np.diag_indices_from(A)] += damping * damping
+    f = np.linalg.solve(A, J_C @ tau_e)  # (3,)
+    res = tau_e - J_C.T @ f  # (nv,)
+    return f, float(np.sqrt(res @ res))
+
+
+def external_force(
+    model,
+    data,
+    joint: int | str,
+    point: np.ndarray,
+    tau_e: np.ndarray,
+    damping: float = FORCE_DAMPING,
+) -> np.ndarray:
+    """Force ``f_e`` (3,) [N, world] at ``point`` (3,) [m] on the body of ``joint`` (a joint id,
+    or a link/frame name whose parent joint is used) from ``tau_e = J_C^T f_e``, damped LS."""
+    if isinstance(joint, str):
+        joint = model.frames[model.getFrameId(joint)].parentJoint
+    J_C = point_jacobian(model, data, joint, np.asarray(point, dtype=float))
+    return force_from_torque(J_C, tau_e, damping)[0]
+
+
+def resolve_contact(
+    model, data, chain: ContactChain, i: int, tau_e: np.ndarray, damping: float = FORCE_DAMPING
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """Contact ``(index in chain, point (3,) [m], f_e (3,) [N])`` starting from the threshold
+    rule's index ``i``: keep ``i`` when a force at its end explains ``tau_e`` (residual below
+    ``RESIDUAL_REL |tau_e|``); otherwise take the distal link whose end explains it best, if one
+    does (its joints between saw no torque only because the point lies on their axes)."""
+    tol = RESIDUAL_REL * float(np.sqrt(tau_e @ tau_e))
+    p = contact_point(data, chain, i)
+    f, res = force_from_torque(point_jacobian(model, data, chain.joints[i], p), tau_e, damping)
+    if res <= tol:
+        return i, p, f
+    best = (res, i, p, f)
+    for c in range(i + 1, len(chain.joints)):
+        pc = contact_point(data, chain, c)
+        fc, rc = force_from_torque(point_jacobian(model, data, chain.joints[c], pc), tau_e, damping)
+        if rc < best[0]:
+            best = (rc, c, pc, fc)
+    if best[1] != i and best[0] <= tol:
+        return best[1], best[2], best[3]
+    return i, p, f
+
+
+def as_thresholds(thresholds: float | Sequence[float] | np.ndarray, nv: int) -> np.ndarray:
+    """Per-joint thresholds (nv,) [Nm] from a scalar or a sequence; positive, finite."""
+    thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (nv,)).copy()
+    if not np.all(np.isfinite(thr) & (thr > 0.0)):
+        raise ValueError(f"contact thresholds must be positive and finite, got {thr.tolist()}")
+    return thr
+
+
+def noise_thresholds(tau_e_samples: np.ndarray, k: float = 6.0, floor: float = 0.02) -> np.ndarray:
+    """Per-joint thresholds (nv,) [Nm] from observer output without contact (T, nv):
+    ``max(floor, |mean| + k std)`` -- k = 6 makes a false detection rare for Gaussian noise."""
+    X = np.asarray(tau_e_samples, dtype=float)
+    return np.maximum(floor, np.abs(X.mean(axis=0)) + k * X.std(axis=0))

@@ -1,0 +1,107 @@
+"""External force estimation for the closed loop: observer + contact link + contact force.
+
+``ForceEstimator.step(q, qd, tau_applied, data)`` runs the momentum observer
+(:mod:`kinteach.estimation.observer`), finds the contact link on the chains toward the robot's
+named frames (:mod:`kinteach.estimation.contact`) and returns ``ForceEstimate(tau_e, link,
+point, f_e, chain)``. On a tree (Justin) every chain is tried and the one whose detected joint
+lies deepest wins (a push on the left arm makes the right arm's chain stop at a torso joint).
+
+Thresholds: ``DEFAULT_THRESHOLD`` = 0.1 Nm per joint. The simulated observer has no sensor
+noise; its error is model mismatch and discretization, measured below 0.01 Nm on the lwr4
+moving at primitive speeds (tests/estimation), so 0.1 Nm sits an order of magnitude above it
+and below the smallest torque of interest: 5 N (the TTC insertion threshold f_i) on the 0.078 m
+flange lever gives 0.39 Nm. With sensor noise use ``noise_thresholds`` on a contact-free window.
+Too high a threshold picks a link too close to the base (DESIGN.md 6).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from kinteach.estimation.contact import (
+    DEFAULT_THRESHOLD,
+    FORCE_DAMPING,
+    ContactChain,
+    as_thresholds,
+    build_chain,
+    contact_index,
+    resolve_contact,
+)
+from kinteach.estimation.observer import DEFAULT_GAIN, MomentumObserver
+
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+
+
+class ForceEstimate(NamedTuple):
+    """One step's estimate: ``tau_e`` (nv,) [Nm]; the contact ``link`` (None: no contact); the
+    assumed contact ``point`` (3,) [m, world] or None; ``f_e`` (3,) [N, world] (zero without
+    contact); ``chain`` the tip frame whose chain found the contact (None without contact)."""
+
+    tau_e: np.ndarray
+    link: str | None
+    point: np.ndarray | None
+    f_e: np.ndarray
+    chain: str | None
+
+
+class ForceEstimator:
+    """Momentum observer + contact-link detection + ``tau_e = J_C^T f_e``.
+
+    ``tips``: frame ids or names whose chains may be touched (e.g. the robot's ``ee`` frame;
+    on a tree, one tip per branch). ``gain`` K_O [1/s], ``thresholds`` scalar or (nv,) [Nm],
+    ``damping`` viscous joint damping (nv,) [Nm s/rad] of the simulator (None: 0),
+    ``force_damping`` the DLS lambda [m] of the force solve.
+    """
+
+    __slots__ = ("_chains", "_damp", "_model", "_thr", "observer")
+
+    def __init__(
+        self,
+        model,
+        dt: float,
+        tips: Sequence[int | str],
+        *,
+        gain: float = DEFAULT_GAIN,
+        thresholds: float | Sequence[float] | np.ndarray = DEFAULT_THRESHOLD,
+        damping: np.ndarray | None = None,
+        force_damping: float = FORCE_DAMPING,
+    ) -> None:
+        ids = [model.getFrameId(t) if isinstance(t, str) else int(t) for t in tips]
+        for t, fid in zip(tips, ids, strict=True):
+            if not 0 <= fid < model.nframes:
+                names = [f.name for f in model.frames]
+                raise ValueError(f"unknown frame {t!r}; available frames: {names}")
+        if not ids:
+            raise ValueError("ForceEstimator needs at least one tip frame")
+        self._model = model
+        self._chains: tuple[ContactChain, ...] = tuple(build_chain(model, f) for f in ids)
+        self._thr = as_thresholds(thresholds, model.nv)
+        self._damp = float(force_damping)
+        self.observer = MomentumObserver(model, dt, gain, damping=damping)
+
+    @property
+    def chains(self) -> tuple[ContactChain, ...]:
+        """The chains searched, one per tip frame."""
+        return self._chains
+
+    def reset(self) -> None:
+        """Restart the observer (``r = 0``) at the next step."""
+        self.observer.reset()
+
+    def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> ForceEstimate:
+        """Observer update with the applied torque ``tau`` (nv,) [Nm]; ``data`` fresh at (q, qd)
+        (``M``, ``nle``, ``J``, ``oMi``: the loop contract of ``kinteach.control.interface``)."""
+        tau_e = self.observer.step(q, qd, tau, data)
+        best_chain, best_i, depth = None, None, -1
+        for chain in self._chains:
+            i = contact_index(tau_e, self._thr, chain)
+            if i is not None and i > depth:
+                best_chain, best_i, depth = chain, i, i
+        if best_chain is None:
+            return ForceEstimate(tau_e, None, None, _ZERO3, None)
+        i, p, f = resolve_contact(self._model, data, best_chain, best_i, tau_e, self._damp)
+        return ForceEstimate(tau_e, best_chain.links[i], p, f, best_chain.tip)

@@ -1,0 +1,115 @@
+"""Generalized-momentum observer of the external joint torque ([DeLuca2006]; [Saveriano2015] IV-B).
+
+Continuous form, with ``p = M(q) qd`` the generalized momentum::
+
+    r(t) = K_O (p(t) - p(0) - int_0^t (tau + C^T(q, qd) qd - g(q) + r) ds)
+
+so that ``dr/dt = K_O (tau_e - r)``: ``r`` is ``tau_e`` through a first-order low-pass of
+bandwidth ``K_O`` [1/s]. With ``C^T qd = Mdot qd - C qd`` and ``C qd + g = nle``, the integrand
+is ``tau - nle + Mdot qd + r``. Discretized consistently with the simulator's semi-implicit
+Euler step (``M_k (qd_k+1 - qd_k) = dt (tau_k + tau_e,k - nle_k)``) and ``Mdot qd`` as
+``(M_k+1 - M_k) qd_k+1 / dt``, the integral form reduces to::
+
+    r_k+1 = (1 - K_O dt) r_k + K_O (M_k (qd_k+1 - qd_k) - dt (tau_k - nle_k))     (*)
+
+i.e. ``r_k+1 = (1 - K_O dt) r_k + K_O dt tau_e,k`` on the simulated robot: stable for
+``K_O dt < 2``, without overshoot (monotone) for ``K_O dt < 1`` (DESIGN.md 6). (*) needs no
+Coriolis matrix; ``tests/estimation`` checks it against the textbook form with
+``pin.computeCoriolisMatrix``.
+
+Gain: ``DEFAULT_GAIN = 100 /s`` (``K_O dt = 0.1`` at 1 ms): a step of ``tau_e`` is reached
+within 1 % after ``ln(100) / 100 = 46 ms`` (well inside the 0.2 s asked for), with a time
+constant of 10 ms, short beside the teacher's 1 Hz force filters, while the residual still
+averages model noise over ~10 samples. ``tau`` must be the torque actually applied (after the
+actuator clamp); viscous joint damping ``D qd`` of the simulator, if any, is passed as
+``damping`` (nv,) [Nm s/rad] and counted as a known torque ``-D qd``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+DEFAULT_GAIN = 100.0  # K_O [1/s]; see the module docstring
+
+
+class _MassMatrixView:
+    """Full symmetric M from ``data.M`` with a valid upper triangle (flat-index copy, ~0.6 us)."""
+
+    __slots__ = ("_lower", "_upper")
+
+    def __init__(self, nv: int) -> None:
+        il = np.tril_indices(nv, -1)
+        self._lower = np.ravel_multi_index(il, (nv, nv))
+        self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))
+
+    def __call__(self, M_upper: np.ndarray) -> np.ndarray:
+        M = np.array(M_upper, dtype=float)  # (nv, nv) copy
+        flat = M.reshape(-1)
+        flat[self._lower] = flat[self._upper]
+        return M
+
+
+class MomentumObserver:
+    """Discrete generalized-momentum observer (*) of the module docstring.
+
+    ``MomentumObserver(model, dt, gain=DEFAULT_GAIN, damping=None)``: ``dt`` [s] the control
+    period, ``gain`` ``K_O`` [1/s] with ``0 < K_O dt < 2`` (a ``ValueError`` otherwise; above 1
+    the estimate overshoots, so values above 1 are refused too unless ``allow_overshoot``).
+    """
+
+    __slots__ = ("_D", "_Mprev", "_c", "_qd_prev", "_r", "_sym", "dt", "gain")
+
+    def __init__(
+        self,
+        model,
+        dt: float,
+        gain: float = DEFAULT_GAIN,
+        *,
+        damping: np.ndarray | None = None,
+        allow_overshoot: bool = False,
+    ) -> None:
+        if not (np.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"MomentumObserver dt must be a positive period, got {dt}")
+        limit = 2.0 if allow_overshoot else 1.0
+        if not (np.isfinite(gain) and 0.0 < gain * dt < limit):
+            raise ValueError(
+                f"MomentumObserver gain K_O = {gain} /s gives K_O dt = {gain * dt:.3g}; "
+                f"it must lie in (0, {limit:g}) ({'stable' if limit == 2 else 'no overshoot'})"
+            )
+        self.dt = float(dt)
+        self.gain = float(gain)
+        nv = model.nv
+        self._D = None if damping is None else np.asarray(damping, dtype=float).reshape(nv)
+        self._sym = _MassMatrixView(nv)
+        self._r = np.zeros(nv)  # (nv,) current estimate of tau_e [Nm]
+        self._Mprev = None  # M_k (nv, nv) of the previous step
+        self._qd_prev = None  # qd_k (nv,)
+        self._c = None  # dt (tau_k - nle_k) (nv,)
+
+    def reset(self) -> None:
+        """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
+        self._r = np.zeros_like(self._r)
+        self._Mprev = None
+
+    @property
+    def tau_e(self) -> np.ndarray:
+        """The current estimate ``r`` (nv,) [Nm]."""
+        return self._r
+
+    def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> np.ndarray:
+        """Update with the state ``q``, ``qd`` of this step and the torque ``tau`` (nv,) [Nm]
+        applied from now to the next step; ``data`` holds fresh ``M`` and ``nle`` at (q, qd).
+
+        Returns the estimate (nv,) [Nm] of the external torque that acted over the last step.
+        """
+        M = self._sym(data.M)  # (nv, nv) M_k+1
+        if self._Mprev is not None:
+            # (*): r <- (1 - K_O dt) r + K_O (M_k (qd_k+1 - qd_k) - dt (tau_k - nle_k))
+            self._r = (1.0 - self.gain * self.dt) * self._r + self.gain * (
+                self._Mprev @ (qd - self._qd_prev) - self._c
+            )
+        tau_known = tau if self._D is None else tau - self._D * qd  # (nv,)
+        self._Mprev = M
+        self._qd_prev = np.array(qd, dtype=float)
+        self._c = self.dt * (tau_known - data.nle)
+        return self._r
