@@ -68,8 +68,7 @@ def pick_demos():
 @pytest.fixture(scope="session")
 def pick_primitive(pick_demos):
     """A revision-1 x,y,z primitive of the pick demos."""
-    return Primitive(segment_model(pick_demos), ("x", "y", "z"), units=("m", "m", "m"),
-                     name="pick")
+    return Primitive(segment_model(pick_demos), ("x", "y", "z"), units=("m", "m", "m"), name="pick")
 
 
 @pytest.fixture(autouse=True)

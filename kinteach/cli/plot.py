@@ -1,0 +1,54 @@
+"""``kinteach plot``: pictures of primitives, demonstrations and run logs."""
+
+from __future__ import annotations
+
+import click
+
+from kinteach.cli.options import force_option, say
+
+
+@click.command()
+@click.argument("inputs", nargs=-1, type=click.Path(dir_okay=False))
+@click.option(
+    "-o",
+    "--output",
+    "output",
+    required=True,
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="PNG to write ('-' for stdout).",
+)
+@click.option(
+    "--demos",
+    "demos",
+    multiple=True,
+    type=click.Path(dir_okay=False),
+    help="A demonstration to draw with the primitives (.csv, .npz or a run log .mcap); repeat.",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["continuous", "duration"]),
+    default="continuous",
+    show_default=True,
+    help="How the drawn mean and tube are generated (seed 001 IV-B / seed 000 III-A).",
+)
+@force_option
+def plot(inputs, output, demos, method, force) -> None:  # noqa: ANN001
+    """Draw INPUTs to a PNG: primitives (.json) with demonstrations (.csv/.npz), or a run (.mcap).
+
+    A primitive picture has one panel per dim against time (demonstrations black dashed, each
+    state's 2-sigma Gaussian blue, the generated mean red with its tube shaded) and an x-y panel.
+    Several primitives of a lineage are overlaid by revision. A run picture shows tracking,
+    applied and estimated force, interaction intervals, TTC weights and tube deviations.
+
+    \b
+    Examples:
+      kinteach plot pick.json demos/pick/demo_0[0-4].csv -o pick.png
+      kinteach plot pick.json pick.r2.json pick.r3.json --demos demos/pick_new_goal/demo_00.csv \\
+          -o lineage.png
+      kinteach plot runs/r1.mcap -o r1.png
+    """
+    from kinteach.plot.inputs import plot_inputs
+
+    what = plot_inputs(inputs, output, demos=demos, method=method, force=force)
+    if output != "-":
+        say(f"kinteach: drew {what} to {output}")
