@@ -1,0 +1,339 @@
+"""Reading kinteach run logs: metadata, status, summary, and topics as numpy series."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import sys
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinteach.demo import Demo
+from kinteach.errors import InputError
+from kinteach.record.writer import FORMAT, META_RUN, META_STATUS, SUMMARY_NAME
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+POSE_COLUMNS = {
+    "x": ("pos", 0),
+    "y": ("pos", 1),
+    "z": ("pos", 2),
+    "qw": ("quat", 0),
+    "qx": ("quat", 1),
+    "qy": ("quat", 2),
+    "qz": ("quat", 3),
+}
+
+
+class RunLog:
+    """A run log opened for reading (the file is reopened per query, no handle is kept).
+
+    Attributes:
+        path: the file.
+        metadata: the ``kinteach`` metadata record (format, versions, robot, frame, config, ...).
+        status: "ok" | "interrupted" | "diverged" | "failed", or "truncated" when the file has
+            no end (a killed writer; the complete chunks are still read).
+        summary: the run summary (``summary.json``) or None.
+        urdf_text: the attached URDF or None.
+        end_time: the last message time, s.
+    """
+
+    def __init__(self, path: str, data: bytes | None) -> None:
+        self.path = path
+        self._data = data  # the whole file when read from stdin
+        self.metadata: dict[str, str] = {}
+        self.status = "truncated"
+        self.end_time = 0.0
+        self.summary: dict[str, Any] | None = None
+        self.urdf_text: str | None = None
+        self._counts: dict[str, int] | None = None
+        self._cache: dict[str, tuple[np.ndarray, list[dict[str, Any]]]] = {}
+
+    # ---- opening -----------------------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | Path) -> RunLog:
+        """Open ``path`` (``"-"``: stdin).
+
+        Raises InputError for a missing, non-MCAP or non-kinteach file, naming it."""
+        from mcap.exceptions import McapError
+
+        p = str(path)
+        data = sys.stdin.buffer.read() if p == "-" else None
+        log = cls(p, data)
+        try:
+            with log._stream() as f:
+                if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                    raise InputError("is not an MCAP file (no MCAP magic)", path=p)
+            log._load()
+        except OSError as e:
+            raise InputError(f"cannot read: {e.strerror or e}", path=p) from e
+        except (McapError, EOFError, ValueError, KeyError) as e:
+            raise InputError(f"corrupt MCAP file: {e}", path=p) from e
+        if log.metadata.get("format") != FORMAT:
+            raise InputError(
+                "is an MCAP file but not a kinteach run log (no 'kinteach' metadata record)", path=p
+            )
+        major = log.metadata.get("format_version", "0").split(".")[0]
+        if major != "1":
+            raise InputError(
+                f"unsupported run-log format_version "
+                f"{log.metadata.get('format_version')!r}; this kinteach reads 1.x",
+                path=p,
+            )
+        return log
+
+    def _stream(self) -> io.BufferedIOBase:
+        if self._data is not None:
+            return io.BytesIO(self._data)
+        return open(self.path, "rb")  # noqa: SIM115 - used as a context manager by callers
+
+    def _load(self) -> None:
+        from mcap.reader import make_reader
+
+        with self._stream() as f:
+            reader = make_reader(f)
+            try:
+                summary = reader.get_summary()
+            except Exception:  # noqa: BLE001 - no footer: a truncated file, read linearly
+                summary = None
+            if summary is None:
+                self._load_linear()
+                return
+            self._counts = {}
+            if summary.statistics is not None:
+                for cid, n in summary.statistics.channel_message_counts.items():
+                    topic = summary.channels[cid].topic
+                    self._counts[topic] = self._counts.get(topic, 0) + n
+                self.end_time = summary.statistics.message_end_time * 1e-9
+            for m in reader.iter_metadata():
+                self._metadata_record(m.name, m.metadata)
+            for a in reader.iter_attachments():
+                self._attachment(a.name, a.data)
+
+    def _load_linear(self) -> None:
+        from mcap.records import Attachment, Metadata
+
+        for rec in self._records():
+            if isinstance(rec, Metadata):
+                self._metadata_record(rec.name, rec.metadata)
+            elif isinstance(rec, Attachment):
+                self._attachment(rec.name, rec.data)
+
+    def _records(self) -> Iterator[Any]:
+        """Records of the file in order, decompressing chunks; stops quietly at a truncation."""
+        from mcap.exceptions import McapError
+        from mcap.records import Chunk
+        from mcap.stream_reader import StreamReader, breakup_chunk
+
+        with self._stream() as f:
+            try:
+                for rec in StreamReader(f, skip_magic=False).records:
+                    if isinstance(rec, Chunk):
+                        yield from breakup_chunk(rec)
+                    else:
+                        yield rec
+            except (McapError, EOFError, ValueError):
+                return
+
+    def _metadata_record(self, name: str, data: dict[str, str]) -> None:
+        if name == META_RUN:
+            self.metadata = dict(data)
+        elif name == META_STATUS:
+            self.status = data.get("status", "truncated")
+            self.end_time = int(data.get("end_time_ns", "0")) * 1e-9
+
+    def _attachment(self, name: str, data: bytes) -> None:
+        if name == SUMMARY_NAME:
+            self.summary = json.loads(data)
+        elif name.endswith(".urdf"):
+            self.urdf_text = data.decode("utf-8")
+
+    # ---- messages ----------------------------------------------------------------------------
+    def topic_counts(self) -> dict[str, int]:
+        """topic -> number of messages."""
+        if self._counts is None:
+            from mcap.records import Channel, Message
+
+            topics: dict[int, str] = {}
+            counts: dict[str, int] = {}
+            for rec in self._records():
+                if isinstance(rec, Channel):
+                    topics[rec.id] = rec.topic
+                elif isinstance(rec, Message):
+                    t = topics[rec.channel_id]
+                    counts[t] = counts.get(t, 0) + 1
+            self._counts = counts
+        return dict(sorted(self._counts.items()))
+
+    def topics(self) -> list[str]:
+        """The topics that hold messages, sorted."""
+        return [t for t, n in self.topic_counts().items() if n > 0]
+
+    def messages(self, topic: str) -> tuple[np.ndarray, list[dict[str, Any]]]:
+        """(t (T,) s, decoded payloads) of ``topic`` in time order; InputError if absent."""
+        if topic in self._cache:
+            return self._cache[topic]
+        if topic not in self.topic_counts():
+            raise InputError(
+                f"has no topic {topic!r}; topics: {', '.join(self.topics()) or '(none)'}",
+                path=self.path,
+            )
+        from mcap.records import Channel, Message
+
+        times: list[int] = []
+        payloads: list[dict[str, Any]] = []
+        ids: set[int] = set()
+        for rec in self._records():
+            if isinstance(rec, Channel) and rec.topic == topic:
+                ids.add(rec.id)
+            elif isinstance(rec, Message) and rec.channel_id in ids:
+                times.append(rec.log_time)
+                payloads.append(json.loads(rec.data))
+        t_ns = np.array(times, dtype=np.int64)
+        order = np.argsort(t_ns, kind="stable")
+        if np.any(order != np.arange(len(order))):
+            payloads = [payloads[i] for i in order]
+            t_ns = t_ns[order]
+        out = (t_ns * 1e-9, payloads)
+        self._cache[topic] = out
+        return out
+
+    def series(self, topic: str, **match: Any) -> dict[str, np.ndarray]:
+        """The topic as columns: ``t`` (T,) s plus one array per field, nested keys joined by
+        "." (``frames.ee.pos``). Numbers -> float (T,) (null -> NaN), booleans -> bool (T,),
+        equal-length number lists -> (T, n), anything else -> object (T,). ``match`` keeps only
+        messages whose fields equal the given values (``series("/tube", frame="r_hand")``)."""
+        t, msgs = self.messages(topic)
+        if match:
+            keep = [i for i, m in enumerate(msgs) if all(m.get(k) == v for k, v in match.items())]
+            t, msgs = t[keep], [msgs[i] for i in keep]
+        flat = [_flatten(m) for m in msgs]
+        keys = sorted({k for f in flat for k in f})
+        out = {"t": t}
+        for k in keys:
+            out[k] = _column([f.get(k) for f in flat])
+        return out
+
+    def frame_names(self) -> list[str]:
+        """The named frames in ``/frames``."""
+        if "/frames" not in self.topic_counts():
+            return []
+        _, msgs = self.messages("/frames")
+        return sorted({name for m in msgs for name in m["frames"]})
+
+    def frame_trajectory(self, frame: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t (T,) s, pos (T, 3) m, ref_pos (T, 3) m, NaN where no reference) of a named frame,
+        over the steps that logged it."""
+        pos, ref = self._pose_columns(frame, "pos"), self._pose_columns(frame, "ref_pos")
+        return pos[0], pos[1], ref[1]
+
+    def _pose_columns(self, frame: str, field: str) -> tuple[np.ndarray, np.ndarray]:
+        names = self.frame_names()
+        if frame not in names:
+            raise InputError(
+                f"has no frame {frame!r} in /frames; frames: {', '.join(names) or '(none)'}",
+                path=self.path,
+            )
+        t, msgs = self.messages("/frames")
+        n = 4 if "quat" in field else 3
+        rows, ts = [], []
+        for ti, m in zip(t, msgs, strict=True):
+            pose = m["frames"].get(frame)
+            if pose is not None:
+                v = pose.get(field)
+                rows.append([math.nan] * n if v is None else [_num(x) for x in v])
+                ts.append(ti)
+        return np.array(ts, dtype=float), np.array(rows, dtype=float).reshape(-1, n)
+
+    def interaction_mask(self, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(t (T,) s, mask (T,) bool) from ``/interaction``: at each logged time, True if the
+        teacher interacts with ``frame`` (None: with any frame). Empty when nothing was logged."""
+        if "/interaction" not in self.topic_counts():
+            return np.zeros(0), np.zeros(0, dtype=bool)
+        t, msgs = self.messages("/interaction")
+        by_t: dict[float, bool] = {}
+        for ti, m in zip(t.tolist(), msgs, strict=True):
+            if frame is None or m["frame"] == frame:
+                by_t[ti] = by_t.get(ti, False) or bool(m["active"])
+        ts = np.array(sorted(by_t), dtype=float)
+        return ts, np.array([by_t[x] for x in ts.tolist()], dtype=bool)
+
+
+def _num(x: Any) -> float:
+    return math.nan if x is None else float(x)
+
+
+def _flatten(m: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in m.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _is_num(x: Any) -> bool:
+    return x is None or (isinstance(x, int | float) and not isinstance(x, bool))
+
+
+def _column(values: list[Any]) -> np.ndarray:
+    present = [v for v in values if v is not None]
+    if present and all(isinstance(v, bool) for v in present) and len(present) == len(values):
+        return np.array(values, dtype=bool)
+    if all(_is_num(v) for v in values):
+        return np.array([_num(v) for v in values], dtype=float)
+    if all(v is None or (isinstance(v, list) and all(_is_num(x) for x in v)) for v in values):
+        lengths = {len(v) for v in present}
+        if len(lengths) == 1:
+            (n,) = lengths
+            rows = [[math.nan] * n if v is None else [_num(x) for x in v] for v in values]
+            return np.array(rows, dtype=float).reshape(len(values), n)
+    col = np.empty(len(values), dtype=object)
+    col[:] = values
+    return col
+
+
+def read_run_demo(
+    path: str | Path,
+    frame: str | None = None,
+    columns: Sequence[str] = ("x", "y", "z"),
+    *,
+    interaction_frame: str | None = None,
+) -> Demo:
+    """A run's motion of one frame as a Demo, with the interaction mask (for learn/refine).
+
+    Args:
+        path: the run log.
+        frame: the named frame; default: the run's primitive frame (metadata ``frame``), else
+            ``ee`` when logged.
+        columns: from x, y, z (position, m) and qw, qx, qy, qz (orientation).
+        interaction_frame: whose interaction makes the mask; None: any frame's. The mask holds
+            the last logged interaction state at each sample (False before the first).
+    """
+    log = RunLog.open(path)
+    if frame is None:
+        frame = log.metadata.get("frame") or ("ee" if "ee" in log.frame_names() else None)
+        if frame is None:
+            raise InputError(
+                f"names no primitive frame; pick one of: {', '.join(log.frame_names())}",
+                path=log.path,
+            )
+    bad = [c for c in columns if c not in POSE_COLUMNS]
+    if bad:
+        raise InputError(
+            f"unknown column {bad[0]!r} for a run log; allowed: {', '.join(POSE_COLUMNS)}",
+            path=log.path,
+        )
+    fields = {POSE_COLUMNS[c][0] for c in columns}
+    cols = {f: log._pose_columns(frame, f) for f in fields}
+    t = next(iter(cols.values()))[0]
+    data = np.stack([cols[POSE_COLUMNS[c][0]][1][:, POSE_COLUMNS[c][1]] for c in columns], axis=1)
+    tm, mm = log.interaction_mask(interaction_frame)
+    idx = np.searchsorted(tm, t, side="right") - 1
+    mask = np.where(idx >= 0, mm[np.clip(idx, 0, None)] if len(mm) else False, False)
+    return Demo(t, data, tuple(columns), source=log.path, mask=mask.astype(bool))
