@@ -24,27 +24,34 @@ PANEL_HEIGHT_IN = 3.4  # height of one panel row, in inches
 HEADER_IN = 0.5  # room above the panels for the title, in inches
 
 
-def figure_size_px(rows: int, cols: int) -> tuple[int, int]:
-    """(width, height) in pixels of a ``rows x cols`` panel figure."""
-    w_in, h_in = _size_in(rows, cols)
+PanelSize = tuple[float, float]
+PANEL = (PANEL_WIDTH_IN, PANEL_HEIGHT_IN)
+STRIP = (2 * PANEL_WIDTH_IN, 2.5)  # a wide, low panel for stacked time series, inches
+
+
+def figure_size_px(rows: int, cols: int, panel: PanelSize = PANEL) -> tuple[int, int]:
+    """(width, height) in pixels of a ``rows x cols`` figure of ``panel``-sized panels."""
+    w_in, h_in = _size_in(rows, cols, panel)
     return int(round(w_in * DPI)), int(round(h_in * DPI))
 
 
-def _size_in(rows: int, cols: int) -> tuple[float, float]:
-    return cols * PANEL_WIDTH_IN, rows * PANEL_HEIGHT_IN + HEADER_IN
+def _size_in(rows: int, cols: int, panel: PanelSize) -> tuple[float, float]:
+    return cols * panel[0], rows * panel[1] + HEADER_IN
 
 
 @contextlib.contextmanager
-def panel_figure(rows: int, cols: int, *, title: str) -> Iterator[tuple[Any, np.ndarray]]:
+def panel_figure(
+    rows: int, cols: int, *, title: str, panel: PanelSize = PANEL, sharex: bool = False
+) -> Iterator[tuple[Any, np.ndarray]]:
     """A figure with a ``rows x cols`` grid of axes (returned as a 2-D object array)."""
     import matplotlib.style
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     with matplotlib.style.context("default"):
-        fig = Figure(figsize=_size_in(rows, cols), dpi=DPI, layout="constrained")
+        fig = Figure(figsize=_size_in(rows, cols, panel), dpi=DPI, layout="constrained")
         FigureCanvasAgg(fig)
-        axes = np.asarray(fig.subplots(rows, cols, squeeze=False), dtype=object)
+        axes = np.asarray(fig.subplots(rows, cols, squeeze=False, sharex=sharex), dtype=object)
         fig.suptitle(title, fontsize=12)
         yield fig, axes
 
