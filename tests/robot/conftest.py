@@ -7,7 +7,7 @@ import pytest
 
 from kinteach.robot import Robot, load_robot
 
-SHIPPED = ("lwr4",)
+SHIPPED = ("lwr4", "justin19")
 
 
 @pytest.fixture(scope="module", params=SHIPPED)
