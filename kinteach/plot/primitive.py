@@ -77,8 +77,9 @@ def _title(prims: Sequence, demos: Sequence[Demo], method: str) -> str:
 
 def _dims_of(prims: Sequence, demos: Sequence[Demo]) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(dims, units) to draw: the primitives' (which must agree), else the first demo's columns."""
-    if not prims:
-        return demos[0].columns, ("",) * len(demos[0].columns)
+    if not prims:  # plain demo files carry no units: position-like names are in metres
+        cols = demos[0].columns
+        return cols, tuple("m" if c.rsplit(".", 1)[-1] in ("x", "y", "z") else "" for c in cols)
     dims = prims[0].dims
     for p in prims[1:]:
         if p.dims != dims:
