@@ -23,6 +23,31 @@ import numpy as np
 _SIN_SMALL = 1e-6
 
 
+def angle_axis_floats(E: np.ndarray) -> tuple[float, tuple[float, float, float]]:
+    """:func:`rotation_angle_axis` with the axis as a tuple of floats (for scalar loops)."""
+    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = E.tolist()
+    vx, vy, vz = e21 - e12, e02 - e20, e10 - e01  # 2 sin(theta) a
+    c = 0.5 * (e00 + e11 + e22 - 1.0)  # cos(theta)
+    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
+    s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(theta)
+    theta = math.atan2(0.5 * s2, c)
+    if c > 0.0 or 0.5 * s2 > _SIN_SMALL:
+        if s2 == 0.0:  # theta = 0: the axis is undefined, theta * a = 0
+            return theta, (0.0, 0.0, 0.0)
+        return theta, (vx / s2, vy / s2, vz / s2)
+    # theta ~ pi: (E + E^T) / 2 - c I = (1 - c) a a^T; take the largest diagonal's column.
+    d = (e00 - c, e11 - c, e22 - c)
+    i = max(range(3), key=d.__getitem__)
+    B = ((e00 - c, 0.5 * (e01 + e10), 0.5 * (e02 + e20)),
+         (0.5 * (e01 + e10), e11 - c, 0.5 * (e12 + e21)),
+         (0.5 * (e02 + e20), 0.5 * (e12 + e21), e22 - c))  # fmt: skip
+    ax, ay, az = B[i]
+    if ax * vx + ay * vy + az * vz < 0.0:  # keep the sign the skew part still carries
+        ax, ay, az = -ax, -ay, -az
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    return theta, (ax / n, ay / n, az / n)
+
+
 def rotation_angle_axis(E: np.ndarray) -> tuple[float, np.ndarray]:
     """Angle and axis of a rotation matrix: ``E = exp(theta [a]_x)``.
 
@@ -35,29 +60,8 @@ def rotation_angle_axis(E: np.ndarray) -> tuple[float, np.ndarray]:
         vector); near ``theta = pi`` it is recovered from the symmetric part of ``E`` (its
         sign is then arbitrary, as it must be: both signs give the same rotation).
     """
-    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = E.tolist()
-    vx, vy, vz = e21 - e12, e02 - e20, e10 - e01  # 2 sin(theta) a
-    c = 0.5 * (e00 + e11 + e22 - 1.0)  # cos(theta)
-    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
-    s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(theta)
-    theta = math.atan2(0.5 * s2, c)
-    if c > 0.0 or 0.5 * s2 > _SIN_SMALL:
-        if s2 == 0.0:  # theta = 0: the axis is undefined, theta * a = 0
-            return theta, np.zeros(3)
-        return theta, np.array([vx / s2, vy / s2, vz / s2])
-    # theta ~ pi: (E + E^T) / 2 - c I = (1 - c) a a^T; take the largest diagonal's column.
-    one_c = 1.0 - c
-    d = (e00 - c, e11 - c, e22 - c)
-    i = max(range(3), key=d.__getitem__)
-    B = ((e00 - c, 0.5 * (e01 + e10), 0.5 * (e02 + e20)),
-         (0.5 * (e01 + e10), e11 - c, 0.5 * (e12 + e21)),
-         (0.5 * (e02 + e20), 0.5 * (e12 + e21), e22 - c))  # fmt: skip
-    col = B[i]
-    scale = 1.0 / math.sqrt(max(d[i], 1e-300) * one_c) if one_c > 0.0 else 0.0
-    a = np.array([col[0] * scale, col[1] * scale, col[2] * scale])
-    if a[0] * vx + a[1] * vy + a[2] * vz < 0.0:  # keep the sign the skew part still carries
-        a = -a
-    return theta, a / math.sqrt(float(a @ a))
+    theta, a = angle_axis_floats(E)
+    return theta, np.array(a)
 
 
 def rotation_log(E: np.ndarray) -> np.ndarray:

@@ -82,12 +82,17 @@ def damped_gains(s: np.ndarray, damping: float, rank_tol: float) -> tuple[np.nda
     Returns:
         ``(g, rank)``: (rank,) gains of the retained singular values and the numerical rank.
     """
-    tol = rank_tol * max(1.0, float(s[0])) if s.size else 0.0
-    rank = int(np.count_nonzero(s > tol))
-    sr = s[:rank]  # (rank,)
-    eps2 = 2.0 * damping * damping  # eps^2 = 2 lambda^2
-    lam2 = np.maximum(damping * damping * (1.0 - sr * sr / eps2), 0.0)  # (rank,)
-    return sr / (sr * sr + lam2), rank
+    sl = s.tolist()  # r <= 6 values: plain floats beat numpy's per-call overhead here
+    tol = rank_tol * max(1.0, sl[0]) if sl else 0.0
+    lam2_max = damping * damping
+    inv_eps2 = 1.0 / (2.0 * lam2_max)  # eps^2 = 2 lambda^2
+    g = []
+    for sigma in sl:
+        if sigma <= tol:
+            break  # descending: the rest are zeros too
+        lam2 = lam2_max * (1.0 - sigma * sigma * inv_eps2)
+        g.append(sigma / (sigma * sigma + (lam2 if lam2 > 0.0 else 0.0)))
+    return np.array(g), len(g)
 
 
 def prioritized_velocity(

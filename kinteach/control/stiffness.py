@@ -38,7 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from kinteach.control.orientation import rotation_angle_axis
+from kinteach.control.orientation import angle_axis_floats, rotation_angle_axis
 from kinteach.errors import InputError
 
 LN2 = math.log(2.0)
@@ -187,38 +187,58 @@ def _half_cot_ratio(theta: float) -> float:
     return h * math.cos(h) / math.sin(h)
 
 
-def _frame_wrench(fe: FrameError) -> tuple[np.ndarray, np.ndarray]:
+def _radial_tangential(k_r: float, k_t: float, a: tuple[float, float, float]) -> list[list[float]]:
+    """(3, 3) ``k_r a a^T + k_t (I - a a^T)`` as nested lists (plain floats are faster here)."""
+    ax, ay, az = a
+    dk = k_r - k_t
+    xy, xz, yz = dk * ax * ay, dk * ax * az, dk * ay * az
+    return [
+        [k_t + dk * ax * ax, xy, xz],
+        [xy, k_t + dk * ay * ay, yz],
+        [xz, yz, k_t + dk * az * az],
+    ]
+
+
+def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Gradient ``w = [f(e_t) n; f(e_r) a]`` (6,) of ``V_c`` w.r.t. the frame twist and the
-    (6, 6) symmetric Cartesian Hessian ``H``.
+    (6, 6) symmetric Cartesian Hessian ``H`` (None unless ``hessian``).
 
     Translation: ``n = (p - p_d) / e_t``, Hessian ``f'(e_t) n n^T + f(e_t)/e_t (I - n n^T)``
     (radial / tangential). Rotation: ``E = R R_d^T = exp(e_r [a]_x)`` (world frame; same angle as
     ``R_d^T R``); ``d e_r = a . omega`` for a world angular velocity, so the gradient is
     ``f(e_r) a``; the Hessian along ``exp([omega]_x) E`` is ``[f' a a^T + f/e_r (I - a a^T)]
     J_l^{-1}(e_r a)``, whose symmetric part is ``f'(e_r) a a^T + f(e_r)/e_r (e_r/2) cot(e_r/2)
-    (I - a a^T)`` -- the tangential term ``f/e`` of the brief times ``(e/2) cot(e/2)`` (1 at 0);
-    the symmetric part is what is used (the skew part does no work in a quadratic form).
+    (I - a a^T)`` -- the tangential term ``f/e`` times ``(e/2) cot(e/2)`` (1 at 0). The
+    symmetric part is what is used (the skew part does no work in a quadratic form).
     """
-    w = np.zeros(6)  # (6,)
-    H = np.zeros((6, 6))  # (6, 6)
+    w = [0.0] * 6
+    Ht = Hr = None
     chi = fe.translation
     if chi is not None:
-        d = fe.p - fe.p_d  # (3,)
-        e = math.sqrt(float(d @ d))
-        g = chi.force_over_x_scalar(e)  # f(e) / e
-        w[:3] = g * d
-        H[:3, :3] = g * np.eye(3)
-        if e > 0.0:
-            n = d / e
-            H[:3, :3] += (chi.stiffness_scalar(e) - g) * np.outer(n, n)
+        px, py, pz = fe.p.tolist()
+        qx, qy, qz = fe.p_d.tolist()
+        dx, dy, dz = px - qx, py - qy, pz - qz
+        e = math.sqrt(dx * dx + dy * dy + dz * dz)
+        g = chi.force_over_x_scalar(e)  # f(e) / e, k0 at e = 0
+        w[0], w[1], w[2] = g * dx, g * dy, g * dz
+        if hessian:
+            n = (dx / e, dy / e, dz / e) if e > 0.0 else (0.0, 0.0, 0.0)
+            Ht = _radial_tangential(chi.stiffness_scalar(e) if e > 0.0 else g, g, n)
     chi = fe.rotation
     if chi is not None:
-        theta, a = rotation_angle_axis(fe.R @ fe.R_d.T)
+        theta, a = angle_axis_floats(fe.R @ fe.R_d.T)
         f = chi.force_scalar(theta)
-        w[3:] = f * a
-        kt = chi.force_over_x_scalar(theta) * _half_cot_ratio(theta)  # tangential
-        H[3:, 3:] = kt * np.eye(3) + (chi.stiffness_scalar(theta) - kt) * np.outer(a, a)
-    return w, H
+        w[3], w[4], w[5] = f * a[0], f * a[1], f * a[2]
+        if hessian:
+            kt = chi.force_over_x_scalar(theta) * _half_cot_ratio(theta)  # tangential
+            Hr = _radial_tangential(chi.stiffness_scalar(theta) if theta > 0.0 else kt, kt, a)
+    if not hessian:
+        return np.array(w), None
+    z3 = [0.0, 0.0, 0.0]
+    top = [z3, z3, z3] if Ht is None else Ht
+    bot = [z3, z3, z3] if Hr is None else Hr
+    H = np.array([r + z3 for r in top] + [z3 + r for r in bot])  # (6, 6)
+    return np.array(w), H
 
 
 def tube_torque(frames: Sequence[FrameError]) -> np.ndarray:
@@ -231,8 +251,7 @@ def tube_torque(frames: Sequence[FrameError]) -> np.ndarray:
     """
     s = None
     for fe in frames:
-        w = _frame_wrench(fe)[0]
-        term = fe.J.T @ w  # (nv,)
+        term = fe.J.T @ _frame_wrench(fe, hessian=False)[0]  # (nv,)
         s = term if s is None else s + term
     if s is None:
         raise ValueError("tube_torque needs at least one frame")
@@ -253,16 +272,16 @@ def tube_stiffness_matrix(frames: Sequence[FrameError]) -> np.ndarray:
 
 def tube_terms(frames: Sequence[FrameError]) -> tuple[np.ndarray, np.ndarray]:
     """``(s, K)`` of :func:`tube_torque` and :func:`tube_stiffness_matrix` in one pass."""
-    s = K = None
-    for fe in frames:
-        w, H = _frame_wrench(fe)
-        J = fe.J  # (6, nv)
-        JT = J.T  # (nv, 6)
-        sk, Kk = JT @ w, JT @ (H @ J)  # (nv,), (nv, nv)
-        s, K = (sk, Kk) if s is None else (s + sk, K + Kk)
-    if s is None:
+    if not frames:
         raise ValueError("tube_terms needs at least one frame")
-    return s, K
+    ws, HJs = [], []
+    for fe in frames:
+        w_i, H_i = _frame_wrench(fe)
+        ws.append(w_i)
+        HJs.append(H_i @ fe.J)  # (6, nv)
+    JT = np.concatenate([fe.J for fe in frames]).T  # (nv, 6m)
+    K = JT @ np.concatenate(HJs)  # (nv, nv) = sum_i J_i^T H_i J_i
+    return JT @ np.concatenate(ws), 0.5 * (K + K.T)
 
 
 def tube_potential(frames: Sequence[FrameError]) -> float:

@@ -131,10 +131,15 @@ class TaskTransitionController:
             return self.gains[0] * (w_d - self._X[0])
         return self._X[1].copy()
 
-    @property
-    def active(self) -> list[int]:
-        """Indices of definitions whose weight is nonzero (only these need their qdot^j)."""
-        return [j for j in range(self._X.shape[1]) if self._X[0, j] != 0.0]
+    def active(self, threshold: float = 0.0) -> list[int]:
+        """Indices of definitions whose weight exceeds ``threshold`` (only these need qdot^j).
+
+        With ``threshold = 0`` this is exact; a left definition's weight decays exponentially
+        and stays nonzero for tens of seconds, so a loop may pass e.g. 1e-6: dropping those rows
+        changes qdot by at most ``threshold * sum ||qdot^j||`` and keeps Theorem 1's bound.
+        """
+        w = self._X[0].tolist()
+        return [j for j, wj in enumerate(w) if wj > threshold]
 
     def step(self, target_index: int) -> np.ndarray:
         """Advance one period ``dt`` with ``w_d = e_target`` held over the step; returns ``w``."""

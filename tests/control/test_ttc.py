@@ -92,12 +92,15 @@ def test_unused_definition_keeps_zero_weight_then_rises_smoothly() -> None:
     for _ in range(100):
         w = ttc.step(0)
         assert w[1] == 0.0 and w[2] == 0.0 and w[0] == 1.0
-    assert ttc.active == [0]
+    assert ttc.active() == [0]
     history = np.array([ttc.step(2) for _ in range(600)])  # (600, 3)
     assert np.all(np.diff(history[:, 2]) >= 0.0)
     assert history[:, 1].max() == 0.0
     assert history[298, 2] < 1.0 - SETTLE_FRACTION <= history[300, 2]
     assert np.abs(np.diff(history[:3, 2])).max() < 1e-3  # starts with zero slope (C^1)
+    for _ in range(3000):
+        ttc.step(0)
+    assert ttc.active() == [0, 2] and ttc.active(1e-6) == [0]  # index 2 decays, never exactly 0
 
 
 @pytest.mark.parametrize("order_s", [0, 1, 2])
