@@ -195,6 +195,7 @@ def build_mujoco(
     spec = mujoco.MjSpec()
     spec.modelname = robot.name
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.degree = False  # MjSpec's default reads joint ranges in degrees
     spec.option.timestep = timestep
     spec.option.gravity = [0.0, 0.0, -9.81]
     arm = dict(zip(robot.joint_names, robot.armature, strict=True))

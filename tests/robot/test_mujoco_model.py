@@ -143,3 +143,37 @@ def test_sites_at_link_origins_of_fused_links() -> None:
     w, f = d.site_xpos[mj.link_site["link_7"]], d.site_xpos[mj.link_site["flange"]]
     z7 = d.site_xmat[mj.link_site["link_7"]].reshape(3, 3)[:, 2]
     assert np.allclose(f - w, 0.078 * z7, atol=1e-12)
+
+
+def test_joint_limits_in_radians(shipped) -> None:  # noqa: ANN001
+    """MuJoCo's joint ranges equal the URDF limits in rad (MjSpec reads degrees by default)."""
+    import mujoco
+
+    mj = shipped.mujoco()
+    ids = [mujoco.mj_name2id(mj.model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in shipped.joint_names]
+    assert np.allclose(mj.model.jnt_range[ids, 0], shipped.q_min)
+    assert np.allclose(mj.model.jnt_range[ids, 1], shipped.q_max)
+    assert np.all(mj.model.jnt_limited[ids] == 1)
+
+
+HOLD_TOL = 1e-6  # rad: PD + exact gravity compensation settles exponentially, 0.05 rad -> ~1e-8
+
+
+def test_default_gains_hold_home(shipped) -> None:  # noqa: ANN001
+    """The default joint PD gains plus Pinocchio gravity compensation bring MuJoCo from
+    home + 0.05 rad back to home within 2 s at 1 ms steps (stable, the two models agree on g)."""
+    import mujoco
+    import pinocchio as pin
+
+    model, data = shipped.pinocchio()
+    mj = shipped.mujoco()
+    d = mujoco.MjData(mj.model)
+    kp, kd = shipped.gains["joint_kp"], shipped.gains["joint_kd"]
+    mj.set_state(d, shipped.home + 0.05, np.zeros(shipped.nq))
+    for _ in range(2000):
+        q, qd = mj.get_state(d)
+        tau = kp * (shipped.home - q) - kd * qd + pin.computeGeneralizedGravity(model, data, q)
+        mj.set_torque(d, tau)
+        mujoco.mj_step(mj.model, d)
+    q, _ = mj.get_state(d)
+    assert np.abs(q - shipped.home).max() < HOLD_TOL
