@@ -18,8 +18,9 @@ floor then has damping ``2 zeta omega_floor`` in its modal coordinates: more tha
 for the actual (softer) stiffness, i.e. it creeps rather than oscillates. Negative eigenvalues
 from rounding are treated as 0.
 
-Cost: ``eigh(K, M)`` on 19x19 is about 50 us, the products a few us; :class:`CachedDamping`
-recomputes it every N steps when that is too slow for the loop.
+Cost (nv = 19, measured on the 2-core dev machine): about 60 us per call with one BLAS thread
+(``OPENBLAS_NUM_THREADS=1``), about 125 us with OpenBLAS's default threading on tiny matrices;
+:class:`CachedDamping` recomputes it every N steps (about 12 us per call amortized for N = 10).
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ from kinteach.errors import InputError
 
 SIMPLEX = 1e-12  # sum-to-one and nonnegativity, through thousands of steps of rounding
 NORM_SLACK = 1e-12  # relative slack on Theorem 1's bound (rounding in the blend)
+ULP = 2.3e-16  # one unit in the last place at 1.0 (twice 2^-53)
 ODE = 1e-7  # agreement of the exact discretization with an adaptive ODE solve (rtol 1e-10)
 
 
@@ -150,3 +151,13 @@ def test_bad_configuration_is_an_input_error() -> None:
             TaskTransitionController(DEFINITIONS, **kwargs)
     with pytest.raises(InputError):
         TaskTransitionController([])
+
+
+@pytest.mark.parametrize("order_s", [0, 1, 2, 3])
+def test_discrete_step_response_is_monotone(order_s: int) -> None:
+    """The precondition of the nonnegativity proof: the sampled unit step response rises
+    monotonically from 0 to 1 (no overshoot) for every order."""
+    ttc = TaskTransitionController(DEFINITIONS, order_s=order_s)
+    h = np.array([ttc.step(1)[1] for _ in range(3000)])
+    assert np.all(np.diff(h) >= -ULP)  # renormalization near 1 can cost one ulp
+    assert h[0] >= 0.0 and h[-1] == pytest.approx(1.0, abs=1e-6) and h.max() <= 1.0
