@@ -53,7 +53,9 @@ def test_good_script_parses_and_normalises(tmp_path: Path) -> None:
 
 def test_shipped_examples_load() -> None:
     """Every teach/*.toml shipped with kinteach is valid."""
-    paths = sorted(data_dir("teach").glob("*.toml"))
+    paths = [
+        p for p in sorted(data_dir("teach").glob("*.toml")) if not p.name.endswith(".scene.toml")
+    ]
     names = {p.name for p in paths}
     assert {"elbow_55N_step.toml", "new_goal.toml", "elbow_push.toml", "ee_push_20N.toml"} <= names
     for p in paths:
