@@ -42,15 +42,20 @@ Factory = Callable[[Any, RunReferences, Mapping[str, Any]], Any]
 
 
 def _position(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> Any:
-    from kinteach.sim._standin import StandinPositionController
+    """Stiff joint PD + gravity on q_d(t): differential IK of the reference from q0."""
+    from kinteach.control.position import JointPositionController
 
-    return StandinPositionController(ctx, refs, **dict(options))
+    return JointPositionController.from_cartesian(
+        ctx, refs.frame, refs.fid, refs.reference, refs.q0, **dict(options)
+    )
 
 
 def _impedance(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> Any:
-    from kinteach.sim._standin import StandinImpedanceController
+    """Cartesian impedance (S = 200 I, d = 0.7), orientation held at R0, posture at q0."""
+    from kinteach.control.impedance import CartesianImpedanceController
 
-    return StandinImpedanceController(ctx, refs, **dict(options))
+    opts = {"R_ref": refs.R0, "q_rest": refs.q0, **dict(options)}
+    return CartesianImpedanceController(ctx, refs.frame, refs.fid, refs.reference, **opts)
 
 
 def _not_yet(name: str) -> Factory:
@@ -103,30 +108,71 @@ def build_controller(
     ctx = ControllerContext(model=model, data=data, robot=robot, dt=dt)
     try:
         return CONTROLLERS[name](ctx, refs, options)
-    except TypeError as e:  # an unknown option keyword
+    except (TypeError, ValueError) as e:  # an unknown option keyword or a bad value
         raise InputError(f"controller {name!r}: {e}") from None
 
 
+def chain_tips(robot: Any, model: Any) -> list[int]:
+    """Frame ids of the robot's named frames that end a chain (no other named frame beyond)."""
+    by_joint: dict[int, int] = {}
+    for name in robot.frames:
+        fid = int(robot.frame_id(model, name))
+        j = int(model.frames[fid].parentJoint)
+        if j > 0:
+            # the most distal frame on a joint wins: keep the one named ``ee``-like first seen
+            by_joint.setdefault(j, fid)
+    joints = set(by_joint)
+    tips = []
+    for j, fid in sorted(by_joint.items()):
+        beyond = any(j != k and j in model.supports[k].tolist() for k in joints)
+        if not beyond:
+            tips.append(fid)
+    return tips
+
+
 class RunEstimator:
-    """The run's external-force observer: a generalized-momentum observer of tau_ext."""
+    """The run's external-force estimate: momentum observer, contact link, contact force.
+
+    Wraps ``kinteach.estimation.ForceEstimator`` on the chains toward the robot's named tip
+    frames (``ee`` on the LWR; both hands and the head on Justin). The observer integrates every
+    step (``step``); the contact link and force, which cost ~60 us, are resolved only on the
+    steps that need them (``step(..., resolve=True)``: the logged ones, or every step for a
+    controller that reads them), so a 1 kHz loop with a 100 Hz log pays for them 100 times a
+    second.
+    """
 
     def __init__(self, robot: Any, model: Any, dt: float) -> None:
-        from kinteach.estimation.observer import MomentumObserver
+        from kinteach.estimation import ForceEstimator
 
         damping = np.asarray(getattr(robot, "damping", np.zeros(model.nv)), dtype=float)
-        self.observer = MomentumObserver(model, dt, damping=damping if np.any(damping) else None)
-        self.tau_ext = self.observer.tau_e
+        self.estimator = ForceEstimator(
+            model,
+            dt,
+            chain_tips(robot, model),
+            damping=damping if np.any(damping) else None,
+        )
+        self.last = None  # the last resolved ForceEstimate
+        self.tau_e = np.zeros(model.nv)
 
-    def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data: Any) -> np.ndarray:
-        """One observer step; returns tau_ext (nv,) [Nm]."""
-        self.tau_ext = self.observer.step(q, qd, tau, data)
-        return self.tau_ext
+    def step(
+        self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data: Any, resolve: bool = False
+    ) -> Any:
+        """One observer step with the applied torque; with ``resolve`` also the contact link and
+        force (a ``ForceEstimate``, else None)."""
+        if resolve:
+            self.last = self.estimator.step(q, qd, tau, data)
+            self.tau_e = self.last.tau_e
+            return self.last
+        self.tau_e = self.estimator.observer.step(q, qd, tau, data)
+        return None
 
     def telemetry(self) -> dict:
-        """For /wrench: the estimated external joint torque."""
-        return {"tau_ext": np.array(self.tau_ext), "f": None, "contact_link": None}
+        """For /wrench: tau_ext (nv,) [Nm], f (3,) [N], contact_link (of the last resolve)."""
+        e = self.last
+        f = np.zeros(3) if e is None else e.f_e
+        return {"tau_ext": self.tau_e, "f": f, "contact_link": None if e is None else e.link}
 
 
 def build_estimator(robot: Any, model: Any, data: Any, dt: float) -> RunEstimator:
-    """The observer of a run."""
+    """The force estimator of a run."""
     return RunEstimator(robot, model, dt)

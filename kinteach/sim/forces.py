@@ -56,14 +56,14 @@ class ForceApplier:
         for f in forces:
             b = self.frame_body[f.frame]
             s = self.frame_site[f.frame]
-            o0, o1, o2 = (float(v) for v in f.point_offset)
-            F0, F1, F2 = (float(v) for v in f.force)
-            R = sR[s]  # (9,) row-major
-            c = sx[s]
+            o0, o1, o2 = f.point_offset.tolist()
+            F0, F1, F2 = f.force.tolist()
+            R = sR[s].tolist()  # (9,) row-major
+            c = sx[s].tolist()
             p0 = c[0] + R[0] * o0 + R[1] * o1 + R[2] * o2
             p1 = c[1] + R[3] * o0 + R[4] * o1 + R[5] * o2
             p2 = c[2] + R[6] * o0 + R[7] * o1 + R[8] * o2
-            g = xi[b]
+            g = xi[b].tolist()
             r0, r1, r2 = p0 - g[0], p1 - g[1], p2 - g[2]
             row = xfrc[b]
             row[0] += F0
@@ -73,7 +73,7 @@ class ForceApplier:
             row[4] += r2 * F0 - r0 * F2
             row[5] += r0 * F1 - r1 * F0
             self._touched.add(b)
-            out.append(PointForce(f.frame, (float(p0), float(p1), float(p2)), (F0, F1, F2)))
+            out.append(PointForce(f.frame, (p0, p1, p2), (F0, F1, F2)))
         return out
 
 

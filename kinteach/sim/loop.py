@@ -39,7 +39,9 @@ from kinteach.sim.monitor import CHECK_EVERY, DivergenceMonitor
 from kinteach.sim.setup import RunSetup, prepare
 from kinteach.sim.stats import InteractionWindows, TrackingError
 
-PROGRESS_EVERY = 100  # steps between two progress callbacks (0.1 s of sim time)
+PROGRESS_EVERY = (
+    100  # steps (a multiple of CHECK_EVERY) between two progress callbacks (0.1 s of sim time)
+)
 
 Progress = Callable[[float, float], None]  # (t [s], duration [s])
 
@@ -53,10 +55,20 @@ def _index(idx: np.ndarray) -> slice | np.ndarray:
 
 
 def _quat_wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
-    import pinocchio as pin
-
-    qv = pin.Quaternion(R).coeffs()  # x, y, z, w
-    return (float(qv[3]), float(qv[0]), float(qv[1]), float(qv[2]))
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method, scalar math)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    tr = r00 + r11 + r22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        return (0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s)
+    if r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        return ((r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s)
+    if r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        return ((r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s)
+    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+    return ((r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s)
 
 
 class _Loop:
@@ -97,6 +109,8 @@ class _Loop:
         self.errors = {d.name: TrackingError() for d in setup.driven}
         self.windows = InteractionWindows(self.cfg.f_interaction)
         self.interaction_frames = tuple(dict.fromkeys([*self.force_frames]))
+        guides = setup.teach_script.guides if setup.teach_script is not None else ()
+        self.guide_frames = tuple(dict.fromkeys(g.frame for g in guides))
         # per-step reference tables (K+1, 3), held after their end
         self.ref_tables = []
         for dfr in setup.driven:
@@ -119,38 +133,36 @@ class _Loop:
         if log is None:
             return
         log.joint_state(t, self.names, q, qd, tau)
+        tel = self.s.controller.telemetry() or {}
+        tel_ref = tel.get("ref") or {}
         frames = {}
         for name, fid in self.s.frame_ids.items():
             M = pd.oMf[fid]
-            ref = ref_now.get(name)
-            frames[name] = (
-                M.translation.copy(),
-                _quat_wxyz(M.rotation),
-                None if ref is None else np.asarray(ref),
-                None,
-            )
+            R_ref = tel_ref[name][1] if name in tel_ref else None
+            ref_quat = None if R_ref is None else _quat_wxyz(R_ref)
+            frames[name] = (M.translation, _quat_wxyz(M.rotation), ref_now.get(name), ref_quat)
         log.frames(t, frames)
         log.transforms(
             t,
             "world",
             {
-                link: (pd.oMf[fid].translation.copy(), _quat_wxyz(pd.oMf[fid].rotation))
+                link: (pd.oMf[fid].translation, _quat_wxyz(pd.oMf[fid].rotation))
                 for link, fid in self.link_fids
             },
         )
+        etel = est.telemetry() if est is not None else {}
         log.wrench(
             t,
             applied=[a.as_dict() for a in applied],
-            tau_ext_est=None if est is None else est.get("tau_ext"),
-            f_est=None if est is None else est.get("f"),
-            contact_link=None if est is None else est.get("contact_link"),
+            tau_ext_est=etel.get("tau_ext", np.zeros(self.nv)),
+            f_est=etel.get("f", np.zeros(3)),
+            contact_link=etel.get("contact_link"),
         )
         for frame in self.interaction_frames:
             f = norms.get(frame, 0.0)
             log.interaction(t, frame, f > self.cfg.f_interaction, f)
-        tel = self.s.controller.telemetry() if hasattr(self.s.controller, "telemetry") else {}
-        if tel and "ttc_weights" in tel:
-            log.ttc(t, tel.get("ttc_definition", 0), tel["ttc_weights"])
+        if "ttc_weights" in tel:
+            log.ttc(t, str(tel.get("ttc_definition", "")), tel["ttc_weights"])
 
     # -- the loop -----------------------------------------------------------------------------
     def run(self) -> RunResult:
@@ -175,26 +187,29 @@ class _Loop:
         getFrameVelocity = pin.getFrameVelocity
         LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         mj_step1, mj_step2 = mujoco.mj_step1, mujoco.mj_step2
-        clip = np.clip
+        minimum, maximum = np.minimum, np.maximum
         oMf = pd.oMf
         ref_tables = self.ref_tables
         errors = self.errors
         windows = self.windows
         applier = self.applier
         force_frames = self.force_frames
-        ref_of = {name: (P, kend) for name, _, P, kend in ref_tables}
+        guide_frames = self.guide_frames
         fid_of = s.frame_ids
         primary = s.driven[0]
         p_name, p_fid = primary.name, primary.fid
-        bad_qacc_w = mujoco.mjtWarning.mjWARN_BADQACC
+        f_i = self.cfg.f_interaction
+        taught_t, taught_p, taught_m = self.taught_t, self.taught_p, self.taught_m
+        progress = self.progress
+        bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         tau = np.zeros(self.nv)
         status, cause = "ok", None
         applied: list = []
         norms: dict[str, float] = {}
-        est_out = None
         ctrl.reset(0.0, qpos[qi].copy(), qvel[vi].copy())
         for name in force_frames:
             self.start_pos[name] = oMf[fid_of[name]].translation.copy()
+        start_pos = self.start_pos
         t0_wall = time.perf_counter()
         k = 0
         try:
@@ -205,48 +220,47 @@ class _Loop:
                 qd = qvel[vi].copy()
                 computeAllTerms(pm, pd, q, qd)
                 updateFramePlacements(pm, pd)
-                tau = clip(ctrl.step(t, q, qd), neg_tau_max, tau_max)
+                tau = minimum(maximum(ctrl.step(t, q, qd), neg_tau_max), tau_max)
                 ref_now = {}
                 for name, fid, P, kend in ref_tables:
                     r = P[k if k < kend else kend]
                     ref_now[name] = r
-                    pos = oMf[fid].translation
-                    errors[name].add(pos[0], pos[1], pos[2], r[0], r[1], r[2])
+                    p0, p1, p2 = oMf[fid].translation.tolist()
+                    errors[name].add(p0, p1, p2, r[0], r[1], r[2])
                 if teacher is not None:
                     points = {}
-                    for name in force_frames:
+                    for name in guide_frames:
                         fid = fid_of[name]
                         ref = ref_now.get(name)
                         points[name] = (
                             oMf[fid].translation,
                             getFrameVelocity(pm, pd, fid, LWA).linear,
-                            self.start_pos[name] if ref is None else ref,
+                            start_pos[name] if ref is None else ref,
                         )
-                    applied = applier.apply(d, teacher.forces(t, points))
-                    norms = _norms(applied)
+                    forces = teacher.forces(t, points)
+                    if forces or applied:
+                        applied = applier.apply(d, forces)
+                        norms = _norms(applied)
                     for name in force_frames:
                         windows.add(t, name, norms.get(name, 0.0))
+                logging = k % log_every == 0
                 if est is not None:
-                    est_out = est.step(q, qd, tau, pd)
+                    est.step(q, qd, tau, pd, logging)
                 dctrl[ai] = tau
-                if k % log_every == 0:
-                    pos = oMf[p_fid].translation
-                    self.taught_t.append(t)
-                    self.taught_p.append((float(pos[0]), float(pos[1]), float(pos[2])))
-                    self.taught_m.append(
-                        int(any(v > self.cfg.f_interaction for v in norms.values()))
-                    )
+                if logging:
+                    p0, p1, p2 = oMf[p_fid].translation.tolist()
+                    taught_t.append(t)
+                    taught_p.append((p0, p1, p2))
+                    taught_m.append(int(any(v > f_i for v in norms.values())))
                     self.clearance.update(d)
-                    self._log_sample(
-                        t, q, qd, tau, ref_now, applied, norms, _est_dict(est, est_out)
-                    )
+                    self._log_sample(t, q, qd, tau, ref_now, applied, norms, est)
                 if k % CHECK_EVERY == 0:
-                    div = self.monitor.check(t, q, qd, int(d.warning[bad_qacc_w].number))
+                    div = self.monitor.check(t, q, qd, bad_qacc.number)
                     if div is not None:
                         status, cause = "diverged", div.cause
                         break
-                if self.progress is not None and k % PROGRESS_EVERY == 0:
-                    self.progress(t, s.duration)
+                    if progress is not None and k % PROGRESS_EVERY == 0:
+                        progress(t, s.duration)
                 mj_step2(m, d)
             else:
                 k = steps
@@ -307,13 +321,6 @@ def _norms(applied: list) -> dict[str, float]:
             s[1] += f[1]
             s[2] += f[2]
     return {k: math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) for k, v in acc.items()}
-
-
-def _est_dict(est: Any, out: Any) -> dict | None:
-    if est is None:
-        return None
-    tel = est.telemetry() if hasattr(est, "telemetry") else {}
-    return dict(tel) if tel else None
 
 
 def _pin_body_type() -> Any:

@@ -86,11 +86,7 @@ def _position_dims(prim: Any, path: Any) -> None:
 def _reference(prim: Any, dt: float) -> tuple[Any, float]:
     """The primitive's generated mean (continuous method) as a reference on the dt grid."""
     from kinteach.control.reference import CartesianReference
-
-    try:
-        from kinteach.hmm import generate
-    except ImportError:  # STAND-IN until kinteach.hmm.generate lands
-        from kinteach.sim._standin import standin_generate as generate
+    from kinteach.hmm import generate
 
     traj = generate(prim.model, dt=dt)
     t = np.asarray(traj.t, dtype=float)  # (T,)
@@ -240,35 +236,53 @@ def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFr
 
 
 def run_metadata(setup: RunSetup) -> dict[str, str]:
-    """Resolved configuration for the log's metadata (no wall-clock or host values)."""
+    """The log's metadata: ``robot``, ``frame`` (the primitive's frame), ``primitive_sha256``
+    (and ``nullspace_frame``/``nullspace_sha256``), ``controller`` and ``config``: the resolved
+    configuration as JSON. No wall-clock or host values (same inputs, same bytes)."""
     c = setup.config
-    meta: dict[str, str] = {
+    main = setup.driven[0]
+    config = {
         "robot": str(setup.robot.name),
         "controller": c.controller,
-        "controller_options": _json(dict(c.controller_options)),
-        "dt": repr(c.dt),
-        "log_rate_hz": repr(c.log_rate),
-        "duration_s": repr(setup.duration),
-        "steps": str(setup.steps),
-        "seed": str(c.seed),
-        "f_interaction_n": repr(c.f_interaction),
-        "frames": _json(dict(setup.robot.frames)),
-        "joint_names": _json(list(setup.robot.joint_names)),
-        "q0": _json([float(v) for v in setup.q0]),
-        "teach_script": "" if setup.teach_script is None else str(setup.teach_script.name),
-        "scene": _json([o.name for o in setup.scene.obstacles]) if setup.scene else "[]",
+        "controller_options": dict(c.controller_options),
+        "dt": c.dt,
+        "log_rate_hz": c.log_rate,
+        "duration_s": setup.duration,
+        "steps": setup.steps,
+        "seed": c.seed,
+        "f_interaction_n": c.f_interaction,
+        "frames": dict(setup.robot.frames),
+        "joint_names": list(setup.robot.joint_names),
+        "q0": [float(v) for v in setup.q0],
+        "teach_script": None if setup.teach_script is None else str(setup.teach_script.name),
+        "obstacles": [o.name for o in setup.scene.obstacles] if setup.scene else [],
+        "primitives": [
+            {
+                "role": d.role,
+                "frame": d.name,
+                "name": str(d.primitive.name),
+                "revision": int(d.primitive.revision),
+                "content_sha256": d.primitive.content_sha256,
+                "dims": list(d.primitive.dims),
+                "generated_duration_s": d.duration_s,
+            }
+            for d in setup.driven
+        ],
     }
-    for d in setup.driven:
-        key = "primitive" if d.role == "ee" else "nullspace"
-        meta[f"{key}.frame"] = d.name
-        meta[f"{key}.name"] = str(d.primitive.name)
-        meta[f"{key}.content_sha256"] = str(d.primitive.content_sha256 or "")
-        meta[f"{key}.revision"] = str(d.primitive.revision)
-        meta[f"{key}.dims"] = _json(list(d.primitive.dims))
+    meta = {
+        "robot": str(setup.robot.name),
+        "frame": main.name,
+        "primitive_sha256": str(main.primitive.content_sha256 or ""),
+        "controller": c.controller,
+        "config": _json(config),
+    }
+    if len(setup.driven) > 1:
+        meta["nullspace_frame"] = setup.driven[1].name
+        meta["nullspace_sha256"] = str(setup.driven[1].primitive.content_sha256 or "")
     return meta
 
 
 def _json(obj: Mapping | list) -> str:
     import json
 
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
