@@ -113,22 +113,53 @@ def prioritized_velocity(
     Returns:
         (nv,) joint velocity ``qdot`` in rad/s (or the joints' units).
     """
-    qdot = np.zeros(nv)  # (nv,)
-    N: np.ndarray | None = None  # None stands for the identity
+    qdot: np.ndarray | None = None
+    N: np.ndarray | None = None
     last = len(tasks) - 1
-    for k, (J, xdot) in enumerate(tasks):
-        Jbar = J if N is None else J @ N  # (m, nv)
-        U, s, Vt = _svd(Jbar)
-        g, rank = damped_gains(s, damping, rank_tol)
-        if rank == 0:
-            continue  # the task has no direction left in the null space
-        Vr = Vt[:rank]  # (rank, nv)
-        r = xdot - J @ qdot if k else xdot  # (m,) residual of this task
-        qdot = qdot + Vr.T @ (g * (U[:, :rank].T @ r))
-        if k < last:
-            P = Vr.T @ Vr  # (nv, nv) projector onto the row space of Jbar
-            N = np.eye(nv) - P if N is None else N - P
-    return qdot
+    for k, term in enumerate(tasks):
+        qdot, N = prioritized_step(
+            term, qdot, N, nv, damping=damping, rank_tol=rank_tol, project=k < last
+        )
+    return np.zeros(nv) if qdot is None else qdot
+
+
+def prioritized_step(
+    term: TaskTerm,
+    qdot: np.ndarray | None,
+    N: np.ndarray | None,
+    nv: int,
+    *,
+    damping: float = DEFAULT_DAMPING,
+    rank_tol: float = DEFAULT_RANK_TOL,
+    project: bool = True,
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """One level of the recursion: add task ``term`` below the stack solved so far.
+
+    Args:
+        term: the task to add.
+        qdot: (nv,) velocity of the stack so far (None: empty stack, 0).
+        N: (nv, nv) its null-space projector (None: identity).
+        nv: number of joint velocities.
+        project: also return the updated projector (False for the last task saves ~3 us).
+
+    Returns:
+        ``(qdot_k, N_k)``; ``N_k`` is the old ``N`` when ``project`` is False. Stacks that share
+        a prefix (``[T_ee]`` and ``[T_ee, T_ic]``) can share these intermediate results.
+    """
+    J, xdot = term
+    Jbar = J if N is None else J @ N  # (m, nv)
+    U, s, Vt = _svd(Jbar)
+    g, rank = damped_gains(s, damping, rank_tol)
+    if rank == 0:  # the task has no direction left in the null space
+        return qdot, N
+    Vr = Vt[:rank]  # (rank, nv)
+    r = xdot if qdot is None else xdot - J @ qdot  # (m,) residual of this task
+    dq = Vr.T @ (g * (U[:, :rank].T @ r))  # (nv,)
+    qdot = dq if qdot is None else qdot + dq
+    if project:
+        P = Vr.T @ Vr  # (nv, nv) projector onto the row space of Jbar
+        N = np.eye(nv) - P if N is None else N - P
+    return qdot, N
 
 
 def nullspace_projector(

@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from kinteach.control.orientation import orientation_error
-from kinteach.control.prioritized import DEFAULT_DAMPING, TaskTerm, prioritized_velocity
+from kinteach.control.prioritized import DEFAULT_DAMPING, TaskTerm, prioritized_step
 
 T_EE = "T_ee"
 T_IC = "T_ic"
@@ -139,6 +139,9 @@ def definition_velocities(
 ) -> np.ndarray:
     """``qdot^j`` of every definition by prioritized IK, stacked (l, nv).
 
+    Each row equals ``prioritized_velocity`` of that definition's stack; a shared prefix is
+    solved once.
+
     Args:
         definitions: the l task stacks (names, highest priority first).
         terms: the TaskTerm of every task name an active definition uses.
@@ -151,12 +154,29 @@ def definition_velocities(
         KeyError: an active definition names a task that ``terms`` lacks (lists the available).
     """
     qdots = np.zeros((len(definitions), nv))  # (l, nv)
-    for j in range(len(definitions)) if active is None else active:
-        names = definitions[j]
-        missing = [n for n in names if n not in terms]
+    todo = list(range(len(definitions))) if active is None else list(active)
+    for j in todo:
+        missing = [n for n in definitions[j] if n not in terms]
         if missing:
+            have = sorted(terms)
             raise KeyError(
-                f"task definition {names} needs {missing}; available tasks: {sorted(terms)}"
+                f"task definition {definitions[j]} needs {missing}; available tasks: {have}"
             )
-        qdots[j] = prioritized_velocity([terms[n] for n in names], nv, damping=damping)
+    # Definitions sharing a prefix ([T_ee] and [T_ee, T_ic]) share its solution and projector.
+    extended = {tuple(definitions[j][:k]) for j in todo for k in range(1, len(definitions[j]))}
+    solved: dict[tuple[str, ...], tuple[np.ndarray | None, np.ndarray | None]] = {(): (None, None)}
+    for j in todo:
+        names = tuple(definitions[j])
+        known = len(names)
+        while names[:known] not in solved:
+            known -= 1
+        qdot, N = solved[names[:known]]
+        for k in range(known, len(names)):
+            prefix = names[: k + 1]
+            qdot, N = prioritized_step(
+                terms[names[k]], qdot, N, nv, damping=damping, project=prefix in extended
+            )
+            solved[prefix] = (qdot, N)
+        if qdot is not None:
+            qdots[j] = qdot
     return qdots
