@@ -41,14 +41,14 @@ _encode = json.JSONEncoder(
 ).encode
 
 
-def _finite(value: Any) -> Any:
+def finite(value: Any) -> Any:
     """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: finite(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
+        return [finite(v) for v in value]
     return value
 
 
@@ -57,7 +57,7 @@ def dumps(payload: Mapping[str, Any]) -> bytes:
     try:
         return _encode(payload).encode("utf-8")
     except ValueError:  # a NaN or inf somewhere: the slow path
-        return _encode(_finite(payload)).encode("utf-8")
+        return _encode(finite(payload)).encode("utf-8")
 
 
 def _floats(x: Any) -> list[float]:
