@@ -35,7 +35,12 @@ from kinteach.control.orientation import (
     rotation_exp,
     rotation_log,
 )
-from kinteach.control.prioritized import TaskTerm, nullspace_projector, prioritized_velocity
+from kinteach.control.prioritized import (
+    TaskTerm,
+    nullspace_projector,
+    prioritized_step,
+    prioritized_velocity,
+)
 from kinteach.control.stiffness import (
     FrameError,
     TubeStiffness,
@@ -79,6 +84,7 @@ __all__ = [
     "nullspace_projector",
     "orientation_error",
     "position_task",
+    "prioritized_step",
     "prioritized_velocity",
     "rotation_angle_axis",
     "rotation_exp",

@@ -105,6 +105,7 @@ class TaskTransitionController:
         self._X = np.zeros((n, l))  # (n, l) state of every weight
         self._X[0, initial_index] = 1.0
         self._target = initial_index
+        self._update_weights()
 
     @property
     def definitions(self) -> tuple[tuple[str, ...], ...]:
@@ -118,9 +119,14 @@ class TaskTransitionController:
 
     @property
     def weights(self) -> np.ndarray:
-        """Current barycentric weights ``w`` (l,): nonnegative, summing to 1."""
+        """Current barycentric weights ``w`` (l,), read-only: nonnegative, summing to 1."""
+        return self._w
+
+    def _update_weights(self) -> None:
         w = np.maximum(self._X[0], 0.0)  # (l,) clip rounding-level negatives
-        return w / w.sum()
+        w /= w.sum()
+        w.flags.writeable = False
+        self._w = w
 
     @property
     def weight_rates(self) -> np.ndarray:
@@ -151,11 +157,12 @@ class TaskTransitionController:
         X = self.A_d @ self._X  # (n, l)
         X[:, target_index] += self.B_d
         self._X = X
-        return self.weights
+        self._update_weights()
+        return self._w
 
     def blend(self, qdots: np.ndarray) -> np.ndarray:
         """``qdot = sum_j w_j qdot^j`` ([Saveriano2015] eq. 1) of (l, nv) rows; returns (nv,)."""
-        return self.weights @ qdots
+        return self._w @ qdots
 
     def max_weight_rate(self) -> float:
         """Bound on ``sum_j |dw_j/dt|`` over any switching sequence, 1/s.
