@@ -18,9 +18,10 @@ floor then has damping ``2 zeta omega_floor`` in its modal coordinates: more tha
 for the actual (softer) stiffness, i.e. it creeps rather than oscillates. Negative eigenvalues
 from rounding are treated as 0.
 
-Cost (nv = 19, measured on the 2-core dev machine): about 60 us per call with one BLAS thread
-(``OPENBLAS_NUM_THREADS=1``), about 125 us with OpenBLAS's default threading on tiny matrices;
-:class:`CachedDamping` recomputes it every N steps (about 12 us per call amortized for N = 10).
+Cost (nv = 19, the 2-core dev machine): about 52 us per call when the machine is quiet, 90-125 us
+under load from other processes (OpenBLAS threading on tiny matrices suffers most; one BLAS thread,
+``OPENBLAS_NUM_THREADS=1``, helped there). :class:`CachedDamping` recomputes it every N steps
+(about 5 us per call amortized for N = 10, quiet machine).
 """
 
 from __future__ import annotations

@@ -91,13 +91,19 @@ class TubeStiffness:
     delta: float
 
     def __post_init__(self) -> None:
-        for name in ("k0", "kl", "Fmax"):
+        for name in ("k0", "kl", "Fmax", "delta"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-                raise InputError(f"tube stiffness {name} = {value!r}: must be a finite number > 0")
-        d = self.delta
-        if not (isinstance(d, (int, float)) and not math.isnan(d) and d >= 0.0):
-            raise InputError(f"tube stiffness delta = {d!r}: must be >= 0 (m or rad; inf allowed)")
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                v = math.nan
+            if name == "delta":
+                ok, allowed = v >= 0.0, ">= 0 (m or rad; inf allowed)"
+            else:
+                ok, allowed = math.isfinite(v) and v > 0.0, "a finite number > 0"
+            if not ok:  # NaN fails both comparisons
+                raise InputError(f"tube stiffness {name} = {value!r}: must be {allowed}")
+            object.__setattr__(self, name, v)
 
     # --- scalar versions (plain math, ~0.3 us) -------------------------------------------------
     def force_scalar(self, x: float) -> float:
