@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-DISTMAX_M = 2.0  # distances beyond this are reported as this (mj_geomDistance's cut-off)
+DISTMAX_M = 10.0  # distances beyond this are reported as this (mj_geomDistance cut-off)
 COLLISION_TOL_M = 1e-4  # penetration or touch, m
 
 
@@ -27,7 +27,7 @@ class Clearance:
 
     def as_dict(self) -> dict:
         """Summary entry."""
-        return {"min_clearance_m": self.min_clearance_m, "collided": self.collided}
+        return {"min_clearance_m": round(self.min_clearance_m, 7), "collided": self.collided}
 
 
 class ClearanceMonitor:

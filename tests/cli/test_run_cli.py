@@ -1,0 +1,213 @@
+"""``kinteach run`` through the CLI: exit codes, JSON summary, log, demo CSV, gates."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from kinteach.cli.main import cli
+
+RUN_S = "0.4"  # s of sim per CLI run: enough for every property below, keeps the suite fast
+PUSH = (
+    'name = "push"\n[[force]]\nframe = "ee"\nstart = 0.1\ndirection = [0.0, 0.0, -1.0]\n'
+    "magnitude = 12.0\n"
+)
+HUGE = 'name = "huge"\n[[force]]\nframe = "ee"\ndirection = [0.0, 1.0, 0.0]\nmagnitude = 500.0\n'
+
+
+def invoke(*args: object):  # noqa: ANN201
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory) -> dict[str, Path]:  # noqa: ANN001
+    """A primitive learned by ``kinteach learn`` from 3 min-jerk CSV lines at the LWR's home
+    EE position, and two teach scripts."""
+    import pinocchio as pin
+
+    from kinteach.robot import load_robot
+
+    d = tmp_path_factory.mktemp("run_cli")
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    pin.framesForwardKinematics(model, data, robot.home)
+    p0 = data.oMf[robot.frame_id(model, "ee")].translation.copy()
+    rng = np.random.default_rng(0)
+    demos = []
+    for i in range(3):
+        t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+        h = 10 * t**3 - 15 * t**4 + 6 * t**5
+        X = p0 + h[:, None] * np.array([0.05, 0.05, 0.04]) + 2e-4 * rng.standard_normal((t.size, 3))
+        p = d / f"demo_{i}.csv"
+        np.savetxt(p, np.column_stack([t, X]), delimiter=",", header="t,x,y,z", comments="")
+        demos.append(p)
+    prim = d / "line.json"
+    res = invoke("learn", *demos, "--states", "4", "-o", prim)
+    assert res.exit_code == 0, res.output
+    (d / "push.toml").write_text(PUSH)
+    (d / "huge.toml").write_text(HUGE)
+    return {"dir": d, "prim": prim, "push": d / "push.toml", "huge": d / "huge.toml"}
+
+
+def _base(files, out, *extra):  # noqa: ANN001, ANN202
+    return (
+        "run",
+        "--robot",
+        "lwr4",
+        "--primitive",
+        files["prim"],
+        "--controller",
+        "impedance",
+        "--duration",
+        RUN_S,
+        "-o",
+        out,
+        *extra,
+    )
+
+
+def test_json_summary_log_and_demo_csv(files) -> None:  # noqa: ANN001
+    """--json prints the DESIGN 3.6 keys; the log opens with status ok; --demo-out is a demo
+    whose interaction mask matches the push window (12 N from 0.1 s > f_i = 5 N)."""
+    from kinteach.demo.readers import read_demo
+    from kinteach.record import RunLog
+
+    out, csv = files["dir"] / "r1.mcap", files["dir"] / "r1.csv"
+    res = invoke(*_base(files, out, "--teach-script", files["push"], "--json", "--demo-out", csv))
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout)
+    for key in (
+        "status",
+        "duration_s",
+        "steps",
+        "realtime_factor",
+        "frames",
+        "interaction",
+        "obstacles",
+    ):
+        assert key in s
+    assert s["status"] == "ok" and s["steps"] == 400
+    assert set(s["frames"]["ee"]) >= {"error_max_m", "error_rms_m", "final"}
+    (win,) = s["interaction"]
+    assert win["frame"] == "ee" and win["start"] == pytest.approx(0.1)
+    log = RunLog.open(out)
+    assert log.status == "ok" and log.metadata["frame"] == "ee"
+    assert log.summary["steps"] == 400
+    demo = read_demo(csv)
+    assert demo.columns == ("x", "y", "z")
+    assert demo.mask is not None
+    np.testing.assert_array_equal(demo.mask, demo.t >= 0.1 - 1e-9)
+    t, pos, _ = log.frame_trajectory("ee")
+    np.testing.assert_allclose(demo.data, pos, atol=1e-12)
+
+
+def test_same_inputs_same_bytes_and_json_but_rtf(files) -> None:  # noqa: ANN001
+    """Two identical runs: byte-identical MCAP, JSON equal apart from realtime_factor."""
+    a, b = files["dir"] / "a.mcap", files["dir"] / "b.mcap"
+    ra = invoke(*_base(files, a, "--teach-script", files["push"], "--json"))
+    rb = invoke(*_base(files, b, "--teach-script", files["push"], "--json"))
+    assert a.read_bytes() == b.read_bytes()
+    ja, jb = json.loads(ra.stdout), json.loads(rb.stdout)
+    ja.pop("realtime_factor"), jb.pop("realtime_factor")
+    assert ja == jb
+
+
+def test_fail_if_gates_exit_4_and_keep_the_log(files) -> None:  # noqa: ANN001
+    """A gate that holds exits 4 naming it; one that does not passes (exit 0)."""
+    out = files["dir"] / "gate.mcap"
+    res = invoke(
+        *_base(files, out, "--fail-if", "frames.ee.error_max_m > 0", "--fail-if", "steps < 1")
+    )
+    assert res.exit_code == 4
+    assert "frames.ee.error_max_m > 0" in res.stderr and "steps < 1" not in res.stderr
+    assert out.exists()
+    out.unlink()
+    res = invoke(*_base(files, out, "--fail-if", "frames.ee.error_max_m > 1"))
+    assert res.exit_code == 0, res.output
+
+
+def test_divergence_exits_3_with_a_diverged_log(files) -> None:  # noqa: ANN001
+    """A 500 N shove makes the arm run away: exit 3, one line, log status 'diverged'."""
+    from kinteach.record import RunLog
+
+    out = files["dir"] / "div.mcap"
+    res = invoke(*_base(files, out, "--teach-script", files["huge"]))
+    assert res.exit_code == 3
+    assert "diverged" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert RunLog.open(out).status == "diverged"
+
+
+def test_stdout_stream_is_a_readable_log(files) -> None:  # noqa: ANN001
+    """-o - writes the MCAP to stdout; --json with -o - is refused (exit 2)."""
+    from kinteach.record import RunLog
+
+    res = invoke(*_base(files, "-"))
+    assert res.exit_code == 0
+    p = files["dir"] / "streamed.mcap"
+    p.write_bytes(res.stdout_bytes)
+    assert RunLog.open(p).status == "ok"
+    assert invoke(*_base(files, "-", "--json")).exit_code == 2
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ("--teach-script", "missing.toml"),
+        ("--frame", "ee=no_such_link"),
+        ("--frame", "ee"),
+        ("--fail-if", "frames.ee.error_max_m >"),
+        ("--controller", "ttc"),
+    ],
+)
+def test_bad_input_exits_2_without_output(files, extra) -> None:  # noqa: ANN001
+    """Bad inputs: exit 2, one line on stderr, no log file."""
+    out = files["dir"] / "bad.mcap"
+    res = invoke(*_base(files, out, *extra))
+    assert res.exit_code == 2, res.output
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_bad_teach_script_and_missing_primitive_exit_2(files) -> None:  # noqa: ANN001
+    """A malformed teach script and a missing primitive: exit 2, no file."""
+    bad = files["dir"] / "bad.toml"
+    bad.write_text('name = "x"\n[[force]]\nframe = "ee"\nmagnitude = -3\n')
+    out = files["dir"] / "bad2.mcap"
+    assert invoke(*_base(files, out, "--teach-script", bad)).exit_code == 2
+    res = invoke(
+        "run",
+        "--robot",
+        "lwr4",
+        "--primitive",
+        files["dir"] / "nope.json",
+        "--controller",
+        "position",
+        "-o",
+        out,
+    )
+    assert res.exit_code == 2
+    assert not out.exists()
+
+
+def test_ctrl_c_exits_130_with_an_interrupted_log(files, monkeypatch) -> None:  # noqa: ANN001
+    """KeyboardInterrupt during the loop: exit 130 and a readable log with status interrupted."""
+    import kinteach.cli.run as run_cli
+    from kinteach.record import RunLog
+
+    def interrupting(simulate, setup, log):  # noqa: ANN001, ANN202
+        def progress(t: float, duration: float) -> None:
+            if t >= 0.2:
+                raise KeyboardInterrupt
+
+        return simulate(setup, log, progress)
+
+    monkeypatch.setattr(run_cli, "_simulate_with_progress", interrupting)
+    out = files["dir"] / "int.mcap"
+    res = invoke(*_base(files, out))
+    assert res.exit_code == 130
+    log = RunLog.open(out)
+    assert log.status == "interrupted" and log.summary["steps"] == 200
