@@ -20,6 +20,7 @@ from kinteach.errors import InputError
 IK_TOL_M = 1e-5  # solve_ik position tolerance [m] (0.01 mm: far below any tracking tolerance)
 IK_TOL_RAD = 1e-4  # solve_ik orientation tolerance [rad] (0.006 deg)
 IK_DAMPING = 1e-3  # DLS damping lambda [m]: bias < 0.01 % where J's singular values are > 0.1 m
+TRACK_MAX_ERROR_M = 1e-3  # track_joint_trajectory: largest accepted error of a path sample [m]
 IK_MAX_STEP = 0.2  # largest joint step of one solve_ik iteration [rad] (keeps Newton local)
 
 
@@ -125,6 +126,8 @@ def track_joint_trajectory(
     posture_gain: float = 1.0,
     iterations: int = 2,
     damping: float = IK_DAMPING,
+    max_error_m: float | None = TRACK_MAX_ERROR_M,
+    frame_name: str | None = None,
 ) -> np.ndarray:
     """Joint path ``Q`` (T, nq) [rad] moving frame ``frame_id`` along ``positions`` (T, 3) [m].
 
@@ -135,6 +138,10 @@ def track_joint_trajectory(
     redundant joints back toward ``q0`` (nq,) at that rate. ``Q[0]`` is ``q0`` corrected onto
     ``positions[0]``. Each sample is reached to about 1e-7 m (second order in the step) when the
     path is feasible; joints are clamped to ``q_min``/``q_max`` (default: the model's).
+
+    Raises ``InputError`` naming the sample and the residual when a sample's position error
+    exceeds ``max_error_m`` [m] (the path leaves the reachable workspace or runs into a joint
+    limit or singularity); ``None`` accepts any error.
     """
     import pinocchio as pin
 
@@ -161,4 +168,14 @@ def track_joint_trajectory(
                 dq += (eye - Jpinv @ J) @ (k_post * (q_rest - q))
             q = np.clip(q + dq, q_min, q_max)
         Q[k] = q
+        # e is the error before the last Newton step: an upper bound of the final one
+        if max_error_m is not None and float(np.linalg.norm(e[:3])) > max_error_m:
+            err = float(np.linalg.norm(e[:3]))
+            where = frame_name if frame_name is not None else model.frames[frame_id].name
+            pos = ", ".join(f"{x:.4f}" for x in P[k])
+            raise InputError(
+                f"path sample {k} [{pos}] is not reachable by frame {where} "
+                f"(residual {1e3 * err:.2f} mm; outside the workspace, at a joint limit "
+                f"or a singularity)"
+            )
     return Q

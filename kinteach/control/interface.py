@@ -85,8 +85,8 @@ class MassMatrixView:
         self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))  # their mirror images
 
     def __call__(self, M_upper: np.ndarray) -> np.ndarray:
-        M = np.array(M_upper, dtype=float)  # (nv, nv) copy
-        flat = M.reshape(-1)
+        M = M_upper.copy()  # (nv, nv)
+        flat = M.ravel()  # a view of the contiguous copy
         flat[self._lower] = flat[self._upper]
         return M
 

@@ -11,18 +11,23 @@ Geometry can hide a contact from the threshold rule: on the LWR the flange lies 
 so a push on the flange gives ``tau_7 = 0`` and the rule says "link 6". ``ForceEstimator``
 therefore also tries the more distal links of the chain when the chosen one explains
 ``tau_e`` poorly, and takes one that explains it (residual below ``RESIDUAL_REL`` of
-``|tau_e|``) -- see ``resolve_contact``.
+``|tau_e|``) provided its end lies on the axes of all joints in between (so those joints
+could not have seen it) -- see ``resolve_contact``. When both explain ``tau_e`` the proximal
+link (the paper's rule) wins: torques alone cannot tell them apart.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+_I3 = np.eye(3)
 DEFAULT_THRESHOLD = 0.1  # per-joint |tau_e| threshold [Nm]; see ForceEstimator
 FORCE_DAMPING = 5e-3  # DLS damping lambda [m] of tau_e = J_C^T f_e (bias < 0.25 % if sigma > 0.1 m)
+AXIS_TOL_M = 1e-3  # a point closer than 1 mm to a joint axis gives that joint ~no torque
 RESIDUAL_REL = 0.05  # a contact point "explains" tau_e when |tau_e - J_C^T f_e| < 5 % |tau_e|
 
 
@@ -117,12 +122,8 @@ def point_jacobian(model, data, joint: int, point: np.ndarray) -> np.ndarray:
 
     J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
     rx, ry, rz = point - data.oMi[joint].translation  # r = p - o
-    Jv, Jw = J[:3], J[3:]
-    # [r]_x Jw written out (np.cross costs ~24 us)
-    rxJw = np.stack(
-        [ry * Jw[2] - rz * Jw[1], rz * Jw[0] - rx * Jw[2], rx * Jw[1] - ry * Jw[0]]
-    )  # (3, nv)
-    return Jv - rxJw
+    rx_ = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])  # [r]_x (np.cross: ~24 us)
+    return J[:3] - rx_ @ J[3:]
 
 
 def force_from_torque(
@@ -130,11 +131,26 @@ def force_from_torque(
 ) -> tuple[np.ndarray, float]:
     """``f_e = (J_C J_C^T + lambda^2 I)^-1 J_C tau_e`` (3,) [N] and the residual norm
     ``|tau_e - J_C^T f_e|`` [Nm] (the part of ``tau_e`` a force at that point cannot explain)."""
-    A = J_C @ J_C.T  # (3, 3)
-    A[np.diag_indices_from(A)] += damping * damping
-    f = np.linalg.solve(A, J_C @ tau_e)  # (3,)
+    A = J_C @ J_C.T + (damping * damping) * _I3  # (3, 3) SPD
+    f = _solve3(A, J_C @ tau_e)  # (3,)
     res = tau_e - J_C.T @ f  # (nv,)
-    return f, float(np.sqrt(res @ res))
+    return f, math.sqrt(res @ res)
+
+
+def _solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``A^-1 b`` for a 3x3 ``A`` by cofactors (2 us; ``np.linalg.solve`` costs 4-5 us)."""
+    (a, b_, c), (d, e, f), (g, h, i) = A.tolist()
+    x, y, z = b.tolist()
+    c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
+    c10, c11, c12 = c * h - b_ * i, a * i - c * g, b_ * g - a * h
+    c20, c21, c22 = b_ * f - c * e, c * d - a * f, a * e - b_ * d
+    det = a * c00 + b_ * c01 + c * c02
+    return (
+        np.array(
+            [c00 * x + c10 * y + c20 * z, c01 * x + c11 * y + c21 * z, c02 * x + c12 * y + c22 * z]
+        )
+        / det
+    )
 
 
 def external_force(
@@ -154,13 +170,29 @@ def external_force(
 
 
 def resolve_contact(
-    model, data, chain: ContactChain, i: int, tau_e: np.ndarray, damping: float = FORCE_DAMPING
+    model,
+    data,
+    chain: ContactChain,
+    i: int,
+    tau_e: np.ndarray,
+    damping: float = FORCE_DAMPING,
+    hint: int | None = None,
 ) -> tuple[int, np.ndarray, np.ndarray]:
     """Contact ``(index in chain, point (3,) [m], f_e (3,) [N])`` starting from the threshold
     rule's index ``i``: keep ``i`` when a force at its end explains ``tau_e`` (residual below
     ``RESIDUAL_REL |tau_e|``); otherwise take the distal link whose end explains it best, if one
-    does (its joints between saw no torque only because the point lies on their axes)."""
-    tol = RESIDUAL_REL * float(np.sqrt(tau_e @ tau_e))
+    does and its end lies on the axes of the joints in between (they saw no torque because of
+    the geometry, not because the contact is before them).
+    ``hint``: the index chosen at the previous step; tried first (one solve per step while a
+    contact persists)."""
+    tol = RESIDUAL_REL * math.sqrt(tau_e @ tau_e)
+    if hint is not None and hint > i and hint < len(chain.joints):
+        p = contact_point(data, chain, hint)
+        f, res = force_from_torque(
+            point_jacobian(model, data, chain.joints[hint], p), tau_e, damping
+        )
+        if res <= tol:
+            return hint, p, f
     p = contact_point(data, chain, i)
     f, res = force_from_torque(point_jacobian(model, data, chain.joints[i], p), tau_e, damping)
     if res <= tol:
@@ -168,12 +200,28 @@ def resolve_contact(
     best = (res, i, p, f)
     for c in range(i + 1, len(chain.joints)):
         pc = contact_point(data, chain, c)
+        if not _on_axes(data, chain, range(i + 1, c + 1), pc):
+            continue  # a force at pc would load the joints between: not a hidden contact
         fc, rc = force_from_torque(point_jacobian(model, data, chain.joints[c], pc), tau_e, damping)
         if rc < best[0]:
             best = (rc, c, pc, fc)
     if best[1] != i and best[0] <= tol:
         return best[1], best[2], best[3]
     return i, p, f
+
+
+def _on_axes(data, chain: ContactChain, positions: range, point: np.ndarray) -> bool:
+    """Whether ``point`` (3,) lies within ``AXIS_TOL_M`` of the axes of the chain's joints at
+    ``positions`` (then a force there gives those joints no torque, whatever its direction)."""
+    for k in positions:
+        o = data.oMi[chain.joints[k]].translation  # (3,) a point of the axis
+        a = data.J[3:, chain.dofs[k]]  # (3,) unit axis, world (revolute joint)
+        rx, ry, rz = point - o
+        ax, ay, az = a
+        cx, cy, cz = ry * az - rz * ay, rz * ax - rx * az, rx * ay - ry * ax  # r x a
+        if cx * cx + cy * cy + cz * cz > AXIS_TOL_M * AXIS_TOL_M:
+            return False
+    return True
 
 
 def as_thresholds(thresholds: float | Sequence[float] | np.ndarray, nv: int) -> np.ndarray:

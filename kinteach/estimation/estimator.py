@@ -57,7 +57,7 @@ class ForceEstimator:
     ``force_damping`` the DLS lambda [m] of the force solve.
     """
 
-    __slots__ = ("_chains", "_damp", "_model", "_thr", "observer")
+    __slots__ = ("_chains", "_damp", "_hint", "_model", "_thr", "observer")
 
     def __init__(
         self,
@@ -82,6 +82,7 @@ class ForceEstimator:
         self._thr = as_thresholds(thresholds, model.nv)
         self._damp = float(force_damping)
         self.observer = MomentumObserver(model, dt, gain, damping=damping)
+        self._hint: tuple[int, int] | None = None  # (chain, index) resolved at the last step
 
     @property
     def chains(self) -> tuple[ContactChain, ...]:
@@ -91,17 +92,22 @@ class ForceEstimator:
     def reset(self) -> None:
         """Restart the observer (``r = 0``) at the next step."""
         self.observer.reset()
+        self._hint = None
 
     def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> ForceEstimate:
         """Observer update with the applied torque ``tau`` (nv,) [Nm]; ``data`` fresh at (q, qd)
         (``M``, ``nle``, ``J``, ``oMi``: the loop contract of ``kinteach.control.interface``)."""
         tau_e = self.observer.step(q, qd, tau, data)
-        best_chain, best_i, depth = None, None, -1
-        for chain in self._chains:
+        best, best_i = -1, -1
+        for n, chain in enumerate(self._chains):
             i = contact_index(tau_e, self._thr, chain)
-            if i is not None and i > depth:
-                best_chain, best_i, depth = chain, i, i
-        if best_chain is None:
+            if i is not None and i > best_i:
+                best, best_i = n, i
+        if best < 0:
+            self._hint = None
             return ForceEstimate(tau_e, None, None, _ZERO3, None)
-        i, p, f = resolve_contact(self._model, data, best_chain, best_i, tau_e, self._damp)
-        return ForceEstimate(tau_e, best_chain.links[i], p, f, best_chain.tip)
+        chain = self._chains[best]
+        hint = self._hint[1] if self._hint is not None and self._hint[0] == best else None
+        i, p, f = resolve_contact(self._model, data, chain, best_i, tau_e, self._damp, hint)
+        self._hint = (best, i)
+        return ForceEstimate(tau_e, chain.links[i], p, f, chain.tip)

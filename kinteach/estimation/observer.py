@@ -43,8 +43,8 @@ class _MassMatrixView:
         self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))
 
     def __call__(self, M_upper: np.ndarray) -> np.ndarray:
-        M = np.array(M_upper, dtype=float)  # (nv, nv) copy
-        flat = M.reshape(-1)
+        M = M_upper.copy()  # (nv, nv)
+        flat = M.ravel()  # a view of the contiguous copy
         flat[self._lower] = flat[self._upper]
         return M
 
@@ -57,7 +57,7 @@ class MomentumObserver:
     the estimate overshoots, so values above 1 are refused too unless ``allow_overshoot``).
     """
 
-    __slots__ = ("_D", "_Mprev", "_c", "_qd_prev", "_r", "_sym", "dt", "gain")
+    __slots__ = ("_D", "_KMprev", "_a", "_c", "_qd_prev", "_r", "_sym", "dt", "gain")
 
     def __init__(
         self,
@@ -81,15 +81,16 @@ class MomentumObserver:
         nv = model.nv
         self._D = None if damping is None else np.asarray(damping, dtype=float).reshape(nv)
         self._sym = _MassMatrixView(nv)
+        self._a = 1.0 - self.gain * self.dt  # 1 - K_O dt
         self._r = np.zeros(nv)  # (nv,) current estimate of tau_e [Nm]
-        self._Mprev = None  # M_k (nv, nv) of the previous step
+        self._KMprev = None  # K_O M_k (nv, nv) of the previous step
         self._qd_prev = None  # qd_k (nv,)
-        self._c = None  # dt (tau_k - nle_k) (nv,)
+        self._c = None  # K_O dt (tau_k - nle_k) (nv,)
 
     def reset(self) -> None:
         """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
         self._r = np.zeros_like(self._r)
-        self._Mprev = None
+        self._KMprev = None
 
     @property
     def tau_e(self) -> np.ndarray:
@@ -103,13 +104,11 @@ class MomentumObserver:
         Returns the estimate (nv,) [Nm] of the external torque that acted over the last step.
         """
         M = self._sym(data.M)  # (nv, nv) M_k+1
-        if self._Mprev is not None:
-            # (*): r <- (1 - K_O dt) r + K_O (M_k (qd_k+1 - qd_k) - dt (tau_k - nle_k))
-            self._r = (1.0 - self.gain * self.dt) * self._r + self.gain * (
-                self._Mprev @ (qd - self._qd_prev) - self._c
-            )
+        if self._KMprev is not None:
+            # (*): r <- (1 - K_O dt) r + K_O M_k (qd_k+1 - qd_k) - K_O dt (tau_k - nle_k)
+            self._r = self._a * self._r + self._KMprev @ (qd - self._qd_prev) - self._c
         tau_known = tau if self._D is None else tau - self._D * qd  # (nv,)
-        self._Mprev = M
-        self._qd_prev = np.array(qd, dtype=float)
-        self._c = self.dt * (tau_known - data.nle)
+        self._KMprev = self.gain * M
+        self._qd_prev = qd.copy()
+        self._c = (self.gain * self.dt) * (tau_known - data.nle)
         return self._r

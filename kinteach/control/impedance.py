@@ -1,0 +1,134 @@
+"""Cartesian impedance control of one frame: the compliant baseline ([Saveriano2015] V, fn. 3).
+
+::
+
+    F   = S (x_d - x) + D (xd_d - xd)                 translation, S = 200 I, D = 2 d sqrt(200) I
+    m   = K_r e_R - D_r w                             rotation, e_R = log3(R_d R^T) (world)
+    tau = g(q) + Jv^T F + Jw^T m + N^T tau_0
+    tau_0 = K_n (q_rest - q) - D_n qd                 posture / null-space damping
+    N^T = I - J^T (J J^T + lambda^2 I)^-1 J           J = [Jv; Jw] (6, nv)
+
+``S``, ``D``: [Saveriano2015] footnote 3, ``S = 200 I`` N/m, ``D = 2 d sqrt(200) I`` N s/m with
+``d = 0.7`` (the paper's unit-mass form). The paper gives no rotational or null-space terms; a
+7-DoF arm needs both or it turns and drifts, so (documented choices, not the paper's):
+``K_r = 20`` Nm/rad, ``D_r = 2`` Nm s/rad (damping ratio ~1 on ~0.05 kg m^2 of wrist inertia
+with armature) hold the orientation at its value at ``reset``; ``K_n = 5`` Nm/rad,
+``D_n = 2`` Nm s/rad hold the posture at ``q_rest`` (the start configuration) inside the task's
+null space (projector of the damped pseudo-inverse, ``lambda = 1e-3`` m). In static equilibrium
+``J^+T N^T = 0``, so a steady force ``f`` at the frame displaces it by ``f / S`` exactly (up to
+the damping lambda): the null-space term does not stiffen the task.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from kinteach.control.interface import ControllerContext
+from kinteach.control.reference import CartesianReference
+
+STIFFNESS = 200.0  # S [N/m], [Saveriano2015] footnote 3
+DAMPING_RATIO = 0.7  # d, [Saveriano2015] footnote 3
+ROT_STIFFNESS = 20.0  # K_r [Nm/rad]
+ROT_DAMPING = 2.0  # D_r [Nm s/rad]
+NULL_STIFFNESS = 5.0  # K_n [Nm/rad]
+NULL_DAMPING = 2.0  # D_n [Nm s/rad]
+NULL_LAMBDA = 1e-3  # lambda [m] of the null-space projector's damped inverse
+
+
+class CartesianImpedanceController:
+    """Cartesian impedance on frame ``frame_id`` following ``reference`` (positions), with the
+    orientation held at its value at ``reset`` (or ``R_ref`` (3, 3) if given) and the posture at
+    ``q_rest`` (default: ``q0`` of ``reset``). Gains: see the module docstring; ``stiffness`` and
+    ``damping_ratio`` default to the robot's ``[gains] cartesian_stiffness`` /
+    ``cartesian_damping_ratio`` or to footnote 3's 200 N/m and 0.7."""
+
+    name = "impedance"
+
+    def __init__(
+        self,
+        ctx: ControllerContext,
+        frame: str,
+        frame_id: int,
+        reference: CartesianReference,
+        *,
+        stiffness: float | None = None,
+        damping_ratio: float | None = None,
+        rot_stiffness: float = ROT_STIFFNESS,
+        rot_damping: float = ROT_DAMPING,
+        null_stiffness: float = NULL_STIFFNESS,
+        null_damping: float = NULL_DAMPING,
+        R_ref: np.ndarray | None = None,
+        q_rest: np.ndarray | None = None,
+    ) -> None:
+        gains = getattr(ctx.robot, "gains", None) or {}
+        S = float(gains.get("cartesian_stiffness", STIFFNESS) if stiffness is None else stiffness)
+        d = float(
+            gains.get("cartesian_damping_ratio", DAMPING_RATIO)
+            if damping_ratio is None
+            else damping_ratio
+        )
+        for name, value in (
+            ("stiffness", S),
+            ("damping_ratio", d),
+            ("rot_stiffness", rot_stiffness),
+            ("rot_damping", rot_damping),
+            ("null_stiffness", null_stiffness),
+            ("null_damping", null_damping),
+        ):
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"impedance {name} must be finite and >= 0, got {value}")
+        self.ctx = ctx
+        self.frame = frame
+        self.frame_id = frame_id
+        self.reference = reference
+        self.S = S  # [N/m]
+        self.D = 2.0 * d * np.sqrt(S)  # [N s/m], [Saveriano2015] fn. 3 (unit-mass form)
+        self.K_r, self.D_r = float(rot_stiffness), float(rot_damping)
+        self.K_n, self.D_n = float(null_stiffness), float(null_damping)
+        self._R_fixed = None if R_ref is None else np.asarray(R_ref, dtype=float)
+        self._R_d = self._R_fixed
+        self._q_rest_given = None if q_rest is None else np.asarray(q_rest, dtype=float)
+        self._q_rest = self._q_rest_given
+        self._lam2I = NULL_LAMBDA**2 * np.eye(6)
+        self._p_d = reference.at(reference.t_start)[0]
+        self._err = np.zeros(3)
+
+    def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
+        import pinocchio as pin
+
+        model = self.ctx.model
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, np.asarray(q0, dtype=float))
+        if self._R_fixed is None:
+            self._R_d = data.oMf[self.frame_id].rotation.copy()
+        given = self._q_rest_given
+        self._q_rest = np.array(q0, dtype=float) if given is None else given
+
+    def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Joint torque (nv,) [Nm] of the module docstring's law."""
+        import pinocchio as pin
+
+        if self._R_d is None or self._q_rest is None:
+            self.reset(t, q, qd)
+        model, data = self.ctx.model, self.ctx.data
+        p_d, v_d, _a_d = self.reference.at(t)  # (3,) each
+        oMf = data.oMf[self.frame_id]
+        J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
+        xd = J @ qd  # (6,) [v; w]
+        e_p = p_d - oMf.translation  # (3,)
+        e_R = pin.log3(self._R_d @ oMf.rotation.T)  # (3,)
+        W = np.concatenate(
+            [self.S * e_p + self.D * (v_d - xd[:3]), self.K_r * e_R - self.D_r * xd[3:]]
+        )  # (6,) wrench [F; m]
+        tau0 = self.K_n * (self._q_rest - q) - self.D_n * qd  # (nv,)
+        # N^T tau0 = tau0 - J^T (J J^T + lambda^2 I)^-1 J tau0
+        y = np.linalg.solve(J @ J.T + self._lam2I, J @ tau0)  # (6,)
+        self._p_d, self._err = p_d, e_p
+        return data.g + J.T @ (W - y) + tau0
+
+    def telemetry(self) -> Mapping[str, Any]:
+        """``ref``: {frame: (p_ref (3,), R_ref (3, 3))}; ``error`` (3,) [m] of the last step."""
+        return {"ref": {self.frame: (self._p_d, self._R_d)}, "error": self._err}
