@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import importlib
+import os
 import sys
+
+# The 1 kHz loops call LAPACK on 7x7..19x19 matrices, where OpenBLAS's thread start-up costs
+# about 2x per call on 2 cores (measured: dgesdd 13.4 vs 6.9 us). Set before numpy is imported;
+# a user's explicit setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import click
 
