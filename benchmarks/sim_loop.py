@@ -1,0 +1,176 @@
+"""Real-time factor of the closed loop, beside the same loop stripped to MuJoCo + Pinocchio.
+
+Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--profile]
+
+For each robot (impedance control of a small line primitive, the 20 N teacher push of
+teach/ee_push_20N.toml on the primitive's frame):
+- ``bare``: ``mj_step1``, state read, ``pin.computeAllTerms`` + ``updateFramePlacements``,
+  gravity torque, ``mj_step2`` -- the floor any loop on this stack pays;
+- ``simulate``: the full ``kinteach.sim.simulate`` without a log, and with the MCAP log written
+  to a temporary file (100 Hz topics).
+RTF = sim seconds / seconds; both wall-clock and process-CPU figures are printed (the machine may
+be shared: CPU time is the steadier one). Memory: tracemalloc peak of a 5 s and a 10 s logged
+run, to show it flat (the log streams to disk; nothing grows with the run length).
+Targets: >= 20x real time for the LWR, >= 10x for justin19, within 3x of the bare loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+FRAME = {"lwr4": "ee", "justin19": "r_hand"}
+
+
+def line_primitive(robot_name: str):  # noqa: ANN201
+    """A 4-state primitive learned from 3 min-jerk lines (1 s, 8 cm) at the frame's home."""
+    import pinocchio as pin
+
+    from kinteach.hmm import learn
+    from kinteach.primitive import Primitive
+    from kinteach.robot import load_robot
+
+    robot = load_robot(robot_name)
+    model, data = robot.pinocchio()
+    pin.framesForwardKinematics(model, data, robot.home)
+    frame = FRAME[robot_name]
+    p0 = data.oMf[robot.frame_id(model, frame)].translation.copy()
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    h = 10 * t**3 - 15 * t**4 + 6 * t**5
+    seqs = [
+        (
+            t,
+            p0
+            + h[:, None] * np.array([0.05, -0.05, 0.04])
+            + 2e-4 * rng.standard_normal((t.size, 3)),
+        )
+        for _ in range(3)
+    ]
+    model_hmm, _ = learn(seqs, 4, rng=np.random.default_rng(0))
+    return Primitive(model_hmm, ("x", "y", "z"), frame=frame, name="bench-line")
+
+
+def push_script(frame: str, tmp: Path) -> Path:
+    p = tmp / f"push_{frame}.toml"
+    p.write_text(
+        f'name = "20 N push"\n[[force]]\nframe = "{frame}"\nstart = 0.5\n'
+        "direction = [0.0, 0.0, -1.0]\nmagnitude = 20.0\n"
+    )
+    return p
+
+
+def config(robot: str, prim, script: Path, seconds: float):  # noqa: ANN001, ANN201
+    from kinteach.sim.config import RunConfig
+
+    return RunConfig(robot, prim, controller="impedance", teach_script=script, duration=seconds)
+
+
+def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
+    """(wall s, cpu s) of the stripped loop over the setup's steps."""
+    import mujoco
+    import pinocchio as pin
+
+    mj = setup.mj
+    m, d = mj.model, mujoco.MjData(mj.model)
+    mj.set_state(d, setup.q0, np.zeros(setup.pin_model.nv))
+    pm, pd = setup.pin_model, setup.pin_data
+    qi, vi, ai = mj.qpos_index, mj.dof_index, mj.actuator_index
+    w0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(setup.steps):
+        mujoco.mj_step1(m, d)
+        q = d.qpos[qi]
+        qd = d.qvel[vi]
+        pin.computeAllTerms(pm, pd, q, qd)
+        pin.updateFramePlacements(pm, pd)
+        d.ctrl[ai] = pd.g
+        mujoco.mj_step2(m, d)
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def full(setup, log_path: Path | None) -> tuple[float, float]:  # noqa: ANN001
+    from kinteach.record import RunLogWriter
+    from kinteach.sim.loop import simulate
+
+    w0, c0 = time.perf_counter(), time.process_time()
+    if log_path is None:
+        simulate(setup, None)
+    else:
+        with RunLogWriter(
+            log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
+        ) as log:
+            simulate(setup, log)
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def peak_memory(robot: str, prim, script: Path, seconds: float, tmp: Path) -> float:  # noqa: ANN001
+    """tracemalloc peak [MiB] of a logged run (setup excluded)."""
+    from kinteach.sim.setup import prepare
+
+    setup = prepare(config(robot, prim, script, seconds))
+    tracemalloc.start()
+    tracemalloc.reset_peak()
+    base = tracemalloc.get_traced_memory()[0]
+    full(setup, tmp / "mem.mcap")
+    peak = tracemalloc.get_traced_memory()[1] - base
+    tracemalloc.stop()
+    return peak / 2**20
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--robots", default="lwr4,justin19")
+    ap.add_argument("--profile", action="store_true", help="cProfile the logged LWR run")
+    ap.add_argument("--no-memory", action="store_true")
+    args = ap.parse_args()
+    from kinteach.sim.setup import prepare
+
+    T = args.seconds
+    with tempfile.TemporaryDirectory() as td:
+        tmp = Path(td)
+        for robot in args.robots.split(","):
+            prim = line_primitive(robot)
+            script = push_script(FRAME[robot], tmp)
+            cfg = config(robot, prim, script, T)
+            rows = {}
+            rows["bare"] = bare_loop(prepare(cfg))
+            rows["simulate (no log)"] = full(prepare(cfg), None)
+            rows["simulate (log)"] = full(prepare(cfg), tmp / "run.mcap")
+            print(f"\n{robot}: impedance, {T:g} s sim, 20 N push on {FRAME[robot]}")
+            bw, bc = rows["bare"]
+            for name, (w, c) in rows.items():
+                print(
+                    f"  {name:18s} RTF wall {T / w:6.1f}x  cpu {T / c:6.1f}x   "
+                    f"ratio to bare: wall {w / bw:4.2f}  cpu {c / bc:4.2f}"
+                )
+            if not args.no_memory:
+                m5 = peak_memory(robot, prim, script, T / 2, tmp)
+                m10 = peak_memory(robot, prim, script, T, tmp)
+                print(
+                    f"  peak traced memory: {T / 2:g} s run {m5:.2f} MiB, {T:g} s run {m10:.2f} MiB"
+                )
+            if args.profile and robot == "lwr4":
+                setup = prepare(cfg)
+                pr = cProfile.Profile(time.process_time)
+                pr.enable()
+                full(setup, tmp / "prof.mcap")
+                pr.disable()
+                s = io.StringIO()
+                pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(20)
+                print(s.getvalue())
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
