@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import push
+from lwr_sim import push
 
 from kinteach.estimation import ForceEstimator, MomentumObserver
 

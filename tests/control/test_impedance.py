@@ -1,0 +1,85 @@
+"""Cartesian impedance on the simulated lwr4: holds the reference, yields f / S to a push."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinteach.control.impedance import STIFFNESS, CartesianImpedanceController
+from kinteach.control.interface import ControllerContext
+from kinteach.control.reference import CartesianReference
+
+DT = 1e-3
+HOLD_TOL_M = 1e-6  # no push: gravity compensated exactly, the frame stays on its reference
+DISPLACEMENT_REL_TOL = 0.01  # asked ~10 %; measured 0.001 % after 6 s, ~1 % after 3.5 s (the
+# slow null-space posture mode still settling); the static equilibrium is exactly f / S
+
+
+@pytest.fixture(scope="module")
+def sim():
+    mujoco = pytest.importorskip("mujoco")
+    from kinteach.robot import load_robot
+
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    mj = robot.mujoco(timestep=DT)
+    mj.model.jnt_range[:] = np.c_[robot.q_min, robot.q_max]  # the declared limits
+    return robot, model, data, mj, mujoco.MjData(mj.model)
+
+
+def _run(sim, ctrl, steps, f, push_from):
+    import mujoco
+    import pinocchio as pin
+
+    robot, model, data, mj, md = sim
+    fid = robot.frame_id(model, "ee")
+    body = mj.link_body["flange"]
+    mj.set_state(md, robot.home, np.zeros(model.nv))
+    ctrl.reset(0.0, robot.home, np.zeros(model.nv))
+    X = []
+    for k in range(steps):
+        q, qd = mj.get_state(md)
+        pin.computeAllTerms(model, data, q, qd)
+        pin.updateFramePlacements(model, data)
+        tau = ctrl.step(k * DT, q, qd)
+        p = data.oMf[fid].translation.copy()
+        X.append(p)
+        md.xfrc_applied[:] = 0.0
+        if k >= push_from:  # at the flange point: xfrc acts at the CoM, add the moment
+            md.xfrc_applied[body, :3] = f
+            md.xfrc_applied[body, 3:] = np.cross(p - md.xipos[body], f)
+        mj.set_torque(md, tau)
+        mujoco.mj_step(mj.model, md)
+    return np.array(X)
+
+
+def _controller(sim):
+    import pinocchio as pin
+
+    robot, model, data, _mj, _md = sim
+    fid = robot.frame_id(model, "ee")
+    d0 = model.createData()
+    pin.framesForwardKinematics(model, d0, robot.home)
+    p0 = d0.oMf[fid].translation.copy()
+    ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0]))
+    return CartesianImpedanceController(
+        ControllerContext(model, data, robot, DT), "ee", fid, ref
+    ), p0
+
+
+def test_impedance_holds_the_reference_without_a_push(sim) -> None:
+    """Without external force the frame stays at its (constant) reference."""
+    ctrl, p0 = _controller(sim)
+    X = _run(sim, ctrl, 300, np.zeros(3), 10**9)
+    assert np.abs(X - p0).max() < HOLD_TOL_M
+
+
+@pytest.mark.slow
+def test_steady_push_displaces_the_frame_by_f_over_s(sim) -> None:
+    """A steady 10 N push (x) settles at f / S = 50 mm (S = 200 N/m, [Saveriano2015] fn. 3):
+    in static equilibrium the null-space term is projected out of the task."""
+    ctrl, p0 = _controller(sim)
+    f = np.array([10.0, 0.0, 0.0])
+    X = _run(sim, ctrl, 6500, f, 500)
+    d = X[-200:].mean(axis=0) - p0
+    assert np.linalg.norm(d - f / STIFFNESS) <= DISPLACEMENT_REL_TOL * np.linalg.norm(f / STIFFNESS)

@@ -1,0 +1,94 @@
+"""Joint position control tracks a Cartesian primitive on the simulated lwr4 (no teacher)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinteach.control.interface import ControllerContext
+from kinteach.control.reference import CartesianReference
+
+DT = 1e-3
+TRACK_TOL_M = 1e-3  # asked for: within 1 mm at the EE (measured ~0.1 mm)
+SERVO_TOL_RAD = 2e-3  # joint servo error on a 0.3 rad/s ramp (measured below 1e-3 rad)
+
+
+@pytest.fixture(scope="module")
+def sim():
+    mujoco = pytest.importorskip("mujoco")
+    from kinteach.robot import load_robot
+
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    mj = robot.mujoco(timestep=DT)
+    mj.model.jnt_range[:] = np.c_[robot.q_min, robot.q_max]  # the declared limits
+    return robot, model, data, mj, mujoco.MjData(mj.model)
+
+
+def _run(sim, ctrl, q0, steps, on_step):
+    import mujoco
+    import pinocchio as pin
+
+    robot, model, data, mj, md = sim
+    mj.set_state(md, q0, np.zeros(model.nv))
+    ctrl.reset(0.0, q0, np.zeros(model.nv))
+    for k in range(steps):
+        q, qd = mj.get_state(md)
+        pin.computeAllTerms(model, data, q, qd)
+        pin.updateFramePlacements(model, data)
+        tau = ctrl.step(k * DT, q, qd)
+        on_step(k * DT, q, qd)
+        mj.set_torque(md, tau)
+        mujoco.mj_step(mj.model, md)
+
+
+@pytest.mark.slow
+def test_position_control_tracks_a_cartesian_primitive_within_1_mm(sim) -> None:
+    """Start by IK at the path's start, track a 2 s, 0.22 m min-jerk move (tool orientation
+    held) through differential IK + stiff PD: the EE stays within 1 mm of the reference."""
+    import pinocchio as pin
+
+    from kinteach.control.ik import solve_ik
+    from kinteach.control.position import JointPositionController
+
+    robot, model, data, _mj, _md = sim
+    fid = robot.frame_id(model, "ee")
+    d0 = model.createData()
+    pin.framesForwardKinematics(model, d0, robot.home)
+    p_home, R_home = d0.oMf[fid].translation.copy(), d0.oMf[fid].rotation.copy()
+    p_start = p_home + [-0.05, 0.05, -0.1]
+    q0 = solve_ik(model, fid, p_start, R_home, robot.home, robot.q_min, robot.q_max)
+    s = np.linspace(0.0, 1.0, 201)
+    b = 10 * s**3 - 15 * s**4 + 6 * s**5
+    ref = CartesianReference(0.2 + 2.0 * s, p_start + b[:, None] * [0.15, 0.15, 0.05])
+    ctx = ControllerContext(model, data, robot, DT)
+    ctrl = JointPositionController.from_cartesian(ctx, "ee", fid, ref, q0)
+    errs = []
+    _run(
+        sim,
+        ctrl,
+        q0,
+        2600,
+        lambda t, q, qd: errs.append(np.linalg.norm(data.oMf[fid].translation - ref.at(t)[0])),
+    )
+    assert max(errs) < TRACK_TOL_M
+    assert ctrl.telemetry()["ref"]["ee"][0].shape == (3,)
+
+
+def test_joint_velocity_servo_tracks_an_integrated_velocity(sim) -> None:
+    """Commanding a constant qdot for 0.5 s: q_d advances by qdot * t and q follows it."""
+    from kinteach.control.position import JointVelocityServo
+
+    robot, model, data, _mj, _md = sim
+    ctx = ControllerContext(model, data, robot, DT)
+    servo = JointVelocityServo(ctx)
+    qdot = np.array([0.3, -0.3, 0.2, 0.3, -0.2, 0.3, 0.3])
+    last = {}
+
+    def on_step(t, q, qd):
+        servo.command(qdot)
+        last["q"] = q
+
+    _run(sim, servo, robot.home, 500, on_step)  # reset: qdot = 0 at step 0, commanded after
+    np.testing.assert_allclose(servo.q_d, robot.home + qdot * 499 * DT, atol=1e-9)
+    assert np.abs(last["q"] - (robot.home + qdot * 498 * DT)).max() < SERVO_TOL_RAD
