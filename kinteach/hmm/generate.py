@@ -1,0 +1,179 @@
+"""Trajectory and tube from a primitive ([Lee2011] IV-B and eq. 4, [Saveriano2015] III-A).
+
+``continuous`` (default, [Lee2011] IV-B):
+  Step 1, duration in samples of dt: ``T = tmu_N + (-3 + sqrt(1 + 48 ttS_N)) / 4`` with
+  ``tmu_N = tmu/dt`` and ``ttS_N = ttS/dt^2`` of the last state; the time grid is
+  ``t_k = k dt``, k = 0..round(T), so it ends at ``duration(model, dt)`` seconds.
+  Step 2, eq. 1: ``zeta_i(t) = alpha_i(t) beta_i(t) / sum_j alpha_j(t) beta_j(t)`` (the sum over
+  all j; the paper prints j = i) by forward-backward over the temporal sequence alone, with
+  emissions ``b_i(t) = sum_m c_im N(t | tmu_im, ttS_im)`` and the HMM's pi and A.
+  Step 3, eqs. 2 and 3 (Gaussian mixture regression, per component h_im = zeta_i c_im N_im / b_i):
+  ``s(t) = sum h (smu + stS ttS^-1 (t - tmu))``, ``var(t) = sum h (diag(ssS) - stS ttS^-1 tsS)``.
+``duration`` ([Saveriano2015] III-A): a deterministic state sequence Q: start at argmax pi,
+  stay ``d_i = 1 / (1 - a_ii)`` steps of the model's dt (the paper prints a_ij; the expected
+  stay of a geometric duration is 1/(1 - a_ii)), then go to ``argmax_{j != i} a_ij``. The last
+  (absorbing, a_ii = 1) state stays ``sqrt(1 + 12 ttS/dt^2)`` steps, the length of a uniform
+  run of samples with its temporal variance. The paper leaves open how "the relative temporal
+  sequence" follows from Q; here Q sets the time grid ``t_k = k dt`` over its length, and the
+  responsibilities and GMR are those of the continuous method on that grid.
+Tube, eq. 4: ``delta(t) = 3 sqrt(var(t)) + epsilon`` per dim.
+
+If ``dt`` differs from the model's, A is converted to the new step: ``a_ii' = a_ii^(dt/dt0)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinteach.hmm._errors import HMMInputError
+from kinteach.hmm.emission import LOG_2PI
+from kinteach.hmm.inference import forward_backward
+from kinteach.hmm.model import HMM
+
+METHODS = ("continuous", "duration")
+
+
+@dataclass(frozen=True, slots=True)
+class Trajectory:
+    """A generated trajectory.
+
+    Attributes:
+        t: (T,) seconds from 0.
+        mean: (T, D) conditional mean s(t), [Lee2011] eq. 2.
+        var: (T, D) conditional variance per dim, eq. 3.
+        tube: (T, D) tube radius delta = 3 sqrt(var) + epsilon, eq. 4.
+        responsibilities: (T, N) zeta_i(t), eq. 1.
+    """
+
+    t: np.ndarray
+    mean: np.ndarray
+    var: np.ndarray
+    tube: np.ndarray
+    responsibilities: np.ndarray
+
+
+def _check_dt(model: HMM, dt: float | None) -> float:
+    dt = model.dt if dt is None else float(dt)
+    if not np.isfinite(dt) or dt <= 0:
+        raise HMMInputError(f"dt must be a positive number of seconds, got {dt!r}")
+    return dt
+
+
+def duration(model: HMM, dt: float | None = None) -> float:
+    """Duration [s] of the primitive, [Lee2011] IV-B Step 1.
+
+    ``T = tmu_N + (-3 + sqrt(1 + 48 ttS_N)) / 4`` in samples (``tmu_N = tmu/dt``,
+    ``ttS_N = ttS/dt^2`` of the last state, moment-matched over its Gaussians), times dt.
+    """
+    dt = _check_dt(model, dt)
+    mu, Sigma = model.state_gaussians()
+    tmu_N = mu[-1, 0] / dt  # samples
+    ttS_N = Sigma[-1, 0, 0] / dt**2  # samples^2
+    return float(dt * (tmu_N + (-3.0 + np.sqrt(1.0 + 48.0 * ttS_N)) / 4.0))
+
+
+def tube_radius(var: np.ndarray, epsilon) -> np.ndarray:
+    """``delta = 3 sqrt(var) + epsilon`` ([Lee2011] eq. 4), var (T, D), epsilon scalar or (D,)."""
+    var = np.asarray(var, dtype=float)
+    eps = np.asarray(epsilon, dtype=float)
+    if not np.all(np.isfinite(eps)) or np.any(eps < 0):
+        raise HMMInputError(f"epsilon must be finite and >= 0, got {epsilon!r}")
+    return 3.0 * np.sqrt(np.maximum(var, 0.0)) + eps
+
+
+def transition_at(model: HMM, dt: float) -> np.ndarray:
+    """A for steps of dt: ``a_ii' = a_ii^(dt/dt0)``, ``a_i,i+1' = 1 - a_ii'`` (A if same dt)."""
+    if dt == model.dt:
+        return np.array(model.transition)
+    A = np.array(model.transition)
+    N = A.shape[0]
+    stay = np.diagonal(A) ** (dt / model.dt)
+    out = np.diag(stay)
+    moves = np.diagonal(A, 1) > 0
+    out[np.arange(N - 1), np.arange(1, N)] = np.where(moves, 1.0 - stay[:-1], 0.0)
+    out[np.arange(N - 1)[~moves], np.arange(N - 1)[~moves]] = 1.0
+    return out
+
+
+def temporal_logpdf(model: HMM, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``log b_i(t)`` (T, N) and ``log c_im N(t | tmu_im, ttS_im)`` (T, N, M)."""
+    tmu, ttS, _ = model.temporal()  # (N, M)
+    with np.errstate(divide="ignore"):
+        logc = np.log(model.weights)
+    d = t[:, None, None] - tmu[None]  # (T, N, M)
+    logNc = -0.5 * (d**2 / ttS + np.log(ttS) + LOG_2PI) + logc
+    mx = logNc.max(axis=2)
+    logb = mx + np.log(np.exp(logNc - mx[..., None]).sum(axis=2))
+    return logb, logNc
+
+
+def responsibilities(model: HMM, t: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """zeta (T, N) by forward-backward over the temporal sequence t, eq. 1, and the per-component
+    GMR weights h (T, N, M)."""
+    logb, logNc = temporal_logpdf(model, t)
+    zeta = forward_backward(logb, np.array([len(t)]), model.initial, A).gamma
+    h = zeta[:, :, None] * np.exp(logNc - logb[:, :, None])
+    return zeta, h
+
+
+def regression(model: HMM, t: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """GMR mean (T, D) and conditional variance (T, D), [Lee2011] eqs. 2 and 3."""
+    tmu, ttS, tsS = model.temporal()  # (N, M), (N, M), (N, M, D)
+    smu, ssS = model.spatial()
+    slope = tsS / ttS[..., None]  # (N, M, D): stS ttS^-1
+    d = t[:, None, None] - tmu[None]  # (T, N, M)
+    mean = np.einsum("tnm,nmd->td", h, smu) + np.einsum("tnm,nmd->td", h * d, slope)
+    cvar = np.diagonal(ssS, axis1=-2, axis2=-1) - tsS * slope  # (N, M, D)
+    var = np.einsum("tnm,nmd->td", h, cvar)
+    return mean, var
+
+
+def state_sequence(model: HMM, dt: float) -> np.ndarray:
+    """Deterministic state sequence Q ([Saveriano2015] III-A) on a grid of dt."""
+    A = model.transition
+    _, Sigma = model.state_gaussians()
+    q = int(np.argmax(model.initial))
+    Q: list[int] = []
+    for _ in range(model.n_states):
+        a_ii = A[q, q]
+        if a_ii < 1.0:
+            d = 1.0 / (1.0 - a_ii) * model.dt  # expected stay [s]
+        else:
+            d = np.sqrt(1.0 + 12.0 * Sigma[q, 0, 0] / model.dt**2) * model.dt
+        Q.extend([q] * max(1, int(round(d / dt))))
+        if a_ii >= 1.0:
+            break
+        others = A[q].copy()
+        others[q] = -1.0
+        q = int(np.argmax(others))
+    return np.array(Q, dtype=np.int64)
+
+
+def generate(
+    model: HMM,
+    *,
+    method: str = "continuous",
+    dt: float | None = None,
+    epsilon: float | np.ndarray = 0.0,
+) -> Trajectory:
+    """Generate the mean trajectory, its conditional variance and the tube.
+
+    Args:
+        model: the primitive.
+        method: ``"continuous"`` ([Lee2011] IV-B) or ``"duration"`` ([Saveriano2015] III-A).
+        dt: sample period [s] of the output (default the model's).
+        epsilon: minimum tube allowance (dims' units), scalar or (D,).
+    """
+    if method not in METHODS:
+        raise HMMInputError(f"method must be one of {METHODS}, got {method!r}")
+    dt = _check_dt(model, dt)
+    if method == "continuous":
+        n = max(2, int(round(duration(model, dt) / dt)) + 1)
+    else:
+        n = max(2, len(state_sequence(model, dt)))
+    t = np.arange(n) * dt  # (T,) s
+    zeta, h = responsibilities(model, t, transition_at(model, dt))
+    mean, var = regression(model, t, h)
+    return Trajectory(t, mean, var, tube_radius(var, epsilon), zeta)
