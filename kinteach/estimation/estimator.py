@@ -7,11 +7,11 @@ point, f_e, chain)``. On a tree (Justin) every chain is tried and the one whose 
 lies deepest wins (a push on the left arm makes the right arm's chain stop at a torso joint).
 
 Thresholds: ``DEFAULT_THRESHOLD`` = 0.1 Nm per joint. The simulated observer has no sensor
-noise; its error is model mismatch and discretization, measured below 0.01 Nm on the lwr4
-moving at primitive speeds (tests/estimation), so 0.1 Nm sits an order of magnitude above it
-and below the smallest torque of interest: 5 N (the TTC insertion threshold f_i) on the 0.078 m
-flange lever gives 0.39 Nm. With sensor noise use ``noise_thresholds`` on a contact-free window.
-Too high a threshold picks a link too close to the base (DESIGN.md 6).
+noise and Pinocchio's model equals MuJoCo's: at rest it reads ~1e-14 Nm, and a 20 N push on
+the moving lwr4 is tracked within 0.4 % (its 10 ms lag; tests/estimation), so 0.1 Nm sits far
+above the error and below the smallest torque of interest: 5 N (the TTC insertion threshold
+f_i) on the 0.078 m flange lever gives 0.39 Nm. With sensor noise use ``noise_thresholds`` on
+a contact-free window. Too high a threshold picks a link too close to the base (DESIGN.md 6).
 """
 
 from __future__ import annotations
