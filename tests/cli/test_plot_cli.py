@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -35,24 +34,6 @@ def lineage(tmp_path):
     save_primitive(p1, a)
     save_primitive(p2, b)
     return a, b
-
-
-@pytest.fixture(autouse=True)
-def _generate_or_stand_in(monkeypatch):
-    """Use kinteach.hmm.generate when it exists, else a linear interpolation of state means."""
-    try:
-        from kinteach.hmm import generate  # noqa: F401
-    except ImportError:
-
-        def stand_in(prim, method):
-            mu, _ = prim.model.state_gaussians()
-            t = np.arange(0.0, 10.0, 0.01)
-            mean = np.column_stack([np.interp(t, mu[:, 0], mu[:, 1 + k]) for k in range(3)])
-            return SimpleNamespace(
-                t=t, mean=mean, var=np.full_like(mean, 1e-4), tube=np.full_like(mean, 0.03)
-            )
-
-        monkeypatch.setattr("kinteach.plot.primitive._trajectory", stand_in)
 
 
 def invoke(*args):

@@ -2,7 +2,8 @@
 
 The primitive is a hand-made 7-state model of the shipped pick demos: each demo cut into 7 equal
 time segments, each state's Gaussian the mean and covariance of its segments' [t, x, y, z]
-samples. It does not need the learner, only ``kinteach.hmm.HMM`` and ``Primitive``.
+samples. It does not need the learner, only ``kinteach.hmm.HMM`` and ``Primitive``; the
+pictures draw its mean with the real ``kinteach.hmm.generate``.
 """
 
 from __future__ import annotations
@@ -39,26 +40,6 @@ def segment_model(demos, n_states: int = N_STATES) -> HMM:
     return HMM(pi, A, np.ones((n_states, 1)), mu[:, None], Sigma[:, None], DT)
 
 
-def gmr_stand_in(model: HMM, method: str = "continuous", dt: float | None = None):
-    """A Trajectory-like value by temporal GMR (Gaussian time weights, no forward-backward)."""
-    from types import SimpleNamespace
-
-    mu, Sigma = model.state_gaussians()
-    dt = dt or model.dt
-    T_end = mu[-1, 0] + 2 * np.sqrt(Sigma[-1, 0, 0])
-    t = np.arange(0.0, T_end, dt)  # (T,)
-    logw = -0.5 * (t[:, None] - mu[None, :, 0]) ** 2 / Sigma[None, :, 0, 0]
-    logw -= 0.5 * np.log(Sigma[None, :, 0, 0])
-    h = np.exp(logw - logw.max(axis=1, keepdims=True))
-    h /= h.sum(axis=1, keepdims=True)  # (T, N)
-    gain = Sigma[:, 1:, 0] / Sigma[:, 0, 0][:, None]  # (N, D)
-    cond = mu[None, :, 1:] + gain[None] * (t[:, None, None] - mu[None, :, 0:1])  # (T, N, D)
-    mean = np.einsum("tn,tnd->td", h, cond)
-    var_i = np.diagonal(Sigma[:, 1:, 1:], axis1=1, axis2=2) - gain**2 * Sigma[:, 0, 0][:, None]
-    var = h @ var_i  # (T, D)
-    return SimpleNamespace(t=t, mean=mean, var=var, tube=3 * np.sqrt(var), responsibilities=h)
-
-
 @pytest.fixture(scope="session")
 def pick_demos():
     """The first five shipped pick demos."""
@@ -69,14 +50,3 @@ def pick_demos():
 def pick_primitive(pick_demos):
     """A revision-1 x,y,z primitive of the pick demos."""
     return Primitive(segment_model(pick_demos), ("x", "y", "z"), units=("m", "m", "m"), name="pick")
-
-
-@pytest.fixture(autouse=True)
-def _generate_or_stand_in(monkeypatch):
-    """Use kinteach.hmm.generate when it exists, else the GMR stand-in above."""
-    try:
-        from kinteach.hmm import generate  # noqa: F401
-    except ImportError:
-        monkeypatch.setattr(
-            "kinteach.plot.primitive._trajectory", lambda prim, method: gmr_stand_in(prim.model)
-        )
