@@ -91,7 +91,8 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     "--demo-out",
     type=click.Path(dir_okay=False),
     default=None,
-    help="Also write the taught motion (t, x, y, z, interaction) as CSV.",
+    help="Also write the taught motion (t, x, y, z, interaction) as CSV at the log rate "
+    "(only when the run completes).",
 )
 @click.option(
     "--frame",
