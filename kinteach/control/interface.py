@@ -57,13 +57,16 @@ class ControllerContext:
 
     ``model``/``data``: the Pinocchio model and the data the loop keeps fresh (see the module
     docstring); ``robot``: the ``kinteach.robot.Robot`` (limits, gains, frames; may be ``None``
-    in unit tests, then controllers use their documented defaults); ``dt``: the control period [s].
+    in unit tests, then controllers use their documented defaults); ``dt``: the control period [s];
+    ``estimator``: the run's force estimator (``kinteach.sim.controllers.RunEstimator``; its
+    ``last`` is the latest ``ForceEstimate``), or None outside a run.
     """
 
     model: Any
     data: Any
     robot: Any
     dt: float
+    estimator: Any = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.dt) and self.dt > 0.0):

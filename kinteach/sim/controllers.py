@@ -2,7 +2,14 @@
 
 ``CONTROLLERS`` maps each name to a factory ``(ctx: ControllerContext, refs: RunReferences,
 options) -> Controller`` (the contract is ``kinteach.control.interface``). ``ttc`` and ``tube``
-raise a clear InputError until their modules exist.
+are plugins: ``build(ctx, refs, options)`` in ``kinteach.control.ttc_controller`` and
+``kinteach.control.tube_controller``, imported when chosen (a clear InputError while a module
+does not exist).
+
+A controller that reads the external-force estimate sets the attribute ``needs_contact = True``:
+the loop then resolves the contact link and force every step (not only at logged steps), and the
+controller reads the last estimate as ``ctx.estimator.last`` (a ``ForceEstimate`` or None; it is
+one step old, since the controller runs before the observer in each step).
 """
 
 from __future__ import annotations
@@ -58,12 +65,20 @@ def _impedance(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> Any
     return CartesianImpedanceController(ctx, refs.frame, refs.fid, refs.reference, **opts)
 
 
-def _not_yet(name: str) -> Factory:
+def _plugin(name: str, module: str) -> Factory:
     def factory(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> Any:
-        raise InputError(
-            f"controller {name!r} is not available yet; available: "
-            + ", ".join(n for n in CONTROLLER_NAMES if n not in ("ttc", "tube"))
-        )
+        import importlib
+
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as e:
+            if e.name != module:
+                raise
+            raise InputError(
+                f"controller {name!r} is not available in this build; available: "
+                + ", ".join(n for n in CONTROLLER_NAMES if n not in ("ttc", "tube"))
+            ) from None
+        return mod.build(ctx, refs, options)
 
     return factory
 
@@ -71,8 +86,8 @@ def _not_yet(name: str) -> Factory:
 CONTROLLERS: dict[str, Factory] = {
     "position": _position,
     "impedance": _impedance,
-    "ttc": _not_yet("ttc"),
-    "tube": _not_yet("tube"),
+    "ttc": _plugin("ttc", "kinteach.control.ttc_controller"),
+    "tube": _plugin("tube", "kinteach.control.tube_controller"),
 }
 
 
@@ -85,6 +100,8 @@ def build_controller(
     q0: np.ndarray,
     dt: float,
     options: Mapping[str, Any],
+    *,
+    estimator: Any = None,
 ) -> Any:
     """The controller ``name`` for this run (InputError for an unknown name or bad options)."""
     from kinteach.control.interface import ControllerContext
@@ -105,7 +122,7 @@ def build_controller(
         q0=np.asarray(q0, dtype=float).copy(),
         nullspace=ns,
     )
-    ctx = ControllerContext(model=model, data=data, robot=robot, dt=dt)
+    ctx = ControllerContext(model=model, data=data, robot=robot, dt=dt, estimator=estimator)
     try:
         return CONTROLLERS[name](ctx, refs, options)
     except (TypeError, ValueError) as e:  # an unknown option keyword or a bad value

@@ -202,6 +202,7 @@ class _Loop:
         taught_t, taught_p, taught_m = self.taught_t, self.taught_p, self.taught_m
         progress = self.progress
         bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        needs_contact = bool(getattr(ctrl, "needs_contact", False))
         tau = np.zeros(self.nv)
         status, cause = "ok", None
         applied: list = []
@@ -245,7 +246,7 @@ class _Loop:
                         windows.add(t, name, norms.get(name, 0.0))
                 logging = k % log_every == 0
                 if est is not None:
-                    est.step(q, qd, tau, pd, logging)
+                    est.step(q, qd, tau, pd, logging or needs_contact)
                 dctrl[ai] = tau
                 if logging:
                     p0, p1, p2 = oMf[p_fid].translation.tolist()

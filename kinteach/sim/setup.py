@@ -180,10 +180,11 @@ def prepare(config: RunConfig) -> RunSetup:
     # pin.forwardKinematics at q0 so the controller's construction sees the start pose
     pin.computeAllTerms(model, data, q0, np.zeros(model.nv))
     pin.updateFramePlacements(model, data)
-    controller = build_controller(
-        config.controller, robot, model, data, driven, q0, config.dt, config.controller_options
-    )
     estimator = build_estimator(robot, model, data, config.dt)
+    controller = build_controller(
+        config.controller, robot, model, data, driven, q0, config.dt, config.controller_options,
+        estimator=estimator,
+    )
 
     setup = RunSetup(
         config=config,

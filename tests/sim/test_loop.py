@@ -164,7 +164,7 @@ def test_bad_inputs_are_input_errors(moving_primitive, tmp_path) -> None:  # noq
     """Unknown controller names, unavailable controllers and missing files: InputError."""
     from kinteach.sim.setup import prepare
 
-    with pytest.raises(InputError, match="not available yet"):
+    with pytest.raises(InputError, match="not available in this build"):
         prepare(RunConfig("lwr4", moving_primitive, controller="ttc"))
     with pytest.raises(InputError, match="unknown controller"):
         prepare(RunConfig("lwr4", moving_primitive, controller="pid"))
