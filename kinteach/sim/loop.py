@@ -13,7 +13,10 @@ Each 1 ms step k at sim time ``t = k dt``:
 6. torque into the actuators, ``mj_step2`` (acceleration and integration).
 
 Logged at ``config.log_rate`` (100 Hz by default): /joint_states, /frames, /tf (every link),
-/wrench (applied, estimated), /interaction, and TTC/tube telemetry when the controller has it.
+/wrench (applied, estimated), /interaction, and TTC/tube telemetry when the controller has it
+(``telemetry()["ttc_weights"]``/``["ttc_definition"]`` -> /ttc; ``telemetry()["tube"]`` =
+``{frame: (dev_t [m], radius_t [m], dev_r [rad] | None, radius_r [rad] | None)}`` -> /tube). A
+controller with a ``summary()`` method adds its keys to the run summary.
 The per-step statistics (tracking errors, interaction windows) use every step.
 
 Stops: divergence (NaN, runaway velocity, joint-limit blow-through; :mod:`kinteach.sim.monitor`)
@@ -163,6 +166,8 @@ class _Loop:
             log.interaction(t, frame, f > self.cfg.f_interaction, f)
         if "ttc_weights" in tel:
             log.ttc(t, str(tel.get("ttc_definition", "")), tel["ttc_weights"])
+        for frame, (dev_t, rad_t, dev_r, rad_r) in (tel.get("tube") or {}).items():
+            log.tube(t, frame, dev_t, rad_t, dev_r, rad_r)
 
     # -- the loop -----------------------------------------------------------------------------
     def run(self) -> RunResult:
@@ -307,6 +312,9 @@ class _Loop:
             "frames": {name: e.as_dict() for name, e in self.errors.items()},
             "interaction": self.windows.finish(),
             "obstacles": {n: c.as_dict() for n, c in self.clearance.result().items()},
+            # a controller's own summary (TTC: definitions, transitions, time per definition;
+            # tube: per-frame deviation, radius and share of time inside the tube)
+            **(self.s.controller.summary() if hasattr(self.s.controller, "summary") else {}),
         }
 
 
