@@ -101,9 +101,8 @@ def m_step(
     num = np.einsum("e,eij->ij", seq_w, post.xi)
     den = seq_w @ post.gamma_prev  # (N,)
     A = old.A.copy()
-    rows = den > 0
-    A[rows] = num[rows] / den[rows, None]
-    A /= A.sum(axis=1, keepdims=True)
+    rows = (den > 0) & (num.sum(axis=1) > 0)  # else no evidence: keep the old row
+    A[rows] = num[rows] / num[rows].sum(axis=1, keepdims=True)  # = num / den up to round-off
     n = gwc.sum(axis=0)  # (N, M)
     nz = np.where(n > 0, n, 1.0)
     G = gwc.reshape(len(X), N * M)  # (L, K)

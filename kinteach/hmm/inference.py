@@ -187,15 +187,21 @@ def _is_left_to_right(A: np.ndarray) -> bool:
 def _log_alpha_beta(logB: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np.ndarray):
     """Log-space sequential recursion: log alpha (L, N), log beta (L, N)."""
     L, N = logB.shape
-    with np.errstate(divide="ignore"):
-        logA, logpi = np.log(A), np.log(pi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _log_alpha_beta_loop(logB, reset, np.log(pi), np.log(A))
+
+
+def _log_alpha_beta_loop(logB, reset, logpi, logA):
+    L, N = logB.shape
     la = np.empty((L, N))
     lb = np.empty((L, N))
     for t in range(L):
-        if reset[t]:
-            prev = la[t - 1] if t else np.zeros(N)
-            m = prev.max()
-            la[t] = logpi + logB[t] + m + np.log(np.exp(prev - m).sum())
+        if reset[t]:  # restart from pi, carrying the log-probability of the sequences before
+            if t == 0:
+                la[t] = logpi + logB[t]
+            else:
+                m = la[t - 1].max()
+                la[t] = logpi + logB[t] + m + np.log(np.exp(la[t - 1] - m).sum())
         else:
             x = la[t - 1][:, None] + logA  # (N, N)
             m = x.max(axis=0)
