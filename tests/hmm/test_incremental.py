@@ -1,0 +1,113 @@
+"""Refinement with a forgetting factor: eta = 0 / 1 / in between, selective window update."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hmm_demos import make_demos
+
+from kinteach.hmm import generate, learn, refine
+from kinteach.hmm.incremental import _refit, states_in_window, time_support
+
+UNCHANGED = 1e-6  # m: eta = 0 must leave the generated trajectory as it was
+GOAL_MM = 3e-3  # m: eta = 1 reaches the new goal within a few mm
+PROPORTION = 0.15  # allowed error of the fraction of the goal shift (expected: eta)
+
+
+@pytest.fixture(scope="module")
+def primitive():
+    model, _ = learn(make_demos(20, n_demos=5, samples=400), 6)
+    return model
+
+
+def corrected(model, shift_y: float, seed: int = 0):
+    """The executed trajectory with a smooth correction growing to ``shift_y`` [m] in y at the
+    end (inside the tube, as a teacher would push), plus 0.5 mm noise: a new demo on the
+    primitive's own time axis."""
+    g = generate(model)
+    s = (g.t / g.t[-1])[:, None]
+    ramp = 10 * s**3 - 15 * s**4 + 6 * s**5
+    noise = 5e-4 * np.random.default_rng(seed).standard_normal(g.mean.shape)
+    return g, g.t, g.mean + ramp * np.array([0.0, shift_y, 0.0]) + noise
+
+
+def test_eta_zero_leaves_the_model_unchanged_and_the_drift_it_avoids(primitive):
+    """eta = 0 returns the same parameters (generated mean unchanged <= 1e-6 m). Weighted EM on
+    the generated trajectory alone is not a fixpoint: the mean drifts and the variance (the
+    tube) shrinks, because the generated mean is smoother than the demos; the rule avoids it."""
+    g, t, X = corrected(primitive, 0.01)
+    m0, rep = refine(primitive, t, X, eta=0.0)
+    assert rep.updated_states == () and rep.iterations == 0
+    g0 = generate(m0)
+    assert len(g0.t) == len(g.t)
+    assert np.abs(g0.mean - g.mean).max() <= UNCHANGED
+    drifted, _ = _refit(primitive, t, X, 0.0, np.ones(6, bool), None, 50, 1e-6)
+    gd = generate(drifted)
+    n = min(len(gd.t), len(g.t))
+    drift = np.abs(gd.mean[:n] - g.mean[:n]).max()
+    shrink = (gd.var[:n] / g.var[:n]).mean()
+    # measured on these data: drift ~ 1.7 mm, variance down to ~ 15 % (the tube collapses)
+    assert drift > 5e-4 and shrink < 0.5
+
+
+def test_eta_one_follows_the_new_demo(primitive):
+    """eta = 1: the generated goal is within a few mm of the new demo's goal."""
+    g, t, X = corrected(primitive, 0.01)
+    m1, rep = refine(primitive, t, X, eta=1.0)
+    assert np.linalg.norm(generate(m1).mean[-1] - X[-1]) < GOAL_MM
+    assert len(rep.updated_states) == 6 and not rep.fell
+
+
+@pytest.mark.parametrize("eta", [0.3, 0.6])
+def test_goal_moves_in_proportion_to_eta(primitive, eta):
+    """0 < eta < 1: goal ~ (1 - eta) old + eta new (fraction of the shift within 0.15)."""
+    g, t, X = corrected(primitive, 0.01)
+    m, rep = refine(primitive, t, X, eta=eta)
+    new_goal = generate(m).mean[-1]
+    fraction = (new_goal[1] - g.mean[-1, 1]) / (X[-1, 1] - g.mean[-1, 1])
+    assert fraction == pytest.approx(eta, abs=PROPORTION)
+    assert not rep.fell
+
+
+def test_states_outside_the_window_keep_their_parameters_bitwise(primitive):
+    """With a window on the last part, earlier states keep means, covariances, weights, A row
+    and pi entry bitwise; the updated ones are reported; pi still sums to 1."""
+    g, t, X = corrected(primitive, 0.01)
+    window = (0.7 * g.t[-1], g.t[-1])
+    upd = states_in_window(primitive, window)
+    assert upd.any() and not upd.all()
+    m, rep = refine(primitive, t, X, eta=0.6, window=window)
+    assert rep.updated_states == tuple(np.flatnonzero(upd)) and rep.window == window
+    for i in np.flatnonzero(~upd):
+        for name in ("means", "covariances", "weights", "transition", "initial"):
+            a, b = getattr(m, name)[i], getattr(primitive, name)[i]
+            assert np.array_equal(a, b), (name, i)
+    assert not np.array_equal(m.means[upd], primitive.means[upd])
+    assert m.initial.sum() == pytest.approx(1.0, abs=1e-12)
+    sup = time_support(primitive)
+    assert np.all((sup[~upd, 1] < window[0]) | (sup[~upd, 0] > window[1]))
+
+
+def test_window_outside_every_state_changes_nothing(primitive):
+    """A window past the end of the primitive updates no state."""
+    g, t, X = corrected(primitive, 0.01)
+    m, rep = refine(primitive, t, X, eta=0.5, window=(100.0, 101.0))
+    assert m is primitive and rep.updated_states == ()
+
+
+@pytest.mark.parametrize("eta", [-0.1, 1.5, float("nan")])
+def test_eta_outside_unit_interval_raises_value_error(primitive, eta):
+    """eta must be in [0, 1]."""
+    g, t, X = corrected(primitive, 0.01)
+    with pytest.raises(ValueError, match="eta"):
+        refine(primitive, t, X, eta=eta)
+
+
+def test_demo_at_another_rate_is_resampled(primitive):
+    """A demo sampled at half the model's period is resampled onto the model's dt."""
+    g, t, X = corrected(primitive, 0.01)
+    tf = np.arange(0, t[-1], primitive.dt / 2)
+    Xf = np.column_stack([np.interp(tf, t, x) for x in X.T])
+    m, _ = refine(primitive, tf + 5.0, Xf, eta=1.0)
+    assert m.dt == primitive.dt
+    assert np.linalg.norm(generate(m).mean[-1] - X[-1]) < GOAL_MM
