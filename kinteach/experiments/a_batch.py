@@ -1,0 +1,98 @@
+"""a-batch: the pick-and-place primitive learned in batch from 5 demonstrations, 7 states
+([Saveriano2015] V-A, Fig. 2).
+
+Pipeline (the files in the folder)::
+
+    kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.r1.json
+    kinteach generate pick.r1.json -o pick.r1.csv
+    kinteach plot pick.r1.json demos/pick/demo_0[0-4].csv -o fig2_batch.png
+
+Claims. The demos run at different speeds (8.5-11.8 s) and the HMM uses raw time (DESIGN.md
+§6), so "inside the envelope" is judged against the time-aligned envelope of the demos, each
+held at its last sample after it ends: the per-axis [min, max] over the demos at each time.
+The conditional std of the generated motion is reported against the demos' own across-demo
+std on the same time grid: the model should not invent spread the data do not have.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from kinteach.experiments.common import CpuClock, generated, learn_pick
+from kinteach.experiments.report import Report, claim
+
+NAME = "a-batch"
+TITLE = "pick-and-place learned in batch from 5 demonstrations, 7 states"
+PAPER = "seed 000 V-A, Fig. 2"
+
+GOAL_MARGIN_M = 0.005  # goal may lie this far beyond the demos' own goal spread
+ENVELOPE_MARGIN_M = 0.005  # excursion allowed outside the demos' time-aligned envelope
+
+
+def _held(demos, t: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """(E, T, D) demos on the grid ``t``, each held at its last sample after it ends."""
+    return np.stack(
+        [
+            np.column_stack(
+                [np.interp(t, d.t - d.t[0], d.data[:, k]) for k in range(d.data.shape[1])]
+            )
+            for d in demos
+        ]
+    )
+
+
+def run(out_dir: Path, *, short: bool) -> Report:
+    """Learn, generate, check and draw (``short`` changes nothing: learning takes ~1 s)."""
+    from kinteach.experiments.figures_a import batch_figure
+    from kinteach.primitive.ops import trajectory_csv
+
+    clock = CpuClock()
+    prim, path, fit, demos = learn_pick(out_dir)
+    tr = generated(prim)
+    (out_dir / "pick.r1.csv").write_bytes(trajectory_csv(prim, tr))
+
+    goals = np.array([d.data[-1] for d in demos])  # (E, 3)
+    centre = goals.mean(axis=0)
+    spread = float(np.max(np.linalg.norm(goals - centre, axis=1)))
+    goal_err = float(np.linalg.norm(tr.mean[-1] - centre))
+
+    H = _held(demos, tr.t)  # (E, T, 3)
+    lo, hi = H.min(axis=0), H.max(axis=0)
+    excursion = np.maximum(lo - tr.mean, 0.0) + np.maximum(tr.mean - hi, 0.0)  # (T, 3)
+    std_gen = float(np.sqrt(tr.var).max())
+    std_demo = float(H.std(axis=0).max())
+    tmu = prim.model.state_gaussians()[0][:, 0]  # (N,) state mean times
+    objective = np.asarray(fit.objectives if fit.objectives else fit.log_likelihoods)
+    drops = int(np.sum(np.diff(objective) < -1e-9 * np.abs(objective[1:]))) if objective.size else 0
+
+    claims = (
+        claim("goal_within_spread", "the generated goal lies within the demos' goal spread "
+              f"(+{GOAL_MARGIN_M * 1e3:g} mm)", "reaches the demonstrated goal p", goal_err,
+              "m", below=spread + GOAL_MARGIN_M),
+        claim("mean_inside_envelope", "the generated mean stays inside the demos' time-aligned "
+              f"envelope (+{ENVELOPE_MARGIN_M * 1e3:g} mm)", "red line among the demos (Fig. 2)",
+              float(excursion.max()), "m", below=ENVELOPE_MARGIN_M),
+        claim("em_never_fell", "the EM objective never fell (number of falls)", "monotone EM",
+              float(drops + int(fit.fell)), "", below=0.5),
+        claim("states_time_ordered", "left-to-right: the 7 state means are in time order "
+              "(smallest gap)", "left-to-right HMM, 7 states", float(np.min(np.diff(tmu))), "s",
+              above=0.0),
+        claim("generated_std_max", "the generated maximum conditional std is no larger than "
+              "the demos' own across-demo std (raw time)", "not given (Fig. 2 ellipses)",
+              std_gen, "m", below=std_demo + 1e-12),
+    )
+    fig = "fig2_batch.png"
+    batch_figure(prim, demos, out_dir / fig)
+    notes = (
+        f"primitive {path.name}: {prim.model.n_states} states, EM {fit.iterations} iterations, "
+        f"converged {fit.converged}",
+        f"demo goal spread {spread * 1e3:.2f} mm; generated goal {goal_err * 1e3:.2f} mm from "
+        "the demos' mean goal",
+        f"generated max conditional std {std_gen * 1e3:.1f} mm against the demos' across-demo "
+        f"std {std_demo * 1e3:.1f} mm (raw time; demos of 8.5-11.8 s)",
+        f"cpu {clock.elapsed:.1f} s",
+    )
+    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+                  series={"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()})

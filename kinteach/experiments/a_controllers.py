@@ -1,0 +1,118 @@
+"""a-controllers: the end-effector tracking error through the same push for joint position
+control, Cartesian impedance and TTC ([Saveriano2015] V, Fig. 6).
+
+Pipeline (the files in the folder), for C in position, impedance, ttc::
+
+    kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.r1.json
+    kinteach run --robot lwr4 --primitive pick.r1.json --controller C \\
+        --teach-script teach/a_controllers_push.toml --duration 9 -o C.mcap --json > C.json
+
+The push (``teach/a_controllers_push.toml``): 25 N along +x at the end effector from 4 s to
+7 s, low-passed with a 2 Hz pole; 25 N is above TTC's f_s = 15 N, so TTC swaps the priorities
+and lets the teacher move the end effector.
+
+Measures: *free-motion error* = RMS of ||x - x_d|| over 0.5 s .. 4 s (after the start transient,
+before the push); *displacement* = the largest ||x - x_d|| while the push acts (interaction
+mask). Short setting: the runs stop at 8 s instead of 9 s (the push ends at 7 s either way).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from kinteach.experiments.common import (
+    CpuClock,
+    learn_pick,
+    read_series,
+    run_logged,
+    shipped,
+    ttc_available,
+)
+from kinteach.experiments.report import Claim, Report, claim
+
+NAME = "a-controllers"
+TITLE = "EE tracking error through the same push: position, impedance, TTC"
+PAPER = "seed 000 V, Fig. 6"
+
+CONTROLLERS = ("position", "impedance", "ttc")
+TEACH = "a_controllers_push.toml"
+FREE_WINDOW_S = (0.5, 4.0)  # free motion: after the start transient, before the push
+FREE_ERROR_ACCURATE_M = 0.001  # "tracks accurately": RMS error in free motion below 1 mm
+STIFF_DISPLACEMENT_M = 0.010  # "makes teaching impossible": a 25 N push moves it < 10 mm
+YIELD_DISPLACEMENT_M = 0.050  # "allows physical guidance": the push moves it > 50 mm
+WORSE_FACTOR = 3.0  # impedance's free-motion error at least this many times TTC's
+
+
+def _measures(s) -> tuple[float, float]:  # noqa: ANN001 - RunSeries
+    e = s.error("ee")  # (T,)
+    free = (s.t >= FREE_WINDOW_S[0]) & (s.t < FREE_WINDOW_S[1])
+    rms = float(np.sqrt(np.mean(e[free] ** 2)))
+    disp = float(e[s.mask].max()) if s.mask.any() else 0.0
+    return rms, disp
+
+
+def _missing(name: str, statement: str, paper: str) -> Claim:
+    return Claim(name, statement, paper, 0.0, "m", False, "ttc controller not in this build")
+
+
+def run(out_dir: Path, *, short: bool) -> Report:
+    """Run the three controllers through the push and compare (see the module docstring)."""
+    from kinteach.experiments.figures_a import errors_figure
+
+    clock = CpuClock()
+    _, prim_path, _, _ = learn_pick(out_dir)
+    duration = 8.0 if short else 9.0
+    teach = shipped("teach", TEACH)
+    have_ttc = ttc_available()
+    m: dict[str, tuple[float, float]] = {}
+    series = []
+    for c in CONTROLLERS:
+        if c == "ttc" and not have_ttc:
+            continue
+        r = run_logged(out_dir, c, primitive=prim_path, controller=c, teach_script=teach,
+                       duration=duration)
+        s = read_series(r.log, frames=("ee",))
+        m[c] = _measures(s)
+        series.append((c, s))
+
+    (p_free, p_disp), (i_free, i_disp) = m["position"], m["impedance"]
+    claims = [
+        claim("position_tracks", "position control tracks accurately in free motion (RMS)",
+              "accurate tracking", p_free, "m", below=FREE_ERROR_ACCURATE_M),
+        claim("position_stiff", "position control: the 25 N push barely moves the EE (max "
+              "deviation)", "makes teaching impossible", p_disp, "m", below=STIFF_DISPLACEMENT_M),
+        claim("impedance_yields", "impedance (S = 200 I): the push moves the EE (max deviation)",
+              "allows physical guidance", i_disp, "m", above=YIELD_DISPLACEMENT_M),
+    ]
+    if have_ttc:
+        t_free, t_disp = m["ttc"]
+        claims += [
+            claim("impedance_tracks_worse", f"impedance's free-motion RMS error is > "
+                  f"{WORSE_FACTOR:g}x TTC's (ratio)", "penalizes the EE task without contacts",
+                  i_free / max(t_free, 1e-12), "", above=WORSE_FACTOR),
+            claim("ttc_tracks", "TTC tracks like position control in free motion (RMS)",
+                  "tracking of position control", t_free, "m", below=FREE_ERROR_ACCURATE_M),
+            claim("ttc_yields", "TTC yields under the strong push (f > f_s; max deviation)",
+                  "increased flexibility", t_disp, "m", above=YIELD_DISPLACEMENT_M),
+        ]
+    else:
+        claims += [
+            _missing("impedance_tracks_worse", "impedance tracks worse than TTC in free motion",
+                     "penalizes the EE task without contacts"),
+            _missing("ttc_tracks", "TTC tracks like position control in free motion",
+                     "tracking of position control"),
+            _missing("ttc_yields", "TTC yields under the strong push", "increased flexibility"),
+        ]
+    fig = "fig6_controllers.png"
+    errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
+    notes = [
+        f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
+        f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
+    ]
+    if not have_ttc:
+        notes.append("the ttc controller (kinteach.control.ttc_controller) is not in this build")
+    notes.append(f"cpu {clock.elapsed:.1f} s")
+    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), tuple(notes),
+                  series={c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()})

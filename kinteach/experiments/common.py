@@ -1,0 +1,209 @@
+"""Shared steps of the seed 000 experiments (a-*): learn, run, refine, each through files.
+
+Every step is the library call behind one CLI command and writes the file that command would
+write into the experiment's folder, so a folder is also a worked shell pipeline:
+
+========================  ===============================================================
+step                      the same as
+========================  ===============================================================
+``learn_pick``            ``kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.r1.json``
+``run_logged``            ``kinteach run --robot lwr4 --primitive P --controller C
+                          [--teach-script S] [--scene F] [--nullspace Q] -o NAME.mcap
+                          --demo-out NAME.csv --json > NAME.json``
+``refine_step``           ``kinteach refine P NAME.mcap --eta ETA -o P'.json``
+``learn_from_run``        ``kinteach learn NAME.mcap --frame elbow ...`` (a null-space primitive)
+========================  ===============================================================
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinteach.errors import InputError
+from kinteach.resources import data_dir
+
+PICK_GOAL = (-0.6, 0.14, 0.027)  # m, [Saveriano2015] V-A p
+NEW_GOAL = (-0.5, 0.006, 0.027)  # m, [Saveriano2015] V-A p_bar
+N_BATCH_DEMOS = 5  # [Saveriano2015] V-A: "learned in batch mode from 5 demonstrations"
+N_STATES = 7  # [Saveriano2015] V-A: 7 hidden states, 1 Gaussian each
+ROBOT = "lwr4"
+TTC_MODULE = "kinteach.control.ttc_controller"
+
+
+def shipped(folder: str, name: str) -> Path:
+    """A shipped data file (``shipped("teach", "new_goal.toml")``)."""
+    return data_dir(folder) / name
+
+
+def pick_demo_paths(n: int = N_BATCH_DEMOS) -> list[Path]:
+    """The first ``n`` shipped pick-and-place demonstrations."""
+    return [shipped("demos", f"pick/demo_{i:02d}.csv") for i in range(n)]
+
+
+def ttc_available() -> bool:
+    """Whether the TTC controller plugin is in this build."""
+    return importlib.util.find_spec(TTC_MODULE) is not None
+
+
+def require_ttc(experiment: str) -> None:
+    """InputError naming the missing module when TTC is not in this build."""
+    if not ttc_available():
+        raise InputError(
+            f"experiment {experiment} needs the ttc controller ({TTC_MODULE}), which this "
+            "build does not have yet"
+        )
+
+
+class CpuClock:
+    """CPU time of this process since construction [s] (``elapsed``)."""
+
+    def __init__(self) -> None:
+        self._t0 = time.process_time()
+
+    @property
+    def elapsed(self) -> float:
+        return time.process_time() - self._t0
+
+
+def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick") -> tuple:
+    """Learn the pick-and-place primitive and save it as ``pick.r1.json``.
+
+    Returns ``(primitive, path, fit_report, demos)``.
+    """
+    from kinteach.demo.readers import read_demo
+    from kinteach.primitive import save_primitive
+    from kinteach.primitive.ops import learn_primitive
+
+    demos = [read_demo(p) for p in pick_demo_paths(n_demos)]
+    prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name)
+    path = out_dir / f"{name}.r1.json"
+    save_primitive(prim, path, force=True)
+    return prim, path, fit, demos
+
+
+@dataclass(frozen=True, slots=True)
+class RunFiles:
+    """A finished run: its result and the files it wrote (log, taught-motion CSV, summary)."""
+
+    name: str
+    result: Any  # kinteach.sim.RunResult
+    log: Path
+    demo_csv: Path
+    summary_json: Path
+
+    @property
+    def summary(self) -> Mapping[str, Any]:
+        return self.result.summary
+
+
+def run_logged(
+    out_dir: Path,
+    name: str,
+    *,
+    primitive: Any,
+    controller: str,
+    teach_script: Any = None,
+    scene: Any = None,
+    nullspace: Any = None,
+    duration: float | None = None,
+    controller_options: Mapping[str, Any] | None = None,
+) -> RunFiles:
+    """``kinteach run ... -o NAME.mcap --demo-out NAME.csv --json > NAME.json`` in ``out_dir``."""
+    from kinteach.record import RunLogWriter
+    from kinteach.sim.config import RunConfig
+    from kinteach.sim.loop import simulate
+    from kinteach.sim.setup import prepare
+    from kinteach.sim.taught import write_taught_csv
+
+    config = RunConfig(
+        robot=ROBOT,
+        primitive=primitive,
+        controller=controller,
+        nullspace=nullspace,
+        teach_script=teach_script,
+        scene=scene,
+        duration=duration,
+        controller_options=dict(controller_options or {}),
+    )
+    setup = prepare(config)
+    log_path = out_dir / f"{name}.mcap"
+    with RunLogWriter(
+        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
+    ) as log:
+        result = simulate(setup, log)
+    csv_path = out_dir / f"{name}.csv"
+    write_taught_csv(result.taught, csv_path, force=True)
+    js = out_dir / f"{name}.json"
+    js.write_text(json.dumps(dict(result.summary), indent=1, sort_keys=True, default=str) + "\n")
+    return RunFiles(name, result, log_path, csv_path, js)
+
+
+def refine_step(
+    prim: Any, demo: Any, *, eta: float, out_path: Path, window: Any = "auto"
+) -> tuple[Any, Any]:
+    """``kinteach refine P DEMO --eta ETA -o OUT``; returns ``(new primitive, RefineReport)``."""
+    from kinteach.primitive import save_primitive
+    from kinteach.primitive.ops import refine_primitive
+
+    new, rep = refine_primitive(prim, demo, eta=eta, window=window)
+    save_primitive(new, out_path, force=True)
+    return new, rep
+
+
+def generated(prim: Any, dt: float | None = None) -> Any:
+    """The primitive's generated trajectory (continuous method)."""
+    from kinteach.hmm import generate
+
+    return generate(prim.model, dt=dt)
+
+
+@dataclass(frozen=True, slots=True)
+class RunSeries:
+    """What the figures and claims read back from a run log (at the log rate)."""
+
+    t: np.ndarray  # (T,) s
+    pos: dict[str, np.ndarray]  # frame -> (T, 3) m
+    ref: dict[str, np.ndarray]  # frame -> (T, 3) m, NaN without a reference
+    mask: np.ndarray  # (T,) bool, any interaction
+    ttc_t: np.ndarray  # (K,) s
+    ttc_w: np.ndarray  # (K, l) barycentric weights (empty without TTC)
+    ttc_definition: np.ndarray  # (K,) object: active definition names
+
+    def error(self, frame: str = "ee") -> np.ndarray:
+        """(T,) ||x - x_d|| [m] of ``frame`` (NaN where no reference)."""
+        return np.linalg.norm(self.pos[frame] - self.ref[frame], axis=1)
+
+
+def read_series(log_path: Path, frames: Sequence[str] = ("ee", "elbow")) -> RunSeries:
+    """Read a run log into a ``RunSeries``."""
+    from kinteach.record import RunLog
+
+    log = RunLog.open(log_path)
+    pos, ref = {}, {}
+    t = np.zeros(0)
+    for f in frames:
+        t, pos[f], ref[f] = log.frame_trajectory(f)
+    tm, mm = log.interaction_mask()
+    idx = np.searchsorted(tm, t, side="right") - 1
+    mask = np.where(idx >= 0, mm[np.clip(idx, 0, None)] if len(mm) else False, False)
+    ttc_t, ttc_w, ttc_d = np.zeros(0), np.zeros((0, 0)), np.zeros(0, dtype=object)
+    if "/ttc" in log.topics():
+        s = log.series("/ttc")
+        ttc_t = np.asarray(s["t"], dtype=float) if "t" in s else np.zeros(0)
+        ttc_w = np.asarray(s.get("weights", np.zeros((0, 0))), dtype=float)
+        ttc_d = np.asarray(s.get("definition", np.zeros(0)), dtype=object)
+    return RunSeries(t, pos, ref, mask.astype(bool), ttc_t, ttc_w, ttc_d)
+
+
+def max_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """max_t ||a(t) - b(t)|| over the common samples of two (T, D) arrays."""
+    n = min(len(a), len(b))
+    return float(np.max(np.linalg.norm(a[:n] - b[:n], axis=1))) if n else 0.0
