@@ -11,6 +11,11 @@ at once, chained across blocks, then the exact scaled recursion is run inside ev
 once from the chained start. So there are about ``3K + 2L/K`` numpy steps instead of L. The
 block boundaries are checked against the exact recursion; where they disagree (relative
 underflow in a long product, or a zero scale), the log-space sequential recursion is used.
+Block products are kept as row-normalised matrices with log row scales, so start states of
+very different probability do not underflow against each other. Like every scaled
+implementation, the scaled paths drop a state whose probability at some step is below ~1e-308
+of the most probable one; where that leaves no state (forward and backward disagree beyond
+float64) the log-space path is used, which is exact.
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ BLOCK_CHECK_TOL = 1e-8
 #: Steps per block (the exact recursion runs this many numpy steps; products of up to this
 #: many M_t are formed without rescaling, so it is kept short).
 BLOCK = 16
+#: The sequential (batched) recursion renormalises every this many steps.
+RESCALE = 8
 #: A block's unnormalised alpha or beta sum below this means precision was lost: fall back.
 UNDERFLOW = 1e-250
 
@@ -55,26 +62,56 @@ def sequence_starts(lengths: np.ndarray) -> np.ndarray:
     return np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
 
 
-def _normalised(P: np.ndarray) -> np.ndarray:
-    return P / P.sum(axis=(1, 2))[:, None, None]
+def _combine(Pa: np.ndarray, ra: np.ndarray, Pb: np.ndarray, rb: np.ndarray):
+    """Product of matrices kept as row-normalised parts and log row scales.
 
-
-def prefix_products(P: np.ndarray) -> np.ndarray:
-    """``S[b] ~ P_0 P_1 ... P_b`` for (n, N, N) matrices, each normalised to sum 1.
-
-    Work-efficient recursive doubling: pair products, recurse on the n/2 pairs, then fill in
-    the even prefixes: about 2 log2(n) batched matmuls in all.
+    ``X = diag(exp(r)) P`` with the rows of P summing to 1 (or all zero where impossible).
+    ``Xa Xb = diag(exp(ra)) Pa diag(exp(rb)) Pb``; the middle scales are absorbed row by row
+    in log space, so rows of very different magnitude never underflow against each other.
+    Shapes: P (n, N, N), r (n, N).
     """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        W = np.log(Pa) + rb[:, None, :]  # (n, N, N): log Pa[r, j] + rb[j]
+        mx = W.max(axis=2)  # (n, N)
+        mxf = np.where(np.isfinite(mx), mx, 0.0)
+        P = np.exp(W - mxf[..., None]) @ Pb
+        sP = P.sum(axis=2)  # (n, N)
+        pos = sP > 0
+        P = np.where(pos[..., None], P / np.where(pos, sP, 1.0)[..., None], 0.0)
+        r = np.where(pos, ra + mxf + np.log(np.where(pos, sP, 1.0)), -np.inf)
+    return P, r
+
+
+def prefix_products(P: np.ndarray, r: np.ndarray, reverse: bool = False):
+    """Running products of (n, N, N) matrices in the (P, r) form of ``_combine``.
+
+    ``reverse=False``: ``S[b] = X_0 X_1 ... X_b``; ``reverse=True``: ``S[b] = X_b ... X_{n-1}``.
+    Work-efficient recursive doubling: about 2 log2(n) batched steps.
+    """
+    if reverse:
+        S, rs = _prefix(P[::-1], r[::-1], swap=True)
+        return S[::-1], rs[::-1]
+    return _prefix(P, r, swap=False)
+
+
+def _prefix(P, r, swap):
     n = P.shape[0]
     if n == 1:
-        return P.copy()
+        return P.copy(), r.copy()
+
+    def comb(a, ra, b, rb):  # "a then b" in the order of the (possibly reversed) list
+        return _combine(b, rb, a, ra) if swap else _combine(a, ra, b, rb)
+
     m = n // 2
-    Sp = prefix_products(_normalised(P[0 : 2 * m : 2] @ P[1 : 2 * m : 2]))  # S[2j+1]
-    S = np.empty_like(P)
-    S[0] = P[0]
-    S[1 : 2 * m : 2] = Sp
-    S[2::2] = _normalised(Sp[: (n - 1) // 2] @ P[2::2])
-    return S
+    Sp, rp = _prefix(
+        *comb(P[0 : 2 * m : 2], r[0 : 2 * m : 2], P[1 : 2 * m : 2], r[1 : 2 * m : 2]), swap
+    )
+    S, rs = np.empty_like(P), np.empty_like(r)
+    S[0], rs[0] = P[0], r[0]
+    S[1 : 2 * m : 2], rs[1 : 2 * m : 2] = Sp, rp
+    k = (n - 1) // 2
+    S[2::2], rs[2::2] = comb(Sp[:k], rp[:k], P[2::2], r[2::2])
+    return S, rs
 
 
 def _blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np.ndarray):
@@ -111,6 +148,7 @@ def _blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np
         if 0 in resets:
             b, v = resets[0]
             P[:, :, b] = v[:, None, :]  # 1 pi^T diag(b)
+        lr = np.zeros((N, nb))  # log row scales
         for k in range(1, K):
             Q = P * adB[k][:, None, :]
             Q[1:] += P[:-1] * aoB[k][1:, None, :]
@@ -118,19 +156,27 @@ def _blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np
                 b, v = resets[k]
                 Q[:, :, b] = P[:, :, b].sum(axis=0)[None, :, :] * v[:, None, :]
             P = Q
-            if k % 4 == 0:
-                P /= P.sum(axis=(0, 1))
-        P = _normalised(np.ascontiguousarray(P.transpose(2, 1, 0)))  # (nb, row, col)
+            if k % 4 == 0 or k == K - 1:
+                rs = P.sum(axis=0)  # (row, nb)
+                P /= np.where(rs > 0, rs, 1.0)
+                lr += np.log(rs)  # -inf: no path from that start state
+        if K == 1:
+            rs = P.sum(axis=0)
+            P /= np.where(rs > 0, rs, 1.0)
+            lr += np.log(rs)
+        P = np.ascontiguousarray(P.transpose(2, 1, 0))  # (nb, row, col)
+        lr = np.ascontiguousarray(lr.T)  # (nb, row)
         # 2. prefix and suffix products over blocks.
-        S = prefix_products(P)  # S[b] ~ P_0 ... P_b
-        R = prefix_products(P[::-1].transpose(0, 2, 1))[::-1].transpose(0, 2, 1)  # P_b..P_end
+        S, rS = prefix_products(P, lr)  # S[b] ~ X_0 ... X_b
+        _, rR = prefix_products(P, lr, reverse=True)  # ~ X_b ... X_{nb-1}; rows of R sum to 1
         a_start = np.empty((N, nb))  # ~ alpha just before block b
         a_start[:, 0] = 1.0
-        a_start[:, 1:] = S[:-1].sum(axis=1).T  # uniform row vector times S[b-1]
+        wS = np.exp(rS[:-1] - rS[:-1].max(axis=1, keepdims=True))  # (nb-1, N)
+        a_start[:, 1:] = np.einsum("br,brc->cb", wS, S[:-1])  # ones row vector times S[b-1]
         a_start /= a_start.sum(axis=0)
         v_end = np.empty((N, nb))  # ~ beta at the last step of block b
         v_end[:, -1] = 1.0
-        v_end[:, :-1] = R[1:].sum(axis=2).T  # R[b+1] times the ones vector
+        v_end[:, :-1] = np.exp(rR[1:] - rR[1:].max(axis=1, keepdims=True)).T  # R[b+1] 1
         v_end /= v_end.sum(axis=0)
         # 3. exact recursions inside all blocks at once, unnormalised (the sums are checked
         #    against underflow), normalised afterwards.
@@ -176,6 +222,79 @@ def _blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np
     out_b = beta_n.transpose(2, 0, 1).reshape(Lp, N)[:L]
     out_c = c.T.reshape(Lp)[:L]
     return out_a, out_c, out_b
+
+
+def _batched_alpha_beta(Bs: np.ndarray, lengths: np.ndarray, pi: np.ndarray, A: np.ndarray):
+    """As ``_blocked_alpha_beta``, by the sequential recursion over time with all sequences in
+    parallel (padded; padding is the identity). Cheaper than the blocks for many sequences or
+    many states (the block products cost N^2 per sample, their scan N^3 per block)."""
+    L, N = Bs.shape
+    E, T = len(lengths), int(lengths.max())
+    starts = sequence_starts(lengths)
+    tt = np.arange(T)
+    pad = tt[:, None] >= lengths[None, :]  # (T, E)
+    pos = np.where(pad, 0, starts[None, :] + tt[:, None])  # (T, E)
+    Bb = Bs[pos].transpose(0, 2, 1)  # (T, N, E)
+    ad = np.diagonal(A)[None, :, None]
+    ao = np.concatenate(([0.0], np.diagonal(A, 1)))[None, :, None]
+    adB = np.where(pad[:, None, :], 1.0, ad * Bb)
+    aoB = np.where(pad[:, None, :], 0.0, ao * Bb)
+    raw = {}
+    with np.errstate(all="ignore"):
+        alpha = np.empty((T, N, E))
+        alpha[0] = pi[:, None] * Bb[0]
+        for t in range(1, T):
+            a, v = alpha[t - 1], alpha[t]
+            np.multiply(a, adB[t], out=v)
+            v[1:] += a[:-1] * aoB[t, 1:]
+            if t % RESCALE == 0:
+                raw[t] = v.sum(axis=0)
+                v /= raw[t]
+        s_fin = alpha.sum(axis=1)  # (T, E)
+        s_raw = s_fin.copy()
+        for t, v in raw.items():
+            s_raw[t] = v
+        c = np.empty((T, E))
+        c[0] = s_raw[0]
+        c[1:] = s_raw[1:] / s_fin[:-1]
+        alpha /= s_fin[:, None, :]
+        beta = np.empty((T, N, E))
+        beta[T - 1] = 1.0
+        for t in range(T - 2, -1, -1):
+            w, u = beta[t + 1], beta[t]
+            np.multiply(adB[t + 1], w, out=u)
+            u[:-1] += aoB[t + 1, 1:] * w[1:]
+            if t % RESCALE == 0:
+                u /= u.sum(axis=0)
+        sb = beta.sum(axis=1)
+        beta /= sb[:, None, :]
+    ok = (
+        np.all(np.isfinite(alpha))
+        and np.all(np.isfinite(beta))
+        and min(s_raw.min(), s_fin.min()) > UNDERFLOW
+        and sb.min() > UNDERFLOW
+    )
+    if not ok:
+        return None
+    valid = ~pad
+    idx = pos[valid]
+    out_a = np.empty((L, N))
+    out_b = np.empty((L, N))
+    out_c = np.empty(L)
+    out_a[idx] = alpha.transpose(0, 2, 1)[valid]
+    out_b[idx] = beta.transpose(0, 2, 1)[valid]
+    out_c[idx] = c[valid]
+    return out_a, out_c, out_b
+
+
+def _blocked_is_cheaper(L: int, N: int, lengths: np.ndarray) -> bool:
+    """Cost model (in ~ns) of the two scaled recursions on this machine class: numpy ops cost
+    ~2 us of overhead plus ~1 ns per element; small batched matmuls ~0.5 ns per flop."""
+    K = min(BLOCK, max(1, int(np.sqrt(L))))
+    nb = L / K
+    blocked = 5 * L * N * N + 4 * nb * N**3 + 2000 * (10 * K + 8 * np.log2(nb + 1))
+    batched = 2 * int(lengths.max()) * (3 * 2000 + 3 * N * len(lengths))
+    return blocked < batched
 
 
 def _is_left_to_right(A: np.ndarray) -> bool:
@@ -260,12 +379,21 @@ def forward_backward(
     m = logB.max(axis=1)  # (L,) per-sample shift, undone in the log-likelihood
     m = np.where(np.isfinite(m), m, 0.0)
     Bs = np.exp(logB - m[:, None])  # (L, N) scaled emissions
-    res = _blocked_alpha_beta(Bs, reset, pi, A) if _is_left_to_right(A) else None
+    res = None
+    if _is_left_to_right(A):
+        if _blocked_is_cheaper(L, N, lengths):
+            res = _blocked_alpha_beta(Bs, reset, pi, A)
+        else:
+            res = _batched_alpha_beta(Bs, lengths, pi, A)
     ends = starts + lengths - 1
     if res is not None:
         alpha, c, beta = res
         g = alpha * beta
-        gamma = g / (g @ np.ones(N))[:, None]
+        gs = g @ np.ones(N)
+        if not np.all(gs > UNDERFLOW):  # forward and backward disagree beyond float64
+            res = None
+    if res is not None:
+        gamma = g / gs[:, None]
         loglik = np.add.reduceat(np.log(c) + m, starts)
         W = Bs * beta  # (L, N): xi_t(i, j) ~ alpha_{t-1}(i) A_ij W_t(j)
         aprev = alpha[:-1]
