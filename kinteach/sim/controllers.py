@@ -35,6 +35,8 @@ class RunReferences:
         R0: (3, 3) the orientation to hold (the frame's orientation at q0).
         q0: (nq,) the start configuration [rad].
         nullspace: ``(frame, fid, reference)`` of the null-space primitive, or None.
+        multiframe: ``kinteach.sim.multiframe.MultiFrameReferences`` (q_d and the frames of a
+            multi-frame or joint-space primitive; tube runs), or None.
     """
 
     frame: str
@@ -43,6 +45,7 @@ class RunReferences:
     R0: np.ndarray
     q0: np.ndarray
     nullspace: tuple[str, int, Any] | None = None
+    multiframe: Any = None
 
 
 Factory = Callable[[Any, RunReferences, Mapping[str, Any]], Any]
@@ -102,6 +105,7 @@ def build_controller(
     options: Mapping[str, Any],
     *,
     estimator: Any = None,
+    multiframe: Any = None,
 ) -> Any:
     """The controller ``name`` for this run (InputError for an unknown name or bad options)."""
     from kinteach.control.interface import ControllerContext
@@ -121,6 +125,7 @@ def build_controller(
         R0=data.oMf[main.fid].rotation.copy(),
         q0=np.asarray(q0, dtype=float).copy(),
         nullspace=ns,
+        multiframe=multiframe,
     )
     ctx = ControllerContext(model=model, data=data, robot=robot, dt=dt, estimator=estimator)
     try:

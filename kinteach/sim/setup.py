@@ -122,7 +122,16 @@ def prepare(config: RunConfig) -> RunSetup:
     model, data = robot.pinocchio()
 
     prim = _load_primitive(config.primitive, "primitive")
-    _position_dims(prim, _path_or_none(config.primitive))
+    from kinteach.sim.multiframe import needs_multiframe, prepare_multiframe
+
+    multiframe = None  # multi-frame / joint-space primitives and tube runs: kinteach.sim.multiframe
+    if needs_multiframe(prim, robot, config.controller):
+        if config.nullspace is not None:
+            raise InputError("a null-space primitive is not supported with a multi-frame "
+                             "primitive or the tube controller", path=_path_or_none(config.nullspace))
+        multiframe, main_frame = prepare_multiframe(robot, model, prim, config.dt, config.controller)
+    else:
+        _position_dims(prim, _path_or_none(config.primitive))
     specs = [(prim, "ee", _path_or_none(config.primitive))]
     if config.nullspace is not None:
         ns = _load_primitive(config.nullspace, "null-space primitive")
@@ -136,6 +145,9 @@ def prepare(config: RunConfig) -> RunSetup:
         specs.append((ns, "nullspace", _path_or_none(config.nullspace)))
     driven = []
     for p, role, path in specs:
+        if multiframe is not None:
+            driven.append(main_frame)
+            continue
         fid = _frame_id(robot, model, p.frame, path)
         ref, T = _reference(p, config.dt)
         driven.append(DrivenFrame(p.frame, fid, p, ref, role, T))
@@ -162,7 +174,10 @@ def prepare(config: RunConfig) -> RunSetup:
     obstacles = tuple(scene.obstacles) if scene is not None else ()
     mj = robot.mujoco(obstacles=obstacles, timestep=config.dt)
 
-    q0 = start_configuration(robot, model, data, driven)
+    if multiframe is not None:
+        q0 = multiframe.q0
+    else:
+        q0 = start_configuration(robot, model, data, driven)
     duration = config.duration
     if duration is None:
         duration = max(d.duration_s for d in driven) + SETTLE_S
@@ -183,7 +198,7 @@ def prepare(config: RunConfig) -> RunSetup:
     estimator = build_estimator(robot, model, data, config.dt)
     controller = build_controller(
         config.controller, robot, model, data, driven, q0, config.dt, config.controller_options,
-        estimator=estimator,
+        estimator=estimator, multiframe=multiframe,
     )
 
     setup = RunSetup(

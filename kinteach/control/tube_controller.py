@@ -1,0 +1,568 @@
+"""The motion refinement tube controller ([Lee2011] V, eqs. 5-10) for ``kinteach run``.
+
+Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
+
+    tau = g(q) + M(q) qdd_d + C(q, qd) qd_d - D(q) (qd - qd_d) - s(q, q_d)
+
+- ``q_d(t)``: the C2 joint reference from the primitive's frames by multi-frame IK
+  (:mod:`kinteach.sim.multiframe`), or from a joint-space primitive directly.
+- ``C``: the Coriolis matrix (``pin.computeCoriolisMatrix``, in a data of its own; ``nle`` at
+  ``qd_d`` is not the same).
+- ``s = d/dq sum_i V_c,i`` (eqs. 9-10, :func:`~kinteach.control.stiffness.tube_torque`) over the
+  tube frames, with ``V_c,i = V_s(e_t,i) + V_s(e_r,i)`` on the distance and the rotation angle
+  between frame ``i`` and its desired pose ``p_d,i, R_d,i = FK_i(q_d)`` ([Lee2011] V-A), each with
+  ``chi = (k0, kl, Fmax, delta(t))`` (eq. 8). ``delta(t)``: the primitive's tube (eq. 4, scalar
+  per frame as in :mod:`kinteach.sim.multiframe`) for what it describes; ``eps`` (the minimum
+  allowance) for tube-frame components it does not describe; or a per-frame override. Radii are
+  refreshed every :data:`RADIUS_EVERY` steps.
+- ``D``: double diagonalization of ``M`` and ``K = ds/dq`` (Gauss-Newton form) on the
+  impedance-controlled joints, modal damping ratio ``zeta`` (0.7) with the modal-frequency floor
+  ``omega_floor`` (5 rad/s), recomputed every ``damping_every`` steps (10: 100 Hz).
+- Joints that move no tube frame (on justin19: the neck, [Lee2011] VI "a standard position
+  controller for the neck") are under joint PD instead of ``-D e_dot - s``:
+  ``Kp (q_d - q) + Kd (qd_d - qd)`` with the robot's joint gains.
+
+Defaults ([Lee2011] Table II): torso orientation k0 = 800, kl = 1600 Nm/rad, Fmax = 3 Nm; elbow
+and hand position 1500, 1500 N/m, 30 N; hand orientation 100, 100 Nm/rad, 3 Nm. Frames Table II
+does not list (chest, ee, elbow of other robots): positions as the hands, orientations as the
+hand's unless the name is ``chest`` (as the torso).
+
+Statistics every :data:`STATS_EVERY` steps (10 ms): per frame the deviation from ``FK(q_d)`` and
+the radius; ``summary()["tube"][frame]`` holds ``inside_share`` (share of samples with every
+component within its radius), ``deviation_max_m``, ``radius_min_m``, ``deviation_max_rad``,
+``radius_min_rad``, ``over_radius_max`` (largest deviation / radius) and per component shares.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomllib
+
+from kinteach.control.damping import DEFAULT_OMEGA_FLOOR, DEFAULT_ZETA
+from kinteach.control.damping import double_diagonalization_damping as _dd
+from kinteach.control.interface import ControllerContext, MassMatrixView, default_joint_gains
+from kinteach.control.stiffness import FrameError, TubeStiffness, tube_terms, tube_torque
+from kinteach.errors import InputError
+
+STATS_EVERY = 10  # steps between two tube statistics samples (10 ms at 1 kHz)
+RADIUS_EVERY = 10  # steps between two radius refreshes of the stiffness laws
+DAMPING_EVERY = 10  # steps between two double diagonalizations (100 Hz)
+INSIDE_SLACK = 1e-9  # relative: a deviation equal to the radius counts as inside
+
+POS_GAINS = (1500.0, 1500.0, 30.0)  # Table II elbow/hand position: k0, kl [N/m], Fmax [N]
+HAND_ROT_GAINS = (100.0, 100.0, 3.0)  # Table II hand orientation: [Nm/rad], [Nm]
+TORSO_ROT_GAINS = (800.0, 1600.0, 3.0)  # Table II torso orientation: [Nm/rad], [Nm]
+
+DEFAULT_FRAMES: dict[str, dict[str, str]] = {
+    # [Lee2011] Table II's frames; the head is position-controlled (VI)
+    "justin19": {
+        "torso": "orientation",
+        "r_elbow": "position",
+        "r_hand": "pose",
+        "l_elbow": "position",
+        "l_hand": "pose",
+    },
+    "lwr4": {"ee": "pose", "elbow": "position"},
+}
+POSITION_FRAMES: dict[str, tuple[str, ...]] = {"justin19": ("head",)}
+FRAME_KEYS = ("kind", "k0_t", "kl_t", "Fmax_t", "delta_t", "k0_r", "kl_r", "Fmax_r", "delta_r",
+              "k0", "kl", "Fmax")  # fmt: skip
+TOP_KEYS = ("frames", "tube", "config", "zeta", "omega_floor", "damping_every", "eps_t", "eps_r",
+            "position_frames")  # fmt: skip
+
+
+def default_gains(frame: str, component: str) -> tuple[float, float, float]:
+    """Table II ``(k0, kl, Fmax)`` for a frame's ``"t"`` (translation) or ``"r"`` component."""
+    if component == "t":
+        return POS_GAINS
+    return TORSO_ROT_GAINS if frame in ("torso", "chest") else HAND_ROT_GAINS
+
+
+@dataclass(frozen=True, slots=True)
+class TubeFrameSpec:
+    """One tube frame's parameters: ``(k0, kl, Fmax)`` per component (None: no potential) and
+    optional constant radii overriding the primitive's (``inf``: no wall, i.e. no tube)."""
+
+    name: str
+    translation: tuple[float, float, float] | None
+    rotation: tuple[float, float, float] | None
+    delta_t: float | None = None
+    delta_r: float | None = None
+
+
+def _kind_parts(kind: str) -> tuple[bool, bool]:
+    if kind not in ("pose", "position", "orientation", "none"):
+        raise InputError(f"tube frame kind {kind!r}: use pose, position, orientation or none")
+    return kind in ("pose", "position"), kind in ("pose", "orientation")
+
+
+def _float(value: Any, what: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} = {value!r} is not a number") from None
+    if math.isnan(v) or v < 0.0:
+        raise InputError(f"{what} = {value!r} must be >= 0")
+    return v
+
+
+def parse_radius_overrides(text: str) -> dict[str, dict[str, float]]:
+    """``"r_hand=0.05,0.3;torso=,0.05;r_elbow=inf"`` -> {frame: {delta_t, delta_r}} (m, rad)."""
+    out: dict[str, dict[str, float]] = {}
+    for item in filter(None, (s.strip() for s in str(text).replace(" ", "").split(";"))):
+        if "=" not in item:
+            raise InputError(f"--tube entry {item!r}: expected FRAME=DELTA_T[,DELTA_R]")
+        frame, vals = item.split("=", 1)
+        parts = vals.split(",")
+        if len(parts) > 2:
+            raise InputError(f"--tube entry {item!r}: at most two radii (translation, rotation)")
+        d: dict[str, float] = {}
+        for key, v in zip(("delta_t", "delta_r"), parts, strict=False):
+            if v != "":
+                d[key] = _float(v, f"--tube {frame} {key}")
+        out[frame] = d
+    return out
+
+
+def resolve_frames(
+    robot_name: str, prim_frames: Mapping[str, tuple[bool, bool]], options: Mapping[str, Any]
+) -> tuple[list[TubeFrameSpec], tuple[str, ...]]:
+    """The tube frames and the position-controlled frames of a run.
+
+    Tube frames: the robot's defaults (:data:`DEFAULT_FRAMES`; else the primitive's frames) plus
+    the primitive's frames, minus the position-controlled ones (:data:`POSITION_FRAMES`, option
+    ``position_frames``), then the per-frame options (``frames``/``config`` TOML ``[frames.X]``:
+    ``kind``, ``k0_t, kl_t, Fmax_t, delta_t, k0_r, kl_r, Fmax_r, delta_r``, or ``k0, kl, Fmax``
+    for a frame with one component; ``tube``: radius overrides, :func:`parse_radius_overrides`).
+    """
+    per_frame: dict[str, dict[str, Any]] = {}
+    for f, d in dict(options.get("frames") or {}).items():
+        per_frame.setdefault(f, {}).update(dict(d))
+    tube = options.get("tube")
+    if tube:
+        for f, d in (parse_radius_overrides(tube) if isinstance(tube, str) else tube).items():
+            per_frame.setdefault(f, {}).update(dict(d))
+    pos_frames = tuple(options.get("position_frames", POSITION_FRAMES.get(robot_name, ())))
+    kinds: dict[str, list[bool]] = {}
+    for f, kind in DEFAULT_FRAMES.get(robot_name, {}).items():
+        kinds[f] = list(_kind_parts(kind))
+    for f, (has_t, has_r) in prim_frames.items():
+        k = kinds.setdefault(f, [False, False])
+        k[0] |= has_t
+        k[1] |= has_r
+    for f, d in per_frame.items():
+        if "kind" in d:
+            kinds[f] = list(_kind_parts(str(d["kind"])))
+        elif f not in kinds:
+            raise InputError(f"tube frame {f!r} is not a tube frame; give it a kind")
+    specs = []
+    for f, (has_t, has_r) in kinds.items():
+        if f in pos_frames or not (has_t or has_r):
+            continue
+        d = per_frame.get(f, {})
+        bad = [k for k in d if k not in FRAME_KEYS]
+        if bad:
+            raise InputError(f"tube frame {f!r}: unknown key {bad[0]!r}; allowed: "
+                             + ", ".join(FRAME_KEYS))
+        single = "t" if has_t and not has_r else ("r" if has_r and not has_t else None)
+        comps = {}
+        for c, has in (("t", has_t), ("r", has_r)):
+            if not has:
+                comps[c] = None
+                continue
+            vals = list(default_gains(f, c))
+            for j, key in enumerate(("k0", "kl", "Fmax")):
+                if f"{key}_{c}" in d:
+                    vals[j] = _float(d[f"{key}_{c}"], f"tube frame {f} {key}_{c}")
+                elif key in d and single == c:
+                    vals[j] = _float(d[key], f"tube frame {f} {key}")
+            comps[c] = tuple(vals)
+        dt_ = d.get("delta_t")
+        dr_ = d.get("delta_r")
+        specs.append(
+            TubeFrameSpec(
+                f,
+                comps["t"],  # type: ignore[arg-type]
+                comps["r"],  # type: ignore[arg-type]
+                None if dt_ is None else _float(dt_, f"tube frame {f} delta_t"),
+                None if dr_ is None else _float(dr_, f"tube frame {f} delta_r"),
+            )
+        )
+    return specs, pos_frames
+
+
+def load_tube_config(path: str | Path) -> dict[str, Any]:
+    """A tube-controller TOML: top-level ``zeta``, ``omega_floor``, ``damping_every``, ``eps_t``,
+    ``eps_r``, ``position_frames`` and ``[frames.<name>]`` tables (see :func:`resolve_frames`)."""
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError("no such tube config file", path=p) from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise InputError(f"not a valid TOML file: {e}", path=p) from None
+    bad = [k for k in doc if k not in TOP_KEYS or k in ("config", "tube")]
+    if bad:
+        raise InputError(f"unknown key {bad[0]!r}; allowed: zeta, omega_floor, damping_every, "
+                         "eps_t, eps_r, position_frames, [frames.NAME]", path=p)
+    return doc
+
+
+class _Frame:
+    """Per-frame state of the running controller (tables on the 1 kHz grid)."""
+
+    __slots__ = ("dev_r", "dev_t", "fid", "gains_r", "gains_t", "n", "n_in", "n_in_r", "n_in_t",
+                 "name", "over", "p_d", "R_d", "rad_r", "rad_t", "chi_r", "chi_t", "max_r",
+                 "max_t", "min_rad_r", "min_rad_t", "radius_r", "radius_t")  # fmt: skip
+
+    def __init__(self, name, fid, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:  # noqa: ANN001
+        self.name, self.fid = name, fid
+        self.gains_t, self.gains_r = gains_t, gains_r
+        self.p_d, self.R_d = p_d, R_d  # (K+1, 3) lists, (K+1, 3, 3) array
+        self.radius_t, self.radius_r = radius_t, radius_r  # (K+1,) lists or None
+        self.chi_t = self.chi_r = None
+        self.dev_t = self.dev_r = None
+        self.rad_t = self.rad_r = None
+        self.n = self.n_in = self.n_in_t = self.n_in_r = 0
+        self.max_t = self.max_r = 0.0
+        self.min_rad_t = self.min_rad_r = math.inf
+        self.over = 0.0
+
+    def refresh(self, k: int) -> None:
+        if self.gains_t is not None:
+            self.rad_t = self.radius_t[k]
+            self.chi_t = TubeStiffness(*self.gains_t, self.rad_t)
+        if self.gains_r is not None:
+            self.rad_r = self.radius_r[k]
+            self.chi_r = TubeStiffness(*self.gains_r, self.rad_r)
+
+
+class TubeController:
+    """[Lee2011] eq. 7 on justin19 (or any robot); see the module docstring.
+
+    Args:
+        ctx: the controller context (model, fresh data, robot, dt).
+        joint_ref: ``JointReference`` q_d on the control grid.
+        frames: ``(spec, fid, radius_t (K+1,) | None, radius_r (K+1,) | None)`` per tube frame;
+            the radii already resolved (primitive, eps or override) in m / rad.
+        position_joints: indices of the joints under joint PD (the neck).
+        zeta, omega_floor: damping ratio and modal-frequency floor [rad/s] of the damping.
+        damping_every: steps between two recomputations of D.
+        references: ``{frame: (p_ref (K+1, 3) | None, R_ref (K+1, 3, 3) | None)}`` for the log.
+    """
+
+    name = "tube"
+    needs_contact = False
+
+    def __init__(
+        self,
+        ctx: ControllerContext,
+        joint_ref: Any,
+        frames: list[tuple[TubeFrameSpec, int, np.ndarray | None, np.ndarray | None]],
+        *,
+        position_joints: tuple[int, ...] = (),
+        zeta: float = DEFAULT_ZETA,
+        omega_floor: float = DEFAULT_OMEGA_FLOOR,
+        damping_every: int = DAMPING_EVERY,
+        references: Mapping[str, tuple[Any, Any]] | None = None,
+    ) -> None:
+        import pinocchio as pin
+
+        if not frames:
+            raise InputError("the tube controller needs at least one tube frame")
+        if not (isinstance(damping_every, int) and damping_every >= 1):
+            raise InputError(f"damping_every must be an integer >= 1, got {damping_every!r}")
+        for what, v in (("zeta", zeta), ("omega_floor", omega_floor)):
+            if not (math.isfinite(v) and v >= 0.0) or (what == "zeta" and v == 0.0):
+                raise InputError(f"tube controller {what} = {v!r} out of range")
+        model = ctx.model
+        self.ctx = ctx
+        self.ref = joint_ref
+        self.Pq, self.Vq, self.Aq = joint_ref.table  # (K+1, nv) each
+        self.K_end = self.Pq.shape[0] - 1
+        self.zeta, self.omega_floor, self.damping_every = zeta, omega_floor, damping_every
+        nv = model.nv
+        self.nv = nv
+        self.pos_idx = np.array(sorted(position_joints), dtype=int)
+        self.imp_idx = np.array([j for j in range(nv) if j not in set(position_joints)], dtype=int)
+        self._sym = MassMatrixView(nv)
+        self._cdata = model.createData()
+        self._coriolis = pin.computeCoriolisMatrix
+        self._getJ = pin.getFrameJacobian
+        self._LWA = pin.LOCAL_WORLD_ALIGNED
+        Kp, Kd = default_joint_gains(ctx.robot, np.eye(nv) * 0.5) if ctx.robot is not None else (
+            np.full(nv, 100.0), np.full(nv, 5.0))
+        self.Kp, self.Kd = Kp[self.pos_idx], Kd[self.pos_idx]
+        # desired poses FK(q_d) of every tube frame on the grid
+        data = model.createData()
+        n = self.K_end + 1
+        P = {spec.name: np.empty((n, 3)) for spec, *_ in frames}
+        R = {spec.name: np.empty((n, 3, 3)) for spec, *_ in frames}
+        for k in range(n):
+            pin.framesForwardKinematics(model, data, self.Pq[k])
+            for spec, fid, *_ in frames:
+                P[spec.name][k] = data.oMf[fid].translation
+                R[spec.name][k] = data.oMf[fid].rotation
+        self.frames = [
+            _Frame(spec.name, fid, spec.translation, spec.rotation, P[spec.name].tolist(),
+                   R[spec.name], None if rt is None else np.asarray(rt, float).tolist(),
+                   None if rr is None else np.asarray(rr, float).tolist())
+            for spec, fid, rt, rr in frames
+        ]
+        self.references = dict(references or {})
+        self._D = np.zeros((self.imp_idx.size, self.imp_idx.size))
+        self._k = 0
+        self._q_d = self.Pq[0]
+        self._last_K: np.ndarray | None = None
+        self.reset(0.0, self.Pq[0], np.zeros(nv))
+
+    # -- contract -------------------------------------------------------------------------------
+    def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
+        self._count = 0
+        for fr in self.frames:
+            fr.n = fr.n_in = fr.n_in_t = fr.n_in_r = 0
+            fr.max_t = fr.max_r = fr.over = 0.0
+            fr.min_rad_t = fr.min_rad_r = math.inf
+            fr.refresh(0)
+
+    def _index(self, t: float) -> int:
+        k = int(t / self.ctx.dt + 0.5)
+        return k if k < self.K_end else self.K_end
+
+    def frame_errors(self, k: int) -> list[FrameError]:
+        """The :class:`FrameError` of every tube frame at grid index ``k`` (data must be fresh)."""
+        model, data = self.ctx.model, self.ctx.data
+        getJ, LWA = self._getJ, self._LWA
+        oMf = data.oMf
+        out = []
+        for fr in self.frames:
+            M = oMf[fr.fid]
+            out.append(FrameError(getJ(model, data, fr.fid, LWA), M.translation,
+                                  np.array(fr.p_d[k]), M.rotation, fr.R_d[k], fr.chi_t,
+                                  fr.chi_r))  # fmt: skip
+        return out
+
+    def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """[Lee2011] eq. 7 torque (nv,) [Nm] at sim time ``t`` [s]."""
+        k = self._index(t)
+        self._k = k
+        n = self._count
+        self._count = n + 1
+        if n % RADIUS_EVERY == 0 and n:
+            for fr in self.frames:
+                fr.refresh(k)
+        q_d, qd_d, qdd_d = self.Pq[k], self.Vq[k], self.Aq[k]  # (nv,) each
+        self._q_d = q_d
+        data = self.ctx.data
+        M = self._sym(data.M)  # (nv, nv)
+        C = self._coriolis(self.ctx.model, self._cdata, q, qd)  # (nv, nv)
+        fes = self.frame_errors(k)
+        imp = self.imp_idx
+        if n % self.damping_every == 0:
+            s, K = tube_terms(fes)  # (nv,), (nv, nv)
+            self._last_K = K
+            self._D = _dd(M[np.ix_(imp, imp)], K[np.ix_(imp, imp)], zeta=self.zeta,
+                          omega_floor=self.omega_floor)
+        else:
+            s = tube_torque(fes)
+        if n % STATS_EVERY == 0:
+            self._stats(fes)
+        tau = data.g + M @ qdd_d + C @ qd_d  # (nv,)
+        e_dot = qd - qd_d
+        tau[imp] -= self._D @ e_dot[imp] + s[imp]
+        pos = self.pos_idx
+        if pos.size:
+            tau[pos] += self.Kp * (q_d[pos] - q[pos]) - self.Kd * e_dot[pos]
+        return tau
+
+    def _stats(self, fes: list[FrameError]) -> None:
+        from kinteach.control.orientation import angle_axis_floats
+
+        for fr, fe in zip(self.frames, fes, strict=True):
+            inside = True
+            fr.n += 1
+            if fe.translation is not None:
+                e = float(np.linalg.norm(fe.p - fe.p_d))
+                fr.dev_t = e
+                r = fr.rad_t
+                ok = e <= r * (1.0 + INSIDE_SLACK)
+                fr.n_in_t += ok
+                inside &= ok
+                fr.max_t = max(fr.max_t, e)
+                fr.min_rad_t = min(fr.min_rad_t, r)
+                if r > 0.0:
+                    fr.over = max(fr.over, e / r)
+            if fe.rotation is not None:
+                th, _a = angle_axis_floats(fe.R @ fe.R_d.T)
+                fr.dev_r = th
+                r = fr.rad_r
+                ok = th <= r * (1.0 + INSIDE_SLACK)
+                fr.n_in_r += ok
+                inside &= ok
+                fr.max_r = max(fr.max_r, th)
+                fr.min_rad_r = min(fr.min_rad_r, r)
+                if r > 0.0:
+                    fr.over = max(fr.over, th / r)
+            fr.n_in += inside
+
+    def telemetry(self) -> Mapping[str, Any]:
+        """``q_ref``, ``ref`` {frame: (p_d, R_d)} and ``tube`` {frame: (dev_t, radius_t, dev_r,
+        radius_r)} (of the last statistics sample, every 10 ms)."""
+        k = self._k
+        ref = {fr.name: (np.array(fr.p_d[k]), fr.R_d[k]) for fr in self.frames}
+        tube = {fr.name: (fr.dev_t, fr.rad_t, fr.dev_r, fr.rad_r) for fr in self.frames}
+        return {"q_ref": self._q_d, "ref": ref, "tube": tube}
+
+    def summary(self) -> dict[str, Any]:
+        """``{"tube": {frame: {...}}}`` (see the module docstring)."""
+        out = {}
+        for fr in self.frames:
+            n = max(fr.n, 1)
+            d: dict[str, Any] = {"inside_share": round(fr.n_in / n, 6), "samples": fr.n,
+                                 "over_radius_max": _num(fr.over)}
+            if fr.gains_t is not None:
+                d.update(inside_share_t=round(fr.n_in_t / n, 6), deviation_max_m=_num(fr.max_t),
+                         radius_min_m=_num(fr.min_rad_t))
+            if fr.gains_r is not None:
+                d.update(inside_share_r=round(fr.n_in_r / n, 6),
+                         deviation_max_rad=_num(fr.max_r), radius_min_rad=_num(fr.min_rad_r))
+            out[fr.name] = d
+        return {"tube": out}
+
+    @property
+    def stiffness_matrix(self) -> np.ndarray | None:
+        """``K`` (nv, nv) of the last damping update (for inspection and tests)."""
+        return self._last_K
+
+    @property
+    def damping_matrix(self) -> np.ndarray:
+        """``D`` on the impedance-controlled joints (the last one computed)."""
+        return self._D
+
+
+def _num(v: float) -> float | None:
+    """A JSON-safe float (None for inf, the radius of a frame without a tube wall)."""
+    return float(v) if math.isfinite(v) else None
+
+
+def _radius_table(
+    given: float | None, prim: np.ndarray | None, eps: float, n: int
+) -> list[float] | np.ndarray:
+    if given is not None:
+        return np.full(n, given)
+    if prim is not None:
+        return prim
+    return np.full(n, eps)
+
+
+def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> TubeController:
+    """The ``tube`` plugin of ``kinteach.sim.controllers``: a :class:`TubeController` for a run.
+
+    ``refs.multiframe`` (a ``MultiFrameReferences``, when ``prepare`` resolved a multi-frame or
+    joint-space primitive) gives q_d; otherwise q_d comes from the single frame's position
+    reference by the same multi-frame IK, the robot's other tube frames held at their start
+    pose. Options: see :func:`resolve_frames` and :func:`load_tube_config`.
+    """
+    from kinteach.primitive import Primitive  # noqa: F401  (type only)
+
+    options = dict(options)
+    unknown = [k for k in options if k not in TOP_KEYS]
+    if unknown:
+        raise InputError(f"tube controller: unknown option {unknown[0]!r}; allowed: "
+                         + ", ".join(TOP_KEYS))
+    if options.get("config"):
+        doc = load_tube_config(options.pop("config"))
+        frames_opt = {**doc.pop("frames", {}), **dict(options.get("frames") or {})}
+        options = {**doc, **options, "frames": frames_opt}
+    robot = ctx.robot
+    robot_name = str(getattr(robot, "name", ""))
+    eps_t = _float(options.get("eps_t", 0.01), "eps_t")
+    eps_r = _float(options.get("eps_r", 0.05), "eps_r")
+    mf = getattr(refs, "multiframe", None)
+    if mf is None:
+        mf = _single_frame_references(ctx, refs, robot_name, eps_t, eps_r)
+    prim_frames = {tr.name: (tr.radius_t is not None, tr.radius_r is not None)
+                   for tr in mf.tracks}  # fmt: skip
+    if mf.kind == "joints":
+        prim_frames = {}
+    specs, _pos_frames = resolve_frames(robot_name, prim_frames, options)
+    model = ctx.model
+    n = mf.joint.table[0].shape[0]
+    frames = []
+    for spec in specs:
+        fid = int(robot.frame_id(model, spec.name)) if robot is not None else int(
+            model.getFrameId(spec.name))
+        tr = mf.track(spec.name)
+        rt = None if spec.translation is None else _radius_table(
+            spec.delta_t, None if tr is None else tr.radius_t, eps_t, n)
+        rr = None if spec.rotation is None else _radius_table(
+            spec.delta_r, None if tr is None else tr.radius_r, eps_r, n)
+        frames.append((spec, fid, rt, rr))
+    # joints that move no tube frame -> joint PD (the neck)
+    moved = np.zeros(model.nv, dtype=bool)
+    for _spec, fid, *_ in frames:
+        j = int(model.frames[fid].parentJoint)
+        for jj in model.supports[j].tolist():
+            if jj > 0:
+                moved[model.joints[jj].idx_v] = True
+    position_joints = tuple(int(i) for i in np.flatnonzero(~moved))
+    references = {tr.name: (tr.positions, tr.rotations) for tr in mf.tracks}
+    return TubeController(
+        ctx,
+        mf.joint,
+        frames,
+        position_joints=position_joints,
+        zeta=_float(options.get("zeta", DEFAULT_ZETA), "zeta"),
+        omega_floor=_float(options.get("omega_floor", DEFAULT_OMEGA_FLOOR), "omega_floor"),
+        damping_every=int(options.get("damping_every", DAMPING_EVERY)),
+        references=references,
+    )
+
+
+def _single_frame_references(
+    ctx: ControllerContext, refs: Any, robot_name: str, eps_t: float, eps_r: float
+) -> Any:
+    """MultiFrameReferences for a plain ``x, y, z`` run: the frame's reference positions, the
+    robot's default tube frames held at their pose at ``q0``."""
+    import pinocchio as pin
+
+    from kinteach.control.reference import JointReference
+    from kinteach.sim.multiframe import (
+        HOLD_WEIGHT,
+        FrameTrack,
+        MultiFrameReferences,
+        Task,
+        track_frames,
+    )
+
+    model, robot = ctx.model, ctx.robot
+    q0 = np.asarray(refs.q0, dtype=float)
+    grid = refs.reference.grid()
+    step = max(1, int(round(0.01 / ctx.dt)))  # IK at 100 Hz, then the C2 spline
+    idx = np.unique(np.r_[np.arange(0, grid.size, step), grid.size - 1])
+    P = refs.reference.table[0][idx]  # (T, 3)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q0)
+    tasks = [Task(refs.frame, refs.fid, P, np.tile(refs.R0, (idx.size, 1, 1)))]
+    for f, kind in DEFAULT_FRAMES.get(robot_name, {}).items():
+        if f == refs.frame or robot is None:
+            continue
+        fid = int(robot.frame_id(model, f))
+        M = data.oMf[fid]
+        tasks.append(Task(f, fid, np.tile(M.translation, (idx.size, 1)) if kind != "orientation"
+                          else None, np.tile(M.rotation, (idx.size, 1, 1)) if kind != "position"
+                          else None, HOLD_WEIGHT))  # fmt: skip
+    q_min = None if robot is None else robot.q_min
+    q_max = None if robot is None else robot.q_max
+    Q, _res = track_frames(model, tasks, q0, q_min=q_min, q_max=q_max, q_rest=q0,
+                           dt=ctx.dt * step, start_iterations=50)
+    joint = JointReference(grid[idx], Q, dt=ctx.dt)
+    tr = FrameTrack(refs.frame, refs.fid, refs.reference.table[0], None,
+                    np.full(grid.size, eps_t), None)
+    return MultiFrameReferences(joint, (tr,), Q[0].copy(), float(grid[-1]), "single")
