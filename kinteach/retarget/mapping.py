@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import tomllib
 
 from kinteach.errors import InputError
 
@@ -103,7 +104,9 @@ def load_mapping(path: str | os.PathLike[str] | None, robot: Robot) -> MarkerMap
         raise InputError(f"cannot read mapping TOML: {e}", path=p) from None
     unknown = sorted(set(doc) - TOP_KEYS)
     if unknown:
-        raise InputError(f"unknown key {unknown[0]!r}; allowed: {', '.join(sorted(TOP_KEYS))}", path=p)
+        raise InputError(
+            f"unknown key {unknown[0]!r}; allowed: {', '.join(sorted(TOP_KEYS))}", path=p
+        )
     if "robot" in doc and doc["robot"] != robot.name:
         raise InputError(f"robot = {doc['robot']!r} but the robot is {robot.name!r}", path=p)
     markers = doc.get("marker")

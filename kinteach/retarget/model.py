@@ -192,8 +192,12 @@ def _index(robot: Robot, model, points, root: str) -> FloatingModel:  # noqa: AN
 
     q_index = {n: i for i, n in enumerate(robot.joint_names)}
     mimic = tuple(
-        (int(model.jnt_qposadr[jid(j.name)]), q_index[j.mimic.joint], j.mimic.multiplier,
-         j.mimic.offset)
+        (
+            int(model.jnt_qposadr[jid(j.name)]),
+            q_index[j.mimic.joint],
+            j.mimic.multiplier,
+            j.mimic.offset,
+        )
         for j in robot.urdf.moving_joints()
         if j.mimic is not None
     )

@@ -29,8 +29,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from kinteach.errors import DivergenceError
-from kinteach.retarget.markers import MarkerTrajectory
 from kinteach.retarget.mapping import MarkerMapping
+from kinteach.retarget.markers import MarkerTrajectory
 
 if TYPE_CHECKING:
     from kinteach.retarget.model import FloatingModel
