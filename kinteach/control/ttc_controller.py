@@ -1,0 +1,522 @@
+"""Task Transition Control in the closed loop: ``kinteach run --controller ttc``.
+
+Each 1 ms step:
+
+1. ``f = ||f_e||`` of the latest force estimate (``ctx.estimator.last``; the estimate names the
+   touched link and its contact point, the end of that link, [Saveriano2015] IV-B);
+2. the Table I rule (:class:`~kinteach.control.transition.TransitionRule`: filter, hysteresis,
+   dwell) picks the target definition; the barycentric weights ``w`` move toward it by eq. 2
+   (:class:`~kinteach.control.ttc.TaskTransitionController`, order ``s``, no overshoot);
+3. the tasks: ``T_ee`` (6-D, position from the primitive, orientation ``R0`` held, feedback on the
+   tracking error), ``T_ic`` (``xdot_ic = c f_e`` on the contact point's (3, nv) Jacobian, eq. 6)
+   and, with a null-space primitive, ``T_ns`` (its frame's position, 3-D);
+4. ``qdot^j`` by prioritized IK for the definitions whose weight exceeds ``ACTIVE_WEIGHT`` only
+   (a shared prefix is solved once), blended ``qdot = sum_j w_j qdot^j`` (eq. 1), scaled down
+   uniformly if a joint would exceed its speed limit;
+5. ``qdot`` is integrated into ``q_d`` and tracked by the stiff joint servo
+   (:class:`~kinteach.control.position.JointVelocityServo`, + gravity), as the LWR does through
+   FRI (DESIGN.md 4.4).
+
+Definitions (index = Table I's)::
+
+    no null-space primitive:  [T_ee]          [T_ee, T_ic]          [T_ic, T_ee]
+    with one (T_ns):          [T_ee, T_ns]    [T_ee, T_ic, T_ns]    [T_ic, T_ee, T_ns]
+
+With a null-space primitive ``T_ic`` sits *above* ``T_ns`` in the weak-push definition
+(``DEFINITIONS_TEACH``), unlike ``kinteach.control.tasks.DEFINITIONS_NULLSPACE`` which puts it at
+the bottom. On the 7-DoF LWR ``T_ee`` (6-D) leaves one redundant direction (the elbow's
+self-motion); a 3-D ``T_ns`` takes it all, so a ``T_ic`` below it would get nothing and a weak
+push on the elbow could never reshape the elbow motion -- which is exactly what null-space
+teaching needs (seed 000 V-A.2: the elbow is taught with ``f_i = 5 N`` while the EE error stays
+< 3 mm). With ``[T_ee, T_ic, T_ns]`` the push drives the self-motion (the EE keeps its task),
+the elbow primitive takes over again when the touch ends, and a push on the EE (whose ``T_ic``
+is fully inside ``T_ee``'s span, so projects to nothing) still leaves ``T_ns`` in charge.
+
+Task feedback is saturated: the position error fed back is clipped to ``MAX_TASK_SPEED / K_p``,
+so returning to the reference after the teacher let go (the EE may be centimetres away after a
+strong push) runs at most at ``MAX_TASK_SPEED`` (plus the reference's own velocity).
+
+Grasp/release by touch (``wait_for_touch``): :mod:`kinteach.control.grasp`; while waiting any
+touch above ``f_i`` goes straight to ``[T_ic, T_ee]`` (compliant, ``T_ic`` first).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+from scipy.linalg import lapack
+
+from kinteach.control.grasp import TOUCH_MODES, TouchReference
+from kinteach.control.orientation import orientation_error
+from kinteach.control.prioritized import DEFAULT_DAMPING, TaskTerm, prioritized_step
+from kinteach.control.tasks import ORIENTATION_GAIN, POSITION_GAIN, T_EE, T_IC
+from kinteach.control.transition import TransitionRule
+from kinteach.control.ttc import TaskTransitionController
+from kinteach.errors import InputError
+
+_potrf, _trtri = lapack.dpotrf, lapack.dtrtri
+
+T_NS = "T_ns"
+DEFINITIONS_PLAIN: tuple[tuple[str, ...], ...] = ((T_EE,), (T_EE, T_IC), (T_IC, T_EE))
+DEFINITIONS_TEACH: tuple[tuple[str, ...], ...] = (
+    (T_EE, T_NS),
+    (T_EE, T_IC, T_NS),
+    (T_IC, T_EE, T_NS),
+)
+"""Table I with a null-space primitive; ``T_ic`` above ``T_ns`` (see the module docstring)."""
+
+_EPS2 = 2.0 * DEFAULT_DAMPING**2  # eps^2 of the selective damped inverse (prioritized.py)
+
+ACTIVE_WEIGHT = 1e-6
+"""Definitions with a smaller weight are not solved: qdot changes by < 1e-6 * max ||qdot^j||."""
+
+SETTLED_S = 3.0
+"""s, for the default 0.3 s settling time (scaled with ``ttc_settling``: 10 settling times): a
+target held this long has weights equal to e_target within ~1e-20 (all poles at -omega, omega
+~ 19/s), so eq. 2 is no longer stepped until the target changes."""
+
+MAX_TASK_SPEED = 0.25
+"""m/s: largest feedback velocity of a position task (the error is clipped to this / K_p)."""
+
+
+def first_task(term: TaskTerm, project: bool) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """First level of prioritized IK by Cholesky, when it provably equals the SVD path.
+
+    ``prioritized_step(term, None, None, nv)`` inverts singular values ``sigma >= eps =
+    sqrt(2) lambda`` exactly. With ``A = J J^T = L L^T`` and ``W = L^-1 J`` (orthonormal rows
+    spanning J's row space), ``qdot = J^T A^-1 xdot = W^T L^-1 xdot`` and ``N = I - W^T W``;
+    these equal the SVD results when every ``sigma >= eps``, which holds when
+    ``1 / ||L^-1||_F^2 >= eps^2`` (``sigma_min(J) = sigma_min(L) >= 1 / ||L^-1||_F``). About
+    2x cheaper than the SVD on a 6x7 Jacobian.
+
+    Returns:
+        ``(qdot (nv,), N (nv, nv) | None)``, or ``(None, None)`` when the bound cannot certify
+        the condition (near a singularity): then use ``prioritized_step``.
+    """
+    J, xdot = term
+    L, info = _potrf(J @ J.T, lower=1)  # (m, m), clean: upper triangle zero
+    if info != 0:
+        return None, None
+    Li, info = _trtri(L, lower=1)  # (m, m) L^-1
+    if info != 0 or float(np.vdot(Li, Li)) * _EPS2 >= 1.0:
+        return None, None
+    W = Li @ J  # (m, nv)
+    qdot = W.T @ (Li @ xdot)  # (nv,)
+    return qdot, (np.eye(J.shape[1]) - W.T @ W) if project else None
+
+
+def definition_name(definition: tuple[str, ...]) -> str:
+    """``"[T_ee, T_ic]"`` for ``("T_ee", "T_ic")``."""
+    return "[" + ", ".join(definition) + "]"
+
+
+@dataclass(frozen=True, slots=True)
+class TTCOptions:
+    """Options of the TTC controller; the keys of ``--controller-config`` and of
+    ``RunConfig.controller_options`` (``kinteach run`` flags in brackets).
+
+    Attributes:
+        f_i: insertion threshold of ``T_ic``, N (``--f-i``; Table I).
+        f_s: priority switching threshold, N, >= f_i (``--f-s``).
+        admittance: ``c`` of ``xdot_ic = c f_e``, m/(N s) (``--admittance``; eq. 6).
+        ttc_order: ``s`` of eq. 2, integer 0..6 (``--ttc-order``).
+        ttc_settling: 2 % settling time of one transition, s (``--ttc-settling``).
+        hysteresis: rule hysteresis band, N, in [0, f_i).
+        force_filter: time constant of the force low-pass, s.
+        dwell: minimum time between two rule changes, s.
+        position_gain, orientation_gain: ``K_p``, ``K_o`` of the task feedback, 1/s.
+        wait_for_touch: ``none``, ``start``, ``goal``, ``both`` (``--wait-for-touch``).
+        goal_position: a release position stored earlier, (3,) m, or None.
+        record: keep a per-step trace (weights, ||qdot||, max_j ||qdot^j||, qdot) for tests.
+    """
+
+    f_i: float = 5.0
+    f_s: float = 15.0
+    admittance: float = 0.005
+    ttc_order: int = 1
+    ttc_settling: float = 0.3
+    hysteresis: float = 1.0
+    force_filter: float = 0.02
+    dwell: float = 0.05
+    position_gain: float = POSITION_GAIN
+    orientation_gain: float = ORIENTATION_GAIN
+    wait_for_touch: str = "none"
+    goal_position: tuple[float, float, float] | None = None
+    record: bool = False
+
+    @classmethod
+    def from_mapping(cls, options: Mapping[str, Any], path: Any = None) -> TTCOptions:
+        """Validated options from a mapping; InputError naming the key (and ``path``)."""
+        allowed = [f.name for f in fields(cls)]
+        for key in options:
+            if key not in allowed:
+                raise InputError(
+                    f"unknown TTC option {key!r}; allowed: {', '.join(allowed)}", path=path
+                )
+        vals = dict(options)
+        for key in ("f_i", "f_s", "admittance", "ttc_settling", "hysteresis", "force_filter",
+                    "dwell", "position_gain", "orientation_gain"):  # fmt: skip
+            if key in vals:
+                v = vals[key]
+                if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                    raise InputError(
+                        f"TTC option {key} = {v!r}: must be a finite number", path=path
+                    )
+                vals[key] = float(v)
+        if "ttc_order" in vals:
+            v = vals["ttc_order"]
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 6:
+                raise InputError(
+                    f"TTC option ttc_order = {v!r}: must be an integer in 0..6", path=path
+                )
+        if "wait_for_touch" in vals and vals["wait_for_touch"] not in TOUCH_MODES:
+            raise InputError(
+                f"TTC option wait_for_touch = {vals['wait_for_touch']!r}: must be one of "
+                + ", ".join(TOUCH_MODES),
+                path=path,
+            )
+        if vals.get("goal_position") is not None:
+            g = vals["goal_position"]
+            ok = isinstance(g, list | tuple) and len(g) == 3
+            ok = ok and all(isinstance(x, int | float) and math.isfinite(x) for x in g)
+            if not ok:
+                raise InputError(
+                    f"TTC option goal_position = {g!r}: must be 3 numbers (m)", path=path
+                )
+            vals["goal_position"] = tuple(float(x) for x in g)
+        opts = cls(**vals)
+        checks = (
+            ("f_i", opts.f_i > 0.0, "> 0 N"),
+            ("f_s", opts.f_s >= opts.f_i, f">= f_i = {opts.f_i} N"),
+            ("admittance", opts.admittance > 0.0, "> 0 m/(N s)"),
+            ("ttc_settling", opts.ttc_settling > 0.0, "> 0 s"),
+            ("hysteresis", 0.0 <= opts.hysteresis < opts.f_i, f"in [0, f_i = {opts.f_i}) N"),
+            ("force_filter", opts.force_filter >= 0.0, ">= 0 s"),
+            ("dwell", opts.dwell >= 0.0, ">= 0 s"),
+            ("position_gain", opts.position_gain > 0.0, "> 0 1/s"),
+            ("orientation_gain", opts.orientation_gain > 0.0, "> 0 1/s"),
+        )
+        for key, ok, allowed_range in checks:
+            if not ok:
+                raise InputError(
+                    f"TTC option {key} = {getattr(opts, key)!r}: must be {allowed_range}", path=path
+                )
+        return opts
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain mapping (JSON-ready)."""
+        d = asdict(self)
+        if d["goal_position"] is not None:
+            d["goal_position"] = list(d["goal_position"])
+        return d
+
+
+class TTCController:
+    """TTC of [Saveriano2015] IV over a stiff joint servo (see the module docstring).
+
+    Args:
+        ctx: the loop's ``ControllerContext`` (``estimator`` gives the force estimate).
+        refs: ``kinteach.sim.controllers.RunReferences`` (frame, fid, reference, R0, q0,
+            nullspace).
+        options: :class:`TTCOptions`.
+    """
+
+    name = "ttc"
+    needs_contact = True
+
+    def __init__(self, ctx: Any, refs: Any, options: TTCOptions) -> None:
+        import pinocchio as pin
+
+        from kinteach.control.position import JointVelocityServo
+
+        self._pin = pin
+        self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self.ctx = ctx
+        self.opts = options
+        self.frame, self.fid = refs.frame, int(refs.fid)
+        self.R0 = np.array(refs.R0, dtype=float)  # (3, 3)
+        model = ctx.model
+        self.nv = int(model.nv)
+        P, V, _ = refs.reference.table
+        self.touch = TouchReference(
+            P, V, ctx.dt, options.wait_for_touch, goal_position=options.goal_position
+        )
+        self.ns = None
+        if refs.nullspace is not None:
+            ns_frame, ns_fid, ns_ref = refs.nullspace
+            Pn, Vn, _ = ns_ref.table
+            self.ns = (ns_frame, int(ns_fid), Pn.tolist(), Vn.tolist(), Pn.shape[0] - 1)
+        self.definitions = DEFINITIONS_TEACH if self.ns is not None else DEFINITIONS_PLAIN
+        self.names = [definition_name(d) for d in self.definitions]
+        self._uses_ic = [T_IC in d for d in self.definitions]
+        self._extended = {d[:k] for d in self.definitions for k in range(1, len(d))}
+        self.rule = TransitionRule(
+            options.f_i, options.f_s, options.hysteresis, options.force_filter, options.dwell,
+            ctx.dt,
+        )  # fmt: skip
+        self.ttc = TaskTransitionController(
+            self.definitions, options.ttc_order, options.ttc_settling, ctx.dt
+        )
+        self.servo = JointVelocityServo(ctx, q0=refs.q0)
+        robot = ctx.robot
+        self.v_max = None if robot is None else np.asarray(robot.v_max, dtype=float)
+        self._joint_of: dict[str, int] = {}
+        self._Z3 = np.zeros((3, self.nv))
+        self._zero3 = np.zeros(3)
+        self._zero_nv = np.zeros(self.nv)
+        self._inv_dt = 1.0 / ctx.dt
+        self._inv_vmax = None if self.v_max is None else 1.0 / self.v_max
+        self._e_max2 = (MAX_TASK_SPEED / options.position_gain) ** 2
+        self._settled_steps = int(math.ceil(SETTLED_S * options.ttc_settling / 0.3 / ctx.dt))
+        self._onehot = []
+        for j in range(len(self.definitions)):
+            e = np.zeros(len(self.definitions))
+            e[j] = 1.0
+            e.flags.writeable = False
+            self._onehot.append(e)
+        self.reset(0.0, np.asarray(refs.q0, dtype=float), np.zeros(self.nv))
+
+    # -- loop contract --------------------------------------------------------------------------
+    def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
+        self.servo.reset(t0, q0, qd0)
+        self.rule.reset()
+        self.ttc = TaskTransitionController(
+            self.definitions, self.opts.ttc_order, self.opts.ttc_settling, self.ctx.dt
+        )
+        self._index = 0
+        self._held = 0
+        self._contact: tuple[int, np.ndarray] | None = None  # (joint id, point in joint frame)
+        self._p_ref: list[float] = [0.0, 0.0, 0.0]
+        self._ns_ref: list[float] | None = None
+        self._qdot = np.zeros(self.nv)
+        self.transitions: list[dict[str, Any]] = []
+        self._steps_in = [0] * len(self.definitions)
+        # n, sum e^2, max e^2, last position (only kept when touch adapts the reference)
+        self._err = {self.frame: [0, 0.0, 0.0, (0.0, 0.0, 0.0)]}
+        if self.ns is not None:
+            self._err[self.ns[0]] = [0, 0.0, 0.0, (0.0, 0.0, 0.0)]
+        self.trace: dict[str, list] = {"t": [], "w": [], "qdot_norm": [], "bound": [], "qdot": []}
+
+    def _contact_point(self, est: Any) -> None:
+        """Remember the touched link's joint and the contact point in that joint's frame."""
+        j = self._joint_of.get(est.link)
+        if j is None:
+            model = self.ctx.model
+            j = int(model.frames[model.getFrameId(est.link)].parentJoint)
+            self._joint_of[est.link] = j
+        self._contact = (j, self.ctx.data.oMi[j].actInv(est.point))
+
+    def _ic_term(self, f_e: np.ndarray) -> TaskTerm:
+        """``T_ic``: ``xdot = c f_e`` on the contact point's Jacobian (zero task without one)."""
+        if self._contact is None:
+            return TaskTerm(self._Z3, np.zeros(3))
+        j, local = self._contact
+        data = self.ctx.data
+        Mj = data.oMi[j]
+        J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
+        rx, ry, rz = (Mj.rotation @ local).tolist()  # r = p - o, world
+        Jv, Jw = J[:3], J[3:]
+        # v_p = v_o + w x r = (Jv - [r]_x Jw) qd
+        J_c = Jv - np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]]) @ Jw  # (3, nv)
+        return TaskTerm(J_c, self.opts.admittance * f_e)
+
+    def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Commanded torque (nv,) [Nm]: TTC's blended qdot through the joint servo."""
+        pin, data, model, opts = self._pin, self.ctx.data, self.ctx.model, self.opts
+        est = getattr(self.ctx.estimator, "last", None)
+        if est is not None and est.link is not None:
+            f_e = est.f_e  # (3,) N, world
+            f = math.sqrt(float(f_e @ f_e))
+            self._contact_point(est)
+        else:
+            f_e, f = None, 0.0
+        raw = self.rule.step(f)
+        M = data.oMf[self.fid]
+        p = M.translation.tolist()
+        p_ref, v_ref = self.touch.step(t, p, raw > 0)
+        index = 2 if (raw > 0 and self.touch.waiting) else raw
+        if index != self._index:
+            self.transitions.append(
+                {"t": round(t, 6), "from": self.names[self._index], "to": self.names[index],
+                 "force_n": round(self.rule.filtered_force, 4)}
+            )  # fmt: skip
+            self._index = index
+            self._held = 0
+        self._steps_in[index] += 1
+        # eq. 2; once a target has been held for SETTLED_S the weights equal e_target to
+        # rounding, and stepping them changes nothing: skip it
+        self._held += 1
+        if self._held <= self._settled_steps:
+            w = self.ttc.step(index)
+            active = self.ttc.active(ACTIVE_WEIGHT)
+        else:
+            w, active = self._onehot[index], [index]
+        # T_ee: 6-D, xdot = [v_ref + K_p e_p (clipped); K_o vee(log(R0 R^T))]
+        kp = opts.position_gain
+        e0, e1, e2 = p_ref[0] - p[0], p_ref[1] - p[1], p_ref[2] - p[2]
+        n2 = e0 * e0 + e1 * e1 + e2 * e2
+        if n2 > self._e_max2:
+            k = math.sqrt(self._e_max2 / n2)
+            e0, e1, e2 = k * e0, k * e1, k * e2
+        w_rot = orientation_error(M.rotation, self.R0).tolist()
+        ko = opts.orientation_gain
+        xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
+                            ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
+        terms = {T_EE: TaskTerm(pin.getFrameJacobian(model, data, self.fid, self._LWA), xdot_ee)}
+        self._p_ref = p_ref
+        if self.touch.adapted:
+            self._add_error(self.frame, p, p_ref)
+        if self.ns is not None:
+            terms[T_NS] = self._ns_term(t)
+        if any(self._uses_ic[j] for j in active):
+            terms[T_IC] = self._ic_term(self._zero3 if f_e is None else f_e)
+        if len(active) == 1:
+            j = active[0]
+            qdot_j = self._solve_one(self.definitions[j], terms)
+            qdot = w[j] * qdot_j  # (nv,) eq. 1 (the other weights are < ACTIVE_WEIGHT)
+            bound = qdot_j
+        else:
+            qdots = self._solve(active, terms)  # (l, nv)
+            qdot = w @ qdots  # (nv,) eq. 1
+            bound = None
+        if self._inv_vmax is not None:
+            ratio = max(map(abs, (qdot * self._inv_vmax).tolist()))
+            if ratio > 1.0:
+                qdot = qdot / ratio
+        if opts.record:
+            tr = self.trace
+            tr["t"].append(t)
+            tr["w"].append(np.array(w))
+            tr["qdot_norm"].append(float(np.linalg.norm(qdot)))
+            if bound is None:
+                tr["bound"].append(max(float(np.linalg.norm(qdots[j])) for j in active))
+            else:
+                tr["bound"].append(float(np.linalg.norm(bound)))
+            tr["qdot"].append(qdot.copy())
+        self._qdot = qdot
+        self.servo.command(qdot)
+        return self.servo.step(t, q, qd)
+
+    def _ns_term(self, t: float) -> TaskTerm:
+        """``T_ns``: the null-space frame's position, ``v_ref + K_p e`` (clipped), 3-D."""
+        ns_frame, ns_fid, Pn, Vn, kend = self.ns
+        k = int(self.touch.primitive_time(t) * self._inv_dt + 0.5)
+        k = k if k < kend else kend
+        data = self.ctx.data
+        pn = data.oMf[ns_fid].translation.tolist()
+        r, v = Pn[k], (Vn[k] if k < kend else (0.0, 0.0, 0.0))
+        e0, e1, e2 = r[0] - pn[0], r[1] - pn[1], r[2] - pn[2]
+        n2 = e0 * e0 + e1 * e1 + e2 * e2
+        if n2 > self._e_max2:
+            s = math.sqrt(self._e_max2 / n2)
+            e0, e1, e2 = s * e0, s * e1, s * e2
+        kp = self.opts.position_gain
+        J = self._pin.getFrameJacobian(self.ctx.model, data, ns_fid, self._LWA)[:3]  # (3, nv)
+        self._ns_ref = r
+        if self.touch.adapted:
+            self._add_error(ns_frame, pn, r)
+        return TaskTerm(J, np.array([v[0] + kp * e0, v[1] + kp * e1, v[2] + kp * e2]))
+
+    def _solve_one(self, names: tuple[str, ...], terms: Mapping[str, TaskTerm]) -> np.ndarray:
+        """``qdot^j`` of one definition (prioritized IK; the first task by the fast path)."""
+        last = len(names) - 1
+        qdot, N = first_task(terms[names[0]], project=last > 0)
+        if qdot is None:
+            qdot, N = prioritized_step(terms[names[0]], None, None, self.nv, project=last > 0)
+        for k in range(1, last + 1):
+            qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=k < last)
+        return self._zero_nv if qdot is None else qdot
+
+    def _solve(self, active: list[int], terms: Mapping[str, TaskTerm]) -> np.ndarray:
+        """``qdot^j`` (l, nv) of the active definitions; shared prefixes solved once."""
+        qdots = np.zeros((len(self.definitions), self.nv))
+        solved: dict[tuple[str, ...], tuple[Any, Any]] = {(): (None, None)}
+        for j in active:
+            names = self.definitions[j]
+            known = len(names)
+            while names[:known] not in solved:
+                known -= 1
+            qdot, N = solved[names[:known]]
+            for k in range(known, len(names)):
+                prefix = names[: k + 1]
+                project = prefix in self._extended
+                if k == 0:
+                    qdot, N = first_task(terms[names[0]], project=project)
+                    if qdot is None:
+                        qdot, N = prioritized_step(terms[names[0]], None, None, self.nv,
+                                                   project=project)  # fmt: skip
+                else:
+                    qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=project)
+                solved[prefix] = (qdot, N)
+            if qdot is not None:
+                qdots[j] = qdot
+        return qdots
+
+    def _add_error(self, frame: str, p: list[float], r: list[float]) -> None:
+        e2 = (p[0] - r[0]) ** 2 + (p[1] - r[1]) ** 2 + (p[2] - r[2]) ** 2
+        acc = self._err[frame]
+        acc[0] += 1
+        acc[1] += e2
+        if e2 > acc[2]:
+            acc[2] = e2
+        acc[3] = (p[0], p[1], p[2])
+
+    def telemetry(self) -> Mapping[str, Any]:
+        """``ttc_definition`` (the rule's target), ``ttc_weights`` (l,), ``ref`` {frame:
+        (p_ref (3,) m, R_ref (3, 3) | None)} for the EE and the null-space frame, ``q_ref``,
+        ``qdot_cmd`` (nv,) rad/s, ``ttc_force_n`` (the filtered force norm)."""
+        ref = {self.frame: (self._p_ref, self.R0)}
+        if self.ns is not None and self._ns_ref is not None:
+            ref[self.ns[0]] = (self._ns_ref, None)
+        return {
+            "ttc_definition": self.names[self._index],
+            "ttc_weights": self.ttc.weights,
+            "ttc_force_n": self.rule.filtered_force,
+            "ref": ref,
+            "q_ref": self.servo.q_d,
+            "qdot_cmd": self._qdot,
+        }
+
+    def summary(self) -> dict[str, Any]:
+        """``{"ttc": {...}}`` (definitions, transitions, time per definition, thresholds, the
+        touch-set positions) and, when the reference was adapted by touch, ``frames`` errors
+        against the reference actually commanded (DESIGN.md 3.6)."""
+        dt = self.ctx.dt
+        out: dict[str, Any] = {
+            "ttc": {
+                "definitions": list(self.names),
+                "transitions": list(self.transitions),
+                "time_in_definition_s": {
+                    n: round(c * dt, 6) for n, c in zip(self.names, self._steps_in, strict=True)
+                },
+                "f_i": self.opts.f_i,
+                "f_s": self.opts.f_s,
+                "c": self.opts.admittance,
+                "order_s": self.opts.ttc_order,
+                "settling_time_s": self.opts.ttc_settling,
+                "nullspace_frame": None if self.ns is None else self.ns[0],
+                "final_weights": [round(float(x), 9) for x in self.ttc.weights],
+                "touch": self.touch.as_dict(),
+            }
+        }
+        if self.touch.adapted:
+            # replaces the loop's errors, which are against the unadapted primitive
+            out["frames"] = {
+                name: {
+                    "error_max_m": round(math.sqrt(acc[2]), 7),
+                    "error_rms_m": round(math.sqrt(acc[1] / acc[0]), 7) if acc[0] else 0.0,
+                    "final": [round(v, 7) for v in acc[3]],
+                }
+                for name, acc in self._err.items()
+            }
+        return out
+
+
+def build(ctx: Any, refs: Any, options: Mapping[str, Any]) -> TTCController:
+    """The ``ttc`` plugin of ``kinteach.sim.controllers``: a :class:`TTCController`."""
+    opts = options if isinstance(options, TTCOptions) else TTCOptions.from_mapping(options)
+    return TTCController(ctx, refs, opts)
