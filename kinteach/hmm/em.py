@@ -29,8 +29,9 @@ import numpy as np
 from kinteach.hmm.emission import mixture_logpdf
 from kinteach.hmm.inference import forward_backward
 
-#: Ridge relative to each dim's (weighted) data variance, added in every M-step.
-RIDGE_REL = 1e-4
+#: Ridge relative to each dim's (weighted) data variance, added in every M-step. 1e-4 (the
+#: usual choice) is a 2 mm std on 0.5 m reaches, above their sensor noise; 1e-5 is 0.6 mm.
+RIDGE_REL = 1e-5
 #: Absolute floor of the ridge in the data's units squared (a constant dim stays PD).
 RIDGE_ABS = 1e-12
 #: A component whose expected count is below this fraction of the average count is empty.

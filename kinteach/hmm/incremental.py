@@ -10,8 +10,9 @@ Rules this module adds, where the papers are silent:
 
 - ``eta = 0`` means "no weight on the new data": the model is returned unchanged. Weighted EM
   on the generated trajectory alone is not an exact fixpoint (the generated mean is smoother
-  than the demos EM saw, so ssS shrinks and tmu/ttS move with the Viterbi alignment); the drift
-  this rule avoids is measured in ``tests/hmm/test_incremental.py``.
+  than the demos EM saw, so ssS shrinks and tmu/ttS move with the Viterbi alignment). Measured
+  on 5 demos x 400 samples, 6 states: the generated mean moves by 1.3 mm and the conditional
+  variance (the tube) drops to ~26 % (``tests/hmm/test_incremental.py``); the rule avoids it.
 - A new demo sampled at another period is resampled (linear interpolation) onto the model's
   dt, so A keeps its meaning.
 - Correction window ``(t0, t1)`` [s from the primitive's start]: the *time support* of state i
@@ -102,6 +103,10 @@ def _check(model: HMM, t, X, eta, window):
         tn = tn[tn <= t[-1]]
         X = np.column_stack([np.interp(tn, t, x) for x in X.T])
         t = tn
+    if len(t) < model.n_states:
+        raise HMMInputError(
+            f"demo has {len(t)} samples at the model's dt; {model.n_states} states need as many"
+        )
     return t, X, eta, window
 
 

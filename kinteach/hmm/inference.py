@@ -288,12 +288,13 @@ def _batched_alpha_beta(Bs: np.ndarray, lengths: np.ndarray, pi: np.ndarray, A: 
 
 
 def _blocked_is_cheaper(L: int, N: int, lengths: np.ndarray) -> bool:
-    """Cost model (in ~ns) of the two scaled recursions on this machine class: numpy ops cost
-    ~2 us of overhead plus ~1 ns per element; small batched matmuls ~0.5 ns per flop."""
+    """Cost model in ns, fitted on a 2-core x86 machine: the blocks cost ~30 ns per sample and
+    state^2 (memory-bound passes) plus their scan and ~2 us per numpy call; the batched
+    recursion ~10 us per time step plus ~130 ns per sequence-state per step."""
     K = min(BLOCK, max(1, int(np.sqrt(L))))
     nb = L / K
-    blocked = 5 * L * N * N + 4 * nb * N**3 + 2000 * (10 * K + 8 * np.log2(nb + 1))
-    batched = 2 * int(lengths.max()) * (3 * 2000 + 3 * N * len(lengths))
+    blocked = 30 * L * N * N + 2 * nb * N**3 + 2000 * (10 * K + 8 * np.log2(nb + 1))
+    batched = int(lengths.max()) * (10_000 + 130 * len(lengths) * N)
     return blocked < batched
 
 

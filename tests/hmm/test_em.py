@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kinteach.hmm import learn
-from kinteach.hmm.em import FALL_TOL, SpatialParams, baum_welch, ridge
+from kinteach.hmm.em import FALL_TOL, RIDGE_REL, SpatialParams, baum_welch, ridge
 from kinteach.hmm.learn import initial_params, pool
 
 
@@ -55,10 +55,10 @@ def test_integer_weight_equals_repeating_the_sequence(demos):
 
 
 def test_ridge_is_relative_with_an_absolute_floor():
-    """r_d = 1e-4 var_d, and a constant dim gets the absolute floor (not 0)."""
+    """r_d = RIDGE_REL var_d, and a constant dim gets the absolute floor (not 0)."""
     X = np.column_stack([np.linspace(0, 1, 101), np.full(101, 3.0)])
     r = ridge(X, np.ones(101))
-    assert r[0] == pytest.approx(1e-4 * X[:, 0].var(), rel=1e-12)
+    assert r[0] == pytest.approx(RIDGE_REL * X[:, 0].var(), rel=1e-12)
     assert r[1] == 1e-12
 
 

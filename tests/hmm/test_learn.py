@@ -67,6 +67,16 @@ def test_two_gaussians_per_state(demos):
     assert model.n_gaussians == 2
     assert_structure(model)
     np.testing.assert_allclose(model.weights.sum(axis=1), 1.0, atol=STOCHASTIC_TOL)
+    for method in ("continuous", "duration"):
+        traj = generate(model, method=method)
+        assert np.all(np.isfinite(traj.mean)) and np.all(traj.var > 0)
+
+
+def test_one_state_and_one_dim(demos):
+    """N = 1 and D = 1 are valid edge cases: A = [[1]], the generated mean is finite."""
+    model, _ = learn(demos(14, dims=1), 1)
+    np.testing.assert_array_equal(model.transition, [[1.0]])
+    assert np.all(np.isfinite(generate(model).mean))
 
 
 @pytest.mark.parametrize(
