@@ -21,6 +21,32 @@ def _frames(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str | None, str]]:  # noqa: ANN001
+    """``[(frame or None = the primitive's, path)]`` of the demo CSVs asked for, checked."""
+    outs: list[tuple[str | None, str]] = []
+    if demo_out is not None:
+        outs.append((None, demo_out))
+    if ns_out is not None:
+        if nullspace is None:
+            raise InputError("--nullspace-demo-out needs --nullspace", path=ns_out)
+        outs.append(("<nullspace>", ns_out))
+    for p in pairs:
+        frame, sep, path = p.partition("=")
+        if not sep or not frame or not path:
+            raise InputError(
+                f"--frame-demo-out expects FRAME=FILE (e.g. elbow=elbow.csv), got {p!r}"
+            )
+        outs.append((frame, path))
+    seen = {os.path.abspath(output)} if output != "-" else set()
+    for frame, path in outs:
+        if path == "-" or os.path.abspath(path) in seen:
+            raise InputError("each demo output needs its own file name", path=path)
+        seen.add(os.path.abspath(path))
+        if frame is not None and output == "-":
+            raise InputError("a frame's demo is read back from the run log: use -o FILE", path=path)
+    return outs
+
+
 def _progress_wanted() -> bool:
     return sys.stderr.isatty() and not os.environ.get("CI")
 
@@ -116,6 +142,51 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     show_default=True,
     help="Rate of the logged topics in Hz.",
 )
+@click.option(
+    "--controller-config",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="TOML of controller options (TTC: f_i, f_s, admittance, ttc_order, ttc_settling, "
+    "hysteresis, force_filter, dwell, position_gain, orientation_gain, wait_for_touch, "
+    "goal_position); the flags below win over it.",
+)
+@click.option(
+    "--f-i", "f_i", type=float, default=None, help="TTC: T_ic insertion threshold, N (5)."
+)
+@click.option(
+    "--f-s", "f_s", type=float, default=None, help="TTC: priority switch threshold, N (15)."
+)
+@click.option(
+    "--admittance", type=float, default=None, help="TTC: c of xdot_ic = c f_e, m/(N s) (0.005)."
+)
+@click.option(
+    "--ttc-order", type=int, default=None, help="TTC: order s of the weights' dynamics (1)."
+)
+@click.option(
+    "--ttc-settling", type=float, default=None, help="TTC: settling time of a transition, s (0.3)."
+)
+@click.option(
+    "--wait-for-touch",
+    type=click.Choice(["none", "start", "goal", "both"]),
+    default=None,
+    help="TTC: set the grasp (start) and/or release (goal) position by touch: the robot waits, "
+    "compliant, until the teacher has moved the end effector there and let go.",
+)
+@click.option(
+    "--nullspace-demo-out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Also write the null-space frame's motion (t, x, y, z, interaction) as CSV (needs "
+    "--nullspace and -o FILE).",
+)
+@click.option(
+    "--frame-demo-out",
+    "frame_demo_pairs",
+    multiple=True,
+    metavar="FRAME=FILE",
+    help="Also write any logged frame's motion as CSV, e.g. elbow=elbow.csv (repeatable; "
+    "needs -o FILE).",
+)
 @force_option
 @json_option
 def run(
@@ -131,6 +202,15 @@ def run(
     frame_pairs,
     fail_if,
     log_rate,
+    controller_config,
+    f_i,
+    f_s,
+    admittance,
+    ttc_order,
+    ttc_settling,
+    wait_for_touch,
+    nullspace_demo_out,
+    frame_demo_pairs,
     force,
     as_json,
 ):  # noqa: ANN001, ANN201
@@ -147,25 +227,36 @@ def run(
       kinteach run --robot lwr4 --primitive primitives/pick.json --controller impedance \\
           --teach-script teach/ee_push_20N.toml -o runs/r1.mcap --demo-out runs/r1.csv \\
           --json --fail-if 'frames.ee.error_max_m > 0.05' > runs/r1.json
+      kinteach run --robot lwr4 --primitive pick.json --nullspace elbow.json --controller ttc \\
+          --f-s 15 --teach-script teach/forearm_push.toml -o r1.mcap --demo-out ee.csv \\
+          --nullspace-demo-out elbow.csv
+
+    Demo CSVs carry the frame's own interaction mask (teacher force at that frame > 5 N).
     """
     from kinteach.errors import DivergenceError
     from kinteach.fileio import check_output_path
     from kinteach.gates import check_gates, parse_gate
     from kinteach.record import RunLogWriter
-    from kinteach.sim.config import RunConfig
+    from kinteach.sim.config import RunConfig, load_controller_config
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
-    from kinteach.sim.taught import write_taught_csv
+    from kinteach.sim.taught import taught_frame, write_taught_csv
 
     gates = [parse_gate(g) for g in fail_if]
+    flags = {"f_i": f_i, "f_s": f_s, "admittance": admittance, "ttc_order": ttc_order,
+             "ttc_settling": ttc_settling, "wait_for_touch": wait_for_touch}  # fmt: skip
+    given = [k for k, v in flags.items() if v is not None]
+    if given and controller != "ttc":
+        flag = "--" + given[0].replace("_", "-")
+        raise InputError(f"{flag} applies to --controller ttc only")
+    options = load_controller_config(controller_config, controller, flags)
+    demo_outs = _demo_outputs(demo_out, nullspace_demo_out, frame_demo_pairs, nullspace, output)
     if output == "-" and as_json:
         raise InputError("-o - streams the log to stdout, which --json also needs; drop one")
     if output != "-":
         check_output_path(output, force=force)
-    if demo_out is not None:
-        if demo_out == "-" or os.path.abspath(demo_out) == os.path.abspath(output):
-            raise InputError("--demo-out needs its own file name", path=demo_out)
-        check_output_path(demo_out, force=force)
+    for _frame, path in demo_outs:
+        check_output_path(path, force=force)
     config = RunConfig(
         robot=robot,
         primitive=primitive,
@@ -176,6 +267,7 @@ def run(
         scene=scene,
         duration=duration,
         log_rate=log_rate,
+        controller_options=options,
     )
     setup = prepare(config)
     target = sys.stdout.buffer if output == "-" else output
@@ -191,8 +283,14 @@ def run(
     except KeyboardInterrupt:
         say(f"kinteach: interrupted; the log ({output}) was closed with status 'interrupted'")
         raise click.exceptions.Exit(130) from None
-    if demo_out is not None:
-        write_taught_csv(result.taught, demo_out, force=force)
+    for frame, path in demo_outs:
+        if frame == "<nullspace>":
+            frame = setup.driven[1].name
+            cols = tuple(setup.driven[1].primitive.dims)
+        else:
+            cols = ()
+        taught = taught_frame(result, frame, log_path=output, columns=cols)
+        write_taught_csv(taught, path, force=force)
     if as_json:
         emit_json(result.summary)
     else:

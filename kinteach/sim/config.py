@@ -103,3 +103,81 @@ class RunResult:
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise ValueError(f"RunResult.status must be one of {STATUSES}, got {self.status!r}")
+
+
+CONTROLLER_CONFIG_KEYS = {
+    "ttc": (
+        "f_i",
+        "f_s",
+        "admittance",
+        "ttc_order",
+        "ttc_settling",
+        "hysteresis",
+        "force_filter",
+        "dwell",
+        "position_gain",
+        "orientation_gain",
+        "wait_for_touch",
+        "goal_position",
+    ),
+}
+"""Keys a ``--controller-config`` TOML may hold, per controller (flat, top level; the same
+names as the ``kinteach run`` flags with ``_``: ``--f-i`` is ``f_i``, ``--ttc-order`` is
+``ttc_order``; see ``kinteach.control.ttc_controller.TTCOptions`` for units and ranges)."""
+
+
+def load_controller_config(
+    path: str | os.PathLike[str], controller: str, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Controller options from a TOML file (may be None: flags only), flags winning.
+
+    ``overrides`` (the flags given, None values dropped) replace the file's keys. The merged
+    options are validated for ``controller`` (InputError naming the key and the file).
+    """
+    import tomllib
+
+    opts: dict[str, Any] = {}
+    if path is not None:
+        p = os.fspath(path)
+        try:
+            with open(p, "rb") as f:
+                opts = tomllib.load(f)
+        except FileNotFoundError:
+            from kinteach.errors import InputError
+
+            raise InputError("no such controller config file", path=p) from None
+        except (OSError, tomllib.TOMLDecodeError) as e:
+            from kinteach.errors import InputError
+
+            raise InputError(f"cannot read controller config: {e}", path=p) from None
+    flags = {k: v for k, v in (overrides or {}).items() if v is not None}
+    opts.update(flags)
+    return validate_controller_options(controller, opts, path)
+
+
+def validate_controller_options(
+    controller: str, options: Mapping[str, Any], path: Any = None
+) -> dict[str, Any]:
+    """Check ``options`` for ``controller`` (InputError naming the key); returns them as a dict."""
+    from kinteach.errors import InputError
+
+    opts = dict(options)
+    if not opts:
+        return opts
+    allowed = CONTROLLER_CONFIG_KEYS.get(controller)
+    if allowed is None:
+        raise InputError(
+            f"controller {controller!r} takes no options (got {', '.join(sorted(opts))}); "
+            f"controllers with options: {', '.join(CONTROLLER_CONFIG_KEYS)}",
+            path=path,
+        )
+    for key in opts:
+        if key not in allowed:
+            raise InputError(
+                f"unknown {controller} option {key!r}; allowed: {', '.join(allowed)}", path=path
+            )
+    if controller == "ttc":
+        from kinteach.control.ttc_controller import TTCOptions
+
+        TTCOptions.from_mapping(opts, path=path)
+    return opts

@@ -5,6 +5,9 @@ generates the references on the 1 kHz grid, finds the start configuration by IK 
 controller. Every problem with the inputs is an ``InputError`` raised here (exit 2), so a bad run
 never leaves a log behind.
 
+Duration: ``--duration``, else :func:`default_duration` (the primitive + 1 s settling, plus
+the waiting time of TTC's ``wait_for_touch``).
+
 Start state: the robot starts at rest at ``q0 = IK(home -> p_0)``: the primitive frame's
 reference at t = 0 with the frame's orientation at the robot's home configuration (and, with a
 null-space primitive, its frame's start position as a secondary task).
@@ -25,6 +28,7 @@ from kinteach.errors import InputError
 from kinteach.sim.config import SETTLE_S, RunConfig
 
 POSITION_DIMS = ("x", "y", "z")
+TOUCH_WAIT_S = 5.0  # s a wait-for-touch run allows for the touch when the script does not end
 
 
 @dataclass(frozen=True, slots=True)
@@ -180,7 +184,7 @@ def prepare(config: RunConfig) -> RunSetup:
         q0 = start_configuration(robot, model, data, driven)
     duration = config.duration
     if duration is None:
-        duration = max(d.duration_s for d in driven) + SETTLE_S
+        duration = default_duration(config, driven, script)
     steps = int(math.floor(duration / config.dt + 1e-9))
 
     frame_ids = {d.name: d.fid for d in driven}
@@ -220,6 +224,29 @@ def prepare(config: RunConfig) -> RunSetup:
     )
     setup.metadata = run_metadata(setup)
     return setup
+
+
+def default_duration(config: RunConfig, driven: list[DrivenFrame], script: Any) -> float:
+    """The primitive's generated duration + ``SETTLE_S``; with TTC's ``wait_for_touch`` the
+    waiting time too: for ``start``/``both`` the end of the teach script's last force or
+    guide (``TOUCH_WAIT_S`` if it has none or one without a stop) plus the touch hold
+    (``kinteach.control.grasp.HOLD_S``) before the primitive; for ``goal`` the primitive or
+    the script, whichever ends later, plus the hold."""
+    T = max(d.duration_s for d in driven)
+    mode = "none"
+    if config.controller == "ttc":
+        mode = str(config.controller_options.get("wait_for_touch", "none"))
+    if mode == "none":
+        return T + SETTLE_S
+    from kinteach.control.grasp import HOLD_S
+
+    stops = []
+    if script is not None:
+        stops = [s.stop for s in (*script.forces, *script.guides)]
+    end = TOUCH_WAIT_S if not stops or any(s is None for s in stops) else max(stops)
+    if mode == "goal":
+        return max(T, end) + HOLD_S + SETTLE_S
+    return end + HOLD_S + T + SETTLE_S
 
 
 def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFrame]) -> np.ndarray:
