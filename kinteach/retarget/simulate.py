@@ -88,7 +88,8 @@ class MarkerSprings:
         self._r = np.zeros(3)
 
     def generalized_force(self, data, m: np.ndarray, mdot: np.ndarray) -> np.ndarray:  # noqa: ANN001
-        """tau (nv,) for markers m, mdot (M, 3) at the state in ``data`` (kinematics current)."""
+        """tau (nv,) for markers m, mdot (M, 3) at the state in ``data``
+        (``mj_fwdPosition`` current, as after ``mj_step1``)."""
         import mujoco
 
         model = self.fm.model

@@ -22,7 +22,10 @@ def test_default_mapping_covers_the_marker_set(justin, mapping) -> None:
 @pytest.mark.parametrize(
     ("text", "needle"),
     [
-        ('[marker.a]\nframe = "r_hand"\nstiffness = 1.0\ndamping = 1.0\nstifness = 2', "unknown key"),
+        (
+            '[marker.a]\nframe = "r_hand"\nstiffness = 1.0\ndamping = 1.0\nstifness = 2',
+            "unknown key",
+        ),
         ('[marker.a]\nframe = "nope"\nstiffness = 1.0\ndamping = 1.0', "unknown frame 'nope'"),
         ('[marker.a]\nframe = "r_hand"\nstiffness = -1.0\ndamping = 1.0', "outside"),
         ('[marker.a]\nframe = "r_hand"\ndamping = 1.0', "missing key 'stiffness'"),

@@ -13,8 +13,17 @@ from kinteach.retarget import MARKER_SET, MarkerTrajectory, read_markers, write_
 
 def _traj(T: int = 20, scale: float = 1.0) -> MarkerTrajectory:
     t = np.arange(T) * 0.01
-    base = np.array([[0, 0, 1.0], [0.1, 0, 1.3], [0, 0, 1.7], [0.1, -0.3, 1.2],
-                     [0.4, -0.2, 1.5], [0.1, 0.3, 1.2], [0.3, 0.2, 1.1]])
+    base = np.array(
+        [
+            [0, 0, 1.0],
+            [0.1, 0, 1.3],
+            [0, 0, 1.7],
+            [0.1, -0.3, 1.2],
+            [0.4, -0.2, 1.5],
+            [0.1, 0.3, 1.2],
+            [0.3, 0.2, 1.1],
+        ]
+    )
     P = base[None] + 0.01 * np.sin(t)[:, None, None]
     return MarkerTrajectory(t, MARKER_SET, scale * P)
 
@@ -28,7 +37,9 @@ def _write(tmp_path: Path, text: str) -> Path:
 def _csv(traj: MarkerTrajectory) -> str:
     rows = [",".join(["t", *(f"{n}_{a}" for n in traj.names for a in "xyz")])]
     for k in range(traj.t.size):
-        rows.append(",".join([repr(float(traj.t[k])), *(repr(float(v)) for v in traj.positions[k].ravel())]))
+        rows.append(
+            ",".join([repr(float(traj.t[k])), *(repr(float(v)) for v in traj.positions[k].ravel())])
+        )
     return "\n".join(rows) + "\n"
 
 

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from retarget_helpers import IDENTITY, fk_markers, smooth_joint_path
 
 from kinteach.retarget.simulate import MarkerSprings, retarget
-
-from retarget_helpers import IDENTITY, fk_markers, smooth_joint_path
 
 ROUND_TRIP_M = 0.01  # m: the issue's bound on every marker in steady state
 TRANSIENT_S = 0.5  # s: the short initial transient excluded from the bound
@@ -25,7 +24,9 @@ def test_fk_markers_retarget_back_to_the_same_motion(justin, mapping) -> None:
     # the base stays where the markers' robot stands, so fixed-base FK reproduces the markers
     assert np.abs(res.base_pos).max() < ROUND_TRIP_M
     again = fk_markers(justin, mapping, t, res.q)
-    assert np.linalg.norm(again.positions - res.marker_pos, axis=-1)[steady].max() < 2 * ROUND_TRIP_M
+    assert (
+        np.linalg.norm(again.positions - res.marker_pos, axis=-1)[steady].max() < 2 * ROUND_TRIP_M
+    )
 
 
 def test_generalized_force_is_minus_the_potential_gradient(justin, mapping) -> None:
@@ -55,9 +56,7 @@ def test_generalized_force_is_minus_the_potential_gradient(justin, mapping) -> N
         r = np.zeros(3)
         mujoco.mju_quat2Vel(r, data.qpos[3:7], 1.0)
         dq = justin.home - data.qpos[fm.qpos_index]
-        return 0.5 * float(
-            np.sum(springs.K * e**2) + springs.k_p * dq @ dq + springs.k_b * r @ r
-        )
+        return 0.5 * float(np.sum(springs.K * e**2) + springs.k_p * dq @ dq + springs.k_b * r @ r)
 
     qpos0 = data.qpos.copy()
     grad = np.empty(fm.model.nv)
