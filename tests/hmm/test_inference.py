@@ -9,6 +9,7 @@ import pytest
 
 from kinteach.hmm import forward_backward, learn, loglikelihood, posterior, viterbi
 from kinteach.hmm import inference as inf
+from kinteach.hmm import recursions as rec
 from kinteach.hmm.emission import gaussian_logpdf
 
 hmmlearn = pytest.importorskip("hmmlearn.hmm")
@@ -97,20 +98,15 @@ def test_forward_backward_equals_path_enumeration(end_state):
     np.testing.assert_array_equal(path, best)
 
 
-def test_blocked_and_log_space_paths_agree():
+def test_blocked_and_log_space_paths_agree(monkeypatch):
     """The blocked scaled recursion and the log-space fallback give the same posteriors."""
     X, lengths, pi, A, mu, Sigma = random_problem(7, N=5, D=3, lengths=(300, 17, 1, 129))
     logB = gaussian_logpdf(X, mu, Sigma)
     fast = forward_backward(logB, lengths, pi, A)
     assert not fast.log_space
-    reset = np.zeros(len(X), dtype=bool)
-    reset[inf.sequence_starts(lengths)] = True
-    orig = inf._blocked_alpha_beta
-    try:
-        inf._blocked_alpha_beta = lambda *a: None  # force the fallback
-        slow = forward_backward(logB, lengths, pi, A)
-    finally:
-        inf._blocked_alpha_beta = orig
+    monkeypatch.setattr(rec, "blocked_alpha_beta", lambda *a: None)  # force the fallback
+    monkeypatch.setattr(rec, "batched_alpha_beta", lambda *a: None)
+    slow = forward_backward(logB, lengths, pi, A)
     assert slow.log_space
     np.testing.assert_allclose(fast.loglik, slow.loglik, rtol=REL_LL)
     np.testing.assert_allclose(fast.gamma, slow.gamma, atol=ABS_GAMMA)
@@ -126,43 +122,3 @@ def test_sharp_emissions_fall_back_and_stay_finite():
     h = hmmlearn.GaussianHMM(4, covariance_type="full", init_params="", params="")
     h.startprob_, h.transmat_, h.means_, h.covars_ = pi, A, mu, Sigma * 1e-6
     assert post.loglik[0] == pytest.approx(h.score(X), rel=REL_LL)
-
-
-def test_prefix_products_equal_sequential_products():
-    """prefix_products gives the running products, forward and reversed, for any n; matrices
-    are row-normalised parts with log row scales, and scales of e^-1000 do not underflow
-    (the rows' scales spread by e^300, so no term of a product is below float64's range)."""
-    rng = np.random.default_rng(1)
-    for n in (1, 2, 5, 8, 13):
-        X = np.triu(rng.uniform(0.1, 1.0, (n, 3, 3)))
-        r0 = rng.uniform(-300.0, 0.0, (n, 3)) - 700.0  # log row scales far below float64's
-        P = X / X.sum(axis=2, keepdims=True)
-        lr = np.log(X.sum(axis=2)) + r0
-        S, rS = inf.prefix_products(P, lr)
-        R, rR = inf.prefix_products(P, lr, reverse=True)
-        np.testing.assert_allclose(P.sum(axis=2), 1.0, atol=1e-12)
-        # compare in log space: log X_0...X_b = row scales + log of the normalised product
-        run_P, run_r = P[:1], lr[:1]
-        for b in range(n):
-            if b:
-                run_P, run_r = inf._combine(run_P, run_r, P[b : b + 1], lr[b : b + 1])
-            np.testing.assert_allclose(S[b], run_P[0], rtol=1e-10, atol=1e-12)
-            np.testing.assert_allclose(rS[b], run_r[0], rtol=1e-12)
-        back_P, back_r = P[-1:], lr[-1:]
-        for b in range(n - 1, -1, -1):
-            if b < n - 1:
-                back_P, back_r = inf._combine(P[b : b + 1], lr[b : b + 1], back_P, back_r)
-            np.testing.assert_allclose(R[b], back_P[0], rtol=1e-10, atol=1e-12)
-            np.testing.assert_allclose(rR[b], back_r[0], rtol=1e-12)
-
-
-def test_combine_is_the_matrix_product():
-    """_combine of two (P, r) pairs equals diag(e^ra) Pa diag(e^rb) Pb in ordinary numbers."""
-    rng = np.random.default_rng(2)
-    Xa, Xb = np.triu(rng.uniform(0.1, 1, (2, 4, 4)))
-    ra, rb = rng.uniform(-3, 3, (2, 4))
-    Pa, Pb = Xa / Xa.sum(1, keepdims=True), Xb / Xb.sum(1, keepdims=True)
-    la, lb = np.log(Xa.sum(1)) + ra, np.log(Xb.sum(1)) + rb
-    P, r = inf._combine(Pa[None], la[None], Pb[None], lb[None])
-    want = np.diag(np.exp(ra)) @ Xa @ np.diag(np.exp(rb)) @ Xb
-    np.testing.assert_allclose(np.exp(r[0])[:, None] * P[0], want, rtol=1e-12)
