@@ -413,10 +413,13 @@ class TubeController:
 
     def telemetry(self) -> Mapping[str, Any]:
         """``q_ref``, ``ref`` {frame: (p_d, R_d)} and ``tube`` {frame: (dev_t, radius_t, dev_r,
-        radius_r)} (of the last statistics sample, every 10 ms)."""
+        radius_r)} (of the last statistics sample, every 10 ms; an orientation-only frame has
+        dev_t = radius_t = 0, an infinite radius is logged as inf)."""
         k = self._k
         ref = {fr.name: (np.array(fr.p_d[k]), fr.R_d[k]) for fr in self.frames}
-        tube = {fr.name: (fr.dev_t, fr.rad_t, fr.dev_r, fr.rad_r) for fr in self.frames}
+        # /tube needs a translation pair: an orientation-only frame logs (0, 0) there
+        tube = {fr.name: (fr.dev_t or 0.0, fr.rad_t or 0.0, fr.dev_r, fr.rad_r)
+                for fr in self.frames}  # fmt: skip
         return {"q_ref": self._q_d, "ref": ref, "tube": tube}
 
     def summary(self) -> dict[str, Any]:
