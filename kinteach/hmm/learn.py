@@ -6,8 +6,11 @@
 2. Weighted multi-sequence Baum-Welch on the spatial data (``kinteach.hmm.em``), ridge in the
    data's units in every M-step, empty states re-seeded from their start segment (reported),
    relative tolerance, a fall of the likelihood reported and not counted as convergence.
-3. The Viterbi path of every sequence; the samples each state owns give tmu, ttS and tsS
-   (``kinteach.hmm.temporal``), weighted by the sequence weights; the joint Sigma made PD.
+   Every demo starts in state 1 (pi = e_1) and is required to end in state N (the
+   left-to-right end constraint), so every demo runs through all states in order.
+3. The Viterbi path of every sequence (with the same end constraint); the samples each state
+   owns give tmu, ttS and tsS (``kinteach.hmm.temporal``), weighted by the sequence weights;
+   the joint Sigma made PD.
 """
 
 from __future__ import annotations
@@ -32,8 +35,10 @@ class FitReport:
     """How a fit went.
 
     Attributes:
-        log_likelihoods: ``sum_e w^e log P(O^e | lambda_k)`` [nats] for the parameters of each
-            EM iteration k (spatial data), the last entry for the returned parameters.
+        log_likelihoods: ``sum_e w^e log P(O^e, q_T = N | lambda_k)`` [nats] for the parameters
+            of each EM iteration k (spatial data; every demo ends in the last state, see
+            ``kinteach.hmm.em``), the last entry for the spatial parameters returned.
+            ``kinteach.hmm.loglikelihood`` gives the plain ``log P(O | lambda)`` (as hmmlearn).
         iterations: M-steps done.
         converged: the relative tolerance was met (``|F_k - F_{k-1}| <= tol |F_k|`` on the
             objective F below).
