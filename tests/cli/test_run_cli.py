@@ -160,7 +160,6 @@ def test_stdout_stream_is_a_readable_log(files) -> None:  # noqa: ANN001
         ("--frame", "ee=no_such_link"),
         ("--frame", "ee"),
         ("--fail-if", "frames.ee.error_max_m >"),
-        ("--controller", "ttc"),
     ],
 )
 def test_bad_input_exits_2_without_output(files, extra) -> None:  # noqa: ANN001
@@ -211,3 +210,125 @@ def test_ctrl_c_exits_130_with_an_interrupted_log(files, monkeypatch) -> None:  
     assert res.exit_code == 130
     log = RunLog.open(out)
     assert log.status == "interrupted" and log.summary["steps"] == 200
+
+
+# ---- TTC ---------------------------------------------------------------------------------------
+FOREARM_PUSH = (
+    'name = "forearm"\n[[force]]\nframe = "link_4"\npoint = [0.0, 0.0, 0.2]\nstart = 0.1\n'
+    'direction = [0.0, 1.0, 0.0]\nmagnitude = 10.0\nprofile = "step"\n'
+)
+
+
+@pytest.fixture(scope="module")
+def ns_files(files, tmp_path_factory):  # noqa: ANN001, ANN201
+    """An elbow primitive (``learn --frame elbow``) holding the elbow's home position."""
+    import pinocchio as pin
+
+    from kinteach.robot import load_robot
+
+    d = tmp_path_factory.mktemp("run_ttc")
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    pin.framesForwardKinematics(model, data, robot.home)
+    pe = data.oMf[robot.frame_id(model, "elbow")].translation.copy()
+    rng = np.random.default_rng(1)
+    demos = []
+    for i in range(3):
+        t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+        X = pe + 2e-4 * rng.standard_normal((t.size, 3))
+        p = d / f"elbow_{i}.csv"
+        np.savetxt(p, np.column_stack([t, X]), delimiter=",", header="t,x,y,z", comments="")
+        demos.append(p)
+    prim = d / "elbow.json"
+    res = invoke("learn", *demos, "--states", "3", "--frame", "elbow", "-o", prim)
+    assert res.exit_code == 0, res.output
+    (d / "forearm.toml").write_text(FOREARM_PUSH)
+    return {"dir": d, "elbow": prim, "push": d / "forearm.toml"}
+
+
+def _ttc(files, out, *extra):  # noqa: ANN001, ANN202
+    args = list(_base(files, out, *extra))
+    args[args.index("impedance")] = "ttc"
+    return args
+
+
+def test_ttc_flags_reach_the_controller_and_the_summary(files, ns_files) -> None:  # noqa: ANN001
+    """--f-i/--f-s/--admittance/--ttc-order/--ttc-settling override the config file's keys;
+    the summary's ttc block reports them and the definitions."""
+    cfg = ns_files["dir"] / "ttc.toml"
+    cfg.write_text("f_i = 4.0\nf_s = 30.0\nadmittance = 0.004\nttc_order = 2\n")
+    out = ns_files["dir"] / "flags.mcap"
+    res = invoke(*_ttc(files, out, "--controller-config", cfg, "--f-s", "20", "--json"))
+    assert res.exit_code == 0, res.output
+    ttc = json.loads(res.stdout)["ttc"]
+    assert (ttc["f_i"], ttc["f_s"], ttc["c"], ttc["order_s"]) == (4.0, 20.0, 0.004, 2)
+    assert ttc["definitions"] == ["[T_ee]", "[T_ee, T_ic]", "[T_ic, T_ee]"]
+
+
+@pytest.mark.parametrize(
+    ("text", "flag", "needle"),
+    [
+        ("f_x = 1.0\n", (), "f_x"),
+        ("f_i = 20.0\n", (), "f_s"),
+        ('wait_for_touch = "later"\n', (), "wait_for_touch"),
+        ("", ("--ttc-order", "9"), "ttc_order"),
+    ],
+)
+def test_bad_ttc_options_exit_2_naming_the_key(files, ns_files, text, flag, needle) -> None:  # noqa: ANN001
+    """An unknown key or an out-of-range value is exit 2 with a message naming it; no log."""
+    cfg = ns_files["dir"] / "bad.toml"
+    cfg.write_text(text)
+    out = ns_files["dir"] / "bad.mcap"
+    res = CliRunner().invoke(
+        cli, [str(a) for a in _ttc(files, out, "--controller-config", cfg, *flag)]
+    )
+    assert res.exit_code == 2, res.output
+    assert needle in res.output
+    assert not out.exists()
+
+
+def test_ttc_flag_with_another_controller_is_exit_2(files) -> None:  # noqa: ANN001
+    """--f-s means nothing to the impedance controller: exit 2 naming the flag."""
+    res = CliRunner().invoke(
+        cli, [str(a) for a in _base(files, files["dir"] / "x.mcap", "--f-s", "9")]
+    )
+    assert res.exit_code == 2 and "--f-s" in res.output
+
+
+def test_nullspace_run_writes_both_demos_with_their_masks(files, ns_files) -> None:  # noqa: ANN001
+    """With --nullspace the summary has errors for ee and elbow; --demo-out and
+    --nullspace-demo-out are demos (read_demo) of each frame, each with the mask of the touch
+    on that frame: the forearm push (on link_4) marks neither ee nor elbow, a --frame-demo-out
+    of link_4 is marked from 0.1 s on; read_run_demo gives the elbow too."""
+    from kinteach.demo.readers import read_demo
+    from kinteach.record import read_run_demo
+
+    d = ns_files["dir"]
+    out, ee, el, l4 = d / "ns.mcap", d / "ee.csv", d / "elbow.csv", d / "link4.csv"
+    res = invoke(*_ttc(files, out, "--nullspace", ns_files["elbow"], "--teach-script",
+                       ns_files["push"], "--demo-out", ee, "--nullspace-demo-out", el,
+                       "--frame-demo-out", f"link_4={l4}", "--json"))  # fmt: skip
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout)
+    assert set(s["frames"]) == {"ee", "elbow"}
+    assert s["frames"]["ee"]["error_max_m"] < 3e-3  # moving line, push below f_s
+    assert s["ttc"]["definitions"][1] == "[T_ee, T_ic, T_ns]"
+    de, dl, d4 = read_demo(ee), read_demo(el), read_demo(l4)
+    assert de.columns == ("x", "y", "z") and dl.columns == ("x", "y", "z")
+    assert len(de.t) == len(dl.t) == len(d4.t)
+    assert not de.mask.any() and not dl.mask.any()
+    assert d4.mask[de.t > 0.11].all() and not d4.mask[de.t < 0.09].any()
+    run_el = read_run_demo(out, frame="elbow", interaction_frame="elbow")
+    np.testing.assert_allclose(run_el.data, dl.data, atol=1e-12)
+
+
+def test_frame_demo_needs_a_log_file(files, ns_files) -> None:  # noqa: ANN001
+    """A frame's demo is read back from the log: with -o - it is exit 2."""
+    res = CliRunner().invoke(
+        cli,
+        [
+            str(a)
+            for a in _ttc(files, "-", "--frame-demo-out", f"elbow={ns_files['dir'] / 'e.csv'}")
+        ],
+    )
+    assert res.exit_code == 2, res.output

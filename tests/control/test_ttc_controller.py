@@ -1,0 +1,164 @@
+"""Unit tests of kinteach.control.ttc_controller and kinteach.control.grasp (no simulator)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinteach.control.grasp import HOLD_S, TouchReference, quintic_blend
+from kinteach.control.prioritized import TaskTerm, prioritized_step
+from kinteach.control.ttc_controller import (
+    DEFINITIONS_TEACH,
+    TTCOptions,
+    definition_name,
+    first_task,
+)
+from kinteach.errors import InputError
+
+EXACT = 1e-10  # Cholesky vs SVD on a well-conditioned 6x7: rounding only
+DT = 1e-3
+
+
+def test_fast_first_task_equals_the_svd_path() -> None:
+    """first_task gives prioritized_step's qdot and projector when it certifies sigma >= eps."""
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        J = rng.normal(size=(6, 7))
+        xdot = rng.normal(size=6)
+        q1, N1 = first_task(TaskTerm(J, xdot), project=True)
+        q2, N2 = prioritized_step(TaskTerm(J, xdot), None, None, 7, project=True)
+        assert q1 is not None
+        np.testing.assert_allclose(q1, q2, atol=EXACT)
+        np.testing.assert_allclose(N1, N2, atol=EXACT)
+
+
+def test_fast_first_task_declines_near_a_singularity() -> None:
+    """A Jacobian with a singular value below eps is left to the damped SVD path."""
+    rng = np.random.default_rng(1)
+    U, _, Vt = np.linalg.svd(rng.normal(size=(6, 7)), full_matrices=False)
+    J = U @ np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.01]) @ Vt  # sigma_min = 0.01 < eps = 0.028
+    assert first_task(TaskTerm(J, np.ones(6)), project=False) == (None, None)
+
+
+def test_teach_definitions_put_t_ic_above_the_nullspace_task() -> None:
+    """Weak push: [T_ee, T_ic, T_ns] (the push drives the self-motion); strong: T_ic first."""
+    assert [definition_name(d) for d in DEFINITIONS_TEACH] == [
+        "[T_ee, T_ns]",
+        "[T_ee, T_ic, T_ns]",
+        "[T_ic, T_ee, T_ns]",
+    ]
+
+
+def test_t_ic_below_t_ns_would_get_nothing_on_7_dof() -> None:
+    """Why: below a 6-D T_ee and a 3-D T_ns a 7-DoF arm has no direction left for T_ic,
+    while between them it keeps the 1-D self-motion."""
+    rng = np.random.default_rng(2)
+    J_ee, J_ns, J_ic = rng.normal(size=(6, 7)), rng.normal(size=(3, 7)), rng.normal(size=(3, 7))
+    zero6, zero3 = np.zeros(6), np.zeros(3)
+    push = np.array([0.0, 0.05, 0.0])
+    _, N = prioritized_step(TaskTerm(J_ee, zero6), None, None, 7)
+    _, N_ns = prioritized_step(TaskTerm(J_ns, zero3), np.zeros(7), N, 7)
+    below, _ = prioritized_step(TaskTerm(J_ic, push), np.zeros(7), N_ns, 7)
+    between, _ = prioritized_step(TaskTerm(J_ic, push), np.zeros(7), N, 7)
+    assert np.linalg.norm(below) < 1e-9
+    assert np.linalg.norm(between) > 1e-3
+
+
+@pytest.mark.parametrize(
+    ("options", "key"),
+    [
+        ({"f_i": -1.0}, "f_i"),
+        ({"f_i": 10.0, "f_s": 5.0}, "f_s"),
+        ({"admittance": 0.0}, "admittance"),
+        ({"ttc_order": 1.5}, "ttc_order"),
+        ({"ttc_settling": float("nan")}, "ttc_settling"),
+        ({"wait_for_touch": "never"}, "wait_for_touch"),
+        ({"goal_position": [1.0, 2.0]}, "goal_position"),
+        ({"c": 0.005}, "'c'"),
+    ],
+)
+def test_options_are_validated_naming_the_key(options, key) -> None:  # noqa: ANN001
+    """Bad values and unknown keys are InputErrors whose message names the key."""
+    with pytest.raises(InputError, match=key):
+        TTCOptions.from_mapping(options, path="cfg.toml")
+
+
+def test_options_defaults_are_the_papers() -> None:
+    """f_i = 5 N, f_s = 15 N, c = 0.005 m/(N s) ([Saveriano2015] IV-B, V-A)."""
+    o = TTCOptions.from_mapping({})
+    assert (o.f_i, o.f_s, o.admittance) == (5.0, 15.0, 0.005)
+
+
+def test_quintic_blend_matches_its_derivative() -> None:
+    """b(0) = 0, b(1) = 1 and db/du agrees with a central difference."""
+    assert quintic_blend(0.0) == (0.0, 0.0) and quintic_blend(1.0) == (1.0, 0.0)
+    for u in (0.1, 0.37, 0.5, 0.9):
+        h = 1e-6
+        fd = (quintic_blend(u + h)[0] - quintic_blend(u - h)[0]) / (2 * h)
+        assert quintic_blend(u)[1] == pytest.approx(fd, rel=1e-6)
+
+
+def _line(T: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(0.0, T + 1e-9, DT)
+    P = np.column_stack([t, 0 * t, 0 * t])  # 1 m/s along x
+    V = np.column_stack([np.ones_like(t), 0 * t, 0 * t])
+    return P, V
+
+
+def test_touch_reference_waits_stores_and_blends_the_start_out() -> None:
+    """wait_for_touch=start: the hold follows the touched frame, the touch ends HOLD_S after the
+    last touched step, the start is stored, and the reference starts there and ends at p(T)."""
+    P, V = _line()
+    ref = TouchReference(P, V, DT, "start")
+    p_touch = [0.0, 0.3, 0.0]
+    k = 0
+    for k in range(200):  # touched for 0.2 s, moved to p_touch
+        p_ref, _ = ref.step(k * DT, p_touch, True)
+        assert p_ref == p_touch
+    t_last = k * DT
+    k += 1
+    while ref.phase == "wait_start":
+        ref.step(k * DT, p_touch, False)
+        k += 1
+    assert ref.start == p_touch
+    assert ref.t_start == pytest.approx(t_last + DT, abs=1.5 * DT)
+    assert ref.t0 - ref.t_start == pytest.approx(HOLD_S)
+    p0, _ = ref.step(ref.t0, p_touch, False)
+    np.testing.assert_allclose(p0, p_touch, atol=1e-12)
+    pT, vT = ref.step(ref.t0 + 1.0, p_touch, False)
+    np.testing.assert_allclose(pT, P[-1], atol=1e-12)
+    assert vT == (0.0, 0.0, 0.0)
+    # the velocity is the derivative of the adapted position
+    tm = ref.t0 + 0.4
+    pa, va = ref.step(tm, p_touch, False)
+    pb, _ = ref.step(tm + DT, p_touch, False)
+    np.testing.assert_allclose((np.array(pb) - pa) / DT, va, atol=2e-3)
+
+
+def test_touch_reference_goal_is_stored_after_the_primitive() -> None:
+    """wait_for_touch=goal: runs the primitive, then waits; the touch's end sets the goal."""
+    P, V = _line()
+    ref = TouchReference(P, V, DT, "goal")
+    assert ref.phase == "run"
+    ref.step(1.0 + DT, [1.0, 0.0, 0.0], False)
+    assert ref.phase == "wait_goal"
+    g = [1.0, 0.2, 0.0]
+    for k in range(100):
+        ref.step(1.1 + k * DT, g, True)
+    k = 0
+    while ref.phase != "done":
+        ref.step(1.3 + k * DT, g, False)
+        k += 1
+    assert ref.goal == g
+    assert ref.step(5.0, [0, 0, 0], False)[0] == g
+
+
+def test_touch_reference_ignores_blips() -> None:
+    """A touch shorter than MIN_TOUCH_S does not set a position."""
+    P, V = _line()
+    ref = TouchReference(P, V, DT, "start")
+    for k in range(10):
+        ref.step(k * DT, [0.0, 1.0, 0.0], True)
+    for k in range(10, 1000):
+        ref.step(k * DT, [0.0, 1.0, 0.0], False)
+    assert ref.phase == "wait_start" and ref.start is None
