@@ -10,6 +10,9 @@ import sys
 # about 2x per call on 2 cores (measured: dgesdd 13.4 vs 6.9 us). Set before numpy is imported;
 # a user's explicit setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# MuJoCo picks its GL backend when first imported; without a display only EGL renders offscreen.
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 import click
 
