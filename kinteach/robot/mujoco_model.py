@@ -5,7 +5,11 @@ mass: ``inertiafromgeom`` is off, so a link without ``<inertial>`` is massless, 
 a site named after every link at its origin, one torque motor per actuated joint
 (ctrl = joint torque in N m, ctrlrange = the URDF effort limit), armature and damping from
 robot.toml, timestep 1 ms by default, gravity -9.81 m/s^2 along z. ``<mimic>`` joints become
-hinge/slide joints tied to their leader by a joint equality constraint.
+passive hinge/slide joints (no motor, armature, damping or limit: as in Pinocchio, where they own
+no coordinate) tied to their leader by a joint equality constraint ``q = multiplier q_leader +
+offset``. The constraint is soft, as every MuJoCo constraint: its time constant is
+``EQ_SOLREF_STEPS`` timesteps, critically damped, so a load on the coupled links moves the passive
+joint off the coupling by a small, measured amount (tests/robot/test_coupling.py).
 
 Self-collision: link pairs in the same rigid group (joined by fixed joints) or at most two
 moving joints apart are excluded (they overlap by construction at shared joints); everything
@@ -32,6 +36,8 @@ EXCLUDE_HOPS = 2  # link pairs at most this many moving joints apart do not coll
 OBSTACLE_SHAPES = ("box", "sphere", "cylinder", "capsule")
 OBSTACLE_SIZE_LEN = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2}
 VISUAL_GROUP, COLLISION_GROUP, SITE_GROUP = 2, 3, 4
+EQ_SOLREF_STEPS = 2.0  # coupling time constant in timesteps (MuJoCo's stable minimum), ratio 1
+EQ_SOLIMP = (0.999, 0.9999, 0.001, 0.5, 2.0)  # near MuJoCo's rigid limit (default 0.9 .. 0.95)
 
 
 class Obstacle(Protocol):
@@ -214,14 +220,13 @@ def build_mujoco(
             slide = joint.type == "prismatic"
             jt.type = mujoco.mjtJoint.mjJNT_SLIDE if slide else mujoco.mjtJoint.mjJNT_HINGE
             jt.axis = joint.axis
-            if np.isfinite(joint.lower) and np.isfinite(joint.upper):
+            if joint.mimic is None and np.isfinite(joint.lower) and np.isfinite(joint.upper):
                 jt.limited = mujoco.mjtLimited.mjLIMITED_TRUE
                 jt.range = [joint.lower, joint.upper]
             else:
                 jt.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-            leader = joint.name if joint.mimic is None else joint.mimic.joint
-            jt.armature = float(arm.get(leader, 0.0))
-            jt.damping = [float(damp.get(leader, 0.0)), 0.0, 0.0]
+            jt.armature = float(arm.get(joint.name, 0.0))  # 0 on a mimic joint
+            jt.damping = [float(damp.get(joint.name, 0.0)), 0.0, 0.0]
         for i, s in enumerate(link.visuals):
             _add_shape(spec, body, s, f"{name}/visual{i}", visual=True)
         for i, s in enumerate(link.collisions):
@@ -252,8 +257,10 @@ def build_mujoco(
             eq.objtype = mujoco.mjtObj.mjOBJ_JOINT
             eq.name1, eq.name2 = j.name, j.mimic.joint
             data = np.zeros(len(eq.data))
-            data[:2] = [j.mimic.offset, j.mimic.multiplier]
+            data[:2] = [j.mimic.offset, j.mimic.multiplier]  # polycoef
             eq.data = data
+            eq.solref = [EQ_SOLREF_STEPS * timestep, 1.0]
+            eq.solimp = EQ_SOLIMP
 
     head, up = _groups(robot)
     colliders = [n for n, link in urdf.links.items() if link.collisions]

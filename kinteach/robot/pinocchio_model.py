@@ -14,16 +14,20 @@ if TYPE_CHECKING:
     from kinteach.robot.urdf import Urdf
 
 
-def build_pinocchio(urdf: Urdf, urdf_text: str) -> pin.Model:
-    """Pinocchio's model of the URDF (fixed base; ``<mimic>`` joints as Pinocchio mimic joints).
+def build_pinocchio(urdf: Urdf, urdf_text: str, mimic: bool | None = None) -> pin.Model:
+    """Pinocchio's model of the URDF (fixed base; ``<mimic>`` joints as Pinocchio mimic joints,
+    which own no coordinate, unless ``mimic=False``: then every moving joint has one).
 
-    Every URDF link is a BODY frame of the model, named after the link.
+    Every URDF link is a BODY frame of the model, named after the link. On a model with mimic
+    joints Pinocchio 4.1's crba is wrong and computeCoriolisMatrix/computeAllTerms do not work:
+    see kinteach.robot.dynamics.
     """
     import pinocchio as pin
 
-    has_mimic = any(j.mimic is not None for j in urdf.joints.values())
+    if mimic is None:
+        mimic = any(j.mimic is not None for j in urdf.joints.values())
     try:
-        model = pin.buildModelFromXML(urdf_text, mimic=has_mimic)
+        model = pin.buildModelFromXML(urdf_text, mimic=mimic)
     except (RuntimeError, ValueError) as e:
         raise InputError(f"Pinocchio cannot read it: {e}", path=urdf.path) from None
     missing = [n for n in urdf.links if not model.existFrame(n, pin.FrameType.BODY)]

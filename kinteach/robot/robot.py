@@ -21,6 +21,7 @@ from kinteach.robot.urdf import Urdf, read_urdf
 if TYPE_CHECKING:
     import pinocchio as pin
 
+    from kinteach.robot.dynamics import CoupledDynamics
     from kinteach.robot.mujoco_model import MujocoRobot, Obstacle
 
 URDF_NAME = "robot.urdf"
@@ -65,6 +66,11 @@ class Robot:
         return len(self.joint_names)
 
     @property
+    def passive_joints(self) -> tuple[str, ...]:
+        """Joints coupled to an actuated one by ``<mimic>`` (no coordinate of their own)."""
+        return tuple(n for n, j in self.urdf.joints.items() if j.mimic is not None)
+
+    @property
     def links(self) -> tuple[str, ...]:
         return tuple(self.urdf.links)
 
@@ -87,6 +93,13 @@ class Robot:
         model = build_pinocchio(self.urdf, self.urdf_text)
         set_joint_dynamics(model, self.joint_names, self.armature, self.damping)
         return model, model.createData()
+
+    def dynamics(self) -> CoupledDynamics:
+        """Exact M, g, nle, C and a computeAllTerms that work with mimic joints, where Pinocchio
+        4.1's crba, computeCoriolisMatrix and computeAllTerms do not (kinteach.robot.dynamics)."""
+        from kinteach.robot.dynamics import coupled_dynamics
+
+        return coupled_dynamics(self)
 
     def frame_id(self, model: pin.Model, name: str) -> int:
         """Pinocchio frame id of a semantic frame or URDF link (its BODY frame)."""

@@ -4,16 +4,19 @@
   facts (DESIGN.md 5: DLR project pages; the public Justin19 kinematics in a-doering/rokin);
   NOT DLR's model.
 
-  DoF: torso 3 (torso_joint_1 pan z, torso_joint_2 tilt, torso_joint_3 tilt), two 7-DoF LWR-III-like
-  arms (0.40 / 0.39 m segments, axes z -y z +y z -y z as the LWR), head 2 (pan, tilt) = 19.
-  Justin's 4th torso joint is passive and coupled, q4 = -(q2 + q3), so the chest stays level. That
-  coupling is NOT modelled as a URDF <mimic> here: Pinocchio 4.1 builds mimic joints but its aba,
-  computeMinverse and RNEA derivatives refuse them ("does not support Joint Mimic"), and MuJoCo
-  can only hold them with a soft equality constraint. Instead the chest is fixed to the upper torso
-  segment and the two tilt axes are opposed (torso_joint_2 about +y leans the lower segment
-  forward, torso_joint_3 about -y leans the upper one back), so the chest pitch is q2 - q3: level
-  whenever q3 = q2, which is what the passive joint enforces on Justin, and what the home pose does.
-  A controller that must keep the chest level holds q2 - q3 = 0 (one linear joint task).
+  DoF: torso 3 (torso_joint_1 pan z, torso_joint_2 tilt +y, torso_joint_3 tilt +y: positive leans
+  forward), two 7-DoF LWR-III-like arms (0.40 / 0.39 m segments, axes z -y z +y z -y z as the LWR),
+  head 2 (pan, tilt) = 19 actuated joints. Justin's 4th torso joint is passive and coupled,
+  q4 = -(q2 + q3), so the chest stays level (its orientation is Rz(q1)) for every q2, q3. A URDF
+  <mimic> copies one joint, so the passive joint is two coincident joints about the same axis at
+  the chest: torso_joint_4a mimics torso_joint_2 and torso_joint_4b mimics torso_joint_3, both with
+  multiplier -1; they carry no coordinate of their own (yourdfpy, Pinocchio mimic=True, kinteach's
+  MuJoCo build: joint equality constraints, no motors). Pinocchio 4.1 builds these mimic joints
+  with nq = nv = 19 and gets forward kinematics, Jacobians, rnea, nle and gravity right, but its crba
+  is wrong, computeCoriolisMatrix does not return and computeAllTerms/aba refuse them: use
+  kinteach.robot.CoupledDynamics for M, C and all terms (see kinteach/robot/dynamics.py).
+  Justin also bounds q2 + q3 to [0, 135] deg (the upper segment never leans back); not expressible
+  as URDF limits, so not enforced here.
 
   Geometry: world origin on the mobile-base plate, z up, x forward. Torso base (pelvis) 0.59 m up;
   pan link 0.1 m, then two 0.3 m torso segments; shoulders 0.51 m apart and 0.19 m above the chest
@@ -24,7 +27,7 @@
   torso 60 deg/s, 300/500/400 N m; head 180 deg/s, 20 N m (plausible values, not DLR's).
 
   Masses (CAD values, DESIGN.md 5): torso 4.7 / 5.5 / 2.9 / 5.8 kg (pan link, lower and upper
-  segment, chest), arm links 2.6 / 2.3 / 2.2 / 2.2 / 1.1 / 1.6 / 0.7 kg, hand 2.0 kg, head 3.0 kg
+  segment, chest = 0.5 kg passive-joint hub torso_link_4a + 5.3 kg chest box), arm links 2.6 / 2.3 / 2.2 / 2.2 / 1.1 / 1.6 / 0.7 kg, hand 2.0 kg, head 3.0 kg
   (+ 0.5 kg pan link). Inertias are those of the solid primitive drawn for each link, centre of mass
   at its centre: cylinder (axis z) Ixx = Iyy = m (3 r^2 + L^2) / 12, Izz = m r^2 / 2; sphere
   2 m r^2 / 5; box Ixx = m (y^2 + z^2) / 12 etc. Shapes: cylinder, sphere, box only (visual =
@@ -115,7 +118,7 @@
     <parent link="torso_link_2"/>
     <child link="torso_link_3"/>
     <origin xyz="0 0 0.3" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
+    <axis xyz="0 1 0"/>
     <limit lower="0" upper="2.35619" velocity="1.0472" effort="400"/>
   </joint>
 
@@ -136,17 +139,47 @@
     </collision>
   </link>
 
-  <joint name="chest_joint" type="fixed">
+  <!-- Justin's passive 4th torso joint, q4 = -(q2 + q3), as two coincident joints about the same
+       axis (one URDF <mimic> copies one joint): torso_joint_4a = -q2, torso_joint_4b = -q3. -->
+  <joint name="torso_joint_4a" type="revolute">
     <parent link="torso_link_3"/>
-    <child link="chest"/>
+    <child link="torso_link_4a"/>
     <origin xyz="0 0 0.3" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.5708" upper="1.5708" velocity="1.0472" effort="500"/>
+    <mimic joint="torso_joint_2" multiplier="-1" offset="0"/>
   </joint>
 
-  <link name="chest">  <!-- the 4th (passive) torso link of Justin; here fixed to torso_link_3 -->
+  <link name="torso_link_4a">  <!-- the passive joint's hub (0.5 kg of the chest's 5.8 kg CAD mass), a
+       cylinder along y; its inertia about the axis keeps MuJoCo's coupling constraint stiff (a
+       massless link between two coincident joints makes a near-zero-inertia mode that MuJoCo's
+       constraint regularisation, proportional to the inverse inertia, turns soft) -->
+    <inertial>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <mass value="0.5"/>
+      <inertia ixx="0.00291667" ixy="0" ixz="0" iyy="0.00291667" iyz="0" izz="0.0025"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.2"/></geometry>
+      <material name="dark"/>
+    </visual>
+  </link>
+
+  <joint name="torso_joint_4b" type="revolute">
+    <parent link="torso_link_4a"/>
+    <child link="chest"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-2.35619" upper="0" velocity="1.0472" effort="400"/>
+    <mimic joint="torso_joint_3" multiplier="-1" offset="0"/>
+  </joint>
+
+  <link name="chest">  <!-- the 4th torso link of Justin, behind the passive joint: always level -->
     <inertial>
       <origin xyz="0 0 0.12" rpy="0 0 0"/>
-      <mass value="5.8"/>
-      <inertia ixx="0.10614" ixy="0" ixz="0" iyy="0.0668933" iyz="0" izz="0.0860333"/>
+      <mass value="5.3"/>
+      <inertia ixx="0.0969900" ixy="0" ixz="0" iyy="0.0611266" iyz="0" izz="0.0786167"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.12" rpy="0 0 0"/>

@@ -33,12 +33,15 @@ def test_fk_every_link_three_libraries(shipped, helpers) -> None:  # noqa: ANN00
 
 
 def test_mass_matrix_and_gravity_agree(shipped, helpers) -> None:  # noqa: ANN001
-    """MuJoCo's mj_fullM equals Pinocchio's crba (both with armature) and qfrc_bias at zero
-    velocity equals computeGeneralizedGravity, to 1e-9 relative, over random configurations."""
+    """MuJoCo's mj_fullM reduced by the coupling G (G^T M_mj G) equals the joint-space mass
+    matrix (Pinocchio's crba, through Robot.dynamics() where mimic joints make Pinocchio's own
+    crba wrong; both with armature), and G^T qfrc_bias at zero velocity equals Pinocchio's
+    computeGeneralizedGravity, to 1e-9 relative, over random configurations."""
     import mujoco
     import pinocchio as pin
 
     model, data = shipped.pinocchio()
+    dyn = shipped.dynamics()
     mj = shipped.mujoco()
     md = mujoco.MjData(mj.model)
     assert np.allclose(model.armature, shipped.armature) and np.all(shipped.armature > 0)
@@ -50,8 +53,7 @@ def test_mass_matrix_and_gravity_agree(shipped, helpers) -> None:  # noqa: ANN00
         G = mj.coupling()  # (nv_mj, nq): d qvel_mj / d qd
         M_mj = G.T @ M_mj @ G  # (nq, nq)
         g_mj = G.T @ md.qfrc_bias  # (nq,)
-        M_pin = pin.crba(model, data, q)
-        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+        M_pin = dyn.mass_matrix(q)  # (nq, nq)
         g_pin = pin.computeGeneralizedGravity(model, data, q)
         worst_M = max(worst_M, np.abs(M_mj - M_pin).max() / np.abs(M_pin).max())
         worst_g = max(worst_g, np.abs(g_mj - g_pin).max() / max(np.abs(g_pin).max(), 1.0))

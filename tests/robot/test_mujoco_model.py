@@ -67,7 +67,8 @@ def test_justin_orders_differ() -> None:
     mj_order = [
         mujoco.mj_id2name(mj.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.model.njnt)
     ]
-    assert list(r.joint_names) != mj_order and sorted(r.joint_names) == sorted(mj_order)
+    mj_actuated = [n for n in mj_order if n not in r.passive_joints]
+    assert list(r.joint_names) != mj_actuated and sorted(r.joint_names) == sorted(mj_actuated)
     assert not np.array_equal(mj.qpos_index, np.arange(r.nq))
 
 
@@ -156,7 +157,10 @@ def test_joint_limits_in_radians(shipped) -> None:  # noqa: ANN001
     assert np.all(mj.model.jnt_limited[ids] == 1)
 
 
-HOLD_TOL = 1e-6  # rad: PD + exact gravity compensation settles exponentially, 0.05 rad -> ~1e-8
+# rad: PD + exact gravity compensation settles exponentially (0.05 rad -> ~1e-8 on the LWR); on
+# justin19 the soft coupling constraint sags ~2.5e-4 rad under the chest's weight, so Pinocchio's
+# gravity (exact coupling) is off by a little and the hold settles ~7e-6 rad from home
+HOLD_TOL = 2e-5
 
 
 def test_default_gains_hold_home(shipped) -> None:  # noqa: ANN001
