@@ -32,23 +32,6 @@ import numpy as np
 DEFAULT_GAIN = 100.0  # K_O [1/s]; see the module docstring
 
 
-class _MassMatrixView:
-    """Full symmetric M from ``data.M`` with a valid upper triangle (flat-index copy, ~0.6 us)."""
-
-    __slots__ = ("_lower", "_upper")
-
-    def __init__(self, nv: int) -> None:
-        il = np.tril_indices(nv, -1)
-        self._lower = np.ravel_multi_index(il, (nv, nv))
-        self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))
-
-    def __call__(self, M_upper: np.ndarray) -> np.ndarray:
-        M = M_upper.copy()  # (nv, nv)
-        flat = M.ravel()  # a view of the contiguous copy
-        flat[self._lower] = flat[self._upper]
-        return M
-
-
 class MomentumObserver:
     """Discrete generalized-momentum observer (*) of the module docstring.
 
@@ -57,7 +40,20 @@ class MomentumObserver:
     the estimate overshoots, so values above 1 are refused too unless ``allow_overshoot``).
     """
 
-    __slots__ = ("_D", "_KMprev", "_a", "_c", "_qd_prev", "_r", "_sym", "dt", "gain")
+    __slots__ = (
+        "_D",
+        "_KM",
+        "_KMf",
+        "_Kdt",
+        "_a",
+        "_c",
+        "_lower",
+        "_qd_prev",
+        "_r",
+        "_upper",
+        "dt",
+        "gain",
+    )
 
     def __init__(
         self,
@@ -80,17 +76,21 @@ class MomentumObserver:
         self.gain = float(gain)
         nv = model.nv
         self._D = None if damping is None else np.asarray(damping, dtype=float).reshape(nv)
-        self._sym = _MassMatrixView(nv)
+        il = np.tril_indices(nv, -1)  # strict lower triangle, filled from the upper one
+        self._lower = np.ravel_multi_index(il, (nv, nv))
+        self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))
         self._a = 1.0 - self.gain * self.dt  # 1 - K_O dt
+        self._Kdt = self.gain * self.dt  # K_O dt
         self._r = np.zeros(nv)  # (nv,) current estimate of tau_e [Nm]
-        self._KMprev = None  # K_O M_k (nv, nv) of the previous step
-        self._qd_prev = None  # qd_k (nv,)
+        self._KM = np.zeros((nv, nv))  # K_O M_k (nv, nv) of the previous step (a buffer)
+        self._KMf = self._KM.reshape(-1)  # its flat view
+        self._qd_prev = None  # qd_k (nv,); None: no previous step
         self._c = None  # K_O dt (tau_k - nle_k) (nv,)
 
     def reset(self) -> None:
         """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
         self._r = np.zeros_like(self._r)
-        self._KMprev = None
+        self._qd_prev = None
 
     @property
     def tau_e(self) -> np.ndarray:
@@ -103,12 +103,13 @@ class MomentumObserver:
 
         Returns the estimate (nv,) [Nm] of the external torque that acted over the last step.
         """
-        M = self._sym(data.M)  # (nv, nv) M_k+1
-        if self._KMprev is not None:
+        if self._qd_prev is not None:
             # (*): r <- (1 - K_O dt) r + K_O M_k (qd_k+1 - qd_k) - K_O dt (tau_k - nle_k)
-            self._r = self._a * self._r + self._KMprev @ (qd - self._qd_prev) - self._c
+            self._r = self._a * self._r + self._KM @ (qd - self._qd_prev) - self._c
         tau_known = tau if self._D is None else tau - self._D * qd  # (nv,)
-        self._KMprev = self.gain * M
+        KM, KMf = self._KM, self._KMf
+        np.multiply(data.M, self.gain, out=KM)  # K_O M_k+1, upper triangle valid
+        KMf[self._lower] = KMf[self._upper]  # symmetric
         self._qd_prev = qd.copy()
-        self._c = (self.gain * self.dt) * (tau_known - data.nle)
+        self._c = self._Kdt * (tau_known - data.nle)
         return self._r

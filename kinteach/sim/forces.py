@@ -6,7 +6,10 @@ at another point p of the body is the same wrench as F at the CoM plus the momen
 site at the link origin, ``p = site_xpos + site_xmat @ offset``, so after ``mj_step1`` point and
 CoM belong to the same configuration (after a full ``mj_step`` both are one step behind qpos).
 
-Per-step work is scalar Python: a 3-vector cross product with numpy costs ~20 us (§6).
+Per-step work is scalar Python: a 3-vector cross product with numpy costs ~20 us (§6). The
+loop calls ``write`` every step (~2 us for one force; a force object seen at the previous step
+with read-only arrays, as the Teacher hands out, is not read again) and ``applied``/``norms``
+only when it needs them.
 """
 
 from __future__ import annotations
@@ -40,41 +43,91 @@ class ForceApplier:
     def __init__(self, frame_body: Mapping[str, int], frame_site: Mapping[str, int]) -> None:
         self.frame_body = dict(frame_body)
         self.frame_site = dict(frame_site)
-        self._touched: set[int] = set()
+        self._touched: list[int] = []
+        self._rows: list[tuple] = []  # (frame, p0, p1, p2, F0, F1, F2) of the last write
+        # the scalars of the forces of the last call, by object: a force handed in again (the
+        # Teacher repeats an unchanged force; its arrays are read-only) is not read again
+        self._cache: dict[int, tuple[object, tuple]] = {}
+
+    def _scalars(self, f, cache: dict) -> tuple:  # noqa: ANN001 - AppliedForce-like
+        """(body, site, offset (3 floats), force (3 floats)) of ``f``, remembered in ``cache``
+        for the next call when its arrays are read-only (the entry keeps ``f`` alive, so its
+        id stays unique)."""
+        hit = self._cache.get(id(f))
+        if hit is not None and hit[0] is f:
+            row = hit[1]
+        else:
+            o0, o1, o2 = f.point_offset.tolist()
+            F0, F1, F2 = f.force.tolist()
+            row = (self.frame_body[f.frame], self.frame_site[f.frame], o0, o1, o2, F0, F1, F2)
+            if f.point_offset.flags.writeable or f.force.flags.writeable:
+                return row
+        cache[id(f)] = (f, row)
+        return row
+
+    def write(self, data, forces: Sequence) -> None:  # noqa: ANN001 - MjData
+        """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``
+        (the loop's per-step call: ``applied`` builds the log's view only when asked)."""
+        xfrc = data.xfrc_applied  # (nbody, 6)
+        for b in self._touched:
+            xfrc[b] = 0.0
+        self._touched = touched = []
+        self._rows = rows = []
+        if not forces:
+            self._cache = {}
+            return
+        cache: dict[int, tuple[object, tuple]] = {}
+        sx, sR, xi = data.site_xpos, data.site_xmat, data.xipos
+        for f in forces:
+            b, s, o0, o1, o2, F0, F1, F2 = self._scalars(f, cache)
+            c = sx[s].tolist()
+            if o0 == 0.0 and o1 == 0.0 and o2 == 0.0:  # at the link origin (the common case)
+                p0, p1, p2 = c
+            else:
+                R = sR[s].tolist()  # (9,) row-major
+                p0 = c[0] + R[0] * o0 + R[1] * o1 + R[2] * o2
+                p1 = c[1] + R[3] * o0 + R[4] * o1 + R[5] * o2
+                p2 = c[2] + R[6] * o0 + R[7] * o1 + R[8] * o2
+            g = xi[b].tolist()
+            r0, r1, r2 = p0 - g[0], p1 - g[1], p2 - g[2]
+            row6 = xfrc[b]
+            if b in touched:
+                w = row6.tolist()
+                row6[:] = (
+                    w[0] + F0,
+                    w[1] + F1,
+                    w[2] + F2,
+                    w[3] + (r1 * F2 - r2 * F1),
+                    w[4] + (r2 * F0 - r0 * F2),
+                    w[5] + (r0 * F1 - r1 * F0),
+                )
+            else:
+                row6[:] = (F0, F1, F2, r1 * F2 - r2 * F1, r2 * F0 - r0 * F2, r0 * F1 - r1 * F0)
+                touched.append(b)
+            rows.append((f.frame, p0, p1, p2, F0, F1, F2))
+        self._cache = cache
+
+    def applied(self) -> list[PointForce]:
+        """What the last ``write`` applied, with world points, for the log."""
+        return [
+            PointForce(fr, (p0, p1, p2), (F0, F1, F2)) for fr, p0, p1, p2, F0, F1, F2 in self._rows
+        ]
+
+    def norms(self) -> dict[str, float]:
+        """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
+        rows = self._rows
+        if len(rows) == 1:
+            fr, _p0, _p1, _p2, F0, F1, F2 = rows[0]
+            return {fr: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
+        return force_norms(self.applied())
 
     def apply(self, data, forces: Iterable) -> list[PointForce]:  # noqa: ANN001 - MjData
         """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``.
 
         Returns what was applied, with world points, for the log.
         """
-        xfrc = data.xfrc_applied  # (nbody, 6)
-        for b in self._touched:
-            xfrc[b, :] = 0.0
-        self._touched.clear()
-        out: list[PointForce] = []
-        sx, sR, xi = data.site_xpos, data.site_xmat, data.xipos
-        for f in forces:
-            b = self.frame_body[f.frame]
-            s = self.frame_site[f.frame]
-            o0, o1, o2 = f.point_offset.tolist()
-            F0, F1, F2 = f.force.tolist()
-            R = sR[s].tolist()  # (9,) row-major
-            c = sx[s].tolist()
-            p0 = c[0] + R[0] * o0 + R[1] * o1 + R[2] * o2
-            p1 = c[1] + R[3] * o0 + R[4] * o1 + R[5] * o2
-            p2 = c[2] + R[6] * o0 + R[7] * o1 + R[8] * o2
-            g = xi[b].tolist()
-            r0, r1, r2 = p0 - g[0], p1 - g[1], p2 - g[2]
-            row = xfrc[b]
-            row[0] += F0
-            row[1] += F1
-            row[2] += F2
-            row[3] += r1 * F2 - r2 * F1
-            row[4] += r2 * F0 - r0 * F2
-            row[5] += r0 * F1 - r1 * F0
-            self._touched.add(b)
-            out.append(PointForce(f.frame, (p0, p1, p2), (F0, F1, F2)))
-        return out
+        self.write(data, list(forces))
+        return self.applied()
 
 
 def force_norms(applied: Sequence[PointForce]) -> dict[str, float]:

@@ -28,6 +28,7 @@ writes the log with status ``diverged`` and raises ``DivergenceError`` (exit 3);
 from __future__ import annotations
 
 import math
+import operator
 import time
 from collections.abc import Callable
 from typing import Any
@@ -45,6 +46,10 @@ from kinteach.sim.stats import InteractionWindows, TrackingError
 PROGRESS_EVERY = (
     100  # steps (a multiple of CHECK_EVERY) between two progress callbacks (0.1 s of sim time)
 )
+
+TF_RATE_HZ = 100.0  # highest rate of /tf (every link); see the module docstring
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 Progress = Callable[[float, float], None]  # (t [s], duration [s])
 
@@ -118,52 +123,59 @@ class _Loop:
         self.ref_tables = []
         for dfr in setup.driven:
             P = dfr.reference.table[0]
-            self.ref_tables.append((dfr.name, dfr.fid, P.tolist(), P.shape[0] - 1))
+            add = self.errors[dfr.name].add
+            self.ref_tables.append((dfr.name, dfr.fid, P.tolist(), P.shape[0] - 1, add))
+        import pinocchio as pin
+
         self.link_fids = [
             (setup.pin_model.frames[i].name, i)
             for i in range(setup.pin_model.nframes)
-            if setup.pin_model.frames[i].type == _pin_body_type()
+            if setup.pin_model.frames[i].type == pin.FrameType.BODY
         ]
+        self.link_names = tuple(n for n, _ in self.link_fids)
+        self.link_ids = tuple(i for _, i in self.link_fids)
+        self.frame_items = tuple(setup.frame_ids.items())
+        self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
+        self._zero_nv = np.zeros(nv)
+        # /tf every tf_every logged samples: TF_RATE_HZ at most, the log rate if lower
+        self.tf_every = max(1, round(self.cfg.log_rate / TF_RATE_HZ))
         self.start_pos = {}
         self.taught_t: list[float] = []
         self.taught_p: list[tuple[float, float, float]] = []
         self.taught_m: list[int] = []
 
     # -- logging ------------------------------------------------------------------------------
-    def _log_sample(self, t, q, qd, tau, ref_now, applied, norms, est) -> None:  # noqa: ANN001
-        pd = self.s.pin_data
+    def _log_sample(self, t, q, qd, tau, ref_now, norms, est, tf) -> None:  # noqa: ANN001
         log = self.log
         if log is None:
             return
+        oMf = self.s.pin_data.oMf
+        xyzquat = self._xyzquat
         log.joint_state(t, self.names, q, qd, tau)
         tel = self.s.controller.telemetry() or {}
         tel_ref = tel.get("ref") or {}
         frames = {}
-        for name, fid in self.s.frame_ids.items():
-            M = pd.oMf[fid]
+        for name, fid in self.frame_items:
+            x, y, z, qx, qy, qz, qw = xyzquat(oMf[fid]).tolist()
             R_ref = tel_ref[name][1] if name in tel_ref else None
             ref_quat = None if R_ref is None else _quat_wxyz(R_ref)
-            frames[name] = (M.translation, _quat_wxyz(M.rotation), ref_now.get(name), ref_quat)
+            frames[name] = ([x, y, z], [qw, qx, qy, qz], ref_now.get(name), ref_quat)
         log.frames(t, frames)
-        log.transforms(
-            t,
-            "world",
-            {
-                link: (pd.oMf[fid].translation, _quat_wxyz(pd.oMf[fid].rotation))
-                for link, fid in self.link_fids
-            },
-        )
+        if tf:
+            poses = [xyzquat(oMf[fid]) for fid in self.link_ids]  # (n,) of (7,)
+            log.transforms_xyzquat(t, "world", self.link_names, poses)
         etel = est.telemetry() if est is not None else {}
         log.wrench(
             t,
-            applied=[a.as_dict() for a in applied],
-            tau_ext_est=etel.get("tau_ext", np.zeros(self.nv)),
-            f_est=etel.get("f", np.zeros(3)),
+            applied=[a.as_dict() for a in self.applier.applied()],
+            tau_ext_est=etel.get("tau_ext", self._zero_nv),
+            f_est=etel.get("f", _ZERO3),
             contact_link=etel.get("contact_link"),
         )
+        f_i = self.cfg.f_interaction
         for frame in self.interaction_frames:
             f = norms.get(frame, 0.0)
-            log.interaction(t, frame, f > self.cfg.f_interaction, f)
+            log.interaction(t, frame, f > f_i, f)
         if "ttc_weights" in tel:
             log.ttc(t, str(tel.get("ttc_definition", "")), tel["ttc_weights"])
         for frame, (dev_t, rad_t, dev_r, rad_r) in (tel.get("tube") or {}).items():
@@ -195,7 +207,6 @@ class _Loop:
         minimum, maximum = np.minimum, np.maximum
         oMf = pd.oMf
         ref_tables = self.ref_tables
-        errors = self.errors
         windows = self.windows
         applier = self.applier
         force_frames = self.force_frames
@@ -210,12 +221,19 @@ class _Loop:
         needs_contact = bool(getattr(ctrl, "needs_contact", False))
         tau = np.zeros(self.nv)
         status, cause = "ok", None
-        applied: list = []
         norms: dict[str, float] = {}
         ctrl.reset(0.0, qpos[qi].copy(), qvel[vi].copy())
         for name in force_frames:
             self.start_pos[name] = oMf[fid_of[name]].translation.copy()
         start_pos = self.start_pos
+        tf_every = self.tf_every
+        samples = 0  # logged samples so far
+        last_forces: list = []  # the teacher's forces behind ``norms``
+        clearance_update = self.clearance.update
+        log_sample = self._log_sample
+        monitor_check = self.monitor.check
+        teacher_forces = teacher.forces if teacher is not None else None
+        window_add = windows.add
         t0_wall = time.perf_counter()
         k = 0
         try:
@@ -228,27 +246,31 @@ class _Loop:
                 updateFramePlacements(pm, pd)
                 tau = minimum(maximum(ctrl.step(t, q, qd), neg_tau_max), tau_max)
                 ref_now = {}
-                for name, fid, P, kend in ref_tables:
+                for name, fid, P, kend, add in ref_tables:
                     r = P[k if k < kend else kend]
                     ref_now[name] = r
                     p0, p1, p2 = oMf[fid].translation.tolist()
-                    errors[name].add(p0, p1, p2, r[0], r[1], r[2])
-                if teacher is not None:
-                    points = {}
-                    for name in guide_frames:
-                        fid = fid_of[name]
-                        ref = ref_now.get(name)
-                        points[name] = (
-                            oMf[fid].translation,
-                            getFrameVelocity(pm, pd, fid, LWA).linear,
-                            start_pos[name] if ref is None else ref,
-                        )
-                    forces = teacher.forces(t, points)
-                    if forces or applied:
-                        applied = applier.apply(d, forces)
-                        norms = _norms(applied)
+                    add(p0, p1, p2, r[0], r[1], r[2])
+                if teacher_forces is not None:
+                    points = None
+                    if guide_frames:
+                        points = {}
+                        for name in guide_frames:
+                            fid = fid_of[name]
+                            ref = ref_now.get(name)
+                            points[name] = (
+                                oMf[fid].translation,
+                                getFrameVelocity(pm, pd, fid, LWA).linear,
+                                start_pos[name] if ref is None else ref,
+                            )
+                    forces = teacher_forces(t, points)
+                    if forces or last_forces:
+                        applier.write(d, forces)
+                        if not _same(forces, last_forces):  # norms depend on the forces only
+                            norms = applier.norms()
+                            last_forces = forces
                     for name in force_frames:
-                        windows.add(t, name, norms.get(name, 0.0))
+                        window_add(t, name, norms.get(name, 0.0))
                 logging = k % log_every == 0
                 if est is not None:
                     est.step(q, qd, tau, pd, logging or needs_contact)
@@ -258,10 +280,11 @@ class _Loop:
                     taught_t.append(t)
                     taught_p.append((p0, p1, p2))
                     taught_m.append(int(any(v > f_i for v in norms.values())))
-                    self.clearance.update(d)
-                    self._log_sample(t, q, qd, tau, ref_now, applied, norms, est)
+                    clearance_update(d)
+                    log_sample(t, q, qd, tau, ref_now, norms, est, samples % tf_every == 0)
+                    samples += 1
                 if k % CHECK_EVERY == 0:
-                    div = self.monitor.check(t, q, qd, bad_qacc.number)
+                    div = monitor_check(t, q, qd, bad_qacc.number)
                     if div is not None:
                         status, cause = "diverged", div.cause
                         break
@@ -318,24 +341,9 @@ class _Loop:
         }
 
 
-def _norms(applied: list) -> dict[str, float]:
-    acc: dict[str, list[float]] = {}
-    for a in applied:
-        f = a.force
-        s = acc.get(a.frame)
-        if s is None:
-            acc[a.frame] = [f[0], f[1], f[2]]
-        else:
-            s[0] += f[0]
-            s[1] += f[1]
-            s[2] += f[2]
-    return {k: math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) for k, v in acc.items()}
-
-
-def _pin_body_type() -> Any:
-    import pinocchio as pin
-
-    return pin.FrameType.BODY
+def _same(a: list, b: list) -> bool:
+    """Whether two force lists hold the same objects (the Teacher repeats unchanged forces)."""
+    return len(a) == len(b) and all(map(operator.is_, a, b))
 
 
 def simulate(

@@ -10,7 +10,7 @@ import numpy as np
 
 from kinteach.teach.guide import fade, spring_force
 from kinteach.teach.profile import LowPassFilter
-from kinteach.teach.script import ForceSpec, GuideSpec, TeachScript
+from kinteach.teach.script import GuideSpec, TeachScript
 
 FORCE_EPS = 1e-6  # N, forces below this are not reported (a filter's decaying tail)
 DT_REL_TOL = 1e-6  # relative tolerance on the spacing of successive calls
@@ -32,6 +32,15 @@ class AppliedForce:
     force: np.ndarray
     label: str = ""
 
+
+def _frozen(v: Sequence[float]) -> np.ndarray:
+    """A read-only float array (3,) (shared between steps, so nobody may write into it)."""
+    a = np.array(v, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+_ZERO3 = _frozen((0.0, 0.0, 0.0))
 
 PointState = tuple[Sequence[float], Sequence[float], Sequence[float] | None]
 
@@ -56,50 +65,64 @@ class Teacher:
         ]
         self._firmness = [0.0] * len(script.guides)  # E, N (escalation)
         self._last_t: float | None = None
+        # per-force constants, and the last AppliedForce with its magnitude: a force whose
+        # magnitude did not change (a held step, a settled filter) is handed out again, the
+        # same object (its arrays are read-only), so the loop and the applier skip the work
+        self._consts = [
+            (
+                spec.frame,
+                tuple(float(u) for u in spec.direction),
+                _frozen(spec.point),
+                f"force[{i}]",
+            )
+            for i, spec in enumerate(script.forces)
+        ]
+        self._last: list[tuple[float, AppliedForce] | None] = [None] * len(script.forces)
+        self._dt_tol = DT_REL_TOL * self.dt + 1e-12
 
     def forces(
         self, t: float, points: Mapping[str, PointState] | None = None
     ) -> list[AppliedForce]:
-        """The forces at time t (s), advancing the teacher's state by one dt."""
-        if self._last_t is not None:
-            step = t - self._last_t
-            if abs(step - self.dt) > DT_REL_TOL * self.dt + 1e-12:
-                raise ValueError(
-                    f"Teacher.forces called at t={t} after t={self._last_t}; "
-                    f"calls must be dt={self.dt} apart"
-                )
+        """The forces at time t (s), advancing the teacher's state by one dt.
+
+        The arrays of the returned forces are read-only (an unchanged force is the same object
+        as at the previous call)."""
+        last_t = self._last_t
+        if last_t is not None and abs(t - last_t - self.dt) > self._dt_tol:
+            raise ValueError(
+                f"Teacher.forces called at t={t} after t={last_t}; calls must be dt={self.dt} apart"
+            )
         self._last_t = t
         out: list[AppliedForce] = []
-        for i, spec in enumerate(self.script.forces):
-            m = self._force_magnitude(i, spec, t)
+        script = self.script
+        for i, spec in enumerate(script.forces):
+            u = spec.profile.magnitude(t)
+            flt = self._filters[i]
+            if flt is None:
+                m = u
+            else:
+                m = flt.output()
+                flt.step(u)
             if abs(m) >= FORCE_EPS:
-                u = spec.direction
-                out.append(
-                    AppliedForce(
-                        spec.frame,
-                        np.array(spec.point),
-                        np.array((m * u[0], m * u[1], m * u[2])),
-                        f"force[{i}]",
-                    )
-                )
-        for i, g in enumerate(self.script.guides):
-            f = self._guide_force(i, g, t, points or {})
-            if f is not None and math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) >= FORCE_EPS:
-                out.append(AppliedForce(g.frame, np.zeros(3), np.array(f), f"guide[{i}]"))
+                last = self._last[i]
+                if last is not None and last[0] == m:
+                    out.append(last[1])
+                    continue
+                frame, (u0, u1, u2), point, label = self._consts[i]
+                a = AppliedForce(frame, point, _frozen((m * u0, m * u1, m * u2)), label)
+                self._last[i] = (m, a)
+                out.append(a)
+        if script.guides:
+            pts = points or {}
+            for i, g in enumerate(script.guides):
+                f = self._guide_force(i, g, t, pts)
+                if f is not None and math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) >= FORCE_EPS:
+                    out.append(AppliedForce(g.frame, _ZERO3, _frozen(f), f"guide[{i}]"))
         return out
 
     def firmness(self, i: int) -> float:
         """Guide i's escalation E, N (0 when it does not escalate)."""
         return self._firmness[i]
-
-    def _force_magnitude(self, i: int, spec: ForceSpec, t: float) -> float:
-        u = spec.profile.magnitude(t)
-        flt = self._filters[i]
-        if flt is None:
-            return u
-        y = flt.output()
-        flt.step(u)
-        return y
 
     def _guide_force(
         self, i: int, g: GuideSpec, t: float, points: Mapping[str, PointState]

@@ -160,10 +160,14 @@ def test_same_inputs_give_byte_identical_logs(moving_primitive, tmp_path) -> Non
     assert "realtime_factor" not in _open(b1, tmp_path).summary
 
 
-def test_bad_inputs_are_input_errors(moving_primitive, tmp_path) -> None:  # noqa: ANN001
+def test_bad_inputs_are_input_errors(moving_primitive, tmp_path, monkeypatch) -> None:  # noqa: ANN001
     """Unknown controller names, unavailable controllers and missing files: InputError."""
+    from kinteach.sim import controllers
     from kinteach.sim.setup import prepare
 
+    # a plugin whose module is missing (ttc and tube have landed: point one at no module)
+    missing = controllers._plugin("ttc", "kinteach.control.no_such_controller_module")
+    monkeypatch.setitem(controllers.CONTROLLERS, "ttc", missing)
     with pytest.raises(InputError, match="not available in this build"):
         prepare(RunConfig("lwr4", moving_primitive, controller="ttc"))
     with pytest.raises(InputError, match="unknown controller"):
