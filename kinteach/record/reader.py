@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import struct
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -70,8 +71,8 @@ class RunLog:
             log._load()
         except OSError as e:
             raise InputError(f"cannot read: {e.strerror or e}", path=p) from e
-        except (McapError, EOFError, ValueError, KeyError) as e:
-            raise InputError(f"corrupt MCAP file: {e}", path=p) from e
+        except (McapError, EOFError, ValueError, KeyError, struct.error, MemoryError) as e:
+            raise InputError(f"corrupt MCAP file: {type(e).__name__}: {e}", path=p) from e
         if log.metadata.get("format") != FORMAT:
             raise InputError(
                 "is an MCAP file but not a kinteach run log (no 'kinteach' metadata record)", path=p
@@ -135,8 +136,11 @@ class RunLog:
                         yield from breakup_chunk(rec)
                     else:
                         yield rec
-            except (McapError, EOFError, ValueError):
-                return
+            except (McapError, EOFError, ValueError, struct.error, MemoryError):
+                return  # a truncated file or a corrupt record length: what came before stands
+            except Exception as e:  # noqa: BLE001 - zstandard.ZstdError and the like
+                what = f"corrupt MCAP chunk ({type(e).__name__}: {e})"
+                raise InputError(what, path=self.path) from e
 
     def _metadata_record(self, name: str, data: dict[str, str]) -> None:
         if name == META_RUN:
@@ -316,6 +320,18 @@ def read_run_demo(
             the last logged interaction state at each sample (False before the first).
     """
     log = RunLog.open(path)
+    try:
+        return _run_demo(log, frame, columns, interaction_frame)
+    except (KeyError, TypeError, AttributeError, IndexError, ValueError, struct.error) as e:
+        # the records decoded but do not hold what a kinteach run log writes: corrupt
+        raise InputError(
+            f"corrupt run log ({type(e).__name__}: {e})".splitlines()[0], path=log.path
+        ) from e
+
+
+def _run_demo(
+    log: RunLog, frame: str | None, columns: Sequence[str], interaction_frame: str | None
+) -> Demo:
     if frame is None:
         frame = log.metadata.get("frame") or ("ee" if "ee" in log.frame_names() else None)
         if frame is None:
