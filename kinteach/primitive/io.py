@@ -132,16 +132,28 @@ def load_primitive(path: str | os.PathLike[str]) -> Primitive:
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror or e}", path=p) from None
     try:
-        doc = json.loads(raw.decode("utf-8"), parse_constant=_reject_constant)
+        doc = json.loads(
+            raw.decode("utf-8"), parse_constant=_reject_constant, parse_float=_finite_float
+        )
     except UnicodeDecodeError:
         raise InputError("is not UTF-8 text; expected a kinteach primitive JSON file", path=p) from None
     except (json.JSONDecodeError, ValueError) as e:
         raise InputError(f"is not valid JSON ({e})", path=p) from None
+    except RecursionError:
+        raise InputError("is not a primitive file (JSON nested too deeply)", path=p) from None
     return primitive_from_doc(doc, source=str(p))
 
 
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not allowed in a primitive file")
+
+
+def _finite_float(text: str) -> float:
+    """A JSON number as a float; out-of-range ones (``1e400`` -> inf) are refused."""
+    x = float(text)
+    if x in (float("inf"), float("-inf")):
+        raise ValueError(f"number {text[:30]} is out of the float range")
+    return x
 
 
 def _check_version(doc: Mapping[str, Any], source: str) -> None:
@@ -169,7 +181,7 @@ def _array(doc: Mapping[str, Any], key: str, ndim: int, source: str) -> np.ndarr
         raise InputError(f"model.{key} is missing", path=source)
     try:
         a = np.array(doc[key], dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"model.{key} must be a {ndim}-D array of numbers", path=source) from None
     if a.ndim != ndim:
         raise InputError(f"model.{key} must be a {ndim}-D array, got {a.ndim}-D", path=source)
@@ -225,6 +237,13 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
     except ValueError as e:
         raise InputError(f"invalid model: {e}", path=source) from None
     units = doc.get("units") or []
+    if not isinstance(units, list) or not all(isinstance(u, str) for u in units):
+        raise InputError("units must be a list of strings", path=source)
+    for key in ("name", "frame"):
+        if key in doc and not isinstance(doc[key], str):
+            raise InputError(f"{key} must be a string, got {type(doc[key]).__name__}", path=source)
+    if not isinstance(doc.get("provenance") or {}, dict):
+        raise InputError("provenance must be a JSON object", path=source)
     try:
         return Primitive(
             model=hmm,
