@@ -35,6 +35,20 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise InputError("is not UTF-8 text", path=p) from e
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"malformed TOML: {e}", path=p) from e
+    except RecursionError:
+        raise InputError("malformed TOML: nested too deeply", path=p) from None
+    except ValueError as e:  # tomllib's int() of a number beyond 4300 digits
+        raise InputError(f"malformed TOML: {str(e)[:80]}", path=p) from None
+
+
+def is_finite_number(v: object) -> bool:
+    """True for an int or float (not a bool) that is finite as a float (``10**400`` is not)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an int beyond the float range
+        return False
 
 
 def _show(value: object) -> str:
@@ -105,7 +119,7 @@ class Table:
                 self.fail(self.key(name), "is required")
             return default
         v = self.raw(name)
-        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        ok = is_finite_number(v)
         if ok:
             ok = (v > lo if lo_open else v >= lo) and v <= hi
         if not ok:
@@ -147,7 +161,7 @@ class Table:
         if not isinstance(v, list) or len(v) not in lengths:
             self.fail(self.key(name), f"must be a list of {what} numbers{u}, got {_show(v)}")
         for i, x in enumerate(v):
-            good = isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+            good = is_finite_number(x)
             good = good and abs(x) <= bound and (x > 0 if positive else True)
             if not good:
                 rng = f"(0, {bound:g}]" if positive else f"[-{bound:g}, {bound:g}]"
