@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import tomllib
 
 from kinteach.errors import InputError
+from kinteach.teach.fields import is_finite_number
 
 if TYPE_CHECKING:
     from kinteach.robot import Robot
@@ -86,8 +87,8 @@ def default_mapping_path(robot: Robot) -> Path:
 
 
 def _number(v: Any, key: str, p: Path, *, lo: float = 0.0, hi: float = math.inf) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise InputError(f"{key} must be a finite number, got {v!r}", path=p)
+    if not is_finite_number(v):
+        raise InputError(f"{key} must be a finite number, got {str(v)[:40]}", path=p)
     if not lo <= v <= hi:
         raise InputError(f"{key} = {v} is outside [{lo}, {hi}]", path=p)
     return float(v)
@@ -102,6 +103,8 @@ def load_mapping(path: str | os.PathLike[str] | None, robot: Robot) -> MarkerMap
         raise InputError("no such mapping file", path=p) from None
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise InputError(f"cannot read mapping TOML: {e}", path=p) from None
+    except (RecursionError, ValueError) as e:  # nesting too deep; an int beyond 4300 digits
+        raise InputError(f"cannot read mapping TOML: {str(e)[:80]}", path=p) from None
     unknown = sorted(set(doc) - TOP_KEYS)
     if unknown:
         raise InputError(

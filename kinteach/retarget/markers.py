@@ -99,11 +99,21 @@ def read_markers(
     lines = [(i, ln) for i, ln in lines if not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError("empty marker file (expected a header t,<marker>_x,...)", path=p)
-    rows = list(csv.reader([ln for _, ln in lines]))
+    try:
+        rows = list(csv.reader([ln for _, ln in lines], strict=True))
+    except csv.Error as e:
+        raise InputError(f"malformed CSV: {e}", path=p) from None
+    if len(rows) != len(lines):  # a quoted cell spanning lines
+        raise InputError("malformed CSV: a quoted cell spans lines", path=p)
     header = [h.strip() for h in rows[0]]
     if "t" not in header:
         raise InputError(f"no column 't'; header: {','.join(header)}", path=p)
     names = _marker_names(header)
+    if not names:
+        raise InputError(
+            f"no marker columns (<name>_x, <name>_y, <name>_z); header: {','.join(header)}",
+            path=p,
+        )
     data = _numbers(rows[1:], [i for i, _ in lines[1:]], header, p)
     if data.shape[0] < MIN_SAMPLES:
         raise InputError(f"needs at least {MIN_SAMPLES} samples, has {data.shape[0]}", path=p)
