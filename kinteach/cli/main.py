@@ -45,6 +45,18 @@ class KinteachClickError(click.ClickException):
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
 
 
+class OneLineUsageError(click.UsageError):
+    """A click usage error (bad option, missing file, ...) shown as one line, exit 2."""
+
+    def __init__(self, error: click.UsageError) -> None:
+        command = error.ctx.command_path if error.ctx is not None else "kinteach"
+        message = " ".join(error.format_message().split())  # click's messages may wrap
+        super().__init__(f"{message} (see {command} --help)", ctx=error.ctx)
+
+    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+        click.echo(f"kinteach: error: {self.format_message()}", err=True)
+
+
 class LazyGroup(click.Group):
     """A group whose subcommands are imported on first use."""
 
@@ -74,6 +86,10 @@ class LazyGroup(click.Group):
             return super().invoke(ctx)
         except KinteachError as e:
             raise KinteachClickError(e) from e
+        except click.UsageError as e:
+            if isinstance(e, OneLineUsageError):
+                raise
+            raise OneLineUsageError(e) from e
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
