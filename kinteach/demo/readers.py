@@ -86,7 +86,8 @@ def _check_time(t: np.ndarray, p: Path) -> None:
     if bad.size:
         i = int(bad[0]) + 1
         raise InputError(
-            f"t must be strictly increasing; sample {i} has t={t[i]!r} after t={t[i - 1]!r}",
+            f"t must be strictly increasing; sample {i} has t={float(t[i])!r} after "
+            f"t={float(t[i - 1])!r}",
             path=p,
         )
 
@@ -199,6 +200,14 @@ def _read_npz(p: Path) -> Demo:
         raise InputError("arrays 't' and 'data' must be numeric", path=p)
     if len(set(columns)) != len(columns):
         raise InputError("array 'columns' has duplicate names", path=p)
+    if not columns:
+        raise InputError("has no data columns ('columns' is empty)", path=p)
+    reserved = [c for c in columns if c in ("t", MASK_COLUMN) or not c.strip()]
+    if reserved:
+        raise InputError(
+            f"array 'columns' holds {reserved[0]!r}; t and the mask are arrays of their own",
+            path=p,
+        )
     t = t.astype(float)
     data = data.astype(float)
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(data))):
@@ -208,5 +217,7 @@ def _read_npz(p: Path) -> Demo:
         m = arrays["mask"]
         if m.shape != t.shape:
             raise InputError(f"array 'mask' must have shape {t.shape}, got {m.shape}", path=p)
+        if m.dtype.kind not in "biuf" or not np.all((m == 0) | (m == 1)):
+            raise InputError("array 'mask' must hold only 0 and 1 (or booleans)", path=p)
         mask = m.astype(bool)
     return Demo(t=t, data=data, columns=columns, source=str(p), mask=mask)
