@@ -73,6 +73,17 @@ def ridge(X: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.maximum(RIDGE_REL * var, RIDGE_ABS)
 
 
+def data_moments(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centre x0 (D,), centred samples Xc (L, D) and their outer products (L, D*D).
+
+    Centring at the data mean keeps ``sum g x x^T - n mu mu^T`` accurate: on 0.5 m reaches with
+    mm spreads it loses ~5 of float64's 16 digits, far below the ridge.
+    """
+    x0 = X.mean(axis=0)
+    Xc = X - x0
+    return x0, Xc, (Xc[:, :, None] * Xc[:, None, :]).reshape(len(X), -1)
+
+
 def e_step(X: np.ndarray, lengths: np.ndarray, p: SpatialParams):
     """Emissions and forward-backward (end constraint on): returns (logB, logNc, posterior)."""
     logB, logNc = mixture_logpdf(X, p.c, p.mu, p.Sigma)
@@ -88,8 +99,12 @@ def m_step(
     post,
     old: SpatialParams,
     r: np.ndarray,
+    moments: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> tuple[SpatialParams, np.ndarray]:
-    """Weighted M-step. Returns the new parameters and the (N, M) expected counts n_im."""
+    """Weighted M-step. Returns the new parameters and the (N, M) expected counts n_im.
+
+    ``moments`` = ``data_moments(X)``, computed once per EM run (else here).
+    """
     N, M, D = old.mu.shape
     w_t = np.repeat(seq_w, lengths)  # (L,) weight of each sample's sequence
     gw = post.gamma * w_t[:, None]  # (L, N)
@@ -104,16 +119,19 @@ def m_step(
     A = old.A.copy()
     rows = (den > 0) & (num.sum(axis=1) > 0)  # else no evidence: keep the old row
     A[rows] = num[rows] / num[rows].sum(axis=1, keepdims=True)  # = num / den up to round-off
-    n = gwc.sum(axis=0)  # (N, M)
-    nz = np.where(n > 0, n, 1.0)
     G = gwc.reshape(len(X), N * M)  # (L, K)
-    mu = (G.T @ X).reshape(N, M, D) / nz[..., None]
-    dX = X[None, :, :] - mu.reshape(N * M, 1, D)  # (K, L, D)
-    Sigma = (dX * G.T[:, :, None]).transpose(0, 2, 1) @ dX  # (K, D, D)
+    n = (np.ones(len(X)) @ G).reshape(N, M)  # (N, M) expected counts
+    nz = np.where(n > 0, n, 1.0)
+    x0, Xc, XXc = moments if moments is not None else data_moments(X)
+    mu_c = (G.T @ Xc).reshape(N, M, D) / nz[..., None]  # means about x0
+    # scatter about the new mean: sum g (x - mu)(x - mu)^T = sum g x x^T - n mu mu^T (centred
+    # at x0, one matmul for all components)
+    Sigma = (G.T @ XXc).reshape(N, M, D, D) - nz[..., None, None] * (
+        mu_c[..., :, None] * mu_c[..., None, :]
+    )
+    mu = mu_c + x0
     n_bar = n.sum() / (N * M)  # average expected count
-    Sigma = (Sigma.reshape(N, M, D, D) + n_bar * np.diag(r)) / np.maximum(n, EMPTY_FRAC * n_bar)[
-        ..., None, None
-    ]
+    Sigma = (Sigma + n_bar * np.diag(r)) / np.maximum(n, EMPTY_FRAC * n_bar)[..., None, None]
     Sigma = 0.5 * (Sigma + np.swapaxes(Sigma, -1, -2))
     nstate = n.sum(axis=1, keepdims=True)
     c = np.where(nstate > 0, n / np.where(nstate > 0, nstate, 1.0), old.c)
@@ -150,6 +168,7 @@ def baum_welch(
     n_bar = float(seq_w @ lengths) / (N * M)
     fell, fall_it, converged = False, None, False
     reseeded: set[int] = set()
+    moments = data_moments(X)
     it = 0
     while it < max_iter:
         logB, logNc, post = e_step(X, lengths, p)
@@ -165,7 +184,7 @@ def baum_welch(
             elif abs(delta) <= tol * abs(obj):
                 converged = True
                 break
-        new, n = m_step(X, lengths, seq_w, logB, logNc, post, p, r)
+        new, n = m_step(X, lengths, seq_w, logB, logNc, post, p, r, moments)
         it += 1
         empty = n < EMPTY_FRAC * n.sum() / (N * M)
         if reseed is not None and np.any(empty):

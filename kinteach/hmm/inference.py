@@ -73,14 +73,14 @@ def forward_backward(
     starts = sequence_starts(lengths)
     reset = np.zeros(L, dtype=bool)
     reset[starts] = True
-    m = logB.max(axis=1)  # (L,) per-sample shift, undone in the log-likelihood
+    m = _row_max(logB)  # (L,) per-sample shift, undone in the log-likelihood
     m = np.where(np.isfinite(m), m, 0.0)
-    Bs = np.exp(logB - m[:, None])  # (L, N) scaled emissions
+    Bs = _exp_scaled(logB - m[:, None])  # (L, N) scaled emissions
     res = None
     if rec.is_left_to_right(A):
         if rec.blocked_is_cheaper(L, N, lengths):
             res = rec.blocked_alpha_beta(Bs, reset, pi, A)
-        else:
+        if res is None:
             res = rec.batched_alpha_beta(Bs, lengths, pi, A)
     ends = starts + lengths - 1
     if res is not None:
@@ -112,12 +112,18 @@ def forward_backward(
     # xi_t(i, j) for the transition t-1 -> t, t = 1..L-1, zero where t restarts a sequence.
     W1 = W[1:]  # (L-1, N)
     if rec.is_left_to_right(A):
-        x_d = aprev * np.diagonal(A) * W1  # (L-1, N): i -> i
-        x_o = aprev[:, :-1] * np.diagonal(A, 1) * W1[:, 1:]  # (L-1, N-1): i -> i+1
+        aW = aprev * W1  # (L-1, N)
+        x_d = aW * np.diagonal(A)  # (L-1, N): i -> i
+        x_o = aprev[:, :-1] * W1[:, 1:] * np.diagonal(A, 1)  # (L-1, N-1): i -> i+1
         z = x_d @ np.ones(N) + x_o @ np.ones(N - 1)
-        z = np.where(reset[1:] | (z <= 0), np.inf, z)[:, None]
-        xd = np.add.reduceat(np.vstack([np.zeros((1, N)), x_d / z]), starts)  # (E, N)
-        xo = np.add.reduceat(np.vstack([np.zeros((1, N - 1)), x_o / z]), starts)
+        # per-sequence sums of x / z as one matmul with a (E, L-1) selector holding 1/z
+        seq = np.repeat(np.arange(len(lengths)), lengths)[1:]  # sequence of each t
+        sel = np.zeros((len(lengths), L - 1))
+        inv_z = np.zeros(L - 1)
+        np.divide(1.0, z, out=inv_z, where=(z > 0) & ~reset[1:])
+        sel[seq, np.arange(L - 1)] = inv_z
+        xd = sel @ x_d  # (E, N)
+        xo = sel @ x_o  # (E, N-1)
         E = len(lengths)
         xi = np.zeros((E, N, N))
         i = np.arange(N)
@@ -134,6 +140,28 @@ def forward_backward(
         )
     gamma_prev = np.add.reduceat(gamma, starts) - gamma[ends]
     return Posterior(gamma, xi, loglik, gamma_prev, log_space)
+
+
+#: Scaled log-emissions below this are treated as exactly 0 (e^-600 ~ 1e-261 next to the most
+#: likely state's 1): numpy's exp is ~100x slower where its result would be subnormal.
+EXP_FLOOR = -600.0
+
+
+def _exp_scaled(d: np.ndarray) -> np.ndarray:
+    """exp(d) for d <= 0, with exp(d) = 0 below EXP_FLOOR (fast: no subnormal results)."""
+    low = d < EXP_FLOOR
+    np.maximum(d, EXP_FLOOR, out=d)
+    e = np.exp(d)
+    e[low] = 0.0
+    return e
+
+
+def _row_max(x: np.ndarray) -> np.ndarray:
+    """x.max(axis=1) by columns (numpy's reduce over a short last axis is ~10x slower)."""
+    m = x[:, 0].copy()
+    for j in range(1, x.shape[1]):
+        np.maximum(m, x[:, j], out=m)
+    return m
 
 
 def _lse(x: np.ndarray, axis: int) -> np.ndarray:

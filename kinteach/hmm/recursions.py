@@ -9,13 +9,12 @@ The scaled forward recursion ``alpha_t = alpha_{t-1} M_t / c_t`` with ``M_t = A 
 computed blockwise: the products of the M_t inside blocks of K steps are formed for all blocks
 at once, chained across blocks, then the exact scaled recursion is run inside every block at
 once from the chained start. So there are about ``3K + 2L/K`` numpy steps instead of L. The
-block boundaries are checked against the exact recursion; where they disagree (relative
-underflow in a long product, or a zero scale), the log-space sequential recursion is used.
-Block products are kept as row-normalised matrices with log row scales, so start states of
-very different probability do not underflow against each other. Like every scaled
-implementation, the scaled paths drop a state whose probability at some step is below ~1e-308
-of the most probable one; where that leaves no state (forward and backward disagree beyond
-float64) the log-space path is used, which is exact.
+block boundaries are checked against the exact recursion (they disagree where a long
+product underflowed relative to its largest entry).
+Where the blocks fail their checks, the batched recursion below is tried, then the log-space
+one. Like every scaled implementation, the scaled paths drop a state whose probability at some
+step is below ~1e-308 of the most probable one; where that leaves no state (forward and
+backward disagree beyond float64) the log-space path is used, which is exact.
 
 For many sequences or many states the blocks cost more (N^2 work per sample, N^3 per block in
 the scan) than the plain recursion over time with all sequences in parallel
@@ -43,56 +42,31 @@ def sequence_starts(lengths: np.ndarray) -> np.ndarray:
     return np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
 
 
-def _combine(Pa: np.ndarray, ra: np.ndarray, Pb: np.ndarray, rb: np.ndarray):
-    """Product of matrices kept as row-normalised parts and log row scales.
+def _normalised(P: np.ndarray) -> np.ndarray:
+    return P / P.sum(axis=(1, 2))[:, None, None]
 
-    ``X = diag(exp(r)) P`` with the rows of P summing to 1 (or all zero where impossible).
-    ``Xa Xb = diag(exp(ra)) Pa diag(exp(rb)) Pb``; the middle scales are absorbed row by row
-    in log space, so rows of very different magnitude never underflow against each other.
-    Shapes: P (n, N, N), r (n, N).
+
+def prefix_products(P: np.ndarray) -> np.ndarray:
+    """``S[b] ~ P_0 P_1 ... P_b`` for (n, N, N) matrices, each normalised to sum 1.
+
+    Work-efficient recursive doubling: pair products, recurse on the n/2 pairs, then fill in
+    the even prefixes: about 2 log2(n) batched matmuls in all.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        W = np.log(Pa) + rb[:, None, :]  # (n, N, N): log Pa[r, j] + rb[j]
-        mx = W.max(axis=2)  # (n, N)
-        mxf = np.where(np.isfinite(mx), mx, 0.0)
-        P = np.exp(W - mxf[..., None]) @ Pb
-        sP = P.sum(axis=2)  # (n, N)
-        pos = sP > 0
-        P = np.where(pos[..., None], P / np.where(pos, sP, 1.0)[..., None], 0.0)
-        r = np.where(pos, ra + mxf + np.log(np.where(pos, sP, 1.0)), -np.inf)
-    return P, r
-
-
-def prefix_products(P: np.ndarray, r: np.ndarray, reverse: bool = False):
-    """Running products of (n, N, N) matrices in the (P, r) form of ``_combine``.
-
-    ``reverse=False``: ``S[b] = X_0 X_1 ... X_b``; ``reverse=True``: ``S[b] = X_b ... X_{n-1}``.
-    Work-efficient recursive doubling: about 2 log2(n) batched steps.
-    """
-    if reverse:
-        S, rs = _prefix(P[::-1], r[::-1], swap=True)
-        return S[::-1], rs[::-1]
-    return _prefix(P, r, swap=False)
-
-
-def _prefix(P, r, swap):
     n = P.shape[0]
     if n == 1:
-        return P.copy(), r.copy()
-
-    def comb(a, ra, b, rb):  # "a then b" in the order of the (possibly reversed) list
-        return _combine(b, rb, a, ra) if swap else _combine(a, ra, b, rb)
-
+        return P.copy()
     m = n // 2
-    Sp, rp = _prefix(
-        *comb(P[0 : 2 * m : 2], r[0 : 2 * m : 2], P[1 : 2 * m : 2], r[1 : 2 * m : 2]), swap
-    )
-    S, rs = np.empty_like(P), np.empty_like(r)
-    S[0], rs[0] = P[0], r[0]
-    S[1 : 2 * m : 2], rs[1 : 2 * m : 2] = Sp, rp
-    k = (n - 1) // 2
-    S[2::2], rs[2::2] = comb(Sp[:k], rp[:k], P[2::2], r[2::2])
-    return S, rs
+    Sp = prefix_products(_normalised(P[0 : 2 * m : 2] @ P[1 : 2 * m : 2]))  # S[2j+1]
+    S = np.empty_like(P)
+    S[0] = P[0]
+    S[1 : 2 * m : 2] = Sp
+    S[2::2] = _normalised(Sp[: (n - 1) // 2] @ P[2::2])
+    return S
+
+
+def suffix_products(P: np.ndarray) -> np.ndarray:
+    """``R[b] ~ P_b ... P_{n-1}``, through ``(P_b ... P_{n-1})^T = P_{n-1}^T ... P_b^T``."""
+    return prefix_products(P[::-1].transpose(0, 2, 1))[::-1].transpose(0, 2, 1)
 
 
 def blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np.ndarray):
@@ -129,7 +103,6 @@ def blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np.
         if 0 in resets:
             b, v = resets[0]
             P[:, :, b] = v[:, None, :]  # 1 pi^T diag(b)
-        lr = np.zeros((N, nb))  # log row scales
         for k in range(1, K):
             Q = P * adB[k][:, None, :]
             Q[1:] += P[:-1] * aoB[k][1:, None, :]
@@ -137,27 +110,19 @@ def blocked_alpha_beta(Bs: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np.
                 b, v = resets[k]
                 Q[:, :, b] = P[:, :, b].sum(axis=0)[None, :, :] * v[:, None, :]
             P = Q
-            if k % 4 == 0 or k == K - 1:
-                rs = P.sum(axis=0)  # (row, nb)
-                P /= np.where(rs > 0, rs, 1.0)
-                lr += np.log(rs)  # -inf: no path from that start state
-        if K == 1:
-            rs = P.sum(axis=0)
-            P /= np.where(rs > 0, rs, 1.0)
-            lr += np.log(rs)
-        P = np.ascontiguousarray(P.transpose(2, 1, 0))  # (nb, row, col)
-        lr = np.ascontiguousarray(lr.T)  # (nb, row)
+            if k % 4 == 0:
+                P /= P.sum(axis=(0, 1))
+        P = _normalised(np.ascontiguousarray(P.transpose(2, 1, 0)))  # (nb, row, col)
         # 2. prefix and suffix products over blocks.
-        S, rS = prefix_products(P, lr)  # S[b] ~ X_0 ... X_b
-        _, rR = prefix_products(P, lr, reverse=True)  # ~ X_b ... X_{nb-1}; rows of R sum to 1
+        S = prefix_products(P)  # S[b] ~ P_0 ... P_b
+        R = suffix_products(P)  # R[b] ~ P_b ... P_{nb-1}
         a_start = np.empty((N, nb))  # ~ alpha just before block b
         a_start[:, 0] = 1.0
-        wS = np.exp(rS[:-1] - rS[:-1].max(axis=1, keepdims=True))  # (nb-1, N)
-        a_start[:, 1:] = np.einsum("br,brc->cb", wS, S[:-1])  # ones row vector times S[b-1]
+        a_start[:, 1:] = S[:-1].sum(axis=1).T  # ones row vector times S[b-1]
         a_start /= a_start.sum(axis=0)
         v_end = np.empty((N, nb))  # ~ beta at the last step of block b
         v_end[:, -1] = 1.0
-        v_end[:, :-1] = np.exp(rR[1:] - rR[1:].max(axis=1, keepdims=True)).T  # R[b+1] 1
+        v_end[:, :-1] = R[1:].sum(axis=2).T  # R[b+1] times the ones vector
         v_end /= v_end.sum(axis=0)
         # 3. exact recursions inside all blocks at once, unnormalised (the sums are checked
         #    against underflow), normalised afterwards.
