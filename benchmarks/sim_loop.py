@@ -1,32 +1,59 @@
 """Real-time factor of the closed loop, beside the same loop stripped to MuJoCo + Pinocchio.
 
-Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--profile]
+Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--repeat 2]
+                                    [--blas-threads 1] [--no-memory] [--no-parts] [--profile]
 
 For each robot (impedance control of a small line primitive, the 20 N teacher push of
-teach/ee_push_20N.toml on the primitive's frame):
+teach/ee_push_20N.toml on the primitive's frame), in one process:
 - ``bare``: ``mj_step1``, state read, ``pin.computeAllTerms`` + ``updateFramePlacements``,
   gravity torque, ``mj_step2`` -- the floor any loop on this stack pays;
 - ``simulate``: the full ``kinteach.sim.simulate`` without a log, and with the MCAP log written
-  to a temporary file (100 Hz topics).
-RTF = sim seconds / seconds; both wall-clock and process-CPU figures are printed (the machine may
-be shared: CPU time is the steadier one). Memory: tracemalloc peak of a 5 s and a 10 s logged
-run, to show it flat (the log streams to disk; nothing grows with the run length).
-Targets: >= 20x real time for the LWR, >= 10x for justin19, within 3x of the bare loop.
+  to a temporary file as ``kinteach run`` writes it (``RunLogWriter`` with the run's metadata
+  and URDF; topics at 100 Hz, /tf at ``kinteach.sim.loop.TF_RATE_HZ``).
+RTF = sim seconds / seconds, best of ``--repeat`` runs; wall-clock and process-CPU figures are
+both printed (the machine may be shared: CPU time is the steadier one), with each one's ratio
+to the bare loop. Memory: tracemalloc peak of a logged run of half and of the full duration, to
+show it flat (the log streams to disk). Parts: the per-call cost of each component, timed in
+isolation at the state the logged run ended in (inside the loop each costs ~1.3x more: MuJoCo
+and Pinocchio evict the caches between calls).
+Targets (issue 3): >= 20x real time for the LWR, >= 10x for justin19, within 3x of the bare loop.
+
+``OPENBLAS_NUM_THREADS`` is set (``--blas-threads``, default 1, as ``kinteach`` CLI runs do)
+before numpy is imported: a multi-threaded OpenBLAS spends more on waking its threads than on
+the 6x6 products and solves of this loop.
 """
 
 from __future__ import annotations
 
 import argparse
-import cProfile
-import io
-import pstats
+import os
 import sys
-import tempfile
-import time
-import tracemalloc
-from pathlib import Path
 
-import numpy as np
+
+def _blas_threads_from_argv() -> None:
+    """Set OPENBLAS_NUM_THREADS before numpy loads (it reads the variable once, at import)."""
+    n = "1"
+    for i, a in enumerate(sys.argv):
+        if a == "--blas-threads" and i + 1 < len(sys.argv):
+            n = sys.argv[i + 1]
+        elif a.startswith("--blas-threads="):
+            n = a.split("=", 1)[1]
+    if n != "default":
+        os.environ["OPENBLAS_NUM_THREADS"] = n
+
+
+_blas_threads_from_argv()
+
+import cProfile  # noqa: E402
+import io  # noqa: E402
+import pstats  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import timeit  # noqa: E402
+import tracemalloc  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FRAME = {"lwr4": "ee", "justin19": "r_hand"}
@@ -99,6 +126,7 @@ def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
 
 
 def full(setup, log_path: Path | None) -> tuple[float, float]:  # noqa: ANN001
+    """(wall s, cpu s) of ``simulate``, writing the log as ``kinteach run`` does."""
     from kinteach.record import RunLogWriter
     from kinteach.sim.loop import simulate
 
@@ -127,32 +155,104 @@ def peak_memory(robot: str, prim, script: Path, seconds: float, tmp: Path) -> fl
     return peak / 2**20
 
 
+def parts(setup) -> dict[str, float]:  # noqa: ANN001
+    """Per-call CPU cost [us] of each component, in isolation, at the setup's current state
+    (call after a run: ``pin_data`` then holds its last step)."""
+    import mujoco
+    import pinocchio as pin
+
+    from kinteach.record import RunLogWriter
+    from kinteach.sim.loop import _Loop
+
+    pm, pd = setup.pin_model, setup.pin_data
+    mj = setup.mj
+    loop = _Loop(setup, RunLogWriter(io.BytesIO()), None)
+    d = loop.d
+    mujoco.mj_step1(mj.model, d)
+    q, qd = d.qpos[loop.qi].copy(), d.qvel[loop.vi].copy()
+    pin.computeAllTerms(pm, pd, q, qd)
+    pin.updateFramePlacements(pm, pd)
+    from kinteach.teach import Teacher
+
+    ctrl, est = setup.controller, setup.estimator
+    teacher = Teacher(setup.teach_script, setup.config.dt)  # a fresh one: its clock starts here
+    tau = ctrl.step(1.0, q, qd)
+    push = {setup.driven[0].name: 20.0}
+    ref_now = {setup.driven[0].name: setup.driven[0].reference.table[0][-1].tolist()}
+    clock = [1.0]
+
+    def tick() -> float:
+        clock[0] += setup.config.dt
+        return clock[0]
+
+    cases = {
+        "pinocchio computeAllTerms+frames": lambda: (
+            pin.computeAllTerms(pm, pd, q, qd),
+            pin.updateFramePlacements(pm, pd),
+        ),
+        "controller.step": lambda: ctrl.step(1.0, q, qd),
+        "observer step": lambda: est.step(q, qd, tau, pd, False),
+        "observer + contact resolve": lambda: est.step(q, qd, tau, pd, True),
+        "teacher.forces + apply": lambda: loop.applier.write(d, teacher.forces(tick(), None)),
+        "log sample (no /tf)": lambda: loop._log_sample(
+            tick(), q, qd, tau, ref_now, push, est, False
+        ),
+        "log /tf": lambda: loop._log_sample(tick(), q, qd, tau, ref_now, push, est, True),
+    }
+    out = {}
+    for name, f in cases.items():
+        n = 500
+        best = min(timeit.repeat(f, number=n, repeat=3, timer=time.process_time))
+        out[name] = best / n * 1e6
+    out["log /tf"] -= out["log sample (no /tf)"]
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--robots", default="lwr4,justin19")
+    ap.add_argument("--repeat", type=int, default=2, help="runs per variant; the best is shown")
+    ap.add_argument(
+        "--blas-threads", default="1", help="OPENBLAS_NUM_THREADS ('default': leave unset)"
+    )
     ap.add_argument("--profile", action="store_true", help="cProfile the logged LWR run")
     ap.add_argument("--no-memory", action="store_true")
+    ap.add_argument("--no-parts", action="store_true")
     args = ap.parse_args()
+    from kinteach.sim.loop import TF_RATE_HZ
     from kinteach.sim.setup import prepare
 
     T = args.seconds
+    print(
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}, "
+        f"{T:g} s sim, best of {args.repeat}, log at 100 Hz with /tf at {TF_RATE_HZ:g} Hz"
+    )
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
         for robot in args.robots.split(","):
             prim = line_primitive(robot)
             script = push_script(FRAME[robot], tmp)
             cfg = config(robot, prim, script, T)
-            rows = {}
-            rows["bare"] = bare_loop(prepare(cfg))
-            rows["simulate (no log)"] = full(prepare(cfg), None)
-            rows["simulate (log)"] = full(prepare(cfg), tmp / "run.mcap")
+            runs: dict[str, list[tuple[float, float]]] = {
+                "bare": [],
+                "simulate (no log)": [],
+                "simulate (log)": [],
+            }
+            for _ in range(args.repeat):
+                runs["bare"].append(bare_loop(prepare(cfg)))
+                runs["simulate (no log)"].append(full(prepare(cfg), None))
+                last = prepare(cfg)
+                runs["simulate (log)"].append(full(last, tmp / "run.mcap"))
+            rows = {k: (min(w for w, _ in v), min(c for _, c in v)) for k, v in runs.items()}
+            steps = round(T / cfg.dt)
             print(f"\n{robot}: impedance, {T:g} s sim, 20 N push on {FRAME[robot]}")
             bw, bc = rows["bare"]
             for name, (w, c) in rows.items():
                 print(
                     f"  {name:18s} RTF wall {T / w:6.1f}x  cpu {T / c:6.1f}x   "
-                    f"ratio to bare: wall {w / bw:4.2f}  cpu {c / bc:4.2f}"
+                    f"ratio to bare: wall {w / bw:4.2f}  cpu {c / bc:4.2f}   "
+                    f"({c / steps * 1e6:5.1f} us/step cpu)"
                 )
             if not args.no_memory:
                 m5 = peak_memory(robot, prim, script, T / 2, tmp)
@@ -160,6 +260,10 @@ def main() -> None:
                 print(
                     f"  peak traced memory: {T / 2:g} s run {m5:.2f} MiB, {T:g} s run {m10:.2f} MiB"
                 )
+            if not args.no_parts:
+                print("  parts (us per call, cpu, isolated):")
+                for name, us in parts(last).items():
+                    print(f"    {name:34s} {us:7.1f}")
             if args.profile and robot == "lwr4":
                 setup = prepare(cfg)
                 pr = cProfile.Profile(time.process_time)

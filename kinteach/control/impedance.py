@@ -85,7 +85,7 @@ class CartesianImpedanceController:
         self.frame_id = frame_id
         self.reference = reference
         self.S = S  # [N/m]
-        self.D = 2.0 * d * np.sqrt(S)  # [N s/m], [Saveriano2015] fn. 3 (unit-mass form)
+        self.D = float(2.0 * d * np.sqrt(S))  # [N s/m], [Saveriano2015] fn. 3 (unit-mass form)
         self.K_r, self.D_r = float(rot_stiffness), float(rot_damping)
         self.K_n, self.D_n = float(null_stiffness), float(null_damping)
         self._R_fixed = None if R_ref is None else np.asarray(R_ref, dtype=float)
@@ -95,11 +95,6 @@ class CartesianImpedanceController:
         self._lam2I = NULL_LAMBDA**2 * np.eye(6)
         self._p_d = reference.at(reference.t_start)[0]
         self._err = np.zeros(3)
-        # per-step constants: the 6-vector gains K6 = [S I, K_r I], D6 = [D I, D_r I] make
-        # W = K6 [e_p; e_R] + D6 ([v_d; 0] - xd), bit for bit the two 3-vector formulas
-        self._K6 = np.array([S, S, S, self.K_r, self.K_r, self.K_r])  # (6,)
-        self._D6 = np.array([self.D, self.D, self.D, self.D_r, self.D_r, self.D_r])  # (6,)
-        self._vd6 = np.zeros(6)  # [v_d; 0] (6,), v_d written each step
         import pinocchio as pin
         from scipy.linalg.lapack import dposv
 
@@ -122,8 +117,9 @@ class CartesianImpedanceController:
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Joint torque (nv,) [Nm] of the module docstring's law.
 
-        Cost ~10 us for 7 DoF: one numpy call per term, the 6x6 SPD solve by LAPACK ``dposv``
-        (Cholesky; ``np.linalg.solve``'s Python wrapper costs ~4 us more per call).
+        Cost ~13 us for 7 DoF (the old numpy-per-term form: ~21 us): the 6x6 SPD solve by
+        LAPACK ``dposv`` (Cholesky; ``np.linalg.solve``'s Python wrapper costs ~4 us more), the
+        6-vector wrench in Python floats, numpy only for the (6, nv) products.
         """
         if self._R_d is None or self._q_rest is None:
             self.reset(t, q, qd)
@@ -134,17 +130,31 @@ class CartesianImpedanceController:
         xd = J @ qd  # (6,) [v; w]
         e_p = p_d - oMf.translation  # (3,)
         e_R = self._log3(self._R_d @ oMf.rotation.T)  # (3,)
-        vd6 = self._vd6
-        vd6[:3] = v_d
-        W = self._K6 * np.concatenate((e_p, e_R)) + self._D6 * (vd6 - xd)  # (6,) wrench [F; m]
         tau0 = self.K_n * (self._q_rest - q) - self.D_n * qd  # (nv,)
         # N^T tau0 = tau0 - J^T (J J^T + lambda^2 I)^-1 J tau0
         A = J @ J.T + self._lam2I  # (6, 6) SPD; A.T is the same matrix in Fortran order
         _c, y, info = self._dposv(A.T, J @ tau0, overwrite_a=1, overwrite_b=1)  # y (6,)
         if info != 0:  # J J^T + lambda^2 I is SPD: only a non-finite J gets here
             y = np.full(6, np.nan)
+        # z = W - y, W = [S e_p + D (v_d - v); K_r e_R - D_r w] (6,), in scalars (fewer calls)
+        v0, v1, v2, w0, w1, w2 = xd.tolist()
+        e0, e1, e2 = e_p.tolist()
+        d0, d1, d2 = v_d.tolist()
+        r0, r1, r2 = e_R.tolist()
+        y0, y1, y2, y3, y4, y5 = y.tolist()
+        S, D, K_r, D_r = self.S, self.D, self.K_r, self.D_r
+        z = np.array(
+            (
+                S * e0 + D * (d0 - v0) - y0,
+                S * e1 + D * (d1 - v1) - y1,
+                S * e2 + D * (d2 - v2) - y2,
+                K_r * r0 - D_r * w0 - y3,
+                K_r * r1 - D_r * w1 - y4,
+                K_r * r2 - D_r * w2 - y5,
+            )
+        )  # (6,)
         self._p_d, self._err = p_d, e_p
-        return data.g + J.T @ (W - y) + tau0
+        return data.g + J.T @ z + tau0
 
     def telemetry(self) -> Mapping[str, Any]:
         """``ref``: {frame: (p_ref (3,), R_ref (3, 3))}; ``error`` (3,) [m] of the last step."""

@@ -12,11 +12,15 @@ Each 1 ms step k at sim time ``t = k dt``:
 5. the force observer steps with the applied torque;
 6. torque into the actuators, ``mj_step2`` (acceleration and integration).
 
-Logged at ``config.log_rate`` (100 Hz by default): /joint_states, /frames, /tf (every link),
-/wrench (applied, estimated), /interaction, and TTC/tube telemetry when the controller has it
+Logged at ``config.log_rate`` (100 Hz by default): /joint_states, /frames, /wrench (applied,
+estimated), /interaction, and TTC/tube telemetry when the controller has it
 (``telemetry()["ttc_weights"]``/``["ttc_definition"]`` -> /ttc; ``telemetry()["tube"]`` =
 ``{frame: (dev_t [m], radius_t [m], dev_r [rad] | None, radius_r [rad] | None)}`` -> /tube). A
-controller with a ``summary()`` method adds its keys to the run summary.
+controller with a ``summary()`` method adds its keys to the run summary. /tf (every URDF link,
+for Foxglove's 3D panel) is logged at ``TF_RATE_HZ`` = 25 Hz (every 4th sample at 100 Hz; at
+the log rate when that is lower): a 3D view needs no more, and each /tf message formats 7
+floats per link (~45 us for the LWR's 9 links, ~130 us for justin19's 26), which at 100 Hz
+cost the loop 4-13 us per step. /frames keeps the named frames' poses at the full log rate.
 The per-step statistics (tracking errors, interaction windows) use every step.
 
 Stops: divergence (NaN, runaway velocity, joint-limit blow-through; :mod:`kinteach.sim.monitor`)
@@ -47,7 +51,7 @@ PROGRESS_EVERY = (
     100  # steps (a multiple of CHECK_EVERY) between two progress callbacks (0.1 s of sim time)
 )
 
-TF_RATE_HZ = 100.0  # highest rate of /tf (every link); see the module docstring
+TF_RATE_HZ = 25.0  # highest rate of /tf (every link, for Foxglove's 3D view); module docstring
 _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 
