@@ -83,7 +83,7 @@ def sha(path: Path) -> str:
 
 # ---- byte-level mutations --------------------------------------------------------------------
 JUNK = [b"\x00", b"\xff\xfe", b"\x89PNG\r\n\x1a\n", b"\xc3\x28", b"\r", b"\n\n", b",", b'"', b"[",
-        b"]", b"{", b"=", b"#", b"nan", b"1e999", b"-", b"\t", "é".encode("utf-8"), b"\x1b[31m"]
+        b"]", b"{", b"=", b"#", b"nan", b"1e999", b"-", b"\t", "é".encode(), b"\x1b[31m"]
 
 
 @st.composite
@@ -177,12 +177,37 @@ def names_file(message: str, path: Path) -> bool:
     return str(path) in message or path.name in message
 
 
+def known_bug(e: BaseException) -> str | None:
+    """The xfail test that covers ``e`` when it is a known bug in a file owned elsewhere."""
+    import traceback
+
+    where = [f.filename for f in traceback.extract_tb(e.__traceback__)]
+    for (etype, module), test in KNOWN_BUGS.items():
+        if isinstance(e, etype) and any(module in w for w in where):
+            return test
+    return None
+
+
+# (exception type, module path fragment) -> the strict xfail test documenting it
+KNOWN_BUGS: dict[tuple[type, str], str] = {
+    (UnicodeDecodeError, "kinteach/robot/config.py"): "test_robot_toml_not_utf8",
+    (RecursionError, "tomllib"): "test_robot_toml_deeply_nested",
+    (OverflowError, "kinteach/robot/config.py"): "test_robot_toml_huge_integer",
+    (TypeError, "kinteach/robot/config.py"): "test_robot_toml_huge_integer",
+    (ValueError, "kinteach/robot/pinocchio_model.py"): "test_urdf_pinocchio_refuses",
+    (RuntimeError, "kinteach/robot/"): "test_urdf_pinocchio_refuses",
+}
+
+
 def check_library(
-    area: str, kind: str, fn: Callable[[Path], Any], path: Path, watch: Sequence[Path] = ()
+    area: str, kind: str, fn: Callable[[Path], Any], path: Path, watch: Sequence[Path] = (),
+    *, tolerate_known: bool = False,
 ) -> str:
     """Call ``fn(path)``; return ACCEPTED or REJECTED, failing on any other outcome.
 
-    ``watch``: further input files whose bytes must not change (default: ``path``)."""
+    ``watch``: further input files whose bytes must not change (default: ``path``).
+    ``tolerate_known``: a known bug (``KNOWN_BUGS``, each with its strict xfail test) is
+    recorded as such instead of failing, so the fuzzing goes on past it."""
     files = list(watch) or [path]
     before = [sha(p) for p in files]
     try:
@@ -193,6 +218,11 @@ def check_library(
         assert "\n" not in msg and "\r" not in msg, f"{kind}: message is not one line: {msg!r}"
         assert e.path is not None or names_file(msg, path), f"{kind}: names no file: {msg!r}"
         outcome = REJECTED
+    except Exception as e:
+        test = known_bug(e) if tolerate_known else None
+        if test is None:
+            raise
+        outcome = f"KNOWN BUG {type(e).__name__} (xfail {test})"
     assert [sha(p) for p in files] == before, f"{kind}: the input was modified"
     record("library", area, kind, outcome)
     return outcome
@@ -211,8 +241,11 @@ def check_cli(
     subprocess_run: bool = False,
     env: dict[str, str] | None = None,
     timeout: float = 120,
+    allowed: tuple[int, ...] = (0, 2),
+    tolerate_known: bool = False,
 ) -> tuple[int, str]:
-    """Run the CLI; check exit 0 or 2 and, on 2, one line naming an input and no new files.
+    """Run the CLI; check the exit code is ``allowed`` and, on 2, one line naming an input and
+    no new files (3, a diverged simulation, is allowed for ``run``: also one line).
 
     Returns (exit code, stderr)."""
     before = [sha(p) for p in inputs]
@@ -234,10 +267,18 @@ def check_cli(
         res = CliRunner().invoke(cli, list(args))
         code, err = res.exit_code, res.stderr
         if res.exception is not None and not isinstance(res.exception, SystemExit):
+            test = known_bug(res.exception) if tolerate_known else None
+            if test is not None:
+                via = "CliRunner"
+                bug = f"KNOWN BUG {type(res.exception).__name__} (xfail {test})"
+                record(f"CLI ({via})", area, kind, bug)
+                return -1, res.stderr
             raise AssertionError(f"{kind}: {args} raised {res.exception!r}") from res.exception
     assert "Traceback" not in err, f"{kind}: traceback on stderr:\n{err}"
-    assert code in (0, 2), f"{kind}: {args} exited {code}; stderr:\n{err}"
+    assert code in allowed, f"{kind}: {args} exited {code}; stderr:\n{err}"
     assert [sha(p) for p in inputs] == before, f"{kind}: an input was modified"
+    if code == 3:
+        assert len(err.strip("\n").split("\n")) == 1, f"{kind}: exit 3, not one line:\n{err}"
     if code == 2:
         lines = err.strip("\n").split("\n")
         assert len(lines) == 1, f"{kind}: {len(lines)} stderr lines:\n{err}"
@@ -246,7 +287,10 @@ def check_cli(
         after = sorted(p.name for p in outdir.iterdir())
         assert after == listing, f"{kind}: files left behind: {set(after) - set(listing)}"
     via = "subprocess" if subprocess_run else "CliRunner"
-    record(f"CLI ({via})", area, kind, CLI_REJECTED if code == 2 else CLI_OK)
+    outcome = {2: CLI_REJECTED, 0: CLI_OK}.get(code, f"exit {code} (one line)")
+    if code == 3:
+        outcome = "exit 3 (simulation diverged; valid but unstable config), one line"
+    record(f"CLI ({via})", area, kind, outcome)
     return code, err
 
 

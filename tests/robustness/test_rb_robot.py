@@ -1,0 +1,121 @@
+"""robot.toml and URDF: known bugs (strict xfail; kinteach/robot is owned elsewhere) and the
+mesh-path safety rule (meshes only under the robot's folder)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from kinteach.errors import InputError
+
+
+def _robot_dir(seeds, tmp_path: Path, toml: bytes | None = None, urdf: str | None = None) -> Path:  # noqa: ANN001
+    d = tmp_path / "robot"
+    shutil.copytree(seeds["robot_dir"], d)
+    if toml is not None:
+        (d / "robot.toml").write_bytes(toml)
+    if urdf is not None:
+        (d / "robot.urdf").write_text(urdf)
+    return d
+
+
+def _load(d: Path):  # noqa: ANN202
+    from kinteach.robot import load_robot
+
+    return load_robot(str(d / "robot.urdf"))
+
+
+def _refused(d: Path, name: str) -> None:
+    with pytest.raises(InputError) as e:
+        _load(d)
+    assert name in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py read_config: a robot.toml that "
+                   "is not UTF-8 raises UnicodeDecodeError (only OSError/TOMLDecodeError caught)")
+def test_robot_toml_not_utf8(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+    """A latin-1 byte in robot.toml is an InputError naming robot.toml."""
+    toml = seeds["robot_dir"].joinpath("robot.toml").read_bytes() + "\n# µ".encode("latin-1")
+    _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
+
+
+@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py: an integer beyond the float "
+                   "range in robot.toml raises TypeError (np.isfinite in _numbers) or "
+                   "OverflowError (float() in _scalar_or_table)")
+@pytest.mark.parametrize("where", ["home_deg", "dynamics"])
+def test_robot_toml_huge_integer(seeds, tmp_path: Path, where: str) -> None:  # noqa: ANN001
+    """A 400-digit integer for a home angle or the damping is an InputError."""
+    toml = seeds["robot_dir"].joinpath("robot.toml").read_bytes()
+    old = b"joint_a1 = -7.0" if where == "home_deg" else b"damping = 0.0"
+    toml = toml.replace(old, old.split(b"=")[0] + b"= " + b"9" * 400)
+    _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
+
+
+@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py: deeply nested arrays "
+                   "(RecursionError) and integers of more than 4300 digits (ValueError from "
+                   "tomllib) are not caught")
+@pytest.mark.parametrize("extra", [b"x = " + b"[" * 3000 + b"]" * 3000, b"name = 1" + b"0" * 5000])
+def test_robot_toml_deeply_nested(seeds, tmp_path: Path, extra: bytes) -> None:  # noqa: ANN001
+    """Pathological TOML is an InputError naming robot.toml."""
+    toml = seeds["robot_dir"].joinpath("robot.toml").read_bytes() + b"\n" + extra + b"\n"
+    _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
+
+
+@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py: dynamics.damping = inf is "
+                   "accepted (only >= 0 is checked, not finiteness)")
+def test_robot_toml_infinite_damping(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+    """A non-finite joint damping is refused."""
+    toml = seeds["robot_dir"].joinpath("robot.toml").read_bytes()
+    toml = toml.replace(b"damping = 0.0", b"damping = inf")
+    _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
+
+
+@pytest.mark.xfail(strict=True, reason="kinteach/robot/urdf.py: a link mass of 1e300 kg "
+                   "(non-physical, makes the simulation meaningless) is accepted")
+def test_urdf_non_physical_mass(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+    """A link mass of 1e300 kg is refused."""
+    u = seeds["robot_dir"].joinpath("robot.urdf").read_text()
+    u = re.sub(r'<mass value="[^"]*"', '<mass value="1e300"', u, count=1)
+    _refused(_robot_dir(seeds, tmp_path, urdf=u), "robot.urdf")
+
+
+def test_urdf_pinocchio_refuses(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+    """A URDF whose only link has no joints loads, or fails with an InputError (no Pinocchio
+    exception escapes)."""
+    d = _robot_dir(seeds, tmp_path, urdf='<robot name="a"><link name="a"/></robot>')
+    (d / "robot.toml").unlink()
+    try:
+        _load(d)
+    except InputError as e:
+        assert "\n" not in str(e)
+
+
+MESHES = {
+    "parent folder (../)": "../../../etc/passwd.stl",
+    "absolute path": "/etc/hostname.stl",
+    "package:// with ../": "package://pkg/../../../outside.stl",
+    "file:// absolute": "file:///etc/a.stl",
+    "symlink out of the folder": "link.stl",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(MESHES))
+def test_mesh_paths_stay_in_the_robot_folder(seeds, tmp_path: Path, kind: str) -> None:  # noqa: ANN001
+    """A mesh filename that resolves outside the robot's folder (by ../, an absolute path, a
+    package:// or file:// URL, or a symlink) is refused, naming the URDF and 'escapes'."""
+    import rb_helpers as rb
+
+    u = seeds["robot_dir"].joinpath("robot.urdf").read_text()
+    u = re.sub(r'<cylinder radius="[^"]*" length="[^"]*"/>',
+               f'<mesh filename="{MESHES[kind]}"/>', u, count=1)
+    d = _robot_dir(seeds, tmp_path, urdf=u)
+    outside = tmp_path / "outside.stl"
+    outside.write_bytes(b"solid x\nendsolid x\n")
+    (d / "link.stl").symlink_to(outside)
+    with pytest.raises(InputError, match="escapes the robot's folder") as e:
+        _load(d)
+    assert "robot.urdf" in str(e.value)
+    rb.record("library", "URDF mesh path", kind, rb.REJECTED)
