@@ -113,12 +113,15 @@ def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
     mj.set_state(d, setup.q0, np.zeros(setup.pin_model.nv))
     pm, pd = setup.pin_model, setup.pin_data
     qi, vi, ai = mj.qpos_index, mj.dof_index, mj.actuator_index
+    all_terms = pin.computeAllTerms
+    if getattr(setup.robot, "passive_joints", ()):  # as the loop: mimic joints
+        all_terms = setup.robot.dynamics().compute_all_terms
     w0, c0 = time.perf_counter(), time.process_time()
     for _ in range(setup.steps):
         mujoco.mj_step1(m, d)
         q = d.qpos[qi]
         qd = d.qvel[vi]
-        pin.computeAllTerms(pm, pd, q, qd)
+        all_terms(pm, pd, q, qd)
         pin.updateFramePlacements(pm, pd)
         d.ctrl[ai] = pd.g
         mujoco.mj_step2(m, d)
@@ -170,7 +173,10 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
     d = loop.d
     mujoco.mj_step1(mj.model, d)
     q, qd = d.qpos[loop.qi].copy(), d.qvel[loop.vi].copy()
-    pin.computeAllTerms(pm, pd, q, qd)
+    all_terms = pin.computeAllTerms
+    if getattr(setup.robot, "passive_joints", ()):
+        all_terms = setup.robot.dynamics().compute_all_terms
+    all_terms(pm, pd, q, qd)
     pin.updateFramePlacements(pm, pd)
     from kinteach.teach import Teacher
 
@@ -187,7 +193,7 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
 
     cases = {
         "pinocchio computeAllTerms+frames": lambda: (
-            pin.computeAllTerms(pm, pd, q, qd),
+            all_terms(pm, pd, q, qd),
             pin.updateFramePlacements(pm, pd),
         ),
         "controller.step": lambda: ctrl.step(1.0, q, qd),

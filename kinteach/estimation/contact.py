@@ -93,9 +93,10 @@ def build_chain(model, tip_frame_id: int) -> ContactChain:
 
 def contact_index(tau_e: np.ndarray, thresholds: np.ndarray, chain: ContactChain) -> int | None:
     """Position in ``chain`` of the last joint with ``|tau_e| > thresholds`` (nv,), else None."""
-    over = np.abs(tau_e) > thresholds  # (nv,)
-    for i in range(len(chain.dofs) - 1, -1, -1):
-        if over[chain.dofs[i]]:
+    over = (np.abs(tau_e) > thresholds).tolist()  # (nv,) Python bools: cheap to index
+    dofs = chain.dofs
+    for i in range(len(dofs) - 1, -1, -1):
+        if over[dofs[i]]:
             return i
     return None
 
@@ -121,7 +122,7 @@ def point_jacobian(model, data, joint: int, point: np.ndarray) -> np.ndarray:
     import pinocchio as pin
 
     J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
-    rx, ry, rz = point - data.oMi[joint].translation  # r = p - o
+    rx, ry, rz = (point - data.oMi[joint].translation).tolist()  # r = p - o
     rx_ = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])  # [r]_x (np.cross: ~24 us)
     return J[:3] - rx_ @ J[3:]
 
@@ -216,8 +217,8 @@ def _on_axes(data, chain: ContactChain, positions: range, point: np.ndarray) -> 
     for k in positions:
         o = data.oMi[chain.joints[k]].translation  # (3,) a point of the axis
         a = data.J[3:, chain.dofs[k]]  # (3,) unit axis, world (revolute joint)
-        rx, ry, rz = point - o
-        ax, ay, az = a
+        rx, ry, rz = (point - o).tolist()
+        ax, ay, az = a.tolist()
         cx, cy, cz = ry * az - rz * ay, rz * ax - rx * az, rx * ay - ry * ax  # r x a
         if cx * cx + cy * cy + cz * cz > AXIS_TOL_M * AXIS_TOL_M:
             return False

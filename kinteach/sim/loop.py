@@ -5,7 +5,8 @@ Each 1 ms step k at sim time ``t = k dt``:
 1. ``mj_step1``: MuJoCo's position and velocity stages for the current ``qpos``/``qvel``, so its
    kinematics (``xipos``, ``site_xpos``) belong to the state being controlled (after a full
    ``mj_step`` they lag ``qpos`` by one step, DESIGN.md §6);
-2. read ``q, qd`` in Pinocchio order; ``pin.computeAllTerms`` + ``pin.updateFramePlacements`` once;
+2. read ``q, qd`` in Pinocchio order; ``pin.computeAllTerms`` (``Robot.dynamics()``'s on a robot
+   with passive mimic joints) + ``pin.updateFramePlacements`` once;
 3. ``tau = controller.step(t, q, qd)``, clamped to ``robot.tau_max``;
 4. teacher forces at the frames' points -> ``xfrc_applied`` (force, plus the moment ``r x F`` of
    the point's offset from the body CoM, :mod:`kinteach.sim.forces`);
@@ -204,6 +205,8 @@ class _Loop:
         neg_tau_max = -tau_max
         qpos, qvel, dctrl = d.qpos, d.qvel, d.ctrl
         computeAllTerms = pin.computeAllTerms
+        if getattr(s.robot, "passive_joints", ()):  # mimic joints: Pinocchio's refuses them
+            computeAllTerms = s.robot.dynamics().compute_all_terms
         updateFramePlacements = pin.updateFramePlacements
         getFrameVelocity = pin.getFrameVelocity
         LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
