@@ -1,6 +1,12 @@
 """kinteach's HMM learning against hmmlearn 0.3 on realistic point-to-point demos.
 
     /work/venv/bin/python benchmarks/hmm_vs_hmmlearn.py [--iters 20] [--repeat 3] [--quick]
+        [--threads N]
+
+``--threads N`` sets OPENBLAS_NUM_THREADS / OMP_NUM_THREADS before numpy loads. hmmlearn's time
+depends strongly on it on a loaded machine (BLAS threads fighting for cores); kinteach's
+recursions are single-threaded numpy either way. Use ``--threads 1`` for a like-for-like
+single-core comparison.
 
 1. The same data (5 demos x ~1000 samples, 3-D + time, 7 states, full covariance), the same
    time-ordered start (N equal time segments) and the same number of EM iterations: per-iteration
@@ -18,14 +24,20 @@ Prints tables; not a test.
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import time
 import warnings
 
-import numpy as np
+if "--threads" in sys.argv:  # must happen before numpy is imported
+    _n = sys.argv[sys.argv.index("--threads") + 1]
+    os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = _n
 
-from kinteach.hmm import learn
-from kinteach.hmm.em import baum_welch, ridge
-from kinteach.hmm.learn import initial_params, pool
+import numpy as np  # noqa: E402
+
+from kinteach.hmm import learn  # noqa: E402
+from kinteach.hmm.em import baum_welch, ridge  # noqa: E402
+from kinteach.hmm.learn import initial_params, pool  # noqa: E402
 
 DT = 0.005  # s, 200 Hz
 
@@ -148,7 +160,9 @@ def main() -> None:
     ap.add_argument("--iters", type=int, default=20)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="skip the large scaling cases")
+    ap.add_argument("--threads", type=int, default=None, help="BLAS threads (set before numpy)")
     args = ap.parse_args()
+    print(f"BLAS threads: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'default')}")
     same_start(args.iters, args.repeat)
     hmmlearn_default_start(args.iters)
     scaling(args.quick)
