@@ -53,7 +53,10 @@ def atomic_output(
         stream.flush()
         return
     p = check_output_path(path, force=force)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    except OSError as e:  # a read-only or pseudo file system (/proc), a full disk, ...
+        raise InputError(f"cannot write: {e.strerror or e}", path=p) from None
     try:
         with os.fdopen(fd, mode) as f:
             yield f
