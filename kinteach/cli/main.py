@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
 
 # The 1 kHz loops call LAPACK on 7x7..19x19 matrices, where OpenBLAS's thread start-up costs
@@ -108,8 +109,16 @@ def cli() -> None:
     """
 
 
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM handler: unwind like Ctrl-C, so temp files are removed and a run log is closed
+    with status "interrupted" (the default handler kills the process where it stands)."""
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         cli.main(args=argv, prog_name="kinteach", standalone_mode=True)
     except KeyboardInterrupt:  # pragma: no cover - click handles most of these

@@ -243,6 +243,7 @@ def check_cli(
     timeout: float = 120,
     allowed: tuple[int, ...] = (0, 2),
     tolerate_known: bool = False,
+    names: Sequence[Path] = (),
 ) -> tuple[int, str]:
     """Run the CLI; check the exit code is ``allowed`` and, on 2, one line naming an input and
     no new files (3, a diverged simulation, is allowed for ``run``: also one line).
@@ -283,7 +284,8 @@ def check_cli(
         lines = err.strip("\n").split("\n")
         assert len(lines) == 1, f"{kind}: {len(lines)} stderr lines:\n{err}"
         assert ERROR_LINE.match(lines[0]), f"{kind}: not a kinteach error line: {lines[0]!r}"
-        assert any(p.name in lines[0] for p in inputs), f"{kind}: names no input: {lines[0]!r}"
+        named = [*inputs, *names]
+        assert any(p.name in lines[0] for p in named), f"{kind}: names no file: {lines[0]!r}"
         after = sorted(p.name for p in outdir.iterdir())
         assert after == listing, f"{kind}: files left behind: {set(after) - set(listing)}"
     via = "subprocess" if subprocess_run else "CliRunner"
