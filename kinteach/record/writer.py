@@ -101,6 +101,22 @@ def _jnum(value: float) -> str:
     return "null" if "n" in r else r
 
 
+def _slots(n: int) -> str:
+    """``n`` comma-separated ``%r`` slots (a JSON array body of n floats, once formatted)."""
+    return ",".join(["%r"] * n)
+
+
+def _finite_sum(values: list[float]) -> bool:
+    """Whether every value is finite (their sum is; a finite sum that overflows says no)."""
+    s = sum(values)
+    return s - s == 0.0
+
+
+def _tlit(literal: str) -> str:
+    """A JSON literal safe inside a %-template."""
+    return literal.replace("%", "%%")
+
+
 def _jopt_arr(x: Any) -> str:
     return "null" if x is None else _jarr(_floats(x))
 
@@ -191,6 +207,7 @@ class RunLogWriter:
         self._end_ns = 0
         self._names: dict[str, str] = {}  # name -> its JSON string literal
         self._joint_names: tuple[tuple[str, ...], str] | None = None  # names, their JSON
+        self._templates: dict[tuple, str] = {}  # message structure -> its %-template
         self.closed = False
         meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "kinteach_version": __version__}
         for k, v in metadata.items():
@@ -265,18 +282,77 @@ class RunLogWriter:
         if cached is None or cached[0] is not names and cached[0] != tuple(names):
             cached = (tuple(names), "[" + ",".join(map(self._str, names)) + "]")
             self._joint_names = cached
-        body = '{"names":%s,"q":%s,"qd":%s,"tau":%s}' % (
-            cached[1],
-            _jarr(_floats(q)),
-            _jarr(_floats(qd)),
-            _jarr(_floats(tau)),
-        )
+        qv, qdv, tv = _floats(q), _floats(qd), _floats(tau)
+        vals = qv + qdv + tv
+        if _finite_sum(vals):  # one %-template per structure: ~0.3 us per float
+            key = ("/joint_state", cached[1], len(qv), len(qdv), len(tv))
+            tmpl = self._templates.get(key)
+            if tmpl is None:
+                tmpl = self._templates[key] = '{"names":%s,"q":[%s],"qd":[%s],"tau":[%s]}' % (
+                    _tlit(cached[1]),
+                    _slots(len(qv)),
+                    _slots(len(qdv)),
+                    _slots(len(tv)),
+                )
+            body = tmpl % tuple(vals)
+        else:
+            body = '{"names":%s,"q":%s,"qd":%s,"tau":%s}' % (
+                cached[1],
+                _jarr(qv),
+                _jarr(qdv),
+                _jarr(tv),
+            )
         self._write_json("/joint_state", ns, body.encode())
 
     def frames(self, t: float, poses: Mapping[str, tuple[Any, Any, Any, Any]]) -> None:
         """``/frames``: name -> (pos (3,) m, quat_wxyz (4,), ref_pos (3,)|None, ref_quat|None),
         world frame; ``error_m`` = |pos - ref_pos| is added."""
         ns = time_ns(t)
+        key: list = ["/frames"]
+        vals: list[float] = []
+        for name in sorted(poses):
+            pos, quat, ref_pos, ref_quat = poses[name]
+            p, qu = _floats(pos), _floats(quat)
+            if ref_pos is None:
+                r = None
+                vals += p
+                vals += qu
+            else:
+                r = _floats(ref_pos)
+                vals.append(math.dist(p, r))
+                vals += p
+                vals += qu
+                vals += r
+            rq = None if ref_quat is None else _floats(ref_quat)
+            if rq is not None:
+                vals += rq
+            key.append(
+                (name, len(p), len(qu), -1 if r is None else len(r), -1 if rq is None else len(rq))
+            )
+        if not _finite_sum(vals):
+            self._frames_general(ns, poses)
+            return
+        k = tuple(key)
+        tmpl = self._templates.get(k)
+        if tmpl is None:
+            parts = []
+            for name, n_p, n_q, n_r, n_rq in key[1:]:
+                parts.append(
+                    '%s:{"error_m":%s,"pos":[%s],"quat":[%s],"ref_pos":%s,"ref_quat":%s}'
+                    % (
+                        _tlit(self._str(name)),
+                        "null" if n_r < 0 else "%r",
+                        _slots(n_p),
+                        _slots(n_q),
+                        "null" if n_r < 0 else "[" + _slots(n_r) + "]",
+                        "null" if n_rq < 0 else "[" + _slots(n_rq) + "]",
+                    )
+                )
+            tmpl = self._templates[k] = '{"frames":{' + ",".join(parts) + "}}"
+        self._write_json("/frames", ns, (tmpl % tuple(vals)).encode())
+
+    def _frames_general(self, ns: int, poses: Mapping[str, tuple[Any, Any, Any, Any]]) -> None:
+        """``/frames`` with non-finite values (written as null)."""
         parts = []
         for name in sorted(poses):
             pos, quat, ref_pos, ref_quat = poses[name]
