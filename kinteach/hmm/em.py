@@ -84,10 +84,16 @@ def data_moments(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return x0, Xc, (Xc[:, :, None] * Xc[:, None, :]).reshape(len(X), -1)
 
 
-def e_step(X: np.ndarray, lengths: np.ndarray, p: SpatialParams):
-    """Emissions and forward-backward (end constraint on): returns (logB, logNc, posterior)."""
+def e_step(X: np.ndarray, lengths: np.ndarray, p: SpatialParams, log_extra=None):
+    """Emissions and forward-backward (end constraint on): returns (logB, logNc, posterior).
+
+    ``log_extra`` (L, N): a fixed log-emission factor multiplied into every state's spatial
+    emission for the alignment (the refinement's temporal anchor, ``kinteach.hmm.incremental``);
+    ``logB`` and ``logNc`` stay the spatial terms the M-step needs.
+    """
     logB, logNc = mixture_logpdf(X, p.c, p.mu, p.Sigma)
-    return logB, logNc, forward_backward(logB, lengths, p.pi, p.A, end_state=True)
+    logE = logB if log_extra is None else logB + log_extra
+    return logB, logNc, forward_backward(logE, lengths, p.pi, p.A, end_state=True)
 
 
 def m_step(
@@ -149,6 +155,7 @@ def baum_welch(
     tol: float,
     reseed: Callable[[int, int], tuple[np.ndarray, np.ndarray]] | None = None,
     frozen: np.ndarray | None = None,
+    log_extra: np.ndarray | None = None,
 ) -> tuple[SpatialParams, EMLog]:
     """Run weighted Baum-Welch from ``start`` until the relative tolerance or ``max_iter``.
 
@@ -160,6 +167,8 @@ def baum_welch(
         reseed: ``reseed(i, m) -> (mu, Sigma)`` for a component that went empty
             (its expected count fell below ``EMPTY_FRAC`` of the average); None keeps it.
         frozen: (N,) bool, states whose parameters (A row, c, mu, Sigma) are held fixed.
+        log_extra: (L, N) fixed log-emission factor for the alignment (see ``e_step``); it
+            does not depend on the estimated parameters, so EM stays monotone.
     """
     p = start
     N, M, _ = p.mu.shape
@@ -171,7 +180,7 @@ def baum_welch(
     moments = data_moments(X)
     it = 0
     while it < max_iter:
-        logB, logNc, post = e_step(X, lengths, p)
+        logB, logNc, post = e_step(X, lengths, p, log_extra)
         ll = float(seq_w @ post.loglik)
         lls.append(ll)
         objs.append(ll + log_prior(p, r, n_bar))
@@ -199,7 +208,7 @@ def baum_welch(
             new = _restore(new, p, frozen)
         p = new
     if not converged:  # score the returned parameters too
-        _, _, post = e_step(X, lengths, p)
+        _, _, post = e_step(X, lengths, p, log_extra)
         ll = float(seq_w @ post.loglik)
         obj = ll + log_prior(p, r, n_bar)
         if objs and obj - objs[-1] < -FALL_TOL * abs(obj) and not fell:

@@ -8,6 +8,26 @@ tmu, ttS and tsS (``kinteach.hmm.learn.temporal_model``).
 
 Rules this module adds, where the papers are silent:
 
+- Alignment. IV-C aligns both sequences with the states by EM on their spatial data. That
+  works for corrections inside the tube, but a correction larger than the states' spatial
+  spread cannot be explained by the old Gaussians: the new demo's corrected part lands in
+  whichever state is widest, the demo zips through the last states in its final samples, and
+  the goal barely moves for 0 < eta < 1 (measured on the shipped demos, a 17 cm goal change
+  against a 2 mm goal spread: 168 -> 165 -> 168 -> 178 mm from the new goal over three
+  eta = 0.7 refinements). kinteach therefore aligns by time by default
+  (``alignment="temporal"``): the state posteriors of both sequences come from the same
+  temporal forward-backward that generates the motion ([Lee2011] eq. 1: emissions
+  ``N(t | tmu_i, ttS_i)``, the model's pi and A, every sequence ending in the last state), and
+  the M-step of IV-C then updates pi, A, smu and ssS from the weighted spatial data, once (the
+  alignment does not depend on the spatial parameters). A state's new spatial mean is then
+  ``(1 - eta)`` times the generated motion's plus ``eta`` times the demo's over the state's
+  time, so the goal moves by about eta of the correction, and the tube widens where old and new
+  motion differ. ``alignment="spatial"`` runs IV-C's weighted Baum-Welch on the spatial data
+  as printed (with the end constraint), multiplied by the old temporal Gaussians as an anchor.
+  Before a temporal alignment the demo is mapped onto the primitive's duration T, so both
+  sequences give each state the same share of samples and the weights are exactly eta and
+  1 - eta: a demo longer than T by at most ``RESCALE_TOL`` (a run log: the primitive plus its
+  settling time) is cut at T; any other is stretched linearly in time to T.
 - ``eta = 0`` means "no weight on the new data": the model is returned unchanged. Weighted EM
   on the generated trajectory alone is not an exact fixpoint (the generated mean is smoother
   than the demos EM saw, so ssS shrinks and tmu/ttS move with the Viterbi alignment). Measured
@@ -30,8 +50,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
-from kinteach.hmm.em import SpatialParams, baum_welch, ridge
+from kinteach.hmm.em import SpatialParams, _restore, baum_welch, m_step, ridge
+from kinteach.hmm.emission import mixture_logpdf
 from kinteach.hmm.generate import generate
+from kinteach.hmm.inference import forward_backward
 from kinteach.hmm.learn import pool, temporal_model
 from kinteach.hmm.model import HMM
 
@@ -39,6 +61,10 @@ from kinteach.hmm.model import HMM
 SUPPORT_SIGMAS = 2.0
 #: Relative difference of sample periods below which a demo is used as sampled.
 DT_REL_TOL = 1e-6
+#: Relative duration difference above which a demo is stretched to the primitive's duration
+#: for a temporal alignment.
+RESCALE_TOL = 0.15
+ALIGNMENTS = ("temporal", "spatial")
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,6 +145,7 @@ def refine(
     window: tuple[float, float] | None = None,
     max_iter: int = 50,
     tol: float = 1e-6,
+    alignment: str = "temporal",
 ) -> tuple[HMM, RefineReport]:
     """One incremental refinement of ``model`` with the demo ``(t (T,) [s], X (T, D))``.
 
@@ -128,19 +155,32 @@ def refine(
         window: correction window (t0, t1) [s from the start]; states whose time support
             lies outside keep their old parameters bitwise (see the module docstring).
         max_iter, tol: EM limits (relative tolerance on the log-likelihood).
+        alignment: "temporal" (default) or "spatial" (see the module docstring).
     Returns:
         The new model (a new object; the input is not modified) and the RefineReport.
     Raises:
         HMMInputError (a ValueError): eta outside [0, 1], bad shapes, bad window.
     """
+    if alignment not in ALIGNMENTS:
+        raise HMMInputError(f"alignment must be one of {ALIGNMENTS}, got {alignment!r}")
     t, X, eta, window = _check(model, t, X, eta, window)
     update = states_in_window(model, window)
     if eta == 0.0 or not np.any(update):
         return model, RefineReport((), 0, True, False, (), window)
-    return _refit(model, t, X, eta, update, window, max_iter, tol)
+    if alignment == "spatial":
+        return _refit(model, t, X, eta, update, window, max_iter, tol)
+    return _refit_temporal(model, t, X, eta, update, window)
 
 
-def _refit(model, t, X, eta, update, window, max_iter, tol) -> tuple[HMM, RefineReport]:
+def temporal_anchor(model: HMM, t: np.ndarray) -> np.ndarray:
+    """(L, N) ``log N(t | tmu_i, ttS_i)`` of each state's moment-matched temporal Gaussian."""
+    mu, Sigma = model.state_gaussians()
+    tmu, ttS = mu[:, 0], Sigma[:, 0, 0]  # (N,), (N,)
+    d = t[:, None] - tmu[None, :]  # (L, N)
+    return -0.5 * (d * d / ttS + np.log(2.0 * np.pi * ttS))
+
+
+def _refit(model, t, X, eta, update, window, max_iter, tol, anchor=True) -> tuple[HMM, RefineReport]:  # noqa: E501
     """The weighted-EM refinement proper (also run with eta = 0 by the tests, to measure the
     drift that ``refine`` avoids)."""
     gen = generate(model, method="continuous", dt=model.dt)
@@ -155,6 +195,7 @@ def _refit(model, t, X, eta, update, window, max_iter, tol) -> tuple[HMM, Refine
     )
     frozen = ~update
     r = ridge(data.X, np.repeat(data.seq_w, data.lengths))
+    log_extra = temporal_anchor(model, data.t) if anchor else None
 
     def reseed(i: int, m: int):
         return old.mu[i, m], old.Sigma[i, m]
@@ -169,8 +210,9 @@ def _refit(model, t, X, eta, update, window, max_iter, tol) -> tuple[HMM, Refine
         tol=tol,
         reseed=reseed,
         frozen=frozen,
+        log_extra=log_extra,
     )
-    new = temporal_model(data, p, model.dt)
+    new = temporal_model(data, p, model.dt, log_extra)
     means, Sigma = np.array(new.means), np.array(new.covariances)
     c, A = np.array(new.weights), np.array(new.transition)
     means[frozen], Sigma[frozen] = model.means[frozen], model.covariances[frozen]
@@ -189,3 +231,50 @@ def _refit(model, t, X, eta, update, window, max_iter, tol) -> tuple[HMM, Refine
         window,
     )
     return refined, report
+
+
+def _assemble(model, new: HMM, p, update, window, log) -> tuple[HMM, RefineReport]:
+    """The refined HMM with the frozen states' parameters copied back bitwise."""
+    frozen = ~update
+    means, Sigma = np.array(new.means), np.array(new.covariances)
+    c, A = np.array(new.weights), np.array(new.transition)
+    means[frozen], Sigma[frozen] = model.means[frozen], model.covariances[frozen]
+    c[frozen], A[frozen] = model.weights[frozen], model.transition[frozen]
+    pi = np.array(model.initial)
+    free_mass = 1.0 - pi[frozen].sum()
+    if p.pi[update].sum() > 0:
+        pi[update] = p.pi[update] / p.pi[update].sum() * free_mass
+    refined = HMM(pi, A, c, means, Sigma, model.dt)
+    report = RefineReport(
+        log[0], log[1], log[2], log[3], tuple(int(i) for i in np.flatnonzero(update)), window
+    )
+    return refined, report
+
+
+def _refit_temporal(model, t, X, eta, update, window) -> tuple[HMM, RefineReport]:
+    """Temporal alignment + one weighted M-step (the default; see the module docstring)."""
+    gen = generate(model, method="continuous", dt=model.dt)
+    T_gen = float(gen.t[-1])
+    if t[-1] > T_gen and t[-1] <= (1.0 + RESCALE_TOL) * T_gen:
+        keep = t <= T_gen + 0.5 * model.dt  # a run's settling after the primitive's end
+        t, X = t[keep], X[keep]
+    elif T_gen > 0 and abs(t[-1] / T_gen - 1.0) > 1e-9:
+        t = t * (T_gen / t[-1])  # stretch the demo's time axis to the primitive's duration
+    data = pool([(t, X), (gen.t, gen.mean)], weights=[eta, 1.0 - eta])
+    smu, ssS = model.spatial()
+    old = SpatialParams(
+        np.array(model.initial),
+        np.array(model.transition),
+        np.array(model.weights),
+        np.array(smu),
+        np.array(ssS),
+    )
+    logT = temporal_anchor(model, data.t)  # (L, N) the alignment emissions
+    post = forward_backward(logT, data.lengths, old.pi, old.A, end_state=True)
+    logB, logNc = mixture_logpdf(data.X, old.c, old.mu, old.Sigma)  # for component shares
+    r = ridge(data.X, np.repeat(data.seq_w, data.lengths))
+    p, _ = m_step(data.X, data.lengths, data.seq_w, logB, logNc, post, old, r)
+    p = _restore(p, old, ~update)
+    new = temporal_model(data, p, model.dt, logT, spatial=False)
+    ll = float(data.seq_w @ post.loglik)
+    return _assemble(model, new, p, update, window, ((ll,), 1, True, False))

@@ -22,7 +22,7 @@ import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
 from kinteach.hmm.em import SpatialParams, baum_welch, e_step, ridge
-from kinteach.hmm.inference import viterbi_paths
+from kinteach.hmm.inference import forward_backward, viterbi_paths
 from kinteach.hmm.model import HMM
 from kinteach.hmm.temporal import joint_covariance, temporal_stats
 
@@ -178,10 +178,19 @@ def initial_params(data: Pooled, N: int, M: int, r: np.ndarray, rng=None):
     return SpatialParams(pi, A, c, mu, Sigma), reseed
 
 
-def temporal_model(data: Pooled, p: SpatialParams, dt: float) -> HMM:
-    """Viterbi alignment -> tmu, ttS, tsS; joint PD covariance; the HMM."""
-    logB, logNc, post = e_step(data.X, data.lengths, p)
-    path, _ = viterbi_paths(logB, data.lengths, p.pi, p.A, end_state=True)
+def temporal_model(
+    data: Pooled, p: SpatialParams, dt: float, log_extra=None, *, spatial: bool = True
+) -> HMM:
+    """Viterbi alignment -> tmu, ttS, tsS; joint PD covariance; the HMM.
+
+    ``log_extra`` (L, N): a fixed alignment factor (refinement only): added to the spatial
+    emissions, or, with ``spatial=False``, the whole alignment emission (time alone).
+    """
+    logB, logNc, post = e_step(data.X, data.lengths, p, log_extra)
+    logE = logB if log_extra is None else (logB + log_extra if spatial else log_extra)
+    if not spatial:
+        post = forward_backward(logE, data.lengths, p.pi, p.A, end_state=True)
+    path, _ = viterbi_paths(logE, data.lengths, p.pi, p.A, end_state=True)
     L = len(path)
     w_t = np.repeat(data.seq_w, data.lengths)
     resp = np.exp(logNc - logB[:, :, None])  # (L, N, M) component given state

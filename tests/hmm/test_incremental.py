@@ -111,3 +111,37 @@ def test_demo_at_another_rate_is_resampled(primitive):
     m, _ = refine(primitive, tf + 5.0, Xf, eta=1.0)
     assert m.dt == primitive.dt
     assert np.linalg.norm(generate(m).mean[-1] - X[-1]) < GOAL_MM
+
+
+@pytest.mark.parametrize("eta", [0.3, 0.6, 0.9])
+def test_large_correction_moves_the_goal_in_proportion(primitive, eta):
+    """A correction far outside the states' spatial spread (15 cm against mm-sized Gaussians):
+    the default temporal alignment still moves the goal by about eta of the correction."""
+    g, t, X = corrected(primitive, 0.15)
+    m, rep = refine(primitive, t, X, eta=eta)
+    fraction = (generate(m).mean[-1, 1] - g.mean[-1, 1]) / (X[-1, 1] - g.mean[-1, 1])
+    assert fraction == pytest.approx(eta, abs=PROPORTION)
+
+
+def test_spatial_alignment_fails_on_large_corrections(primitive):
+    """The measured reason for the default: IV-C's spatial EM alignment barely moves the goal
+    for a correction far outside the states' spatial spread."""
+    g, t, X = corrected(primitive, 0.15)
+    m, _ = refine(primitive, t, X, eta=0.6, alignment="spatial")
+    fraction = (generate(m).mean[-1, 1] - g.mean[-1, 1]) / (X[-1, 1] - g.mean[-1, 1])
+    assert fraction < 0.6 - PROPORTION
+
+
+def test_three_refinements_reach_a_new_goal_geometrically(primitive):
+    """Repeated refinements toward the same new goal: the residual shrinks about as (1-eta)^k
+    (a-goal's mechanism, seed 000 Fig. 3)."""
+    g, t, X = corrected(primitive, 0.15)
+    target = X[-1]
+    m = primitive
+    residuals = []
+    for k in range(3):
+        gk = generate(m)
+        Xk = gk.mean + (target - gk.mean[-1]) * (gk.t / gk.t[-1])[:, None] ** 3
+        m, _ = refine(m, gk.t, Xk, eta=0.7)
+        residuals.append(float(np.linalg.norm(generate(m).mean[-1] - target)))
+    assert residuals[0] < 0.45 * 0.15 and residuals[2] < 0.1 * residuals[0] + 0.003
