@@ -180,7 +180,9 @@ def temporal_anchor(model: HMM, t: np.ndarray) -> np.ndarray:
     return -0.5 * (d * d / ttS + np.log(2.0 * np.pi * ttS))
 
 
-def _refit(model, t, X, eta, update, window, max_iter, tol, anchor=True) -> tuple[HMM, RefineReport]:  # noqa: E501
+def _refit(
+    model, t, X, eta, update, window, max_iter, tol, anchor=True
+) -> tuple[HMM, RefineReport]:  # noqa: E501
     """The weighted-EM refinement proper (also run with eta = 0 by the tests, to measure the
     drift that ``refine`` avoids)."""
     gen = generate(model, method="continuous", dt=model.dt)

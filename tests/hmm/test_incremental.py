@@ -139,7 +139,7 @@ def test_three_refinements_reach_a_new_goal_geometrically(primitive):
     target = X[-1]
     m = primitive
     residuals = []
-    for k in range(3):
+    for _ in range(3):
         gk = generate(m)
         Xk = gk.mean + (target - gk.mean[-1]) * (gk.t / gk.t[-1])[:, None] ** 3
         m, _ = refine(m, gk.t, Xk, eta=0.7)
