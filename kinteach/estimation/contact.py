@@ -123,7 +123,7 @@ def point_jacobian(model, data, joint: int, point: np.ndarray) -> np.ndarray:
 
     J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
     rx, ry, rz = (point - data.oMi[joint].translation).tolist()  # r = p - o
-    rx_ = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])  # [r]_x (np.cross: ~24 us)
+    rx_ = np.array(((0.0, -rz, ry), (rz, 0.0, -rx), (-ry, rx, 0.0)))  # [r]_x (np.cross: ~24 us)
     return J[:3] - rx_ @ J[3:]
 
 
