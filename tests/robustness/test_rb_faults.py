@@ -193,7 +193,7 @@ def test_racing_refines(seeds, tmp_path: Path, force: bool) -> None:  # noqa: AN
     args = [sys.executable, "-m", "kinteach", "refine", str(seeds["primitive"]),
             str(seeds["csv"]), "--eta", "0.5", "-o", str(out)] + (["--force"] if force else [])
     codes = []
-    for trial in range(3):
+    for _ in range(3):
         out.unlink(missing_ok=True)
         procs = [subprocess.Popen(args, env=ENV, stderr=subprocess.PIPE, text=True)
                  for _ in range(2)]

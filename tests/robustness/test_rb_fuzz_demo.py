@@ -61,7 +61,8 @@ def _npz_bytes(**arrays) -> bytes:  # noqa: ANN003
 
 NPZ_VARIANTS = {
     "missing key": lambda t, X: {"t": t, "data": X},
-    "wrong type": lambda t, X: {"t": t.astype(str), "data": X, "columns": np.array(["x", "y", "z"])},
+    "wrong type": lambda t, X: {"t": t.astype(str), "data": X,
+                                "columns": np.array(["x", "y", "z"])},
     "wrong shape": lambda t, X: {"t": t, "data": X.T, "columns": np.array(["x", "y", "z"])},
     "nan/inf": lambda t, X: {"t": t, "data": np.where(X > 0.45, np.nan, X),
                              "columns": np.array(["x", "y", "z"])},
