@@ -61,10 +61,10 @@ def test_generate_csv_columns_and_goal(tmp_path, learned):
     assert invoke("generate", learned, "-o", out, "--epsilon", "0.005").exit_code == 0
     header = [ln for ln in out.read_text().splitlines() if not ln.startswith("#")][0]
     assert header == "t,x,y,z,var_x,var_y,var_z,tube_x,tube_y,tube_z"
-    table = np.loadtxt(out, delimiter=",", comments="#", skiprows=1)
+    table = read_demo(out).data  # (T, 9): dims, var_*, tube_*
     goals = np.array([read_demo(p).data[-1] for p in PICK[:5]])
-    assert np.linalg.norm(table[-1, 1:4] - goals.mean(axis=0)) < GOAL_TOL_M
-    var, tube = table[:, 4:7], table[:, 7:10]
+    assert np.linalg.norm(table[-1, 0:3] - goals.mean(axis=0)) < GOAL_TOL_M
+    var, tube = table[:, 3:6], table[:, 6:9]
     np.testing.assert_allclose(tube, 3 * np.sqrt(var) + 0.005, rtol=1e-8, atol=1e-9)
 
 
