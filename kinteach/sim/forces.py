@@ -113,6 +113,13 @@ class ForceApplier:
             PointForce(fr, (p0, p1, p2), (F0, F1, F2)) for fr, p0, p1, p2, F0, F1, F2 in self._rows
         ]
 
+    def applied_dicts(self) -> list[dict]:
+        """``[a.as_dict() for a in self.applied()]`` (the /wrench entries), built directly."""
+        return [
+            {"frame": fr, "point": [p0, p1, p2], "force": [F0, F1, F2]}
+            for fr, p0, p1, p2, F0, F1, F2 in self._rows
+        ]
+
     def norms(self) -> dict[str, float]:
         """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
         rows = self._rows

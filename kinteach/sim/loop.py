@@ -142,6 +142,7 @@ class _Loop:
         self.frame_items = tuple(setup.frame_ids.items())
         self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
         self._zero_nv = np.zeros(nv)
+        self._ref_quats: dict[str, tuple[list, tuple]] = {}  # frame -> (R_ref rows, quat)
         # /tf every tf_every logged samples: TF_RATE_HZ at most, the log rate if lower
         self.tf_every = max(1, round(self.cfg.log_rate / TF_RATE_HZ))
         self.start_pos = {}
@@ -163,7 +164,7 @@ class _Loop:
         for name, fid in self.frame_items:
             x, y, z, qx, qy, qz, qw = xyzquat(oMf[fid]).tolist()
             R_ref = tel_ref[name][1] if name in tel_ref else None
-            ref_quat = None if R_ref is None else _quat_wxyz(R_ref)
+            ref_quat = None if R_ref is None else self._ref_quat(name, R_ref)
             frames[name] = ([x, y, z], [qw, qx, qy, qz], ref_now.get(name), ref_quat)
         log.frames(t, frames)
         if tf:
@@ -172,7 +173,7 @@ class _Loop:
         etel = est.telemetry() if est is not None else {}
         log.wrench(
             t,
-            applied=[a.as_dict() for a in self.applier.applied()],
+            applied=self.applier.applied_dicts(),
             tau_ext_est=etel.get("tau_ext", self._zero_nv),
             f_est=etel.get("f", _ZERO3),
             contact_link=etel.get("contact_link"),
@@ -185,6 +186,16 @@ class _Loop:
             log.ttc(t, str(tel.get("ttc_definition", "")), tel["ttc_weights"])
         for frame, (dev_t, rad_t, dev_r, rad_r) in (tel.get("tube") or {}).items():
             log.tube(t, frame, dev_t, rad_t, dev_r, rad_r)
+
+    def _ref_quat(self, name: str, R_ref: np.ndarray) -> tuple[float, float, float, float]:
+        """``_quat_wxyz(R_ref)``, recomputed only when R_ref's values change (usually held)."""
+        R = R_ref.tolist()
+        hit = self._ref_quats.get(name)
+        if hit is not None and hit[0] == R:
+            return hit[1]
+        quat = _quat_wxyz(R_ref)
+        self._ref_quats[name] = (R, quat)
+        return quat
 
     # -- the loop -----------------------------------------------------------------------------
     def run(self) -> RunResult:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import threading
 import tracemalloc
@@ -178,3 +179,136 @@ def test_memory_stays_flat(tmp_path: Path) -> None:
         tracemalloc.stop()
     assert peak < MEMORY_PEAK_BYTES, peak
     assert RunLog.open(p).topic_counts()["/interaction"] == MEMORY_MESSAGES
+
+
+def _raw_messages(data: bytes) -> list[tuple[str, bytes]]:
+    from mcap.reader import make_reader
+
+    return [(c.topic, m.data) for _s, c, m in make_reader(io.BytesIO(data)).iter_messages()]
+
+
+def test_templates_give_the_bytes_of_json_dumps() -> None:
+    """The hand-built topic JSON equals ``dumps`` of the documented payload (sorted keys,
+    float repr, null for NaN/inf), for numpy arrays, lists of ints, numpy scalars, names with
+    quotes, non-ASCII and %, and the xyzquat /tf path equals the mapping one."""
+    import numpy as np
+
+    from kinteach.record.writer import dumps
+
+    nan, inf = float("nan"), float("inf")
+    q = np.array([0.1, -2.5e-7, 3.0])
+    buf = io.BytesIO()
+    with RunLogWriter(buf) as w:
+        w.joint_state(0.0, ("j%1", 'j"2', "j\u00e93"), q, [1, 2, 3], (np.float64(0.5), nan, -inf))
+        w.joint_state(0.01, ("a",), [1e300], [-0.0], [2])
+        w.frames(
+            0.01,
+            {
+                "z%s": ([1, 2, 3], (1.0, 0.0, 0.0, 0.0), None, None),
+                "a": (q, [0.5] * 4, [0.0, 0.0, 1.0], np.array([0.5, 0.5, 0.5, 0.5])),
+            },
+        )
+        w.frames(0.02, {"a": ([nan, 0, 0], [1, 0, 0, 0], [0, 0, 0], None)})
+        w.wrench(
+            0.02,
+            applied=[
+                {"frame": "ee", "point": [0, 0, 0], "force": [1, 2, 3], "label": "force[0]"},
+                {"frame": "e%2", "point": np.ones(3), "force": np.array([0.0, 0.0, -20.0])},
+            ],
+            tau_ext_est=q,
+            f_est=[0.0, 1.0, 2.0],
+            contact_link="link_7",
+        )
+        w.wrench(0.03, applied=[], tau_ext_est=None, f_est=None, contact_link=None)
+        w.interaction(0.03, "ee", np.True_, np.float64(5.5))
+        X = np.array([[0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0], [1.0, 2.0, 3.0, 0.5, 0.5, 0.5, 0.5]])
+        w.transforms_xyzquat(0.04, "world", ("l1", "l%2"), X)
+        w.transforms(
+            0.04,
+            "world",
+            {"l1": (X[0, :3], X[0, [6, 3, 4, 5]]), "l%2": (X[1, :3], X[1, [6, 3, 4, 5]])},
+        )
+    got = _raw_messages(buf.getvalue())
+
+    def pose(p, quat, rp, rq):  # noqa: ANN001, ANN202
+        p = [float(v) for v in p]
+        rp = None if rp is None else [float(v) for v in rp]
+        return {
+            "pos": p,
+            "quat": [float(v) for v in quat],
+            "ref_pos": rp,
+            "ref_quat": None if rq is None else [float(v) for v in rq],
+            "error_m": None if rp is None else math.dist(p, rp),
+        }
+
+    expected = [
+        (
+            "/joint_state",
+            {
+                "names": ["j%1", 'j"2', "j\u00e93"],
+                "q": q.tolist(),
+                "qd": [1.0, 2.0, 3.0],
+                "tau": [0.5, nan, -inf],
+            },
+        ),
+        ("/joint_state", {"names": ["a"], "q": [1e300], "qd": [-0.0], "tau": [2.0]}),
+        (
+            "/frames",
+            {
+                "frames": {
+                    "z%s": pose([1, 2, 3], (1, 0, 0, 0), None, None),
+                    "a": pose(q, [0.5] * 4, [0, 0, 1], [0.5] * 4),
+                }
+            },
+        ),
+        ("/frames", {"frames": {"a": pose([nan, 0, 0], [1, 0, 0, 0], [0, 0, 0], None)}}),
+        (
+            "/wrench",
+            {
+                "applied": [
+                    {
+                        "frame": "ee",
+                        "point": [0.0] * 3,
+                        "force": [1.0, 2.0, 3.0],
+                        "label": "force[0]",
+                    },
+                    {"frame": "e%2", "point": [1.0] * 3, "force": [0.0, 0.0, -20.0]},
+                ],
+                "applied_total": [1.0, 2.0, -17.0],
+                "applied_norm": math.hypot(1.0, 2.0, -17.0),
+                "tau_ext_est": q.tolist(),
+                "f_est": [0.0, 1.0, 2.0],
+                "f_est_norm": math.hypot(0.0, 1.0, 2.0),
+                "contact_link": "link_7",
+            },
+        ),
+        (
+            "/wrench",
+            {
+                "applied": [],
+                "applied_total": [0.0] * 3,
+                "applied_norm": 0.0,
+                "tau_ext_est": None,
+                "f_est": None,
+                "f_est_norm": None,
+                "contact_link": None,
+            },
+        ),
+        ("/interaction", {"frame": "ee", "active": True, "force_norm": 5.5}),
+    ]
+    tf = {
+        "transforms": [
+            {
+                "timestamp": {"sec": 0, "nsec": 40_000_000},
+                "parent_frame_id": "world",
+                "child_frame_id": name,
+                "translation": dict(zip("xyz", row[:3], strict=True)),
+                "rotation": dict(zip("xyzw", row[3:], strict=True)),
+            }
+            for name, row in zip(("l1", "l%2"), X.tolist(), strict=True)
+        ]
+    }
+    expected += [("/tf", tf), ("/tf", tf)]
+    assert [topic for topic, _ in got] == [topic for topic, _ in expected]
+    for (topic, data), (_, payload) in zip(got, expected, strict=True):
+        assert data == dumps(payload), topic

@@ -78,3 +78,40 @@ def test_forces_are_cleared_the_next_step() -> None:
     assert np.any(d.xfrc_applied != 0.0)
     assert applier.apply(d, []) == []
     assert not np.any(d.xfrc_applied)
+
+
+def _frozen_force(frame: str, offset, force) -> _F:  # noqa: ANN001
+    f = _F(frame, offset, force)
+    f.point_offset.flags.writeable = False
+    f.force.flags.writeable = False
+    return f
+
+
+def test_repeated_read_only_force_matches_a_fresh_one() -> None:
+    """A read-only force handed in again (cached scalars) writes the same xfrc_applied as a new
+    writeable one at the same state; two forces on one body add up; the log views agree."""
+    import mujoco
+
+    from kinteach.robot import load_robot
+
+    robot = load_robot("lwr4")
+    mj = robot.mujoco()
+    d = mujoco.MjData(mj.model)
+    mujoco.mj_forward(mj.model, d)
+    link = robot.link("ee")
+    frames = ({"ee": mj.link_body[link]}, {"ee": mj.link_site[link]})
+    cached, fresh = ForceApplier(*frames), ForceApplier(*frames)
+    a = _frozen_force("ee", [0.0, 0.02, 0.1], [1.0, -2.0, 3.0])
+    b = _frozen_force("ee", [0.0, 0.0, 0.0], [0.0, 0.0, -20.0])
+    for _ in range(3):  # the 2nd and 3rd calls read a and b from the cache
+        cached.write(d, [a, b])
+        got = d.xfrc_applied.copy()
+        views = (cached.applied(), cached.applied_dicts(), cached.norms())
+        fresh.write(
+            d, [_F("ee", [0.0, 0.02, 0.1], [1.0, -2.0, 3.0]), _F("ee", [0, 0, 0], [0, 0, -20])]
+        )
+        np.testing.assert_array_equal(got, d.xfrc_applied)
+    applied, dicts, norms = views
+    assert dicts == [p.as_dict() for p in applied]
+    assert norms == pytest.approx({"ee": float(np.linalg.norm([1.0, -2.0, -17.0]))}, abs=1e-12)
+    np.testing.assert_allclose(got[mj.link_body[link], :3], [1.0, -2.0, -17.0], atol=1e-12)

@@ -130,3 +130,24 @@ def test_missing_point_is_an_error() -> None:
     """An active guide whose frame is not in ``points`` names the frame."""
     with pytest.raises(ValueError, match="'ee'"):
         Teacher(TeachScript("s", guides=(guide(),)), 1e-3).forces(0.0, {})
+
+
+def test_unchanged_force_is_handed_out_again_read_only() -> None:
+    """A held step force is the same AppliedForce object every step (read-only arrays, so the
+    loop may skip re-reading it); a filtered force is a new object while its magnitude moves."""
+    held = ForceSpec("ee", (0.0, 0.0, 0.0), (0.0, 0.0, -1.0), ForceProfile("step", 20.0, 0.0))
+    filt = ForceSpec(
+        "elbow",
+        (0.0, 0.1, 0.0),
+        (1.0, 0.0, 0.0),
+        ForceProfile("step", 5.0, 0.0),
+        FilterSpec(1, 1.0),
+    )
+    teacher = Teacher(TeachScript("s", forces=(held, filt)), 1e-3)
+    teacher.forces(0.0, {})
+    a1, b1 = teacher.forces(1e-3, {})
+    a2, b2 = teacher.forces(2e-3, {})
+    assert a1 is a2 and b1 is not b2
+    assert not (a1.force.flags.writeable or a1.point_offset.flags.writeable)
+    np.testing.assert_array_equal(a2.force, [0.0, 0.0, -20.0])
+    assert b2.force[0] > b1.force[0] > 0.0
