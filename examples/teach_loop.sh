@@ -10,9 +10,9 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="${1:-out/teach_loop}"
 mkdir -p "$out"
 demos=("$root"/demos/pick/demo_0[0-4].csv)
-teach="$root/teach/new_goal.toml"
+teach="$root/teach/shift_goal.toml"   # a template: the offset is filled in per run
 goal="-0.5,0.006,0.027"          # where the teacher wants the goal (seed 000 V-A)
-eta="${ETA:-0.7}"
+eta="${ETA:-0.8}"
 
 echo "== learn: 7 states from ${#demos[@]} demos" >&2
 kinteach learn "${demos[@]}" --states 7 -o "$out/pick.r1.json" --force
@@ -20,9 +20,18 @@ kinteach generate "$out/pick.r1.json" -o "$out/pick.r1.csv" --force
 kinteach plot "$out/pick.r1.json" "${demos[@]}" -o "$out/pick.r1.png" --force
 
 for i in 1 2 3; do
-  echo "== teach $i: TTC run with a guiding hand toward [$goal], then refine (eta $eta)" >&2
+  echo "== teach $i: TTC run; from 3 s a hand pushes the motion toward [$goal] by what is" \
+       "still missing and holds until the end; then refine (eta $eta)" >&2
+  # the teacher's hand: a spring toward the reference shifted by (goal - current goal)
+  kinteach show "$out/pick.r$i.json" --json | python3 -c '
+import json, sys
+goal = [float(v) for v in sys.argv[1].split(",")]
+now = json.load(sys.stdin)["state_table"][-1]["mean"]
+off = ", ".join(f"{g - n:.4f}" for g, n in zip(goal, now))
+print(open(sys.argv[2]).read().replace("offset = [0.0, 0.0, 0.0]", f"offset = [{off}]"))
+' "$goal" "$teach" > "$out/teach$i.toml"
   kinteach run --robot lwr4 --primitive "$out/pick.r$i.json" --controller ttc \
-      --teach-script "$teach" -o "$out/teach$i.mcap" --json --force > "$out/teach$i.json"
+      --teach-script "$out/teach$i.toml" -o "$out/teach$i.mcap" --json --force > "$out/teach$i.json"
   kinteach refine "$out/pick.r$i.json" "$out/teach$i.mcap" --eta "$eta" \
       -o "$out/pick.r$((i + 1)).json" --force
 done
