@@ -6,21 +6,41 @@ Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
 
 - ``q_d(t)``: the C2 joint reference from the primitive's frames by multi-frame IK
   (:mod:`kinteach.sim.multiframe`), or from a joint-space primitive directly.
-- ``C``: the Coriolis matrix (``pin.computeCoriolisMatrix``, in a data of its own; ``nle`` at
-  ``qd_d`` is not the same).
-- ``s = d/dq sum_i V_c,i`` (eqs. 9-10, :func:`~kinteach.control.stiffness.tube_torque`) over the
-  tube frames, with ``V_c,i = V_s(e_t,i) + V_s(e_r,i)`` on the distance and the rotation angle
+- ``C(q, qd) qd_d`` without the matrix: Pinocchio's Coriolis matrix is the Christoffel one
+  (measured: equal to ``Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` contracted with
+  ``qd`` to finite-difference accuracy), so ``C(q, v) w = Gamma(v, w)`` is a *symmetric* bilinear
+  form whose diagonal is ``h(v) = C(q, v) v = nle(q, v) - g(q)``; polarization gives, exactly,
+  ``C(q, qd) qd_d = (nle(q, qd + qd_d) - nle(q, qd - qd_d)) / 4`` (gravity cancels). Two
+  ``pin.nonLinearEffects`` calls (~3.5 us each on justin19, correct with mimic joints) replace
+  ``computeCoriolisMatrix`` (which hangs on Pinocchio 4.1 mimic models) and the matrix product;
+  ``tests/control/test_tube_controller.py`` checks it against ``Robot.dynamics().coriolis``.
+  ``nle`` at ``qd_d`` alone is not the same (DESIGN.md 4.6).
+- ``M``, ``g``: the loop's ``data.M`` and ``data.g`` (``Robot.dynamics().compute_all_terms`` on
+  a robot with mimic joints: Pinocchio's ``crba`` is wrong there).
+- ``s = d/dq sum_i V_c,i = J^T w`` (eqs. 9-10) with one stacked Jacobian ``J`` (6m, nv) of the
+  m tube frames (``pin.getFrameJacobian``, world-aligned ``[v; omega]`` rows) and the stacked
+  frame wrenches ``w = [f(e_t) n; f(e_r) a]`` (the law of
+  :func:`~kinteach.control.stiffness.tube_torque`, in plain float math), with
+  ``V_c,i = V_s(e_t,i) + V_s(e_r,i)`` on the distance and the rotation angle
   between frame ``i`` and its desired pose ``p_d,i, R_d,i = FK_i(q_d)`` ([Lee2011] V-A), each with
   ``chi = (k0, kl, Fmax, delta(t))`` (eq. 8). ``delta(t)``: the primitive's tube (eq. 4, scalar
   per frame as in :mod:`kinteach.sim.multiframe`) for what it describes; ``eps`` (the minimum
-  allowance) for tube-frame components it does not describe; or a per-frame override. Radii are
-  refreshed every :data:`RADIUS_EVERY` steps.
-- ``D``: double diagonalization of ``M`` and ``K = ds/dq`` (Gauss-Newton form) on the
-  impedance-controlled joints, modal damping ratio ``zeta`` (0.7) with the modal-frequency floor
-  ``omega_floor`` (5 rad/s), recomputed every ``damping_every`` steps (10: 100 Hz).
+  allowance) for tube-frame components it does not describe; or a per-frame override. The
+  deviations of a step are computed once and reused by the statistics and the damping.
+- ``D``: double diagonalization of ``M`` and ``K = J^T H J`` (Gauss-Newton ``ds/dq``, ``H`` the
+  block-diagonal Cartesian Hessian) on the impedance-controlled joints, modal damping ratio
+  ``zeta`` (0.7) with the modal-frequency floor ``omega_floor`` (5 rad/s), recomputed every
+  ``damping_every`` steps (:data:`DAMPING_EVERY` = 20: 50 Hz; the eigen-decomposition costs
+  50-120 us on nv = 19). ``M(q)`` and ``K`` change over tens of ms (the fastest closed-loop
+  mode is ~100 rad/s, hand orientation), and a held ``D`` is still symmetric PSD, so the law
+  stays passive between updates.
 - Joints that move no tube frame (on justin19: the neck, [Lee2011] VI "a standard position
   controller for the neck") are under joint PD instead of ``-D e_dot - s``:
-  ``Kp (q_d - q) + Kd (qd_d - qd)`` with the robot's joint gains.
+  ``Kp (q_d - q) + Kd (qd_d - qd)`` with the robot's joint gains (their Jacobian columns are
+  zero, so ``s`` and ``K`` vanish there by construction).
+
+Cost on justin19 (5 tube frames, quiet 2-core machine): ~25 us per step; see
+``benchmarks/tube_loop.py`` for the whole loop.
 
 Defaults ([Lee2011] Table II): torso orientation k0 = 800, kl = 1600 Nm/rad, Fmax = 3 Nm; elbow
 and hand position 1500, 1500 N/m, 30 N; hand orientation 100, 100 Nm/rad, 3 Nm. Frames Table II
@@ -47,12 +67,19 @@ import tomllib
 from kinteach.control.damping import DEFAULT_OMEGA_FLOOR, DEFAULT_ZETA
 from kinteach.control.damping import double_diagonalization_damping as _dd
 from kinteach.control.interface import ControllerContext, MassMatrixView, default_joint_gains
-from kinteach.control.stiffness import FrameError, TubeStiffness, tube_terms, tube_torque
+from kinteach.control.orientation import angle_axis_floats
+from kinteach.control.stiffness import (
+    FrameError,
+    TubeStiffness,
+    _half_cot_ratio,
+    _logcosh,
+    _radial_tangential,
+    _sech2,
+)
 from kinteach.errors import InputError
 
 STATS_EVERY = 10  # steps between two tube statistics samples (10 ms at 1 kHz)
-RADIUS_EVERY = 10  # steps between two radius refreshes of the stiffness laws
-DAMPING_EVERY = 10  # steps between two double diagonalizations (100 Hz)
+DAMPING_EVERY = 20  # steps between two double diagonalizations (50 Hz; module docstring)
 INSIDE_SLACK = 1e-9  # relative: a deviation equal to the radius counts as inside
 
 POS_GAINS = (1500.0, 1500.0, 30.0)  # Table II elbow/hand position: k0, kl [N/m], Fmax [N]
@@ -214,33 +241,48 @@ def load_tube_config(path: str | Path) -> dict[str, Any]:
     return doc
 
 
+def _tube_force(x: float, k0: float, kl: float, F: float, delta: float) -> tuple[float, float]:
+    """``(f(x), f(x) / x)`` of [Lee2011] eq. 8 for a norm ``x >= 0`` (plain float math, the
+    same law as :meth:`TubeStiffness.force_scalar` / ``force_over_x_scalar``)."""
+    u = k0 * x / F
+    f = F * math.tanh(u)
+    g = k0 * (1.0 - u * u / 3.0) if u < 1e-6 else f / x  # f / x -> k0 at 0
+    if x >= delta and x > 0.0:
+        wall = F * _logcosh(kl * (x - delta) / F)  # soft wall f_l
+        f += wall
+        g += wall / x
+    return f, g
+
+
+def _tube_slope(x: float, k0: float, kl: float, F: float, delta: float) -> float:
+    """``f'(x)`` for ``x >= 0`` (radial stiffness, N/m or Nm/rad)."""
+    k = k0 * _sech2(k0 * x / F)
+    if x >= delta:
+        k += kl * math.tanh(kl * (x - delta) / F)
+    return k
+
+
 class _Frame:
     """Per-frame state of the running controller (tables on the 1 kHz grid)."""
 
-    __slots__ = ("dev_r", "dev_t", "fid", "gains_r", "gains_t", "n", "n_in", "n_in_r", "n_in_t",
-                 "name", "over", "p_d", "R_d", "rad_r", "rad_t", "chi_r", "chi_t", "max_r",
-                 "max_t", "min_rad_r", "min_rad_t", "radius_r", "radius_t")  # fmt: skip
+    __slots__ = ("a", "d_r", "d_t", "e_t", "fid", "gains_r", "gains_t", "max_r", "max_t",
+                 "min_rad_r", "min_rad_t", "n", "n_in", "n_in_r", "n_in_t", "name", "nvec",
+                 "over", "p_d", "R_d", "radius_r", "radius_t", "row", "theta")  # fmt: skip
 
-    def __init__(self, name, fid, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:  # noqa: ANN001
-        self.name, self.fid = name, fid
-        self.gains_t, self.gains_r = gains_t, gains_r
+    def __init__(self, name, fid, row, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:  # noqa: ANN001
+        self.name, self.fid, self.row = name, fid, row
+        self.gains_t, self.gains_r = gains_t, gains_r  # (k0, kl, Fmax) or None
         self.p_d, self.R_d = p_d, R_d  # (K+1, 3) lists, (K+1, 3, 3) array
         self.radius_t, self.radius_r = radius_t, radius_r  # (K+1,) lists or None
-        self.chi_t = self.chi_r = None
-        self.dev_t = self.dev_r = None
-        self.rad_t = self.rad_r = None
-        self.n = self.n_in = self.n_in_t = self.n_in_r = 0
-        self.max_t = self.max_r = 0.0
-        self.min_rad_t = self.min_rad_r = math.inf
-        self.over = 0.0
+        self.d_t = self.d_r = 0.0  # radii in force at this step
+        self.e_t = self.theta = 0.0  # deviations of this step: m, rad
+        self.nvec = self.a = (0.0, 0.0, 0.0)  # (p - p_d) / e_t and the rotation axis
+        self.reset_stats()
 
-    def refresh(self, k: int) -> None:
-        if self.gains_t is not None:
-            self.rad_t = self.radius_t[k]
-            self.chi_t = TubeStiffness(*self.gains_t, self.rad_t)
-        if self.gains_r is not None:
-            self.rad_r = self.radius_r[k]
-            self.chi_r = TubeStiffness(*self.gains_r, self.rad_r)
+    def reset_stats(self) -> None:
+        self.n = self.n_in = self.n_in_t = self.n_in_r = 0
+        self.max_t = self.max_r = self.over = 0.0
+        self.min_rad_t = self.min_rad_r = math.inf
 
 
 class TubeController:
@@ -251,7 +293,8 @@ class TubeController:
         joint_ref: ``JointReference`` q_d on the control grid.
         frames: ``(spec, fid, radius_t (K+1,) | None, radius_r (K+1,) | None)`` per tube frame;
             the radii already resolved (primitive, eps or override) in m / rad.
-        position_joints: indices of the joints under joint PD (the neck).
+        position_joints: indices of the joints under joint PD (the neck); they must move no
+            tube frame (their Jacobian columns are then zero, so ``s`` and ``K`` vanish there).
         zeta, omega_floor: damping ratio and modal-frequency floor [rad/s] of the damping.
         damping_every: steps between two recomputations of D.
         references: ``{frame: (p_ref (K+1, 3) | None, R_ref (K+1, 3, 3) | None)}`` for the log.
@@ -281,6 +324,10 @@ class TubeController:
         for what, v in (("zeta", zeta), ("omega_floor", omega_floor)):
             if not (math.isfinite(v) and v >= 0.0) or (what == "zeta" and v == 0.0):
                 raise InputError(f"tube controller {what} = {v!r} out of range")
+        for spec, *_ in frames:  # k0, kl, Fmax > 0 (InputError naming the field)
+            for gains in (spec.translation, spec.rotation):
+                if gains is not None:
+                    TubeStiffness(*gains, 0.0)
         model = ctx.model
         self.ctx = ctx
         self.ref = joint_ref
@@ -292,13 +339,15 @@ class TubeController:
         self.pos_idx = np.array(sorted(position_joints), dtype=int)
         self.imp_idx = np.array([j for j in range(nv) if j not in set(position_joints)], dtype=int)
         self._sym = MassMatrixView(nv)
-        self._cdata = model.createData()
-        self._coriolis = pin.computeCoriolisMatrix
+        self._cdata = model.createData()  # nle calls for C qd_d (not the loop's data)
+        self._nle = pin.nonLinearEffects
         self._getJ = pin.getFrameJacobian
         self._LWA = pin.LOCAL_WORLD_ALIGNED
         Kp, Kd = default_joint_gains(ctx.robot, np.eye(nv) * 0.5) if ctx.robot is not None else (
             np.full(nv, 100.0), np.full(nv, 5.0))
         self.Kp, self.Kd = Kp[self.pos_idx], Kd[self.pos_idx]
+        self._Kp_full = np.zeros(nv)  # joint PD stiffness on the position joints only
+        self._Kp_full[self.pos_idx] = self.Kp
         # desired poses FK(q_d) of every tube frame on the grid
         data = model.createData()
         n = self.K_end + 1
@@ -310,13 +359,18 @@ class TubeController:
                 P[spec.name][k] = data.oMf[fid].translation
                 R[spec.name][k] = data.oMf[fid].rotation
         self.frames = [
-            _Frame(spec.name, fid, spec.translation, spec.rotation, P[spec.name].tolist(),
-                   R[spec.name], None if rt is None else np.asarray(rt, float).tolist(),
+            _Frame(spec.name, fid, 6 * i, spec.translation, spec.rotation,
+                   P[spec.name].tolist(), R[spec.name],
+                   None if rt is None else np.asarray(rt, float).tolist(),
                    None if rr is None else np.asarray(rr, float).tolist())
-            for spec, fid, rt, rr in frames
-        ]
+            for i, (spec, fid, rt, rr) in enumerate(frames)
+        ]  # fmt: skip
         self.references = dict(references or {})
+        self._J = np.zeros((6 * len(self.frames), nv))  # stacked frame Jacobians [v; omega]
+        self._w = [0.0] * (6 * len(self.frames))  # stacked frame wrenches w_i
         self._D = np.zeros((self.imp_idx.size, self.imp_idx.size))
+        self._D_full = np.zeros((nv, nv))  # D on the impedance joints, Kd on the position joints
+        self._D_full[self.pos_idx, self.pos_idx] = self.Kd
         self._k = 0
         self._q_d = self.Pq[0]
         self._last_K: np.ndarray | None = None
@@ -326,27 +380,74 @@ class TubeController:
     def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
         self._count = 0
         for fr in self.frames:
-            fr.n = fr.n_in = fr.n_in_t = fr.n_in_r = 0
-            fr.max_t = fr.max_r = fr.over = 0.0
-            fr.min_rad_t = fr.min_rad_r = math.inf
-            fr.refresh(0)
+            fr.reset_stats()
 
     def _index(self, t: float) -> int:
         k = int(t / self.ctx.dt + 0.5)
         return k if k < self.K_end else self.K_end
 
     def frame_errors(self, k: int) -> list[FrameError]:
-        """The :class:`FrameError` of every tube frame at grid index ``k`` (data must be fresh)."""
+        """The :class:`FrameError` of every tube frame at grid index ``k`` (data must be fresh;
+        for checks against :func:`~kinteach.control.stiffness.tube_torque`, not the hot path)."""
         model, data = self.ctx.model, self.ctx.data
-        getJ, LWA = self._getJ, self._LWA
-        oMf = data.oMf
         out = []
         for fr in self.frames:
-            M = oMf[fr.fid]
-            out.append(FrameError(getJ(model, data, fr.fid, LWA), M.translation,
-                                  np.array(fr.p_d[k]), M.rotation, fr.R_d[k], fr.chi_t,
-                                  fr.chi_r))  # fmt: skip
+            M = data.oMf[fr.fid]
+            chi_t = None if fr.gains_t is None else TubeStiffness(*fr.gains_t, fr.radius_t[k])
+            chi_r = None if fr.gains_r is None else TubeStiffness(*fr.gains_r, fr.radius_r[k])
+            out.append(FrameError(self._getJ(model, data, fr.fid, self._LWA), M.translation,
+                                  np.array(fr.p_d[k]), M.rotation, fr.R_d[k], chi_t, chi_r))
         return out
+
+    def _errors(self, k: int) -> np.ndarray:
+        """Stack the frames' Jacobians into ``self._J`` (6m, nv), set every frame's deviation
+        and radius of this step, and return the stacked wrench ``w`` (6m,) ([Lee2011] eq. 10:
+        ``s = J^T w``). Components a frame lacks keep ``w = 0``."""
+        model, data = self.ctx.model, self.ctx.data
+        getJ, LWA, oMf = self._getJ, self._LWA, data.oMf
+        Jb, w = self._J, self._w
+        for fr in self.frames:
+            r = fr.row
+            M = oMf[fr.fid]
+            Jb[r : r + 6] = getJ(model, data, fr.fid, LWA)
+            gt = fr.gains_t
+            if gt is not None:
+                px, py, pz = M.translation.tolist()
+                qx, qy, qz = fr.p_d[k]
+                dx, dy, dz = px - qx, py - qy, pz - qz
+                e = math.sqrt(dx * dx + dy * dy + dz * dz)
+                d = fr.d_t = fr.radius_t[k]
+                _f, g = _tube_force(e, gt[0], gt[1], gt[2], d)
+                w[r], w[r + 1], w[r + 2] = g * dx, g * dy, g * dz
+                fr.e_t = e
+                fr.nvec = (dx / e, dy / e, dz / e) if e > 0.0 else (0.0, 0.0, 0.0)
+            gr = fr.gains_r
+            if gr is not None:
+                th, a = angle_axis_floats(M.rotation @ fr.R_d[k].T)  # E = R R_d^T (world)
+                d = fr.d_r = fr.radius_r[k]
+                f, _g = _tube_force(th, gr[0], gr[1], gr[2], d)
+                w[r + 3], w[r + 4], w[r + 5] = f * a[0], f * a[1], f * a[2]
+                fr.theta, fr.a = th, a
+        return np.array(w)
+
+    def _hessian(self) -> np.ndarray:
+        """Block-diagonal Cartesian Hessian (6m, 6m) of the summed potentials at this step's
+        deviations (radial ``f'``, tangential ``f/e``; see ``stiffness._frame_wrench``)."""
+        H = np.zeros((6 * len(self.frames),) * 2)
+        for fr in self.frames:
+            r = fr.row
+            if fr.gains_t is not None:
+                e, gt = fr.e_t, fr.gains_t
+                _f, g = _tube_force(e, *gt, fr.d_t)
+                kr = _tube_slope(e, *gt, fr.d_t) if e > 0.0 else g
+                H[r : r + 3, r : r + 3] = _radial_tangential(kr, g, fr.nvec)
+            if fr.gains_r is not None:
+                th, gr = fr.theta, fr.gains_r
+                _f, g = _tube_force(th, *gr, fr.d_r)
+                kt = g * _half_cot_ratio(th)
+                kr = _tube_slope(th, *gr, fr.d_r) if th > 0.0 else kt
+                H[r + 3 : r + 6, r + 3 : r + 6] = _radial_tangential(kr, kt, fr.a)
+        return H
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """[Lee2011] eq. 7 torque (nv,) [Nm] at sim time ``t`` [s]."""
@@ -354,43 +455,37 @@ class TubeController:
         self._k = k
         n = self._count
         self._count = n + 1
-        if n % RADIUS_EVERY == 0 and n:
-            for fr in self.frames:
-                fr.refresh(k)
         q_d, qd_d, qdd_d = self.Pq[k], self.Vq[k], self.Aq[k]  # (nv,) each
         self._q_d = q_d
-        data = self.ctx.data
+        model, data = self.ctx.model, self.ctx.data
         M = self._sym(data.M)  # (nv, nv)
-        C = self._coriolis(self.ctx.model, self._cdata, q, qd)  # (nv, nv)
-        fes = self.frame_errors(k)
-        imp = self.imp_idx
+        w = self._errors(k)  # (6m,)
+        Jb = self._J  # (6m, nv)
+        s = Jb.T @ w  # (nv,) eq. 10, zero on the position joints
         if n % self.damping_every == 0:
-            s, K = tube_terms(fes)  # (nv,), (nv, nv)
+            imp = self.imp_idx
+            Ji = Jb[:, imp]  # (6m, n_imp)
+            K = Ji.T @ self._hessian() @ Ji  # Gauss-Newton ds/dq on the impedance joints
+            K = 0.5 * (K + K.T)
             self._last_K = K
-            self._D = _dd(M[np.ix_(imp, imp)], K[np.ix_(imp, imp)], zeta=self.zeta,
-                          omega_floor=self.omega_floor)
-        else:
-            s = tube_torque(fes)
+            self._D = _dd(M[np.ix_(imp, imp)], K, zeta=self.zeta, omega_floor=self.omega_floor)
+            self._D_full[np.ix_(imp, imp)] = self._D
         if n % STATS_EVERY == 0:
-            self._stats(fes)
-        tau = data.g + M @ qdd_d + C @ qd_d  # (nv,)
-        e_dot = qd - qd_d
-        tau[imp] -= self._D @ e_dot[imp] + s[imp]
-        pos = self.pos_idx
-        if pos.size:
-            tau[pos] += self.Kp * (q_d[pos] - q[pos]) - self.Kd * e_dot[pos]
+            self._stats()
+        # C(q, qd) qd_d by polarization of the quadratic form h(v) = C(q, v) v (module docstring)
+        nle, cd = self._nle, self._cdata
+        Cqd = nle(model, cd, q, qd + qd_d)
+        Cqd -= nle(model, cd, q, qd - qd_d)
+        tau = data.g + M @ qdd_d + 0.25 * Cqd  # (nv,)
+        tau -= self._D_full @ (qd - qd_d) + s + self._Kp_full * (q - q_d)
         return tau
 
-    def _stats(self, fes: list[FrameError]) -> None:
-        from kinteach.control.orientation import angle_axis_floats
-
-        for fr, fe in zip(self.frames, fes, strict=True):
+    def _stats(self) -> None:
+        for fr in self.frames:
             inside = True
             fr.n += 1
-            if fe.translation is not None:
-                e = float(np.linalg.norm(fe.p - fe.p_d))
-                fr.dev_t = e
-                r = fr.rad_t
+            if fr.gains_t is not None:
+                e, r = fr.e_t, fr.d_t
                 ok = e <= r * (1.0 + INSIDE_SLACK)
                 fr.n_in_t += ok
                 inside &= ok
@@ -398,10 +493,8 @@ class TubeController:
                 fr.min_rad_t = min(fr.min_rad_t, r)
                 if r > 0.0:
                     fr.over = max(fr.over, e / r)
-            if fe.rotation is not None:
-                th, _a = angle_axis_floats(fe.R @ fe.R_d.T)
-                fr.dev_r = th
-                r = fr.rad_r
+            if fr.gains_r is not None:
+                th, r = fr.theta, fr.d_r
                 ok = th <= r * (1.0 + INSIDE_SLACK)
                 fr.n_in_r += ok
                 inside &= ok
@@ -413,12 +506,15 @@ class TubeController:
 
     def telemetry(self) -> Mapping[str, Any]:
         """``q_ref``, ``ref`` {frame: (p_d, R_d)} and ``tube`` {frame: (dev_t, radius_t, dev_r,
-        radius_r)} (of the last statistics sample, every 10 ms; an orientation-only frame has
-        dev_t = radius_t = 0, an infinite radius is logged as inf)."""
+        radius_r)} of the last step (an orientation-only frame has dev_t = radius_t = 0, a
+        position-only frame dev_r = radius_r = None; an infinite radius is logged as inf)."""
         k = self._k
         ref = {fr.name: (np.array(fr.p_d[k]), fr.R_d[k]) for fr in self.frames}
         # /tube needs a translation pair: an orientation-only frame logs (0, 0) there
-        tube = {fr.name: (fr.dev_t or 0.0, fr.rad_t or 0.0, fr.dev_r, fr.rad_r)
+        tube = {fr.name: (fr.e_t if fr.gains_t is not None else 0.0,
+                          fr.d_t if fr.gains_t is not None else 0.0,
+                          fr.theta if fr.gains_r is not None else None,
+                          fr.d_r if fr.gains_r is not None else None)
                 for fr in self.frames}  # fmt: skip
         return {"q_ref": self._q_d, "ref": ref, "tube": tube}
 
@@ -440,7 +536,7 @@ class TubeController:
 
     @property
     def stiffness_matrix(self) -> np.ndarray | None:
-        """``K`` (nv, nv) of the last damping update (for inspection and tests)."""
+        """``K`` (n_imp, n_imp) on the impedance joints, of the last damping update."""
         return self._last_K
 
     @property

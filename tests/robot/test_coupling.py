@@ -103,7 +103,10 @@ def test_pinocchio_mimic_terms_match_coupled_dynamics(justin) -> None:  # noqa: 
         Jf = pin.computeFrameJacobian(dyn.model, dyn.data, qf, fid_full, pin.LOCAL_WORLD_ALIGNED)
         assert np.abs(J - Jf @ dyn.G).max() <= DYN_TOL
         dyn.compute_all_terms(model, data, q, v)
-        assert np.array_equal(data.M, M) and np.allclose(data.nle, nle, atol=DYN_TOL * scale)
+        # computeAllTerms on the expanded model vs crba: the same recursion up to rounding
+        assert np.allclose(data.M, M, rtol=0, atol=DYN_TOL * scale)
+        assert np.allclose(data.nle, nle, rtol=0, atol=DYN_TOL * scale)
+        assert np.allclose(data.g, g, rtol=0, atol=DYN_TOL * max(np.abs(g).max(), 1.0))
 
 
 def test_coriolis_matrix_properties(justin) -> None:  # noqa: ANN001
