@@ -14,6 +14,7 @@ import os
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,8 +25,15 @@ MASK_COLUMN = "interaction"
 SUFFIXES = (".csv", ".npz", ".mcap")
 
 
-def read_demo(path: str | os.PathLike[str], columns: Sequence[str] | None = None) -> Demo:
-    """Read one demonstration; ``columns`` selects (and orders) the data columns."""
+def read_demo(
+    path: str | os.PathLike[str], columns: Sequence[str] | None = None, *, primitive: Any = None
+) -> Demo:
+    """Read one demonstration; ``columns`` selects (and orders) the data columns.
+
+    ``primitive``: the primitive the demo is for (``refine``); a run log then yields that
+    primitive's dims (a multi-frame primitive: every frame's position and rotation vector with
+    the primitive's orientation references, ``kinteach.record.read_run_demo``). CSV and NPZ
+    files ignore it."""
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in SUFFIXES:
@@ -44,7 +52,7 @@ def read_demo(path: str | os.PathLike[str], columns: Sequence[str] | None = None
     else:
         from kinteach.record import read_run_demo  # MCAP support is heavy; import on demand
 
-        demo = read_run_demo(p)
+        demo = read_run_demo(p, primitive=primitive)
     _check_time(demo.t, p)
     if columns is not None:
         missing = [c for c in columns if c not in demo.columns]

@@ -175,6 +175,13 @@ def refine_primitive(
     if not (isinstance(eta, (int, float)) and 0.0 <= eta <= 1.0):
         raise InputError(f"--eta must be in [0, 1], got {eta}")
     missing = [c for c in prim.dims if c not in demo.columns]
+    if missing and str(demo.source).lower().endswith(".mcap") and Path(demo.source).is_file():
+        # a run log read without the primitive holds one frame's x, y, z: read it again for
+        # this primitive's dims (every frame of a multi-frame primitive, its orientation refs)
+        from kinteach.record import read_run_demo
+
+        demo = read_run_demo(demo.source, primitive=prim)
+        missing = [c for c in prim.dims if c not in demo.columns]
     if missing:
         raise InputError(
             f"has no column {missing[0]!r} of the primitive's dims {list(prim.dims)}; "
@@ -214,6 +221,11 @@ def refine_primitive(
         "window": list(win) if win is not None else None,
         "updated_states": [int(i) for i in report.updated_states],
         "fit": _fit_summary(report),
+        **(
+            {"orientation_reference": prim.provenance["orientation_reference"]}
+            if "orientation_reference" in prim.provenance
+            else {}
+        ),
         "history": list(prim.provenance.get("history", []))
         + [{k: v for k, v in prim.provenance.items() if k not in ("history",)}],
     }

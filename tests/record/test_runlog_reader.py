@@ -155,3 +155,131 @@ def test_killed_writer_reads_as_truncated(tmp_path: Path) -> None:
     assert 0 < n < 1500
     s = log.series("/joint_state")
     np.testing.assert_array_equal(s["q"], expected_q(np.array([k * DT for k in range(n)])))
+
+
+# --- multi-frame primitives: every frame's position and rotation vector ----------------------
+
+ROTVEC_TOL = 1e-12  # rad: quaternion -> matrix -> rotation vector round trip (float rounding)
+MF_STEPS = 200
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(np.asarray(axis, dtype=float) * angle).as_matrix()
+
+
+def _wxyz(R: np.ndarray) -> list[float]:
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return [w, x, y, z]
+
+
+def _mf_primitive(references: dict | None) -> object:
+    """A 2-state primitive over ee's pose and elbow's position (dims in a shuffled order)."""
+    from kinteach.hmm.model import HMM
+    from kinteach.primitive import Primitive
+    from kinteach.primitive.frames import frame_dims, with_orientation_reference
+
+    dims = ("elbow.x", "elbow.y", "elbow.z", *frame_dims({"ee": "pose"}))
+    D = len(dims)
+    means = np.zeros((2, 1, 1 + D))
+    means[:, 0, 0] = [0.5, 1.5]  # s
+    cov = np.tile(np.diag([0.08] + [0.01] * D), (2, 1, 1, 1))  # (2, 1, 1+D, 1+D)
+    model = HMM(initial=[1.0, 0.0], transition=[[0.99, 0.01], [0.0, 1.0]], weights=np.ones((2, 1)),
+                means=means, covariances=cov, dt=DT)
+    prim = Primitive(model=model, dims=dims, frame="ee",
+                     units=("m",) * 6 + ("rad",) * 3, name="mf", provenance={"command": "test"})
+    return with_orientation_reference(prim, references) if references else prim
+
+
+@pytest.fixture(scope="module")
+def mf_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """ee turns about a tilted axis from 0 to 4 rad (through pi: the vector must unwrap),
+    elbow moves on a line; the teacher touches ee in [0.5, 0.8) s and elbow in [1.2, 1.5) s."""
+    p = tmp_path_factory.mktemp("mf") / "mf.mcap"
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    with RunLogWriter(p, metadata=META, urdf_text=URDF) as w:
+        for k in range(MF_STEPS):
+            t = k * DT
+            R = _rot(axis, 4.0 * k / (MF_STEPS - 1))
+            w.frames(t, {"ee": ([0.1 * t, 0.2, 0.3], _wxyz(R), None, None),
+                         "elbow": ([0.0, t, 0.5], [1.0, 0.0, 0.0, 0.0], None, None)})
+            w.interaction(t, "ee", 0.5 <= t < 0.8, 10.0)
+            w.interaction(t, "elbow", 1.2 <= t < 1.5, 10.0)
+    return p
+
+
+def test_frames_demo_holds_the_primitive_dims_with_its_references(mf_run: Path) -> None:
+    """With a multi-frame primitive, read_run_demo returns exactly its dims in its order:
+    positions as logged, orientations as unwrapped rotation vectors relative to the recorded
+    R_0 (here R_0 = Rz(0.3): phi = vee(log(R_0^T R)), checked against scipy on each sample)."""
+    from scipy.spatial.transform import Rotation
+
+    from kinteach.primitive.frames import unwrap_rotation_vectors
+
+    R0 = _rot([0.0, 0.0, 1.0], 0.3)
+    prim = _mf_primitive({"ee": R0})
+    d = read_run_demo(mf_run, primitive=prim)
+    assert d.columns == prim.dims and d.data.shape == (MF_STEPS, 9)
+    t = np.arange(MF_STEPS) * DT
+    np.testing.assert_allclose(d.data[:, :3], np.column_stack([0 * t, t, 0 * t + 0.5]),
+                               atol=1e-15)
+    np.testing.assert_allclose(d.data[:, 3], 0.1 * t, atol=1e-15)
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    R = np.stack([_rot(axis, 4.0 * k / (MF_STEPS - 1)) for k in range(MF_STEPS)])
+    want = unwrap_rotation_vectors(Rotation.from_matrix(R0.T @ R).as_rotvec())
+    np.testing.assert_allclose(d.data[:, 6:9], want, atol=ROTVEC_TOL)
+    assert np.abs(np.diff(d.data[:, 6:9], axis=0)).max() < 0.1  # continuous through pi
+
+
+def test_frames_demo_default_reference_is_the_robot_home(mf_run: Path) -> None:
+    """A primitive without orientation_reference is read against the orientation of the frame
+    at the home of the log's robot (lwr4): phi(0) = vee(log(R_home^T I))."""
+    from kinteach.primitive.frames import home_orientations
+    from kinteach.robot import load_robot
+
+    R_home = home_orientations(load_robot("lwr4"), ["ee"])["ee"]
+    d = read_run_demo(mf_run, primitive=_mf_primitive(None))
+    from scipy.spatial.transform import Rotation
+
+    np.testing.assert_allclose(d.data[0, 6:9], Rotation.from_matrix(R_home.T).as_rotvec(),
+                               atol=ROTVEC_TOL)
+
+
+def test_frames_demo_mask_is_the_union_of_the_frames_interactions(mf_run: Path) -> None:
+    """The default mask is True where any frame was touched (ee's and elbow's windows);
+    interaction_frame picks one frame's window."""
+    prim = _mf_primitive(None)
+    t = np.arange(MF_STEPS) * DT + 1e-9
+    d = read_run_demo(mf_run, primitive=prim)
+    want = ((0.5 <= t) & (t < 0.8)) | ((1.2 <= t) & (t < 1.5))
+    np.testing.assert_array_equal(d.mask, want)
+    e = read_run_demo(mf_run, primitive=prim, interaction_frame="elbow")
+    np.testing.assert_array_equal(e.mask, (1.2 <= t) & (t < 1.5))
+
+
+def test_frames_demo_refuses_a_frame_the_log_lacks(mf_run: Path) -> None:
+    """A primitive frame absent from /frames is an InputError naming the frame and the file."""
+    from dataclasses import replace
+
+    prim = _mf_primitive(None)
+    bad = replace(prim, dims=tuple(d.replace("elbow", "wrist") for d in prim.dims))
+    with pytest.raises(InputError, match=r"mf\.mcap.*no frame 'wrist'"):
+        read_run_demo(mf_run, primitive=bad)
+
+
+def test_read_demo_and_refine_pass_the_primitive_through(mf_run: Path) -> None:
+    """read_demo(path, primitive=P) gives the frames demo, and refine_primitive on a run log
+    read without the primitive re-reads it for the primitive's dims (kinteach refine P RUN)."""
+    from kinteach.demo.readers import read_demo
+    from kinteach.primitive.ops import refine_primitive
+
+    prim = _mf_primitive(None)
+    d = read_demo(mf_run, primitive=prim)
+    assert d.columns == prim.dims
+    plain = read_demo(mf_run)
+    assert plain.columns == ("x", "y", "z")
+    new, rep = refine_primitive(prim, plain, eta=0.5, window="all")
+    assert new.dims == prim.dims and new.revision == prim.revision + 1
