@@ -79,6 +79,9 @@ SETTLED_S = 3.0
 target held this long has weights equal to e_target within ~1e-20 (all poles at -omega, omega
 ~ 19/s), so eq. 2 is no longer stepped until the target changes."""
 
+FEEDBACKS = ("commanded", "measured")
+"""Where the task errors are taken (``TTCOptions.feedback``)."""
+
 MAX_TASK_SPEED = 0.25
 """m/s: largest feedback velocity of a position task (the error is clipped to this / K_p)."""
 
@@ -129,6 +132,12 @@ class TTCOptions:
         force_filter: time constant of the force low-pass, s.
         dwell: minimum time between two rule changes, s.
         position_gain, orientation_gain: ``K_p``, ``K_o`` of the task feedback, 1/s.
+        feedback: ``measured`` (default: task errors and Jacobians at the measured ``q``, so
+            the EE task also corrects the servo's deflection under a push) or ``commanded``
+            (at the integrated joint reference ``q_d``: closed-loop IK on the kinematic state
+            the servo is commanded, as a kinematic controller over FRI does).
+        acceleration_feedforward: add ``M(q) qddot_d`` (the finite difference of the
+            commanded ``qdot``) to the servo's torque, as the position controller does.
         wait_for_touch: ``none``, ``start``, ``goal``, ``both`` (``--wait-for-touch``).
         goal_position: a release position stored earlier, (3,) m, or None.
         record: keep a per-step trace (weights, ||qdot||, max_j ||qdot^j||, qdot) for tests.
@@ -144,6 +153,8 @@ class TTCOptions:
     dwell: float = 0.05
     position_gain: float = POSITION_GAIN
     orientation_gain: float = ORIENTATION_GAIN
+    feedback: str = "measured"
+    acceleration_feedforward: bool = True
     wait_for_touch: str = "none"
     goal_position: tuple[float, float, float] | None = None
     record: bool = False
@@ -173,6 +184,20 @@ class TTCOptions:
                 raise InputError(
                     f"TTC option ttc_order = {v!r}: must be an integer in 0..6", path=path
                 )
+        if "feedback" in vals and vals["feedback"] not in FEEDBACKS:
+            raise InputError(
+                f"TTC option feedback = {vals['feedback']!r}: must be one of "
+                + ", ".join(FEEDBACKS),
+                path=path,
+            )
+        if "acceleration_feedforward" in vals and not isinstance(
+            vals["acceleration_feedforward"], bool
+        ):
+            raise InputError(
+                f"TTC option acceleration_feedforward = {vals['acceleration_feedforward']!r}: "
+                "must be true or false",
+                path=path,
+            )
         if "wait_for_touch" in vals and vals["wait_for_touch"] not in TOUCH_MODES:
             raise InputError(
                 f"TTC option wait_for_touch = {vals['wait_for_touch']!r}: must be one of "
@@ -231,6 +256,7 @@ class TTCController:
     def __init__(self, ctx: Any, refs: Any, options: TTCOptions) -> None:
         import pinocchio as pin
 
+        from kinteach.control.interface import MassMatrixView
         from kinteach.control.position import JointVelocityServo
 
         self._pin = pin
@@ -241,6 +267,9 @@ class TTCController:
         self.R0 = np.array(refs.R0, dtype=float)  # (3, 3)
         model = ctx.model
         self.nv = int(model.nv)
+        self._kdata = model.createData()  # kinematics at q_d (feedback = "commanded")
+        self._commanded = options.feedback == "commanded"
+        self._sym = MassMatrixView(self.nv) if options.acceleration_feedforward else None
         P, V, _ = refs.reference.table
         self.touch = TouchReference(
             P, V, ctx.dt, options.wait_for_touch, goal_position=options.goal_position
@@ -293,6 +322,7 @@ class TTCController:
         self._p_ref: list[float] = [0.0, 0.0, 0.0]
         self._ns_ref: list[float] | None = None
         self._qdot = np.zeros(self.nv)
+        self._kin = self.ctx.data
         self.transitions: list[dict[str, Any]] = []
         self._steps_in = [0] * len(self.definitions)
         # n, sum e^2, max e^2, last position (only kept when touch adapts the reference)
@@ -315,7 +345,7 @@ class TTCController:
         if self._contact is None:
             return TaskTerm(self._Z3, np.zeros(3))
         j, local = self._contact
-        data = self.ctx.data
+        data = self._kin
         Mj = data.oMi[j]
         J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
         rx, ry, rz = (Mj.rotation @ local).tolist()  # r = p - o, world
@@ -335,9 +365,17 @@ class TTCController:
         else:
             f_e, f = None, 0.0
         raw = self.rule.step(f)
-        M = data.oMf[self.fid]
+        p_meas = data.oMf[self.fid].translation.tolist()
+        if self._commanded:  # closed-loop IK on the commanded joint reference q_d
+            kin = self._kdata
+            pin.computeJointJacobians(model, kin, self.servo.q_d)
+            pin.updateFramePlacements(model, kin)
+        else:
+            kin = data
+        self._kin = kin
+        M = kin.oMf[self.fid]
         p = M.translation.tolist()
-        p_ref, v_ref = self.touch.step(t, p, raw > 0)
+        p_ref, v_ref = self.touch.step(t, p_meas, raw > 0)
         index = 2 if (raw > 0 and self.touch.waiting) else raw
         if index != self._index:
             self.transitions.append(
@@ -366,10 +404,10 @@ class TTCController:
         ko = opts.orientation_gain
         xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
                             ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
-        terms = {T_EE: TaskTerm(pin.getFrameJacobian(model, data, self.fid, self._LWA), xdot_ee)}
+        terms = {T_EE: TaskTerm(pin.getFrameJacobian(model, kin, self.fid, self._LWA), xdot_ee)}
         self._p_ref = p_ref
         if self.touch.adapted:
-            self._add_error(self.frame, p, p_ref)
+            self._add_error(self.frame, p_meas, p_ref)
         if self.ns is not None:
             terms[T_NS] = self._ns_term(t)
         if any(self._uses_ic[j] for j in active):
@@ -383,30 +421,76 @@ class TTCController:
             qdots = self._solve(active, terms)  # (l, nv)
             qdot = w @ qdots  # (nv,) eq. 1
             bound = None
+        q0_norm = 0.0
         if self._inv_vmax is not None:
             ratio = max(map(abs, (qdot * self._inv_vmax).tolist()))
             if ratio > 1.0:
-                qdot = qdot / ratio
+                qdot, q0_norm = self._speed_limit(qdot, terms, active, qdots if bound is None
+                                                  else None, qdot_j if bound is not None else None)
         if opts.record:
             tr = self.trace
             tr["t"].append(t)
             tr["w"].append(np.array(w))
             tr["qdot_norm"].append(float(np.linalg.norm(qdot)))
             if bound is None:
-                tr["bound"].append(max(float(np.linalg.norm(qdots[j])) for j in active))
+                b = max(float(np.linalg.norm(qdots[j])) for j in active)
             else:
-                tr["bound"].append(float(np.linalg.norm(bound)))
+                b = float(np.linalg.norm(bound))
+            tr["bound"].append(max(b, q0_norm))
             tr["qdot"].append(qdot.copy())
-        self._qdot = qdot
         self.servo.command(qdot)
-        return self.servo.step(t, q, qd)
+        tau = self.servo.step(t, q, qd)
+        if self._sym is not None:  # + M(q) qddot_d, qddot_d by the backward difference
+            tau = tau + self._sym(data.M) @ ((qdot - self._qdot) * self._inv_dt)
+        self._qdot = qdot
+        return tau
+
+    def _speed_limit(
+        self,
+        qdot: np.ndarray,
+        terms: Mapping[str, TaskTerm],
+        active: list[int],
+        qdots: np.ndarray | None,
+        qdot_one: np.ndarray | None,
+    ) -> tuple[np.ndarray, float]:
+        """``qdot`` within the joint speed limits, the primitives' tasks kept first.
+
+        ``qdot^0`` is the free-motion definition's solution (``[T_ee]`` or ``[T_ee, T_ns]``).
+        The part beyond it, ``delta = qdot - qdot^0`` (what the teacher's task adds), is scaled
+        by the largest ``alpha`` in [0, 1] that keeps every joint within ``v_max``; only if
+        ``qdot^0`` alone exceeds them is the result scaled uniformly. ``qdot^0 + alpha delta``
+        is again a convex combination of the ``qdot^j`` (weights ``1 - alpha + alpha w_0`` and
+        ``alpha w_j``), so Theorem 1's bound holds with ``qdot^0`` among them. Returns
+        ``(qdot, ||qdot^0||)``.
+        """
+        if qdots is not None and 0 in active:
+            q0 = qdots[0]
+        elif qdot_one is not None and active == [0]:
+            q0 = qdot_one
+        else:
+            q0 = self._solve_one(self.definitions[0], terms)
+        v = self.v_max  # (nv,)
+        delta = qdot - q0  # (nv,)
+        alpha = 1.0
+        if np.all(np.abs(q0) <= v):
+            nz = np.abs(delta) > 1e-12
+            if nz.any():
+                hi = (np.copysign(v[nz], delta[nz]) - q0[nz]) / delta[nz]  # >= 0
+                alpha = min(1.0, float(hi.min()))
+        else:
+            alpha = 0.0
+        out = q0 + alpha * delta
+        ratio = max(map(abs, (out * self._inv_vmax).tolist()))
+        if ratio > 1.0:
+            out = out / ratio
+        return out, float(np.linalg.norm(q0))
 
     def _ns_term(self, t: float) -> TaskTerm:
         """``T_ns``: the null-space frame's position, ``v_ref + K_p e`` (clipped), 3-D."""
         ns_frame, ns_fid, Pn, Vn, kend = self.ns
         k = int(self.touch.primitive_time(t) * self._inv_dt + 0.5)
         k = k if k < kend else kend
-        data = self.ctx.data
+        data = self._kin
         pn = data.oMf[ns_fid].translation.tolist()
         r, v = Pn[k], (Vn[k] if k < kend else (0.0, 0.0, 0.0))
         e0, e1, e2 = r[0] - pn[0], r[1] - pn[1], r[2] - pn[2]
@@ -418,7 +502,7 @@ class TTCController:
         J = self._pin.getFrameJacobian(self.ctx.model, data, ns_fid, self._LWA)[:3]  # (3, nv)
         self._ns_ref = r
         if self.touch.adapted:
-            self._add_error(ns_frame, pn, r)
+            self._add_error(ns_frame, self.ctx.data.oMf[ns_fid].translation.tolist(), r)
         return TaskTerm(J, np.array([v[0] + kp * e0, v[1] + kp * e1, v[2] + kp * e2]))
 
     def _solve_one(self, names: tuple[str, ...], terms: Mapping[str, TaskTerm]) -> np.ndarray:

@@ -207,3 +207,102 @@ def max_distance(a: np.ndarray, b: np.ndarray) -> float:
     """max_t ||a(t) - b(t)|| over the common samples of two (T, D) arrays."""
     n = min(len(a), len(b))
     return float(np.max(np.linalg.norm(a[:n] - b[:n], axis=1))) if n else 0.0
+
+
+FOREARM_POINT = (0.0, 0.0, 0.2)
+"""m, in link_4 (``elbow``): the end of link_4 (the A5 origin), where the estimator's contact
+model ([Saveriano2015] IV-B: "the contact occurs at the end of the contact link") puts a touch
+on the forearm, so the estimate reads the applied force. A push at the elbow frame's origin (A4)
+lies on the A3 and A4 axes and is read as ~2x the force at the end of link_2."""
+
+
+def joint_config_at(log_path: Path, t: float) -> np.ndarray:
+    """(nq,) measured joint configuration [rad] in a run log nearest to time ``t`` [s]."""
+    from kinteach.record import RunLog
+
+    s = RunLog.open(log_path).series("/joint_state")
+    k = int(np.argmin(np.abs(np.asarray(s["t"], dtype=float) - t)))
+    return np.asarray(s["q"][k], dtype=float)
+
+
+def selfmotion_direction(
+    q: np.ndarray,
+    *,
+    frame: str = "elbow",
+    point: Sequence[float] = FOREARM_POINT,
+    ee: str = "ee",
+    prefer: Sequence[float] = (0.0, 1.0, 0.0),
+) -> tuple[np.ndarray, float]:
+    """World direction (3,) in which a push at ``point`` of ``frame`` is compatible with the
+    6-D end-effector task at ``q``, and the share of a unit push that is.
+
+    The 7-DoF LWR with a 6-D EE task has one self-motion: ``n`` (nv,), the null-space basis of
+    the EE Jacobian (its last right singular vector), swings the elbow about the shoulder-wrist
+    axis. The point then moves along ``d = J_p(q) n`` (J_p its (3, nv) Jacobian): a push along
+    ``d`` can be followed without moving the EE, to first order ([Saveriano2015] V-A.2: "T_ee
+    and T_ic are not in conflict"). Returns ``(d / ||d||, sign chosen toward prefer)``, with the
+    second value ``||d||`` [m/rad] (how far the point moves per rad of self-motion).
+    """
+    import pinocchio as pin
+
+    from kinteach.robot import load_robot
+
+    robot = load_robot(ROBOT)
+    model, data = robot.pinocchio()
+    q = np.asarray(q, dtype=float)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    J_ee = pin.getFrameJacobian(model, data, robot.frame_id(model, ee), lwa)  # (6, nv)
+    n = np.linalg.svd(J_ee)[2][-1]  # (nv,) self-motion direction
+    fid = robot.frame_id(model, frame)
+    M = data.oMf[fid]
+    r = M.rotation @ np.asarray(point, dtype=float)  # (3,) point - frame origin, world
+    J = pin.getFrameJacobian(model, data, fid, lwa)  # (6, nv)
+    J_p = J[:3] - pin.skew(r) @ J[3:]  # (3, nv)
+    d = J_p @ n  # (3,)
+    norm = float(np.linalg.norm(d))
+    d = d / norm
+    if float(d @ np.asarray(prefer, dtype=float)) < 0.0:
+        d = -d
+    return d, norm
+
+
+def push_script(
+    name: str,
+    *,
+    direction: Sequence[float],
+    magnitude: float,
+    start: float,
+    stop: float,
+    why: str,
+    frame: str = "elbow",
+    point: Sequence[float] = FOREARM_POINT,
+) -> str:
+    """A teach script (TOML text) with one low-passed step force (``teach/forearm_push.toml``'s
+    form); ``why`` becomes its comment header."""
+    fmt = ", ".join
+    comment = "".join(f"# {line}\n" for line in why.splitlines())
+    return (
+        f"{comment}"
+        f'name = "{name}"\n\n'
+        "[[force]]\n"
+        f'frame = "{frame}"\n'
+        f"point = [{fmt(repr(float(v)) for v in point)}]   # m, in the frame\n"
+        f"start = {start!r}                    # s\n"
+        f"stop = {stop!r}                     # s\n"
+        f"direction = [{fmt(repr(round(float(v), 6)) for v in direction)}]   # world frame\n"
+        f"magnitude = {magnitude!r}               # N\n"
+        'profile = "step"\n'
+        "filter = { order = 2, cutoff_hz = 2.0 }\n"
+    )
+
+
+def deviation_from(a: RunSeries, b: RunSeries, frame: str, mask: np.ndarray) -> float:
+    """max ||x_a(t) - x_b(t)|| [m] of ``frame`` over the samples of ``a`` where ``mask``: how far
+    an interaction moved the frame from where the same run without it went."""
+    n = min(len(a.t), len(b.t))
+    m = mask[:n]
+    if not m.any():
+        return 0.0
+    return float(np.max(np.linalg.norm(a.pos[frame][:n][m] - b.pos[frame][:n][m], axis=1)))

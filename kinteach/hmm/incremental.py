@@ -35,12 +35,24 @@ Rules this module adds, where the papers are silent:
   variance (the tube) drops to ~26 % (``tests/hmm/test_incremental.py``); the rule avoids it.
 - A new demo sampled at another period is resampled (linear interpolation) onto the model's
   dt, so A keeps its meaning.
-- Correction window ``(t0, t1)`` [s from the primitive's start]: the *time support* of state i
-  is ``[tmu_i - 2 sqrt(ttS_i), tmu_i + 2 sqrt(ttS_i)]`` (its moment-matched temporal
-  Gaussian, about 95 %). States whose support does not overlap the window are frozen: EM holds
-  them fixed, and they keep all their old parameters bitwise (means, covariances, weights, A
-  row, pi entry). The pi entries of the updated states are re-normalised to the mass the frozen
-  ones leave; their A rows come out of the M-step normalised.
+- Correction window ``(t0, t1)`` [s from the primitive's start]: state i is *updated* when
+  its responsibility in the motion the model generates (``zeta_i(t)`` of [Lee2011] eq. 1, on
+  the model's dt) lies inside the window: ``max zeta_i(t) <= OUTSIDE_RESPONSIBILITY`` over the
+  generated samples outside ``[t0, t1]`` and ``> OUTSIDE_RESPONSIBILITY`` somewhere inside.
+  Every other state is frozen: it keeps all its old parameters bitwise (means, covariances,
+  weights, A row, pi entry). The pi entries of the updated states are re-normalised to the
+  mass the frozen ones leave; their A rows come out of the M-step normalised.
+  Why responsibilities and not the temporal Gaussian's spread: the generated mean outside the
+  window is ``sum_i zeta_i(t) (...)`` (eq. 2), so an updated state moves it by at most
+  ``OUTSIDE_RESPONSIBILITY`` times its own change, and that is what seed 000 V-A asks ("the
+  first 3 seconds ... before the interaction are left unchanged"). The temporal Gaussians are
+  much wider than the responsibilities (which switch within ~0.1-0.2 s on a left-to-right
+  HMM): with the earlier rule (update a state whose ``tmu_i +- 2 sqrt(ttS_i)`` overlaps the
+  window) a teacher starting at 3.07 s updated the state that owns 1.3-3.05 s of the shipped
+  pick-and-place and moved the motion before 3 s by 10-21 mm. The price is the other side:
+  a state that owns time on both sides of ``t0`` stays as it was, so the refined motion
+  switches from old to new at that state's end (a step of the size of the correction there,
+  seen in ``kinteach experiment run a-goal``).
 """
 
 from __future__ import annotations
@@ -57,8 +69,10 @@ from kinteach.hmm.inference import forward_backward
 from kinteach.hmm.learn import pool, temporal_model
 from kinteach.hmm.model import HMM
 
-#: Time-support half width in temporal standard deviations.
+#: Time-support half width in temporal standard deviations (``time_support``; informative only).
 SUPPORT_SIGMAS = 2.0
+#: Largest generated responsibility an updated state may have outside the correction window.
+OUTSIDE_RESPONSIBILITY = 0.01
 #: Relative difference of sample periods below which a demo is used as sampled.
 DT_REL_TOL = 1e-6
 #: Relative duration difference above which a demo is stretched to the primitive's duration
@@ -94,11 +108,16 @@ def time_support(model: HMM) -> np.ndarray:
 
 
 def states_in_window(model: HMM, window: tuple[float, float] | None) -> np.ndarray:
-    """(N,) bool: the state's time support overlaps the window (all True without one)."""
+    """(N,) bool: the state's generated responsibility lies inside the window (all True
+    without one; the rule is in the module docstring)."""
     if window is None:
         return np.ones(model.n_states, dtype=bool)
-    sup = time_support(model)
-    return (sup[:, 1] >= window[0]) & (sup[:, 0] <= window[1])
+    g = generate(model, method="continuous", dt=model.dt)
+    inside = (g.t >= window[0]) & (g.t <= window[1])  # (T,)
+    zeta = g.responsibilities  # (T, N)
+    z_in = zeta[inside].max(axis=0) if inside.any() else np.zeros(model.n_states)  # (N,)
+    z_out = zeta[~inside].max(axis=0) if (~inside).any() else np.zeros(model.n_states)
+    return (z_in > OUTSIDE_RESPONSIBILITY) & (z_out <= OUTSIDE_RESPONSIBILITY)
 
 
 def _check(model: HMM, t, X, eta, window):
@@ -152,8 +171,9 @@ def refine(
     Args:
         eta: forgetting factor in [0, 1]: the weight of the new demo (0 leaves the model
             unchanged, 1 follows the demo).
-        window: correction window (t0, t1) [s from the start]; states whose time support
-            lies outside keep their old parameters bitwise (see the module docstring).
+        window: correction window (t0, t1) [s from the start]; states whose generated
+            responsibility reaches outside it keep their old parameters bitwise (see the
+            module docstring).
         max_iter, tol: EM limits (relative tolerance on the log-likelihood).
         alignment: "temporal" (default) or "spatial" (see the module docstring).
     Returns:

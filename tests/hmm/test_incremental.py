@@ -7,7 +7,7 @@ import pytest
 from hmm_demos import make_demos
 
 from kinteach.hmm import generate, learn, refine
-from kinteach.hmm.incremental import _refit, states_in_window, time_support
+from kinteach.hmm.incremental import OUTSIDE_RESPONSIBILITY, _refit, states_in_window
 
 UNCHANGED = 1e-6  # m: eta = 0 must leave the generated trajectory as it was
 GOAL_MM = 3e-3  # m: eta = 1 reaches the new goal within a few mm
@@ -84,8 +84,29 @@ def test_states_outside_the_window_keep_their_parameters_bitwise(primitive):
             assert np.array_equal(a, b), (name, i)
     assert not np.array_equal(m.means[upd], primitive.means[upd])
     assert m.initial.sum() == pytest.approx(1.0, abs=1e-12)
-    sup = time_support(primitive)
-    assert np.all((sup[~upd, 1] < window[0]) | (sup[~upd, 0] > window[1]))
+    zeta = g.responsibilities  # (T, N) of the generated motion
+    outside = (g.t < window[0]) | (g.t > window[1])
+    assert np.all(zeta[outside][:, upd] <= OUTSIDE_RESPONSIBILITY)
+    assert np.all(zeta[outside][:, ~upd].max(axis=0) > OUTSIDE_RESPONSIBILITY)
+
+
+@pytest.mark.parametrize("start", [0.3, 0.5, 0.7])
+def test_motion_before_the_window_is_unchanged(primitive, start):
+    """The generated motion before the window's start moves by at most
+    OUTSIDE_RESPONSIBILITY of the correction (the state owning time on both sides of t0 is
+    frozen), even for a correction far larger than the states' spread; the goal still moves."""
+    g = generate(primitive)
+    t0 = start * g.t[-1]
+    s = np.clip((g.t - t0) / (g.t[-1] - t0), 0.0, 1.0)[:, None]
+    shift = 0.15  # m, a large correction that starts at t0
+    X = g.mean + shift * s * np.array([0.0, 1.0, 0.0])
+    m, rep = refine(primitive, g.t, X, eta=0.9, window=(t0, g.t[-1]))
+    gm = generate(m)
+    n = min(len(gm.t), len(g.t))
+    before = g.t[:n] < t0
+    assert rep.updated_states and len(rep.updated_states) < primitive.n_states
+    assert np.abs(gm.mean[:n][before] - g.mean[:n][before]).max() <= OUTSIDE_RESPONSIBILITY * shift
+    assert gm.mean[-1, 1] - g.mean[-1, 1] > 0.5 * shift
 
 
 def test_window_outside_every_state_changes_nothing(primitive):
