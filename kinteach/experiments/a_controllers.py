@@ -11,6 +11,14 @@ The push (``teach/a_controllers_push.toml``): 25 N along +x at the end effector 
 7 s, low-passed with a 2 Hz pole; 25 N is above TTC's f_s = 15 N, so TTC swaps the priorities
 and lets the teacher move the end effector.
 
+Fair criterion for "TTC tracks like position control without contact": TTC's free-motion RMS
+error below 1 mm (position's own criterion) and within 4x position control's, and impedance's
+at least 10x TTC's. The ratio is not 1 because the raw-time reference asks for up to 2.3 m/s at
+the HMM's state switches (DESIGN.md 6): TTC keeps the joints within the LWR's speed limits
+(scaling the teacher's share first, then uniformly), while the position baseline follows its
+IK path at up to ~2.2x those limits (measured 0.24 vs 0.08 mm RMS over 0.5-4 s; without the
+speed limit TTC measured 0.10 mm).
+
 Measures: *free-motion error* = RMS of ||x - x_d|| over 0.5 s .. 4 s (after the start transient,
 before the push); *displacement* = the largest ||x - x_d|| while the push acts (interaction
 mask). Short setting: the runs stop at 8 s instead of 9 s (the push ends at 7 s either way).
@@ -42,7 +50,8 @@ FREE_WINDOW_S = (0.5, 4.0)  # free motion: after the start transient, before the
 FREE_ERROR_ACCURATE_M = 0.001  # "tracks accurately": RMS error in free motion below 1 mm
 STIFF_DISPLACEMENT_M = 0.010  # "makes teaching impossible": a 25 N push moves it < 10 mm
 YIELD_DISPLACEMENT_M = 0.050  # "allows physical guidance": the push moves it > 50 mm
-WORSE_FACTOR = 3.0  # impedance's free-motion error at least this many times TTC's
+WORSE_FACTOR = 10.0  # impedance's free-motion error at least this many times TTC's
+LIKE_POSITION_FACTOR = 4.0  # TTC's free-motion error at most this many times position control's
 
 
 def _measures(s) -> tuple[float, float]:  # noqa: ANN001 - RunSeries
@@ -94,6 +103,10 @@ def run(out_dir: Path, *, short: bool) -> Report:
                   i_free / max(t_free, 1e-12), "", above=WORSE_FACTOR),
             claim("ttc_tracks", "TTC tracks like position control in free motion (RMS)",
                   "tracking of position control", t_free, "m", below=FREE_ERROR_ACCURATE_M),
+            claim("ttc_like_position", f"TTC's free-motion RMS error is < "
+                  f"{LIKE_POSITION_FACTOR:g}x position control's (ratio)",
+                  "tracking performances of position controllers", t_free / max(p_free, 1e-12),
+                  "", below=LIKE_POSITION_FACTOR),
             claim("ttc_yields", "TTC yields under the strong push (f > f_s; max deviation)",
                   "increased flexibility", t_disp, "m", above=YIELD_DISPLACEMENT_M),
         ]

@@ -16,10 +16,13 @@ motion so that it ends at p_bar, and holds until the run ends, so the interactio
 refinement's correction window, ``--window`` auto) covers the goal state. A fixed-target hand
 (``teach/a_goal_guide.toml``) drags the end effector to p_bar within ~1.5 s instead, and the
 refinement's EM then aligns the long stay at p_bar with a middle state (see the report notes).
-Correction window ``--window 4:1000``: from 1 s after the teacher starts. With the interaction
-mask's window (from 3.07 s) the state centred at 2.3 s is updated too (its 2-sigma time
-support reaches past 3 s) and the motion before 3 s moved by 10-20 mm; starting the window
-at 4 s keeps that state frozen and the executed motion before 3 s unchanged.
+Correction window: the run log's interaction mask (``--window`` auto, from ~3.07 s). The
+refinement updates only the states whose generated responsibility lies inside it
+(``kinteach.hmm.incremental``: the state owning 1.3-3.05 s stays frozen), so the motion before
+the interaction is unchanged; the earlier rule (temporal 2-sigma overlap) updated that state and
+moved the motion before 3 s by 10-21 mm, which a hand-set ``--window 4:1000`` had worked around.
+The price: the refined reference steps from the old motion to the new one at the end of the
+frozen state that straddles the window's start (~4.9 s; its size is in the notes).
 Thresholds f_i = 5 N, f_s = 15 N (TTC's defaults). eta = 0.9: the forgetting factor that lets
 three iterations get there (the residual shrinks about by (1 - eta) per iteration, down to
 the spring's f_s / stiffness = 5 mm, where the hand no longer overrides T_ee).
@@ -59,7 +62,7 @@ T_TEACH_S = 3.0  # the teacher starts at 3 s ([Saveriano2015] V-A.1)
 GUIDE_STIFFNESS = 3000.0  # N/m
 RESIDUAL_M = 0.010  # target residual after three iterations
 UNCHANGED_M = 0.001  # motion before the interaction unchanged
-WINDOW = (4.0, 1000.0)  # refine --window 4:1000 [s]; see the module docstring
+WINDOW = "auto"  # refine --window from the run log's interaction mask; module docstring
 
 
 def guide_script(offset: np.ndarray, i: int) -> str:
@@ -90,6 +93,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     prims = [prim]
     residuals = [float(np.linalg.norm(generated(prim).mean[-1] - p_bar))]
     runs = []
+    updated: list[tuple[int, ...]] = []
     for i in range(1, N_ITER + 1):
         offset = p_bar - generated(prims[-1]).mean[-1]  # (3,)
         script = out_dir / f"teach{i}.toml"
@@ -97,8 +101,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
         r = run_logged(out_dir, f"teach{i}", primitive=out_dir / f"pick.r{i}.json",
                        controller="ttc", teach_script=script)
         runs.append((f"taught run {i} (pick.r{i})", read_series(r.log, frames=("ee",))))
-        new, _ = refine_step(prims[-1], read_run_demo(r.log), eta=ETA, window=WINDOW,
-                             out_path=out_dir / f"pick.r{i + 1}.json")
+        new, rep = refine_step(prims[-1], read_run_demo(r.log), eta=ETA, window=WINDOW,
+                               out_path=out_dir / f"pick.r{i + 1}.json")
+        updated.append(rep.updated_states)
         prims.append(new)
         residuals.append(float(np.linalg.norm(generated(new).mean[-1] - p_bar)))
     final = run_logged(out_dir, "final", primitive=out_dir / f"pick.r{N_ITER + 1}.json",
@@ -110,6 +115,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
     n = min(len(g0.t), len(gN.t))
     before = g0.t[:n] < T_TEACH_S
     changed = float(np.max(np.linalg.norm(g0.mean[:n][before] - gN.mean[:n][before], axis=1)))
+    step0 = float(np.max(np.linalg.norm(np.diff(g0.mean, axis=0), axis=1)))
+    step = float(np.max(np.linalg.norm(np.diff(gN.mean, axis=0), axis=1)))
     s0, sN = runs[0][1], runs[-1][1]
     m = min(len(s0.t), len(sN.t))
     pre = s0.t[:m] < T_TEACH_S
@@ -131,7 +138,11 @@ def run(out_dir: Path, *, short: bool) -> Report:
     iterations_figure(runs, out_dir / fig, frame="ee", target=NEW_GOAL, mark_t=T_TEACH_S,
                       title="EE x, y against time per iteration (dotted: p_bar)")
     notes = (
-        f"p = {list(PICK_GOAL)} m, p_bar = {list(NEW_GOAL)} m, eta = {ETA}, window {WINDOW} s",
+        f"p = {list(PICK_GOAL)} m, p_bar = {list(NEW_GOAL)} m, eta = {ETA}, window: the "
+        "interaction mask; updated states per refinement: "
+        + "; ".join(str(list(u)) for u in updated),
+        f"largest step of the refined reference pick.r{N_ITER + 1} (1 ms samples): "
+        f"{step * 1e3:.1f} mm (r1: {step0 * 1e3:.1f} mm)",
         "generated goal residual per revision r1..r4: "
         + ", ".join(f"{v * 1e3:.1f} mm" for v in residuals),
         f"autonomous run final residual {final_res * 1e3:.1f} mm",
