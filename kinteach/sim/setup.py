@@ -87,14 +87,37 @@ def _position_dims(prim: Any, path: Any) -> None:
         )
 
 
+#: Standard deviation [s] of the zero-phase Gaussian smoothing of the generated mean before it
+#: becomes a controller's reference. The continuous generation ([Lee2011] eq. 1-2) switches its
+#: responsibilities within ~0.1 s, and on raw-time demos of different speeds adjacent states'
+#: regression lines disagree by up to ~8 cm there (measured on the shipped pick demos), so the
+#: generated mean is only piecewise smooth: up to 2.3 m/s and 83 m/s^2 at 1 kHz, where the demos
+#: peak at 0.28 m/s. A controller needs a twice-differentiable reference ([Lee2011] V-A), so the
+#: run smooths it: with 0.1 s the peaks drop to 0.45 m/s and 2.3 m/s^2, the start and the goal
+#: move by < 0.1 mm, the path by at most the jump. ``kinteach generate`` still writes eq. 2.
+REFERENCE_SMOOTHING_S = 0.1
+
+
+def smooth_reference(
+    X: np.ndarray, dt: float, sigma_s: float = REFERENCE_SMOOTHING_S
+) -> np.ndarray:
+    """(T, D) zero-phase Gaussian smoothing with std ``sigma_s`` [s], ends held (no lag)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    if sigma_s <= 0.0 or X.shape[0] < 3:
+        return X
+    return gaussian_filter1d(X, sigma_s / dt, axis=0, mode="nearest")
+
+
 def _reference(prim: Any, dt: float) -> tuple[Any, float]:
-    """The primitive's generated mean (continuous method) as a reference on the dt grid."""
+    """The primitive's generated mean (continuous method), smoothed (``REFERENCE_SMOOTHING_S``),
+    as a reference on the dt grid."""
     from kinteach.control.reference import CartesianReference
     from kinteach.hmm import generate
 
     traj = generate(prim.model, dt=dt)
     t = np.asarray(traj.t, dtype=float)  # (T,)
-    X = np.asarray(traj.mean, dtype=float)  # (T, 3)
+    X = smooth_reference(np.asarray(traj.mean, dtype=float), dt)  # (T, 3)
     t = t - t[0]
     return CartesianReference(t, X, dt=dt), float(t[-1])
 
@@ -131,9 +154,14 @@ def prepare(config: RunConfig) -> RunSetup:
     multiframe = None  # multi-frame / joint-space primitives and tube runs: kinteach.sim.multiframe
     if needs_multiframe(prim, robot, config.controller):
         if config.nullspace is not None:
-            raise InputError("a null-space primitive is not supported with a multi-frame "
-                             "primitive or the tube controller", path=_path_or_none(config.nullspace))
-        multiframe, main_frame = prepare_multiframe(robot, model, prim, config.dt, config.controller)
+            raise InputError(
+                "a null-space primitive is not supported with a multi-frame "
+                "primitive or the tube controller",
+                path=_path_or_none(config.nullspace),
+            )
+        multiframe, main_frame = prepare_multiframe(
+            robot, model, prim, config.dt, config.controller
+        )
     else:
         _position_dims(prim, _path_or_none(config.primitive))
     specs = [(prim, "ee", _path_or_none(config.primitive))]
@@ -197,7 +225,7 @@ def prepare(config: RunConfig) -> RunSetup:
         frame_ids.setdefault(name, _frame_id(robot, model, name, None))
 
     # pin.forwardKinematics at q0 so the controller's construction sees the start pose
-    pin.computeAllTerms(model, data, q0, np.zeros(model.nv))
+    robot.dynamics().compute_all_terms(model, data, q0, np.zeros(model.nv))
     pin.updateFramePlacements(model, data)
     estimator = build_estimator(robot, model, data, config.dt)
     controller = build_controller(
