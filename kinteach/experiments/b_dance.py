@@ -1,0 +1,311 @@
+"""b-dance: the retargeted dance refined kinesthetically in four taught runs ([Lee2011] VI,
+Figs. 5-6).
+
+Pipeline (the files in the folder; ``DIMS`` = :data:`DANCE_FRAMES`' dims)::
+
+    kinteach learn demos/dance/observational.csv --states 10 --columns DIMS --frame r_hand \\
+        --name dance -o dance.r1.json
+    for i in 1 2 3 4:
+      kinteach run --robot justin19 --primitive dance.r$i.json --controller tube \\
+          --teach-script teach$i.toml --duration D -o teach$i.mcap --json > teach$i.json
+      kinteach refine dance.r$i.json teach$i.mcap --eta 0.8 -o dance.r$((i+1)).json
+
+The observational demonstration is ``kinteach retarget``'s marker control of the synthetic
+dancer (``demos/dance``): the dancer sweeps the right hand in front of the face, the retargeted
+robot sweeps it about 0.16 m above its face (the seed's failure mode, Fig. 5(a)). Every frame
+of [Lee2011] VI's selection is in the primitive (``frames.JUSTIN_FRAMES``: right and left hand
+pose, elbows, torso orientation, chest pose, head orientation; 30 dims).
+
+**Intended height** (what "the correct height" of Fig. 5(c) means here): the dancer's hand
+height relative to its head marker, mapped onto the robot's head point of the marker mapping
+(head_link_2 + [0.02, 0, 0.1] m, the head centre): ``z* = mean(z_head_robot) + mean(z_hand -
+z_head)_dancer`` over the span in which the dancer's hand is at its face (``raise_profile`` =
+1: 1.63-7.37 s), with ``z_head_robot`` by forward kinematics of the retargeted joints. One
+number: the teacher corrects the height, not the sweep's shape.
+
+**Teacher** (``teach$i.toml``, written here): a guiding hand ([[guide]], a spring of
+:data:`GUIDE_STIFFNESS` N/m, at most :data:`GUIDE_MAX_N` N) on ``r_hand`` from
+:data:`TEACH_START_S` to :data:`TEACH_STOP_S` s toward the primitive's reference shifted down by
+what is still missing, ``offset = [0, 0, -(h_i - z*)]``, h_i the current primitive's mean
+generated hand height over :data:`EVAL_SPAN_S`. The tube controller yields only past the hand's
+tube (the wall stiffness kl = 1500 N/m, Table II), so each run moves the hand part of the way;
+each refinement widens the corrected states' tube (the mix of old and new motion), so the next
+pull goes further: [Lee2011] IV-D's "iteratively enlarge the size of the tube".
+
+**Refinement**: ``refine`` with the run log (every frame's motion, ``read_run_demo(...,
+primitive=P)``) and its interaction mask (the correction window, the hull of the samples in
+which the teacher's force exceeded f_i = 5 N); forgetting factor ``eta`` = :data:`ETA` (the
+weight of the taught run; with four steps and the hand following ~2/3 of each pull this leaves
+under 3 cm; [Lee2011] does not give its value). States whose time support lies outside the
+window keep their parameters exactly (DESIGN 4.3).
+
+Claims: (1) the generated hand height reaches the intended height (residual of the mean
+height over :data:`EVAL_SPAN_S` < 3 cm); (2) frames nobody touched keep their motion: the left
+hand's generated trajectory changes by less than :data:`UNTOUCHED_M`, and every frame off the
+taught right arm (:data:`TAUGHT_ARM`) changes by less than its own r1 tube radius (the report
+lists each frame);
+(3) tube sizes do not shrink in untouched parts: outside the union of the
+correction windows (by :data:`WINDOW_MARGIN_S`), the tube radius of every dim after four steps
+is at least the first primitive's minus :data:`TUBE_TOL`. ``short`` changes nothing: the
+shipped dance is 9 s, four runs cost ~4 x (IK + 9 s at the tube loop's rate).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinteach.experiments.common import CpuClock, refine_step, shipped
+from kinteach.experiments.report import Report, claim
+
+NAME = "b-dance"
+TITLE = "retargeted dance: right hand pulled down to face height in four taught runs (tube)"
+PAPER = "seed 001 VI, Figs. 5-6"
+
+ROBOT = "justin19"
+N_STATES = 10  # [Lee2011] VI: "ten states and one Gaussian model for each state"
+N_STEPS = 4  # [Lee2011] VI: "four kinesthetic demonstrations"
+ETA = 0.8  # forgetting factor (weight of each taught run); see the module docstring
+HAND = "r_hand"
+TAUGHT_ARM = ("r_hand", "r_elbow")  # the teacher moves the hand; the elbow of that arm follows
+UNTOUCHED = "l_hand"
+TEACH_START_S = 2.0  # s, the teacher takes the hand (the dancer's hand is up from 1.63 s)
+TEACH_STOP_S = 7.0  # s, and lets go (the dancer lowers it from 7.37 s)
+EVAL_SPAN_S = (2.5, 6.5)  # s: where the hand height is judged (inside the teacher's span)
+GUIDE_STIFFNESS = 3000.0  # N/m, a firm human hand (DESIGN 3.4: 1000-3000 N/m)
+GUIDE_DAMPING = 100.0  # N s/m
+GUIDE_MAX_N = 250.0  # N: enough to push the hand ~0.1 m past its tube wall (kl = 1500 N/m)
+GUIDE_RAMP_S = 0.3  # s
+RESIDUAL_M = 0.03  # m, the issue's target for the hand-height residual
+UNTOUCHED_M = 0.03  # m: the left hand may follow the torso, which yields inside its tube
+# (torso orientation Fmax = 3 N m, Table II; eps_r = 0.05 rad at ~0.5 m lever: ~2.5 cm)
+UNTOUCHED_TUBE_SHARE = 1.0  # untouched frames' change / their r1 tube radius: inside the tube
+WINDOW_MARGIN_S = 0.5  # s: "outside the correction windows" keeps this distance from them
+TUBE_TOL = 1e-3  # tube radius (m or rad per dim) may fall this much outside the windows
+HEAD_POINT = (0.02, 0.0, 0.1)  # m, the head marker's robot point (retarget mapping, head_link_2)
+
+
+def dance_frames() -> dict[str, str]:
+    """[Lee2011] VI's frame selection (``frames.JUSTIN_FRAMES``)."""
+    from kinteach.primitive.frames import JUSTIN_FRAMES
+
+    return dict(JUSTIN_FRAMES)
+
+
+def intended_height(obs_path: Path, markers_path: Path, duration: float) -> float:
+    """``z*`` of the module docstring [m]."""
+    import pinocchio as pin
+
+    from kinteach.demo.dance import raise_profile
+    from kinteach.demo.readers import read_demo
+    from kinteach.retarget.markers import read_markers
+    from kinteach.robot import load_robot
+
+    robot = load_robot(ROBOT)
+    demo = read_demo(obs_path, columns=robot.joint_names)
+    mk = read_markers(markers_path)
+    up = raise_profile(demo.t - demo.t[0], duration) > 0.999  # (T,)
+    model, data = robot.pinocchio()
+    fid = robot.frame_id(model, "head")
+    z = []
+    for q in demo.data[up]:
+        pin.framesForwardKinematics(model, data, q)
+        z.append(float(data.oMf[fid].act(np.asarray(HEAD_POINT))[2]))
+    dancer = mk.marker("r_hand")[:, 2] - mk.marker("head")[:, 2]  # (T,)
+    return float(np.mean(z) + np.mean(dancer[up]))
+
+
+def guide_script(dz: float, i: int) -> str:
+    """The i-th teacher: a guide on the right hand toward its reference shifted down by dz."""
+    return (
+        f'name = "b-dance teacher {i}: pull the right hand down by {dz * 100:.1f} cm"\n\n'
+        "[[guide]]\n"
+        f'frame = "{HAND}"\n'
+        f"start = {TEACH_START_S}             # s\n"
+        f"stop = {TEACH_STOP_S}              # s\n"
+        f"offset = [0.0, 0.0, {-dz!r}]   # m: down by what is still missing\n"
+        f"stiffness = {GUIDE_STIFFNESS}        # N/m\n"
+        f"damping = {GUIDE_DAMPING}            # N s/m\n"
+        f"max_force = {GUIDE_MAX_N}          # N\n"
+        f"ramp = {GUIDE_RAMP_S}                # s\n"
+    )
+
+
+def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None,
+             duration: float) -> tuple[Path, dict]:
+    """``kinteach run --robot justin19 --controller tube ... -o NAME.mcap --json > NAME.json``."""
+    import json
+
+    from kinteach.record import RunLogWriter
+    from kinteach.sim.config import RunConfig
+    from kinteach.sim.loop import simulate
+    from kinteach.sim.setup import prepare
+
+    config = RunConfig(robot=ROBOT, primitive=primitive, controller="tube",
+                       teach_script=teach_script, duration=duration)
+    setup = prepare(config)
+    log_path = out_dir / f"{name}.mcap"
+    with RunLogWriter(log_path, force=True, metadata=setup.metadata,
+                      urdf_text=setup.robot.urdf_text) as log:
+        result = simulate(setup, log)
+    summary = dict(result.summary)
+    (out_dir / f"{name}.json").write_text(
+        json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n")
+    return log_path, summary
+
+
+def _column(prim: Any, traj: Any, dim: str) -> np.ndarray:
+    return traj.mean[:, prim.dims.index(dim)]
+
+
+def mean_height(prim: Any, traj: Any) -> float:
+    """Mean generated right-hand z over ``EVAL_SPAN_S`` [m]."""
+    span = (traj.t >= EVAL_SPAN_S[0]) & (traj.t <= EVAL_SPAN_S[1])
+    return float(np.mean(_column(prim, traj, f"{HAND}.z")[span]))
+
+
+def _windows_outside(t: np.ndarray, windows: Sequence[tuple[float, float]]) -> np.ndarray:
+    """(T,) True where ``t`` keeps ``WINDOW_MARGIN_S`` from every correction window."""
+    out = np.ones(t.shape, dtype=bool)
+    for a, b in windows:
+        out &= (t < a - WINDOW_MARGIN_S) | (t > b + WINDOW_MARGIN_S)
+    return out
+
+
+def frame_changes(prim0: Any, g0: Any, prim1: Any, g1: Any) -> dict[str, float]:
+    """Per frame: max over time of the change of its generated position (m) or, for
+    orientation-only frames, its rotation vector (rad), between two primitives."""
+    from kinteach.primitive.frames import split_frames
+
+    n = min(len(g0.t), len(g1.t))
+    out = {}
+    for frame, (pos, rot) in split_frames(prim0).items():
+        idx = list(pos if pos is not None else rot)
+        d = g1.mean[:n, idx] - g0.mean[:n, idx]
+        out[frame] = float(np.max(np.linalg.norm(d, axis=1)))
+    return out
+
+
+def tube_shares(prim0: Any, g0: Any, g1: Any, skip: Sequence[str]) -> dict[str, float]:
+    """Per frame not in ``skip``: max over time of its generated change r1 -> r5 divided by its
+    r1 tube radius (the scalar radius the tube controller uses, ``kinteach.sim.multiframe``:
+    ``3 sqrt(trace var) + eps``), and the largest decrease of that radius anywhere."""
+    from kinteach.primitive.frames import split_frames
+    from kinteach.sim.multiframe import DEFAULT_EPS_R, DEFAULT_EPS_T
+
+    n = min(len(g0.t), len(g1.t))
+    out = {}
+    for frame, (pos, rot) in split_frames(prim0).items():
+        if frame in skip:
+            continue
+        idx, eps = (list(pos), DEFAULT_EPS_T) if pos is not None else (list(rot), DEFAULT_EPS_R)
+        d = np.linalg.norm(g1.mean[:n, idx] - g0.mean[:n, idx], axis=1)  # (T,)
+        r0 = 3.0 * np.sqrt(g0.var[:n, idx].sum(axis=1)) + eps  # (T,)
+        r1 = 3.0 * np.sqrt(g1.var[:n, idx].sum(axis=1)) + eps
+        out[frame] = float(np.max(d / r0))
+        out[f"{frame}.radius_decrease"] = float(np.max(r0 - r1))
+    return out
+
+
+def run(out_dir: Path, *, short: bool) -> Report:
+    """Learn, then four teach-refine steps (see the module docstring)."""
+    from kinteach.demo.readers import read_demo
+    from kinteach.experiments.figures_b import dance_heights_figure
+    from kinteach.hmm import generate
+    from kinteach.primitive import save_primitive
+    from kinteach.primitive.frames import frame_dims
+    from kinteach.primitive.ops import learn_primitive
+    from kinteach.record import read_run_demo
+
+    clock = CpuClock()
+    obs_path = shipped("demos", "dance/observational.csv")
+    markers_path = shipped("demos", "dance/markers.csv")
+    dims = frame_dims(dance_frames())
+    obs = read_demo(obs_path, columns=dims)
+    duration = float(obs.t[-1] - obs.t[0])
+    z_star = intended_height(obs_path, markers_path, duration)
+    prim, _ = learn_primitive([obs], n_states=N_STATES, frame=HAND, name="dance")
+    save_primitive(prim, out_dir / "dance.r1.json", force=True)
+    prims, trajs = [prim], [generate(prim.model)]
+    training = [(obs.t - obs.t[0], obs.data[:, dims.index(f"{HAND}.z")])]
+    heights = [mean_height(prim, trajs[0])]
+    windows, pulls, inside = [], [], []
+    for i in range(1, N_STEPS + 1):
+        dz = heights[-1] - z_star
+        pulls.append(dz)
+        script = out_dir / f"teach{i}.toml"
+        script.write_text(guide_script(dz, i))
+        gen_s = float(trajs[-1].t[-1])
+        log, summary = run_tube(out_dir, f"teach{i}", out_dir / f"dance.r{i}.json", script,
+                                gen_s)
+        inside.append(((summary.get("tube") or {}).get(HAND) or {}).get("inside_share"))
+        demo = read_run_demo(log, primitive=prims[-1])
+        new, rep = refine_step(prims[-1], demo, eta=ETA, out_path=out_dir / f"dance.r{i + 1}.json")
+        windows.append(tuple(rep.window) if rep.window else (0.0, gen_s))
+        training.append((demo.t - demo.t[0], demo.data[:, prim.dims.index(f"{HAND}.z")]))
+        prims.append(new)
+        trajs.append(generate(new.model))
+        heights.append(mean_height(new, trajs[-1]))
+    residuals = [abs(h - z_star) for h in heights]
+
+    changes = frame_changes(prims[0], trajs[0], prims[-1], trajs[-1])
+    g0, gN = trajs[0], trajs[-1]
+    n = min(len(g0.t), len(gN.t))
+    outside = _windows_outside(g0.t[:n], windows)
+    shrink = g0.tube[:n][outside] - gN.tube[:n][outside]  # (T_out, D) > 0 where it shrank
+    untouched_dims = [k for k, d in enumerate(prim.dims) if not d.startswith(f"{HAND}.")]
+    worst_shrink = float(shrink.max()) if shrink.size else 0.0
+    worst_untouched = float(shrink[:, untouched_dims].max()) if shrink.size else 0.0
+    shares = tube_shares(prims[0], g0, gN, TAUGHT_ARM)
+    frame_shares = {f: v for f, v in shares.items() if "." not in f}
+    worst_share = max(frame_shares.values())
+    claims = (
+        claim("hand_height_residual", f"mean generated right-hand height over {EVAL_SPAN_S} s "
+              f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
+              "moving approximately in the correct height (target < 3 cm)", residuals[-1], "m",
+              below=RESIDUAL_M),
+        claim("untouched_frame_kept", f"largest change of the {UNTOUCHED} generated position "
+              "r1 -> r5 (nobody touched it)", "other frames not disturbed",
+              changes[UNTOUCHED], "m", below=UNTOUCHED_M),
+        claim("untouched_frames_in_tube", "largest change r1 -> r5 of every frame off the "
+              "taught right arm, as a share of its r1 tube radius",
+              "robot motion not disturbed in an undesired way (stays in the refinement tube)",
+              worst_share, "1",
+              below=UNTOUCHED_TUBE_SHARE),
+        claim("tube_not_shrunk_outside", "largest decrease of any dim's tube radius r1 -> r5 "
+              f"more than {WINDOW_MARGIN_S:g} s outside the correction windows",
+              "tube size not decreased for unnecessary parts (IV-D)", worst_shrink, "m|rad",
+              below=TUBE_TOL),
+    )
+    fig = "fig6_hand_height.png"
+    dance_heights_figure(trajs, [p.dims.index(f"{HAND}.z") for p in prims], training,
+                         out_dir / fig, intended=z_star, windows=windows)
+    notes = (
+        f"intended height z* = {z_star:.4f} m (robot head centre + the dancer's hand-to-head "
+        f"offset, mean over the raised span); eta = {ETA}; guide {GUIDE_STIFFNESS:g} N/m, "
+        f"<= {GUIDE_MAX_N:g} N, {TEACH_START_S:g}-{TEACH_STOP_S:g} s",
+        "mean hand height per revision r1..r5: " + ", ".join(f"{h:.4f} m" for h in heights),
+        "residual per revision r1..r5: " + ", ".join(f"{r * 100:.1f} cm" for r in residuals),
+        "teacher's pull per step: " + ", ".join(f"{d * 100:.1f} cm" for d in pulls),
+        "correction windows: " + ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in windows),
+        "largest generated change r1 -> r5 per frame (m; rad for orientation-only frames): "
+        + ", ".join(f"{f} {v:.4f}" for f, v in changes.items()),
+        f"largest tube decrease outside the windows: all dims {worst_shrink:.2e}, "
+        f"dims of frames other than {HAND} {worst_untouched:.2e}",
+        "untouched frames' change / r1 tube radius: "
+        + ", ".join(f"{f} {v:.2f}" for f, v in frame_shares.items()),
+        "inside the windows the untouched frames' tube radii shrink by up to (m or rad): "
+        + ", ".join(f"{f.split('.')[0]} {v:.4f}" for f, v in shares.items() if "." in f)
+        + " (refine updates every dim of a corrected state)",
+        f"share of time r_hand in its tube per taught run: {inside}",
+        f"cpu {clock.elapsed:.1f} s",
+    )
+    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+                  series={"hand_height_m": heights, "residual_m": residuals,
+                          "intended_height_m": z_star, "pull_m": pulls,
+                          "windows_s": [list(w) for w in windows],
+                          "frame_change": changes, "tube_share": frame_shares,
+                          "cpu_s": clock.elapsed})

@@ -1,0 +1,36 @@
+"""b-dance (seed 001 Figs. 5-6): the retargeted dance refined in four taught tube runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from exp_helpers_a import failed, run_short
+
+from kinteach.primitive import load_primitive
+from kinteach.primitive.frames import JUSTIN_FRAMES, frame_dims
+
+HEIGHT_STEP_M = 0.0  # the residual never grows from one refinement to the next
+
+
+@pytest.mark.slow
+def test_b_dance_claims_hold(tmp_path):
+    """Four taught runs pull the right hand to the intended face height (< 3 cm), the left hand
+    and every other frame keep their motion (in their tube), tubes outside the correction
+    windows do not shrink; the lineage r1..r5 is in the folder, each refined from its run log
+    with every frame's dims, and the residual falls at every step."""
+    report = run_short("b-dance", tmp_path)
+    assert report.passed, failed(report)
+    prims = [load_primitive(tmp_path / f"dance.r{i}.json") for i in range(1, 6)]
+    assert all(p.dims == frame_dims(JUSTIN_FRAMES) for p in prims)
+    assert [p.revision for p in prims] == [1, 2, 3, 4, 5]
+    for a, b in zip(prims, prims[1:], strict=False):
+        assert b.parent_sha256 == a.content_sha256
+        assert b.provenance["sources"][0]["file"].endswith(".mcap")
+    res = np.asarray(report.series["residual_m"])
+    assert np.all(np.diff(res) < HEIGHT_STEP_M), res
+    for i in range(1, 5):
+        assert (tmp_path / f"teach{i}.toml").is_file()
+        summary = json.loads((tmp_path / f"teach{i}.json").read_text())
+        assert summary["status"] == "ok"
