@@ -34,8 +34,14 @@ def list_cmd(as_json):
 
 @experiment.command("run")
 @click.argument("name")
-@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Folder for the report (report.md, report.json) and figures.")
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Folder for the report (report.md, report.json) and figures.",
+)
 @click.option("--short", is_flag=True, help="The shortened setting CI runs (same claims).")
 @click.option("--force", is_flag=True, help="Write into an existing, non-empty folder.")
 @json_option
@@ -66,8 +72,12 @@ def run_cmd(name, out_dir, short, force, as_json):
 
         emit_json({**asdict(report), "passed": report.passed})
     for c in report.claims:
-        say(f"  {'pass' if c.passed else 'FAIL'}  {c.name}: paper {c.paper}, measured "
-            f"{c.measured:.4g} {c.unit}")
+        say(
+            f"  {'pass' if c.passed else 'FAIL'}  {c.name}: paper {c.paper}, measured "
+            f"{c.measured:.4g} {c.unit}"
+        )
     say(f"{name}: {'PASS' if report.passed else 'FAIL'} -> {md}")
     if not report.passed:
-        raise GateError(f"experiment {name}: {sum(not c.passed for c in report.claims)} claim(s) failed")
+        raise GateError(
+            f"experiment {name}: {sum(not c.passed for c in report.claims)} claim(s) failed"
+        )

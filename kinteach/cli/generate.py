@@ -10,11 +10,23 @@ from kinteach.cli.options import force_option, output_option, say
 @click.command()
 @click.argument("primitive", type=click.Path(dir_okay=False))
 @output_option("CSV to write: t, the dims, var_<dim>, tube_<dim> ('-' for stdout).")
-@click.option("--method", type=click.Choice(["continuous", "duration"]), default="continuous",
-              show_default=True, help="continuous: seed 001 IV-B; duration: seed 000 III-A.")
-@click.option("--dt", type=float, default=None, help="Sample period in s (default: the primitive's).")
-@click.option("--epsilon", type=float, default=0.0, show_default=True,
-              help="Minimum tube allowance epsilon in the dims' units (seed 001 eq. 4).")
+@click.option(
+    "--method",
+    type=click.Choice(["continuous", "duration"]),
+    default="continuous",
+    show_default=True,
+    help="continuous: seed 001 IV-B; duration: seed 000 III-A.",
+)
+@click.option(
+    "--dt", type=float, default=None, help="Sample period in s (default: the primitive's)."
+)
+@click.option(
+    "--epsilon",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Minimum tube allowance epsilon in the dims' units (seed 001 eq. 4).",
+)
 @force_option
 def generate(primitive, output, method, dt, epsilon, force):
     """Generate the smooth trajectory of PRIMITIVE with its conditional variance and tube radius.
@@ -32,5 +44,7 @@ def generate(primitive, output, method, dt, epsilon, force):
     atomic_write(output, trajectory_csv(prim, traj), force=force)
     if output != "-":
         std = float((traj.var.max()) ** 0.5)
-        say(f"generated {output}: {len(traj.t)} samples over {traj.t[-1]:.3f} s ({method}), "
-            f"max conditional std {std:.4g}")
+        say(
+            f"generated {output}: {len(traj.t)} samples over {traj.t[-1]:.3f} s ({method}), "
+            f"max conditional std {std:.4g}"
+        )

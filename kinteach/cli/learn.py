@@ -11,14 +11,27 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
 @click.argument("demos", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @output_option("Primitive JSON file to write.")
 @click.option("--states", "n_states", type=int, default=7, show_default=True, help="HMM states N.")
-@click.option("--gaussians", "n_gaussians", type=int, default=1, show_default=True,
-              help="Gaussians per state M.")
-@click.option("--columns", default=None, help="Comma-separated data columns to use, in order "
-              "(default: every column but t and interaction).")
+@click.option(
+    "--gaussians",
+    "n_gaussians",
+    type=int,
+    default=1,
+    show_default=True,
+    help="Gaussians per state M.",
+)
+@click.option(
+    "--columns",
+    default=None,
+    help="Comma-separated data columns to use, in order "
+    "(default: every column but t and interaction).",
+)
 @click.option("--name", default=None, help="Primitive name (default: the output file's stem).")
 @click.option("--frame", default="ee", show_default=True, help="Robot frame the columns describe.")
-@click.option("--units", default=None, help="Comma-separated unit per column "
-              "(default: m for x/y/z, rad otherwise).")
+@click.option(
+    "--units",
+    default=None,
+    help="Comma-separated unit per column (default: m for x/y/z, rad otherwise).",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed for the initialisation.")
 @force_option
 @json_option
@@ -49,14 +62,22 @@ def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, see
     sha = save_primitive(prim, output, force=force)
     fell = f", likelihood fell at iteration {report.fall_iteration}" if report.fell else ""
     summary = {
-        "output": output, "content_sha256": sha, "states": n_states, "gaussians": n_gaussians,
-        "demos": len(data), "dims": list(prim.dims), "iterations": report.iterations,
-        "converged": report.converged, "likelihood_fell": report.fell,
+        "output": output,
+        "content_sha256": sha,
+        "states": n_states,
+        "gaussians": n_gaussians,
+        "demos": len(data),
+        "dims": list(prim.dims),
+        "iterations": report.iterations,
+        "converged": report.converged,
+        "likelihood_fell": report.fell,
         "log_likelihood": report.log_likelihoods[-1] if report.log_likelihoods else None,
     }
     if as_json:
         emit_json(summary)
     else:
-        say(f"learned {output}: {n_states} states x {n_gaussians} gaussian(s) over "
+        say(
+            f"learned {output}: {n_states} states x {n_gaussians} gaussian(s) over "
             f"{','.join(prim.dims)} from {len(data)} demos, {report.iterations} EM iterations "
-            f"({'converged' if report.converged else 'not converged'}{fell}), sha {sha[:12]}")
+            f"({'converged' if report.converged else 'not converged'}{fell}), sha {sha[:12]}"
+        )

@@ -23,7 +23,7 @@ from kinteach.errors import KinteachError
 # command name -> "module:attribute"; modules are imported only when the command is used.
 COMMANDS: dict[str, tuple[str, str]] = {
     "learn": ("kinteach.cli.learn:learn", "Batch-learn a motion primitive from demonstrations."),
-    "generate": ("kinteach.cli.generate:generate", "Write a primitive's trajectory, variance, tube."),
+    "generate": ("kinteach.cli.generate:generate", "Write a trajectory, its variance and tube."),
     "refine": ("kinteach.cli.refine:refine", "Refine a primitive with one new demonstration."),
     "show": ("kinteach.cli.show:show", "Show a primitive's parameters and lineage."),
     "plot": ("kinteach.cli.plot:plot", "Draw primitives, demonstrations and runs."),

@@ -24,21 +24,37 @@ def _parse_window(text: str | None):  # noqa: ANN202
 @click.command()
 @click.argument("primitive", type=click.Path(dir_okay=False))
 @click.argument("demo", type=click.Path(dir_okay=False))
-@click.option("--eta", type=float, required=True,
-              help="Forgetting factor in [0, 1]: weight of the new demonstration.")
+@click.option(
+    "--eta",
+    type=float,
+    required=True,
+    help="Forgetting factor in [0, 1]: weight of the new demonstration.",
+)
 @output_option("Refined primitive JSON to write.")
-@click.option("--window", default=None, metavar="T0:T1|all",
-              help="Correction window in s; only states inside it are updated. Default: the "
-              "run log's interaction mask (or the whole demo if it has none).")
+@click.option(
+    "--window",
+    default=None,
+    metavar="T0:T1|all",
+    help="Correction window in s; only states inside it are updated. Default: the "
+    "run log's interaction mask (or the whole demo if it has none).",
+)
+@click.option(
+    "--dims",
+    default=None,
+    metavar="NAMES",
+    help="Comma-separated dims or frames to update (e.g. r_hand,r_elbow); the others "
+    "keep their motion and tube. Default: every dim.",
+)
 @force_option
 @json_option
-def refine(primitive, demo, eta, output, window, force, as_json):
+def refine(primitive, demo, eta, output, window, dims, force, as_json):
     """Refine PRIMITIVE with one new DEMO (CSV, NPZ or a kinteach run log .mcap).
 
     \b
     Example:
       kinteach refine primitives/pick.json runs/r1.mcap --eta 0.6 -o pick.r2.json
-      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 --window 3:12 -o pick.r2.json
+      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 --window 3:12 \
+          -o pick.r2.json
     """
     from kinteach.demo.readers import read_demo
     from kinteach.fileio import check_output_path
@@ -49,18 +65,30 @@ def refine(primitive, demo, eta, output, window, force, as_json):
     if output != "-":
         check_output_path(output, force=force)
     prim = load_primitive(primitive)
-    new, report = refine_primitive(prim, read_demo(demo), eta=eta, window=win)
+    names = [d.strip() for d in dims.split(",") if d.strip()] if dims else None
+    new, report = refine_primitive(
+        prim, read_demo(demo, primitive=prim), eta=eta, window=win, dims=names
+    )
     sha = save_primitive(new, output, force=force)
     summary = {
-        "output": output, "content_sha256": sha, "revision": new.revision,
-        "parent_sha256": new.parent_sha256, "eta": eta,
+        "output": output,
+        "content_sha256": sha,
+        "revision": new.revision,
+        "parent_sha256": new.parent_sha256,
+        "eta": eta,
         "window": list(report.window) if report.window else None,
-        "updated_states": list(report.updated_states), "iterations": report.iterations,
+        "updated_states": list(report.updated_states),
+        "iterations": report.iterations,
     }
     if as_json:
         emit_json(summary)
     else:
-        win_txt = f"window {report.window[0]:.2f}-{report.window[1]:.2f} s" if report.window \
+        win_txt = (
+            f"window {report.window[0]:.2f}-{report.window[1]:.2f} s"
+            if report.window
             else "whole demo"
-        say(f"refined {output}: revision {new.revision} (eta {eta}, {win_txt}), updated states "
-            f"{list(report.updated_states)} of {prim.model.n_states}, sha {sha[:12]}")
+        )
+        say(
+            f"refined {output}: revision {new.revision} (eta {eta}, {win_txt}), updated states "
+            f"{list(report.updated_states)} of {prim.model.n_states}, sha {sha[:12]}"
+        )

@@ -147,8 +147,8 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     type=click.Path(dir_okay=False),
     default=None,
     help="TOML of controller options (TTC: f_i, f_s, admittance, ttc_order, ttc_settling, "
-    "hysteresis, force_filter, dwell, position_gain, orientation_gain, wait_for_touch, "
-    "goal_position); the flags below win over it.",
+    "hysteresis, force_filter, dwell, position_gain, orientation_gain, interaction, "
+    "wait_for_touch, goal_position); the flags below win over it.",
 )
 @click.option(
     "--f-i", "f_i", type=float, default=None, help="TTC: T_ic insertion threshold, N (5)."
@@ -164,6 +164,13 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
 )
 @click.option(
     "--ttc-settling", type=float, default=None, help="TTC: settling time of a transition, s (0.3)."
+)
+@click.option(
+    "--interaction",
+    type=click.Choice(["along_force", "full"]),
+    default=None,
+    help="TTC: reading of xdot_ic = c f_e: along_force (default) commands the contact point's "
+    "speed along the push only; full also holds it still across the push.",
 )
 @click.option(
     "--wait-for-touch",
@@ -208,6 +215,7 @@ def run(
     admittance,
     ttc_order,
     ttc_settling,
+    interaction,
     wait_for_touch,
     nullspace_demo_out,
     frame_demo_pairs,
@@ -244,7 +252,8 @@ def run(
 
     gates = [parse_gate(g) for g in fail_if]
     flags = {"f_i": f_i, "f_s": f_s, "admittance": admittance, "ttc_order": ttc_order,
-             "ttc_settling": ttc_settling, "wait_for_touch": wait_for_touch}  # fmt: skip
+             "ttc_settling": ttc_settling, "interaction": interaction,
+             "wait_for_touch": wait_for_touch}  # fmt: skip
     given = [k for k, v in flags.items() if v is not None]
     if given and controller != "ttc":
         flag = "--" + given[0].replace("_", "-")

@@ -150,7 +150,8 @@ def _read_csv(p: Path) -> Demo:
                     float(cell)
                 except ValueError:
                     raise InputError(
-                        f"line {line_no[r]}, column {header[c]!r}: {cell.strip()!r} is not a number",
+                        f"line {line_no[r]}, column {header[c]!r}: {cell.strip()!r} "
+                        "is not a number",
                         path=p,
                     ) from None
         raise InputError("has cells that are not numbers", path=p)  # pragma: no cover
@@ -186,7 +187,9 @@ def _read_npz(p: Path) -> Demo:
     except (zipfile.BadZipFile, OSError, EOFError) as e:
         raise InputError(f"is not a readable .npz archive ({e})", path=p) from None
     except ValueError:  # object arrays need pickle: refused
-        raise InputError("holds object arrays, which need pickle; kinteach refuses them", path=p) from None
+        raise InputError(
+            "holds object arrays, which need pickle; kinteach refuses them", path=p
+        ) from None
     for key in ("t", "data", "columns"):
         if key not in arrays:
             raise InputError(

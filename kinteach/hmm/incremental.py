@@ -165,6 +165,7 @@ def refine(
     max_iter: int = 50,
     tol: float = 1e-6,
     alignment: str = "temporal",
+    dims=None,
 ) -> tuple[HMM, RefineReport]:
     """One incremental refinement of ``model`` with the demo ``(t (T,) [s], X (T, D))``.
 
@@ -176,6 +177,10 @@ def refine(
             module docstring).
         max_iter, tol: EM limits (relative tolerance on the log-likelihood).
         alignment: "temporal" (default) or "spatial" (see the module docstring).
+        dims: (D,) bool, the spatial dims to update (None: all). The others keep their means,
+            their covariance block and their time-space regression slope in every state
+            ([Lee2011] IV-D: "only newly corrected motion elements are updated ... to avoid
+            decreasing the tube size for unnecessary parts"); see ``keep_dims``.
     Returns:
         The new model (a new object; the input is not modified) and the RefineReport.
     Raises:
@@ -185,11 +190,53 @@ def refine(
         raise HMMInputError(f"alignment must be one of {ALIGNMENTS}, got {alignment!r}")
     t, X, eta, window = _check(model, t, X, eta, window)
     update = states_in_window(model, window)
-    if eta == 0.0 or not np.any(update):
+    if dims is not None:
+        dims = np.asarray(dims, dtype=bool)
+        if dims.shape != (model.n_dims,):
+            raise HMMInputError(f"dims must be {model.n_dims} booleans, got shape {dims.shape}")
+    if eta == 0.0 or not np.any(update) or (dims is not None and not dims.any()):
         return model, RefineReport((), 0, True, False, (), window)
     if alignment == "spatial":
-        return _refit(model, t, X, eta, update, window, max_iter, tol)
-    return _refit_temporal(model, t, X, eta, update, window)
+        new, rep = _refit(model, t, X, eta, update, window, max_iter, tol)
+    else:
+        new, rep = _refit_temporal(model, t, X, eta, update, window)
+    if dims is not None and not dims.all():
+        new = keep_dims(model, new, update, ~dims)
+    return new, rep
+
+
+def keep_dims(old: HMM, new: HMM, update: np.ndarray, keep: np.ndarray) -> HMM:
+    """``new`` with the spatial dims ``keep`` (D,) restored from ``old`` in the updated states.
+
+    A kept dim keeps its mean, its covariance block with the other kept dims and its
+    time-space regression slope ``tsS / ttS`` (so its generated motion follows the old one up to
+    the states' new timing). The cross-covariances between kept and updated dims come from the
+    refinement, halved until the spatial block is positive definite; then the joint covariance
+    is made PD as in learning (``temporal.joint_covariance``).
+    """
+    from kinteach.hmm.temporal import joint_covariance
+
+    means, Sigma = np.array(new.means), np.array(new.covariances)
+    k = 1 + np.flatnonzero(keep)  # indices of the kept dims in [t, s]
+    u = 1 + np.flatnonzero(~keep)
+    for i in np.flatnonzero(update):
+        for m in range(new.n_gaussians):
+            mo, So = old.means[i, m], old.covariances[i, m]
+            means[i, m, k] = mo[k]
+            S = Sigma[i, m]
+            S[np.ix_(k, k)] = So[np.ix_(k, k)]
+            S[0, k] = S[k, 0] = So[0, k] * (S[0, 0] / So[0, 0])  # old slope, new ttS
+            ss = S[1:, 1:]
+            for _ in range(60):  # shrink the kept x updated cross terms until PD
+                try:
+                    np.linalg.cholesky(ss)
+                    break
+                except np.linalg.LinAlgError:
+                    S[np.ix_(k, u)] *= 0.5
+                    S[np.ix_(u, k)] *= 0.5
+                    ss = S[1:, 1:]
+            Sigma[i, m] = joint_covariance(S[0, 0], S[0, 1:], S[1:, 1:])
+    return HMM(new.initial, new.transition, new.weights, means, Sigma, new.dt)
 
 
 def temporal_anchor(model: HMM, t: np.ndarray) -> np.ndarray:

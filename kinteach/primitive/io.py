@@ -136,7 +136,9 @@ def load_primitive(path: str | os.PathLike[str]) -> Primitive:
             raw.decode("utf-8"), parse_constant=_reject_constant, parse_float=_finite_float
         )
     except UnicodeDecodeError:
-        raise InputError("is not UTF-8 text; expected a kinteach primitive JSON file", path=p) from None
+        raise InputError(
+            "is not UTF-8 text; expected a kinteach primitive JSON file", path=p
+        ) from None
     except (json.JSONDecodeError, ValueError) as e:
         raise InputError(f"is not valid JSON ({e})", path=p) from None
     except RecursionError:
@@ -164,7 +166,9 @@ def _check_version(doc: Mapping[str, Any], source: str) -> None:
         )
     version = doc.get("format_version")
     if not isinstance(version, str) or not version.count(".") == 1:
-        raise InputError(f"format_version must be a string 'MAJOR.MINOR', got {version!r}", path=source)
+        raise InputError(
+            f"format_version must be a string 'MAJOR.MINOR', got {version!r}", path=source
+        )
     major, minor = version.split(".")
     if not (major.isdigit() and minor.isdigit()):
         raise InputError(f"format_version must be 'MAJOR.MINOR', got {version!r}", path=source)
@@ -231,7 +235,9 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
         Sigma = _array(m, "covariances", 3, source)[:, None, :, :]
     dt = m.get("sample_period_s", 0.01)
     if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not dt > 0:
-        raise InputError(f"model.sample_period_s must be a positive number, got {dt!r}", path=source)
+        raise InputError(
+            f"model.sample_period_s must be a positive number, got {dt!r}", path=source
+        )
     try:
         hmm = HMM(initial=pi, transition=A, weights=c, means=mu, covariances=Sigma, dt=float(dt))
     except ValueError as e:

@@ -21,8 +21,8 @@ from kinteach.errors import InputError
 from kinteach.fileio import sha256_file
 from kinteach.hmm import generate, learn, refine
 from kinteach.hmm.generate import Trajectory
-from kinteach.hmm.learn import FitReport
 from kinteach.hmm.incremental import RefineReport
+from kinteach.hmm.learn import FitReport
 from kinteach.primitive.types import Primitive
 
 RATE_TOLERANCE = 0.05  # relative difference of median sample periods accepted as "the same rate"
@@ -80,7 +80,7 @@ def learn_primitive(
             )
     periods = [_period(d) for d in demos]
     ref = periods[0]
-    for d, h in zip(demos, periods):
+    for d, h in zip(demos, periods, strict=True):
         if abs(h - ref) > RATE_TOLERANCE * ref:
             raise InputError(
                 f"is sampled every {h:.6g} s but {Path(demos[0].source).name} every {ref:.6g} s; "
@@ -166,11 +166,15 @@ def refine_primitive(
     *,
     eta: float,
     window: tuple[float, float] | str | None = "auto",
+    dims: Sequence[str] | None = None,
 ) -> tuple[Primitive, RefineReport]:
     """One incremental refinement of ``prim`` with ``demo`` and forgetting factor ``eta``.
 
     ``window``: ``(t0, t1)`` seconds, ``"all"`` (update every state), or ``"auto"`` (the demo's
     interaction mask, see ``correction_window``; no mask means the whole demo).
+    ``dims``: the dims to update, by name or by frame (``r_hand`` means every ``r_hand.*``
+    dim); the others keep their motion and tube (``kinteach.hmm.incremental.keep_dims``).
+    None updates every dim.
     """
     if not (isinstance(eta, (int, float)) and 0.0 <= eta <= 1.0):
         raise InputError(f"--eta must be in [0, 1], got {eta}")
@@ -206,7 +210,9 @@ def refine_primitive(
             path=demo.source,
         )
     try:
-        model, report = refine(prim.model, t, X, eta=float(eta), window=win)
+        model, report = refine(
+            prim.model, t, X, eta=float(eta), window=win, dims=_dim_mask(prim, dims)
+        )
     except ValueError as e:
         raise InputError(f"cannot refine with this demonstration: {e}", path=demo.source) from None
     provenance = {
@@ -219,6 +225,9 @@ def refine_primitive(
         "gaussians": prim.model.n_gaussians,
         "eta": float(eta),
         "window": list(win) if win is not None else None,
+        "updated_dims": list(prim.dims)
+        if dims is None
+        else [d for d, u in zip(prim.dims, _dim_mask(prim, dims), strict=True) if u],
         "updated_states": [int(i) for i in report.updated_states],
         "fit": _fit_summary(report),
         **(
@@ -240,6 +249,24 @@ def refine_primitive(
         provenance=provenance,
     )
     return new, report
+
+
+def _dim_mask(prim: Primitive, names: Sequence[str] | None) -> list[bool] | None:
+    """(D,) bool from dim names or frame names (InputError listing what is allowed)."""
+    if names is None:
+        return None
+    frames = sorted({d.split(".", 1)[0] for d in prim.dims if "." in d})
+    mask = [False] * len(prim.dims)
+    for name in names:
+        hits = [i for i, d in enumerate(prim.dims) if d == name or d.startswith(name + ".")]
+        if not hits:
+            raise InputError(
+                f"--dims: {name!r} is neither a dim nor a frame of the primitive; dims: "
+                f"{', '.join(prim.dims)}" + (f"; frames: {', '.join(frames)}" if frames else "")
+            )
+        for i in hits:
+            mask[i] = True
+    return mask
 
 
 def generate_primitive(

@@ -16,14 +16,16 @@ def primitive_summary(prim: Primitive) -> dict[str, Any]:
     mu, Sigma = m.state_gaussians()  # (N, 1+D), (N, 1+D, 1+D)
     states = []
     for i in range(m.n_states):
-        states.append({
-            "state": i,
-            "t_mean_s": float(mu[i, 0]),
-            "t_std_s": float(np.sqrt(Sigma[i, 0, 0])),
-            "mean": [float(v) for v in mu[i, 1:]],
-            "std": [float(v) for v in np.sqrt(np.diag(Sigma[i])[1:])],
-            "a_stay": float(m.transition[i, i]),
-        })
+        states.append(
+            {
+                "state": i,
+                "t_mean_s": float(mu[i, 0]),
+                "t_std_s": float(np.sqrt(Sigma[i, 0, 0])),
+                "mean": [float(v) for v in mu[i, 1:]],
+                "std": [float(v) for v in np.sqrt(np.diag(Sigma[i])[1:])],
+                "a_stay": float(m.transition[i, i]),
+            }
+        )
     return {
         "name": prim.name,
         "revision": prim.revision,
