@@ -125,3 +125,15 @@ def test_refuses_to_overwrite(tmp_path, learned):
     out.write_text("keep")
     res = kinteach("learn", *PICK[:5], "-o", out)
     assert res.returncode == 2 and "--force" in res.stderr and out.read_text() == "keep"
+
+
+def test_refine_dims_updates_only_the_named_dims(tmp_path, learned):
+    """--dims x,y records the updated dims and keeps z's means; an unknown name exits 2."""
+    out = tmp_path / "r2.json"
+    res = invoke("refine", learned, NEW_GOAL[0], "--eta", "0.6", "--dims", "x,y", "-o", out)
+    assert res.exit_code == 0, res.output
+    child, parent = load_primitive(out), load_primitive(learned)
+    assert child.provenance["updated_dims"] == ["x", "y"]
+    np.testing.assert_array_equal(child.model.means[:, :, 3], parent.model.means[:, :, 3])
+    bad = kinteach("refine", learned, NEW_GOAL[0], "--eta", "0.6", "--dims", "w", "-o", out)
+    assert bad.returncode == 2 and "neither a dim nor a frame" in bad.stderr
