@@ -135,5 +135,7 @@ def test_refine_dims_updates_only_the_named_dims(tmp_path, learned):
     child, parent = load_primitive(out), load_primitive(learned)
     assert child.provenance["updated_dims"] == ["x", "y"]
     np.testing.assert_array_equal(child.model.means[:, :, 3], parent.model.means[:, :, 3])
-    bad = kinteach("refine", learned, NEW_GOAL[0], "--eta", "0.6", "--dims", "w", "-o", out)
+    bad = kinteach(
+        "refine", learned, NEW_GOAL[0], "--eta", "0.6", "--dims", "w", "-o", tmp_path / "r3.json"
+    )
     assert bad.returncode == 2 and "neither a dim nor a frame" in bad.stderr
