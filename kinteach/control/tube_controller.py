@@ -80,6 +80,7 @@ from kinteach.errors import InputError
 
 STATS_EVERY = 10  # steps between two tube statistics samples (10 ms at 1 kHz)
 DAMPING_EVERY = 20  # steps between two double diagonalizations (50 Hz; module docstring)
+NO_WALL_M = 1e6  # logged translation radius of a frame without a wall (delta = inf), m
 INSIDE_SLACK = 1e-9  # relative: a deviation equal to the radius counts as inside
 
 POS_GAINS = (1500.0, 1500.0, 30.0)  # Table II elbow/hand position: k0, kl [N/m], Fmax [N]
@@ -195,8 +196,9 @@ def resolve_frames(
         d = per_frame.get(f, {})
         bad = [k for k in d if k not in FRAME_KEYS]
         if bad:
-            raise InputError(f"tube frame {f!r}: unknown key {bad[0]!r}; allowed: "
-                             + ", ".join(FRAME_KEYS))
+            raise InputError(
+                f"tube frame {f!r}: unknown key {bad[0]!r}; allowed: " + ", ".join(FRAME_KEYS)
+            )
         single = "t" if has_t and not has_r else ("r" if has_r and not has_t else None)
         comps = {}
         for c, has in (("t", has_t), ("r", has_r)):
@@ -236,8 +238,11 @@ def load_tube_config(path: str | Path) -> dict[str, Any]:
         raise InputError(f"not a valid TOML file: {e}", path=p) from None
     bad = [k for k in doc if k not in TOP_KEYS or k in ("config", "tube")]
     if bad:
-        raise InputError(f"unknown key {bad[0]!r}; allowed: zeta, omega_floor, damping_every, "
-                         "eps_t, eps_r, position_frames, [frames.NAME]", path=p)
+        raise InputError(
+            f"unknown key {bad[0]!r}; allowed: zeta, omega_floor, damping_every, "
+            "eps_t, eps_r, position_frames, [frames.NAME]",
+            path=p,
+        )
     return doc
 
 
@@ -343,8 +348,11 @@ class TubeController:
         self._nle = pin.nonLinearEffects
         self._getJ = pin.getFrameJacobian
         self._LWA = pin.LOCAL_WORLD_ALIGNED
-        Kp, Kd = default_joint_gains(ctx.robot, np.eye(nv) * 0.5) if ctx.robot is not None else (
-            np.full(nv, 100.0), np.full(nv, 5.0))
+        Kp, Kd = (
+            default_joint_gains(ctx.robot, np.eye(nv) * 0.5)
+            if ctx.robot is not None
+            else (np.full(nv, 100.0), np.full(nv, 5.0))
+        )
         self.Kp, self.Kd = Kp[self.pos_idx], Kd[self.pos_idx]
         self._Kp_full = np.zeros(nv)  # joint PD stiffness on the position joints only
         self._Kp_full[self.pos_idx] = self.Kp
@@ -395,8 +403,17 @@ class TubeController:
             M = data.oMf[fr.fid]
             chi_t = None if fr.gains_t is None else TubeStiffness(*fr.gains_t, fr.radius_t[k])
             chi_r = None if fr.gains_r is None else TubeStiffness(*fr.gains_r, fr.radius_r[k])
-            out.append(FrameError(self._getJ(model, data, fr.fid, self._LWA), M.translation,
-                                  np.array(fr.p_d[k]), M.rotation, fr.R_d[k], chi_t, chi_r))
+            out.append(
+                FrameError(
+                    self._getJ(model, data, fr.fid, self._LWA),
+                    M.translation,
+                    np.array(fr.p_d[k]),
+                    M.rotation,
+                    fr.R_d[k],
+                    chi_t,
+                    chi_r,
+                )
+            )
         return out
 
     def _errors(self, k: int) -> np.ndarray:
@@ -408,11 +425,12 @@ class TubeController:
         Jb, w = self._J, self._w
         for fr in self.frames:
             r = fr.row
-            M = oMf[fr.fid]
             Jb[r : r + 6] = getJ(model, data, fr.fid, LWA)
+            (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = oMf[
+                fr.fid
+            ].homogeneous.tolist()
             gt = fr.gains_t
             if gt is not None:
-                px, py, pz = M.translation.tolist()
                 qx, qy, qz = fr.p_d[k]
                 dx, dy, dz = px - qx, py - qy, pz - qz
                 e = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -423,7 +441,20 @@ class TubeController:
                 fr.nvec = (dx / e, dy / e, dz / e) if e > 0.0 else (0.0, 0.0, 0.0)
             gr = fr.gains_r
             if gr is not None:
-                th, a = angle_axis_floats(M.rotation @ fr.R_d[k].T)  # E = R R_d^T (world)
+                # E = R R_d^T (world): trace and skew part from the rows, E_ij = R_i . Rd_j
+                (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = fr.R_d[k].tolist()
+                tr = (r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 + r12 * a12
+                      + r20 * a20 + r21 * a21 + r22 * a22)  # fmt: skip
+                vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22
+                vy = r00 * a20 + r01 * a21 + r02 * a22 - r20 * a00 - r21 * a01 - r22 * a02
+                vz = r10 * a00 + r11 * a01 + r12 * a02 - r00 * a10 - r01 * a11 - r02 * a12
+                c = 0.5 * (tr - 1.0)  # cos(theta)
+                s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(theta)
+                if c > 0.0:  # theta < pi / 2: the skew part carries the axis well
+                    th = math.atan2(0.5 * s2, c if c < 1.0 else 1.0)
+                    a = (vx / s2, vy / s2, vz / s2) if s2 > 0.0 else (0.0, 0.0, 0.0)
+                else:  # large deviations (rare): the robust general formula
+                    th, a = angle_axis_floats(oMf[fr.fid].rotation @ fr.R_d[k].T)
                 d = fr.d_r = fr.radius_r[k]
                 f, _g = _tube_force(th, gr[0], gr[1], gr[2], d)
                 w[r + 3], w[r + 4], w[r + 5] = f * a[0], f * a[1], f * a[2]
@@ -506,16 +537,19 @@ class TubeController:
 
     def telemetry(self) -> Mapping[str, Any]:
         """``q_ref``, ``ref`` {frame: (p_d, R_d)} and ``tube`` {frame: (dev_t, radius_t, dev_r,
-        radius_r)} of the last step (an orientation-only frame has dev_t = radius_t = 0, a
-        position-only frame dev_r = radius_r = None; an infinite radius is logged as inf)."""
+        radius_r)} of the last step, m and rad. An orientation-only frame has dev_t = radius_t
+        = 0 (``/tube`` needs a translation pair), a position-only frame dev_r = radius_r =
+        None. An infinite radius (no tube wall) is logged as None for rotations and as
+        :data:`NO_WALL_M` for translations (the log's JSON has no inf, and its translation
+        radius must be a number)."""
         k = self._k
         ref = {fr.name: (np.array(fr.p_d[k]), fr.R_d[k]) for fr in self.frames}
-        # /tube needs a translation pair: an orientation-only frame logs (0, 0) there
-        tube = {fr.name: (fr.e_t if fr.gains_t is not None else 0.0,
-                          fr.d_t if fr.gains_t is not None else 0.0,
-                          fr.theta if fr.gains_r is not None else None,
-                          fr.d_r if fr.gains_r is not None else None)
-                for fr in self.frames}  # fmt: skip
+        tube = {}
+        for fr in self.frames:
+            has_t, has_r = fr.gains_t is not None, fr.gains_r is not None
+            rt = (fr.d_t if math.isfinite(fr.d_t) else NO_WALL_M) if has_t else 0.0
+            rr = (fr.d_r if math.isfinite(fr.d_r) else None) if has_r else None
+            tube[fr.name] = (fr.e_t if has_t else 0.0, rt, fr.theta if has_r else None, rr)
         return {"q_ref": self._q_d, "ref": ref, "tube": tube}
 
     def summary(self) -> dict[str, Any]:
@@ -523,14 +557,23 @@ class TubeController:
         out = {}
         for fr in self.frames:
             n = max(fr.n, 1)
-            d: dict[str, Any] = {"inside_share": round(fr.n_in / n, 6), "samples": fr.n,
-                                 "over_radius_max": _num(fr.over)}
+            d: dict[str, Any] = {
+                "inside_share": round(fr.n_in / n, 6),
+                "samples": fr.n,
+                "over_radius_max": _num(fr.over),
+            }
             if fr.gains_t is not None:
-                d.update(inside_share_t=round(fr.n_in_t / n, 6), deviation_max_m=_num(fr.max_t),
-                         radius_min_m=_num(fr.min_rad_t))
+                d.update(
+                    inside_share_t=round(fr.n_in_t / n, 6),
+                    deviation_max_m=_num(fr.max_t),
+                    radius_min_m=_num(fr.min_rad_t),
+                )
             if fr.gains_r is not None:
-                d.update(inside_share_r=round(fr.n_in_r / n, 6),
-                         deviation_max_rad=_num(fr.max_r), radius_min_rad=_num(fr.min_rad_r))
+                d.update(
+                    inside_share_r=round(fr.n_in_r / n, 6),
+                    deviation_max_rad=_num(fr.max_r),
+                    radius_min_rad=_num(fr.min_rad_r),
+                )
             out[fr.name] = d
         return {"tube": out}
 
@@ -573,8 +616,9 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
     options = dict(options)
     unknown = [k for k in options if k not in TOP_KEYS]
     if unknown:
-        raise InputError(f"tube controller: unknown option {unknown[0]!r}; allowed: "
-                         + ", ".join(TOP_KEYS))
+        raise InputError(
+            f"tube controller: unknown option {unknown[0]!r}; allowed: " + ", ".join(TOP_KEYS)
+        )
     if options.get("config"):
         doc = load_tube_config(options.pop("config"))
         frames_opt = {**doc.pop("frames", {}), **dict(options.get("frames") or {})}
@@ -595,13 +639,22 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
     n = mf.joint.table[0].shape[0]
     frames = []
     for spec in specs:
-        fid = int(robot.frame_id(model, spec.name)) if robot is not None else int(
-            model.getFrameId(spec.name))
+        fid = (
+            int(robot.frame_id(model, spec.name))
+            if robot is not None
+            else int(model.getFrameId(spec.name))
+        )
         tr = mf.track(spec.name)
-        rt = None if spec.translation is None else _radius_table(
-            spec.delta_t, None if tr is None else tr.radius_t, eps_t, n)
-        rr = None if spec.rotation is None else _radius_table(
-            spec.delta_r, None if tr is None else tr.radius_r, eps_r, n)
+        rt = (
+            None
+            if spec.translation is None
+            else _radius_table(spec.delta_t, None if tr is None else tr.radius_t, eps_t, n)
+        )
+        rr = (
+            None
+            if spec.rotation is None
+            else _radius_table(spec.delta_r, None if tr is None else tr.radius_r, eps_r, n)
+        )
         frames.append((spec, fid, rt, rr))
     # joints that move no tube frame -> joint PD (the neck)
     moved = np.zeros(model.nv, dtype=bool)
@@ -659,9 +712,11 @@ def _single_frame_references(
                           else None, HOLD_WEIGHT))  # fmt: skip
     q_min = None if robot is None else robot.q_min
     q_max = None if robot is None else robot.q_max
-    Q, _res = track_frames(model, tasks, q0, q_min=q_min, q_max=q_max, q_rest=q0,
-                           dt=ctx.dt * step, start_iterations=50)
+    Q, _res = track_frames(
+        model, tasks, q0, q_min=q_min, q_max=q_max, q_rest=q0, dt=ctx.dt * step, start_iterations=50
+    )
     joint = JointReference(grid[idx], Q, dt=ctx.dt)
-    tr = FrameTrack(refs.frame, refs.fid, refs.reference.table[0], None,
-                    np.full(grid.size, eps_t), None)
+    tr = FrameTrack(
+        refs.frame, refs.fid, refs.reference.table[0], None, np.full(grid.size, eps_t), None
+    )
     return MultiFrameReferences(joint, (tr,), Q[0].copy(), float(grid[-1]), "single")

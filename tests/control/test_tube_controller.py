@@ -1,4 +1,5 @@
-"""The tube controller's linearized behaviour on justin19 ([Lee2011] V-B)."""
+"""The tube controller on justin19 (passive mimic torso joint): eq. 7 assembled from exact
+terms, the stiffness against the independent implementation, the modal damping ratio."""
 
 from __future__ import annotations
 
@@ -6,6 +7,9 @@ import numpy as np
 import pytest
 
 ZETA_TOL = 1e-6  # modal damping ratio: exact up to eigen-solver rounding
+TORQUE_TOL = 1e-9  # relative: same float operations in a different order
+PERTURB_RAD = 0.05  # joint perturbation off q_d, so every potential is off zero
+SEED = 3
 
 
 def _hold_primitive():  # noqa: ANN202
@@ -34,26 +38,31 @@ def setup():  # noqa: ANN201
     return prepare(RunConfig("justin19", _hold_primitive(), controller="tube", duration=0.5))
 
 
-def test_damping_gives_the_modal_ratio(setup) -> None:  # noqa: ANN001
-    """At q = q_d the linearized impedance joints M e'' + D e' + K e = 0 have every mode above
-    the floor damped with ratio zeta = 0.7, and the modes below it with 2 zeta omega_floor."""
+def _state(setup, q, qd):  # noqa: ANN001, ANN202
+    """Fill the loop's data as the loop does (coupled dynamics on the mimic model)."""
     import pinocchio as pin
 
-    from kinteach.control.interface import full_mass_matrix
+    model, data = setup.pin_model, setup.pin_data
+    setup.robot.dynamics().compute_all_terms(model, data, q, qd)
+    pin.updateFramePlacements(model, data)
+    return model, data
+
+
+def test_damping_gives_the_modal_ratio(setup) -> None:  # noqa: ANN001
+    """At q = q_d the linearized impedance joints M e'' + D e' + K e = 0 have every mode above
+    the floor damped with ratio zeta = 0.7, and the modes below it with 2 zeta omega_floor;
+    the neck (head joints) is under joint PD, outside the impedance."""
+    from scipy.linalg import eigh
 
     c = setup.controller
-    model, data = setup.pin_model, setup.pin_data
     q = c.Pq[0].copy()
-    pin.computeAllTerms(model, data, q, np.zeros(model.nv))
-    pin.updateFramePlacements(model, data)
+    model, data = _state(setup, q, np.zeros(model_nv(setup)))
     c.reset(0.0, q, np.zeros(model.nv))
     c.step(0.0, q, np.zeros(model.nv))
     imp = c.imp_idx
-    M = full_mass_matrix(data.M)[np.ix_(imp, imp)]
-    K = c.stiffness_matrix[np.ix_(imp, imp)]
+    M = setup.robot.dynamics().mass_matrix(q)[np.ix_(imp, imp)]
+    K = c.stiffness_matrix
     D = c.damping_matrix
-    from scipy.linalg import eigh
-
     lam, Q = eigh(K, M)
     omega = np.sqrt(np.maximum(lam, 0.0))
     d = np.diag(Q.T @ D @ Q)  # modal damping 2 zeta omega_i
@@ -62,18 +71,56 @@ def test_damping_gives_the_modal_ratio(setup) -> None:  # noqa: ANN001
     off = Q.T @ D @ Q - np.diag(d)
     assert np.abs(off).max() < ZETA_TOL * np.abs(d).max()
     assert np.sum(omega > c.omega_floor) >= imp.size - 2  # stiff at the reference (k0)
-    assert {model.names[int(j) + 1] for j in c.pos_idx} == {"head_joint_1", "head_joint_2"}
+    names = setup.robot.joint_names
+    assert {names[int(j)] for j in c.pos_idx} == {"head_joint_1", "head_joint_2"}
+
+
+def model_nv(setup) -> int:  # noqa: ANN001
+    return int(setup.pin_model.nv)
 
 
 def test_step_is_eq7_at_rest(setup) -> None:  # noqa: ANN001
     """At q = q_d, qd = qd_d = 0 with the reference at rest the torque is g(q) (s = 0, D e' = 0,
     M qdd_d = C qd_d = 0 up to the smoothing's tiny start acceleration)."""
-    import pinocchio as pin
+    c = setup.controller
+    q = c.Pq[-1].copy()
+    _model, data = _state(setup, q, np.zeros(model_nv(setup)))
+    tau = c.step(c.K_end * setup.config.dt, q, np.zeros(model_nv(setup)))
+    assert np.allclose(tau, data.g, atol=1e-6)
+
+
+def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
+    """Off the reference and moving, the torque equals eq. 7 assembled from independent parts:
+    g and M from ``Robot.dynamics()``, the Coriolis *matrix* ``dynamics().coriolis(q, qd)``
+    times qd_d (the controller uses nle polarization), ``s`` and ``K`` from
+    ``kinteach.control.stiffness.tube_terms`` on the controller's frame errors, and the
+    controller's own D; the neck's joint PD."""
+    from kinteach.control.stiffness import tube_terms
 
     c = setup.controller
-    model, data = setup.pin_model, setup.pin_data
-    q = c.Pq[-1].copy()
-    pin.computeAllTerms(model, data, q, np.zeros(model.nv))
-    pin.updateFramePlacements(model, data)
-    tau = c.step(c.K_end * setup.config.dt, q, np.zeros(model.nv))
-    assert np.allclose(tau, data.g, atol=1e-6)
+    dyn = setup.robot.dynamics()
+    rng = np.random.default_rng(SEED)
+    k = c.K_end // 2
+    t = k * setup.config.dt
+    q_d, qd_d, qdd_d = c.Pq[k], c.Vq[k] + 0.2 * rng.standard_normal(c.nv), c.Aq[k]
+    Vq = c.Vq
+    c.Vq = Vq.copy()  # a moving reference at this sample (the fixture's is at rest)
+    c.Vq[k] = qd_d
+    q = q_d + PERTURB_RAD * rng.standard_normal(c.nv)
+    qd = rng.standard_normal(c.nv)
+    _state(setup, q, qd)
+    c.reset(0.0, q, qd)
+    try:
+        tau = c.step(t, q, qd)  # first step: D is recomputed here
+    finally:
+        c.Vq = Vq
+    s_ref, K_ref = tube_terms(c.frame_errors(k))
+    imp, pos = c.imp_idx, c.pos_idx
+    assert np.allclose(c.stiffness_matrix, K_ref[np.ix_(imp, imp)], rtol=0,
+                       atol=TORQUE_TOL * np.abs(K_ref).max())  # fmt: skip
+    e_dot = qd - qd_d
+    ref = dyn.gravity(q) + dyn.mass_matrix(q) @ qdd_d + dyn.coriolis(q, qd) @ qd_d
+    ref[imp] -= c.damping_matrix @ e_dot[imp] + s_ref[imp]
+    ref[pos] += c.Kp * (q_d[pos] - q[pos]) - c.Kd * e_dot[pos]
+    assert np.abs(s_ref[pos]).max() == 0.0  # the neck moves no tube frame
+    assert np.allclose(tau, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max())
