@@ -148,7 +148,17 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     default=None,
     help="TOML of controller options (TTC: f_i, f_s, admittance, ttc_order, ttc_settling, "
     "hysteresis, force_filter, dwell, position_gain, orientation_gain, interaction, "
-    "wait_for_touch, goal_position); the flags below win over it.",
+    "wait_for_touch, goal_position; tube: zeta, omega_floor, damping_every, eps_t, eps_r, "
+    "position_frames, tube, [frames.NAME] tables with kind, k0_t, kl_t, Fmax_t, delta_t, "
+    "k0_r, kl_r, Fmax_r, delta_r); the flags below win over it.",
+)
+@click.option(
+    "--tube",
+    "tube_radii",
+    multiple=True,
+    metavar="FRAME=DT[,DR]",
+    help="Tube: override a frame's tube radius, translation m and/or rotation rad "
+    "(repeatable; 'inf' = no wall), e.g. --tube r_elbow=0.12 --tube torso=,0.005.",
 )
 @click.option(
     "--f-i", "f_i", type=float, default=None, help="TTC: T_ic insertion threshold, N (5)."
@@ -210,6 +220,7 @@ def run(
     fail_if,
     log_rate,
     controller_config,
+    tube_radii,
     f_i,
     f_s,
     admittance,
@@ -238,6 +249,9 @@ def run(
       kinteach run --robot lwr4 --primitive pick.json --nullspace elbow.json --controller ttc \\
           --f-s 15 --teach-script teach/forearm_push.toml -o r1.mcap --demo-out ee.csv \\
           --nullspace-demo-out elbow.csv
+      kinteach run --robot justin19 --primitive hold.json --controller tube \\
+          --controller-config tube.toml --tube r_elbow=0.12 --tube torso=,0.005 \\
+          --teach-script teach/b_tube_elbow_push.toml --duration 5 -o tube.mcap
 
     Demo CSVs carry the frame's own interaction mask (teacher force at that frame > 5 N).
     """
@@ -258,6 +272,9 @@ def run(
     if given and controller != "ttc":
         flag = "--" + given[0].replace("_", "-")
         raise InputError(f"{flag} applies to --controller ttc only")
+    if tube_radii and controller != "tube":
+        raise InputError("--tube applies to --controller tube only")
+    flags["tube"] = ";".join(tube_radii) or None  # the flag replaces a config's `tube`
     options = load_controller_config(controller_config, controller, flags)
     demo_outs = _demo_outputs(demo_out, nullspace_demo_out, frame_demo_pairs, nullspace, output)
     if output == "-" and as_json:

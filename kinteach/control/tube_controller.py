@@ -140,6 +140,97 @@ def _float(value: Any, what: str) -> float:
     return v
 
 
+def _number(v: Any) -> float | None:
+    """``v`` as a float if it is an int or float (not a bool) that fits a float, else None."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return None
+    try:
+        return float(v)
+    except OverflowError:  # an int beyond the float range
+        return None
+
+
+def _check(key: str, v: Any, *, positive: bool, allow_inf: bool, path: Any) -> None:
+    x = _number(v)
+    ok = x is not None and not math.isnan(x) and (x > 0.0 if positive else x >= 0.0)
+    ok = ok and (allow_inf or math.isfinite(x))  # type: ignore[arg-type]
+    if not ok:
+        need = "a number > 0" if positive else "a number >= 0"
+        raise InputError(
+            f"tube option {key} = {v!r}: must be {need}"
+            + (" (inf: no tube wall)" if allow_inf else ", finite"),
+            path=path,
+        )
+
+
+def validate_options(options: Mapping[str, Any], path: Any = None) -> None:
+    """Check tube-controller options (``--controller-config`` TOML and flags) before a run.
+
+    Top level: ``zeta`` (> 0), ``omega_floor`` (>= 0, rad/s), ``damping_every`` (integer
+    >= 1, steps), ``eps_t`` (>= 0, m), ``eps_r`` (>= 0, rad), ``position_frames`` (list of
+    frame names), ``tube`` (``"FRAME=DELTA_T[,DELTA_R];..."`` or a table ``{FRAME = {delta_t,
+    delta_r}}``), ``[frames.NAME]`` tables with the keys of :data:`FRAME_KEYS` (``kind``:
+    pose | position | orientation | none; ``k0*, kl*, Fmax*`` > 0; ``delta_*`` >= 0 m or rad,
+    ``inf`` = no wall). InputError naming the key (``frames.r_hand.k0_t``) and ``path``.
+    Frame names are checked against the robot when the run is prepared.
+    """
+    for key, v in options.items():
+        if key not in TOP_KEYS or key == "config":
+            allowed = ", ".join(k for k in TOP_KEYS if k != "config")
+            raise InputError(f"unknown tube option {key!r}; allowed: {allowed}", path=path)
+        if key == "zeta":
+            _check(key, v, positive=True, allow_inf=False, path=path)
+        elif key in ("omega_floor", "eps_t", "eps_r"):
+            _check(key, v, positive=False, allow_inf=False, path=path)
+        elif key == "damping_every":
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 10**6:
+                raise InputError(f"tube option damping_every = {v!r}: must be an integer "
+                                 "from 1 to 1000000 (steps)", path=path)  # fmt: skip
+        elif key == "position_frames":
+            if not isinstance(v, list | tuple) or not all(isinstance(f, str) for f in v):
+                raise InputError(f"tube option position_frames = {v!r}: must be a list of "
+                                 "frame names", path=path)  # fmt: skip
+        elif key == "tube":
+            if isinstance(v, str):
+                try:
+                    parse_radius_overrides(v)
+                except InputError as e:
+                    raise InputError(f"tube option tube: {e.args[0]}", path=path) from None
+            elif isinstance(v, Mapping):
+                for f, d in v.items():
+                    if not isinstance(d, Mapping):
+                        raise InputError(f"tube option tube.{f} must be a table {{delta_t, "
+                                         "delta_r}}", path=path)  # fmt: skip
+                    for k2, x in d.items():
+                        if k2 not in ("delta_t", "delta_r"):
+                            raise InputError(f"unknown tube option tube.{f}.{k2}; allowed: "
+                                             "delta_t, delta_r", path=path)  # fmt: skip
+                        _check(f"tube.{f}.{k2}", x, positive=False, allow_inf=True, path=path)
+            else:
+                raise InputError("tube option tube must be 'FRAME=DELTA_T[,DELTA_R];...' or a "
+                                 "table", path=path)  # fmt: skip
+        elif key == "frames":
+            if not isinstance(v, Mapping):
+                raise InputError("tube option frames must be a table of [frames.NAME] tables",
+                                 path=path)  # fmt: skip
+            for f, d in v.items():
+                if not isinstance(d, Mapping):
+                    raise InputError(f"tube option frames.{f} must be a table", path=path)
+                for k2, x in d.items():
+                    name = f"frames.{f}.{k2}"
+                    if k2 not in FRAME_KEYS:
+                        raise InputError(f"unknown tube option {name}; allowed: "
+                                         + ", ".join(FRAME_KEYS), path=path)  # fmt: skip
+                    if k2 == "kind":
+                        if x not in ("pose", "position", "orientation", "none"):
+                            msg = f"tube option {name} = {x!r}: use pose, position, orientation"
+                            raise InputError(msg + " or none", path=path)
+                    elif k2.startswith("delta"):
+                        _check(name, x, positive=False, allow_inf=True, path=path)
+                    else:
+                        _check(name, x, positive=True, allow_inf=False, path=path)
+
+
 def parse_radius_overrides(text: str) -> dict[str, dict[str, float]]:
     """``"r_hand=0.05,0.3;torso=,0.05;r_elbow=inf"`` -> {frame: {delta_t, delta_r}} (m, rad)."""
     out: dict[str, dict[str, float]] = {}

@@ -117,13 +117,27 @@ CONTROLLER_CONFIG_KEYS = {
         "dwell",
         "position_gain",
         "orientation_gain",
+        "interaction",
         "wait_for_touch",
         "goal_position",
+    ),
+    "tube": (
+        "frames",
+        "tube",
+        "zeta",
+        "omega_floor",
+        "damping_every",
+        "eps_t",
+        "eps_r",
+        "position_frames",
     ),
 }
 """Keys a ``--controller-config`` TOML may hold, per controller (flat, top level; the same
 names as the ``kinteach run`` flags with ``_``: ``--f-i`` is ``f_i``, ``--ttc-order`` is
-``ttc_order``; see ``kinteach.control.ttc_controller.TTCOptions`` for units and ranges)."""
+``ttc_order``; see ``kinteach.control.ttc_controller.TTCOptions`` for units and ranges). The
+tube controller's also take ``[frames.NAME]`` tables (per-frame ``kind``, ``k0_t, kl_t,
+Fmax_t, delta_t, k0_r, kl_r, Fmax_r, delta_r``) and ``tube`` (radius overrides, as
+``--tube``); see ``kinteach.control.tube_controller.validate_options``."""
 
 
 def load_controller_config(
@@ -180,4 +194,8 @@ def validate_controller_options(
         from kinteach.control.ttc_controller import TTCOptions
 
         TTCOptions.from_mapping(opts, path=path)
+    if controller == "tube":
+        from kinteach.control.tube_controller import validate_options
+
+        validate_options(opts, path)
     return opts

@@ -114,3 +114,83 @@ def test_elbow_push_meets_the_soft_wall() -> None:
         dev[delta] = res.summary["tube"]["r_elbow"]["deviation_max_m"]
     assert ELBOW_TUBE_M < dev[ELBOW_TUBE_M] < ELBOW_TUBE_M + WALL_OVERSHOOT_M
     assert dev[math.inf] > dev[ELBOW_TUBE_M] + MORE_M / 2
+
+
+# --- options: --controller-config TOML and --tube ---------------------------------------------
+
+BAD_CONFIGS = [
+    ("zeta = 0\n", "zeta"),
+    ("omega_floor = -1.0\n", "omega_floor"),
+    ("damping_every = 0\n", "damping_every"),
+    ("eps_t = nan\n", "eps_t"),
+    ("speed = 3\n", "speed"),
+    ('tube = "r_hand=abc"\n', "tube"),
+    ("[frames.r_hand]\nk0_t = -5.0\n", "frames.r_hand.k0_t"),
+    ("[frames.r_hand]\nkl_r = inf\n", "frames.r_hand.kl_r"),
+    ("[frames.r_hand]\ndelta_t = -0.1\n", "frames.r_hand.delta_t"),
+    ('[frames.r_hand]\nkind = "twist"\n', "frames.r_hand.kind"),
+    ("[frames.r_hand]\nstiffness = 3\n", "frames.r_hand.stiffness"),
+    ("[frames.r_hand]\nFmax_t = true\n", "frames.r_hand.Fmax_t"),
+    ("[tube.r_hand]\ndelta_q = 0.1\n", "tube.r_hand.delta_q"),
+]
+
+
+@pytest.mark.parametrize(("text", "key"), BAD_CONFIGS)
+def test_bad_tube_config_names_the_key(tmp_path, text: str, key: str) -> None:  # noqa: ANN001
+    """A --controller-config TOML with a bad tube option is an InputError naming the key and
+    the file."""
+    from kinteach.errors import InputError
+    from kinteach.sim.config import load_controller_config
+
+    p = tmp_path / "tube.toml"
+    p.write_text(text)
+    with pytest.raises(InputError) as e:
+        load_controller_config(p, "tube")
+    assert key in str(e.value) and "tube.toml" in str(e.value)
+
+
+def test_good_tube_config_and_flag_merge(tmp_path) -> None:  # noqa: ANN001
+    """A full tube config loads as given; the --tube flag value replaces the file's ``tube``."""
+    from kinteach.sim.config import load_controller_config
+
+    p = tmp_path / "tube.toml"
+    p.write_text('zeta = 0.8\nomega_floor = 4.0\ndamping_every = 10\ntube = "r_hand=0.1"\n'
+                 "[frames.torso]\nk0 = 700.0\ndelta_r = inf\n"
+                 '[frames.l_hand]\nkind = "none"\n')  # fmt: skip
+    opts = load_controller_config(p, "tube", {"tube": "torso=,0.005"})
+    assert opts["zeta"] == 0.8 and opts["damping_every"] == 10
+    assert opts["tube"] == "torso=,0.005"
+    assert opts["frames"]["torso"]["delta_r"] == math.inf
+
+
+@pytest.mark.slow
+def test_cli_tube_flags_reach_the_controller(tmp_path) -> None:  # noqa: ANN001
+    """``kinteach run --controller tube --controller-config F --tube ...`` runs justin19 and
+    the summary reports the overridden radii and the config's per-frame kinds; ``--tube`` with
+    another controller is a usage error (exit 2)."""
+    import json
+
+    from click.testing import CliRunner
+
+    from kinteach.cli.main import cli
+    from kinteach.primitive import save_primitive
+
+    prim = tmp_path / "hold.json"
+    save_primitive(motion_primitive(duration=0.5, amplitude=1e-3, states=2,
+                                    frames={"torso": "orientation", "r_hand": "pose"}), prim)
+    cfg = tmp_path / "tube.toml"
+    cfg.write_text('[frames.l_hand]\nkind = "none"\n[frames.l_elbow]\nkind = "none"\n')
+    args = ["run", "--robot", "justin19", "--primitive", str(prim), "--controller", "tube",
+            "--controller-config", str(cfg), "--tube", "r_hand=0.04,0.2", "--tube",
+            "torso=,0.006", "--duration", "0.3", "-o", str(tmp_path / "r.mcap"), "--json"]
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 0, res.output
+    tube = json.loads(res.stdout)["tube"]
+    assert tube["r_hand"]["radius_min_m"] == pytest.approx(0.04)
+    assert tube["r_hand"]["radius_min_rad"] == pytest.approx(0.2)
+    assert tube["torso"]["radius_min_rad"] == pytest.approx(0.006)
+    assert "l_hand" not in tube and "l_elbow" not in tube
+    bad = CliRunner().invoke(cli, ["run", "--robot", "lwr4", "--primitive", str(prim),
+                                   "--controller", "impedance", "--tube", "ee=0.1", "-o",
+                                   str(tmp_path / "x.mcap")])  # fmt: skip
+    assert bad.exit_code == 2 and "--tube" in bad.output
