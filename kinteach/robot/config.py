@@ -17,6 +17,7 @@ joint_kp = { joint_a1 = 2000.0 }
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -56,7 +57,13 @@ def read_config(path: Path) -> RobotConfig:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror or e}", path=path) from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"not UTF-8 text (byte {e.start}): TOML is UTF-8", path=path) from None
     except tomllib.TOMLDecodeError as e:
+        raise InputError(f"not valid TOML: {e}", path=path) from None
+    except RecursionError:
+        raise InputError("not valid TOML: nested too deeply", path=path) from None
+    except ValueError as e:  # e.g. an integer of more than 4300 digits (int() refuses it)
         raise InputError(f"not valid TOML: {e}", path=path) from None
 
     def fail(msg: str) -> InputError:
@@ -95,13 +102,30 @@ def read_config(path: Path) -> RobotConfig:
     )
 
 
+def is_finite_number(v: object) -> bool:
+    """True for an int or float (not a bool) that is finite as a float (``10**400`` is not);
+    the rule of ``kinteach.teach.fields.is_finite_number``."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an int beyond the float range
+        return False
+
+
+def _show(v: object) -> str:
+    """A value for a one-line message (a 400-digit integer is shortened)."""
+    text = repr(v)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+
+
 def _numbers(table: Any, where: str, fail) -> dict[str, float]:
     if not isinstance(table, dict):
         raise fail(f"{where} must be a table of joint name = number")
     out = {}
     for k, v in table.items():
-        if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v):
-            raise fail(f"{where} {k} = {v!r}: not a finite number")
+        if not is_finite_number(v):
+            raise fail(f"{where} {k} = {_show(v)}: not a finite number")
         out[k] = float(v)
     return out
 
@@ -112,8 +136,10 @@ def _scalar_or_table(value: Any, where: str, fail) -> float | dict[str, float]:
         if any(v < 0 for v in table.values()):
             raise fail(f"{where}: values must be >= 0")
         return table
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
-        raise fail(f"{where} = {value!r}: must be a number >= 0 or a table by joint name")
+    if not is_finite_number(value) or not value >= 0:
+        raise fail(
+            f"{where} = {_show(value)}: must be a finite number >= 0 or a table by joint name"
+        )
     return float(value)
 
 

@@ -23,6 +23,12 @@ import numpy as np
 from kinteach.errors import InputError
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
+MAX_LINK_MASS_KG = 1e4
+"""Largest link mass accepted, kg: 10 t, far above any robot link a hand can teach (an
+industrial arm's heaviest link is a few hundred kg); beyond it the simulation is meaningless
+(1e300 kg also overflows products of mass and length)."""
+MAX_LINK_INERTIA_KGM2 = 1e4
+"""Largest principal moment of inertia accepted, kg m^2 (10 t at 1 m)."""
 MESH_SUFFIXES = (".stl", ".obj")
 
 
@@ -220,6 +226,12 @@ class _Reader:
         lam = np.linalg.eigvalsh(I)
         tol = 1e-12 * max(1.0, float(np.abs(lam).max()))
         triangle = lam[0] + lam[1] >= lam[2] - tol
+        if not (mass <= MAX_LINK_MASS_KG and float(lam[-1]) <= MAX_LINK_INERTIA_KGM2):
+            raise self.fail(
+                f"link {link!r}: non-physical inertial (mass {mass:g} kg, largest principal "
+                f"moment {float(lam[-1]):g} kg m^2; at most {MAX_LINK_MASS_KG:g} kg and "
+                f"{MAX_LINK_INERTIA_KGM2:g} kg m^2)"
+            )
         if mass < 0 or lam[0] < -tol or not triangle:
             raise self.fail(
                 f"link {link!r}: implausible inertial (mass {mass} kg, principal moments "

@@ -1,4 +1,4 @@
-"""robot.toml and URDF: known bugs (strict xfail; kinteach/robot is owned elsewhere) and the
+"""robot.toml and URDF: malformed and non-physical input (bugs fixed in kinteach/robot) and the
 mesh-path safety rule (meshes only under the robot's folder)."""
 
 from __future__ import annotations
@@ -34,17 +34,12 @@ def _refused(d: Path, name: str) -> None:
     assert name in str(e.value) and "\n" not in str(e.value)
 
 
-@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py read_config: a robot.toml that "
-                   "is not UTF-8 raises UnicodeDecodeError (only OSError/TOMLDecodeError caught)")
 def test_robot_toml_not_utf8(seeds, tmp_path: Path) -> None:  # noqa: ANN001
     """A latin-1 byte in robot.toml is an InputError naming robot.toml."""
     toml = seeds["robot_dir"].joinpath("robot.toml").read_bytes() + "\n# µ".encode("latin-1")
     _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
 
 
-@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py: an integer beyond the float "
-                   "range in robot.toml raises TypeError (np.isfinite in _numbers) or "
-                   "OverflowError (float() in _scalar_or_table)")
 @pytest.mark.parametrize("where", ["home_deg", "dynamics"])
 def test_robot_toml_huge_integer(seeds, tmp_path: Path, where: str) -> None:  # noqa: ANN001
     """A 400-digit integer for a home angle or the damping is an InputError."""
@@ -54,9 +49,6 @@ def test_robot_toml_huge_integer(seeds, tmp_path: Path, where: str) -> None:  # 
     _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
 
 
-@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py: deeply nested arrays "
-                   "(RecursionError) and integers of more than 4300 digits (ValueError from "
-                   "tomllib) are not caught")
 @pytest.mark.parametrize("extra", [b"x = " + b"[" * 3000 + b"]" * 3000, b"name = 1" + b"0" * 5000])
 def test_robot_toml_deeply_nested(seeds, tmp_path: Path, extra: bytes) -> None:  # noqa: ANN001
     """Pathological TOML is an InputError naming robot.toml."""
@@ -64,8 +56,6 @@ def test_robot_toml_deeply_nested(seeds, tmp_path: Path, extra: bytes) -> None: 
     _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
 
 
-@pytest.mark.xfail(strict=True, reason="kinteach/robot/config.py: dynamics.damping = inf is "
-                   "accepted (only >= 0 is checked, not finiteness)")
 def test_robot_toml_infinite_damping(seeds, tmp_path: Path) -> None:  # noqa: ANN001
     """A non-finite joint damping is refused."""
     toml = seeds["robot_dir"].joinpath("robot.toml").read_bytes()
@@ -73,8 +63,6 @@ def test_robot_toml_infinite_damping(seeds, tmp_path: Path) -> None:  # noqa: AN
     _refused(_robot_dir(seeds, tmp_path, toml=toml), "robot.toml")
 
 
-@pytest.mark.xfail(strict=True, reason="kinteach/robot/urdf.py: a link mass of 1e300 kg "
-                   "(non-physical, makes the simulation meaningless) is accepted")
 def test_urdf_non_physical_mass(seeds, tmp_path: Path) -> None:  # noqa: ANN001
     """A link mass of 1e300 kg is refused."""
     u = seeds["robot_dir"].joinpath("robot.urdf").read_text()
