@@ -137,6 +137,35 @@ def _opt_float(x: Any) -> float | None:
     return None if x is None else float(x)
 
 
+LOG_WRITER_ENV = "KINTEACH_LOG_WRITER"  # "sync": write run logs in the calling process
+
+
+def background_wanted(target: Any, background: bool | None = None) -> bool:
+    """Whether ``RunLogWriter(target, background=...)`` writes from a log process: only for a
+    path target (not ``"-"``), ``background`` not False, ``KINTEACH_LOG_WRITER`` not ``sync``,
+    on a POSIX x86 machine (the shared ring's memory-ordering assumption, ``record.ring``)."""
+    if background is False or not isinstance(target, str | os.PathLike) or str(target) == "-":
+        return False
+    if background is None and os.environ.get(LOG_WRITER_ENV, "").strip().lower() == "sync":
+        return False
+    from kinteach.record.ring import usable
+
+    return usable() and bool(sys.executable)
+
+
+def run_metadata(metadata: Mapping[str, str]) -> dict[str, str]:
+    """The ``kinteach`` metadata record: format fields, then the user's keys sorted.
+
+    Raises ValueError for a key or value that is not a string and for a reserved key."""
+    meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "kinteach_version": __version__}
+    for k, v in metadata.items():
+        if not isinstance(k, str) or not isinstance(v, str):
+            raise ValueError(f"run-log metadata must map str to str; {k!r}: {v!r}")
+        if k in meta:
+            raise ValueError(f"run-log metadata key {k!r} is reserved")
+    return {**meta, **dict(sorted(metadata.items()))}
+
+
 def time_ns(t: float) -> int:
     """Sim time t (s, finite, >= 0) as integer nanoseconds."""
     if not (t >= 0.0 and math.isfinite(t)):
@@ -177,10 +206,26 @@ class RunLogWriter:
         urdf_text: the robot's URDF, attached as ``urdf_name`` and sent on
             ``/robot_description``.
 
+        background: write a path target from a log process (``BackgroundRunLogWriter``):
+            None (default) = yes unless ``KINTEACH_LOG_WRITER=sync`` is set or the machine
+            cannot (see ``background_wanted``); False = in this process. Streams (``"-"``, a
+            pipe) are always written in this process.
+
+    ``RunLogWriter(path)`` returns a ``BackgroundRunLogWriter`` (a subclass with the same API
+    and the same bytes) when ``background_wanted``: the JSON formatting, zstd compression and
+    file writes then run on another core, and the loop only packs floats.
+
     An exception inside ``with`` still finishes the file, with status ``"diverged"`` for a
     DivergenceError and ``"interrupted"`` otherwise (KeyboardInterrupt included), and re-raises;
     an InputError instead drops the file (bad input leaves no output, DESIGN.md 3.1).
     """
+
+    def __new__(cls, target: Any, *args: Any, background: bool | None = None, **kw: Any):  # noqa: ANN204
+        if cls is RunLogWriter and background_wanted(target, background):
+            from kinteach.record.background import BackgroundRunLogWriter
+
+            return super().__new__(BackgroundRunLogWriter)
+        return super().__new__(cls)
 
     def __init__(
         self,
@@ -190,6 +235,7 @@ class RunLogWriter:
         metadata: Mapping[str, str] = {},  # noqa: B006 - read only
         urdf_text: str | None = None,
         urdf_name: str = "robot.urdf",
+        background: bool | None = None,
     ) -> None:
         from mcap.writer import CompressionType, Writer
 
@@ -209,13 +255,8 @@ class RunLogWriter:
         self._joint_names: tuple[tuple[str, ...], str] | None = None  # names, their JSON
         self._templates: dict[tuple, str] = {}  # message structure -> its %-template
         self.closed = False
-        meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "kinteach_version": __version__}
-        for k, v in metadata.items():
-            if not isinstance(k, str) or not isinstance(v, str):
-                raise ValueError(f"run-log metadata must map str to str; {k!r}: {v!r}")
-            if k in meta:
-                raise ValueError(f"run-log metadata key {k!r} is reserved")
-        self._mcap.add_metadata(META_RUN, {**meta, **dict(sorted(metadata.items()))})
+        self._summary_json: bytes | None = None
+        self._mcap.add_metadata(META_RUN, run_metadata(metadata))
         if urdf_text is not None:
             data = urdf_text.encode("utf-8")
             self._mcap.add_attachment(0, 0, urdf_name, "application/xml", data)
@@ -501,6 +542,10 @@ class RunLogWriter:
         """The run summary, stored as the attachment ``summary.json`` at close."""
         self._summary = summary
 
+    def _set_summary_json(self, data: bytes) -> None:
+        """The summary as ready JSON bytes (``dumps`` of it, made by a BackgroundRunLogWriter)."""
+        self._summary_json = bytes(data)
+
     def close(self, status: str = "ok") -> None:
         """Finish the file (summary, status record, indexes) and move it into place. Idempotent."""
         if self.closed:
@@ -509,8 +554,8 @@ class RunLogWriter:
             raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
         self.closed = True
         try:
-            if self._summary is not None:
-                data = dumps(self._summary)
+            if self._summary is not None or self._summary_json is not None:
+                data = self._summary_json or dumps(self._summary)
                 self._mcap.add_attachment(0, self._end_ns, SUMMARY_NAME, "application/json", data)
             self._mcap.add_metadata(
                 META_STATUS, {"status": status, "end_time_ns": str(self._end_ns)}

@@ -1,0 +1,402 @@
+"""A run-log writer whose JSON formatting, compression and file writes run in a log process.
+
+``BackgroundRunLogWriter`` has ``RunLogWriter``'s API (``RunLogWriter(path)`` returns one, see
+``writer.background_wanted``). Its topic methods pack the call's floats into records
+(:mod:`kinteach.record.wire`, ~1-3 us a call) and append them to a buffer that goes, every
+``FLUSH_BYTES``, into a shared-memory ring (:mod:`kinteach.record.ring`). The log process
+(:mod:`kinteach.record.logproc`) replays the records on a synchronous ``RunLogWriter``: the
+file has the bytes the synchronous writer gives for the same calls (tests/record checks a real
+run byte for byte). Calls the fast path does not know (``message``, ``transforms``, unusual
+types) are formatted here, by ``RunLogWriter``'s own code, and sent as ready JSON.
+
+Guarantees:
+- errors of the arguments are raised by the call, as the synchronous writer raises them;
+  an output that cannot be written is an ``InputError`` at construction (exists, no folder)
+  or at ``close`` (disk full: the log process reports it);
+- memory is flat: the ring is ``ring.CAPACITY`` bytes; when the log process lags, the loop
+  waits for space (back-pressure);
+- ``close(status)`` sends the summary and status, waits for the log process, which finishes
+  the MCAP, fsyncs it and moves it into place (temp file beside the target, as
+  ``fileio.atomic_output``); ``abort()`` makes it delete the temp file (no output);
+- the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own
+  session): the loop catches them and closes the log with status "interrupted". If this
+  process dies without closing, the log process sees its doorbell pipe close, writes what it
+  received with status "interrupted" and exits; it never outlives this process by more.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import weakref
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinteach.errors import InputError
+from kinteach.fileio import check_output_path
+from kinteach.record import wire
+from kinteach.record.ring import DONE, FAIL_INPUT, FAIL_OS, FAILED, Ring, create_backing
+from kinteach.record.writer import (
+    STATUSES,
+    RunLogWriter,
+    _floats,
+    dumps,
+    run_metadata,
+    time_ns,
+)
+
+FLUSH_BYTES = 64 << 10  # records buffered here before they go into the ring
+MAX_STRUCTURES = 4096  # distinct call shapes given an id; beyond, calls go as ready JSON
+JOIN_TIMEOUT_S = 30.0  # how long ``abort`` waits for the log process before killing it
+_D = wire.doubles(1)
+_frec = wire.float_record
+
+
+def _strs(*xs: Any) -> bool:
+    return all(type(x) is str for x in xs)
+
+
+def _cleanup(ring: Ring, proc: subprocess.Popen | None) -> None:
+    """Finalizer: closing the doorbell tells the log process to finish (status interrupted)."""
+    ring.close()
+    if proc is not None and proc.poll() is None:
+        with contextlib.suppress(Exception):
+            proc.wait(JOIN_TIMEOUT_S)
+
+
+def _start(fds: list[int], tmp: str, path: Path, force: bool) -> subprocess.Popen:
+    """Start the log process with ``fds`` = (output temp file, ring, doorbell in, doorbell out)
+    in its own session (terminal signals reach this process only)."""
+    root = str(Path(__file__).resolve().parents[2])  # the folder holding the kinteach package
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
+    env["OPENBLAS_NUM_THREADS"] = "1"
+    argv = [sys.executable, "-m", "kinteach.record.logproc", *map(str, fds), tmp, str(path)]
+    return subprocess.Popen(
+        [*argv, "1" if force else "0"],
+        pass_fds=tuple(fds),
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        start_new_session=True,
+        env=env,
+    )
+
+
+class BackgroundRunLogWriter(RunLogWriter):
+    """``RunLogWriter`` for a path target, written by a log process (module docstring)."""
+
+    def __init__(
+        self,
+        target: str | os.PathLike,
+        *,
+        force: bool = False,
+        metadata: Mapping[str, str] = {},  # noqa: B006 - read only
+        urdf_text: str | None = None,
+        urdf_name: str = "robot.urdf",
+        background: bool | None = None,
+    ) -> None:
+        run_metadata(metadata)  # the synchronous writer's ValueErrors, here
+        self.closed = False
+        self._summary: Mapping[str, Any] | None = None
+        self._names: dict[str, str] = {}
+        self._joint_names = None
+        self._templates: dict[tuple, str] = {}
+        self._end_ns = 0
+        self._sids: dict[Any, int] = {}
+        self._js: tuple[Any, tuple[str, ...]] | None = None  # (names object, names)
+        self._tf: tuple[Any, str, Any, tuple] | None = None  # (links object, parent, key)
+        self._buf = bytearray()
+        self._path = p = check_output_path(target, force=force)
+        try:
+            fd, self._tmp = tempfile.mkstemp(
+                prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or "."
+            )
+        except OSError as e:  # as fileio.atomic_output
+            raise InputError(f"cannot write: {e.strerror or e}", path=p) from None
+        self._proc: subprocess.Popen | None = None
+        child_fds: list[int] = [fd]
+        try:
+            child_fds.append(create_backing())
+            p2c_r, p2c_w = os.pipe()
+            child_fds.append(p2c_r)
+            c2p_r, c2p_w = os.pipe()
+            child_fds.append(c2p_w)
+            self._ring = Ring(child_fds[1], p2c_w, c2p_r)
+            self._finalizer = weakref.finalize(self, _cleanup, self._ring, None)
+            self._proc = _start(child_fds, self._tmp, p, force)
+            self._finalizer.detach()
+            self._finalizer = weakref.finalize(self, _cleanup, self._ring, self._proc)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(self._tmp)
+            if hasattr(self, "_ring"):
+                self._ring.close()
+            raise
+        finally:
+            for f in child_fds:  # the log process has its copies
+                with contextlib.suppress(OSError):
+                    os.close(f)
+        init = {"metadata": dict(metadata), "urdf_text": urdf_text, "urdf_name": urdf_name}
+        self._buf += wire.record(wire.INIT, json.dumps(init).encode("utf-8"))
+        self._flush()  # the log process starts writing as soon as it is up
+
+    # ---- plumbing ------------------------------------------------------------------------
+    def _alive(self) -> None:
+        """Raise if the log process has ended (called while waiting for ring space)."""
+        if self._proc is not None and self._proc.poll() is not None:
+            self._raise_failure()
+            raise RuntimeError(f"run-log process ended early (exit {self._proc.returncode})")
+
+    def _flush(self) -> None:
+        data = self._buf
+        if not data:
+            return
+        self._buf = bytearray()
+        head0 = self._ring.head
+        try:
+            self._ring.publish(data, self._alive)
+        except BaseException:  # keep what was not committed, in order (Ctrl-C while waiting)
+            self._buf = data[self._ring.head - head0 :] + self._buf
+            raise
+
+    def _sid(self, key: tuple) -> int | None:
+        """The structure id of ``key`` (sent on first use), None past ``MAX_STRUCTURES``."""
+        sid = self._sids.get(key)
+        if sid is None:
+            if len(self._sids) >= MAX_STRUCTURES:
+                return None
+            sid = self._sids[key] = wire.FIRST_STRUCTURE + len(self._sids)
+            self._buf += wire.record(wire.DEFINE, wire.SID.pack(sid) + wire.key_json(key))
+        return sid
+
+    def _put(self, key: tuple, vals: list[float]) -> bool:
+        """Append one float record (``vals`` = [t, ...]); False if ``key`` got no id."""
+        if self.closed:
+            raise ValueError("run log is closed")
+        sid = self._sid(key)
+        if sid is None:
+            return False
+        n = len(vals)
+        self._buf += _frec(n).pack(sid, 8 * n, *vals)
+        if len(self._buf) >= FLUSH_BYTES:
+            self._flush()
+        return True
+
+    def _write_json(self, topic: str, ns: int, data: bytes) -> None:
+        """A message formatted here (``RunLogWriter``'s code), sent as ready JSON."""
+        if self.closed:
+            raise ValueError("run log is closed")
+        tb = topic.encode("utf-8")
+        head = wire.RAW_HEAD.pack(ns, len(tb))
+        self._buf += wire.HDR.pack(wire.RAW, len(head) + len(tb) + len(data)) + head + tb + data
+        if len(self._buf) >= FLUSH_BYTES:
+            self._flush()
+
+    # ---- topics (fast paths; anything unusual takes RunLogWriter's own path) ------------------
+    def joint_state(self, t: float, names: Sequence[str], q: Any, qd: Any, tau: Any) -> None:
+        time_ns(t)
+        js = self._js
+        if js is None or js[0] is not names:
+            nt = tuple(names)
+            if not _strs(*nt):
+                return super().joint_state(t, names, q, qd, tau)
+            js = self._js = (names, nt)
+        qv, qdv, tv = _floats(q), _floats(qd), _floats(tau)
+        key = ("joint_state", js[1], len(qv), len(qdv), len(tv))
+        if not self._put(key, [float(t), *qv, *qdv, *tv]):
+            super().joint_state(t, names, q, qd, tau)
+
+    def frames(self, t: float, poses: Mapping[str, tuple[Any, Any, Any, Any]]) -> None:
+        time_ns(t)
+        if not _strs(*poses):
+            return super().frames(t, poses)
+        key: list = ["frames"]
+        vals = [float(t)]
+        layout = []
+        for name in sorted(poses):
+            pos, quat, ref_pos, ref_quat = poses[name]
+            p, qu = _floats(pos), _floats(quat)
+            vals += p
+            vals += qu
+            n_r = n_rq = -1
+            if ref_pos is not None:
+                r = _floats(ref_pos)
+                if len(r) != len(p):  # math.dist refuses it: the synchronous path raises
+                    return super().frames(t, poses)
+                vals += r
+                n_r = len(r)
+            if ref_quat is not None:
+                rq = _floats(ref_quat)
+                vals += rq
+                n_rq = len(rq)
+            layout.append((name, len(p), len(qu), n_r, n_rq))
+        key.append(tuple(layout))
+        if not self._put(tuple(key), vals):
+            super().frames(t, poses)
+
+    def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
+        X = np.asarray(poses, dtype=float)
+        if X.shape != (len(links), 7):
+            raise ValueError(f"/tf poses must be ({len(links)}, 7), got {X.shape}")
+        time_ns(t)
+        tf = self._tf
+        if tf is None or tf[0] is not links or tf[1] != parent:
+            names = tuple(links)
+            if not _strs(parent, *names):
+                return super().transforms_xyzquat(t, parent, links, poses)
+            tf = self._tf = (links, parent, ("tf", parent, names))
+        if self.closed:
+            raise ValueError("run log is closed")
+        sid = self._sid(tf[2])
+        if sid is None:
+            return super().transforms_xyzquat(t, parent, links, poses)
+        body = X.tobytes()
+        self._buf += wire.HDR.pack(sid, 8 + len(body)) + _D.pack(float(t)) + body
+        if len(self._buf) >= FLUSH_BYTES:
+            self._flush()
+
+    def wrench(
+        self,
+        t: float,
+        *,
+        applied: Sequence[Any],
+        tau_ext_est: Any,
+        f_est: Any,
+        contact_link: str | None,
+    ) -> None:
+        time_ns(t)
+        vals = [float(t)]
+        items = []
+        for a in applied:
+            if isinstance(a, Mapping):
+                frame, point, force, label = a["frame"], a["point"], a["force"], a.get("label")
+            else:
+                frame, point, force = a.frame, a.point_offset, a.force
+                label = getattr(a, "label", None)
+            f, pt = _floats(force), _floats(point)
+            if not label:
+                label = None
+            if len(f) < 3 or not _strs(frame) or not (label is None or _strs(label)):
+                return self._wrench_sync(t, applied, tau_ext_est, f_est, contact_link)
+            vals += f
+            vals += pt
+            items.append((frame, label, len(f), len(pt)))
+        n_tau = n_f = -1
+        if tau_ext_est is not None:
+            tv = _floats(tau_ext_est)
+            vals += tv
+            n_tau = len(tv)
+        if f_est is not None:
+            fv = _floats(f_est)
+            vals += fv
+            n_f = len(fv)
+        if not (contact_link is None or _strs(contact_link)):
+            return self._wrench_sync(t, applied, tau_ext_est, f_est, contact_link)
+        key = ("wrench", tuple(items), n_tau, n_f, contact_link)
+        if not self._put(key, vals):
+            self._wrench_sync(t, applied, tau_ext_est, f_est, contact_link)
+
+    def _wrench_sync(self, t, applied, tau_ext_est, f_est, contact_link) -> None:  # noqa: ANN001
+        super().wrench(
+            t, applied=applied, tau_ext_est=tau_ext_est, f_est=f_est, contact_link=contact_link
+        )
+
+    def interaction(self, t: float, frame: str, active: bool, force_norm: float) -> None:
+        time_ns(t)
+        f = float(force_norm)
+        if not _strs(frame) or not self._put(("interaction", frame, bool(active)), [float(t), f]):
+            super().interaction(t, frame, active, force_norm)
+
+    def ttc(self, t: float, definition: str, weights: Sequence[float]) -> None:
+        time_ns(t)
+        w = _floats(weights)
+        if not _strs(definition) or not self._put(("ttc", definition, len(w)), [float(t), *w]):
+            super().ttc(t, definition, weights)
+
+    def tube(
+        self,
+        t: float,
+        frame: str,
+        deviation_t: float,
+        radius_t: float,
+        deviation_r: float | None,
+        radius_r: float | None,
+    ) -> None:
+        time_ns(t)
+        vals = [float(t), float(deviation_t), float(radius_t)]
+        if deviation_r is not None:
+            vals.append(float(deviation_r))
+        if radius_r is not None:
+            vals.append(float(radius_r))
+        key = ("tube", frame, deviation_r is not None, radius_r is not None)
+        if not _strs(frame) or not self._put(key, vals):
+            super().tube(t, frame, deviation_t, radius_t, deviation_r, radius_r)
+
+    # ---- end ----------------------------------------------------------------------------------
+    def close(self, status: str = "ok") -> None:
+        """Send the summary and status, wait for the log process to finish and move the file
+        into place. Idempotent. Raises InputError if it could not write the file."""
+        if self.closed:
+            return
+        if status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
+        try:
+            if self._summary is not None:
+                self._buf += wire.record(wire.SUMMARY, dumps(self._summary))
+        except BaseException:
+            self.abort()
+            raise
+        self.closed = True
+        self._buf += wire.record(wire.CLOSE, status.encode("ascii"))
+        self._finish()
+
+    def abort(self, error: BaseException | None = None) -> None:
+        """Drop the output: the log process deletes the temp file; nothing is left at the path."""
+        if self.closed:
+            return
+        self.closed = True
+        self._buf += wire.record(wire.ABORT, b"")
+        try:
+            self._finish(timeout=JOIN_TIMEOUT_S)
+        except Exception:  # noqa: BLE001 - aborting: the output goes whatever happened
+            pass
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(self._tmp)
+
+    def _finish(self, timeout: float | None = None) -> None:
+        proc = self._proc
+        try:
+            if proc.poll() is None:
+                self._flush()
+            try:
+                proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        finally:
+            self._finalizer.detach()
+            state = self._ring.state()
+            self._ring.close()
+        if state[0] != DONE:
+            with contextlib.suppress(OSError):
+                os.unlink(self._tmp)
+            self._raise_failure(state)
+            raise RuntimeError(f"run-log process ended without finishing (exit {proc.returncode})")
+
+    def _raise_failure(self, state: tuple[int, int, str] | None = None) -> None:
+        code, kind, message = self._ring.state() if state is None else state
+        if code != FAILED:
+            return
+        if kind == FAIL_OS:
+            raise InputError(f"cannot write: {message}", path=self._path)
+        if kind == FAIL_INPUT:
+            raise InputError(message)  # it names the file already
+        raise RuntimeError(f"run-log process failed: {message}")

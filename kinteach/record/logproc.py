@@ -1,0 +1,112 @@
+"""The log process of a ``BackgroundRunLogWriter``: ring records -> MCAP file.
+
+``python -m kinteach.record.logproc FILE_FD RING_FD BELL_IN BELL_OUT TMP PATH FORCE``
+(started by :mod:`kinteach.record.background`, never by hand). It replays the ring's records
+(:mod:`kinteach.record.wire`) on a synchronous ``RunLogWriter`` writing to the temp file
+``TMP`` (open as ``FILE_FD``), and at CLOSE fsyncs it and moves it to ``PATH`` (refusing to
+replace a file that appeared meanwhile unless FORCE is 1), as ``fileio.atomic_output`` does;
+at ABORT it deletes the temp file. If the producer goes away without CLOSE (its doorbell pipe
+reaches end of file) or SIGTERM arrives (then after ``TERM_GRACE_S`` for a CLOSE to come), it
+writes what it received, closes the log with status "interrupted" and moves it into place.
+SIGINT is ignored: Ctrl-C is the producer's to handle. The outcome goes into the ring's status
+area (DONE, or FAILED with a kind and a message) before the process exits.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import time
+
+from kinteach.errors import InputError
+from kinteach.record.ring import DONE, FAIL_BUG, FAIL_INPUT, FAIL_OS, FAILED, Ring
+from kinteach.record.wire import Replayer
+
+TERM_GRACE_S = 0.5  # after SIGTERM, how long a CLOSE from the producer is waited for
+IDLE_WAIT_S = 0.2  # longest sleep between two looks at the ring
+
+
+def _finish_file(out, tmp: str, path: str, force: bool) -> None:  # noqa: ANN001
+    out.flush()
+    os.fsync(out.fileno())
+    out.close()
+    if os.path.exists(path) and not force:  # another writer got there first
+        raise InputError("exists; pass --force to overwrite it", path=path)
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, path)
+
+
+def run(
+    file_fd: int, ring_fd: int, bell_in: int, bell_out: int, tmp: str, path: str, force: bool
+) -> int:
+    """The process body; returns its exit code (0: DONE)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    term_at: list[float] = []
+    signal.signal(signal.SIGTERM, lambda *_: term_at.append(time.monotonic()))
+    ring = Ring(ring_fd, bell_out, bell_in)
+    os.close(ring_fd)
+    out = os.fdopen(file_fd, "wb")
+
+    def make_writer(init: dict):  # noqa: ANN202
+        from kinteach.record.writer import RunLogWriter
+
+        return RunLogWriter(
+            out,
+            metadata=init["metadata"],
+            urdf_text=init["urdf_text"],
+            urdf_name=init["urdf_name"],
+            background=False,
+        )
+
+    replay = Replayer(make_writer)
+    outcome: str | None = None
+    try:
+        while outcome is None:
+            data = ring.take()
+            if data:
+                outcome = replay.feed(data)
+                continue
+            if ring.peer_gone or (term_at and time.monotonic() - term_at[0] > TERM_GRACE_S):
+                data = ring.take()  # anything committed just before the producer went away
+                if data:
+                    outcome = replay.feed(data)
+                if outcome is None:
+                    outcome = "<gone>"
+                break
+            ring.wait(IDLE_WAIT_S)
+        if outcome == "<abort>" or (outcome == "<gone>" and replay.writer is None):
+            out.close()
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        else:
+            if outcome == "<gone>":
+                replay.writer.close("interrupted")
+            _finish_file(out, tmp, path, force)
+        ring.set_state(DONE)
+        return 0
+    except BaseException as e:  # noqa: BLE001 - reported to the producer through the ring
+        with contextlib.suppress(OSError):
+            out.close()
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if isinstance(e, InputError):
+            ring.set_state(FAILED, FAIL_INPUT, str(e))
+        elif isinstance(e, OSError):
+            ring.set_state(FAILED, FAIL_OS, e.strerror or str(e))
+        else:
+            ring.set_state(FAILED, FAIL_BUG, f"{type(e).__name__}: {e}")
+        return 1
+    finally:
+        ring.close()
+
+
+def main(argv: list[str]) -> int:
+    file_fd, ring_fd, bell_in, bell_out = (int(a) for a in argv[:4])
+    tmp, path, force = argv[4], argv[5], argv[6] == "1"
+    return run(file_fd, ring_fd, bell_in, bell_out, tmp, path, force)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
