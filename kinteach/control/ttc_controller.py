@@ -8,8 +8,8 @@ Each 1 ms step:
    dwell) picks the target definition; the barycentric weights ``w`` move toward it by eq. 2
    (:class:`~kinteach.control.ttc.TaskTransitionController`, order ``s``, no overshoot);
 3. the tasks: ``T_ee`` (6-D, position from the primitive, orientation ``R0`` held, feedback on the
-   tracking error), ``T_ic`` (``xdot_ic = c f_e`` on the contact point's (3, nv) Jacobian, eq. 6)
-   and, with a null-space primitive, ``T_ns`` (its frame's position, 3-D);
+   tracking error), ``T_ic`` (the admittance of eq. 6 at the contact point, 1-D or 3-D: see
+   below) and, with a null-space primitive, ``T_ns`` (its frame's position, 3-D);
 4. ``qdot^j`` by prioritized IK for the definitions whose weight exceeds ``ACTIVE_WEIGHT`` only
    (a shared prefix is solved once), blended ``qdot = sum_j w_j qdot^j`` (eq. 1), scaled down
    uniformly if a joint would exceed its speed limit;
@@ -32,6 +32,32 @@ teaching needs (seed 000 V-A.2: the elbow is taught with ``f_i = 5 N`` while the
 the elbow primitive takes over again when the touch ends, and a push on the EE (whose ``T_ic``
 is fully inside ``T_ee``'s span, so projects to nothing) still leaves ``T_ns`` in charge.
 
+Two readings of the interaction task, eq. 6 ``xdot_ic = c f_e`` (``TTCOptions.interaction``,
+``kinteach run --interaction``), with ``J_C`` the contact point's (3, nv) Jacobian:
+
+- ``along_force`` (default), 1-D: ``n^T J_C qdot = c ||f_e||``, ``n = f_e / ||f_e||``. The
+  teacher's force commands the contact point's speed *along the push*; what the point does
+  perpendicular to it is left to the other tasks. ``[T_ic, T_ee]`` has 1 + 6 = 7 rows on the
+  7-DoF LWR, so both tasks are met whenever the stack is nonsingular: a push that the EE task
+  can follow (on the elbow, along its self-motion) leaves the EE where it was even with
+  ``T_ic`` first (seed 000 V-A.2 i: "``T_ee`` and ``T_ic`` are not in conflict"), and a push
+  on the EE moves it along the push at ``c ||f_e||`` while the EE task keeps the orientation
+  and the motion across the push. ``n`` is held while ``||f_e|| < DIRECTION_MIN_N`` and the
+  task velocity is ``c n^T f_e``, continuous as the force fades.
+- ``full``, 3-D: ``J_C qdot = c f_e``. Also demands *zero* velocity of the contact point
+  perpendicular to the push. A human teacher's hand goes where the link goes; a push of fixed
+  world direction does not: on the elbow it drifts off the self-motion as the elbow swings,
+  and with ``T_ic`` first the 3 + 6 = 9 rows conflict, so the EE gives (measured with the
+  a-thresholds push, 20 N on the forearm: 13-15 mm of EE deviation with ``T_ic`` first, 0.95 mm
+  with it below ``T_ee``).
+
+Why ``along_force`` is the default: eq. 6 is an admittance, "a force commands a velocity"; a
+teacher who pushes in one direction states a speed in that direction and nothing about the
+others (a hand cannot pull sideways what it only pushes). Reading the zero perpendicular
+components of ``f_e`` as "hold still sideways" adds two constraints the teacher never gave,
+which is what made the 3-D task conflict with ``T_ee``. On a push that asks for motion in
+every direction (the EE dragged by a guide) both readings move the point along the force.
+
 Task feedback is saturated: the position error fed back is clipped to ``MAX_TASK_SPEED / K_p``,
 so returning to the reference after the teacher let go (the EE may be centimetres away after a
 strong push) runs at most at ``MAX_TASK_SPEED`` (plus the reference's own velocity).
@@ -43,7 +69,7 @@ touch above ``f_i`` goes straight to ``[T_ic, T_ee]`` (compliant, ``T_ic`` first
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -82,6 +108,14 @@ target held this long has weights equal to e_target within ~1e-20 (all poles at 
 FEEDBACKS = ("commanded", "measured")
 """Where the task errors are taken (``TTCOptions.feedback``)."""
 
+INTERACTIONS = ("along_force", "full")
+"""Readings of eq. 6 (``TTCOptions.interaction``; the module docstring says what each does)."""
+
+DIRECTION_MIN_N = 1.0
+"""N: ``along_force`` takes the push direction ``n = f_e / ||f_e||`` from estimates at least
+this strong and holds it below (a fading or noisy estimate keeps the last direction; the task
+velocity ``c n^T f_e`` then falls continuously to 0 with the force)."""
+
 MAX_TASK_SPEED = 0.25
 """m/s: largest feedback velocity of a position task (the error is clipped to this / K_p)."""
 
@@ -112,6 +146,20 @@ def first_task(term: TaskTerm, project: bool) -> tuple[np.ndarray | None, np.nda
     return qdot, (np.eye(J.shape[1]) - W.T @ W) if project else None
 
 
+def push_row(J: np.ndarray, r: Sequence[float], n: Sequence[float]) -> np.ndarray:
+    """``n^T J_C`` (1, nv): the contact point's speed along ``n`` per joint velocity.
+
+    ``J`` (6, nv) is the world-aligned Jacobian ``[Jv; Jw]`` of a joint frame, ``r`` (3,) the
+    contact point minus that frame's origin (world) and ``n`` (3,) a unit direction (world).
+    With ``J_C = Jv - [r]_x Jw`` (the point's (3, nv) Jacobian) and ``n^T [r]_x w = -(r x n)^T
+    w``: ``n^T J_C = [n; r x n]^T J``, one (6,) @ (6, nv) product.
+    """
+    rx, ry, rz = r
+    n0, n1, n2 = n
+    a = np.array([n0, n1, n2, ry * n2 - rz * n1, rz * n0 - rx * n2, rx * n1 - ry * n0])  # (6,)
+    return (a @ J).reshape(1, -1)  # (1, nv)
+
+
 def definition_name(definition: tuple[str, ...]) -> str:
     """``"[T_ee, T_ic]"`` for ``("T_ee", "T_ic")``."""
     return "[" + ", ".join(definition) + "]"
@@ -132,6 +180,9 @@ class TTCOptions:
         force_filter: time constant of the force low-pass, s.
         dwell: minimum time between two rule changes, s.
         position_gain, orientation_gain: ``K_p``, ``K_o`` of the task feedback, 1/s.
+        interaction: reading of eq. 6 (``--interaction``): ``along_force`` (default, 1-D:
+            ``n^T xdot_C = c n^T f_e``, n the push direction) or ``full`` (3-D:
+            ``xdot_C = c f_e``); see the module docstring.
         feedback: ``measured`` (default: task errors and Jacobians at the measured ``q``, so
             the EE task also corrects the servo's deflection under a push) or ``commanded``
             (at the integrated joint reference ``q_d``: closed-loop IK on the kinematic state
@@ -153,6 +204,7 @@ class TTCOptions:
     dwell: float = 0.05
     position_gain: float = POSITION_GAIN
     orientation_gain: float = ORIENTATION_GAIN
+    interaction: str = "along_force"
     feedback: str = "measured"
     acceleration_feedforward: bool = True
     wait_for_touch: str = "none"
@@ -188,6 +240,12 @@ class TTCOptions:
             raise InputError(
                 f"TTC option feedback = {vals['feedback']!r}: must be one of "
                 + ", ".join(FEEDBACKS),
+                path=path,
+            )
+        if "interaction" in vals and vals["interaction"] not in INTERACTIONS:
+            raise InputError(
+                f"TTC option interaction = {vals['interaction']!r}: must be one of "
+                + ", ".join(INTERACTIONS),
                 path=path,
             )
         if "acceleration_feedforward" in vals and not isinstance(
@@ -296,6 +354,9 @@ class TTCController:
         self._joint_of: dict[str, int] = {}
         self._Z3 = np.zeros((3, self.nv))
         self._zero3 = np.zeros(3)
+        self._Z1 = np.zeros((1, self.nv))
+        self._zero1 = np.zeros(1)
+        self._along = options.interaction == "along_force"
         self._zero_nv = np.zeros(self.nv)
         self._inv_dt = 1.0 / ctx.dt
         self._inv_vmax = None if self.v_max is None else 1.0 / self.v_max
@@ -319,6 +380,7 @@ class TTCController:
         self._index = 0
         self._held = 0
         self._contact: tuple[int, np.ndarray] | None = None  # (joint id, point in joint frame)
+        self._n: tuple[float, float, float] | None = None  # along_force: push direction, world
         self._p_ref: list[float] = [0.0, 0.0, 0.0]
         self._ns_ref: list[float] | None = None
         self._qdot = np.zeros(self.nv)
@@ -341,16 +403,33 @@ class TTCController:
         self._contact = (j, self.ctx.data.oMi[j].actInv(est.point))
 
     def _ic_term(self, f_e: np.ndarray) -> TaskTerm:
-        """``T_ic``: ``xdot = c f_e`` on the contact point's Jacobian (zero task without one)."""
-        if self._contact is None:
-            return TaskTerm(self._Z3, np.zeros(3))
+        """``T_ic`` on the contact point's Jacobian ``J_C`` (3, nv) (eq. 6; module docstring).
+
+        ``full``: ``(J_C, c f_e)``, 3 rows. ``along_force``: ``(n^T J_C, c n^T f_e)``, 1 row,
+        ``n`` the push direction (held while ``||f_e|| < DIRECTION_MIN_N``). A zero task (no
+        row the IK can use) before any contact or any direction is known.
+        """
+        along = self._along
+        if along:
+            fx, fy, fz = f_e.tolist()
+            f2 = fx * fx + fy * fy + fz * fz
+            if f2 >= DIRECTION_MIN_N * DIRECTION_MIN_N:
+                k = 1.0 / math.sqrt(f2)
+                self._n = (fx * k, fy * k, fz * k)
+        if self._contact is None or (along and self._n is None):
+            return TaskTerm(self._Z1 if along else self._Z3, self._zero1 if along else self._zero3)
         j, local = self._contact
         data = self._kin
         Mj = data.oMi[j]
         J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
-        rx, ry, rz = (Mj.rotation @ local).tolist()  # r = p - o, world
-        Jv, Jw = J[:3], J[3:]
+        r = (Mj.rotation @ local).tolist()  # p - o, world
+        if along:
+            n0, n1, n2 = self._n
+            xdot = self.opts.admittance * (n0 * fx + n1 * fy + n2 * fz)  # c n^T f_e, m/s
+            return TaskTerm(push_row(J, r, self._n), np.array([xdot]))
+        rx, ry, rz = r
         # v_p = v_o + w x r = (Jv - [r]_x Jw) qd
+        Jv, Jw = J[:3], J[3:]
         J_c = Jv - np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]]) @ Jw  # (3, nv)
         return TaskTerm(J_c, self.opts.admittance * f_e)
 
@@ -425,8 +504,13 @@ class TTCController:
         if self._inv_vmax is not None:
             ratio = max(map(abs, (qdot * self._inv_vmax).tolist()))
             if ratio > 1.0:
-                qdot, q0_norm = self._speed_limit(qdot, terms, active, qdots if bound is None
-                                                  else None, qdot_j if bound is not None else None)
+                qdot, q0_norm = self._speed_limit(
+                    qdot,
+                    terms,
+                    active,
+                    qdots if bound is None else None,
+                    qdot_j if bound is not None else None,
+                )
         if opts.record:
             tr = self.trace
             tr["t"].append(t)
@@ -580,6 +664,7 @@ class TTCController:
                 "f_i": self.opts.f_i,
                 "f_s": self.opts.f_s,
                 "c": self.opts.admittance,
+                "interaction": self.opts.interaction,
                 "order_s": self.opts.ttc_order,
                 "settling_time_s": self.opts.ttc_settling,
                 "nullspace_frame": None if self.ns is None else self.ns[0],

@@ -12,10 +12,12 @@ from kinteach.control.ttc_controller import (
     TTCOptions,
     definition_name,
     first_task,
+    push_row,
 )
 from kinteach.errors import InputError
 
 EXACT = 1e-10  # Cholesky vs SVD on a well-conditioned 6x7: rounding only
+FD_TOL = 1e-8  # central difference, h = 1e-6 rad: O(h^2) truncation + rounding
 DT = 1e-3
 
 
@@ -38,6 +40,66 @@ def test_fast_first_task_declines_near_a_singularity() -> None:
     U, _, Vt = np.linalg.svd(rng.normal(size=(6, 7)), full_matrices=False)
     J = U @ np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.01]) @ Vt  # sigma_min = 0.01 < eps = 0.028
     assert first_task(TaskTerm(J, np.ones(6)), project=False) == (None, None)
+
+
+def _lwr_jacobians(q_offset: float = 0.3):  # noqa: ANN202
+    """LWR at home + offset: EE (6, 7), link_4 (6, 7) and the forearm point r (3,) in world."""
+    import pinocchio as pin
+
+    from kinteach.robot import load_robot
+
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    q = np.asarray(robot.home, dtype=float) + q_offset
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    fid = robot.frame_id(model, "elbow")
+    J_ee = pin.getFrameJacobian(model, data, robot.frame_id(model, "ee"), lwa)
+    J = pin.getFrameJacobian(model, data, fid, lwa)
+    r = data.oMf[fid].rotation @ np.array([0.0, 0.0, 0.2])
+    return model, data, q, fid, J_ee, J, r
+
+
+def test_push_row_is_the_contact_points_speed_along_n() -> None:
+    """push_row(J, r, n) qdot equals n . d/dt(contact point), by a central difference of the
+    point's position along a random joint velocity."""
+    import pinocchio as pin
+
+    model, data, q, fid, _, J, r = _lwr_jacobians()
+    n = np.array([0.3, -0.8, 0.52])
+    n /= np.linalg.norm(n)
+    qd = np.random.default_rng(3).normal(size=7)
+    local = np.array([0.0, 0.0, 0.2])
+
+    def point(qq: np.ndarray) -> np.ndarray:
+        d = model.createData()
+        pin.framesForwardKinematics(model, d, qq)
+        return d.oMf[fid].act(local)
+
+    h = 1e-6
+    fd = n @ (point(q + h * qd) - point(q - h * qd)) / (2 * h)
+    assert push_row(J, r.tolist(), n.tolist()) @ qd == pytest.approx([fd], abs=FD_TOL)
+
+
+def test_one_d_interaction_first_keeps_the_ee_task_full_reading_breaks_it() -> None:
+    """[T_ic, T_ee] on the 7-DoF LWR: a 1-D T_ic (along_force) + 6-D T_ee = 7 rows, so both
+    are met exactly; the 3-D T_ic (full: zero speed across the push) + T_ee = 9 rows, and the
+    EE task is left with a residual. The push direction has a component along the self-motion."""
+    from kinteach.control.prioritized import prioritized_velocity
+
+    _, _, _, _, J_ee, J, r = _lwr_jacobians()
+    J_c = J[:3] - np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]) @ J[3:]
+    n = np.array([0.0, 1.0, 0.0])
+    c_f = 0.005 * 20.0  # c ||f_e||, m/s
+    xdot_ee = np.zeros(6)  # hold the EE
+    row = push_row(J, r.tolist(), n.tolist())
+    qd1 = prioritized_velocity([TaskTerm(row, np.array([c_f])), TaskTerm(J_ee, xdot_ee)], 7)
+    qd3 = prioritized_velocity([TaskTerm(J_c, c_f * n), TaskTerm(J_ee, xdot_ee)], 7)
+    assert row @ qd1 == pytest.approx([c_f], abs=EXACT)
+    assert np.linalg.norm(J_ee @ qd1) < EXACT
+    assert J_c @ qd3 == pytest.approx(c_f * n, abs=EXACT)
+    assert np.linalg.norm(J_ee @ qd3) > 0.1 * c_f
 
 
 def test_teach_definitions_put_t_ic_above_the_nullspace_task() -> None:
@@ -73,6 +135,7 @@ def test_t_ic_below_t_ns_would_get_nothing_on_7_dof() -> None:
         ({"ttc_order": 1.5}, "ttc_order"),
         ({"ttc_settling": float("nan")}, "ttc_settling"),
         ({"wait_for_touch": "never"}, "wait_for_touch"),
+        ({"interaction": "normal"}, "interaction"),
         ({"goal_position": [1.0, 2.0]}, "goal_position"),
         ({"c": 0.005}, "'c'"),
     ],

@@ -17,6 +17,8 @@ RUN_S = 1.8  # s of sim per run
 EE_DRIFT_M = 1e-3  # issue 4: a push below f_s moves only the null space
 ELBOW_MOVES_M = 5e-3  # ... yet the elbow does move (10 N, 1 s, c = 0.005 -> up to 5 cm/s)
 FOLLOW_M = 0.02  # above f_s the EE follows the push by centimetres
+STRONG_EE_DRIFT_M = 1.5e-3  # 25 N on the forearm, T_ic first (1-D): the servo's deflection only
+ACROSS_M = 5e-3  # a strong EE push (1-D T_ic): motion across the push held by T_ee
 SIMPLEX = 1e-12  # weights: rounding over a few thousand steps
 NORM_SLACK = 1e-12  # Theorem 1 up to rounding in the blend
 
@@ -53,8 +55,27 @@ def weak(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
 
 @pytest.fixture(scope="module")
 def strong(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
-    """25 N on the forearm: above f_s."""
+    """25 N on the forearm: above f_s (default interaction reading, along_force)."""
     return _run(still_primitive, _push_script(tmp_path_factory.mktemp("strong"), 25.0))
+
+
+@pytest.fixture(scope="module")
+def strong_full(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
+    """25 N on the forearm, interaction = full (3-D T_ic)."""
+    return _run(still_primitive, _push_script(tmp_path_factory.mktemp("full"), 25.0),
+                interaction="full")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def ee_strong(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
+    """25 N on the end effector along +y (default reading)."""
+    p = tmp_path_factory.mktemp("ee") / "push.toml"
+    p.write_text(
+        f'name = "ee push"\n[[force]]\nframe = "ee"\nstart = {PUSH_S[0]}\nstop = {PUSH_S[1]}\n'
+        'direction = [0.0, 1.0, 0.0]\nmagnitude = 25.0\nprofile = "step"\n'
+        "filter = { order = 2, cutoff_hz = 2.0 }\n"
+    )
+    return _run(still_primitive, p)
 
 
 def test_weak_push_moves_only_the_null_space(weak) -> None:  # noqa: ANN001
@@ -68,22 +89,51 @@ def test_weak_push_moves_only_the_null_space(weak) -> None:  # noqa: ANN001
     assert np.linalg.norm(elbow1 - elbow0) > ELBOW_MOVES_M
 
 
-def test_strong_push_swaps_priorities_and_the_ee_follows(strong) -> None:  # noqa: ANN001
-    """Above f_s the rule reaches [T_ic, T_ee] and the EE is displaced along the push (+y)."""
-    setup, result, _ = strong
+def _swapped(result) -> dict:  # noqa: ANN001
     ttc = result.summary["ttc"]
     tos = [tr["to"] for tr in ttc["transitions"]]
     assert tos[:2] == ["[T_ee, T_ic]", "[T_ic, T_ee]"]
     assert ttc["time_in_definition_s"]["[T_ic, T_ee]"] > 0.5
-    assert result.summary["frames"]["ee"]["error_max_m"] > FOLLOW_M
-    c = setup.controller
-    y = [p[1] for p in result.taught["positions"]]
-    assert max(y) - y[0] > FOLLOW_M
     assert all(tr["force_n"] >= 0.0 for tr in ttc["transitions"])
-    assert c.opts.f_s == ttc["f_s"] == 15.0
+    return ttc
 
 
-@pytest.mark.parametrize("which", ["weak", "strong"])
+def _moved(setup, elbow0) -> float:  # noqa: ANN001
+    return float(np.linalg.norm(setup.pin_data.oMf[setup.frame_ids["elbow"]].translation - elbow0))
+
+
+def test_strong_forearm_push_swaps_priorities_and_the_self_motion_absorbs_it(strong, weak) -> None:  # noqa: ANN001
+    """Above f_s the rule reaches [T_ic, T_ee]. With the 1-D reading (along_force) the stack
+    has 1 + 6 = 7 rows on 7 DoF: T_ic first drives the forearm along the push faster than the
+    weak push did, and the EE task is still met (EE within 1.5 mm: the servo's deflection)."""
+    setup, result, elbow0 = strong
+    ttc = _swapped(result)
+    assert ttc["interaction"] == "along_force"
+    assert setup.controller.opts.f_s == ttc["f_s"] == 15.0
+    assert _moved(setup, elbow0) > 1.5 * _moved(weak[0], weak[2])
+    assert result.summary["frames"]["ee"]["error_max_m"] < STRONG_EE_DRIFT_M
+
+
+def test_strong_forearm_push_full_reading_displaces_the_ee(strong_full) -> None:  # noqa: ANN001
+    """With the 3-D reading (full) T_ic also holds the forearm point still across the push:
+    3 + 6 = 9 rows on 7 DoF conflict, and T_ic first makes the EE give (> 2 cm)."""
+    setup, result, _ = strong_full
+    assert _swapped(result)["interaction"] == "full"
+    assert result.summary["frames"]["ee"]["error_max_m"] > FOLLOW_M
+
+
+def test_strong_ee_push_moves_the_ee_along_the_push(ee_strong) -> None:  # noqa: ANN001
+    """A strong push on the EE conflicts with T_ee by construction: with T_ic first the EE
+    follows the push (+y by centimetres) and barely moves across it (x, z)."""
+    setup, result, _ = ee_strong
+    _swapped(result)
+    P = np.array(result.taught["positions"])
+    d = P - P[0]
+    assert d[:, 1].max() > FOLLOW_M
+    assert np.abs(d[:, [0, 2]]).max() < ACROSS_M
+
+
+@pytest.mark.parametrize("which", ["weak", "strong", "strong_full", "ee_strong"])
 def test_weights_in_simplex_and_theorem_1_every_step(which, request) -> None:  # noqa: ANN001
     """w >= 0, sum w = 1 and ||qdot|| <= max_j ||qdot^j|| at every step of a run."""
     setup, _, _ = request.getfixturevalue(which)
