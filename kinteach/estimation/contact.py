@@ -201,9 +201,10 @@ def resolve_contact(
     best = (res, i, p, f)
     for c in range(i + 1, len(chain.joints)):
         pc = contact_point(data, chain, c)
-        if not _on_axes(data, chain, range(i + 1, c + 1), pc):
+        J_c = point_jacobian(model, data, chain.joints[c], pc)  # (3, nv)
+        if not _on_axes(J_c, chain, range(i + 1, c + 1)):
             continue  # a force at pc would load the joints between: not a hidden contact
-        fc, rc = force_from_torque(point_jacobian(model, data, chain.joints[c], pc), tau_e, damping)
+        fc, rc = force_from_torque(J_c, tau_e, damping)
         if rc < best[0]:
             best = (rc, c, pc, fc)
     if best[1] != i and best[0] <= tol:
@@ -211,16 +212,20 @@ def resolve_contact(
     return i, p, f
 
 
-def _on_axes(data, chain: ContactChain, positions: range, point: np.ndarray) -> bool:
-    """Whether ``point`` (3,) lies within ``AXIS_TOL_M`` of the axes of the chain's joints at
-    ``positions`` (then a force there gives those joints no torque, whatever its direction)."""
+def _on_axes(J_C: np.ndarray, chain: ContactChain, positions: range) -> bool:
+    """Whether the contact point whose Jacobian is ``J_C`` (3, nv) lies within ``AXIS_TOL_M``
+    of the axes of the chain's joints at ``positions`` (then a force there gives those joints
+    no torque, whatever its direction).
+
+    For a revolute joint of unit axis ``a`` through ``o``, the point's velocity per unit joint
+    rate is ``a x (p - o)``, whose norm is the point's distance to the axis: so the test reads
+    the Jacobian's columns. On a model with coupled (mimic) joints a column is the motion of
+    the actuated coordinate with everything it drives, which is what loads that coordinate.
+    """
+    tol2 = AXIS_TOL_M * AXIS_TOL_M
     for k in positions:
-        o = data.oMi[chain.joints[k]].translation  # (3,) a point of the axis
-        a = data.J[3:, chain.dofs[k]]  # (3,) unit axis, world (revolute joint)
-        rx, ry, rz = (point - o).tolist()
-        ax, ay, az = a.tolist()
-        cx, cy, cz = ry * az - rz * ay, rz * ax - rx * az, rx * ay - ry * ax  # r x a
-        if cx * cx + cy * cy + cz * cz > AXIS_TOL_M * AXIS_TOL_M:
+        cx, cy, cz = J_C[:, chain.dofs[k]].tolist()  # (3,) m per rad
+        if cx * cx + cy * cy + cz * cz > tol2:
             return False
     return True
 
