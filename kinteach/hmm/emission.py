@@ -15,7 +15,8 @@ def gaussian_logpdf(X: np.ndarray, mu: np.ndarray, Sigma: np.ndarray) -> np.ndar
         mu: (K, D) means.
         Sigma: (K, D, D) symmetric positive definite covariances.
     Returns:
-        (L, K) log-densities.
+        (L, K) log-densities: the transpose of a C-contiguous (K, L) array (Gaussian-major,
+        the layout the state sweeps of ``kinteach.hmm.inference`` read without a copy).
     """
     L, D = X.shape
     K = mu.shape[0]
@@ -24,11 +25,16 @@ def gaussian_logpdf(X: np.ndarray, mu: np.ndarray, Sigma: np.ndarray) -> np.ndar
     I = np.broadcast_to(np.eye(D), C.shape)
     Ci = np.linalg.solve(C, I)  # (K, D, D) lower-triangular inverses
     # z_k = C_k^-1 (x - mu_k) = C_k^-1 x - C_k^-1 mu_k, for all k in one matmul.
-    Z = X @ Ci.reshape(K * D, D).T - np.einsum("kde,ke->kd", Ci, mu).reshape(K * D)  # (L, K D)
+    Z = Ci.reshape(K * D, D) @ X.T  # (K D, L)
+    Z -= np.einsum("kde,ke->kd", Ci, mu).reshape(K * D, 1)
     Z *= Z
-    maha = Z @ np.kron(np.eye(K), np.ones((D, 1)))  # (L, K) sums of D squares (a matmul:
-    # numpy's reduce over a short last axis is ~10x slower)
-    return -0.5 * (maha + logdet + D * LOG_2PI)
+    Z3 = Z.reshape(K, D, L)
+    maha = Z3[:, 0].copy()  # (K, L) sums of D squares, row by row (contiguous passes)
+    for d in range(1, D):
+        maha += Z3[:, d]
+    maha += (logdet + D * LOG_2PI)[:, None]
+    maha *= -0.5
+    return maha.T
 
 
 def mixture_logpdf(
@@ -47,10 +53,13 @@ def mixture_logpdf(
     N, M, D = mu.shape
     with np.errstate(divide="ignore"):
         logc = np.log(c)  # (N, M); log 0 = -inf for an unused component
-    logN = gaussian_logpdf(X, mu.reshape(N * M, D), Sigma.reshape(N * M, D, D))
-    logNc = logN.reshape(-1, N, M) + logc  # (L, N, M)
+    logNT = gaussian_logpdf(X, mu.reshape(N * M, D), Sigma.reshape(N * M, D, D)).T  # (N M, L)
+    logNcT = logNT.reshape(N, M, -1)
+    logNcT += logc[:, :, None]  # (N, M, L), state-major like gaussian_logpdf
+    logNc = logNcT.transpose(2, 0, 1)  # (L, N, M) view
     if M == 1:
-        return logNc[:, :, 0], logNc
-    mx = logNc.max(axis=2)  # (L, N)
-    logB = mx + np.log(np.exp(logNc - mx[..., None]) @ np.ones(M))
-    return logB, logNc
+        return logNcT[:, 0, :].T, logNc
+    mx = logNcT.max(axis=1)  # (N, L)
+    mxf = np.where(np.isfinite(mx), mx, 0.0)
+    logBT = mxf + np.log(np.exp(logNcT - mxf[:, None, :]).sum(axis=1))  # (N, L)
+    return logBT.T, logNc

@@ -67,6 +67,10 @@ def forward_backward(
             the default is the plain HMM likelihood (as hmmlearn's).
     """
     lengths = np.asarray(lengths, dtype=np.int64)
+    if logB.shape[0] >= 3 and rec.is_left_to_right(A):
+        post = _by_state_sweeps(logB, lengths, pi, A, end_state)
+        if post is not None:
+            return post
     if end_state:
         logB = end_in_last_state(logB, lengths)
     L, N = logB.shape
@@ -140,6 +144,57 @@ def forward_backward(
         )
     gamma_prev = np.add.reduceat(gamma, starts) - gamma[ends]
     return Posterior(gamma, xi, loglik, gamma_prev, log_space)
+
+
+def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
+    """forward_backward by ``recursions.state_sweeps`` (left-to-right A), state-major.
+
+    ``gamma_t = alpha_t beta_t / g_t`` with ``g_t = sum_j alpha_t(j) beta_t(j)`` (the same for
+    every t of a sequence: its scaled likelihood), ``xi`` summed per sequence from
+    ``alpha_t(i) a_ij b_j(o_{t+1}) beta_{t+1}(j) / g_{t+1}`` ([Rabiner1989] eqs. 27, 37).
+    gamma is returned as the (L, N) view of an (N, L) array. None where a sequence's scaled
+    likelihood is below ``recursions.SWEEP_FLOOR`` (the caller then renormalises per block).
+    """
+    L, N = logB.shape
+    starts = sequence_starts(lengths)
+    ends = starts + lengths - 1
+    lBT = np.ascontiguousarray(logB.T)  # (N, L); no copy when logB is a state-major array's
+    # transpose (as ``emission.gaussian_logpdf`` returns it)
+    m = lBT.max(axis=0)  # (L,) per-sample shift, undone in the log-likelihood
+    if end_state:
+        m[ends] = lBT[-1, ends]  # the other states are ruled out at the last sample
+    m[~np.isfinite(m)] = 0.0
+    d = lBT - m  # (N, L)
+    if end_state:
+        d[:-1, ends] = -np.inf  # end_in_last_state
+    BsT = _exp_scaled(d)  # (N, L) scaled emissions b_j(o_t) / max_i b_i(o_t)
+    Pd, Po = rec.transition_weights(BsT, A, starts)
+    with np.errstate(all="ignore"):
+        alpha, beta = rec.state_sweeps(BsT, Pd, Po, starts, ends, pi)
+        g = alpha * beta
+        gs = g.sum(axis=0)  # (L,)
+    if not np.all(gs >= rec.SWEEP_FLOOR):  # also False for NaN
+        return None
+    W = beta
+    W /= gs  # (N, L) beta_t / g_t, in place
+    gT = np.multiply(alpha, W, out=g)  # (N, L) gamma^T
+    loglik = np.log(gs[ends]) + np.add.reduceat(m, starts)
+    # per-sequence sums over the steps t -> t+1 (0 across sequences; padded to L columns so
+    # reduceat over the sequence starts also works when the last sequence has one sample)
+    xd = np.zeros((N, L))
+    np.multiply(alpha[:, :-1], Pd, out=xd[:, :-1])
+    xd[:, :-1] *= W[:, 1:]
+    E = len(lengths)
+    xi = np.zeros((E, N, N))
+    i = np.arange(N)
+    xi[:, i, i] = np.add.reduceat(xd, starts, axis=1).T
+    if N > 1:
+        xo = xd[:-1]  # reuse: (N-1, L)
+        np.multiply(alpha[:-1, :-1], Po, out=xo[:, :-1])
+        xo[:, :-1] *= W[1:, 1:]
+        xi[:, i[:-1], i[1:]] = np.add.reduceat(xo, starts, axis=1).T
+    gamma_prev = np.add.reduceat(gT, starts, axis=1).T - gT[:, ends].T  # (E, N)
+    return Posterior(gT.T, xi, loglik, gamma_prev, False)
 
 
 #: Scaled log-emissions below this are treated as exactly 0 (e^-600 ~ 1e-261 next to the most

@@ -19,11 +19,20 @@ backward disagree beyond float64) the log-space path is used, which is exact.
 For many sequences or many states the blocks cost more (N^2 work per sample, N^3 per block in
 the scan) than the plain recursion over time with all sequences in parallel
 (``batched_alpha_beta``); ``blocked_is_cheaper`` picks one by a cost model.
+
+First of all ``state_sweeps`` is tried: for a left-to-right A the forward recursion of state j
+is a first-order recurrence in time whose input is state j-1, so the whole forward pass is N
+bidiagonal solves (one per state, in order; LAPACK's ``dgttrs`` runs each as one C loop over
+all L samples), the backward pass N more in reverse order. It is exact (the same products and
+sums as the step-by-step recursion) and costs ~2N C loops instead of ~L numpy steps, but it
+does not renormalise at every step: it is used where every sequence's scaled likelihood stays
+above ``SWEEP_FLOOR`` (demos up to ~10^4 samples), else the blocks take over.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg.lapack import dgttrs
 
 #: Block-boundary disagreement (on alphas normalised to sum 1) that triggers the log-space path.
 BLOCK_CHECK_TOL = 1e-8
@@ -34,12 +43,87 @@ BLOCK = 16
 RESCALE = 8
 #: A block's unnormalised alpha or beta sum below this means precision was lost: fall back.
 UNDERFLOW = 1e-250
+#: ``state_sweeps`` is trusted where ``sum_j alpha_t(j) beta_t(j)`` (the sequence's scaled
+#: likelihood, <= 1) stays above this at every t: then every state with a posterior above
+#: 1e-12 has alpha and beta above 1e-212 (both are <= 1), far from float64's subnormals, and
+#: the terms lost to underflow (< 1e-308) are below 1e-96 of them.
+SWEEP_FLOOR = 1e-200
 
 
 def sequence_starts(lengths: np.ndarray) -> np.ndarray:
     """(E,) index of each sequence's first sample on the concatenated axis."""
     lengths = np.asarray(lengths, dtype=np.int64)
     return np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
+
+
+def transition_weights(BsT: np.ndarray, A: np.ndarray, starts: np.ndarray):
+    """The two transition terms of every step t -> t+1 on the concatenated axis.
+
+    Args:
+        BsT: (N, L) scaled emissions ``b_j(o_t)``, state-major.
+        A: (N, N) left-to-right transition matrix; starts: (E,) first sample of each sequence.
+    Returns:
+        Pd (N, L-1) ``a_jj b_j(o_{t+1})`` and Po (N-1, L-1) ``a_j,j+1 b_{j+1}(o_{t+1})``, both 0
+        at the steps that cross into a new sequence (t + 1 in starts).
+    """
+    cut = starts[1:] - 1  # (E-1,) the step t -> t+1 = start of the next sequence
+    Pd = BsT[:, 1:] * np.diagonal(A)[:, None]  # (N, L-1)
+    Po = BsT[1:, 1:] * np.diagonal(A, 1)[:, None]  # (N-1, L-1)
+    Pd[:, cut] = 0.0
+    Po[:, cut] = 0.0
+    return Pd, Po
+
+
+def state_sweeps(BsT: np.ndarray, Pd: np.ndarray, Po: np.ndarray, starts, ends, pi):
+    """Unnormalised alpha and beta (N, L) by one bidiagonal solve per state and direction.
+
+    Forward ([Rabiner1989] eq. 20 with a bidiagonal A), for every state j in order:
+    ``alpha_{t+1}(j) = Pd_t(j) alpha_t(j) + Po_t(j-1) alpha_t(j-1)`` and at each sequence's
+    first sample ``alpha_s(j) = pi_j b_j(o_s)`` (Pd, Po are 0 across sequences): the
+    lower-bidiagonal system ``(I - diag(Pd(j), -1)) alpha(j) = rhs`` with unit diagonal,
+    solved by forward substitution (``dgttrs`` with U = I, one C loop; the same operations as
+    the step-by-step recursion). Backward (eq. 25), for j in reverse order:
+    ``beta_t(j) = Pd_t(j) beta_{t+1}(j) + Po_t(j) beta_{t+1}(j+1)``, ``beta = 1`` at each
+    sequence's last sample: the transposed system.
+
+    The emissions are scaled per sample (max 1), so alpha and beta are <= 1 and the check
+    against ``SWEEP_FLOOR`` is done by the caller on ``sum_j alpha beta``.
+    Returns (alpha, beta), both (N, L) C-contiguous.
+    """
+    N, L = BsT.shape
+    one = np.ones(L)
+    du = np.zeros(L - 1)  # U = I: no super-diagonal ...
+    du2 = np.zeros(L - 2)
+    ipiv = np.arange(1, L + 1, dtype=np.int32)  # ... and no row interchanges
+    alpha = np.empty((N, L))
+    beta = np.empty((N, L))
+    nPd = np.negative(Pd)  # (N, L-1) the sub-diagonal of I - diag(Pd, -1)
+    for j in range(N):
+        a = alpha[j]
+        if j == 0:
+            a[:] = 0.0
+        else:
+            a[0] = 0.0
+            np.multiply(alpha[j - 1, :-1], Po[j - 1], out=a[1:])
+        a[starts] = pi[j] * BsT[j, starts]
+        _solve_into(a, dgttrs(nPd[j], one, du, du2, ipiv, a, overwrite_b=1))
+    for j in range(N - 1, -1, -1):
+        b = beta[j]
+        if j == N - 1:
+            b[:] = 0.0
+        else:
+            b[-1] = 0.0
+            np.multiply(beta[j + 1, 1:], Po[j], out=b[:-1])
+        b[ends] = 1.0
+        _solve_into(b, dgttrs(nPd[j], one, du, du2, ipiv, b, trans="T", overwrite_b=1))
+    return alpha, beta
+
+
+def _solve_into(out: np.ndarray, result) -> None:
+    """Keep dgttrs's solution in ``out`` (it solves in place when ``out`` is contiguous)."""
+    x, _info = result  # info is always 0: the unit diagonal is never singular
+    if x.__array_interface__["data"][0] != out.__array_interface__["data"][0]:
+        out[:] = x
 
 
 def _normalised(P: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ hmmlearn = pytest.importorskip("hmmlearn.hmm")
 
 REL_LL = 1e-8  # relative agreement of two float64 implementations of the same sum
 ABS_GAMMA = 1e-8  # posteriors are probabilities in [0, 1]
+SAME = 1e-12  # two scaled float64 recursions doing the same products in another order
 
 
 def random_problem(seed: int, N: int = 4, D: int = 2, lengths=(40, 25, 33)):
@@ -104,7 +105,8 @@ def test_blocked_and_log_space_paths_agree(monkeypatch):
     logB = gaussian_logpdf(X, mu, Sigma)
     fast = forward_backward(logB, lengths, pi, A)
     assert not fast.log_space
-    monkeypatch.setattr(rec, "blocked_alpha_beta", lambda *a: None)  # force the fallback
+    monkeypatch.setattr(inf, "_by_state_sweeps", lambda *a: None)  # force the fallback
+    monkeypatch.setattr(rec, "blocked_alpha_beta", lambda *a: None)
     monkeypatch.setattr(rec, "batched_alpha_beta", lambda *a: None)
     slow = forward_backward(logB, lengths, pi, A)
     assert slow.log_space
@@ -121,4 +123,37 @@ def test_sharp_emissions_fall_back_and_stay_finite():
     assert np.all(np.isfinite(post.gamma)) and np.isfinite(post.loglik[0])
     h = hmmlearn.GaussianHMM(4, covariance_type="full", init_params="", params="")
     h.startprob_, h.transmat_, h.means_, h.covars_ = pi, A, mu, Sigma * 1e-6
+    assert post.loglik[0] == pytest.approx(h.score(X), rel=REL_LL)
+
+
+@pytest.mark.parametrize("end_state", [False, True])
+def test_state_sweeps_equal_the_blocked_recursion(monkeypatch, end_state):
+    """The per-state bidiagonal solves give the same log-likelihoods, gamma, xi and gamma_prev
+    as the blocked scaled recursion, on unequal sequences (including one of a single sample,
+    which the end constraint rules out)."""
+    short = 7 if end_state else 1
+    X, lengths, pi, A, mu, Sigma = random_problem(9, N=6, D=3, lengths=(300, short, 57, 129))
+    logB = gaussian_logpdf(X, mu, Sigma)
+    fast = forward_backward(logB, lengths, pi, A, end_state=end_state)
+    monkeypatch.setattr(inf, "_by_state_sweeps", lambda *a: None)
+    ref = forward_backward(logB, lengths, pi, A, end_state=end_state)
+    assert not fast.log_space and not ref.log_space
+    np.testing.assert_allclose(fast.loglik, ref.loglik, rtol=SAME)
+    np.testing.assert_allclose(fast.gamma, ref.gamma, atol=SAME)
+    np.testing.assert_allclose(fast.xi, ref.xi, rtol=SAME, atol=SAME)
+    np.testing.assert_allclose(fast.gamma_prev, ref.gamma_prev, rtol=SAME, atol=SAME)
+
+
+def test_state_sweeps_refuse_an_underflowing_sequence(monkeypatch):
+    """A sequence whose scaled likelihood falls below SWEEP_FLOOR is handed to the
+    renormalising recursions, and the result still equals hmmlearn's."""
+    X, lengths, pi, A, mu, Sigma = random_problem(3, N=4, D=2, lengths=(2000,))
+    logB = gaussian_logpdf(X, mu, Sigma * 0.05)  # sharp: ~-5000 nats below the best state
+    used = []
+    orig = inf._by_state_sweeps
+    monkeypatch.setattr(inf, "_by_state_sweeps", lambda *a: used.append(orig(*a)) or used[-1])
+    post = forward_backward(logB, lengths, pi, A)
+    assert used == [None]
+    h = hmmlearn.GaussianHMM(4, covariance_type="full", init_params="", params="")
+    h.startprob_, h.transmat_, h.means_, h.covars_ = pi, A, mu, Sigma * 0.05
     assert post.loglik[0] == pytest.approx(h.score(X), rel=REL_LL)

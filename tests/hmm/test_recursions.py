@@ -46,3 +46,32 @@ def test_blocked_and_batched_recursions_agree():
     np.testing.assert_allclose(
         b1 / b1.sum(1, keepdims=True), b2 / b2.sum(1, keepdims=True), atol=AGREE
     )
+
+
+def test_state_sweeps_equal_the_step_by_step_recursion():
+    """Each state's bidiagonal solve reproduces the plain loop ``alpha_t = alpha_{t-1} A
+    diag(b_t)`` (restarting from pi b at every sequence start) and ``beta_t = A diag(b_{t+1})
+    beta_{t+1}`` (1 at every sequence end), unnormalised, on unequal sequences."""
+    rng = np.random.default_rng(5)
+    N, lengths = 4, np.array([60, 1, 25, 40])
+    L = int(lengths.sum())
+    Bs = rng.uniform(0.05, 1.0, (L, N))
+    stay = rng.uniform(0.6, 0.95, N)
+    A = np.diag(stay) + np.diag(1 - stay[:-1], 1)
+    A[-1, -1] = 1.0
+    pi = np.array([0.7, 0.3, 0.0, 0.0])
+    starts = rec.sequence_starts(lengths)
+    ends = starts + lengths - 1
+    BsT = np.ascontiguousarray(Bs.T)
+    Pd, Po = rec.transition_weights(BsT, A, starts)
+    alpha, beta = rec.state_sweeps(BsT, Pd, Po, starts, ends, pi)
+    a_ref, b_ref = np.empty((L, N)), np.empty((L, N))
+    for s, n in zip(starts, lengths, strict=True):
+        a_ref[s] = pi * Bs[s]
+        for t in range(s + 1, s + n):
+            a_ref[t] = (a_ref[t - 1] @ A) * Bs[t]
+        b_ref[s + n - 1] = 1.0
+        for t in range(s + n - 2, s - 1, -1):
+            b_ref[t] = A @ (Bs[t + 1] * b_ref[t + 1])
+    np.testing.assert_allclose(alpha.T, a_ref, rtol=AGREE, atol=1e-300)
+    np.testing.assert_allclose(beta.T, b_ref, rtol=AGREE, atol=1e-300)
