@@ -39,8 +39,13 @@ Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
   ``Kp (q_d - q) + Kd (qd_d - qd)`` with the robot's joint gains (their Jacobian columns are
   zero, so ``s`` and ``K`` vanish there by construction).
 
-Cost on justin19 (5 tube frames, quiet 2-core machine): ~25 us per step; see
-``benchmarks/tube_loop.py`` for the whole loop.
+Where the reference is at rest (every ``|qd_d|`` below :data:`STILL_QD`, every ``|qdd_d|``
+below :data:`STILL_QDD`: holds, a primitive's end) ``C qd_d`` and ``M qdd_d`` are skipped
+(they are below 1e-7 Nm there).
+
+Cost on justin19 (6 tube frames, 2-core machine under load 1-2): ~40-55 us per step, of
+which ~25 us the frame errors (Python float math per frame), ~7 us ``C qd_d``, ~5 us the
+damping amortized; see ``benchmarks/tube_loop.py`` for the whole loop.
 
 Defaults ([Lee2011] Table II): torso orientation k0 = 800, kl = 1600 Nm/rad, Fmax = 3 Nm; elbow
 and hand position 1500, 1500 N/m, 30 N; hand orientation 100, 100 Nm/rad, 3 Nm. Frames Table II
@@ -80,6 +85,8 @@ from kinteach.errors import InputError
 
 STATS_EVERY = 10  # steps between two tube statistics samples (10 ms at 1 kHz)
 DAMPING_EVERY = 20  # steps between two double diagonalizations (50 Hz; module docstring)
+STILL_QD = 1e-9  # rad/s: below it on every joint, qd_d counts as 0 (|C qd_d| < 1e-7 Nm)
+STILL_QDD = 1e-9  # rad/s^2: below it on every joint, qdd_d counts as 0 (|M qdd_d| < 1e-7 Nm)
 NO_WALL_M = 1e6  # logged translation radius of a frame without a wall (delta = inf), m
 INSIDE_SLACK = 1e-9  # relative: a deviation equal to the radius counts as inside
 
@@ -430,6 +437,9 @@ class TubeController:
         self.Pq, self.Vq, self.Aq = joint_ref.table  # (K+1, nv) each
         self.K_end = self.Pq.shape[0] - 1
         self.zeta, self.omega_floor, self.damping_every = zeta, omega_floor, damping_every
+        # reference samples at rest: M qdd_d and C qd_d are skipped there (module docstring)
+        self._moving_v = (np.abs(self.Vq).max(axis=1) > STILL_QD).tolist()
+        self._moving_a = (np.abs(self.Aq).max(axis=1) > STILL_QDD).tolist()
         nv = model.nv
         self.nv = nv
         self.pos_idx = np.array(sorted(position_joints), dtype=int)
@@ -595,10 +605,14 @@ class TubeController:
         if n % STATS_EVERY == 0:
             self._stats()
         # C(q, qd) qd_d by polarization of the quadratic form h(v) = C(q, v) v (module docstring)
-        nle, cd = self._nle, self._cdata
-        Cqd = nle(model, cd, q, qd + qd_d)
-        Cqd -= nle(model, cd, q, qd - qd_d)
-        tau = data.g + M @ qdd_d + 0.25 * Cqd  # (nv,)
+        tau = data.g.copy()  # (nv,)
+        if self._moving_a[k]:
+            tau += M @ qdd_d
+        if self._moving_v[k]:
+            nle, cd = self._nle, self._cdata
+            Cqd = nle(model, cd, q, qd + qd_d)
+            Cqd -= nle(model, cd, q, qd - qd_d)
+            tau += 0.25 * Cqd
         tau -= self._D_full @ (qd - qd_d) + s + self._Kp_full * (q - q_d)
         return tau
 

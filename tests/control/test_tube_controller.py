@@ -96,6 +96,7 @@ def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
     ``kinteach.control.stiffness.tube_terms`` on the controller's frame errors, and the
     controller's own D; the neck's joint PD."""
     from kinteach.control.stiffness import tube_terms
+    from kinteach.control.tube_controller import STILL_QD
 
     c = setup.controller
     dyn = setup.robot.dynamics()
@@ -106,6 +107,7 @@ def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
     Vq = c.Vq
     c.Vq = Vq.copy()  # a moving reference at this sample (the fixture's is at rest)
     c.Vq[k] = qd_d
+    c._moving_v[k] = True  # the rest table was built from the original (still) reference
     q = q_d + PERTURB_RAD * rng.standard_normal(c.nv)
     qd = rng.standard_normal(c.nv)
     _state(setup, q, qd)
@@ -114,6 +116,7 @@ def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
         tau = c.step(t, q, qd)  # first step: D is recomputed here
     finally:
         c.Vq = Vq
+        c._moving_v[k] = bool(np.abs(Vq[k]).max() > STILL_QD)
     s_ref, K_ref = tube_terms(c.frame_errors(k))
     imp, pos = c.imp_idx, c.pos_idx
     assert np.allclose(c.stiffness_matrix, K_ref[np.ix_(imp, imp)], rtol=0,
