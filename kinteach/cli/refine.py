@@ -35,8 +35,10 @@ def _parse_window(text: str | None):  # noqa: ANN202
     "--window",
     default=None,
     metavar="T0:T1|all",
-    help="Correction window in s; only states inside it are updated. Default: the "
-    "run log's interaction mask (or the whole demo if it has none).",
+    help="Correction window in s. A state is updated only when its responsibility in the "
+    "generated motion stays <= 1 % outside the window; every other state keeps its parameters "
+    "exactly, so the motion outside it is unchanged. Default: the run log's interaction mask "
+    "(or the whole demo if it has none).",
 )
 @click.option(
     "--dims",
@@ -53,7 +55,7 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
     \b
     Example:
       kinteach refine primitives/pick.json runs/r1.mcap --eta 0.6 -o pick.r2.json
-      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 --window 3:12 \
+      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 --window 3:12 \\
           -o pick.r2.json
     """
     from kinteach.demo.readers import read_demo

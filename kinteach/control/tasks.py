@@ -6,16 +6,21 @@ Tasks ([Saveriano2015] IV-B), each a :class:`~kinteach.control.prioritized.TaskT
 - ``T_ee`` (:func:`ee_task`): the end-effector primitive, position from the primitive's reference
   and orientation held, 6-D with proportional feedback on the tracking error.
 - ``T_ic`` (:func:`interaction_task`): interaction (admittance) ``xdot_ic = c f_e`` ([Saveriano2015]
-  eq. 6, ``c = 0.005 m/(N s)``) on the contact point's (3, nv) Jacobian.
+  eq. 6, ``c = 0.005 m/(N s)``) on the contact point's (3, nv) Jacobian (the 3-D reading; the
+  TTC controller's default reads it along the push, 1-D: ``kinteach.control.ttc_controller``).
 - ``T_elbow`` (:func:`position_task`): a null-space primitive (elbow position, 3-D), same feedback.
 
 Definitions are ordered stacks of task names (first = highest priority). Table I of
 [Saveriano2015] gives ``T1 = [T_ee]``, ``T2 = [T_ee, T_ic]``, ``T3 = [T_ic, T_ee]``
-(:data:`DEFINITIONS`). With a null-space primitive the elbow task sits below ``T_ee`` in every
-definition (:data:`DEFINITIONS_NULLSPACE`): ``[T_ee, T_elbow]``, ``[T_ee, T_elbow, T_ic]``,
-``[T_ic, T_ee, T_elbow]`` -- the teacher's weak push acts only in what the two primitives
-leave free, a strong push overrides both, and the same index (0, 1, 2) of
-:class:`~kinteach.control.transition.TransitionRule` selects the definition in either list.
+(:data:`DEFINITIONS`). With a null-space primitive (:data:`DEFINITIONS_NULLSPACE`, the order
+``kinteach.control.ttc_controller`` runs, where the task is called ``T_ns``): ``[T_ee, T_elbow]``,
+``[T_ee, T_ic, T_elbow]``, ``[T_ic, T_ee, T_elbow]``. The weak push sits *above* the elbow
+primitive: on the 7-DoF LWR the 6-D ``T_ee`` leaves one direction (the elbow's self-motion) and
+a 3-D ``T_elbow`` takes all of it, so a ``T_ic`` below both would get nothing and a weak push
+could never reshape the elbow motion, which null-space teaching needs ([Saveriano2015] V-A.2).
+The elbow primitive takes over again when the touch ends; a strong push overrides both. The
+same index (0, 1, 2) of :class:`~kinteach.control.transition.TransitionRule` selects the
+definition in either list.
 
 Jacobians are world-aligned (Pinocchio ``LOCAL_WORLD_ALIGNED``): rows ``[v; omega]``, linear
 velocity of the frame origin and angular velocity, both in world coordinates.
@@ -39,10 +44,12 @@ DEFINITIONS: tuple[tuple[str, ...], ...] = ((T_EE,), (T_EE, T_IC), (T_IC, T_EE))
 
 DEFINITIONS_NULLSPACE: tuple[tuple[str, ...], ...] = (
     (T_EE, T_ELBOW),
-    (T_EE, T_ELBOW, T_IC),
+    (T_EE, T_IC, T_ELBOW),
     (T_IC, T_EE, T_ELBOW),
 )
-"""Table I with a null-space (elbow) primitive below ``T_ee``; same indices as DEFINITIONS."""
+"""Table I with a null-space (elbow) primitive below ``T_ee`` and, for a weak push, below
+``T_ic`` (the module docstring says why); same indices as DEFINITIONS. The TTC controller's
+``DEFINITIONS_TEACH`` in this order."""
 
 ADMITTANCE_GAIN = 0.005
 """``c`` of [Saveriano2015] eq. 6, in m/(N s): 10 N of push moves the contact point 5 cm/s."""

@@ -23,14 +23,14 @@ Definitions (index = Table I's)::
     with one (T_ns):          [T_ee, T_ns]    [T_ee, T_ic, T_ns]    [T_ic, T_ee, T_ns]
 
 With a null-space primitive ``T_ic`` sits *above* ``T_ns`` in the weak-push definition
-(``DEFINITIONS_TEACH``), unlike ``kinteach.control.tasks.DEFINITIONS_NULLSPACE`` which puts it at
-the bottom. On the 7-DoF LWR ``T_ee`` (6-D) leaves one redundant direction (the elbow's
-self-motion); a 3-D ``T_ns`` takes it all, so a ``T_ic`` below it would get nothing and a weak
-push on the elbow could never reshape the elbow motion -- which is exactly what null-space
-teaching needs (seed 000 V-A.2: the elbow is taught with ``f_i = 5 N`` while the EE error stays
-< 3 mm). With ``[T_ee, T_ic, T_ns]`` the push drives the self-motion (the EE keeps its task),
-the elbow primitive takes over again when the touch ends, and a push on the EE (whose ``T_ic``
-is fully inside ``T_ee``'s span, so projects to nothing) still leaves ``T_ns`` in charge.
+(``DEFINITIONS_TEACH``, the order of ``kinteach.control.tasks.DEFINITIONS_NULLSPACE``). On the
+7-DoF LWR ``T_ee`` (6-D) leaves one redundant direction (the elbow's self-motion); a 3-D
+``T_ns`` takes it all, so a ``T_ic`` below it would get nothing and a weak push on the elbow
+could never reshape the elbow motion -- which is exactly what null-space teaching needs (seed
+000 V-A.2: the elbow is taught with ``f_i = 5 N`` while the EE error stays < 3 mm). With
+``[T_ee, T_ic, T_ns]`` the push drives the self-motion (the EE keeps its task), the elbow
+primitive takes over again when the touch ends, and a push on the EE (whose ``T_ic`` is fully
+inside ``T_ee``'s span, so projects to nothing) still leaves ``T_ns`` in charge.
 
 Two readings of the interaction task, eq. 6 ``xdot_ic = c f_e`` (``TTCOptions.interaction``,
 ``kinteach run --interaction``), with ``J_C`` the contact point's (3, nv) Jacobian:
@@ -51,12 +51,17 @@ Two readings of the interaction task, eq. 6 ``xdot_ic = c f_e`` (``TTCOptions.in
   a-thresholds push, 20 N on the forearm: 13-15 mm of EE deviation with ``T_ic`` first, 0.95 mm
   with it below ``T_ee``).
 
-Why ``along_force`` is the default: eq. 6 is an admittance, "a force commands a velocity"; a
+Why ``along_force`` is the default: eq. 6 is an admittance, a force commands a velocity; a
 teacher who pushes in one direction states a speed in that direction and nothing about the
-others (a hand cannot pull sideways what it only pushes). Reading the zero perpendicular
-components of ``f_e`` as "hold still sideways" adds two constraints the teacher never gave,
-which is what made the 3-D task conflict with ``T_ee``. On a push that asks for motion in
-every direction (the EE dragged by a guide) both readings move the point along the force.
+others (a hand pushing a link goes along with it sideways). Reading the zero components of
+``f_e`` across the push as "hold still there" adds two constraints the teacher never gave, and
+those are what conflicted with ``T_ee``. Measured on the seed 000 experiments (short setting,
+along_force vs full): a-thresholds EE deviation 0.95 mm for every f_s vs 14.8 / 0.95 / 12.8 mm
+(f_s = 5 / 30 / 15 N); a-goal goal residual after three refinements 4.8 vs 4.7 mm; a-elbow EE
+deviation while taught 0.6 vs 0.3 mm (both < 3 mm); a-controllers, 25 N on the EE for 3 s: the
+EE moves 195 mm along the push and keeps to its reference across it vs 637 mm (the 3-D task
+also stops the EE from following its reference across the push). ``full`` remains for
+comparison and for a teacher model whose hand follows the link.
 
 Task feedback is saturated: the position error fed back is clipped to ``MAX_TASK_SPEED / K_p``,
 so returning to the reference after the teacher let go (the EE may be centimetres away after a

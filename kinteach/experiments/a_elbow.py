@@ -6,17 +6,18 @@ Pipeline (the files in the folder)::
     kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.r1.json
     kinteach run --robot lwr4 --primitive pick.r1.json --controller ttc --scene S \\
         -o before.mcap                                         # the elbow passes the ball
-    kinteach run ... --teach-script teach/a_elbow_push.toml -o teach1.mcap
+    kinteach run ... --teach-script push.toml -o teach1.mcap
     kinteach learn teach1.mcap --frame elbow --states 7 -o elbow.r1.json
     for i in 2 3: kinteach run ... --nullspace elbow.r$((i-1)).json \\
-        --teach-script teach/a_elbow_push.toml -o teach$i.mcap
+        --teach-script push.toml -o teach$i.mcap
         kinteach refine elbow.r$((i-1)).json teach$i.mcap --eta 0.9 -o elbow.r$i.json
     kinteach run ... --nullspace elbow.r3.json -o final.mcap   # autonomous
 
 S = ``teach/a_elbow.scene.toml`` (a ball on the +y side of the elbow's late path); the
-teacher (``push.toml``, written here) pushes the forearm end with 10 N along its self-motion
-direction away from the ball from 5.4 to 7 s; f_i/f_s = 5/15 N. EE errors are deviations from
-the run before teaching (the reference's own state-switch errors are in every run).
+teacher (``push.toml``, written here from ``before.mcap``) pushes the forearm end with 10 N
+along its self-motion direction away from the ball from 5.4 to 7 s; f_i/f_s = 5/15 N, so
+T_ic runs in the null space of T_ee ([T_ee, T_ic, T_ns] once a null-space primitive runs).
+EE errors are deviations from the run before teaching (what the teaching changed).
 The refinements use the run log's elbow motion and its interaction mask (``--window`` auto).
 Claims: the obstacle clearance grows from the first run to the autonomous one; the EE error
 stays < 3 mm in the taught and autonomous runs; the elbow primitive before 5.4 s is unchanged
@@ -140,7 +141,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     notes = [f"ball clearance before {c0 * 1e3:.1f} mm, autonomous {cN * 1e3:.1f} mm",
              f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, "
              f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
-             "EE tracking error max (raw, incl. the reference's state switches): before "
+             "EE tracking error max (against each run's own reference): before "
              f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm, autonomous "
              f"{final.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm",
              "EE deviation from the run before teaching per taught run: "

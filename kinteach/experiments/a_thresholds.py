@@ -8,7 +8,7 @@ Pipeline (the files in the folder), for FS in 5, 30, 15::
     kinteach run --robot lwr4 --primitive pick.r1.json --controller ttc --f-i 5 --f-s FS \\
         --teach-script push.toml -o fs$FS.mcap --json > fs$FS.json
 
-The push (``push.toml``, written here): 20 N from 5.4 s to 7.0 s at the end of link_4 (the
+The push (``push.toml``, written here): 20 N from 10.0 s to 10.6 s at the end of link_4 (the
 forearm; where the estimator's contact model puts the touch, so it reads 20 N: see
 ``common.FOREARM_POINT``), along the self-motion direction of that point at the push's middle
 time in the free run (``common.selfmotion_direction``: the elbow-point Jacobian times the
@@ -16,17 +16,22 @@ null-space basis of the 6-D EE Jacobian). Such a push is compatible with the EE 
 T_ic are not in conflict", V-A.2 i): the teacher swings the elbow about the shoulder-wrist axis.
 20 N crosses f_s = 15 N (+ the rule's 1 N hysteresis) but not 30 N.
 
+TTC runs with its default interaction reading, ``along_force`` (``n^T xdot_C = c ||f_e||``,
+``kinteach.control.ttc_controller``): ``[T_ic, T_ee]`` is then 1 + 6 = 7 rows on the 7-DoF LWR
+and both tasks are met, so the three runs move the same (the measured EE and elbow deviations
+agree to 0.01 mm). The 3-D reading (``--interaction full``: the forearm point also held still
+across the push) conflicts with T_ee as soon as the elbow has swung off the push's fixed world
+direction: 13-15 mm EE deviation with T_ic first (f_s = 5 and 15 N), 0.95 mm below T_ee.
+
 Claims (each run's TTC summary and log): f_s = f_i = 5 N inserts T_ic directly as the first
 priority (the first transition goes to [T_ic, T_ee]); f_s = 30 N keeps T_ic in the null space
 of T_ee (no time in [T_ic, T_ee]); f_s = 15 N switches (>= 2 transitions, some time in
 [T_ic, T_ee]); for every f_s the push moves the forearm (the elbow's deviation from the free
 run) while the EE error caused by the push stays < 3 mm ("the value of f_s has no practical
 effects on the system if T_ic and T_ee are not in conflict"). The EE error caused by the push
-is the EE's deviation from the free run, over the interaction: the free run's own tracking
-error (up to a few cm at the raw-time reference's state switches, where it asks for up to
-2.3 m/s, beyond the LWR's joint speed limits, which TTC honours; DESIGN.md 6) is the same in
-every run and is reported, not counted. ``short``: runs of 8.5 s (the push ends at 7 s)
-instead of the primitive's duration + 1 s.
+is the EE's deviation from the free run over the interaction (the free run's own tracking
+error, 0.1 mm at most on the smoothed reference, is reported, not counted). ``short``: runs of
+12 s (the push ends at 10.6 s) instead of the primitive's duration + the settling time.
 """
 
 from __future__ import annotations
@@ -135,8 +140,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"push direction {np.round(d, 4).tolist()} (world), {PUSH_N:g} N, "
         f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
         f"free run: EE tracking error max {np.nanmax(e_free) * 1e3:.1f} mm, RMS "
-        f"{np.sqrt(np.nanmean(e_free**2)) * 1e3:.2f} mm (the raw-time reference's state "
-        "switches; the same in every run)",
+        f"{np.sqrt(np.nanmean(e_free**2)) * 1e3:.2f} mm (the same in every run)",
     ) + tuple(
         f"f_s = {fs:g} N: transitions "
         + ", ".join(f"{x['t']:.2f} s -> {x['to']}" for x in v["transitions"])

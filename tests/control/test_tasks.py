@@ -30,9 +30,13 @@ DECAY = 1e-9  # Euler steps of a linear decay: (1 - K dt)^n exactly, up to round
 
 def test_definitions_are_table_1() -> None:
     """T1 = [T_ee], T2 = [T_ee, T_ic], T3 = [T_ic, T_ee]; with a null-space primitive T_elbow
-    sits right below T_ee in each, at the same index."""
+    is the last task of each, at the same index, in the TTC controller's order."""
+    from kinteach.control.ttc_controller import DEFINITIONS_TEACH, T_NS
+
     assert DEFINITIONS == ((T_EE,), (T_EE, T_IC), (T_IC, T_EE))
-    assert DEFINITIONS_NULLSPACE == ((T_EE, T_ELBOW), (T_EE, T_ELBOW, T_IC), (T_IC, T_EE, T_ELBOW))
+    assert DEFINITIONS_NULLSPACE == ((T_EE, T_ELBOW), (T_EE, T_IC, T_ELBOW), (T_IC, T_EE, T_ELBOW))
+    renamed = tuple(tuple(T_ELBOW if n == T_NS else n for n in d) for d in DEFINITIONS_TEACH)
+    assert renamed == DEFINITIONS_NULLSPACE
     assert definitions_for(False) is DEFINITIONS and definitions_for(True) is DEFINITIONS_NULLSPACE
 
 
