@@ -25,8 +25,7 @@ TABLE_II_FRAMES = {"torso": "orientation", "r_elbow": "position", "r_hand": "pos
                    "l_elbow": "position", "l_hand": "pose"}  # fmt: skip
 
 
-def motion_primitive(duration: float = 2.0, amplitude: float = 0.3, states: int = 5,
-                     frames=None):  # noqa: ANN001, ANN201
+def motion_primitive(duration: float = 2.0, amplitude: float = 0.3, states: int = 5, frames=None):  # noqa: ANN001, ANN201
     """A multi-frame primitive (``frames``, default JUSTIN_FRAMES) of a min-jerk motion of a
     few joints, learned from three FK demos with timing variation."""
     from kinteach.hmm import learn
@@ -109,8 +108,7 @@ def test_elbow_push_meets_the_soft_wall() -> None:
     dev = {}
     for delta in (ELBOW_TUBE_M, math.inf):
         tube = f"r_elbow={delta};r_hand=0.1,0.3;torso=,{TORSO_TUBE_RAD}"
-        res = _run(prim, 3.0, teach_script=script,
-                   controller_options={"tube": tube, "frames": off})
+        res = _run(prim, 3.0, teach_script=script, controller_options={"tube": tube, "frames": off})
         dev[delta] = res.summary["tube"]["r_elbow"]["deviation_max_m"]
     assert ELBOW_TUBE_M < dev[ELBOW_TUBE_M] < ELBOW_TUBE_M + WALL_OVERSHOOT_M
     assert dev[math.inf] > dev[ELBOW_TUBE_M] + MORE_M / 2
@@ -176,13 +174,37 @@ def test_cli_tube_flags_reach_the_controller(tmp_path) -> None:  # noqa: ANN001
     from kinteach.primitive import save_primitive
 
     prim = tmp_path / "hold.json"
-    save_primitive(motion_primitive(duration=0.5, amplitude=1e-3, states=2,
-                                    frames={"torso": "orientation", "r_hand": "pose"}), prim)
+    save_primitive(
+        motion_primitive(
+            duration=0.5,
+            amplitude=1e-3,
+            states=2,
+            frames={"torso": "orientation", "r_hand": "pose"},
+        ),
+        prim,
+    )
     cfg = tmp_path / "tube.toml"
     cfg.write_text('[frames.l_hand]\nkind = "none"\n[frames.l_elbow]\nkind = "none"\n')
-    args = ["run", "--robot", "justin19", "--primitive", str(prim), "--controller", "tube",
-            "--controller-config", str(cfg), "--tube", "r_hand=0.04,0.2", "--tube",
-            "torso=,0.006", "--duration", "0.3", "-o", str(tmp_path / "r.mcap"), "--json"]
+    args = [
+        "run",
+        "--robot",
+        "justin19",
+        "--primitive",
+        str(prim),
+        "--controller",
+        "tube",
+        "--controller-config",
+        str(cfg),
+        "--tube",
+        "r_hand=0.04,0.2",
+        "--tube",
+        "torso=,0.006",
+        "--duration",
+        "0.3",
+        "-o",
+        str(tmp_path / "r.mcap"),
+        "--json",
+    ]
     res = CliRunner().invoke(cli, args)
     assert res.exit_code == 0, res.output
     tube = json.loads(res.stdout)["tube"]
