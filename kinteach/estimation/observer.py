@@ -40,20 +40,7 @@ class MomentumObserver:
     the estimate overshoots, so values above 1 are refused too unless ``allow_overshoot``).
     """
 
-    __slots__ = (
-        "_D",
-        "_KM",
-        "_KMf",
-        "_Kdt",
-        "_a",
-        "_c",
-        "_lower",
-        "_qd_prev",
-        "_r",
-        "_upper",
-        "dt",
-        "gain",
-    )
+    __slots__ = ("_D", "_Kdt", "_M", "_a", "_c", "_qd_prev", "_r", "_symv", "dt", "gain")
 
     def __init__(
         self,
@@ -76,16 +63,15 @@ class MomentumObserver:
         self.gain = float(gain)
         nv = model.nv
         self._D = None if damping is None else np.asarray(damping, dtype=float).reshape(nv)
-        il = np.tril_indices(nv, -1)  # strict lower triangle, filled from the upper one
-        self._lower = np.ravel_multi_index(il, (nv, nv))
-        self._upper = np.ravel_multi_index((il[1], il[0]), (nv, nv))
         self._a = 1.0 - self.gain * self.dt  # 1 - K_O dt
         self._Kdt = self.gain * self.dt  # K_O dt
         self._r = np.zeros(nv)  # (nv,) current estimate of tau_e [Nm]
-        self._KM = np.zeros((nv, nv))  # K_O M_k (nv, nv) of the previous step (a buffer)
-        self._KMf = self._KM.reshape(-1)  # its flat view
+        self._M = np.zeros((nv, nv), order="F")  # M_k (nv, nv) of the previous step, upper valid
         self._qd_prev = None  # qd_k (nv,); None: no previous step
         self._c = None  # K_O dt (tau_k - nle_k) (nv,)
+        from scipy.linalg.blas import dsymv
+
+        self._symv = dsymv  # y <- alpha A x + beta y from A's upper triangle (BLAS symv)
 
     def reset(self) -> None:
         """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
@@ -105,11 +91,11 @@ class MomentumObserver:
         """
         if self._qd_prev is not None:
             # (*): r <- (1 - K_O dt) r + K_O M_k (qd_k+1 - qd_k) - K_O dt (tau_k - nle_k)
-            self._r = self._a * self._r + self._KM @ (qd - self._qd_prev) - self._c
+            r = self._symv(self.gain, self._M, qd - self._qd_prev, self._a, self._r)  # (nv,)
+            r -= self._c
+            self._r = r
         tau_known = tau if self._D is None else tau - self._D * qd  # (nv,)
-        KM, KMf = self._KM, self._KMf
-        np.multiply(data.M, self.gain, out=KM)  # K_O M_k+1, upper triangle valid
-        KMf[self._lower] = KMf[self._upper]  # symmetric
+        np.copyto(self._M, data.M)  # M_k+1; symv reads its upper triangle (all crba fills)
         self._qd_prev = qd.copy()
         self._c = self._Kdt * (tau_known - data.nle)
         return self._r
