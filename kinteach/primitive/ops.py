@@ -23,6 +23,7 @@ from kinteach.hmm import generate, learn, refine
 from kinteach.hmm.generate import Trajectory
 from kinteach.hmm.incremental import RefineReport
 from kinteach.hmm.learn import FitReport
+from kinteach.primitive.io import primitive_to_doc
 from kinteach.primitive.types import Primitive
 
 RATE_TOLERANCE = 0.05  # relative difference of median sample periods accepted as "the same rate"
@@ -215,10 +216,12 @@ def refine_primitive(
         )
     except ValueError as e:
         raise InputError(f"cannot refine with this demonstration: {e}", path=demo.source) from None
+    # a primitive made in memory has no hash yet: the one its file would have
+    parent_sha = prim.content_sha256 or primitive_to_doc(prim)["content_sha256"]
     provenance = {
         "command": "refine",
         "kinteach_version": __version__,
-        "parent": {"name": prim.name, "revision": prim.revision, "sha256": prim.content_sha256},
+        "parent": {"name": prim.name, "revision": prim.revision, "sha256": parent_sha},
         "sources": [_source_entry(demo)],
         "columns": list(prim.dims),
         "states": prim.model.n_states,
@@ -245,7 +248,7 @@ def refine_primitive(
         units=prim.units,
         name=prim.name,
         revision=prim.revision + 1,
-        parent_sha256=prim.content_sha256,
+        parent_sha256=parent_sha,
         provenance=provenance,
     )
     return new, report
@@ -283,7 +286,7 @@ def generate_primitive(
 
 
 def trajectory_csv(prim: Primitive, traj: Trajectory) -> bytes:
-    """CSV of a generated trajectory: ``t``, the dims, ``var_<dim>``, ``tube_<dim>`` (DESIGN 3.1)."""
+    """A generated trajectory as CSV: t, the dims, var_<dim>, tube_<dim> (DESIGN 3.1)."""
     header = ["t", *prim.dims, *(f"var_{d}" for d in prim.dims), *(f"tube_{d}" for d in prim.dims)]
     table = np.column_stack([traj.t, traj.mean, traj.var, traj.tube])  # (T, 1+3D)
     buf = io.StringIO()
