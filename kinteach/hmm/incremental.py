@@ -239,6 +239,18 @@ def keep_dims(old: HMM, new: HMM, update: np.ndarray, keep: np.ndarray) -> HMM:
     return HMM(new.initial, new.transition, new.weights, means, Sigma, new.dt)
 
 
+def _spatial_params(model: HMM) -> SpatialParams:
+    """Writable copies of the model's pi, A, c, smu, ssS (what EM and the M-step work on)."""
+    smu, ssS = model.spatial()
+    return SpatialParams(
+        np.array(model.initial),
+        np.array(model.transition),
+        np.array(model.weights),
+        np.array(smu),
+        np.array(ssS),
+    )
+
+
 def temporal_anchor(model: HMM, t: np.ndarray) -> np.ndarray:
     """(L, N) ``log N(t | tmu_i, ttS_i)`` of each state's moment-matched temporal Gaussian."""
     mu, Sigma = model.state_gaussians()
@@ -254,14 +266,7 @@ def _refit(
     drift that ``refine`` avoids)."""
     gen = generate(model, method="continuous", dt=model.dt)
     data = pool([(t, X), (gen.t, gen.mean)], weights=[eta, 1.0 - eta])
-    smu, ssS = model.spatial()
-    old = SpatialParams(
-        np.array(model.initial),
-        np.array(model.transition),
-        np.array(model.weights),
-        np.array(smu),
-        np.array(ssS),
-    )
+    old = _spatial_params(model)
     frozen = ~update
     r = ridge(data.X, np.repeat(data.seq_w, data.lengths))
     log_extra = temporal_anchor(model, data.t) if anchor else None
@@ -282,24 +287,8 @@ def _refit(
         log_extra=log_extra,
     )
     new = temporal_model(data, p, model.dt, log_extra)
-    means, Sigma = np.array(new.means), np.array(new.covariances)
-    c, A = np.array(new.weights), np.array(new.transition)
-    means[frozen], Sigma[frozen] = model.means[frozen], model.covariances[frozen]
-    c[frozen], A[frozen] = model.weights[frozen], model.transition[frozen]
-    pi = np.array(model.initial)
-    free_mass = 1.0 - pi[frozen].sum()
-    if p.pi[update].sum() > 0:
-        pi[update] = p.pi[update] / p.pi[update].sum() * free_mass
-    refined = HMM(pi, A, c, means, Sigma, model.dt)
-    report = RefineReport(
-        log.log_likelihoods,
-        log.iterations,
-        log.converged,
-        log.fell,
-        tuple(int(i) for i in np.flatnonzero(update)),
-        window,
-    )
-    return refined, report
+    summary = (log.log_likelihoods, log.iterations, log.converged, log.fell)
+    return _assemble(model, new, p, update, window, summary)
 
 
 def _assemble(model, new: HMM, p, update, window, log) -> tuple[HMM, RefineReport]:
@@ -330,14 +319,7 @@ def _refit_temporal(model, t, X, eta, update, window) -> tuple[HMM, RefineReport
     elif T_gen > 0 and abs(t[-1] / T_gen - 1.0) > 1e-9:
         t = t * (T_gen / t[-1])  # stretch the demo's time axis to the primitive's duration
     data = pool([(t, X), (gen.t, gen.mean)], weights=[eta, 1.0 - eta])
-    smu, ssS = model.spatial()
-    old = SpatialParams(
-        np.array(model.initial),
-        np.array(model.transition),
-        np.array(model.weights),
-        np.array(smu),
-        np.array(ssS),
-    )
+    old = _spatial_params(model)
     logT = temporal_anchor(model, data.t)  # (L, N) the alignment emissions
     post = forward_backward(logT, data.lengths, old.pi, old.A, end_state=True)
     logB, logNc = mixture_logpdf(data.X, old.c, old.mu, old.Sigma)  # for component shares
