@@ -17,7 +17,6 @@ joint_kp = { joint_a1 = 2000.0 }
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
 from kinteach.errors import InputError
 
 if sys.version_info >= (3, 11):
@@ -100,17 +100,6 @@ def read_config(path: Path) -> RobotConfig:
     return RobotConfig(
         path, name, str(doc.get("description", "")), dict(frames), home, armature, damping, gains
     )
-
-
-def is_finite_number(v: object) -> bool:
-    """True for an int or float (not a bool) that is finite as a float (``10**400`` is not);
-    the rule of ``kinteach.teach.fields.is_finite_number``."""
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an int beyond the float range
-        return False
 
 
 def _show(v: object) -> str:

@@ -14,6 +14,7 @@ from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
+from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
 from kinteach.errors import InputError
 
 if sys.version_info >= (3, 11):
@@ -39,16 +40,6 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise InputError("malformed TOML: nested too deeply", path=p) from None
     except ValueError as e:  # tomllib's int() of a number beyond 4300 digits
         raise InputError(f"malformed TOML: {str(e)[:80]}", path=p) from None
-
-
-def is_finite_number(v: object) -> bool:
-    """True for an int or float (not a bool) that is finite as a float (``10**400`` is not)."""
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an int beyond the float range
-        return False
 
 
 def _show(value: object) -> str:
