@@ -1,41 +1,54 @@
 """kinteach's HMM learning against hmmlearn 0.3 on realistic point-to-point demos.
 
-    /work/venv/bin/python benchmarks/hmm_vs_hmmlearn.py [--iters 20] [--repeat 3] [--quick]
-        [--threads N]
+    /work/venv/bin/python benchmarks/hmm_vs_hmmlearn.py [--iters 20] [--repeat 5] [--quick]
+        [--threads 1]
 
-``--threads N`` sets OPENBLAS_NUM_THREADS / OMP_NUM_THREADS before numpy loads. hmmlearn's time
-depends strongly on it on a loaded machine (BLAS threads fighting for cores); kinteach's
-recursions are single-threaded numpy either way. Use ``--threads 1`` for a like-for-like
-single-core comparison.
+BLAS runs single-threaded for both libraries by default: OPENBLAS_NUM_THREADS,
+OMP_NUM_THREADS and MKL_NUM_THREADS are set to ``--threads`` (default 1) before numpy is
+imported (on a loaded 2-core machine BLAS threads fight for the cores and the timings mean
+little). Times are CPU times of this process (``time.process_time``; other engineers' jobs on
+the shared cores inflate wall time), best of ``--repeat`` interleaved runs; the load average is
+printed with them.
 
 1. The same data (5 demos x ~1000 samples, 3-D + time, 7 states, full covariance), the same
-   time-ordered start (N equal time segments) and the same number of EM iterations: per-iteration
-   time of kinteach and hmmlearn (best of --repeat runs, interleaved), and both final
-   log-likelihoods, each scored by hmmlearn's ``score`` (plain HMM likelihood, no end
-   constraint) on the final spatial parameters. hmmlearn runs with its defaults
-   (covars_prior=1e-2, min_covar=1e-3) and, for a like-for-like fit, with a prior and floor of
-   1e-12; kinteach with its ridge (1e-4 x each dim's variance).
+   time-ordered start (N equal time segments) and the same number of EM iterations (hmmlearn
+   with ``tol=-inf``, so it never stops early; kinteach with ``tol=0``): per-iteration time of
+   each and kinteach's speed-up. Final log-likelihoods, both the plain ``log P(O | lambda)`` of
+   the final parameters: kinteach's by ``kinteach.hmm.loglikelihood`` (summed over the demos),
+   hmmlearn's by its ``score``. hmmlearn runs with its defaults (covars_prior=1e-2,
+   min_covar=1e-3) and, for a like-for-like fit, with a prior and floor of 1e-12; kinteach with
+   its ridge (``kinteach.hmm.em.RIDGE_REL`` x each dim's variance). kinteach's count includes
+   the extra E-step that scores the returned parameters.
 2. hmmlearn with its own default start (k-means) on the same data: time, score, or the error.
 3. kinteach's full ``learn`` (EM to convergence, Viterbi, temporal statistics) for 5, 10, 20, 50
-   demos and 7, 14, 28 states: time, iterations, time per iteration and per sample-state.
+   demos and 7, 14, 28 states: time, iterations, time per iteration and per sample-state-
+   iteration (flat when the cost is linear in samples x states).
 Prints tables; not a test.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
 import warnings
 
-if "--threads" in sys.argv:  # must happen before numpy is imported
-    _n = sys.argv[sys.argv.index("--threads") + 1]
-    os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = _n
+
+def _threads_from_argv() -> str:
+    if "--threads" in sys.argv:
+        return sys.argv[sys.argv.index("--threads") + 1]
+    return "1"
+
+
+THREADS = _threads_from_argv()
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = THREADS  # must happen before numpy is imported
 
 import numpy as np  # noqa: E402
 
-from kinteach.hmm import learn  # noqa: E402
+from kinteach.hmm import HMM, learn, loglikelihood  # noqa: E402
 from kinteach.hmm.em import baum_welch, ridge  # noqa: E402
 from kinteach.hmm.learn import initial_params, pool  # noqa: E402
 
@@ -71,12 +84,22 @@ def hmmlearn_model(n, start, prior: float | None):
     return h
 
 
-def score(X, lengths, p) -> float:
-    from hmmlearn.hmm import GaussianHMM
+def spatial_model(p, dt: float) -> HMM:
+    """An HMM holding EM's spatial parameters (time block: 0 s mean, 1 s^2, uncorrelated), for
+    ``kinteach.hmm.loglikelihood``, which reads only the spatial part."""
+    N, M, D = p.mu.shape
+    means = np.concatenate([np.zeros((N, M, 1)), p.mu], axis=2)
+    cov = np.zeros((N, M, 1 + D, 1 + D))
+    cov[..., 0, 0] = 1.0
+    cov[..., 1:, 1:] = p.Sigma
+    return HMM(p.pi, p.A, p.c, means, cov, dt)
 
-    h = GaussianHMM(len(p.pi), covariance_type="full", init_params="", params="")
-    h.startprob_, h.transmat_, h.means_, h.covars_ = p.pi, p.A, p.mu[:, 0], p.Sigma[:, 0]
-    return float(h.score(X, lengths))
+
+def plain_loglik(data, p) -> float:
+    """``sum_e log P(O^e | lambda)`` of the spatial parameters, by kinteach.hmm.loglikelihood."""
+    model = spatial_model(p, data.dt)
+    b = np.cumsum(np.concatenate(([0], data.lengths)))
+    return sum(loglikelihood(model, data.X[b[e] : b[e + 1]]) for e in range(len(data.lengths)))
 
 
 def same_start(iters: int, repeat: int) -> None:
@@ -84,31 +107,37 @@ def same_start(iters: int, repeat: int) -> None:
     N = 7
     r = ridge(data.X, np.repeat(data.seq_w, data.lengths))
     start, _ = initial_params(data, N, 1, r)
-    runs = {"kinteach": [], "hmmlearn (defaults)": [], "hmmlearn (prior 1e-12)": []}
+    runs = {"kinteach": [], "hmmlearn (prior 1e-12)": [], "hmmlearn (defaults)": []}
     finals = {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         p, log = baum_welch(data.X, data.lengths, data.seq_w, start, r, max_iter=iters, tol=0.0)
-        runs["kinteach"].append((time.perf_counter() - t0) / iters)
-        finals["kinteach"] = score(data.X, data.lengths, p)
-        for name, prior in (("hmmlearn (defaults)", None), ("hmmlearn (prior 1e-12)", 1e-12)):
+        runs["kinteach"].append((time.process_time() - t0) / iters)
+        finals["kinteach"] = plain_loglik(data, p)
+        for name, prior in (("hmmlearn (prior 1e-12)", 1e-12), ("hmmlearn (defaults)", None)):
             h = hmmlearn_model(N, start, prior)
             h.n_iter = iters
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 h.fit(data.X, data.lengths)
-            runs[name].append((time.perf_counter() - t0) / iters)
+            runs[name].append((time.process_time() - t0) / iters)
             finals[name] = float(h.score(data.X, data.lengths))
     L = int(data.lengths.sum())
     print(
         f"\n1. same data ({len(data.lengths)} demos, {L} samples, D=3, N={N}, full cov), "
-        f"same time-ordered start, {iters} EM iterations, best of {repeat}"
+        f"same time-ordered start, {iters} EM iterations, best of {repeat} (CPU time)"
     )
-    print(f"{'':26s}{'ms/iteration':>14s}{'final log-lik':>16s}{'speed-up':>10s}")
+    print(f"{'':26s}{'ms/iteration':>14s}{'final log-lik':>16s}{'time / kinteach':>17s}")
     base = min(runs["kinteach"])
     for name, ts in runs.items():
-        print(f"{name:26s}{1e3 * min(ts):14.2f}{finals[name]:16.2f}{min(ts) / base:10.2f}")
+        print(f"{name:26s}{1e3 * min(ts):14.2f}{finals[name]:16.2f}{min(ts) / base:17.2f}")
+    ref = min(runs["hmmlearn (prior 1e-12)"])
+    print(
+        f"kinteach per-iteration time / hmmlearn's (prior 1e-12): {base / ref:.3f} "
+        f"(kinteach {ref / base:.2f}x faster); final log-lik kinteach - hmmlearn: "
+        f"{finals['kinteach'] - finals['hmmlearn (prior 1e-12)']:+.2f}"
+    )
 
 
 def hmmlearn_default_start(iters: int) -> None:
@@ -119,7 +148,7 @@ def hmmlearn_default_start(iters: int) -> None:
     for seed in range(5):
         data = pool(make_demos(5, seed=seed))
         h = GaussianHMM(7, covariance_type="full", n_iter=iters, random_state=seed)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -129,7 +158,7 @@ def hmmlearn_default_start(iters: int) -> None:
             msg = f"{ll:14.2f}  {'yes' if ordered else 'NO'}"
         except Exception as exc:  # hmmlearn fails on some starts; report, do not hide
             msg = f"{'-':>14s}  {type(exc).__name__}: {str(exc)[:50]}"
-        print(f"{seed:6d}{time.perf_counter() - t0:8.2f}{msg}")
+        print(f"{seed:6d}{time.process_time() - t0:8.2f}{msg}")
 
 
 def scaling(quick: bool) -> None:
@@ -144,9 +173,9 @@ def scaling(quick: bool) -> None:
                 continue
             seqs = make_demos(E, seed=E)
             L = sum(len(t) for t, _ in seqs)
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             _, rep = learn(seqs, N)
-            dt = time.perf_counter() - t0
+            dt = time.process_time() - t0
             it = max(rep.iterations, 1)
             print(
                 f"{E:6d}{N:4d}{L:9d}{dt:8.2f}{rep.iterations:7d}{1e3 * dt / it:9.2f}"
@@ -158,14 +187,21 @@ def scaling(quick: bool) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--iters", type=int, default=20)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="skip the large scaling cases")
-    ap.add_argument("--threads", type=int, default=None, help="BLAS threads (set before numpy)")
+    ap.add_argument("--threads", type=int, default=1, help="BLAS threads (set before numpy)")
     args = ap.parse_args()
-    print(f"BLAS threads: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'default')}")
+    logging.getLogger("hmmlearn").setLevel(logging.ERROR)  # its "not converging" lines
+    print(
+        f"BLAS threads: OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, "
+        f"OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']} (set before numpy was imported, "
+        "for both libraries)"
+    )
+    print("load average at start (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     same_start(args.iters, args.repeat)
     hmmlearn_default_start(args.iters)
     scaling(args.quick)
+    print("load average at end (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
 
 if __name__ == "__main__":

@@ -112,12 +112,19 @@ def m_step(
     ``moments`` = ``data_moments(X)``, computed once per EM run (else here).
     """
     N, M, D = old.mu.shape
-    w_t = np.repeat(seq_w, lengths)  # (L,) weight of each sample's sequence
-    gw = post.gamma * w_t[:, None]  # (L, N)
-    if M == 1:
-        gwc = gw[:, :, None]  # (L, N, 1)
+    L = len(X)
+    # State-major (K, L) responsibilities: gamma is the (L, N) view of an (N, L) array when it
+    # comes from the state sweeps, so gT is contiguous and every sum below is one matmul.
+    gT = post.gamma.T  # (N, L)
+    if np.all(seq_w == 1.0):
+        gwT = gT  # unweighted: skip a pass
     else:
-        gwc = gw[:, :, None] * np.exp(logNc - logB[:, :, None])  # (L, N, M)
+        gwT = gT * np.repeat(seq_w, lengths)  # (N, L) weighted by each sample's sequence
+    if M == 1:
+        GT = gwT  # (K, L), K = N M
+    else:
+        resp = np.exp(np.transpose(logNc, (1, 2, 0)) - logB.T[:, None, :])  # (N, M, L)
+        GT = (resp * gwT[:, None, :]).reshape(N * M, L)
     starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
     pi = seq_w @ post.gamma[starts] / seq_w.sum()
     num = np.einsum("e,eij->ij", seq_w, post.xi)
@@ -125,14 +132,13 @@ def m_step(
     A = old.A.copy()
     rows = (den > 0) & (num.sum(axis=1) > 0)  # else no evidence: keep the old row
     A[rows] = num[rows] / num[rows].sum(axis=1, keepdims=True)  # = num / den up to round-off
-    G = gwc.reshape(len(X), N * M)  # (L, K)
-    n = (np.ones(len(X)) @ G).reshape(N, M)  # (N, M) expected counts
+    n = GT.sum(axis=1).reshape(N, M)  # (N, M) expected counts
     nz = np.where(n > 0, n, 1.0)
     x0, Xc, XXc = moments if moments is not None else data_moments(X)
-    mu_c = (G.T @ Xc).reshape(N, M, D) / nz[..., None]  # means about x0
+    mu_c = (GT @ Xc).reshape(N, M, D) / nz[..., None]  # means about x0
     # scatter about the new mean: sum g (x - mu)(x - mu)^T = sum g x x^T - n mu mu^T (centred
     # at x0, one matmul for all components)
-    Sigma = (G.T @ XXc).reshape(N, M, D, D) - nz[..., None, None] * (
+    Sigma = (GT @ XXc).reshape(N, M, D, D) - nz[..., None, None] * (
         mu_c[..., :, None] * mu_c[..., None, :]
     )
     mu = mu_c + x0

@@ -164,34 +164,35 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     if end_state:
         m[ends] = lBT[-1, ends]  # the other states are ruled out at the last sample
     m[~np.isfinite(m)] = 0.0
-    d = lBT - m  # (N, L)
+    BsT = np.subtract(lBT, m)  # (N, L), made the scaled emissions b_j(o_t) / max_i b_i(o_t):
     if end_state:
-        d[:-1, ends] = -np.inf  # end_in_last_state
-    BsT = _exp_scaled(d)  # (N, L) scaled emissions b_j(o_t) / max_i b_i(o_t)
-    Pd, Po = rec.transition_weights(BsT, A, starts)
+        BsT[:-1, ends] = -np.inf  # end_in_last_state
+    _exp_scaled(BsT)
+    nPd, Po = rec.transition_weights(BsT, A, starts)
     with np.errstate(all="ignore"):
-        alpha, beta = rec.state_sweeps(BsT, Pd, Po, starts, ends, pi)
-        g = alpha * beta
+        alpha, beta = rec.state_sweeps(BsT, nPd, Po, starts, ends, pi)
+        g = np.multiply(alpha, beta, out=BsT)  # (N, L), BsT is not needed any more
         gs = g.sum(axis=0)  # (L,)
     if not np.all(gs >= rec.SWEEP_FLOOR):  # also False for NaN
         return None
     W = beta
-    W /= gs  # (N, L) beta_t / g_t, in place
+    W /= gs  # (N, L) beta_t / g_t
     gT = np.multiply(alpha, W, out=g)  # (N, L) gamma^T
     loglik = np.log(gs[ends]) + np.add.reduceat(m, starts)
-    # per-sequence sums over the steps t -> t+1 (0 across sequences; padded to L columns so
-    # reduceat over the sequence starts also works when the last sequence has one sample)
-    xd = np.zeros((N, L))
-    np.multiply(alpha[:, :-1], Pd, out=xd[:, :-1])
-    xd[:, :-1] *= W[:, 1:]
+    # per-sequence sums over the steps t -> t+1 (0 across sequences; a zero last column lets
+    # reduceat run over the sequence starts even when the last sequence has one sample)
+    x = np.empty((N, L))
+    x[:, -1] = 0.0
     E = len(lengths)
     xi = np.zeros((E, N, N))
     i = np.arange(N)
-    xi[:, i, i] = np.add.reduceat(xd, starts, axis=1).T
+    np.multiply(alpha[:, :-1], W[:, 1:], out=x[:, :-1])
+    x[:, :-1] *= nPd  # -a_jj b_j(o_{t+1}) alpha_t(j) beta_{t+1}(j) / g_{t+1}
+    xi[:, i, i] = -np.add.reduceat(x, starts, axis=1).T
     if N > 1:
-        xo = xd[:-1]  # reuse: (N-1, L)
-        np.multiply(alpha[:-1, :-1], Po, out=xo[:, :-1])
-        xo[:, :-1] *= W[1:, 1:]
+        xo = x[:-1]  # (N-1, L)
+        np.multiply(alpha[:-1, :-1], W[1:, 1:], out=xo[:, :-1])
+        xo[:, :-1] *= Po
         xi[:, i[:-1], i[1:]] = np.add.reduceat(xo, starts, axis=1).T
     gamma_prev = np.add.reduceat(gT, starts, axis=1).T - gT[:, ends].T  # (E, N)
     return Posterior(gT.T, xi, loglik, gamma_prev, False)
@@ -203,12 +204,13 @@ EXP_FLOOR = -600.0
 
 
 def _exp_scaled(d: np.ndarray) -> np.ndarray:
-    """exp(d) for d <= 0, with exp(d) = 0 below EXP_FLOOR (fast: no subnormal results)."""
-    low = d < EXP_FLOOR
+    """exp(d) for d <= 0, in place, with exp(d) = 0 below EXP_FLOOR (fast: no subnormal
+    results; the zeros by a multiply with the mask, which costs the same for any count)."""
+    keep = d >= EXP_FLOOR  # False for NaN too, and NaN * 0 stays NaN
     np.maximum(d, EXP_FLOOR, out=d)
-    e = np.exp(d)
-    e[low] = 0.0
-    return e
+    np.exp(d, out=d)
+    d *= keep
+    return d
 
 
 def _row_max(x: np.ndarray) -> np.ndarray:

@@ -63,28 +63,29 @@ def transition_weights(BsT: np.ndarray, A: np.ndarray, starts: np.ndarray):
         BsT: (N, L) scaled emissions ``b_j(o_t)``, state-major.
         A: (N, N) left-to-right transition matrix; starts: (E,) first sample of each sequence.
     Returns:
-        Pd (N, L-1) ``a_jj b_j(o_{t+1})`` and Po (N-1, L-1) ``a_j,j+1 b_{j+1}(o_{t+1})``, both 0
-        at the steps that cross into a new sequence (t + 1 in starts).
+        nPd (N, L-1) ``-a_jj b_j(o_{t+1})`` (negated: the off-diagonal of the systems in
+        ``state_sweeps``) and Po (N-1, L-1) ``a_j,j+1 b_{j+1}(o_{t+1})``, both 0 at the steps
+        that cross into a new sequence (t + 1 in starts).
     """
     cut = starts[1:] - 1  # (E-1,) the step t -> t+1 = start of the next sequence
-    Pd = BsT[:, 1:] * np.diagonal(A)[:, None]  # (N, L-1)
+    nPd = BsT[:, 1:] * -np.diagonal(A)[:, None]  # (N, L-1)
     Po = BsT[1:, 1:] * np.diagonal(A, 1)[:, None]  # (N-1, L-1)
-    Pd[:, cut] = 0.0
+    nPd[:, cut] = 0.0
     Po[:, cut] = 0.0
-    return Pd, Po
+    return nPd, Po
 
 
-def state_sweeps(BsT: np.ndarray, Pd: np.ndarray, Po: np.ndarray, starts, ends, pi):
+def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends, pi):
     """Unnormalised alpha and beta (N, L) by one bidiagonal solve per state and direction.
 
-    Forward ([Rabiner1989] eq. 20 with a bidiagonal A), for every state j in order:
-    ``alpha_{t+1}(j) = Pd_t(j) alpha_t(j) + Po_t(j-1) alpha_t(j-1)`` and at each sequence's
-    first sample ``alpha_s(j) = pi_j b_j(o_s)`` (Pd, Po are 0 across sequences): the
-    lower-bidiagonal system ``(I - diag(Pd(j), -1)) alpha(j) = rhs`` with unit diagonal,
-    solved by forward substitution (``dgttrs`` with U = I, one C loop; the same operations as
-    the step-by-step recursion). Backward (eq. 25), for j in reverse order:
+    With ``Pd = -nPd``, forward ([Rabiner1989] eq. 20 with a bidiagonal A), for every state
+    j in order: ``alpha_{t+1}(j) = Pd_t(j) alpha_t(j) + Po_t(j-1) alpha_t(j-1)`` and at each
+    sequence's first sample ``alpha_s(j) = pi_j b_j(o_s)`` (Pd, Po are 0 across sequences):
+    the lower-bidiagonal system ``(I - diag(Pd(j), -1)) alpha(j) = rhs``, solved by forward
+    substitution in one C loop (``dgttrs`` on ``U^T`` with L = I; the same operations as the
+    step-by-step recursion). Backward (eq. 25), for j in reverse order:
     ``beta_t(j) = Pd_t(j) beta_{t+1}(j) + Po_t(j) beta_{t+1}(j+1)``, ``beta = 1`` at each
-    sequence's last sample: the transposed system.
+    sequence's last sample: the transposed system (``L^T`` with U = I).
 
     The emissions are scaled per sample (max 1), so alpha and beta are <= 1 and the check
     against ``SWEEP_FLOOR`` is done by the caller on ``sum_j alpha beta``.
@@ -92,30 +93,29 @@ def state_sweeps(BsT: np.ndarray, Pd: np.ndarray, Po: np.ndarray, starts, ends, 
     """
     N, L = BsT.shape
     one = np.ones(L)
-    du = np.zeros(L - 1)  # U = I: no super-diagonal ...
+    zero = np.zeros(L - 1)  # the unused factor's off-diagonal ...
     du2 = np.zeros(L - 2)
     ipiv = np.arange(1, L + 1, dtype=np.int32)  # ... and no row interchanges
     alpha = np.empty((N, L))
     beta = np.empty((N, L))
-    nPd = np.negative(Pd)  # (N, L-1) the sub-diagonal of I - diag(Pd, -1)
     for j in range(N):
         a = alpha[j]
         if j == 0:
-            a[:] = 0.0
+            a.fill(0.0)
         else:
             a[0] = 0.0
             np.multiply(alpha[j - 1, :-1], Po[j - 1], out=a[1:])
         a[starts] = pi[j] * BsT[j, starts]
-        _solve_into(a, dgttrs(nPd[j], one, du, du2, ipiv, a, overwrite_b=1))
+        _solve_into(a, dgttrs(zero, one, nPd[j], du2, ipiv, a, trans="T", overwrite_b=1))
     for j in range(N - 1, -1, -1):
         b = beta[j]
         if j == N - 1:
-            b[:] = 0.0
+            b.fill(0.0)
         else:
             b[-1] = 0.0
             np.multiply(beta[j + 1, 1:], Po[j], out=b[:-1])
         b[ends] = 1.0
-        _solve_into(b, dgttrs(nPd[j], one, du, du2, ipiv, b, trans="T", overwrite_b=1))
+        _solve_into(b, dgttrs(nPd[j], one, zero, du2, ipiv, b, trans="T", overwrite_b=1))
     return alpha, beta
 
 
