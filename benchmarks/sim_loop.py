@@ -1,15 +1,18 @@
 """Real-time factor of the closed loop, beside the same loop stripped to MuJoCo + Pinocchio.
 
 Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--repeat 2]
-                                    [--blas-threads 1] [--no-memory] [--no-parts] [--profile]
+                                    [--controllers impedance,ttc] [--blas-threads 1]
+                                    [--no-memory] [--no-parts] [--profile]
 
-For each robot (impedance control of a small line primitive, the 20 N teacher push of
-teach/ee_push_20N.toml on the primitive's frame), in one process:
+For each robot and controller (impedance on both robots, TTC on the LWR when
+kinteach/control/ttc_controller.py exists; a small line primitive, a 20 N teacher push on the
+primitive's frame), in one process:
 - ``bare``: ``mj_step1``, state read, ``pin.computeAllTerms`` + ``updateFramePlacements``,
   gravity torque, ``mj_step2`` -- the floor any loop on this stack pays;
 - ``simulate``: the full ``kinteach.sim.simulate`` without a log, and with the MCAP log written
   to a temporary file as ``kinteach run`` writes it (``RunLogWriter`` with the run's metadata
-  and URDF; topics at 100 Hz, /tf at ``kinteach.sim.loop.TF_RATE_HZ``).
+  and URDF; topics at 100 Hz, /tf at ``kinteach.sim.loop.TF_RATE_HZ``): from a log process
+  (``BackgroundRunLogWriter``, the default) and, as ``sync log``, in the loop's process.
 RTF = sim seconds / seconds, best of ``--repeat`` runs; wall-clock and process-CPU figures are
 both printed (the machine may be shared: CPU time is the steadier one), with each one's ratio
 to the bare loop. Memory: tracemalloc peak of a logged run of half and of the full duration, to
@@ -97,10 +100,23 @@ def push_script(frame: str, tmp: Path) -> Path:
     return p
 
 
-def config(robot: str, prim, script: Path, seconds: float):  # noqa: ANN001, ANN201
+def config(robot: str, prim, script: Path, seconds: float, controller: str = "impedance"):  # noqa: ANN001, ANN201
     from kinteach.sim.config import RunConfig
 
-    return RunConfig(robot, prim, controller="impedance", teach_script=script, duration=seconds)
+    return RunConfig(robot, prim, controller=controller, teach_script=script, duration=seconds)
+
+
+def cases(robots: str, controllers: str) -> list[tuple[str, str]]:
+    """(robot, controller) pairs: each controller on each robot it applies to (TTC: the LWR,
+    when ``kinteach/control/ttc_controller.py`` exists)."""
+    out = []
+    have_ttc = (ROOT / "kinteach" / "control" / "ttc_controller.py").exists()
+    for robot in robots.split(","):
+        for c in controllers.split(","):
+            if c == "ttc" and (robot != "lwr4" or not have_ttc):
+                continue
+            out.append((robot, c))
+    return out
 
 
 def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
@@ -128,8 +144,10 @@ def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
     return time.perf_counter() - w0, time.process_time() - c0
 
 
-def full(setup, log_path: Path | None) -> tuple[float, float]:  # noqa: ANN001
-    """(wall s, cpu s) of ``simulate``, writing the log as ``kinteach run`` does."""
+def full(setup, log_path: Path | None, background: bool | None = None) -> tuple[float, float]:  # noqa: ANN001
+    """(wall s, cpu s) of ``simulate``, writing the log as ``kinteach run`` does (a log process,
+    ``BackgroundRunLogWriter``; ``background=False``: the synchronous writer). Wall time runs
+    until the log is closed and in place; CPU time is this process's only."""
     from kinteach.record import RunLogWriter
     from kinteach.sim.loop import simulate
 
@@ -138,24 +156,58 @@ def full(setup, log_path: Path | None) -> tuple[float, float]:  # noqa: ANN001
         simulate(setup, None)
     else:
         with RunLogWriter(
-            log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
+            log_path,
+            force=True,
+            metadata=setup.metadata,
+            urdf_text=setup.robot.urdf_text,
+            background=background,
         ) as log:
             simulate(setup, log)
     return time.perf_counter() - w0, time.process_time() - c0
 
 
-def peak_memory(robot: str, prim, script: Path, seconds: float, tmp: Path) -> float:  # noqa: ANN001
-    """tracemalloc peak [MiB] of a logged run (setup excluded)."""
+def peak_memory(
+    robot: str, prim, script: Path, seconds: float, tmp: Path, controller: str
+) -> tuple[float, float]:  # noqa: ANN001
+    """(tracemalloc peak [MiB] of a logged run in this process, setup excluded; the log
+    process's peak resident set VmHWM [MiB], read from /proc while it runs, NaN if unknown)."""
+    import threading
+
+    from kinteach.record import RunLogWriter
+    from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
-    setup = prepare(config(robot, prim, script, seconds))
+    setup = prepare(config(robot, prim, script, seconds, controller))
+    hwm = [float("nan")]
     tracemalloc.start()
     tracemalloc.reset_peak()
     base = tracemalloc.get_traced_memory()[0]
-    full(setup, tmp / "mem.mcap")
+    with RunLogWriter(
+        tmp / "mem.mcap", force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
+    ) as log:
+        proc = getattr(log, "_proc", None)
+        done = threading.Event()
+
+        def watch() -> None:  # the log process's VmHWM until the run ends
+            while proc is not None and not done.wait(0.1):
+                try:
+                    with open(f"/proc/{proc.pid}/status") as f:
+                        for line in f:
+                            if line.startswith("VmHWM:"):
+                                hwm[0] = int(line.split()[1]) / 1024
+                except OSError:
+                    return
+
+        th = threading.Thread(target=watch, daemon=True)
+        th.start()
+        try:
+            simulate(setup, log)
+        finally:
+            done.set()
+            th.join()
     peak = tracemalloc.get_traced_memory()[1] - base
     tracemalloc.stop()
-    return peak / 2**20
+    return peak / 2**20, hwm[0]
 
 
 def parts(setup) -> dict[str, float]:  # noqa: ANN001
@@ -169,7 +221,10 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
 
     pm, pd = setup.pin_model, setup.pin_data
     mj = setup.mj
-    loop = _Loop(setup, RunLogWriter(io.BytesIO()), None)
+    loop = _Loop(setup, RunLogWriter(io.BytesIO()), None)  # the synchronous writer
+    bg_dir = tempfile.TemporaryDirectory()
+    bg_log = RunLogWriter(Path(bg_dir.name) / "parts.mcap")  # a BackgroundRunLogWriter
+    bg_loop = _Loop(setup, bg_log, None)
     d = loop.d
     mujoco.mj_step1(mj.model, d)
     q, qd = d.qpos[loop.qi].copy(), d.qvel[loop.vi].copy()
@@ -204,6 +259,9 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
             tick(), q, qd, tau, ref_now, push, est, False
         ),
         "log /tf": lambda: loop._log_sample(tick(), q, qd, tau, ref_now, push, est, True),
+        "log sample, background writer": lambda: bg_loop._log_sample(
+            tick(), q, qd, tau, ref_now, push, est, False
+        ),
     }
     out = {}
     for name, f in cases.items():
@@ -211,6 +269,8 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
         best = min(timeit.repeat(f, number=n, repeat=3, timer=time.process_time))
         out[name] = best / n * 1e6
     out["log /tf"] -= out["log sample (no /tf)"]
+    bg_log.close()
+    bg_dir.cleanup()
     return out
 
 
@@ -218,6 +278,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--robots", default="lwr4,justin19")
+    ap.add_argument(
+        "--controllers", default="impedance,ttc", help="impedance, ttc (LWR only), position"
+    )
     ap.add_argument("--repeat", type=int, default=2, help="runs per variant; the best is shown")
     ap.add_argument(
         "--blas-threads", default="1", help="OPENBLAS_NUM_THREADS ('default': leave unset)"
@@ -236,41 +299,44 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
-        for robot in args.robots.split(","):
+        for robot, controller in cases(args.robots, args.controllers):
             prim = line_primitive(robot)
             script = push_script(FRAME[robot], tmp)
-            cfg = config(robot, prim, script, T)
+            cfg = config(robot, prim, script, T, controller)
             runs: dict[str, list[tuple[float, float]]] = {
                 "bare": [],
                 "simulate (no log)": [],
                 "simulate (log)": [],
+                "simulate (sync log)": [],
             }
             for _ in range(args.repeat):
                 runs["bare"].append(bare_loop(prepare(cfg)))
                 runs["simulate (no log)"].append(full(prepare(cfg), None))
                 last = prepare(cfg)
                 runs["simulate (log)"].append(full(last, tmp / "run.mcap"))
+                runs["simulate (sync log)"].append(full(prepare(cfg), tmp / "s.mcap", False))
             rows = {k: (min(w for w, _ in v), min(c for _, c in v)) for k, v in runs.items()}
             steps = round(T / cfg.dt)
-            print(f"\n{robot}: impedance, {T:g} s sim, 20 N push on {FRAME[robot]}")
+            print(f"\n{robot}: {controller}, {T:g} s sim, 20 N push on {FRAME[robot]}")
             bw, bc = rows["bare"]
             for name, (w, c) in rows.items():
                 print(
-                    f"  {name:18s} RTF wall {T / w:6.1f}x  cpu {T / c:6.1f}x   "
+                    f"  {name:19s} RTF wall {T / w:6.1f}x  cpu {T / c:6.1f}x   "
                     f"ratio to bare: wall {w / bw:4.2f}  cpu {c / bc:4.2f}   "
                     f"({c / steps * 1e6:5.1f} us/step cpu)"
                 )
             if not args.no_memory:
-                m5 = peak_memory(robot, prim, script, T / 2, tmp)
-                m10 = peak_memory(robot, prim, script, T, tmp)
+                m5, r5 = peak_memory(robot, prim, script, T / 2, tmp, controller)
+                m10, r10 = peak_memory(robot, prim, script, T, tmp, controller)
                 print(
-                    f"  peak traced memory: {T / 2:g} s run {m5:.2f} MiB, {T:g} s run {m10:.2f} MiB"
+                    f"  peak memory: loop (traced) {T / 2:g} s run {m5:.2f} MiB, {T:g} s run "
+                    f"{m10:.2f} MiB; log process (VmHWM) {r5:.1f} MiB, {r10:.1f} MiB"
                 )
             if not args.no_parts:
                 print("  parts (us per call, cpu, isolated):")
                 for name, us in parts(last).items():
                     print(f"    {name:34s} {us:7.1f}")
-            if args.profile and robot == "lwr4":
+            if args.profile and robot == "lwr4" and controller == "impedance":
                 setup = prepare(cfg)
                 pr = cProfile.Profile(time.process_time)
                 pr.enable()
