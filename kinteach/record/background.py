@@ -53,6 +53,8 @@ from kinteach.record.writer import (
 )
 
 FLUSH_BYTES = 64 << 10  # records buffered here before they go into the ring
+START_BYTES = 256 << 10  # records buffered before the log process starts (~1.7 s of an LWR
+# log at 100 Hz): a log that closes smaller is replayed here, without a process (~0.3 s start)
 MAX_STRUCTURES = 4096  # distinct call shapes given an id; beyond, calls go as ready JSON
 JOIN_TIMEOUT_S = 30.0  # how long ``abort`` waits for the log process before killing it
 _D = wire.doubles(1)
@@ -61,6 +63,14 @@ _frec = wire.float_record
 
 def _strs(*xs: Any) -> bool:
     return all(type(x) is str for x in xs)
+
+
+def _drop(fd: int, tmp: str) -> None:
+    """Finalizer before the log process started: nothing was written, remove the temp file."""
+    with contextlib.suppress(OSError):
+        os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(tmp)
 
 
 def _cleanup(ring: Ring, proc: subprocess.Popen | None) -> None:
@@ -120,8 +130,19 @@ class BackgroundRunLogWriter(RunLogWriter):
             )
         except OSError as e:  # as fileio.atomic_output
             raise InputError(f"cannot write: {e.strerror or e}", path=p) from None
+        self._fd = fd  # the temp file, until the log process (or close) takes it
+        self._force = force
         self._proc: subprocess.Popen | None = None
-        child_fds: list[int] = [fd]
+        self._ring: Ring | None = None
+        self._flush_at = START_BYTES  # FLUSH_BYTES once the log process runs
+        self._finalizer = weakref.finalize(self, _drop, fd, self._tmp)
+        init = {"metadata": dict(metadata), "urdf_text": urdf_text, "urdf_name": urdf_name}
+        self._buf += wire.record(wire.INIT, json.dumps(init).encode("utf-8"))
+
+    def _start_process(self) -> None:
+        """Start the log process on the temp file and a fresh ring."""
+        child_fds: list[int] = [self._fd]
+        self._fd = -1
         try:
             child_fds.append(create_backing())
             p2c_r, p2c_w = os.pipe()
@@ -129,23 +150,16 @@ class BackgroundRunLogWriter(RunLogWriter):
             c2p_r, c2p_w = os.pipe()
             child_fds.append(c2p_w)
             self._ring = Ring(child_fds[1], p2c_w, c2p_r)
+            self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _cleanup, self._ring, None)
-            self._proc = _start(child_fds, self._tmp, p, force)
+            self._proc = _start(child_fds, self._tmp, self._path, self._force)
             self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _cleanup, self._ring, self._proc)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(self._tmp)
-            if hasattr(self, "_ring"):
-                self._ring.close()
-            raise
         finally:
             for f in child_fds:  # the log process has its copies
                 with contextlib.suppress(OSError):
                     os.close(f)
-        init = {"metadata": dict(metadata), "urdf_text": urdf_text, "urdf_name": urdf_name}
-        self._buf += wire.record(wire.INIT, json.dumps(init).encode("utf-8"))
-        self._flush()  # the log process starts writing as soon as it is up
+        self._flush_at = FLUSH_BYTES
 
     # ---- plumbing ------------------------------------------------------------------------
     def _alive(self) -> None:
@@ -158,6 +172,10 @@ class BackgroundRunLogWriter(RunLogWriter):
         data = self._buf
         if not data:
             return
+        if self._proc is None:
+            if len(data) < START_BYTES and not self.closed:
+                return  # a short log may never need the log process (see close)
+            self._start_process()
         self._buf = bytearray()
         head0 = self._ring.head
         try:
@@ -185,7 +203,7 @@ class BackgroundRunLogWriter(RunLogWriter):
             return False
         n = len(vals)
         self._buf += _frec(n).pack(sid, 8 * n, *vals)
-        if len(self._buf) >= FLUSH_BYTES:
+        if len(self._buf) >= self._flush_at:
             self._flush()
         return True
 
@@ -196,7 +214,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         tb = topic.encode("utf-8")
         head = wire.RAW_HEAD.pack(ns, len(tb))
         self._buf += wire.HDR.pack(wire.RAW, len(head) + len(tb) + len(data)) + head + tb + data
-        if len(self._buf) >= FLUSH_BYTES:
+        if len(self._buf) >= self._flush_at:
             self._flush()
 
     # ---- topics (fast paths; anything unusual takes RunLogWriter's own path) ------------------
@@ -259,7 +277,7 @@ class BackgroundRunLogWriter(RunLogWriter):
             return super().transforms_xyzquat(t, parent, links, poses)
         body = X.tobytes()
         self._buf += wire.HDR.pack(sid, 8 + len(body)) + _D.pack(float(t)) + body
-        if len(self._buf) >= FLUSH_BYTES:
+        if len(self._buf) >= self._flush_at:
             self._flush()
 
     def wrench(
@@ -362,16 +380,24 @@ class BackgroundRunLogWriter(RunLogWriter):
         if self.closed:
             return
         self.closed = True
-        self._buf += wire.record(wire.ABORT, b"")
+        self._buf = bytearray(wire.record(wire.ABORT, b"")) if self._proc is not None else b""
         try:
-            self._finish(timeout=JOIN_TIMEOUT_S)
+            if self._proc is not None:
+                self._finish(timeout=JOIN_TIMEOUT_S)
         except Exception:  # noqa: BLE001 - aborting: the output goes whatever happened
             pass
         finally:
+            self._finalizer.detach()
+            with contextlib.suppress(OSError):
+                if self._fd >= 0:
+                    os.close(self._fd)
             with contextlib.suppress(OSError):
                 os.unlink(self._tmp)
 
     def _finish(self, timeout: float | None = None) -> None:
+        if self._proc is None:  # a short log: replay it here, as the log process would
+            self._finish_here()
+            return
         proc = self._proc
         try:
             if proc.poll() is None:
@@ -390,6 +416,26 @@ class BackgroundRunLogWriter(RunLogWriter):
                 os.unlink(self._tmp)
             self._raise_failure(state)
             raise RuntimeError(f"run-log process ended without finishing (exit {proc.returncode})")
+
+    def _finish_here(self) -> None:
+        """Replay the buffered records on a synchronous writer in this process."""
+        from kinteach.record.logproc import finish_file, make_writer
+
+        self._finalizer.detach()
+        out = os.fdopen(self._fd, "wb")
+        self._fd = -1
+        try:
+            replay = wire.Replayer(lambda init: make_writer(out, init))
+            data, self._buf = self._buf, bytearray()
+            replay.feed(bytes(data))
+            finish_file(out, self._tmp, str(self._path), self._force)
+        except OSError as e:
+            raise InputError(f"cannot write: {e.strerror or e}", path=self._path) from e
+        finally:
+            with contextlib.suppress(OSError):
+                out.close()
+            with contextlib.suppress(OSError):
+                os.unlink(self._tmp)  # gone already after a successful replace
 
     def _raise_failure(self, state: tuple[int, int, str] | None = None) -> None:
         code, kind, message = self._ring.state() if state is None else state

@@ -28,7 +28,21 @@ TERM_GRACE_S = 0.5  # after SIGTERM, how long a CLOSE from the producer is waite
 IDLE_WAIT_S = 0.2  # longest sleep between two looks at the ring
 
 
-def _finish_file(out, tmp: str, path: str, force: bool) -> None:  # noqa: ANN001
+def make_writer(out, init: dict):  # noqa: ANN001, ANN201
+    """The synchronous ``RunLogWriter`` of an INIT record, writing to the stream ``out``."""
+    from kinteach.record.writer import RunLogWriter
+
+    return RunLogWriter(
+        out,
+        metadata=init["metadata"],
+        urdf_text=init["urdf_text"],
+        urdf_name=init["urdf_name"],
+        background=False,
+    )
+
+
+def finish_file(out, tmp: str, path: str, force: bool) -> None:  # noqa: ANN001
+    """Flush, fsync and close ``out`` (the temp file ``tmp``), then move it to ``path``."""
     out.flush()
     os.fsync(out.fileno())
     out.close()
@@ -49,18 +63,7 @@ def run(
     os.close(ring_fd)
     out = os.fdopen(file_fd, "wb")
 
-    def make_writer(init: dict):  # noqa: ANN202
-        from kinteach.record.writer import RunLogWriter
-
-        return RunLogWriter(
-            out,
-            metadata=init["metadata"],
-            urdf_text=init["urdf_text"],
-            urdf_name=init["urdf_name"],
-            background=False,
-        )
-
-    replay = Replayer(make_writer)
+    replay = Replayer(lambda init: make_writer(out, init))
     outcome: str | None = None
     try:
         while outcome is None:
@@ -83,7 +86,7 @@ def run(
         else:
             if outcome == "<gone>":
                 replay.writer.close("interrupted")
-            _finish_file(out, tmp, path, force)
+            finish_file(out, tmp, path, force)
         ring.set_state(DONE)
         return 0
     except BaseException as e:  # noqa: BLE001 - reported to the producer through the ring

@@ -61,7 +61,18 @@ def _write(path: Path, *, background: bool) -> None:
         w.summary({"status": "ok", "x": [1.5, math.nan]})
 
 
-def test_same_bytes_as_the_synchronous_writer(tmp_path: Path) -> None:
+@pytest.fixture(params=["process", "in-process"])
+def where(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Both ways a BackgroundRunLogWriter writes: from its log process (started at once) and,
+    for a log that closes below START_BYTES, by replaying the records in this process."""
+    import kinteach.record.background as bgmod
+
+    if request.param == "process":
+        monkeypatch.setattr(bgmod, "START_BYTES", 0)
+    return request.param
+
+
+def test_same_bytes_as_the_synchronous_writer(tmp_path: Path, where: str) -> None:
     """Every topic, fast path and fallback, gives the synchronous writer's bytes."""
     a, b = tmp_path / "sync.mcap", tmp_path / "bg.mcap"
     _write(a, background=False)
@@ -70,7 +81,7 @@ def test_same_bytes_as_the_synchronous_writer(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bg.mcap", "sync.mcap"]  # no temp
 
 
-def test_a_real_run_gives_the_same_bytes(tmp_path: Path) -> None:
+def test_a_real_run_gives_the_same_bytes(tmp_path: Path, where: str) -> None:
     """A closed-loop LWR run (impedance, 20 N push, 0.6 s) logs the same bytes both ways."""
     from kinteach.hmm import learn
     from kinteach.primitive import Primitive
@@ -144,6 +155,7 @@ def test_back_pressure_and_ctrl_c_while_waiting(
     monkeypatch.setattr(bgmod, "FLUSH_BYTES", 4096)
     path = tmp_path / "bp.mcap"
     w = RunLogWriter(path, metadata=META)
+    w._start_process()
     os.kill(w._proc.pid, signal.SIGSTOP)
     calls = {"n": 0}
 
@@ -178,6 +190,7 @@ def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
         w = RunLogWriter({str(path)!r}, metadata={{"robot": "x"}})
         for k in range(2000):
             w.joint_state(k * 1e-2, ["a"], [1.0], [0.0], [0.0])
+        w._start_process()
         w._flush()
         print(w._proc.pid, flush=True)
         os.kill(os.getpid(), signal.SIGKILL)
@@ -206,12 +219,24 @@ def test_a_dead_log_process_is_an_error_and_leaves_nothing(tmp_path: Path) -> No
     path = tmp_path / "dead.mcap"
     w = RunLogWriter(path, metadata=META)
     w.joint_state(0.0, NAMES, np.zeros(7), np.zeros(7), np.zeros(7))
+    w._start_process()
     w._flush()
     os.kill(w._proc.pid, signal.SIGKILL)
     w._proc.wait()
     with pytest.raises(RuntimeError, match="log process"):
         w.close()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_short_logs_need_no_process(tmp_path: Path) -> None:
+    """A log closed below START_BYTES never starts a log process; an abort leaves nothing."""
+    with RunLogWriter(tmp_path / "s.mcap", metadata=META) as w:
+        write_steps(w, 5)
+        assert w._proc is None
+    assert RunLog.open(tmp_path / "s.mcap").status == "ok"
+    w = RunLogWriter(tmp_path / "gone.mcap", metadata=META)
+    w.abort()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.mcap"]
 
 
 def test_reproducible_across_runs(tmp_path: Path) -> None:
