@@ -101,6 +101,7 @@ class TouchReference:
         self.t_goal: float | None = None
         self.t0 = 0.0  # sim time of tau = 0, s
         self.phase = "wait_start" if mode in ("start", "both") else "run"
+        self._plain = not self.adapted  # offsets stay 0: _run returns the table's rows as they are
         self._hold = list(p0)
         self._touched_s = 0.0
         self._free_s = 0.0
@@ -162,6 +163,8 @@ class TouchReference:
         k = int(tau / self.dt + 0.5)
         k = 0 if k < 0 else (k if k < self._kend else self._kend)
         P, V = self._P[k], self._V[k]
+        if self._plain:  # no touch mode, no stored goal: the primitive's own reference
+            return P, (V if k < self._kend else (0.0, 0.0, 0.0))
         ds, dg = self._d_s, self._d_g
         b, db = quintic_blend(k * self.dt / self.T) if self.T > 0.0 else (1.0, 0.0)
         a = 1.0 - b

@@ -79,10 +79,9 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
 from kinteach.control.grasp import TOUCH_MODES, TouchReference
-from kinteach.control.orientation import orientation_error
 from kinteach.control.prioritized import DEFAULT_DAMPING, TaskTerm, prioritized_step
 from kinteach.control.tasks import ORIENTATION_GAIN, POSITION_GAIN, T_EE, T_IC
 from kinteach.control.transition import TransitionRule
@@ -90,6 +89,7 @@ from kinteach.control.ttc import TaskTransitionController
 from kinteach.errors import InputError
 
 _potrf, _trtri = lapack.dpotrf, lapack.dtrtri
+_symv = blas.dsymv  # y = alpha A x from A's upper (lower=0) triangle only
 
 T_NS = "T_ns"
 DEFINITIONS_PLAIN: tuple[tuple[str, ...], ...] = ((T_EE,), (T_EE, T_IC), (T_IC, T_EE))
@@ -319,7 +319,6 @@ class TTCController:
     def __init__(self, ctx: Any, refs: Any, options: TTCOptions) -> None:
         import pinocchio as pin
 
-        from kinteach.control.interface import MassMatrixView
         from kinteach.control.position import JointVelocityServo
 
         self._pin = pin
@@ -332,7 +331,7 @@ class TTCController:
         self.nv = int(model.nv)
         self._kdata = model.createData()  # kinematics at q_d (feedback = "commanded")
         self._commanded = options.feedback == "commanded"
-        self._sym = MassMatrixView(self.nv) if options.acceleration_feedforward else None
+        self._ff = options.acceleration_feedforward
         P, V, _ = refs.reference.table
         self.touch = TouchReference(
             P, V, ctx.dt, options.wait_for_touch, goal_position=options.goal_position
@@ -383,7 +382,8 @@ class TTCController:
             self.definitions, self.opts.ttc_order, self.opts.ttc_settling, self.ctx.dt
         )
         self._index = 0
-        self._held = 0
+        # the weights start at rest at e_0 (eq. 4-5): stepping eq. 2 would change nothing
+        self._held = self._settled_steps
         self._contact: tuple[int, np.ndarray] | None = None  # (joint id, point in joint frame)
         self._n: tuple[float, float, float] | None = None  # along_force: push direction, world
         self._p_ref: list[float] = [0.0, 0.0, 0.0]
@@ -458,7 +458,7 @@ class TTCController:
             kin = data
         self._kin = kin
         M = kin.oMf[self.fid]
-        p = M.translation.tolist()
+        p = M.translation.tolist() if self._commanded else p_meas
         p_ref, v_ref = self.touch.step(t, p_meas, raw > 0)
         index = 2 if (raw > 0 and self.touch.waiting) else raw
         if index != self._index:
@@ -484,7 +484,7 @@ class TTCController:
         if n2 > self._e_max2:
             k = math.sqrt(self._e_max2 / n2)
             e0, e1, e2 = k * e0, k * e1, k * e2
-        w_rot = orientation_error(M.rotation, self.R0).tolist()
+        w_rot = pin.log3(self.R0 @ M.rotation.T).tolist()  # vee(log(R0 R^T)), rad
         ko = opts.orientation_gain
         xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
                             ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
@@ -494,12 +494,14 @@ class TTCController:
             self._add_error(self.frame, p_meas, p_ref)
         if self.ns is not None:
             terms[T_NS] = self._ns_term(t)
-        if any(self._uses_ic[j] for j in active):
+        if (self._uses_ic[active[0]] if len(active) == 1 else
+                any(self._uses_ic[j] for j in active)):  # fmt: skip
             terms[T_IC] = self._ic_term(self._zero3 if f_e is None else f_e)
         if len(active) == 1:
             j = active[0]
             qdot_j = self._solve_one(self.definitions[j], terms)
-            qdot = w[j] * qdot_j  # (nv,) eq. 1 (the other weights are < ACTIVE_WEIGHT)
+            wj = w[j]
+            qdot = qdot_j if wj == 1.0 else wj * qdot_j  # (nv,) eq. 1 (others < ACTIVE_WEIGHT)
             bound = qdot_j
         else:
             qdots = self._solve(active, terms)  # (l, nv)
@@ -529,8 +531,8 @@ class TTCController:
             tr["qdot"].append(qdot.copy())
         self.servo.command(qdot)
         tau = self.servo.step(t, q, qd)
-        if self._sym is not None:  # + M(q) qddot_d, qddot_d by the backward difference
-            tau = tau + self._sym(data.M) @ ((qdot - self._qdot) * self._inv_dt)
+        if self._ff:  # + M(q) qddot_d, qddot_d by the backward difference; M's upper triangle
+            tau = tau + _symv(self._inv_dt, data.M, qdot - self._qdot, lower=0)
         self._qdot = qdot
         return tau
 

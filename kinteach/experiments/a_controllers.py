@@ -11,13 +11,14 @@ The push (``teach/a_controllers_push.toml``): 25 N along +x at the end effector 
 7 s, low-passed with a 2 Hz pole; 25 N is above TTC's f_s = 15 N, so TTC swaps the priorities
 and lets the teacher move the end effector.
 
-Fair criterion for "TTC tracks like position control without contact": TTC's free-motion RMS
-error below 1 mm (position's own criterion) and within 4x position control's, and impedance's
-at least 10x TTC's. The ratio is not 1 because the raw-time reference asks for up to 2.3 m/s at
-the HMM's state switches (DESIGN.md 6): TTC keeps the joints within the LWR's speed limits
-(scaling the teacher's share first, then uniformly), while the position baseline follows its
-IK path at up to ~2.2x those limits (measured 0.24 vs 0.08 mm RMS over 0.5-4 s; without the
-speed limit TTC measured 0.10 mm).
+Criterion for "TTC tracks like position control without contact": TTC's free-motion RMS error
+below 1 mm (position's own criterion) and within 2x position control's, and impedance's at least
+10x TTC's. On the smoothed run reference (``kinteach.sim.setup``, peaks 0.45 m/s) both kinematic
+controllers track to a few hundredths of a millimetre (measured: TTC 0.006 mm, position 0.022 mm
+RMS over 0.5-4 s: both drive the same stiff joint PD, TTC's IK closes on the measured EE error,
+the baseline tracks a joint path solved beforehand), impedance 7.5 mm. (On the earlier raw-time
+reference, 2.3 m/s at the HMM's state switches, TTC kept the joints within the LWR's speed
+limits while the position baseline did not, and a 4x allowance was used.)
 
 Measures: *free-motion error* = RMS of ||x - x_d|| over 0.5 s .. 4 s (after the start transient,
 before the push); *displacement* = the largest ||x - x_d|| while the push acts (interaction
@@ -51,7 +52,7 @@ FREE_ERROR_ACCURATE_M = 0.001  # "tracks accurately": RMS error in free motion b
 STIFF_DISPLACEMENT_M = 0.010  # "makes teaching impossible": a 25 N push moves it < 10 mm
 YIELD_DISPLACEMENT_M = 0.050  # "allows physical guidance": the push moves it > 50 mm
 WORSE_FACTOR = 10.0  # impedance's free-motion error at least this many times TTC's
-LIKE_POSITION_FACTOR = 4.0  # TTC's free-motion error at most this many times position control's
+LIKE_POSITION_FACTOR = 2.0  # TTC's free-motion error at most this many times position control's
 
 
 def _measures(s) -> tuple[float, float]:  # noqa: ANN001 - RunSeries

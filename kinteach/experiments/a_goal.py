@@ -18,11 +18,13 @@ refinement's correction window, ``--window`` auto) covers the goal state. A fixe
 refinement's EM then aligns the long stay at p_bar with a middle state (see the report notes).
 Correction window: the run log's interaction mask (``--window`` auto, from ~3.07 s). The
 refinement updates only the states whose generated responsibility lies inside it
-(``kinteach.hmm.incremental``: the state owning 1.3-3.05 s stays frozen), so the motion before
-the interaction is unchanged; the earlier rule (temporal 2-sigma overlap) updated that state and
+(``kinteach.hmm.incremental``: states 4-7 of 7; the three that own 0-4.94 s stay frozen, the
+third because it takes over at 3.07 s, as the teacher starts), so the motion before the
+interaction is unchanged; the earlier rule (temporal 2-sigma overlap) updated that state and
 moved the motion before 3 s by 10-21 mm, which a hand-set ``--window 4:1000`` had worked around.
-The price: the refined reference steps from the old motion to the new one at the end of the
-frozen state that straddles the window's start (~4.9 s; its size is in the notes).
+The price: the refined motion switches from the old motion to the new one at the end of the
+frozen state that straddles the window's start (~4.9-5.1 s, the whole correction within ~0.2 s;
+in the notes).
 Thresholds f_i = 5 N, f_s = 15 N (TTC's defaults). eta = 0.9: the forgetting factor that lets
 three iterations get there (the residual shrinks about by (1 - eta) per iteration, down to
 the spring's f_s / stiffness = 5 mm, where the hand no longer overrides T_ee).
@@ -115,8 +117,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
     n = min(len(g0.t), len(gN.t))
     before = g0.t[:n] < T_TEACH_S
     changed = float(np.max(np.linalg.norm(g0.mean[:n][before] - gN.mean[:n][before], axis=1)))
-    step0 = float(np.max(np.linalg.norm(np.diff(g0.mean, axis=0), axis=1)))
-    step = float(np.max(np.linalg.norm(np.diff(gN.mean, axis=0), axis=1)))
+    # the correction pick.r1 -> pick.r4 over time: where it rises from 10 % to 90 % of its end
+    corr = np.linalg.norm(gN.mean[:n] - g0.mean[:n], axis=1)  # (n,) m
+    rise = [float(g0.t[np.argmax(corr >= a * corr[-1])]) for a in (0.1, 0.9)]
     s0, sN = runs[0][1], runs[-1][1]
     m = min(len(s0.t), len(sN.t))
     pre = s0.t[:m] < T_TEACH_S
@@ -141,8 +144,10 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"p = {list(PICK_GOAL)} m, p_bar = {list(NEW_GOAL)} m, eta = {ETA}, window: the "
         "interaction mask; updated states per refinement: "
         + "; ".join(str(list(u)) for u in updated),
-        f"largest step of the refined reference pick.r{N_ITER + 1} (1 ms samples): "
-        f"{step * 1e3:.1f} mm (r1: {step0 * 1e3:.1f} mm)",
+        f"the correction pick.r1 -> pick.r{N_ITER + 1} rises from 10 % to 90 % of its "
+        f"{corr[-1] * 1e3:.0f} mm between {rise[0]:.2f} s and {rise[1]:.2f} s (the end of the "
+        "frozen state that straddles the window's start; the run reference smooths it over "
+        "~0.1 s)",
         "generated goal residual per revision r1..r4: "
         + ", ".join(f"{v * 1e3:.1f} mm" for v in residuals),
         f"autonomous run final residual {final_res * 1e3:.1f} mm",

@@ -225,3 +225,17 @@ def test_touch_reference_ignores_blips() -> None:
     for k in range(10, 1000):
         ref.step(k * DT, [0.0, 1.0, 0.0], False)
     assert ref.phase == "wait_start" and ref.start is None
+
+
+def test_touch_reference_without_touch_is_the_primitives_table() -> None:
+    """wait_for_touch=none and no stored goal: the reference is the table row at the nearest
+    grid time (position and velocity), and at rest after the end."""
+    P, V = _line()
+    ref = TouchReference(P, V, DT, "none")
+    assert not ref.adapted
+    for t in (0.0, 0.2004, 0.5, 0.9984):
+        k = int(t / DT + 0.5)
+        p, v = ref.step(t, [9.0, 9.0, 9.0], True)  # touches change nothing without a mode
+        assert list(p) == P[k].tolist() and list(v) == V[k].tolist()
+    p, v = ref.step(1.5, [0.0, 0.0, 0.0], False)
+    assert list(p) == P[-1].tolist() and tuple(v) == (0.0, 0.0, 0.0)
