@@ -31,8 +31,9 @@ above ``SWEEP_FLOOR`` (demos up to ~10^4 samples), else the blocks take over.
 
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
-from scipy.linalg.lapack import dgttrs
 
 #: Block-boundary disagreement (on alphas normalised to sum 1) that triggers the log-space path.
 BLOCK_CHECK_TOL = 1e-8
@@ -82,8 +83,8 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
     j in order: ``alpha_{t+1}(j) = Pd_t(j) alpha_t(j) + Po_t(j-1) alpha_t(j-1)`` and at each
     sequence's first sample ``alpha_s(j) = pi_j b_j(o_s)`` (Pd, Po are 0 across sequences):
     the lower-bidiagonal system ``(I - diag(Pd(j), -1)) alpha(j) = rhs``, solved by forward
-    substitution in one C loop (``dgttrs`` on ``U^T`` with L = I; the same operations as the
-    step-by-step recursion). Backward (eq. 25), for j in reverse order:
+    substitution in one C loop (LAPACK ``dgtts2``/``dgttrs`` on ``U^T`` with L = I; the same
+    operations as the step-by-step recursion). Backward (eq. 25), for j in reverse order:
     ``beta_t(j) = Pd_t(j) beta_{t+1}(j) + Po_t(j) beta_{t+1}(j+1)``, ``beta = 1`` at each
     sequence's last sample: the transposed system (``L^T`` with U = I).
 
@@ -92,10 +93,7 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
     Returns (alpha, beta), both (N, L) C-contiguous.
     """
     N, L = BsT.shape
-    one = np.ones(L)
-    zero = np.zeros(L - 1)  # the unused factor's off-diagonal ...
-    du2 = np.zeros(L - 2)
-    ipiv = np.arange(1, L + 1, dtype=np.int32)  # ... and no row interchanges
+    solve = _BidiagonalSolver(L)
     alpha = np.empty((N, L))
     beta = np.empty((N, L))
     for j in range(N):
@@ -106,7 +104,7 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
             a[0] = 0.0
             np.multiply(alpha[j - 1, :-1], Po[j - 1], out=a[1:])
         a[starts] = pi[j] * BsT[j, starts]
-        _solve_into(a, dgttrs(zero, one, nPd[j], du2, ipiv, a, trans="T", overwrite_b=1))
+        solve(nPd[j], a, forward=True)
     for j in range(N - 1, -1, -1):
         b = beta[j]
         if j == N - 1:
@@ -115,15 +113,122 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
             b[-1] = 0.0
             np.multiply(beta[j + 1, 1:], Po[j], out=b[:-1])
         b[ends] = 1.0
-        _solve_into(b, dgttrs(nPd[j], one, zero, du2, ipiv, b, trans="T", overwrite_b=1))
+        solve(nPd[j], b, forward=False)
     return alpha, beta
 
 
-def _solve_into(out: np.ndarray, result) -> None:
-    """Keep dgttrs's solution in ``out`` (it solves in place when ``out`` is contiguous)."""
-    x, _info = result  # info is always 0: the unit diagonal is never singular
-    if x.__array_interface__["data"][0] != out.__array_interface__["data"][0]:
-        out[:] = x
+class _BidiagonalSolver:
+    """``x_{t+1} = b_{t+1} - e_t x_t`` (forward) or ``x_t = b_t - e_t x_{t+1}`` (backward),
+    in place, one C loop: LAPACK's tridiagonal solve ``dgtts2`` (behind ``dgttrs``) with a
+    unit diagonal and the other off-diagonal 0, so only the requested recurrence is run.
+
+    LAPACK is reached without importing scipy.linalg (~0.2-0.5 s of import on the project
+    machine, more than a whole ``kinteach learn``): through ctypes in the OpenBLAS that scipy's
+    or numpy's wheels bundle (``scipy_`` prefix; 32- or 64-bit integers), checked on a small
+    system on first use; where no such library is found, scipy's ``dgttrs`` is imported.
+    """
+
+    def __init__(self, L: int) -> None:
+        self.L = L
+        self.one = np.ones(L)
+        self.zero = np.zeros(max(L - 1, 1))
+        self.du2 = np.zeros(max(L - 2, 1))
+        self.c = _native_dgtts2()
+        if self.c is not None:
+            fn, int_t = self.c
+            self.ipiv = np.arange(1, L + 1, dtype=int_t)
+            self._n = ctypes.byref(int_t(L))
+            self._one = ctypes.byref(int_t(1))
+            self._trans = ctypes.byref(int_t(1))  # solve A^T x = b (U^T then L^T)
+        else:
+            self.ipiv = np.arange(1, L + 1, dtype=np.int32)
+
+    def __call__(self, e: np.ndarray, x: np.ndarray, *, forward: bool) -> None:
+        """Solve in place; e (L-1,) contiguous float64, x (L,) contiguous float64."""
+        dl, du = (self.zero, e) if forward else (e, self.zero)
+        if self.c is not None:
+            fn, _ = self.c
+            p = np.ndarray.__array_interface__.__get__
+            fn(
+                self._trans, self._n, self._one,
+                p(dl)["data"][0], p(self.one)["data"][0], p(du)["data"][0],
+                p(self.du2)["data"][0], p(self.ipiv)["data"][0], p(x)["data"][0], self._n,
+            )  # fmt: skip
+            return
+        from scipy.linalg.lapack import dgttrs
+
+        y, _info = dgttrs(dl, self.one, du, self.du2, self.ipiv, x, trans="T", overwrite_b=1)
+        if y.__array_interface__["data"][0] != x.__array_interface__["data"][0]:
+            x[:] = y
+
+
+_NATIVE: list = []  # [(dgtts2, integer type) or None], filled on first use
+
+
+def _native_dgtts2():
+    """numpy's bundled LAPACK ``dgtts2`` through ctypes, or None (then scipy is used)."""
+    if _NATIVE:
+        return _NATIVE[0]
+    found = None
+    try:
+        found = _find_dgtts2()
+    except (OSError, AttributeError, ValueError):
+        found = None
+    _NATIVE.append(found)
+    return found
+
+
+def _find_dgtts2():
+    import glob
+    import os
+    from importlib.util import find_spec
+
+    patterns = []
+    for pkg in ("scipy", "numpy"):  # scipy's copy first: its dgtts2 ran ~20 % faster here
+        spec = find_spec(pkg)  # locates the package without importing it
+        if spec is None or spec.origin is None:
+            continue
+        here = os.path.dirname(spec.origin)
+        patterns += [
+            os.path.join(here, os.pardir, f"{pkg}.libs", "*openblas*"),  # Linux, Windows wheels
+            os.path.join(here, ".dylibs", "*openblas*"),  # macOS wheels
+        ]
+    for path in [p for pat in patterns for p in sorted(glob.glob(pat))]:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for name, int_t in (
+            ("scipy_dgtts2_64_", ctypes.c_int64),
+            ("dgtts2_64_", ctypes.c_int64),
+            ("scipy_dgtts2_", ctypes.c_int32),
+            ("dgtts2_", ctypes.c_int32),
+        ):
+            fn = getattr(lib, name, None)
+            if fn is None:
+                continue
+            fn.restype = None
+            fn.argtypes = [ctypes.c_void_p] * 10
+            if _works(fn, int_t):
+                return fn, int_t
+    return None
+
+
+def _works(fn, int_t) -> bool:
+    """The candidate solves a known 4-sample forward and backward recurrence exactly."""
+    e = np.array([-0.5, -0.25, -2.0])
+    for trans_fwd, expect in ((True, [1.0, 2.5, 3.625, 11.25]), (False, [3.375, 4.75, 11.0, 4.0])):
+        x = np.array([1.0, 2.0, 3.0, 4.0])
+        zero, one, du2 = np.zeros(3), np.ones(4), np.zeros(2)
+        ipiv = np.arange(1, 5, dtype=int_t)
+        dl, du = (zero, e) if trans_fwd else (e, zero)
+        n, k, tr = int_t(4), int_t(1), int_t(1)
+        args = [dl, one, du, du2, ipiv, x]
+        ptrs = [a.ctypes.data for a in args]
+        fn(ctypes.byref(tr), ctypes.byref(n), ctypes.byref(k), *ptrs, ctypes.byref(n))
+        if not np.array_equal(x, expect):
+            return False
+    return True
 
 
 def _normalised(P: np.ndarray) -> np.ndarray:

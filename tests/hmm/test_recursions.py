@@ -75,3 +75,39 @@ def test_state_sweeps_equal_the_step_by_step_recursion():
             b_ref[t] = A @ (Bs[t + 1] * b_ref[t + 1])
     np.testing.assert_allclose(alpha.T, a_ref, rtol=AGREE, atol=1e-300)
     np.testing.assert_allclose(beta.T, b_ref, rtol=AGREE, atol=1e-300)
+
+
+def test_bidiagonal_solver_native_and_scipy_paths_agree(monkeypatch):
+    """The ctypes LAPACK path (numpy's bundled OpenBLAS) and scipy's dgttrs solve the same
+    forward and backward recurrences bit for bit, and both equal the plain loop."""
+    rng = np.random.default_rng(2)
+    L = 50
+    e = -rng.uniform(0, 1, L - 1)
+    b = rng.uniform(0, 1, L)
+    fwd, bwd = b.copy(), b.copy()
+    for t in range(1, L):
+        fwd[t] = b[t] - e[t - 1] * fwd[t - 1]
+    for t in range(L - 2, -1, -1):
+        bwd[t] = b[t] - e[t] * bwd[t + 1]
+    results = []
+    for native in (rec._native_dgtts2(), None):
+        monkeypatch.setattr(rec, "_NATIVE", [native])
+        solve = rec._BidiagonalSolver(L)
+        x, y = b.copy(), b.copy()
+        solve(e, x, forward=True)
+        solve(e, y, forward=False)
+        np.testing.assert_allclose(x, fwd, rtol=AGREE)
+        np.testing.assert_allclose(y, bwd, rtol=AGREE)
+        results.append((x, y))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+
+
+def test_importing_the_hmm_package_does_not_import_scipy_linalg():
+    """kinteach.hmm stays light to import (scipy.linalg alone costs more than a learn)."""
+    import subprocess
+    import sys
+
+    code = "import sys, kinteach.hmm; print('scipy.linalg' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
