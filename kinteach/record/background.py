@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -59,6 +60,23 @@ MAX_STRUCTURES = 4096  # distinct call shapes given an id; beyond, calls go as r
 JOIN_TIMEOUT_S = 30.0  # how long ``abort`` waits for the log process before killing it
 _D = wire.doubles(1)
 _frec = wire.float_record
+
+
+def _extend(vals: list, x: Any) -> int:
+    """Append the floats of ``x`` (a flat list, tuple or 1-D array) to ``vals``; their count.
+
+    Lists and tuples go in as they are: ``struct`` turns each item into a float64 as
+    ``float()`` would, or refuses it (the caller then takes the synchronous path)."""
+    tx = type(x)
+    if tx is list or tx is tuple:
+        vals += x
+        return len(x)
+    if tx is np.ndarray and x.ndim == 1:
+        vals += x.tolist()
+        return x.shape[0]
+    f = _floats(x)
+    vals += f
+    return len(f)
 
 
 def _strs(*xs: Any) -> bool:
@@ -120,7 +138,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._templates: dict[tuple, str] = {}
         self._end_ns = 0
         self._sids: dict[Any, int] = {}
-        self._js: tuple[Any, tuple[str, ...]] | None = None  # (names object, names)
+        self._js: tuple[Any, tuple, int] | None = None  # (names object, lengths, id)
         self._tf: tuple[Any, str, Any, tuple] | None = None  # (links object, parent, key)
         self._buf = bytearray()
         self._path = p = check_output_path(target, force=force)
@@ -195,14 +213,22 @@ class BackgroundRunLogWriter(RunLogWriter):
         return sid
 
     def _put(self, key: tuple, vals: list[float]) -> bool:
-        """Append one float record (``vals`` = [t, ...]); False if ``key`` got no id."""
+        """Append one float record (``vals`` = [t, ...]); False if ``key`` got no id or a
+        value is not a number (then the caller takes the synchronous path)."""
         if self.closed:
             raise ValueError("run log is closed")
         sid = self._sid(key)
         if sid is None:
             return False
+        return self._put_sid(sid, vals)
+
+    def _put_sid(self, sid: int, vals: list[float]) -> bool:
         n = len(vals)
-        self._buf += _frec(n).pack(sid, 8 * n, *vals)
+        try:
+            rec = _frec(n).pack(sid, 8 * n, *vals)
+        except (struct.error, TypeError, OverflowError):
+            return False
+        self._buf += rec
         if len(self._buf) >= self._flush_at:
             self._flush()
         return True
@@ -220,43 +246,36 @@ class BackgroundRunLogWriter(RunLogWriter):
     # ---- topics (fast paths; anything unusual takes RunLogWriter's own path) ------------------
     def joint_state(self, t: float, names: Sequence[str], q: Any, qd: Any, tau: Any) -> None:
         time_ns(t)
-        js = self._js
-        if js is None or js[0] is not names:
+        if self.closed:
+            raise ValueError("run log is closed")
+        vals = [float(t)]
+        lens = (_extend(vals, q), _extend(vals, qd), _extend(vals, tau))
+        js = self._js  # (names as a tuple, lengths, id): a list may change between calls
+        if js is None or js[1] != lens or (js[0] is not names and js[0] != tuple(names)):
             nt = tuple(names)
-            if not _strs(*nt):
+            sid = self._sid(("joint_state", nt, *lens)) if _strs(*nt) else None
+            if sid is None:
                 return super().joint_state(t, names, q, qd, tau)
-            js = self._js = (names, nt)
-        qv, qdv, tv = _floats(q), _floats(qd), _floats(tau)
-        key = ("joint_state", js[1], len(qv), len(qdv), len(tv))
-        if not self._put(key, [float(t), *qv, *qdv, *tv]):
+            js = self._js = (nt, lens, sid)
+        if not self._put_sid(js[2], vals):
             super().joint_state(t, names, q, qd, tau)
 
     def frames(self, t: float, poses: Mapping[str, tuple[Any, Any, Any, Any]]) -> None:
         time_ns(t)
         if not _strs(*poses):
             return super().frames(t, poses)
-        key: list = ["frames"]
         vals = [float(t)]
         layout = []
         for name in sorted(poses):
             pos, quat, ref_pos, ref_quat = poses[name]
-            p, qu = _floats(pos), _floats(quat)
-            vals += p
-            vals += qu
-            n_r = n_rq = -1
-            if ref_pos is not None:
-                r = _floats(ref_pos)
-                if len(r) != len(p):  # math.dist refuses it: the synchronous path raises
-                    return super().frames(t, poses)
-                vals += r
-                n_r = len(r)
-            if ref_quat is not None:
-                rq = _floats(ref_quat)
-                vals += rq
-                n_rq = len(rq)
-            layout.append((name, len(p), len(qu), n_r, n_rq))
-        key.append(tuple(layout))
-        if not self._put(tuple(key), vals):
+            n_p = _extend(vals, pos)
+            n_q = _extend(vals, quat)
+            n_r = -1 if ref_pos is None else _extend(vals, ref_pos)
+            if n_r >= 0 and n_r != n_p:  # math.dist refuses it: the synchronous path raises
+                return super().frames(t, poses)
+            n_rq = -1 if ref_quat is None else _extend(vals, ref_quat)
+            layout.append((name, n_p, n_q, n_r, n_rq))
+        if not self._put(("frames", tuple(layout)), vals):
             super().frames(t, poses)
 
     def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
@@ -265,11 +284,11 @@ class BackgroundRunLogWriter(RunLogWriter):
             raise ValueError(f"/tf poses must be ({len(links)}, 7), got {X.shape}")
         time_ns(t)
         tf = self._tf
-        if tf is None or tf[0] is not links or tf[1] != parent:
+        if tf is None or tf[1] != parent or (tf[0] is not links and tf[0] != tuple(links)):
             names = tuple(links)
             if not _strs(parent, *names):
                 return super().transforms_xyzquat(t, parent, links, poses)
-            tf = self._tf = (links, parent, ("tf", parent, names))
+            tf = self._tf = (names, parent, ("tf", parent, names))
         if self.closed:
             raise ValueError("run log is closed")
         sid = self._sid(tf[2])

@@ -245,3 +245,21 @@ def test_reproducible_across_runs(tmp_path: Path) -> None:
     write_run(a)
     write_run(b)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_names_changed_in_place_are_seen(tmp_path: Path, where: str) -> None:
+    """A names list (joints, /tf links) changed between calls is written as it is then, as the
+    synchronous writer writes it (the fast paths do not trust a list's identity)."""
+
+    def calls(w: RunLogWriter) -> None:
+        names, links = ["a", "b"], ["l1"]
+        for k in range(3):
+            w.joint_state(k * 0.1, names, [1.0, 2.0], [0.0, 0.0], [0.0, 0.0])
+            w.transforms_xyzquat(k * 0.1, "world", links, [[0, 0, 0, 0, 0, 0, 1]])
+            names[0] = f"a{k}"
+            links[0] = f"l{k}"
+
+    for bg in (False, True):
+        with RunLogWriter(tmp_path / f"{bg}.mcap", background=bg) as w:
+            calls(w)
+    assert (tmp_path / "False.mcap").read_bytes() == (tmp_path / "True.mcap").read_bytes()
