@@ -73,15 +73,19 @@ def ridge(X: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.maximum(RIDGE_REL * var, RIDGE_ABS)
 
 
-def data_moments(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centre x0 (D,), centred samples Xc (L, D) and their outer products (L, D*D).
+def data_moments(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre x0 (D,) and the centred samples with their outer products side by side,
+    ``[Xc, vec(Xc Xc^T)]`` (L, D + D*D), so the M-step's sums are one matmul.
 
     Centring at the data mean keeps ``sum g x x^T - n mu mu^T`` accurate: on 0.5 m reaches with
     mm spreads it loses ~5 of float64's 16 digits, far below the ridge.
     """
+    L, D = X.shape
     x0 = X.mean(axis=0)
-    Xc = X - x0
-    return x0, Xc, (Xc[:, :, None] * Xc[:, None, :]).reshape(len(X), -1)
+    XM = np.empty((L, D + D * D))
+    Xc = np.subtract(X, x0, out=XM[:, :D])
+    XM[:, D:] = (Xc[:, :, None] * Xc[:, None, :]).reshape(L, D * D)
+    return x0, XM
 
 
 def e_step(X: np.ndarray, lengths: np.ndarray, p: SpatialParams, log_extra=None):
@@ -105,7 +109,7 @@ def m_step(
     post,
     old: SpatialParams,
     r: np.ndarray,
-    moments: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    moments: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[SpatialParams, np.ndarray]:
     """Weighted M-step. Returns the new parameters and the (N, M) expected counts n_im.
 
@@ -134,11 +138,11 @@ def m_step(
     A[rows] = num[rows] / num[rows].sum(axis=1, keepdims=True)  # = num / den up to round-off
     n = GT.sum(axis=1).reshape(N, M)  # (N, M) expected counts
     nz = np.where(n > 0, n, 1.0)
-    x0, Xc, XXc = moments if moments is not None else data_moments(X)
-    mu_c = (GT @ Xc).reshape(N, M, D) / nz[..., None]  # means about x0
-    # scatter about the new mean: sum g (x - mu)(x - mu)^T = sum g x x^T - n mu mu^T (centred
-    # at x0, one matmul for all components)
-    Sigma = (GT @ XXc).reshape(N, M, D, D) - nz[..., None, None] * (
+    x0, XM = moments if moments is not None else data_moments(X)
+    S = GT @ XM  # (K, D + D*D): sum g x and sum g x x^T (centred at x0), one matmul
+    mu_c = S[:, :D].reshape(N, M, D) / nz[..., None]  # means about x0
+    # scatter about the new mean: sum g (x - mu)(x - mu)^T = sum g x x^T - n mu mu^T
+    Sigma = S[:, D:].reshape(N, M, D, D) - nz[..., None, None] * (
         mu_c[..., :, None] * mu_c[..., None, :]
     )
     mu = mu_c + x0

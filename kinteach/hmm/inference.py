@@ -150,8 +150,9 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     """forward_backward by ``recursions.state_sweeps`` (left-to-right A), state-major.
 
     ``gamma_t = alpha_t beta_t / g_t`` with ``g_t = sum_j alpha_t(j) beta_t(j)`` (the same for
-    every t of a sequence: its scaled likelihood), ``xi`` summed per sequence from
-    ``alpha_t(i) a_ij b_j(o_{t+1}) beta_{t+1}(j) / g_{t+1}`` ([Rabiner1989] eqs. 27, 37).
+    every t of a sequence: its scaled likelihood ``P = sum_j alpha_T(j)``), ``xi`` summed per
+    sequence from ``alpha_t(i) a_ij b_j(o_{t+1}) beta_{t+1}(j) / g_{t+1}`` ([Rabiner1989]
+    eqs. 27, 37).
     gamma is returned as the (L, N) view of an (N, L) array. None where a sequence's scaled
     likelihood is below ``recursions.SWEEP_FLOOR`` (the caller then renormalises per block).
     """
@@ -172,11 +173,11 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     with np.errstate(all="ignore"):
         alpha, beta = rec.state_sweeps(BsT, nPd, Po, starts, ends, pi)
         g = np.multiply(alpha, beta, out=BsT)  # (N, L), BsT is not needed any more
-        gs = g.sum(axis=0)  # (L,)
-    if not np.all(gs >= rec.SWEEP_FLOOR):  # also False for NaN
+        gs = g.sum(axis=0)  # (L,) = P(O^e) scaled, at every t of sequence e
+    if not np.all((gs >= rec.SWEEP_FLOOR) & (gs <= 2.0)):  # False for NaN and inf too
         return None
     W = beta
-    W /= gs  # (N, L) beta_t / g_t
+    W /= gs  # (N, L) beta_t / g_t; per-t normalisation: the rows of gamma sum to 1 exactly
     gT = np.multiply(alpha, W, out=g)  # (N, L) gamma^T
     loglik = np.log(gs[ends]) + np.add.reduceat(m, starts)
     # per-sequence sums over the steps t -> t+1 (0 across sequences; a zero last column lets

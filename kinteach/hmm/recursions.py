@@ -44,10 +44,11 @@ BLOCK = 16
 RESCALE = 8
 #: A block's unnormalised alpha or beta sum below this means precision was lost: fall back.
 UNDERFLOW = 1e-250
-#: ``state_sweeps`` is trusted where ``sum_j alpha_t(j) beta_t(j)`` (the sequence's scaled
-#: likelihood, <= 1) stays above this at every t: then every state with a posterior above
-#: 1e-12 has alpha and beta above 1e-212 (both are <= 1), far from float64's subnormals, and
-#: the terms lost to underflow (< 1e-308) are below 1e-96 of them.
+#: ``state_sweeps`` is trusted where every sequence's scaled likelihood
+#: ``P = sum_j alpha_T(j) = sum_j alpha_t(j) beta_t(j)`` (<= 1, the same at every t) is above
+#: this: then every state with a posterior above 1e-12 has alpha and beta above 1e-212 (both
+#: are <= 1), far from float64's subnormals, and the terms lost to underflow (< 1e-308) are
+#: below 1e-96 of them.
 SWEEP_FLOOR = 1e-200
 
 
@@ -89,7 +90,7 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
     sequence's last sample: the transposed system (``L^T`` with U = I).
 
     The emissions are scaled per sample (max 1), so alpha and beta are <= 1 and the check
-    against ``SWEEP_FLOOR`` is done by the caller on ``sum_j alpha beta``.
+    against ``SWEEP_FLOOR`` is done by the caller on ``sum_j alpha_t(j) beta_t(j)``.
     Returns (alpha, beta), both (N, L) C-contiguous.
     """
     N, L = BsT.shape
@@ -434,9 +435,12 @@ def blocked_is_cheaper(L: int, N: int, lengths: np.ndarray) -> bool:
 
 
 def is_left_to_right(A: np.ndarray) -> bool:
-    N = A.shape[0]
-    band = np.eye(N, dtype=bool) | np.eye(N, k=1, dtype=bool)
-    return not np.any(A[~band] != 0.0)
+    """True when ``a_ij = 0`` unless ``j in {i, i+1}`` (A bidiagonal)."""
+    off = np.array(A, dtype=float)  # (N, N) copy
+    i = np.arange(off.shape[0])
+    off[i, i] = 0.0
+    off[i[:-1], i[1:]] = 0.0
+    return not off.any()
 
 
 def log_alpha_beta(logB: np.ndarray, reset: np.ndarray, pi: np.ndarray, A: np.ndarray):
