@@ -180,22 +180,27 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     W /= gs  # (N, L) beta_t / g_t; per-t normalisation: the rows of gamma sum to 1 exactly
     gT = np.multiply(alpha, W, out=g)  # (N, L) gamma^T
     loglik = np.log(gs[ends]) + np.add.reduceat(m, starts)
-    # per-sequence sums over the steps t -> t+1 (0 across sequences; a zero last column lets
-    # reduceat run over the sequence starts even when the last sequence has one sample)
-    x = np.empty((N, L))
-    x[:, -1] = 0.0
+    gsum = np.add.reduceat(gT, starts, axis=1)  # (N, E) per-sequence sums of gamma
+    gamma_prev = gsum.T - gT[:, ends].T  # (E, N)
+    # xi summed per sequence over the steps t -> t+1. Leaving j: xo_t(j) = alpha_t(j) Po_t(j)
+    # beta_{t+1}(j+1) / g_{t+1} (0 across sequences; a zero last column lets reduceat run over
+    # the sequence starts even when the last sequence has one sample). Staying in j: as
+    # alpha_{t+1}(j) = Pd_t(j) alpha_t(j) + Po_t(j-1) alpha_t(j-1), xd_t(j) + xo_t(j-1) =
+    # gamma_{t+1}(j), so sum xd(j) = sum_{t > first} gamma_t(j) - sum xo(j-1) (no pass).
     E = len(lengths)
     xi = np.zeros((E, N, N))
     i = np.arange(N)
-    np.multiply(alpha[:, :-1], W[:, 1:], out=x[:, :-1])
-    x[:, :-1] *= nPd  # -a_jj b_j(o_{t+1}) alpha_t(j) beta_{t+1}(j) / g_{t+1}
-    xi[:, i, i] = -np.add.reduceat(x, starts, axis=1).T
+    xd = gsum - gT[:, starts]  # (N, E) sums of gamma over each sequence's later samples
     if N > 1:
-        xo = x[:-1]  # (N-1, L)
+        xo = np.empty((N - 1, L))
+        xo[:, -1] = 0.0
         np.multiply(alpha[:-1, :-1], W[1:, 1:], out=xo[:, :-1])
         xo[:, :-1] *= Po
-        xi[:, i[:-1], i[1:]] = np.add.reduceat(xo, starts, axis=1).T
-    gamma_prev = np.add.reduceat(gT, starts, axis=1).T - gT[:, ends].T  # (E, N)
+        xo_sum = np.add.reduceat(xo, starts, axis=1)  # (N-1, E)
+        xd[1:] -= xo_sum
+        xi[:, i[:-1], i[1:]] = xo_sum.T
+    np.maximum(xd, 0.0, out=xd)  # round-off of a subtraction where a_jj = 0
+    xi[:, i, i] = xd.T
     return Posterior(gT.T, xi, loglik, gamma_prev, False)
 
 
