@@ -24,9 +24,14 @@ def gaussian_logpdf(X: np.ndarray, mu: np.ndarray, Sigma: np.ndarray) -> np.ndar
     logdet = 2.0 * np.log(np.diagonal(C, axis1=1, axis2=2)).sum(axis=1)  # (K,)
     I = np.broadcast_to(np.eye(D), C.shape)
     Ci = np.linalg.solve(C, I)  # (K, D, D) lower-triangular inverses
-    # z_k = C_k^-1 (x - mu_k) = C_k^-1 x - C_k^-1 mu_k, for all k in one matmul.
-    Z = Ci.reshape(K * D, D) @ X.T  # (K D, L)
-    Z -= np.einsum("kde,ke->kd", Ci, mu).reshape(K * D, 1)
+    # z_k = C_k^-1 (x - mu_k) = [C_k^-1, -C_k^-1 mu_k] [x; 1], for all k in one matmul.
+    Wz = np.empty((K, D, D + 1))
+    Wz[:, :, :D] = Ci
+    Wz[:, :, D] = -np.einsum("kde,ke->kd", Ci, mu)
+    X1 = np.empty((D + 1, L))  # [X^T; 1]
+    X1[:D] = X.T
+    X1[D] = 1.0
+    Z = Wz.reshape(K * D, D + 1) @ X1  # (K D, L)
     Z *= Z
     Z3 = Z.reshape(K, D, L)
     maha = Z3[:, 0].copy()  # (K, L) sums of D squares, row by row (contiguous passes)
