@@ -141,10 +141,17 @@ def render_snapshots(
 ) -> bool:
     """Fig. 5: the robot at configurations ``configs`` (label, q (nq,)) beside each other.
 
-    Renders MuJoCo offscreen with ``MUJOCO_GL=egl`` (set here when unset). Returns False,
-    writing nothing, when offscreen rendering is not available on this machine.
+    Renders MuJoCo offscreen through EGL (DESIGN.md 6: works on these CPU machines). MuJoCo
+    picks its GL backend when it is first imported (the simulation did that long before, with
+    ``MUJOCO_GL`` unset: GLFW, which has no display here), so an EGL context is created and made
+    current explicitly before the renderer (whose own GLFW attempt then only warns; silenced).
+    ``MUJOCO_GL`` set to another backend is respected. Returns False, writing nothing, when
+    offscreen rendering is not available on this machine.
     """
+    import warnings
+
     os.environ.setdefault("MUJOCO_GL", "egl")
+    ctx = None
     try:
         import mujoco
 
@@ -154,10 +161,17 @@ def render_snapshots(
         mj = robot.mujoco(obstacles=tuple(scene.obstacles))
         m = mj.model
         d = mujoco.MjData(m)
-        renderer = mujoco.Renderer(m, height=360, width=480)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if os.environ["MUJOCO_GL"] == "egl":
+                from mujoco.egl import GLContext
+
+                ctx = GLContext(480, 360)
+                ctx.make_current()
+            renderer = mujoco.Renderer(m, height=360, width=480)
         cam = mujoco.MjvCamera()
         cam.lookat[:] = (-0.3, 0.0, 0.45)
-        cam.distance, cam.azimuth, cam.elevation = 2.2, 150.0, -20.0
+        cam.distance, cam.azimuth, cam.elevation = 1.5, 150.0, -20.0
         images = []
         for _, q in configs:
             mj.set_state(d, np.asarray(q, dtype=float), np.zeros(m.nv))
@@ -167,6 +181,9 @@ def render_snapshots(
         renderer.close()
     except Exception:  # noqa: BLE001 - no GL context on this machine: the figure is optional
         return False
+    finally:
+        if ctx is not None:
+            ctx.free()
     with panel_figure(1, len(images), title="elbow refinement: snapshots") as (fig, axs):
         for ax, img, (label, _) in zip(axs[0], images, configs, strict=True):
             ax.imshow(img)
