@@ -94,6 +94,7 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
     Returns (alpha, beta), both (N, L) C-contiguous.
     """
     N, L = BsT.shape
+    nPd = np.ascontiguousarray(nPd, dtype=np.float64)  # rows handed to LAPACK by address
     solve = _BidiagonalSolver(L)
     alpha = np.empty((N, L))
     beta = np.empty((N, L))
@@ -141,26 +142,28 @@ class _BidiagonalSolver:
             self._n = ctypes.byref(int_t(L))
             self._one = ctypes.byref(int_t(1))
             self._trans = ctypes.byref(int_t(1))  # solve A^T x = b (U^T then L^T)
+            self._fixed = [_address(a) for a in (self.one, self.du2, self.ipiv, self.zero)]
         else:
             self.ipiv = np.arange(1, L + 1, dtype=np.int32)
 
     def __call__(self, e: np.ndarray, x: np.ndarray, *, forward: bool) -> None:
         """Solve in place; e (L-1,) contiguous float64, x (L,) contiguous float64."""
-        dl, du = (self.zero, e) if forward else (e, self.zero)
         if self.c is not None:
-            fn, _ = self.c
-            p = np.ndarray.__array_interface__.__get__
-            fn(
-                self._trans, self._n, self._one,
-                p(dl)["data"][0], p(self.one)["data"][0], p(du)["data"][0],
-                p(self.du2)["data"][0], p(self.ipiv)["data"][0], p(x)["data"][0], self._n,
-            )  # fmt: skip
+            one, du2, ipiv, zero = self._fixed
+            pe, px = _address(e), _address(x)
+            dl, du = (zero, pe) if forward else (pe, zero)
+            self.c[0](self._trans, self._n, self._one, dl, one, du, du2, ipiv, px, self._n)
             return
         from scipy.linalg.lapack import dgttrs
 
+        dl, du = (self.zero, e) if forward else (e, self.zero)
         y, _info = dgttrs(dl, self.one, du, self.du2, self.ipiv, x, trans="T", overwrite_b=1)
         if y.__array_interface__["data"][0] != x.__array_interface__["data"][0]:
             x[:] = y
+
+
+def _address(a: np.ndarray) -> int:
+    return a.__array_interface__["data"][0]
 
 
 _NATIVE: list = []  # [(dgtts2, integer type) or None], filled on first use
