@@ -185,11 +185,13 @@ def peak_memory(
     with RunLogWriter(
         tmp / "mem.mcap", force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
     ) as log:
-        proc = getattr(log, "_proc", None)
         done = threading.Event()
 
         def watch() -> None:  # the log process's VmHWM until the run ends
-            while proc is not None and not done.wait(0.1):
+            while not done.wait(0.05):
+                proc = getattr(log, "_proc", None)  # started once some records wait
+                if proc is None:
+                    continue
                 try:
                     with open(f"/proc/{proc.pid}/status") as f:
                         for line in f:

@@ -54,8 +54,9 @@ from kinteach.record.writer import (
 )
 
 FLUSH_BYTES = 64 << 10  # records buffered here before they go into the ring
-START_BYTES = 256 << 10  # records buffered before the log process starts (~1.7 s of an LWR
-# log at 100 Hz): a log that closes smaller is replayed here, without a process (~0.3 s start)
+START_BYTES = 64 << 10  # records buffered before the log process starts (~0.4 s of an LWR
+# log at 100 Hz, so its ~0.3 s start overlaps the run): a log that closes smaller is replayed
+# here at close, without a process
 MAX_STRUCTURES = 4096  # distinct call shapes given an id; beyond, calls go as ready JSON
 JOIN_TIMEOUT_S = 30.0  # how long ``abort`` waits for the log process before killing it
 _D = wire.doubles(1)
@@ -158,7 +159,9 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._buf += wire.record(wire.INIT, json.dumps(init).encode("utf-8"))
 
     def _start_process(self) -> None:
-        """Start the log process on the temp file and a fresh ring."""
+        """Start the log process on the temp file and a fresh ring (once)."""
+        if self._proc is not None:
+            return
         child_fds: list[int] = [self._fd]
         self._fd = -1
         try:

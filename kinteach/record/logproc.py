@@ -88,6 +88,7 @@ def run(
                 replay.writer.close("interrupted")
             finish_file(out, tmp, path, force)
         ring.set_state(DONE)
+        ring.ring()
         return 0
     except BaseException as e:  # noqa: BLE001 - reported to the producer through the ring
         with contextlib.suppress(OSError):
@@ -100,6 +101,7 @@ def run(
             ring.set_state(FAILED, FAIL_OS, e.strerror or str(e))
         else:
             ring.set_state(FAILED, FAIL_BUG, f"{type(e).__name__}: {e}")
+        ring.ring()
         return 1
     finally:
         ring.close()
@@ -108,8 +110,12 @@ def run(
 def main(argv: list[str]) -> int:
     file_fd, ring_fd, bell_in, bell_out = (int(a) for a in argv[:4])
     tmp, path, force = argv[4], argv[5], argv[6] == "1"
+    import mcap.writer  # noqa: F401 - imported before the first record, not while replaying
+
     return run(file_fd, ring_fd, bell_in, bell_out, tmp, path, force)
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    code = main(sys.argv[1:])
+    sys.stderr.flush()
+    os._exit(code)  # the file is in place and reported: skip the interpreter's teardown
