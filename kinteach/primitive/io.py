@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
 from kinteach.fileio import atomic_write
 from kinteach.hmm.model import HMM
@@ -234,9 +235,9 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
         mu = _array(m, "means", 2, source)[:, None, :]
         Sigma = _array(m, "covariances", 3, source)[:, None, :, :]
     dt = m.get("sample_period_s", 0.01)
-    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not dt > 0:
+    if not is_finite_number(dt) or not dt > 0:
         raise InputError(
-            f"model.sample_period_s must be a positive number, got {dt!r}", path=source
+            f"model.sample_period_s must be a positive number, got {repr(dt)[:40]}", path=source
         )
     try:
         hmm = HMM(initial=pi, transition=A, weights=c, means=mu, covariances=Sigma, dt=float(dt))
