@@ -8,7 +8,7 @@ On the norm ``f = ||f_e||`` of the estimated external force (N):
 ``f_s <= f``       ``T3 = [T_ic, T_ee]``       index 2
 =================  ==========================  =========
 
-The same index selects ``[T_ee, T_elbow]``, ``[T_ee, T_elbow, T_ic]``, ``[T_ic, T_ee, T_elbow]``
+The same index selects ``[T_ee, T_elbow]``, ``[T_ee, T_ic, T_elbow]``, ``[T_ic, T_ee, T_elbow]``
 when a null-space primitive runs (:data:`kinteach.control.tasks.DEFINITIONS_NULLSPACE`).
 
 Against chatter (an estimated force is noisy and a teacher's push hovers near a threshold):
