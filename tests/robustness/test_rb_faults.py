@@ -32,9 +32,18 @@ def _big_demo(path: Path) -> Path:
     return path
 
 
-def _interrupt(args: list[str], delay: float, sig: int, cwd: Path) -> tuple[int, str]:
+def _interrupt(
+    args: list[str], delay: float, sig: int, cwd: Path, ready: Path | None = None
+) -> tuple[int, str]:
+    """Run kinteach, send ``sig`` after ``delay`` s (counted from when a temp file appears in
+    ``ready``, when given: the command is then past its imports and input checks, which take
+    a few seconds on a loaded machine)."""
     proc = subprocess.Popen([sys.executable, "-m", "kinteach", *args], cwd=cwd, env=ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if ready is not None:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and proc.poll() is None and not _leftovers(ready):
+            time.sleep(0.05)
     time.sleep(delay)
     still_running = proc.poll() is None
     proc.send_signal(sig)
@@ -95,7 +104,7 @@ def test_signal_during_run_leaves_readable_log(seeds, tmp_path: Path, sig: int) 
     log, demo = tmp_path / "r.mcap", tmp_path / "d.csv"
     args = ["run", "--robot", "lwr4", "--primitive", str(seeds["primitive"]), "--controller",
             "position", "--duration", "600", "-o", str(log), "--demo-out", str(demo)]
-    code, err = _interrupt(args, 2.0, sig, tmp_path)
+    code, err = _interrupt(args, 1.0, sig, tmp_path, ready=tmp_path)
     assert code != 0 and "Traceback" not in err, err
     assert _leftovers(tmp_path) == []
     assert not demo.exists()
