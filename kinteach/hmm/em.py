@@ -28,6 +28,7 @@ import numpy as np
 
 from kinteach.hmm.emission import mixture_logpdf
 from kinteach.hmm.inference import forward_backward
+from kinteach.hmm.recursions import release_scratch
 
 #: Ridge relative to each dim's (weighted) data variance, added in every M-step. 1e-4 (the
 #: usual choice) is a 2 mm std on 0.5 m reaches, above their sensor noise; 1e-5 is 0.6 mm.
@@ -225,6 +226,7 @@ def baum_welch(
             fell, fall_it = True, len(objs)
         lls.append(ll)
         objs.append(obj)
+    release_scratch()
     log = EMLog(tuple(lls), tuple(objs), it, converged, fell, fall_it, tuple(sorted(reseeded)))
     return p, log
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinteach.hmm.recursions import scratch
+
 LOG_2PI = float(np.log(2.0 * np.pi))
 
 
@@ -28,10 +30,10 @@ def gaussian_logpdf(X: np.ndarray, mu: np.ndarray, Sigma: np.ndarray) -> np.ndar
     Wz = np.empty((K, D, D + 1))
     Wz[:, :, :D] = Ci
     Wz[:, :, D] = -np.einsum("kde,ke->kd", Ci, mu)
-    X1 = np.empty((D + 1, L))  # [X^T; 1]
+    X1 = scratch("emission.X1", (D + 1, L))  # [X^T; 1] (scratch: reused by EM's next call)
     X1[:D] = X.T
     X1[D] = 1.0
-    Z = Wz.reshape(K * D, D + 1) @ X1  # (K D, L)
+    Z = np.matmul(Wz.reshape(K * D, D + 1), X1, out=scratch("emission.Z", (K * D, L)))
     Z *= Z
     Z3 = Z.reshape(K, D, L)
     maha = Z3[:, 0].copy()  # (K, L) sums of D squares, row by row (contiguous passes)

@@ -169,9 +169,14 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     if end_state:
         BsT[:-1, ends] = -np.inf  # end_in_last_state
     _exp_scaled(BsT)
-    nPd, Po = rec.transition_weights(BsT, A, starts)
+    S = rec.scratch  # arrays reused across EM iterations (none of them leaves this function)
+    nPd, Po = rec.transition_weights(
+        BsT, A, starts, out=(S("nPd", (N, L - 1)), S("Po", (N - 1, L - 1)))
+    )
     with np.errstate(all="ignore"):
-        alpha, beta = rec.state_sweeps(BsT, nPd, Po, starts, ends, pi)
+        alpha, beta = rec.state_sweeps(
+            BsT, nPd, Po, starts, ends, pi, out=(S("alpha", (N, L)), S("beta", (N, L)))
+        )
         g = np.multiply(alpha, beta, out=BsT)  # (N, L), BsT is not needed any more
         gs = g.sum(axis=0)  # (L,) = P(O^e) scaled, at every t of sequence e
     if not np.all((gs >= rec.SWEEP_FLOOR) & (gs <= 2.0)):  # False for NaN and inf too
@@ -192,7 +197,7 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     i = np.arange(N)
     xd = gsum - gT[:, starts]  # (N, E) sums of gamma over each sequence's later samples
     if N > 1:
-        xo = np.empty((N - 1, L))
+        xo = S("xo", (N - 1, L))
         xo[:, -1] = 0.0
         np.multiply(alpha[:-1, :-1], W[1:, 1:], out=xo[:, :-1])
         xo[:, :-1] *= Po

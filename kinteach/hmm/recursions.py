@@ -32,6 +32,7 @@ above ``SWEEP_FLOOR`` (demos up to ~10^4 samples), else the blocks take over.
 from __future__ import annotations
 
 import ctypes
+import threading
 
 import numpy as np
 
@@ -58,7 +59,30 @@ def sequence_starts(lengths: np.ndarray) -> np.ndarray:
     return np.concatenate(([0], np.cumsum(lengths)[:-1])).astype(np.int64)
 
 
-def transition_weights(BsT: np.ndarray, A: np.ndarray, starts: np.ndarray):
+#: Scratch arrays up to this many float64 values are kept per thread between calls (EM calls
+#: the same shapes every iteration; a fresh large array costs a page fault per 4 kB).
+SCRATCH_MAX = 1 << 20
+_SCRATCH = threading.local()
+
+
+def scratch(name: str, shape: tuple[int, ...]) -> np.ndarray:
+    """An uninitialised float64 array for temporaries that never leave the calling function,
+    reused by the next call with the same name in this thread (fresh above SCRATCH_MAX)."""
+    if int(np.prod(shape)) > SCRATCH_MAX:
+        return np.empty(shape)
+    arrays = _SCRATCH.__dict__.setdefault("arrays", {})
+    a = arrays.get(name)
+    if a is None or a.shape != shape:
+        a = arrays[name] = np.empty(shape)
+    return a
+
+
+def release_scratch() -> None:
+    """Drop this thread's scratch arrays (at the end of an EM run)."""
+    _SCRATCH.__dict__.pop("arrays", None)
+
+
+def transition_weights(BsT: np.ndarray, A: np.ndarray, starts: np.ndarray, out=None):
     """The two transition terms of every step t -> t+1 on the concatenated axis.
 
     Args:
@@ -67,17 +91,19 @@ def transition_weights(BsT: np.ndarray, A: np.ndarray, starts: np.ndarray):
     Returns:
         nPd (N, L-1) ``-a_jj b_j(o_{t+1})`` (negated: the off-diagonal of the systems in
         ``state_sweeps``) and Po (N-1, L-1) ``a_j,j+1 b_{j+1}(o_{t+1})``, both 0 at the steps
-        that cross into a new sequence (t + 1 in starts).
+        that cross into a new sequence (t + 1 in starts). ``out``: arrays of those shapes to
+        write them into.
     """
     cut = starts[1:] - 1  # (E-1,) the step t -> t+1 = start of the next sequence
-    nPd = BsT[:, 1:] * -np.diagonal(A)[:, None]  # (N, L-1)
-    Po = BsT[1:, 1:] * np.diagonal(A, 1)[:, None]  # (N-1, L-1)
+    nPd, Po = out if out is not None else (None, None)
+    nPd = np.multiply(BsT[:, 1:], -np.diagonal(A)[:, None], out=nPd)  # (N, L-1)
+    Po = np.multiply(BsT[1:, 1:], np.diagonal(A, 1)[:, None], out=Po)  # (N-1, L-1)
     nPd[:, cut] = 0.0
     Po[:, cut] = 0.0
     return nPd, Po
 
 
-def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends, pi):
+def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends, pi, out=None):
     """Unnormalised alpha and beta (N, L) by one bidiagonal solve per state and direction.
 
     With ``Pd = -nPd``, forward ([Rabiner1989] eq. 20 with a bidiagonal A), for every state
@@ -91,13 +117,12 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
 
     The emissions are scaled per sample (max 1), so alpha and beta are <= 1 and the check
     against ``SWEEP_FLOOR`` is done by the caller on ``sum_j alpha_t(j) beta_t(j)``.
-    Returns (alpha, beta), both (N, L) C-contiguous.
+    Returns (alpha, beta), both (N, L) C-contiguous (``out``, when given, is written).
     """
     N, L = BsT.shape
     nPd = np.ascontiguousarray(nPd, dtype=np.float64)  # rows handed to LAPACK by address
     solve = _BidiagonalSolver(L)
-    alpha = np.empty((N, L))
-    beta = np.empty((N, L))
+    alpha, beta = out if out is not None else (np.empty((N, L)), np.empty((N, L)))
     for j in range(N):
         a = alpha[j]
         if j == 0:
