@@ -39,9 +39,7 @@ def check_output_path(path: str | os.PathLike[str], *, force: bool) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_output(
-    path: str | os.PathLike[str], *, force: bool, mode: str = "wb"
-) -> Iterator[IO]:
+def atomic_output(path: str | os.PathLike[str], *, force: bool, mode: str = "wb") -> Iterator[IO]:
     """Open a temporary file beside ``path``; on success fsync and move it into place.
 
     On any exception (including KeyboardInterrupt) the temporary file is removed and nothing

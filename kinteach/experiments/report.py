@@ -51,8 +51,16 @@ class Report:
         return all(c.passed for c in self.claims)
 
 
-def claim(name: str, statement: str, paper: str, measured: float, unit: str, *,
-          below: float | None = None, above: float | None = None) -> Claim:
+def claim(
+    name: str,
+    statement: str,
+    paper: str,
+    measured: float,
+    unit: str,
+    *,
+    below: float | None = None,
+    above: float | None = None,
+) -> Claim:
     """A claim checked as ``measured < below`` and/or ``measured > above``."""
     ok = True
     parts = []
@@ -67,13 +75,21 @@ def claim(name: str, statement: str, paper: str, measured: float, unit: str, *,
 
 def report_markdown(r: Report) -> str:
     """The report as a markdown page."""
-    lines = [f"# {r.experiment}: {r.title}", "", f"Paper: {r.paper}  ",
-             f"Setting: {'short (CI)' if r.short else 'full'}  ",
-             f"Result: {'PASS' if r.passed else 'FAIL'}", "",
-             "| claim | paper | measured | criterion | pass |", "| --- | --- | --- | --- | --- |"]
+    lines = [
+        f"# {r.experiment}: {r.title}",
+        "",
+        f"Paper: {r.paper}  ",
+        f"Setting: {'short (CI)' if r.short else 'full'}  ",
+        f"Result: {'PASS' if r.passed else 'FAIL'}",
+        "",
+        "| claim | paper | measured | criterion | pass |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for c in r.claims:
-        lines.append(f"| {c.statement} | {c.paper} | {c.measured:.4g} {c.unit} | {c.criterion} | "
-                     f"{'yes' if c.passed else 'NO'} |")
+        lines.append(
+            f"| {c.statement} | {c.paper} | {c.measured:.4g} {c.unit} | {c.criterion} | "
+            f"{'yes' if c.passed else 'NO'} |"
+        )
     if r.figures:
         lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in r.figures]
     if r.notes:
@@ -93,5 +109,7 @@ def write_report(r: Report, out_dir: Path, *, force: bool = True) -> tuple[Path,
 
 def claims_table(claims: Sequence[Claim]) -> list[list[str]]:
     """Rows for a terminal table."""
-    return [[c.name, c.paper, f"{c.measured:.4g} {c.unit}", "pass" if c.passed else "FAIL"]
-            for c in claims]
+    return [
+        [c.name, c.paper, f"{c.measured:.4g} {c.unit}", "pass" if c.passed else "FAIL"]
+        for c in claims
+    ]

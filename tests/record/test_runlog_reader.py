@@ -187,10 +187,22 @@ def _mf_primitive(references: dict | None) -> object:
     means = np.zeros((2, 1, 1 + D))
     means[:, 0, 0] = [0.5, 1.5]  # s
     cov = np.tile(np.diag([0.08] + [0.01] * D), (2, 1, 1, 1))  # (2, 1, 1+D, 1+D)
-    model = HMM(initial=[1.0, 0.0], transition=[[0.99, 0.01], [0.0, 1.0]], weights=np.ones((2, 1)),
-                means=means, covariances=cov, dt=DT)
-    prim = Primitive(model=model, dims=dims, frame="ee",
-                     units=("m",) * 6 + ("rad",) * 3, name="mf", provenance={"command": "test"})
+    model = HMM(
+        initial=[1.0, 0.0],
+        transition=[[0.99, 0.01], [0.0, 1.0]],
+        weights=np.ones((2, 1)),
+        means=means,
+        covariances=cov,
+        dt=DT,
+    )
+    prim = Primitive(
+        model=model,
+        dims=dims,
+        frame="ee",
+        units=("m",) * 6 + ("rad",) * 3,
+        name="mf",
+        provenance={"command": "test"},
+    )
     return with_orientation_reference(prim, references) if references else prim
 
 
@@ -204,8 +216,13 @@ def mf_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
         for k in range(MF_STEPS):
             t = k * DT
             R = _rot(axis, 4.0 * k / (MF_STEPS - 1))
-            w.frames(t, {"ee": ([0.1 * t, 0.2, 0.3], _wxyz(R), None, None),
-                         "elbow": ([0.0, t, 0.5], [1.0, 0.0, 0.0, 0.0], None, None)})
+            w.frames(
+                t,
+                {
+                    "ee": ([0.1 * t, 0.2, 0.3], _wxyz(R), None, None),
+                    "elbow": ([0.0, t, 0.5], [1.0, 0.0, 0.0, 0.0], None, None),
+                },
+            )
             w.interaction(t, "ee", 0.5 <= t < 0.8, 10.0)
             w.interaction(t, "elbow", 1.2 <= t < 1.5, 10.0)
     return p
@@ -224,8 +241,7 @@ def test_frames_demo_holds_the_primitive_dims_with_its_references(mf_run: Path) 
     d = read_run_demo(mf_run, primitive=prim)
     assert d.columns == prim.dims and d.data.shape == (MF_STEPS, 9)
     t = np.arange(MF_STEPS) * DT
-    np.testing.assert_allclose(d.data[:, :3], np.column_stack([0 * t, t, 0 * t + 0.5]),
-                               atol=1e-15)
+    np.testing.assert_allclose(d.data[:, :3], np.column_stack([0 * t, t, 0 * t + 0.5]), atol=1e-15)
     np.testing.assert_allclose(d.data[:, 3], 0.1 * t, atol=1e-15)
     axis = np.array([1.0, 2.0, 2.0]) / 3.0
     R = np.stack([_rot(axis, 4.0 * k / (MF_STEPS - 1)) for k in range(MF_STEPS)])
@@ -244,8 +260,9 @@ def test_frames_demo_default_reference_is_the_robot_home(mf_run: Path) -> None:
     d = read_run_demo(mf_run, primitive=_mf_primitive(None))
     from scipy.spatial.transform import Rotation
 
-    np.testing.assert_allclose(d.data[0, 6:9], Rotation.from_matrix(R_home.T).as_rotvec(),
-                               atol=ROTVEC_TOL)
+    np.testing.assert_allclose(
+        d.data[0, 6:9], Rotation.from_matrix(R_home.T).as_rotvec(), atol=ROTVEC_TOL
+    )
 
 
 def test_frames_demo_mask_is_the_union_of_the_frames_interactions(mf_run: Path) -> None:
