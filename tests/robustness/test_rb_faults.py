@@ -75,7 +75,9 @@ def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig
     """SIGINT/SIGTERM during learn or refine: non-zero exit, no output file, no temp file."""
     out = tmp_path / "p.json"
     if command == "learn":
-        args = ["learn", str(work["demo"]), "--states", "40", "-o", str(out)]
+        # 120 states on 30k samples: ~6 s of EM (40 states finished within 1.5 s once the
+        # EM got faster)
+        args = ["learn", str(work["demo"]), "--states", "120", "-o", str(out)]
     else:  # the big demo does not share the seed's dims: learn a 4-D primitive first
         prim = tmp_path.parent / f"prim4_{_sig_name(sig)}.json"
         if not prim.exists():
@@ -83,7 +85,7 @@ def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig
             np.savez(small, t=np.arange(200) * 0.01, data=np.random.default_rng(0).normal(
                 size=(200, 4)).cumsum(0) * 0.01, columns=np.array(["a", "b", "c", "d"]))
             subprocess.run([sys.executable, "-m", "kinteach", "learn", str(small), "--states",
-                            "40", "-o", str(prim)], env=ENV, check=True, capture_output=True)
+                            "90", "-o", str(prim)], env=ENV, check=True, capture_output=True)
         args = ["refine", str(prim), str(work["demo"]), "--eta", "0.5", "-o", str(out)]
     code, err = _interrupt(args, 1.5, sig, tmp_path)
     assert code != 0
