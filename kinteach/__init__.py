@@ -1,8 +1,8 @@
 """kinteach: teaching robots by touch.
 
-Motion primitives as left-to-right HMMs with temporal-spatial Gaussians ([Lee2011], [Saveriano2015]),
-refined one demonstration at a time; Task Transition Control and the motion refinement tube,
-run in MuJoCo with Pinocchio.
+Motion primitives as left-to-right HMMs with temporal-spatial Gaussians ([Lee2011],
+[Saveriano2015]), refined one demonstration at a time; Task Transition Control and the motion
+refinement tube, run in MuJoCo with Pinocchio.
 
 References
 ----------

@@ -17,7 +17,8 @@ DISPLACEMENT_REL_TOL = 0.01  # asked ~10 %; measured 0.001 % after 6 s, ~1 % aft
 
 @pytest.fixture(scope="module")
 def sim():
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco
+
     from kinteach.robot import load_robot
 
     robot = load_robot("lwr4")

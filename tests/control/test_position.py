@@ -15,7 +15,8 @@ SERVO_TOL_RAD = 2e-3  # joint servo error on a 0.3 rad/s ramp (measured below 1e
 
 @pytest.fixture(scope="module")
 def sim():
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco
+
     from kinteach.robot import load_robot
 
     robot = load_robot("lwr4")

@@ -65,7 +65,8 @@ def test_demos_whose_columns_differ(tmp_path):
     """Demos learned together must share their columns; the error names the difference."""
     a = _write(tmp_path, "a.csv", "t,x,y\n0,1,2\n1,2,3\n")
     b = _write(tmp_path, "b.csv", "t,x,z\n0,1,2\n1,2,3\n")
-    with pytest.raises(InputError, match=r"b\.csv: columns .* differ .*missing \['y'\], extra \['z'\]"):
+    pattern = r"b\.csv: columns .* differ .*missing \['y'\], extra \['z'\]"
+    with pytest.raises(InputError, match=pattern):
         read_demos([a, b])
 
 

@@ -8,5 +8,5 @@ from lwr_sim import Lwr, make_lwr
 
 @pytest.fixture(scope="module")
 def lwr() -> Lwr:
-    pytest.importorskip("mujoco")
+    import mujoco  # noqa: F401
     return make_lwr()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 
+import hmmlearn.hmm as hmmlearn
 import numpy as np
 import pytest
 
@@ -11,8 +12,6 @@ from kinteach.hmm import forward_backward, learn, loglikelihood, posterior, vite
 from kinteach.hmm import inference as inf
 from kinteach.hmm import recursions as rec
 from kinteach.hmm.emission import gaussian_logpdf
-
-hmmlearn = pytest.importorskip("hmmlearn.hmm")
 
 REL_LL = 1e-8  # relative agreement of two float64 implementations of the same sum
 ABS_GAMMA = 1e-8  # posteriors are probabilities in [0, 1]

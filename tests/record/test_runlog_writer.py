@@ -127,7 +127,7 @@ def test_closed_log_reopens_and_writes_are_refused(tmp_path: Path) -> None:
 
 def test_tf_messages_follow_foxglove_schema(tmp_path: Path) -> None:
     """Every /tf message validates against foxglove.FrameTransforms; times are sec/nsec."""
-    jsonschema = pytest.importorskip("jsonschema")
+    import jsonschema
     p = tmp_path / "r.mcap"
     write_run(p, steps=30)
     t, msgs = RunLog.open(p).messages("/tf")
@@ -140,7 +140,7 @@ def test_tf_messages_follow_foxglove_schema(tmp_path: Path) -> None:
 
 def test_every_message_validates_against_its_schema(tmp_path: Path) -> None:
     """Each topic's stored JSON Schema accepts every message on it."""
-    jsonschema = pytest.importorskip("jsonschema")
+    import jsonschema
     from mcap.reader import make_reader
 
     p = tmp_path / "r.mcap"

@@ -84,7 +84,7 @@ def test_bad_entries(tmp_path: Path, old: str, new: str, key: str, words: str) -
 @pytest.mark.parametrize("euler", [(10.0, 20.0, 30.0), (90.0, 0.0, 0.0), (-45.0, 120.0, 270.0)])
 def test_quaternion_matches_mujoco(euler: tuple[float, float, float]) -> None:
     """quat_wxyz equals mujoco.mju_euler2Quat with MuJoCo's default sequence "xyz"."""
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco
     q = np.zeros(4)
     mujoco.mju_euler2Quat(q, np.radians(euler), "xyz")
     got = Obstacle("o", "sphere", (0.0, 0.0, 0.0), (0.1,), euler).quat_wxyz
