@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from kinteach.robot.mujoco_model import quat_of, set_inertial
+
 if TYPE_CHECKING:
     import mujoco
 
@@ -76,31 +78,6 @@ class FloatingModel:
         return data.qpos[self.qpos_index].copy()
 
 
-def _quat(R: np.ndarray) -> np.ndarray:
-    import mujoco
-
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
-    return q
-
-
-def _inertial(body, link) -> None:  # noqa: ANN001 - MjsBody, urdf Link
-    body.explicitinertial = True
-    if link.inertial is None or link.inertial.mass <= 0:
-        body.mass, body.inertia = 0.0, [0.0, 0.0, 0.0]
-        return
-    ine = link.inertial
-    R = ine.T_link_com[:3, :3]
-    I_link = R @ ine.inertia @ R.T  # (3, 3) about the CoM, link axes
-    lam, V = np.linalg.eigh(I_link)
-    if np.linalg.det(V) < 0:
-        V[:, 2] *= -1
-    body.mass = ine.mass
-    body.ipos = ine.T_link_com[:3, 3]
-    body.iquat = _quat(V)
-    body.inertia = np.maximum(lam, 1e-6)
-
-
 def build_floating_model(
     robot: Robot,
     points: Mapping[str, tuple[str, Sequence[float]]],
@@ -135,7 +112,7 @@ def build_floating_model(
         body = parent_body.add_body()
         body.name = name
         body.pos = T_parent_link[:3, 3]
-        body.quat = _quat(T_parent_link[:3, :3])
+        body.quat = quat_of(T_parent_link[:3, :3])
         if joint is None:
             fj = body.add_freejoint()
             fj.name = "floating_base"
@@ -144,7 +121,7 @@ def build_floating_model(
             body.mass = BASE_MASS
             body.inertia = [BASE_INERTIA] * 3
         else:
-            _inertial(body, urdf.links[name])
+            set_inertial(body, urdf.links[name], floor=1e-6)  # no zero moments
         if joint is not None and joint.type != "fixed":
             jt = body.add_joint()
             jt.name = joint.name

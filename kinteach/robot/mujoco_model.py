@@ -104,7 +104,8 @@ class MujocoRobot:
         data.ctrl[self.actuator_index] = tau
 
 
-def _quat(R: np.ndarray) -> np.ndarray:
+def quat_of(R: np.ndarray) -> np.ndarray:
+    """(4,) MuJoCo quaternion (w, x, y, z) of a rotation matrix."""
     import mujoco
 
     q = np.zeros(4)
@@ -118,7 +119,7 @@ def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:  # no
     g = body.add_geom()
     g.name = name
     g.pos = shape.T_link_shape[:3, 3]
-    g.quat = _quat(shape.T_link_shape[:3, :3])
+    g.quat = quat_of(shape.T_link_shape[:3, :3])
     if shape.kind == "box":
         g.type, g.size = mujoco.mjtGeom.mjGEOM_BOX, np.array(shape.size) / 2
     elif shape.kind == "cylinder":
@@ -140,7 +141,9 @@ def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:  # no
         g.rgba = (0.5, 0.5, 0.9, 0.4)
 
 
-def _set_inertial(body, link) -> None:  # noqa: ANN001
+def set_inertial(body, link, floor: float = 0.0) -> None:  # noqa: ANN001 - MjsBody, urdf Link
+    """A URDF link's inertial on a MuJoCo spec body: mass, CoM, principal axes and moments
+    (each at least ``floor`` [kg m^2]); a link without mass gets none."""
     body.explicitinertial = True
     if link.inertial is None or link.inertial.mass <= 0:
         body.mass, body.inertia = 0.0, [0.0, 0.0, 0.0]
@@ -153,8 +156,8 @@ def _set_inertial(body, link) -> None:  # noqa: ANN001
         V[:, 2] *= -1
     body.mass = ine.mass
     body.ipos = ine.T_link_com[:3, 3]
-    body.iquat = _quat(V)
-    body.inertia = np.maximum(lam, 0.0)
+    body.iquat = quat_of(V)
+    body.inertia = np.maximum(lam, floor)
 
 
 def _groups(robot: Robot) -> tuple[dict[str, str], dict[str, str | None]]:
@@ -212,8 +215,8 @@ def build_mujoco(
         body = parent_body.add_body()
         body.name = name
         body.pos = T_parent_link[:3, 3]
-        body.quat = _quat(T_parent_link[:3, :3])
-        _set_inertial(body, link)
+        body.quat = quat_of(T_parent_link[:3, :3])
+        set_inertial(body, link)
         if joint is not None and joint.type != "fixed":
             jt = body.add_joint()
             jt.name = joint.name
