@@ -121,7 +121,7 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
     """
     N, L = BsT.shape
     nPd = np.ascontiguousarray(nPd, dtype=np.float64)  # rows handed to LAPACK by address
-    solve = _BidiagonalSolver(L)
+    solve = _BandSolver(nPd) if _native_dtbsv() is not None else _BidiagonalSolver(L)
     alpha, beta = out if out is not None else (np.empty((N, L)), np.empty((N, L)))
     for j in range(N):
         a = alpha[j]
@@ -142,6 +142,71 @@ def state_sweeps(BsT: np.ndarray, nPd: np.ndarray, Po: np.ndarray, starts, ends,
         b[ends] = 1.0
         solve(nPd[j], b, forward=False)
     return alpha, beta
+
+
+class _BandSolver:
+    """The same recurrences as ``_BidiagonalSolver`` by BLAS ``dtbsv``: the unit lower
+    bidiagonal band (sub-diagonal e_t) solved forward (``A x = b``) or, transposed, backward
+    (``A^T x = b``) in one pass (~2x faster than ``dgtts2``, which also runs an empty second
+    sweep and pivot checks: 33 vs 63 us for 5155 samples here). The bands of all states are
+    laid out once per sweep; ``e`` must be a row of the ``nPd`` given at construction."""
+
+    def __init__(self, nPd: np.ndarray) -> None:
+        fn, int_t = _native_dtbsv()
+        N, Lm1 = nPd.shape
+        L = Lm1 + 1
+        self.band = np.empty((N, L, 2))  # state j: column-major (2, L) band, lda = 2
+        self.band[:, :, 0] = 1.0  # the unit diagonal (not read with diag = "U")
+        self.band[:, :-1, 1] = nPd
+        self.band[:, -1, 1] = 0.0
+        self.base = _address(nPd)
+        self.row = nPd.strides[0]
+        self.fn = fn
+        self._n, self._k = ctypes.byref(int_t(L)), ctypes.byref(int_t(1))
+        self._lda, self._inc = ctypes.byref(int_t(2)), ctypes.byref(int_t(1))
+
+    def __call__(self, e: np.ndarray, x: np.ndarray, *, forward: bool) -> None:
+        """Solve in place; ``e`` a row of nPd (located by address), x (L,) contiguous."""
+        j = (_address(e) - self.base) // self.row
+        self.fn(b"L", b"N" if forward else b"T", b"U", self._n, self._k,
+                _address(self.band[j]), self._lda, _address(x), self._inc)  # fmt: skip
+
+
+_NATIVE_TBSV: list = []  # [(dtbsv, integer type) or None], filled on first use
+
+
+def _native_dtbsv():
+    """The bundled OpenBLAS's ``dtbsv`` through ctypes (checked on a known system), or None."""
+    if _NATIVE_TBSV:
+        return _NATIVE_TBSV[0]
+    found = None
+    try:
+        found = _find_native(
+            (("scipy_dtbsv_64_", ctypes.c_int64), ("dtbsv_64_", ctypes.c_int64),
+             ("scipy_dtbsv_", ctypes.c_int32), ("dtbsv_", ctypes.c_int32)),  # fmt: skip
+            _tbsv_works,
+            [ctypes.c_char_p] * 3 + [ctypes.c_void_p] * 6,
+        )
+    except (OSError, AttributeError, ValueError):
+        found = None
+    _NATIVE_TBSV.append(found)
+    return found
+
+
+def _tbsv_works(fn, int_t) -> bool:
+    """The candidate solves a known 4-sample forward and backward recurrence exactly."""
+    e = np.array([-0.5, -0.25, -2.0])
+    band = np.zeros((4, 2))
+    band[:, 0] = 1.0
+    band[:-1, 1] = e
+    for trans, expect in ((b"N", [1.0, 2.5, 3.625, 11.25]), (b"T", [3.375, 4.75, 11.0, 4.0])):
+        x = np.array([1.0, 2.0, 3.0, 4.0])
+        n, k, lda, inc = int_t(4), int_t(1), int_t(2), int_t(1)
+        fn(b"L", trans, b"U", ctypes.byref(n), ctypes.byref(k), band.ctypes.data,
+           ctypes.byref(lda), x.ctypes.data, ctypes.byref(inc))  # fmt: skip
+        if not np.array_equal(x, expect):
+            return False
+    return True
 
 
 class _BidiagonalSolver:
@@ -208,6 +273,16 @@ def _native_dgtts2():
 
 
 def _find_dgtts2():
+    return _find_native(
+        (("scipy_dgtts2_64_", ctypes.c_int64), ("dgtts2_64_", ctypes.c_int64),
+         ("scipy_dgtts2_", ctypes.c_int32), ("dgtts2_", ctypes.c_int32)),  # fmt: skip
+        _works,
+        [ctypes.c_void_p] * 10,
+    )
+
+
+def _find_native(names, works, argtypes):
+    """The first symbol of ``names`` in a bundled OpenBLAS that passes ``works``, or None."""
     import glob
     import os
     from importlib.util import find_spec
@@ -227,18 +302,13 @@ def _find_dgtts2():
             lib = ctypes.CDLL(path)
         except OSError:
             continue
-        for name, int_t in (
-            ("scipy_dgtts2_64_", ctypes.c_int64),
-            ("dgtts2_64_", ctypes.c_int64),
-            ("scipy_dgtts2_", ctypes.c_int32),
-            ("dgtts2_", ctypes.c_int32),
-        ):
+        for name, int_t in names:
             fn = getattr(lib, name, None)
             if fn is None:
                 continue
             fn.restype = None
-            fn.argtypes = [ctypes.c_void_p] * 10
-            if _works(fn, int_t):
+            fn.argtypes = argtypes
+            if works(fn, int_t):
                 return fn, int_t
     return None
 

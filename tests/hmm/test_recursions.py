@@ -103,6 +103,29 @@ def test_bidiagonal_solver_native_and_scipy_paths_agree(monkeypatch):
     np.testing.assert_array_equal(results[0][1], results[1][1])
 
 
+def test_band_solver_equals_the_plain_loop_for_every_state():
+    """The BLAS dtbsv path solves each state's forward and backward recurrence like the plain
+    loop (to round-off), picking the state's band from the row of nPd it is given."""
+    assert rec._native_dtbsv() is not None  # the bundled OpenBLAS has dtbsv on this stack
+    rng = np.random.default_rng(3)
+    N, L = 3, 40
+    nPd = -rng.uniform(0, 1, (N, L - 1))
+    b = rng.uniform(0, 1, L)
+    solve = rec._BandSolver(nPd)
+    for j in range(N):
+        e = nPd[j]
+        fwd, bwd = b.copy(), b.copy()
+        for t in range(1, L):
+            fwd[t] = b[t] - e[t - 1] * fwd[t - 1]
+        for t in range(L - 2, -1, -1):
+            bwd[t] = b[t] - e[t] * bwd[t + 1]
+        x, y = b.copy(), b.copy()
+        solve(e, x, forward=True)
+        solve(e, y, forward=False)
+        np.testing.assert_allclose(x, fwd, rtol=AGREE)
+        np.testing.assert_allclose(y, bwd, rtol=AGREE)
+
+
 def test_importing_the_hmm_package_does_not_import_scipy_linalg():
     """kinteach.hmm stays light to import (scipy.linalg alone costs more than a learn)."""
     import subprocess
