@@ -15,18 +15,6 @@ DISPLACEMENT_REL_TOL = 0.01  # asked ~10 %; measured 0.001 % after 6 s, ~1 % aft
 # slow null-space posture mode still settling); the static equilibrium is exactly f / S
 
 
-@pytest.fixture(scope="module")
-def sim():
-    import mujoco
-
-    from kinteach.robot import load_robot
-
-    robot = load_robot("lwr4")
-    model, data = robot.pinocchio()
-    mj = robot.mujoco(timestep=DT)
-    mj.model.jnt_range[:] = np.c_[robot.q_min, robot.q_max]  # the declared limits
-    return robot, model, data, mj, mujoco.MjData(mj.model)
-
 
 def _run(sim, ctrl, steps, f, push_from):
     import mujoco

@@ -13,18 +13,6 @@ TRACK_TOL_M = 1e-3  # asked for: within 1 mm at the EE (measured ~0.1 mm)
 SERVO_TOL_RAD = 2e-3  # joint servo error on a 0.3 rad/s ramp (measured below 1e-3 rad)
 
 
-@pytest.fixture(scope="module")
-def sim():
-    import mujoco
-
-    from kinteach.robot import load_robot
-
-    robot = load_robot("lwr4")
-    model, data = robot.pinocchio()
-    mj = robot.mujoco(timestep=DT)
-    mj.model.jnt_range[:] = np.c_[robot.q_min, robot.q_max]  # the declared limits
-    return robot, model, data, mj, mujoco.MjData(mj.model)
-
 
 def _run(sim, ctrl, q0, steps, on_step):
     import mujoco

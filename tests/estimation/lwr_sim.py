@@ -29,8 +29,6 @@ def make_lwr() -> Lwr:
     robot = load_robot("lwr4")
     model, data = robot.pinocchio()
     mj = robot.mujoco(timestep=1e-3)
-    # The limits the robot declares (guards against MuJoCo limits converted to radians twice).
-    mj.model.jnt_range[:] = np.c_[robot.q_min, robot.q_max]
     return Lwr(robot, model, data, mj, mujoco.MjData(mj.model))
 
 
