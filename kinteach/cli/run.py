@@ -237,9 +237,10 @@ def run(
 
     The robot starts at rest at the primitive's start (IK from its home configuration, frame
     orientation as at home). Logged at --log-rate: joint states, frame poses and references,
-    /tf for every link, applied and estimated forces, the interaction mask (applied force above
-    5 N). Exit codes: 0 ok, 2 bad input (no file written), 3 diverged (log kept, status
-    "diverged"), 4 a --fail-if gate held, 130 Ctrl-C (log kept, status "interrupted").
+    applied and estimated forces, the interaction mask (applied force above 5 N); /tf for every
+    link at 25 Hz (or --log-rate if lower). Exit codes: 0 ok, 2 bad input (no file written),
+    3 diverged (log kept, status "diverged"), 4 a --fail-if gate held, 130 Ctrl-C (log kept,
+    status "interrupted").
 
     \b
     Example:

@@ -14,7 +14,7 @@ topic                  schema                    payload
 ``/joint_state``       kinteach.JointState       names, q (nq,), qd (nv,), tau (nv,)
 ``/frames``            kinteach.Frames           frames.<name>: pos (3,), quat (4, wxyz),
                                                  ref_pos (3,)|null, ref_quat|null, error_m
-``/tf``                foxglove.FrameTransforms  transforms[]: timestamp{sec,nsec},
+``/tf`` (25 Hz)         foxglove.FrameTransforms  transforms[]: timestamp{sec,nsec},
                                                  parent_frame_id, child_frame_id (URDF links),
                                                  translation{x,y,z}, rotation{x,y,z,w}
 ``/wrench``            kinteach.Wrench           applied[] {frame, point, force, label},
