@@ -23,7 +23,8 @@ the inverse and in the projector. Because every inverse direction ``V`` lies in 
 ``N_{k-1}`` and ``J_i N_{k-1} = 0`` for higher-priority tasks ``i < k`` (exactly, when those
 tasks are not rank-deficient), lower-priority tasks never change the velocity of a higher one.
 
-Cost: one LAPACK ``dgesdd`` (about 7 us on 6x7) and a few small products per task.
+Cost: one LAPACK ``dgesdd`` (about 7 us on 6x7) and a few small products per task; a one-row
+task and a well-conditioned one take cheaper, equivalent paths (:func:`prioritized_step`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ DEFAULT_RANK_TOL = 1e-9
 """Singular values below ``rank_tol * max(1, sigma_max)`` are treated as exact zeros."""
 
 _gesdd = lapack.dgesdd
+_potrf, _trtri = lapack.dpotrf, lapack.dtrtri
 
 
 class TaskTerm(NamedTuple):
@@ -145,21 +147,155 @@ def prioritized_step(
     Returns:
         ``(qdot_k, N_k)``; ``N_k`` is the old ``N`` when ``project`` is False. Stacks that share
         a prefix (``[T_ee]`` and ``[T_ee, T_ic]``) can share these intermediate results.
+
+    Two fast paths give the SVD's result to rounding (``tests/control/test_prioritized.py``
+    checks them against :func:`svd_step`): a one-row ``Jbar`` (its SVD is its norm and
+    direction) and a Cholesky factorization of ``Jbar Jbar^T`` when it certifies that every
+    singular value is inverted exactly (:func:`cholesky_step`). Otherwise (near a
+    singularity, or a task with a direction already taken) the damped SVD.
     """
     J, xdot = term
     Jbar = J if N is None else J @ N  # (m, nv)
+    r = xdot if qdot is None else xdot - J @ qdot  # (m,) residual of this task
+    m = Jbar.shape[0]
+    if m == 1:
+        jb = Jbar[0]  # (nv,)
+        s2 = float(jb @ jb)
+        if s2 < math.inf:  # finite (NaN fails too: left to the SVD path, which raises)
+            return _row_step(jb, s2, float(r[0]), qdot, N, nv, damping, rank_tol, project)
+    elif m > 1:
+        out = cholesky_step(Jbar, r, qdot, N, nv, damping, rank_tol, project)
+        if out is not None:
+            return out
+    return _svd_update(Jbar, r, qdot, N, nv, damping, rank_tol, project)
+
+
+def svd_step(
+    term: TaskTerm,
+    qdot: np.ndarray | None,
+    N: np.ndarray | None,
+    nv: int,
+    *,
+    damping: float = DEFAULT_DAMPING,
+    rank_tol: float = DEFAULT_RANK_TOL,
+    project: bool = True,
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """:func:`prioritized_step` by the damped SVD alone (the reference for its fast paths)."""
+    J, xdot = term
+    Jbar = J if N is None else J @ N  # (m, nv)
+    r = xdot if qdot is None else xdot - J @ qdot  # (m,)
+    return _svd_update(Jbar, r, qdot, N, nv, damping, rank_tol, project)
+
+
+def _svd_update(
+    Jbar: np.ndarray,
+    r: np.ndarray,
+    qdot: np.ndarray | None,
+    N: np.ndarray | None,
+    nv: int,
+    damping: float,
+    rank_tol: float,
+    project: bool,
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The damped-SVD update of ``(qdot, N)`` by ``Jbar`` (m, nv) and the residual ``r`` (m,)."""
     U, s, Vt = _svd(Jbar)
     g, rank = damped_gains(s, damping, rank_tol)
     if rank == 0:  # the task has no direction left in the null space
         return qdot, N
     Vr = Vt[:rank]  # (rank, nv)
-    r = xdot if qdot is None else xdot - J @ qdot  # (m,) residual of this task
     dq = Vr.T @ (g * (U[:, :rank].T @ r))  # (nv,)
     qdot = dq if qdot is None else qdot + dq
     if project:
         P = Vr.T @ Vr  # (nv, nv) projector onto the row space of Jbar
-        N = np.eye(nv) - P if N is None else N - P
+        N = _identity(nv) - P if N is None else N - P
     return qdot, N
+
+
+def _row_step(
+    jb: np.ndarray,
+    s2: float,
+    r0: float,
+    qdot: np.ndarray | None,
+    N: np.ndarray | None,
+    nv: int,
+    damping: float,
+    rank_tol: float,
+    project: bool,
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The update for a one-row ``Jbar = jb^T`` (``jb`` (nv,), ``s2 = jb^T jb``, residual
+    ``r0``): its SVD is ``sigma = |jb|``, ``v = jb / sigma`` (``u = 1``), so the damped step is
+    ``jb g r0 / sigma`` and the projector ``jb jb^T / sigma^2`` (:func:`damped_gains`' gain)."""
+    sigma = math.sqrt(s2)
+    if sigma <= rank_tol * (sigma if sigma > 1.0 else 1.0):
+        return qdot, N  # rank 0
+    lam2 = damping * damping - 0.5 * s2  # lambda^2 (1 - sigma^2 / eps^2), eps^2 = 2 lambda^2
+    g = sigma / (s2 + (lam2 if lam2 > 0.0 else 0.0))  # damped gain of sigma
+    dq = jb * (g * r0 / sigma)  # (nv,)
+    qdot = dq if qdot is None else qdot + dq
+    if project:
+        P = np.multiply.outer(jb, jb / s2)  # (nv, nv)
+        N = _identity(nv) - P if N is None else N - P
+    return qdot, N
+
+
+def cholesky_step(
+    Jbar: np.ndarray,
+    r: np.ndarray,
+    qdot: np.ndarray | None,
+    N: np.ndarray | None,
+    nv: int,
+    damping: float = DEFAULT_DAMPING,
+    rank_tol: float = DEFAULT_RANK_TOL,
+    project: bool = True,
+) -> tuple[np.ndarray | None, np.ndarray | None] | None:
+    """The SVD path's update by Cholesky, when it provably gives the same result; else None.
+
+    The SVD path inverts singular values ``sigma >= eps = sqrt(2) lambda`` exactly and keeps
+    those above ``tol = rank_tol max(1, sigma_max)``. With ``A = Jbar Jbar^T = L L^T`` (m, m)
+    and ``W = L^-1 Jbar`` (orthonormal rows spanning Jbar's row space), the exact inverse is
+    ``dq = Jbar^T A^-1 r = W^T L^-1 r`` and the row-space projector ``W^T W``; these equal the
+    SVD's when every ``sigma >= max(eps, tol)``, which holds when ``1 / ||L^-1||_F^2`` (a
+    lower bound of ``sigma_min^2``) is at least ``eps^2`` and ``rank_tol^2 max(1, tr A)``
+    (``tr A >= sigma_max^2``). About 2x cheaper than the SVD on a 6x7 ``Jbar``.
+
+    Returns:
+        ``(qdot + dq, N - W^T W)`` (``N`` unchanged when not ``project``; ``qdot``, ``N`` None
+        read as 0 and I), or None when the bound cannot certify the condition (near a
+        singularity, rank-deficient, non-finite): then use the SVD.
+    """
+    A = Jbar @ Jbar.T  # (m, m)
+    L, info = _potrf(A, lower=1)  # (m, m), clean: upper triangle zero
+    if info != 0:
+        return None
+    Li, info = _trtri(L, lower=1)  # (m, m) L^-1
+    if info != 0:
+        return None
+    inv_s2 = float(np.vdot(Li, Li))  # ||L^-1||_F^2 >= 1 / sigma_min^2
+    tr = float(A.trace())
+    floor2 = rank_tol * rank_tol * (tr if tr > 1.0 else 1.0)
+    eps2 = 2.0 * damping * damping
+    if not inv_s2 * (eps2 if eps2 > floor2 else floor2) < 1.0:  # NaN fails too
+        return None
+    W = Li @ Jbar  # (m, nv)
+    dq = W.T @ (Li @ r)  # (nv,)
+    qdot = dq if qdot is None else qdot + dq
+    if project:
+        P = W.T @ W  # (nv, nv)
+        N = _identity(nv) - P if N is None else N - P
+    return qdot, N
+
+
+_EYES: dict[int, np.ndarray] = {}
+
+
+def _identity(n: int) -> np.ndarray:
+    """A cached read-only (n, n) identity (``I - P`` makes a new array)."""
+    eye = _EYES.get(n)
+    if eye is None:
+        eye = np.eye(n)
+        eye.flags.writeable = False
+        _EYES[n] = eye
+    return eye
 
 
 def nullspace_projector(

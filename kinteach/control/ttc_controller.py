@@ -79,16 +79,15 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.linalg import blas, lapack
+from scipy.linalg import blas
 
 from kinteach.control.grasp import TOUCH_MODES, TouchReference
-from kinteach.control.prioritized import DEFAULT_DAMPING, TaskTerm, prioritized_step
+from kinteach.control.prioritized import TaskTerm, cholesky_step, prioritized_step
 from kinteach.control.tasks import ORIENTATION_GAIN, POSITION_GAIN, T_EE, T_IC
 from kinteach.control.transition import TransitionRule
 from kinteach.control.ttc import TaskTransitionController
 from kinteach.errors import InputError
 
-_potrf, _trtri = lapack.dpotrf, lapack.dtrtri
 _symv = blas.dsymv  # y = alpha A x from A's upper (lower=0) triangle only
 
 T_NS = "T_ns"
@@ -99,8 +98,6 @@ DEFINITIONS_TEACH: tuple[tuple[str, ...], ...] = (
     (T_IC, T_EE, T_NS),
 )
 """Table I with a null-space primitive; ``T_ic`` above ``T_ns`` (see the module docstring)."""
-
-_EPS2 = 2.0 * DEFAULT_DAMPING**2  # eps^2 of the selective damped inverse (prioritized.py)
 
 ACTIVE_WEIGHT = 1e-6
 """Definitions with a smaller weight are not solved: qdot changes by < 1e-6 * max ||qdot^j||."""
@@ -129,26 +126,17 @@ def first_task(term: TaskTerm, project: bool) -> tuple[np.ndarray | None, np.nda
     """First level of prioritized IK by Cholesky, when it provably equals the SVD path.
 
     ``prioritized_step(term, None, None, nv)`` inverts singular values ``sigma >= eps =
-    sqrt(2) lambda`` exactly. With ``A = J J^T = L L^T`` and ``W = L^-1 J`` (orthonormal rows
-    spanning J's row space), ``qdot = J^T A^-1 xdot = W^T L^-1 xdot`` and ``N = I - W^T W``;
-    these equal the SVD results when every ``sigma >= eps``, which holds when
-    ``1 / ||L^-1||_F^2 >= eps^2`` (``sigma_min(J) = sigma_min(L) >= 1 / ||L^-1||_F``). About
-    2x cheaper than the SVD on a 6x7 Jacobian.
+    sqrt(2) lambda`` exactly; :func:`~kinteach.control.prioritized.cholesky_step` gives the
+    same ``qdot = J^T (J J^T)^-1 xdot`` and ``N = I - W^T W`` (``W = L^-1 J``) when it can
+    certify that every ``sigma >= eps``. (``prioritized_step`` takes this path itself.)
 
     Returns:
         ``(qdot (nv,), N (nv, nv) | None)``, or ``(None, None)`` when the bound cannot certify
         the condition (near a singularity): then use ``prioritized_step``.
     """
     J, xdot = term
-    L, info = _potrf(J @ J.T, lower=1)  # (m, m), clean: upper triangle zero
-    if info != 0:
-        return None, None
-    Li, info = _trtri(L, lower=1)  # (m, m) L^-1
-    if info != 0 or float(np.vdot(Li, Li)) * _EPS2 >= 1.0:
-        return None, None
-    W = Li @ J  # (m, nv)
-    qdot = W.T @ (Li @ xdot)  # (nv,)
-    return qdot, (np.eye(J.shape[1]) - W.T @ W) if project else None
+    out = cholesky_step(J, xdot, None, None, J.shape[1], project=project)
+    return (None, None) if out is None else out
 
 
 def push_row(J: np.ndarray, r: Sequence[float], n: Sequence[float]) -> np.ndarray:
@@ -599,9 +587,7 @@ class TTCController:
     def _solve_one(self, names: tuple[str, ...], terms: Mapping[str, TaskTerm]) -> np.ndarray:
         """``qdot^j`` of one definition (prioritized IK; the first task by the fast path)."""
         last = len(names) - 1
-        qdot, N = first_task(terms[names[0]], project=last > 0)
-        if qdot is None:
-            qdot, N = prioritized_step(terms[names[0]], None, None, self.nv, project=last > 0)
+        qdot, N = prioritized_step(terms[names[0]], None, None, self.nv, project=last > 0)
         for k in range(1, last + 1):
             qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=k < last)
         return self._zero_nv if qdot is None else qdot
@@ -619,13 +605,7 @@ class TTCController:
             for k in range(known, len(names)):
                 prefix = names[: k + 1]
                 project = prefix in self._extended
-                if k == 0:
-                    qdot, N = first_task(terms[names[0]], project=project)
-                    if qdot is None:
-                        qdot, N = prioritized_step(terms[names[0]], None, None, self.nv,
-                                                   project=project)  # fmt: skip
-                else:
-                    qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=project)
+                qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=project)
                 solved[prefix] = (qdot, N)
             if qdot is not None:
                 qdots[j] = qdot

@@ -8,10 +8,13 @@ import pytest
 from kinteach.control.prioritized import (
     DEFAULT_DAMPING,
     TaskTerm,
+    cholesky_step,
     damped_gain_bound,
     damped_gains,
     nullspace_projector,
+    prioritized_step,
     prioritized_velocity,
+    svd_step,
 )
 
 EXACT = 1e-9  # solves of well-conditioned 6x7 systems: rounding ~1e-14, generous margin
@@ -128,3 +131,98 @@ def test_structurally_redundant_task_is_ignored() -> None:
     qdot = prioritized_velocity([TaskTerm(J, x), TaskTerm(J, -x)], 7)
     np.testing.assert_allclose(J @ qdot, x, atol=EXACT)
     assert np.all(np.isfinite(qdot))
+
+
+# -- fast paths of prioritized_step against the plain SVD formula --------------------------------
+
+SAME = 1e-9  # relative: fast path vs SVD, rounding ~1e-13 at sigma_min >= 0.028; margin
+
+
+def _svd_formula(J, xdot, qdot, N, nv, lam=DEFAULT_DAMPING, rank_tol=1e-9):  # noqa: ANN001, ANN202
+    """The module docstring's recursion written with np.linalg.svd, independent of the code."""
+    Nk = np.eye(nv) if N is None else N
+    q = np.zeros(nv) if qdot is None else qdot
+    Jbar = J @ Nk
+    U, s, Vt = np.linalg.svd(Jbar, full_matrices=False)
+    tol = rank_tol * max(1.0, s[0]) if s.size else 0.0
+    keep = s > tol
+    lam2 = np.maximum(lam**2 * (1.0 - s**2 / (2.0 * lam**2)), 0.0)
+    g = np.where(keep, s / (s**2 + lam2 + ~keep), 0.0)
+    dq = Vt.T @ (g * (U.T @ (xdot - J @ q)))
+    P = Vt[keep].T @ Vt[keep]
+    return q + dq, Nk - P
+
+
+def _random_case(rng: np.random.Generator, k: int, m: int, nv: int):  # noqa: ANN202
+    """(J (m, nv), xdot, qdot, N): a previous task's projector, J's singular values well
+    conditioned, near eps, below eps, or exactly rank-deficient (cycling with k)."""
+    U, _ = np.linalg.qr(rng.normal(size=(m, m)))
+    V, _ = np.linalg.qr(rng.normal(size=(nv, nv)))
+    s = rng.uniform(0.3, 3.0, size=m)
+    kind = k % 5
+    if kind == 1:
+        s[-1] = rng.uniform(0.5, 2.0) * np.sqrt(2.0) * DEFAULT_DAMPING  # around eps
+    elif kind == 2:
+        s[-1] = 10.0 ** -rng.uniform(2, 12)  # damped or below the rank tolerance
+    elif kind == 3:
+        s[-1] = 0.0  # rank-deficient
+    J = U @ np.diag(s) @ V[:m] * 10.0 ** rng.uniform(-1, 1)
+    qdot, N = None, None
+    if k % 2:  # below a previous task of 1..3 rows
+        J0 = rng.normal(size=(int(rng.integers(1, 4)), nv))
+        qdot, N = _svd_formula(J0, rng.normal(size=J0.shape[0]), None, None, nv)
+    return J, rng.normal(size=m), qdot, N
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 6])
+def test_fast_paths_equal_the_svd_formula(m: int) -> None:
+    """prioritized_step (one-row and Cholesky fast paths) and svd_step both equal the damped
+    SVD recursion written with np.linalg.svd: well-conditioned, near-eps, damped and
+    rank-deficient Jacobians, with and without a higher task's projector."""
+    rng = np.random.default_rng(10 + m)
+    nv = 7
+    for k in range(N_CASES):
+        J, xdot, qdot, N = _random_case(rng, k, m, nv)
+        q_ref, N_ref = _svd_formula(J, xdot, qdot, N, nv)
+        for step in (prioritized_step, svd_step):
+            q, Nk = step(TaskTerm(J, xdot), qdot, N, nv, project=True)
+            q = np.zeros(nv) if q is None else q
+            Nk = np.eye(nv) if Nk is None else Nk
+            scale = max(1.0, float(np.abs(q_ref).max()))
+            np.testing.assert_allclose(q, q_ref, rtol=0, atol=SAME * scale)
+            np.testing.assert_allclose(Nk, N_ref, rtol=0, atol=SAME)
+
+
+def test_cholesky_path_declines_what_it_cannot_certify() -> None:
+    """cholesky_step returns None for sigma_min < eps, rank deficiency and NaN, and the SVD's
+    result for a well-conditioned Jbar."""
+    rng = np.random.default_rng(20)
+    U, _, Vt = np.linalg.svd(rng.normal(size=(6, 7)), full_matrices=False)
+    r = rng.normal(size=6)
+    for s_min in (0.02, 1e-6, 0.0):  # eps = 0.028
+        J = U @ np.diag([1.0, 1.0, 1.0, 1.0, 1.0, s_min]) @ Vt
+        assert cholesky_step(J, r, None, None, 7) is None
+    J = U @ np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.5]) @ Vt
+    assert cholesky_step(np.full((6, 7), np.nan), r, None, None, 7) is None
+    q, N = cholesky_step(J, r, None, None, 7)
+    q_ref, N_ref = _svd_formula(J, r, None, None, 7)
+    np.testing.assert_allclose(q, q_ref, atol=SAME)
+    np.testing.assert_allclose(N, N_ref, atol=SAME)
+
+
+def test_zero_and_tiny_rows_add_nothing() -> None:
+    """A one-row task with a zero (or below-tolerance) projected row leaves qdot and N as they
+    were, like the SVD's rank 0."""
+    N = nullspace_projector(np.eye(6, 7))
+    qdot = np.arange(7.0)
+    for row in (np.zeros((1, 7)), 1e-13 * np.eye(1, 7)):
+        q, Nk = prioritized_step(TaskTerm(row, np.ones(1)), qdot, N, 7)
+        assert q is qdot and Nk is N
+
+
+def test_nan_task_still_raises() -> None:
+    """A NaN Jacobian is not hidden by a fast path: the SVD path refuses it, as before."""
+    with pytest.raises(np.linalg.LinAlgError):
+        prioritized_step(TaskTerm(np.full((1, 7), np.nan), np.ones(1)), None, None, 7)
+    with pytest.raises(np.linalg.LinAlgError):
+        prioritized_step(TaskTerm(np.full((6, 7), np.nan), np.ones(6)), None, None, 7)
