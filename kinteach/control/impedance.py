@@ -102,6 +102,8 @@ class CartesianImpedanceController:
         self._log3 = pin.log3
         self._LWA = pin.LOCAL_WORLD_ALIGNED
         self._dposv = dposv
+        self._kernel = None  # kinteach.native's impedance_tau, bound at reset when built
+        self._pose_views = None  # (p (3,), R (3, 3)): views into data.oMf[frame_id]
 
     def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
         import pinocchio as pin
@@ -113,16 +115,59 @@ class CartesianImpedanceController:
             self._R_d = data.oMf[self.frame_id].rotation.copy()
         given = self._q_rest_given
         self._q_rest = np.array(q0, dtype=float) if given is None else given
+        from kinteach import native
+
+        k = native.kernels()
+        self._kernel = None if k is None else k.impedance_tau
+        # views into data.oMf[frame_id]: Pinocchio updates the placement in place
+        oMf = self.ctx.data.oMf[self.frame_id]
+        self._pose_views = (oMf.translation, oMf.rotation)
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Joint torque (nv,) [Nm] of the module docstring's law.
 
-        Cost ~13 us for 7 DoF (the old numpy-per-term form: ~21 us): the 6x6 SPD solve by
-        LAPACK ``dposv`` (Cholesky; ``np.linalg.solve``'s Python wrapper costs ~4 us more), the
-        6-vector wrench in Python floats, numpy only for the (6, nv) products.
+        With the C kernels (``kinteach.native``) the law after the Jacobian is one call
+        (~4 us a step for 7 DoF in all); without them ``_step_numpy`` (~13 us).
         """
         if self._R_d is None or self._q_rest is None:
             self.reset(t, q, qd)
+        kernel = self._kernel
+        if kernel is None:
+            return self._step_numpy(t, q, qd)
+        data = self.ctx.data
+        p_d, v_d, _a_d = self.reference.at(t)  # (3,) each
+        J = self._jacobian(self.ctx.model, data, self.frame_id, self._LWA)  # (6, nv)
+        p, R = self._pose_views
+        tau = np.empty(q.shape[0])  # (nv,)
+        e_p = np.empty(3)  # (3,) [m]
+        kernel(
+            J,
+            q,
+            qd,
+            p,
+            R,
+            p_d,
+            v_d,
+            self._R_d,
+            self._q_rest,
+            data.g,
+            self.S,
+            self.D,
+            self.K_r,
+            self.D_r,
+            self.K_n,
+            self.D_n,
+            NULL_LAMBDA**2,
+            tau,
+            e_p,
+        )
+        self._p_d, self._err = p_d, e_p
+        return tau
+
+    def _step_numpy(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """The law in numpy (the reference for the C kernel; ~13 us for 7 DoF): the 6x6 SPD
+        solve by LAPACK ``dposv``, the 6-vector wrench in Python floats, numpy only for the
+        (6, nv) products."""
         data = self.ctx.data
         p_d, v_d, _a_d = self.reference.at(t)  # (3,) each
         oMf = data.oMf[self.frame_id]

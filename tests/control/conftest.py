@@ -2,19 +2,4 @@
 
 from __future__ import annotations
 
-import pytest
-
 DT = 1e-3  # s, the control period of the simulated loops
-
-
-@pytest.fixture(scope="module")
-def sim():
-    """(robot, pin model, pin data, MujocoRobot, MjData) of the lwr4 at 1 ms."""
-    import mujoco
-
-    from kinteach.robot import load_robot
-
-    robot = load_robot("lwr4")
-    model, data = robot.pinocchio()
-    mj = robot.mujoco(timestep=DT)
-    return robot, model, data, mj, mujoco.MjData(mj.model)

@@ -1,0 +1,43 @@
+"""The loop's per-step laws in C, when the extension was built (``hatch_build.py``).
+
+Each kernel has a numpy reference implementation in the module that uses it, which runs when
+the extension is missing (no C compiler at install time) or switched off with
+``KINTEACH_NATIVE=0`` in the environment (read at import). ``tests/native`` checks that the two
+agree to 1e-12 relative on random inputs, so a run's numbers do not depend on which one ran
+beyond the last few bits.
+
+``kernels()`` returns the extension module or None. Its functions (see ``_kernels.c``):
+``log3(R, out)``, ``impedance_tau(...)``, ``observer_step(...)``.
+"""
+
+from __future__ import annotations
+
+import os
+from types import ModuleType
+
+_DISABLED = os.environ.get("KINTEACH_NATIVE", "1").strip() in ("0", "off", "false", "no")
+
+
+def _load() -> ModuleType | None:
+    if _DISABLED:
+        return None
+    try:
+        from kinteach.native import _kernels
+    except ImportError:
+        return None
+    return _kernels
+
+
+_KERNELS = _load()
+
+
+def kernels() -> ModuleType | None:
+    """The compiled kernels module, or None (not built, or ``KINTEACH_NATIVE=0``)."""
+    return _KERNELS
+
+
+def status() -> str:
+    """One word for run metadata and ``--version``: ``native``, ``off`` or ``missing``."""
+    if _KERNELS is not None:
+        return "native"
+    return "off" if _DISABLED else "missing"

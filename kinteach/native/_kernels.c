@@ -1,0 +1,324 @@
+/* kinteach.native._kernels: the per-step control laws of the 1 kHz loop in C.
+ *
+ * Each kernel is the exact counterpart of a numpy reference implementation in the Python module
+ * that uses it (tests/native check the two agree to 1e-12 relative on random inputs); the
+ * kernels only remove numpy's per-call overhead (~0.5-1.5 us per small product), which is what
+ * the laws cost in Python. No allocation per call: outputs go into arrays the caller owns.
+ *
+ * Arrays arrive through the buffer protocol as float64 vectors/matrices of any strides (Pinocchio
+ * hands out column-major 3x3 views, numpy row-major (6, nv) Jacobians). Shapes are checked;
+ * a mismatch raises ValueError naming the argument.
+ *
+ *   log3(R (3,3), out (3,))                                   rotation log, angle-axis [rad]
+ *   impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g,
+ *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
+ *                                                               is not positive definite
+ *   observer_step(M, qd, qd_prev, r, c, gain, a)               r <- a r + gain M (qd - qd_prev) - c
+ *
+ * Built by hatch_build.py at install time; kinteach.native falls back to the numpy laws when
+ * this extension is missing.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+#define NV_MAX 64 /* joints a kernel accepts (stack buffers); more raises ValueError */
+
+typedef struct {
+    double *p;
+    Py_ssize_t s0, s1; /* strides in elements */
+    Py_ssize_t n0, n1;
+} view;
+
+#define V1(v, i) ((v).p[(i) * (v).s0])
+#define V2(v, i, j) ((v).p[(i) * (v).s0 + (j) * (v).s1])
+
+/* Acquire a float64 buffer of ndim 1 (n0) or 2 (n0, n1); n < 0: any length. */
+static int get_view(PyObject *o, Py_buffer *b, view *v, int ndim, Py_ssize_t n0, Py_ssize_t n1,
+                    int writable, const char *name) {
+    int flags = PyBUF_STRIDES | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(o, b, flags) < 0) {
+        PyErr_Format(PyExc_TypeError, "%s: a float64 array%s is required", name,
+                     writable ? " (writable)" : "");
+        return -1;
+    }
+    if (b->itemsize != 8 || (b->format != NULL && strcmp(b->format, "d") != 0) ||
+        b->ndim != ndim) {
+        PyErr_Format(PyExc_ValueError, "%s: a float64 array of %d dimension(s) is required",
+                     name, ndim);
+        PyBuffer_Release(b);
+        return -1;
+    }
+    v->p = (double *)b->buf;
+    v->n0 = b->shape[0];
+    v->s0 = b->strides[0] / 8;
+    v->n1 = ndim == 2 ? b->shape[1] : 1;
+    v->s1 = ndim == 2 ? b->strides[1] / 8 : 0;
+    if ((b->strides[0] % 8) || (ndim == 2 && (b->strides[1] % 8)) || (n0 >= 0 && v->n0 != n0) ||
+        (ndim == 2 && n1 >= 0 && v->n1 != n1)) {
+        if (ndim == 2)
+            PyErr_Format(PyExc_ValueError, "%s: shape (%zd, %zd) where (%zd, %zd) is required",
+                         name, v->n0, v->n1, n0, n1);
+        else
+            PyErr_Format(PyExc_ValueError, "%s: length %zd where %zd is required", name, v->n0,
+                         n0);
+        PyBuffer_Release(b);
+        return -1;
+    }
+    return 0;
+}
+
+static double as_double(PyObject *o, int *bad) {
+    double x = PyFloat_AsDouble(o);
+    if (x == -1.0 && PyErr_Occurred()) *bad = 1;
+    return x;
+}
+
+/* ---- rotation log ---------------------------------------------------------------------- */
+
+/* w = log(R) (3,) [rad]: theta = atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2), w = theta a.
+ * Small angles: theta / (2 sin theta) by its series; near pi: the axis from the largest
+ * diagonal of (R + R^T) / 2 - cos(theta) I = (1 - cos theta) a a^T, signed by vee(R - R^T). */
+static void log3_c(const view R, double w[3]) {
+    const double r00 = V2(R, 0, 0), r01 = V2(R, 0, 1), r02 = V2(R, 0, 2);
+    const double r10 = V2(R, 1, 0), r11 = V2(R, 1, 1), r12 = V2(R, 1, 2);
+    const double r20 = V2(R, 2, 0), r21 = V2(R, 2, 1), r22 = V2(R, 2, 2);
+    const double u0 = r21 - r12, u1 = r02 - r20, u2 = r10 - r01; /* 2 sin(theta) a */
+    double c = 0.5 * (r00 + r11 + r22 - 1.0);
+    const double s = 0.5 * sqrt(u0 * u0 + u1 * u1 + u2 * u2);
+    if (c > 1.0) c = 1.0;
+    if (c < -1.0) c = -1.0;
+    const double theta = atan2(s, c);
+    if (theta < 1e-4) { /* theta / (2 sin theta) = 1/2 (1 + theta^2 / 6 + O(theta^4)) */
+        const double f = 0.5 * (1.0 + theta * theta / 6.0);
+        w[0] = f * u0, w[1] = f * u1, w[2] = f * u2;
+        return;
+    }
+    if (theta < M_PI - 1e-3) {
+        const double f = theta / (2.0 * s);
+        w[0] = f * u0, w[1] = f * u1, w[2] = f * u2;
+        return;
+    }
+    const double k = 1.0 - c; /* > 0 here */
+    const double B[3][3] = {{r00 - c, 0.5 * (r01 + r10), 0.5 * (r02 + r20)},
+                            {0.5 * (r01 + r10), r11 - c, 0.5 * (r12 + r21)},
+                            {0.5 * (r02 + r20), 0.5 * (r12 + r21), r22 - c}};
+    int i = 0;
+    if (B[1][1] > B[i][i]) i = 1;
+    if (B[2][2] > B[i][i]) i = 2;
+    const double n = sqrt(B[i][i] * k);
+    double a0 = B[0][i] / n, a1 = B[1][i] / n, a2 = B[2][i] / n;
+    const double an = sqrt(a0 * a0 + a1 * a1 + a2 * a2);
+    a0 /= an, a1 /= an, a2 /= an;
+    if (a0 * u0 + a1 * u1 + a2 * u2 < 0.0) a0 = -a0, a1 = -a1, a2 = -a2;
+    w[0] = theta * a0, w[1] = theta * a1, w[2] = theta * a2;
+}
+
+static PyObject *py_log3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "log3(R, out) takes 2 arguments");
+        return NULL;
+    }
+    Py_buffer bR, bo;
+    view R, o;
+    if (get_view(args[0], &bR, &R, 2, 3, 3, 0, "R") < 0) return NULL;
+    if (get_view(args[1], &bo, &o, 1, 3, -1, 1, "out") < 0) {
+        PyBuffer_Release(&bR);
+        return NULL;
+    }
+    double w[3];
+    log3_c(R, w);
+    V1(o, 0) = w[0], V1(o, 1) = w[1], V1(o, 2) = w[2];
+    PyBuffer_Release(&bR);
+    PyBuffer_Release(&bo);
+    Py_RETURN_NONE;
+}
+
+/* ---- small SPD solve -------------------------------------------------------------------- */
+
+/* Solve A x = b in place (b <- x) for SPD A (n, n), n <= 6, by Cholesky. 0, or 1 if not PD. */
+static int chol_solve6(double A[6][6], double b[6], int n) {
+    for (int j = 0; j < n; j++) {
+        double d = A[j][j];
+        for (int k = 0; k < j; k++) d -= A[j][k] * A[j][k];
+        if (!(d > 0.0)) return 1; /* also catches NaN */
+        d = sqrt(d);
+        A[j][j] = d;
+        for (int i = j + 1; i < n; i++) {
+            double s = A[i][j];
+            for (int k = 0; k < j; k++) s -= A[i][k] * A[j][k];
+            A[i][j] = s / d;
+        }
+    }
+    for (int i = 0; i < n; i++) { /* L y = b */
+        double s = b[i];
+        for (int k = 0; k < i; k++) s -= A[i][k] * b[k];
+        b[i] = s / A[i][i];
+    }
+    for (int i = n - 1; i >= 0; i--) { /* L^T x = y */
+        double s = b[i];
+        for (int k = i + 1; k < n; k++) s -= A[k][i] * b[k];
+        b[i] = s / A[i][i];
+    }
+    return 0;
+}
+
+/* ---- Cartesian impedance ([Saveriano2015] fn. 3 gains, kinteach.control.impedance) ------- */
+
+enum { I_J, I_Q, I_QD, I_P, I_R, I_PD, I_VD, I_RD, I_QREST, I_G, I_TAU, I_EP, I_NBUF };
+
+static PyObject *py_impedance_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    static const char *names[I_NBUF] = {"J",   "q",   "qd",     "p", "R",   "p_d",
+                                        "v_d", "R_d", "q_rest", "g", "tau", "e_p"};
+    if (nargs != 19) {
+        PyErr_SetString(PyExc_TypeError,
+                        "impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, "
+                        "K_n, D_n, lam2, tau, e_p) takes 19 arguments");
+        return NULL;
+    }
+    Py_buffer b[I_NBUF];
+    view v[I_NBUF];
+    int got = 0, rc = -1;
+    /* q first: it fixes nv */
+    PyObject *objs[I_NBUF] = {args[0], args[1], args[2], args[3], args[4], args[5],
+                              args[6], args[7], args[8], args[9], args[17], args[18]};
+    if (get_view(objs[I_Q], &b[0], &v[I_Q], 1, -1, -1, 0, "q") < 0) return NULL;
+    const Py_ssize_t nv = v[I_Q].n0;
+    PyBuffer_Release(&b[0]);
+    if (nv < 1 || nv > NV_MAX) {
+        PyErr_Format(PyExc_ValueError, "q: %zd joints; 1 to %d are allowed", nv, NV_MAX);
+        return NULL;
+    }
+    static const int nd[I_NBUF] = {2, 1, 1, 1, 2, 1, 1, 2, 1, 1, 1, 1};
+    const Py_ssize_t n0[I_NBUF] = {6, nv, nv, 3, 3, 3, 3, 3, nv, nv, nv, 3};
+    const Py_ssize_t n1[I_NBUF] = {nv, -1, -1, -1, 3, -1, -1, 3, -1, -1, -1, -1};
+    for (; got < I_NBUF; got++)
+        if (get_view(objs[got], &b[got], &v[got], nd[got], n0[got], n1[got],
+                     got == I_TAU || got == I_EP, names[got]) < 0)
+            goto done;
+    int bad = 0;
+    const double S = as_double(args[10], &bad), D = as_double(args[11], &bad);
+    const double K_r = as_double(args[12], &bad), D_r = as_double(args[13], &bad);
+    const double K_n = as_double(args[14], &bad), D_n = as_double(args[15], &bad);
+    const double lam2 = as_double(args[16], &bad);
+    if (bad) goto done;
+    {
+        const view J = v[I_J], q = v[I_Q], qd = v[I_QD], p = v[I_P], R = v[I_R];
+        const view p_d = v[I_PD], v_d = v[I_VD], R_d = v[I_RD], q_rest = v[I_QREST];
+        const view g = v[I_G], tau = v[I_TAU], e_p = v[I_EP];
+        double xd[6], tau0[NV_MAX], y[6], A[6][6], Re[9], e_R[3], z[6];
+        for (int k = 0; k < 6; k++) { /* xd = J qd (6,) [v; w] */
+            double s = 0.0;
+            for (Py_ssize_t i = 0; i < nv; i++) s += V2(J, k, i) * V1(qd, i);
+            xd[k] = s;
+        }
+        for (Py_ssize_t i = 0; i < nv; i++) /* tau0 = K_n (q_rest - q) - D_n qd (nv,) */
+            tau0[i] = K_n * (V1(q_rest, i) - V1(q, i)) - D_n * V1(qd, i);
+        for (int k = 0; k < 6; k++) { /* A = J J^T + lam2 I (6, 6), y = J tau0 (6,) */
+            double s = 0.0;
+            for (Py_ssize_t i = 0; i < nv; i++) s += V2(J, k, i) * tau0[i];
+            y[k] = s;
+            for (int l = 0; l <= k; l++) {
+                double a = 0.0;
+                for (Py_ssize_t i = 0; i < nv; i++) a += V2(J, k, i) * V2(J, l, i);
+                A[k][l] = A[l][k] = a;
+            }
+            A[k][k] += lam2;
+        }
+        const int info = chol_solve6(A, y, 6); /* y = (J J^T + lam2 I)^-1 J tau0 */
+        for (int i = 0; i < 3; i++) /* Re = R_d R^T (3, 3), row-major */
+            for (int j = 0; j < 3; j++)
+                Re[3 * i + j] = V2(R_d, i, 0) * V2(R, j, 0) + V2(R_d, i, 1) * V2(R, j, 1) +
+                                V2(R_d, i, 2) * V2(R, j, 2);
+        const view Rv = {Re, 3, 1, 3, 3};
+        log3_c(Rv, e_R);
+        for (int k = 0; k < 3; k++) {
+            const double e = V1(p_d, k) - V1(p, k); /* e_p (3,) [m] */
+            V1(e_p, k) = e;
+            z[k] = S * e + D * (V1(v_d, k) - xd[k]) - (info ? NAN : y[k]);
+            z[3 + k] = K_r * e_R[k] - D_r * xd[3 + k] - (info ? NAN : y[3 + k]);
+        }
+        for (Py_ssize_t i = 0; i < nv; i++) { /* tau = g + J^T z + tau0 (nv,) [Nm] */
+            double s = V1(g, i) + tau0[i];
+            double jz = 0.0;
+            for (int k = 0; k < 6; k++) jz += V2(J, k, i) * z[k];
+            V1(tau, i) = s + jz;
+        }
+        rc = info;
+    }
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (rc < 0) return NULL;
+    return PyLong_FromLong(rc);
+}
+
+/* ---- momentum observer (kinteach.estimation.observer) ----------------------------------- */
+
+static PyObject *py_observer_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError,
+                        "observer_step(M, qd, qd_prev, r, c, gain, a) takes 7 arguments");
+        return NULL;
+    }
+    Py_buffer b[5];
+    view v[5];
+    static const char *names[5] = {"M", "qd", "qd_prev", "r", "c"};
+    int got = 0, ok = 0;
+    if (get_view(args[1], &b[0], &v[1], 1, -1, -1, 0, "qd") < 0) return NULL;
+    const Py_ssize_t nv = v[1].n0;
+    PyBuffer_Release(&b[0]);
+    for (; got < 5; got++)
+        if (get_view(args[got], &b[got], &v[got], got == 0 ? 2 : 1, nv, got == 0 ? nv : -1,
+                     got == 3, names[got]) < 0)
+            goto done;
+    int bad = 0;
+    const double gain = as_double(args[5], &bad), a = as_double(args[6], &bad);
+    if (bad) goto done;
+    {
+        /* r <- a r + gain M (qd - qd_prev) - c, M's upper triangle (symmetric) */
+        const view M = v[0], qd = v[1], qp = v[2], r = v[3], c = v[4];
+        double dq[NV_MAX], out[NV_MAX];
+        if (nv > NV_MAX) {
+            PyErr_Format(PyExc_ValueError, "qd: %zd joints; at most %d are allowed", nv, NV_MAX);
+            goto done;
+        }
+        for (Py_ssize_t i = 0; i < nv; i++) dq[i] = V1(qd, i) - V1(qp, i);
+        for (Py_ssize_t i = 0; i < nv; i++) {
+            double s = 0.0;
+            for (Py_ssize_t j = 0; j < nv; j++)
+                s += (j >= i ? V2(M, i, j) : V2(M, j, i)) * dq[j];
+            out[i] = gain * s + a * V1(r, i) - V1(c, i);
+        }
+        for (Py_ssize_t i = 0; i < nv; i++) V1(r, i) = out[i];
+        ok = 1;
+    }
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef methods[] = {
+    {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
+     "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
+    {"impedance_tau", (PyCFunction)(void (*)(void))py_impedance_tau, METH_FASTCALL,
+     "impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2, "
+     "tau, e_p) -> info: the Cartesian impedance law of kinteach.control.impedance into tau "
+     "(nv,) [Nm] and e_p (3,) [m]; info 1: J J^T + lam2 I not positive definite (tau NaN)."},
+    {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
+     "observer_step(M, qd, qd_prev, r, c, gain, a): r <- a r + gain M (qd - qd_prev) - c, "
+     "reading M's upper triangle (kinteach.estimation.observer)."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_kernels",
+    "The per-step control laws of kinteach's 1 kHz loop in C (see kinteach.native).", -1,
+    methods,
+};
+
+PyMODINIT_FUNC PyInit__kernels(void) { return PyModule_Create(&module); }

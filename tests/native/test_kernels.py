@@ -1,0 +1,170 @@
+"""The C kernels (kinteach.native) against their numpy reference laws, on random inputs."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from kinteach import native
+from kinteach.control.impedance import NULL_LAMBDA, CartesianImpedanceController
+from kinteach.control.interface import ControllerContext
+from kinteach.control.reference import CartesianReference
+
+K = native.kernels()
+needs_kernels = pytest.mark.skipif(
+    K is None and not os.environ.get("CI"), reason="C kernels not built (KINTEACH_NATIVE=0?)"
+)
+LOG3_TOL = 1e-10  # rad; measured 9e-12 at pi - 1e-6 (where log is ill-conditioned), 1e-16 below
+LAW_REL_TOL = 1e-12  # relative to the torque's size; the C and numpy sums differ in order only
+
+
+def test_kernels_are_built_in_ci() -> None:
+    """CI installs the package with a C compiler: the kernels must be there (a failed build
+    would silently slow every run by ~10 us a step)."""
+    if os.environ.get("CI") and os.environ.get("KINTEACH_NATIVE", "1") != "0":
+        assert native.status() == "native"
+    else:
+        assert native.status() in ("native", "off", "missing")
+
+
+@needs_kernels
+@pytest.mark.parametrize(
+    "theta", [0.0, 1e-9, 1e-5, 2e-4, 1e-2, 0.7, 2.0, 3.0, np.pi - 2e-3, np.pi - 1e-4, np.pi - 1e-6]
+)
+def test_log3_matches_pinocchio(theta: float) -> None:
+    """log3 of exp3(theta a) is theta a (Pinocchio's log3 as the reference), for random axes,
+    in both memory orders, across the small-angle and near-pi branches."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(int(theta * 1e6) % 2**31)
+    for _ in range(50):
+        a = rng.standard_normal(3)
+        a /= np.linalg.norm(a)
+        R = pin.exp3(theta * a)
+        for Rm in (np.ascontiguousarray(R), np.asfortranarray(R)):
+            out = np.empty(3)
+            K.log3(Rm, out)
+            np.testing.assert_allclose(out, pin.log3(R), rtol=0, atol=LOG3_TOL)
+
+
+def _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2):
+    """kinteach.control.impedance's law written out term by term (the module docstring)."""
+    import pinocchio as pin
+
+    xd = J @ qd
+    F = S * (p_d - p) + D * (v_d - xd[:3])
+    m = K_r * pin.log3(R_d @ R.T) - D_r * xd[3:]
+    tau0 = K_n * (q_rest - q) - D_n * qd
+    NT = np.eye(q.size) - J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), J)
+    return g + J[:3].T @ F + J[3:].T @ m + NT @ tau0
+
+
+@needs_kernels
+@pytest.mark.parametrize("nv", [6, 7, 19])
+def test_impedance_kernel_matches_the_law(nv: int) -> None:
+    """impedance_tau equals the impedance law term by term on random states, Jacobians (any
+    memory order) and gains; e_p is p_d - p."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(nv)
+    for i in range(40):
+        J = rng.standard_normal((6, nv)) * (1e-3 if i % 10 == 0 else 1.0)  # some near-singular
+        if i % 2:
+            J = np.asfortranarray(J)
+        q, qd, q_rest, g = (rng.standard_normal(nv) for _ in range(4))
+        p, p_d, v_d = (rng.standard_normal(3) for _ in range(3))
+        R = np.asfortranarray(pin.exp3(rng.standard_normal(3)))
+        R_d = pin.exp3(rng.standard_normal(3) * 0.3) @ R
+        gains = tuple(float(x) for x in rng.uniform(0.1, 300.0, 6))
+        lam2 = NULL_LAMBDA**2
+        tau, e_p = np.empty(nv), np.empty(3)
+        info = K.impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, *gains, lam2, tau, e_p)
+        ref = _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, *gains, lam2)
+        assert info == 0
+        np.testing.assert_allclose(tau, ref, rtol=0, atol=LAW_REL_TOL * np.abs(ref).max() * 10)
+        np.testing.assert_array_equal(e_p, p_d - p)
+
+
+@needs_kernels
+def test_impedance_kernel_reports_a_non_finite_jacobian() -> None:
+    """A NaN in J makes J J^T + lambda^2 I fail the Cholesky: info 1 and a NaN torque, as the
+    numpy law's dposv failure branch."""
+    nv = 7
+    J = np.ones((6, nv))
+    J[2, 3] = np.nan
+    z = np.zeros(nv)
+    tau, e_p = np.empty(nv), np.empty(3)
+    info = K.impedance_tau(
+        J, z, z, np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), np.eye(3), z, z,
+        1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1e-6, tau, e_p,
+    )  # fmt: skip
+    assert info == 1 and np.isnan(tau).all()
+
+
+@needs_kernels
+def test_impedance_kernel_refuses_wrong_shapes() -> None:
+    """A wrongly shaped argument raises ValueError naming it (no memory read past an array)."""
+    nv = 7
+    z = np.zeros(nv)
+    v3, m3 = np.zeros(3), np.eye(3)
+    gains = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1e-6]
+    args = [np.zeros((6, nv)), z, z, v3, m3, v3, v3, m3, z, z, *gains, np.empty(nv), np.empty(3)]
+    bad = list(args)
+    bad[0] = np.zeros((6, nv + 1))
+    with pytest.raises(ValueError, match="J: shape"):
+        K.impedance_tau(*bad)
+    bad = list(args)
+    bad[9] = np.zeros(nv - 1)
+    with pytest.raises(ValueError, match="g: length"):
+        K.impedance_tau(*bad)
+    bad = list(args)
+    bad[17] = np.zeros(nv).astype(np.float32)
+    with pytest.raises(ValueError, match="tau"):
+        K.impedance_tau(*bad)
+
+
+@needs_kernels
+def test_impedance_controller_same_torque_with_and_without_kernels(sim) -> None:
+    """The controller's C path and its numpy path give the same torque on random lwr4 states
+    (Pinocchio's real Jacobians, gravity and frame views)."""
+    import pinocchio as pin
+
+    robot, model, data, _mj, _md = sim
+    fid = robot.frame_id(model, "ee")
+    d0 = model.createData()
+    pin.framesForwardKinematics(model, d0, robot.home)
+    p0 = d0.oMf[fid].translation.copy()
+    ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0 + 0.05]))
+    ctrl = CartesianImpedanceController(ControllerContext(model, data, robot, 1e-3), "ee", fid, ref)
+    ctrl.reset(0.0, robot.home, np.zeros(model.nv))
+    rng = np.random.default_rng(7)
+    for i in range(30):
+        q = robot.home + rng.normal(0.0, 0.3, model.nv)
+        qd = rng.normal(0.0, 0.5, model.nv)
+        pin.computeAllTerms(model, data, q, qd)
+        pin.updateFramePlacements(model, data)
+        t = i / 30
+        tau_c = ctrl.step(t, q, qd)
+        tau_n = ctrl._step_numpy(t, q, qd)
+        np.testing.assert_allclose(
+            tau_c, tau_n, rtol=0, atol=LAW_REL_TOL * np.abs(tau_n).max() * 10
+        )
+
+
+@needs_kernels
+def test_observer_kernel_matches_the_update() -> None:
+    """observer_step: r <- a r + gain M (qd - qd_prev) - c with M read from its upper triangle
+    (the lower one holds garbage, as after Pinocchio's crba)."""
+    rng = np.random.default_rng(3)
+    for nv in (7, 19):
+        A = rng.standard_normal((nv, nv))
+        M = A @ A.T + nv * np.eye(nv)
+        M_upper = np.triu(M) + np.tril(rng.standard_normal((nv, nv)), -1) * 1e3
+        qd, qd_prev, r, c = (rng.standard_normal(nv) for _ in range(4))
+        ref = 0.9 * r + 100.0 * M @ (qd - qd_prev) - c
+        for Mm in (M_upper, np.asfortranarray(M_upper)):
+            rr = r.copy()
+            K.observer_step(Mm, qd, qd_prev, rr, c, 100.0, 0.9)
+            np.testing.assert_allclose(rr, ref, rtol=1e-12, atol=1e-9)
