@@ -98,6 +98,28 @@ class CoupledDynamics:
         qf, vf = self.full(q, qd)
         return self.G.T @ pin.computeCoriolisMatrix(self.model, self.data, qf, vf) @ self.G
 
+    @cached_property
+    def _scratch(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+        """Per-step work arrays of :meth:`compute_all_terms`: ``G`` and ``G^T`` C-contiguous,
+        ``q_full`` (nq_full,), ``G^T M_full`` (nq, nv_full), and whether ``b`` is nonzero."""
+        G = np.ascontiguousarray(self.G)  # (nv_full, nq)
+        n_full, n = G.shape
+        return (
+            G,
+            np.ascontiguousarray(G.T),
+            np.empty(n_full),
+            np.empty((n, n_full)),
+            bool(np.any(self.b)),
+        )
+
+    @cached_property
+    def _mirror_f(self) -> tuple[np.ndarray, np.ndarray]:
+        """``_mirror`` for a Fortran-ordered (nv_full, nv_full) matrix read through its
+        C-ordered transpose (``M.T.reshape(-1)``, a view): element (i, j) sits at i + j n."""
+        n = self.G.shape[0]
+        il = np.tril_indices(n, -1)  # (i > j): below the diagonal
+        return il[0] + il[1] * n, il[1] + il[0] * n
+
     def compute_all_terms(
         self, model: pin.Model, data: pin.Data, q: np.ndarray, qd: np.ndarray
     ) -> None:
@@ -108,23 +130,34 @@ class CoupledDynamics:
         extended width, read it with ``pin.getFrameJacobian``), ``data.M`` (both triangles),
         ``data.nle`` and ``data.g``. Frames need ``pin.updateFramePlacements`` after, as usual.
 
-        Cost on justin19: ~20 us (one ``pin.computeAllTerms`` on the expanded model, then the
-        reductions), against ~75 us for separate crba, nle and gravity calls.
+        On a mimic model, the fewest recursions that are exact there (module docstring):
+        ``computeGeneralizedGravity`` (g), ``nonLinearEffects`` (nle; also the joint
+        velocities ``data.v``), ``computeJointJacobians`` (``data.oMi`` and ``data.J``) on the
+        robot's model, and one ``crba`` on the expanded model reduced as ``G^T M_full G`` (its
+        upper triangle mirrored in place, two matrix products into ``data.M``). Cost on
+        justin19: ~15 us (was ~23 us with ``computeAllTerms`` on the expanded model, its
+        reductions and a separate ``forwardKinematics``; ~75 us for separate crba, nle and
+        gravity calls with copies).
         """
         import pinocchio as pin
 
         if not self.coupled:
             pin.computeAllTerms(model, data, q, qd)
             return
-        pin.forwardKinematics(model, data, q, qd)
-        pin.computeJointJacobians(model, data, q)
-        G = self.G
-        fd = self.data
-        pin.computeAllTerms(self.model, fd, G @ q + self.b, G @ qd)  # expanded: no mimic
-        GT = G.T
-        data.M = self._reduce_mass(fd.M)
-        data.nle = GT @ fd.nle
-        data.g = GT @ fd.g
+        G, GT, qf, GTM, has_b = self._scratch
+        pin.computeGeneralizedGravity(model, data, q)  # data.g (exact on mimic models)
+        pin.nonLinearEffects(model, data, q, qd)  # data.nle, data.v
+        pin.computeJointJacobians(model, data, q)  # data.oMi, data.J
+        np.dot(G, q, out=qf)  # q_full = G q + b
+        if has_b:
+            qf += self.b
+        pin.crba(self.model, self.data, qf)
+        Mf = self.data.M  # (nv_full, nv_full) view, Fortran order, upper triangle valid
+        flat = Mf.T.reshape(-1)  # a view: element (i, j) at i + j n
+        lower, upper = self._mirror_f
+        flat[lower] = flat[upper]
+        np.matmul(GT, Mf, out=GTM)  # (nq, nv_full)
+        np.matmul(GTM, G, out=data.M)  # (nq, nq) = G^T M_full G, written into data.M
 
 
 def coupled_dynamics(robot: Robot) -> CoupledDynamics:
