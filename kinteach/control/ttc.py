@@ -102,6 +102,14 @@ class TaskTransitionController:
         A[-1, :] = -self.gains
         self.A_d = expm(A * dt)  # (n, n) exact zero-order-hold transition
         self.B_d = (np.eye(n) - self.A_d)[:, 0].copy()  # (n,) = int_0^dt e^{A t} dt B
+        # B_d e_target^T (n, l) per target: X += it adds B_d to the target's column (+ 0 to
+        # the others, exact), one in-place add instead of a column update
+        self._B_cols = []
+        for j in range(l):
+            Bj = np.zeros((n, l))
+            Bj[:, j] = self.B_d
+            Bj.flags.writeable = False
+            self._B_cols.append(Bj)
         self._X = np.zeros((n, l))  # (n, l) state of every weight
         self._X[0, initial_index] = 1.0
         self._target = initial_index
@@ -123,8 +131,11 @@ class TaskTransitionController:
         return self._w
 
     def _update_weights(self) -> None:
-        w = np.maximum(self._X[0], 0.0)  # (l,) clip rounding-level negatives
-        w /= w.sum()
+        x = self._X[0].tolist()  # (l,) l <= a few: Python floats beat numpy's call overhead
+        self._x0 = x
+        x = [v if v > 0.0 else 0.0 for v in x]  # clip rounding-level negatives
+        total = sum(x)
+        w = np.array([v / total for v in x])  # (l,)
         w.flags.writeable = False
         self._w = w
 
@@ -144,18 +155,17 @@ class TaskTransitionController:
         and stays nonzero for tens of seconds, so a loop may pass e.g. 1e-6: dropping those rows
         changes qdot by at most ``threshold * sum ||qdot^j||`` and keeps Theorem 1's bound.
         """
-        w = self._X[0].tolist()
-        return [j for j, wj in enumerate(w) if wj > threshold]
+        return [j for j, wj in enumerate(self._x0) if wj > threshold]
 
     def step(self, target_index: int) -> np.ndarray:
         """Advance one period ``dt`` with ``w_d = e_target`` held over the step; returns ``w``."""
-        if not 0 <= target_index < self._X.shape[1]:
+        if not 0 <= target_index < len(self._B_cols):
             raise IndexError(
                 f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
             )
         self._target = target_index
         X = self.A_d @ self._X  # (n, l)
-        X[:, target_index] += self.B_d
+        X += self._B_cols[target_index]  # column target_index += B_d
         self._X = X
         self._update_weights()
         return self._w

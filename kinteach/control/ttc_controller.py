@@ -372,7 +372,8 @@ class TTCController:
         self._index = 0
         # the weights start at rest at e_0 (eq. 4-5): stepping eq. 2 would change nothing
         self._held = self._settled_steps
-        self._contact: tuple[int, np.ndarray] | None = None  # (joint id, point in joint frame)
+        # (joint id, point in joint frame, p - o world | None): _contact_point
+        self._contact: tuple[int, tuple, tuple | None] | None = None
         self._n: tuple[float, float, float] | None = None  # along_force: push direction, world
         self._p_ref: list[float] = [0.0, 0.0, 0.0]
         self._ns_ref: list[float] | None = None
@@ -387,13 +388,29 @@ class TTCController:
         self.trace: dict[str, list] = {"t": [], "w": [], "qdot_norm": [], "bound": [], "qdot": []}
 
     def _contact_point(self, est: Any) -> None:
-        """Remember the touched link's joint and the contact point in that joint's frame."""
+        """Remember the touched link's joint and the contact point in that joint's frame.
+
+        Stored as ``(joint, local, d)``: ``local = R^T (p - o)`` (3 floats, the point in the
+        joint's frame at this step's ``data``) and ``d = p - o`` (world), which is ``R local``
+        at this step; ``d`` is dropped (None) at the first step without a new estimate, after
+        which ``R local`` is taken at the current joint pose.
+        """
         j = self._joint_of.get(est.link)
         if j is None:
             model = self.ctx.model
             j = int(model.frames[model.getFrameId(est.link)].parentJoint)
             self._joint_of[est.link] = j
-        self._contact = (j, self.ctx.data.oMi[j].actInv(est.point))
+        Mj = self.ctx.data.oMi[j]
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Mj.rotation.tolist()
+        o0, o1, o2 = Mj.translation.tolist()
+        p0, p1, p2 = est.point.tolist()
+        d0, d1, d2 = p0 - o0, p1 - o1, p2 - o2  # p - o, world
+        local = (
+            r00 * d0 + r10 * d1 + r20 * d2,
+            r01 * d0 + r11 * d1 + r21 * d2,
+            r02 * d0 + r12 * d1 + r22 * d2,
+        )  # R^T (p - o), the point in the joint frame (= oMi.actInv(p))
+        self._contact = (j, local, (d0, d1, d2))
 
     def _ic_term(self, f_e: np.ndarray) -> TaskTerm:
         """``T_ic`` on the contact point's Jacobian ``J_C`` (3, nv) (eq. 6; module docstring).
@@ -411,19 +428,31 @@ class TTCController:
                 self._n = (fx * k, fy * k, fz * k)
         if self._contact is None or (along and self._n is None):
             return TaskTerm(self._Z1 if along else self._Z3, self._zero1 if along else self._zero3)
-        j, local = self._contact
+        j, local, r = self._contact
         data = self._kin
-        Mj = data.oMi[j]
+        if r is None or self._commanded:  # r = R local at the current pose of the joint
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = data.oMi[j].rotation.tolist()
+            l0, l1, l2 = local
+            r = (
+                r00 * l0 + r01 * l1 + r02 * l2,
+                r10 * l0 + r11 * l1 + r12 * l2,
+                r20 * l0 + r21 * l1 + r22 * l2,
+            )  # p - o, world
         J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
-        r = (Mj.rotation @ local).tolist()  # p - o, world
         if along:
             n0, n1, n2 = self._n
             xdot = self.opts.admittance * (n0 * fx + n1 * fy + n2 * fz)  # c n^T f_e, m/s
             return TaskTerm(push_row(J, r, self._n), np.array([xdot]))
         rx, ry, rz = r
-        # v_p = v_o + w x r = (Jv - [r]_x Jw) qd
-        Jv, Jw = J[:3], J[3:]
-        J_c = Jv - np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]]) @ Jw  # (3, nv)
+        # v_p = v_o + w x r = (Jv - [r]_x Jw) qd = [I, -[r]_x] J qd
+        K = np.array(
+            [
+                [1.0, 0.0, 0.0, 0.0, rz, -ry],
+                [0.0, 1.0, 0.0, -rz, 0.0, rx],
+                [0.0, 0.0, 1.0, ry, -rx, 0.0],
+            ]
+        )  # (3, 6)
+        J_c = K @ J  # (3, nv)
         return TaskTerm(J_c, self.opts.admittance * f_e)
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -436,6 +465,9 @@ class TTCController:
             self._contact_point(est)
         else:
             f_e, f = None, 0.0
+            c = self._contact
+            if c is not None and c[2] is not None:  # no new estimate: p - o is stale
+                self._contact = (c[0], c[1], None)
         raw = self.rule.step(f)
         p_meas = data.oMf[self.fid].translation.tolist()
         if self._commanded:  # closed-loop IK on the commanded joint reference q_d
