@@ -14,6 +14,10 @@
  *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
  *   observer_step(M, qd, qd_prev, r, c, gain, a)               r <- a r + gain M (qd - qd_prev) - c
+ *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
+ *   track_error(P, k, p, acc)                                  tracking error statistics
+ *   state_ok(q, qd, lo, hi, vlim) -> bool                      the divergence monitor's test
+ *   apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points)   teacher forces
  *
  * Built by hatch_build.py at install time; kinteach.native falls back to the numpy laws when
  * this extension is missing.
@@ -302,6 +306,205 @@ done:
     Py_RETURN_NONE;
 }
 
+/* ---- the loop's glue (kinteach.sim.loop, forces, stats, monitor) ------------------------ */
+
+/* clamp_into(raw (n,), limit (n,), tau (n,), ctrl (n,) or None): tau = ctrl = clip(raw, -limit,
+ * limit); NaN stays NaN (as numpy's minimum/maximum). */
+static PyObject *py_clamp_into(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "clamp_into(raw, limit, tau, ctrl) takes 4 arguments");
+        return NULL;
+    }
+    Py_buffer b[4];
+    view v[4];
+    static const char *names[4] = {"raw", "limit", "tau", "ctrl"};
+    const int n_arr = args[3] == Py_None ? 3 : 4;
+    int got = 0, ok = 0;
+    if (get_view(args[0], &b[0], &v[0], 1, -1, -1, 0, "raw") < 0) return NULL;
+    got = 1;
+    for (; got < n_arr; got++)
+        if (get_view(args[got], &b[got], &v[got], 1, v[0].n0, -1, got >= 2, names[got]) < 0)
+            goto done;
+    for (Py_ssize_t i = 0; i < v[0].n0; i++) {
+        const double lim = V1(v[1], i);
+        double x = V1(v[0], i);
+        if (x < -lim) x = -lim;
+        if (x > lim) x = lim;
+        V1(v[2], i) = x;
+        if (n_arr == 4) V1(v[3], i) = x;
+    }
+    ok = 1;
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* track_error(P (K+1, 3), k, p (3,), acc (6,)): with r = P[min(k, K)], e2 = |p - r|^2,
+ * acc = [n + 1, sum_sq + e2, max(max_sq, e2), p]. The sums in kinteach.sim.stats's order. */
+static PyObject *py_track_error(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "track_error(P, k, p, acc) takes 4 arguments");
+        return NULL;
+    }
+    Py_buffer b[3];
+    view P, p, acc;
+    const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
+    if (k == -1 && PyErr_Occurred()) return NULL;
+    if (get_view(args[0], &b[0], &P, 2, -1, 3, 0, "P") < 0) return NULL;
+    if (get_view(args[2], &b[1], &p, 1, 3, -1, 0, "p") < 0) {
+        PyBuffer_Release(&b[0]);
+        return NULL;
+    }
+    if (get_view(args[3], &b[2], &acc, 1, 6, -1, 1, "acc") < 0) {
+        PyBuffer_Release(&b[0]);
+        PyBuffer_Release(&b[1]);
+        return NULL;
+    }
+    int ok = 0;
+    if (P.n0 < 1 || k < 0) {
+        PyErr_SetString(PyExc_ValueError, "track_error: P needs a row and k must be >= 0");
+    } else {
+        const Py_ssize_t row = k < P.n0 - 1 ? k : P.n0 - 1;
+        const double p0 = V1(p, 0), p1 = V1(p, 1), p2 = V1(p, 2);
+        const double d0 = p0 - V2(P, row, 0), d1 = p1 - V2(P, row, 1), d2 = p2 - V2(P, row, 2);
+        const double e2 = d0 * d0 + d1 * d1 + d2 * d2;
+        V1(acc, 0) += 1.0;
+        V1(acc, 1) += e2;
+        if (e2 > V1(acc, 2)) V1(acc, 2) = e2;
+        V1(acc, 3) = p0, V1(acc, 4) = p1, V1(acc, 5) = p2;
+        ok = 1;
+    }
+    for (int i = 0; i < 3; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* state_ok(q, qd, lo, hi, vlim) -> bool: finite, |qd| <= vlim, lo <= q <= hi (the test
+ * kinteach.sim.monitor.DivergenceMonitor.check makes; it tells the cause when this is False). */
+static PyObject *py_state_ok(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "state_ok(q, qd, lo, hi, vlim) takes 5 arguments");
+        return NULL;
+    }
+    Py_buffer b[5];
+    view v[5];
+    static const char *names[5] = {"q", "qd", "lo", "hi", "vlim"};
+    int got = 0, ok = -1;
+    if (get_view(args[0], &b[0], &v[0], 1, -1, -1, 0, "q") < 0) return NULL;
+    got = 1;
+    for (; got < 5; got++)
+        if (get_view(args[got], &b[got], &v[got], 1, v[0].n0, -1, 0, names[got]) < 0) goto done;
+    ok = 1;
+    for (Py_ssize_t i = 0; i < v[0].n0; i++) {
+        const double q = V1(v[0], i), qd = V1(v[1], i);
+        if (!isfinite(q) || !isfinite(qd) || fabs(qd) > V1(v[4], i) || q < V1(v[2], i) ||
+            q > V1(v[3], i)) {
+            ok = 0;
+            break;
+        }
+    }
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (ok < 0) return NULL;
+    return PyBool_FromLong(ok);
+}
+
+/* apply_forces(xfrc (nbody, 6), site_xpos (nsite, 3), site_xmat (nsite, 9), xipos (nbody, 3),
+ *              clear (tuple of body ids), rows (tuple of (body, site, o0, o1, o2, F0, F1, F2)),
+ *              points (n, 3)):
+ * zero xfrc[clear] and xfrc[body of each row], then for each row add the force F at the world
+ * point c = site_xpos[site] + site_xmat[site] o, with the moment (c - xipos[body]) x F; the
+ * points go into ``points`` (kinteach.sim.forces.ForceApplier.write). */
+static PyObject *py_apply_forces(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError,
+                        "apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points) "
+                        "takes 7 arguments");
+        return NULL;
+    }
+    PyObject *clear = args[4], *rows = args[5];
+    if (!PyTuple_Check(clear) || !PyTuple_Check(rows)) {
+        PyErr_SetString(PyExc_TypeError, "apply_forces: clear and rows must be tuples");
+        return NULL;
+    }
+    const Py_ssize_t n = PyTuple_GET_SIZE(rows);
+    Py_buffer b[5];
+    view xf, sx, sR, xi, pts;
+    int got = 0, ok = 0;
+    if (get_view(args[0], &b[got], &xf, 2, -1, 6, 1, "xfrc") < 0) goto done;
+    got++;
+    if (get_view(args[1], &b[got], &sx, 2, -1, 3, 0, "site_xpos") < 0) goto done;
+    got++;
+    if (get_view(args[2], &b[got], &sR, 2, sx.n0, 9, 0, "site_xmat") < 0) goto done;
+    got++;
+    if (get_view(args[3], &b[got], &xi, 2, xf.n0, 3, 0, "xipos") < 0) goto done;
+    got++;
+    if (get_view(args[6], &b[got], &pts, 2, n, 3, 1, "points") < 0) goto done;
+    got++;
+    for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(clear); i++) {
+        const Py_ssize_t bd = PyLong_AsSsize_t(PyTuple_GET_ITEM(clear, i));
+        if (bd < 0 || bd >= xf.n0) {
+            if (!PyErr_Occurred())
+                PyErr_Format(PyExc_ValueError, "apply_forces: body %zd out of range", bd);
+            goto done;
+        }
+        for (int j = 0; j < 6; j++) V2(xf, bd, j) = 0.0;
+    }
+    for (int pass = 0; pass < 2; pass++) { /* 0: check and zero the rows' bodies; 1: add */
+        for (Py_ssize_t r = 0; r < n; r++) {
+            PyObject *row = PyTuple_GET_ITEM(rows, r);
+            if (!PyTuple_Check(row) || PyTuple_GET_SIZE(row) != 8) {
+                PyErr_SetString(PyExc_ValueError,
+                                "apply_forces: a row is (body, site, o0, o1, o2, F0, F1, F2)");
+                goto done;
+            }
+            const Py_ssize_t bd = PyLong_AsSsize_t(PyTuple_GET_ITEM(row, 0));
+            const Py_ssize_t st = PyLong_AsSsize_t(PyTuple_GET_ITEM(row, 1));
+            if (PyErr_Occurred()) goto done;
+            if (bd < 0 || bd >= xf.n0 || st < 0 || st >= sx.n0) {
+                PyErr_Format(PyExc_ValueError, "apply_forces: body %zd or site %zd out of range",
+                             bd, st);
+                goto done;
+            }
+            if (pass == 0) {
+                for (int j = 0; j < 6; j++) V2(xf, bd, j) = 0.0;
+                continue;
+            }
+            double x[6];
+            for (int j = 0; j < 6; j++) {
+                x[j] = PyFloat_AsDouble(PyTuple_GET_ITEM(row, 2 + j));
+                if (x[j] == -1.0 && PyErr_Occurred()) goto done;
+            }
+            const double o0 = x[0], o1 = x[1], o2 = x[2], F0 = x[3], F1 = x[4], F2 = x[5];
+            double p0 = V2(sx, st, 0), p1 = V2(sx, st, 1), p2 = V2(sx, st, 2);
+            if (!(o0 == 0.0 && o1 == 0.0 && o2 == 0.0)) { /* off the link origin */
+                p0 = p0 + V2(sR, st, 0) * o0 + V2(sR, st, 1) * o1 + V2(sR, st, 2) * o2;
+                p1 = p1 + V2(sR, st, 3) * o0 + V2(sR, st, 4) * o1 + V2(sR, st, 5) * o2;
+                p2 = p2 + V2(sR, st, 6) * o0 + V2(sR, st, 7) * o1 + V2(sR, st, 8) * o2;
+            }
+            const double r0 = p0 - V2(xi, bd, 0), r1 = p1 - V2(xi, bd, 1),
+                         r2 = p2 - V2(xi, bd, 2);
+            V2(xf, bd, 0) += F0;
+            V2(xf, bd, 1) += F1;
+            V2(xf, bd, 2) += F2;
+            V2(xf, bd, 3) += r1 * F2 - r2 * F1;
+            V2(xf, bd, 4) += r2 * F0 - r0 * F2;
+            V2(xf, bd, 5) += r0 * F1 - r1 * F0;
+            V2(pts, r, 0) = p0, V2(pts, r, 1) = p1, V2(pts, r, 2) = p2;
+        }
+    }
+    ok = 1;
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
      "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
@@ -312,6 +515,17 @@ static PyMethodDef methods[] = {
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
      "observer_step(M, qd, qd_prev, r, c, gain, a): r <- a r + gain M (qd - qd_prev) - c, "
      "reading M's upper triangle (kinteach.estimation.observer)."},
+    {"clamp_into", (PyCFunction)(void (*)(void))py_clamp_into, METH_FASTCALL,
+     "clamp_into(raw, limit, tau, ctrl): tau = ctrl = clip(raw, -limit, limit) (ctrl may be "
+     "None); NaN stays NaN."},
+    {"track_error", (PyCFunction)(void (*)(void))py_track_error, METH_FASTCALL,
+     "track_error(P, k, p, acc): acc (6,) = [n, sum of squares, max square, p] updated with "
+     "|p - P[min(k, K)]|^2 (kinteach.sim.stats.TrackingError)."},
+    {"state_ok", (PyCFunction)(void (*)(void))py_state_ok, METH_FASTCALL,
+     "state_ok(q, qd, lo, hi, vlim) -> bool: finite, |qd| <= vlim and lo <= q <= hi."},
+    {"apply_forces", (PyCFunction)(void (*)(void))py_apply_forces, METH_FASTCALL,
+     "apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points): the teacher's "
+     "point forces into MjData.xfrc_applied (kinteach.sim.forces.ForceApplier.write)."},
     {NULL, NULL, 0, NULL},
 };
 

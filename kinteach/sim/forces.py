@@ -43,6 +43,11 @@ class ForceApplier:
     def __init__(self, frame_body: Mapping[str, int], frame_site: Mapping[str, int]) -> None:
         self.frame_body = dict(frame_body)
         self.frame_site = dict(frame_site)
+        from kinteach import native
+
+        k = native.kernels()
+        self._kernel = None if k is None else k.apply_forces  # None: the scalar Python below
+        self._points: dict[int, object] = {}  # rows -> (rows, 3) buffer the kernel writes into
         self._touched: list[int] = []
         self._rows: list[tuple] = []  # (frame, p0, p1, p2, F0, F1, F2) of the last write
         # the scalars of the forces of the last call, by object: a force handed in again (the
@@ -67,7 +72,41 @@ class ForceApplier:
 
     def write(self, data, forces: Sequence) -> None:  # noqa: ANN001 - MjData
         """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``
-        (the loop's per-step call: ``applied`` builds the log's view only when asked)."""
+        (the loop's per-step call: ``applied`` builds the log's view only when asked). With
+        the C kernels (``kinteach.native.apply_forces``, ~1 us) or in scalar Python."""
+        kernel = self._kernel
+        if kernel is None:
+            return self._write_python(data, forces)
+        import numpy as np
+
+        cache: dict[int, tuple[object, tuple]] = {}
+        rows = tuple(self._scalars(f, cache) for f in forces)
+        n = len(rows)
+        pts = self._points.get(n)
+        if pts is None:
+            pts = self._points[n] = np.empty((n, 3))
+        kernel(
+            data.xfrc_applied, data.site_xpos, data.site_xmat, data.xipos,
+            tuple(self._touched), rows, pts,
+        )  # fmt: skip
+        self._touched = list(dict.fromkeys(r[0] for r in rows))
+        self._cache = cache
+        self._pending = (forces, rows, pts)  # -> self._rows when asked (``_written``)
+        self._rows = None
+
+    def _written(self) -> list[tuple]:
+        """(frame, p0, p1, p2, F0, F1, F2) of each force of the last ``write``."""
+        if self._rows is None:
+            forces, rows, pts = self._pending
+            P = pts.tolist()
+            self._rows = [
+                (f.frame, *P[i], r[5], r[6], r[7])
+                for i, (f, r) in enumerate(zip(forces, rows, strict=True))
+            ]
+        return self._rows
+
+    def _write_python(self, data, forces: Sequence) -> None:  # noqa: ANN001 - MjData
+        """``write`` in scalar Python (the reference for the C kernel)."""
         xfrc = data.xfrc_applied  # (nbody, 6)
         for b in self._touched:
             xfrc[b] = 0.0
@@ -110,19 +149,20 @@ class ForceApplier:
     def applied(self) -> list[PointForce]:
         """What the last ``write`` applied, with world points, for the log."""
         return [
-            PointForce(fr, (p0, p1, p2), (F0, F1, F2)) for fr, p0, p1, p2, F0, F1, F2 in self._rows
+            PointForce(fr, (p0, p1, p2), (F0, F1, F2))
+            for fr, p0, p1, p2, F0, F1, F2 in self._written()
         ]
 
     def applied_dicts(self) -> list[dict]:
         """``[a.as_dict() for a in self.applied()]`` (the /wrench entries), built directly."""
         return [
             {"frame": fr, "point": [p0, p1, p2], "force": [F0, F1, F2]}
-            for fr, p0, p1, p2, F0, F1, F2 in self._rows
+            for fr, p0, p1, p2, F0, F1, F2 in self._written()
         ]
 
     def norms(self) -> dict[str, float]:
         """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
-        rows = self._rows
+        rows = self._written()
         if len(rows) == 1:
             fr, _p0, _p1, _p2, F0, F1, F2 = rows[0]
             return {fr: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}

@@ -130,6 +130,15 @@ class _Loop:
             P = dfr.reference.table[0]
             add = self.errors[dfr.name].add
             self.ref_tables.append((dfr.name, dfr.fid, P.tolist(), P.shape[0] - 1, add))
+        from kinteach import native
+
+        self.kernels = native.kernels()  # None: the loop's glue in Python
+        # with the kernels: (name, P (K+1, 3) C-contiguous, oMf translation view, acc (6,))
+        self.track_tables = [
+            (dfr.name, np.ascontiguousarray(dfr.reference.table[0], dtype=float),
+             setup.pin_data.oMf[dfr.fid].translation, np.zeros(6))
+            for dfr in setup.driven
+        ]  # fmt: skip
         import pinocchio as pin
 
         self.link_fids = [
@@ -252,6 +261,18 @@ class _Loop:
         monitor_check = self.monitor.check
         teacher_forces = teacher.forces if teacher is not None else None
         window_add = windows.add
+        kern = self.kernels
+        nv = self.nv
+        empty = np.empty
+        track_tables = self.track_tables
+        monitor = self.monitor
+        mon_lo, mon_hi, mon_vlim = monitor.lo, monitor.hi, monitor.vlim
+        if kern is not None:
+            clamp_into, track_error, state_ok = kern.clamp_into, kern.track_error, kern.state_ok
+            ctrl_view = dctrl[ai] if isinstance(ai, slice) else None  # a view into MjData.ctrl
+        else:
+            clamp_into = track_error = state_ok = ctrl_view = None
+        ref_now: dict = {}
         t0_wall = time.perf_counter()
         k = 0
         try:
@@ -262,13 +283,24 @@ class _Loop:
                 qd = qvel[vi].copy()
                 computeAllTerms(pm, pd, q, qd)
                 updateFramePlacements(pm, pd)
-                tau = minimum(maximum(ctrl.step(t, q, qd), neg_tau_max), tau_max)
-                ref_now = {}
-                for name, fid, P, kend, add in ref_tables:
-                    r = P[k if k < kend else kend]
-                    ref_now[name] = r
-                    p0, p1, p2 = oMf[fid].translation.tolist()
-                    add(p0, p1, p2, r[0], r[1], r[2])
+                logging = k % log_every == 0
+                if clamp_into is not None:
+                    tau = empty(nv)
+                    clamp_into(ctrl.step(t, q, qd), tau_max, tau, ctrl_view)
+                    for _name, P_arr, p_view, acc in track_tables:
+                        track_error(P_arr, k, p_view, acc)
+                    if logging or guide_frames:
+                        ref_now = {
+                            name: P[k if k < kend else kend] for name, _f, P, kend, _a in ref_tables
+                        }
+                else:
+                    tau = minimum(maximum(ctrl.step(t, q, qd), neg_tau_max), tau_max)
+                    ref_now = {}
+                    for name, fid, P, kend, add in ref_tables:
+                        r = P[k if k < kend else kend]
+                        ref_now[name] = r
+                        p0, p1, p2 = oMf[fid].translation.tolist()
+                        add(p0, p1, p2, r[0], r[1], r[2])
                 if teacher_forces is not None:
                     points = None
                     if guide_frames:
@@ -289,10 +321,10 @@ class _Loop:
                             last_forces = forces
                     for name in force_frames:
                         window_add(t, name, norms.get(name, 0.0))
-                logging = k % log_every == 0
                 if est is not None:
                     est.step(q, qd, tau, pd, logging or needs_contact)
-                dctrl[ai] = tau
+                if ctrl_view is None:
+                    dctrl[ai] = tau
                 if logging:
                     p0, p1, p2 = oMf[p_fid].translation.tolist()
                     taught_t.append(t)
@@ -302,10 +334,14 @@ class _Loop:
                     log_sample(t, q, qd, tau, ref_now, norms, est, samples % tf_every == 0)
                     samples += 1
                 if k % CHECK_EVERY == 0:
-                    div = monitor_check(t, q, qd, bad_qacc.number)
-                    if div is not None:
-                        status, cause = "diverged", div.cause
-                        break
+                    if state_ok is None or not (
+                        state_ok(q, qd, mon_lo, mon_hi, mon_vlim)
+                        and bad_qacc.number <= monitor.warnings_seen
+                    ):
+                        div = monitor_check(t, q, qd, bad_qacc.number)
+                        if div is not None:
+                            status, cause = "diverged", div.cause
+                            break
                     if progress is not None and k % PROGRESS_EVERY == 0:
                         progress(t, s.duration)
                 mj_step2(m, d)
@@ -314,6 +350,9 @@ class _Loop:
         except KeyboardInterrupt:
             status, cause = "interrupted", f"interrupted by the user at t = {k * dt:.3f} s"
         wall = time.perf_counter() - t0_wall
+        if kern is not None:  # the kernels' sums into the summary's TrackingErrors
+            for name, _P, _p, acc in track_tables:
+                self.errors[name].set_sums(*acc.tolist())
         summary = self._summary(status, k, wall)
         result = RunResult(
             status=status,

@@ -34,6 +34,12 @@ class TrackingError:
             self.max = e2
         self.final = (p0, p1, p2)
 
+    def set_sums(
+        self, n: float, sum_sq: float, max_sq: float, p0: float, p1: float, p2: float
+    ) -> None:
+        """Take the sums ``add`` would have made (``kinteach.native.track_error``'s acc)."""
+        self.n, self.sum_sq, self.max, self.final = int(n), sum_sq, max_sq, (p0, p1, p2)
+
     def as_dict(self) -> dict:
         """Summary entry (rounded to 0.1 um so the JSON stays readable)."""
         return {

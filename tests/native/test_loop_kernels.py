@@ -1,0 +1,151 @@
+"""The loop's glue kernels (forces, torque limits, tracking error, divergence test) against the
+Python they replace, and a whole run with and without the kernels."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kinteach import native
+from kinteach.sim.forces import ForceApplier
+from kinteach.sim.monitor import DivergenceMonitor
+from kinteach.sim.stats import TrackingError
+
+K = native.kernels()
+pytestmark = pytest.mark.skipif(
+    K is None and not os.environ.get("CI"), reason="C kernels not built (KINTEACH_NATIVE=0?)"
+)
+WRENCH_TOL = 1e-12  # N, Nm: the same scalar formulas, so equal to rounding
+RUN_TOL = 1e-9  # m: the C and numpy laws differ in the last bits, a 0.3 s run stays that close
+
+
+class _F:
+    def __init__(self, frame: str, offset, force) -> None:  # noqa: ANN001
+        self.frame = frame
+        self.point_offset = np.asarray(offset, float)
+        self.force = np.asarray(force, float)
+
+
+def _applier(mj, frames):  # noqa: ANN001, ANN202
+    return ForceApplier(
+        {f: mj.link_body[link] for f, link in frames.items()},
+        {f: mj.link_site[link] for f, link in frames.items()},
+    )
+
+
+def test_apply_forces_matches_the_scalar_python(sim) -> None:
+    """Random point forces (offsets, two on one link, frames coming and going between calls):
+    the kernel writes the same xfrc_applied and reports the same applied points as
+    ForceApplier's Python path."""
+    import mujoco
+
+    robot, _model, _data, mj, _md = sim
+    frames = {"ee": robot.link("ee"), "elbow": robot.link("elbow"), "wrist": robot.link("wrist")}
+    rng = np.random.default_rng(5)
+    d_c, d_p = mujoco.MjData(mj.model), mujoco.MjData(mj.model)
+    a_c, a_p = _applier(mj, frames), _applier(mj, frames)
+    a_p._kernel = None
+    for step in range(40):
+        q = np.clip(robot.home + 0.4 * rng.standard_normal(robot.nq), robot.q_min, robot.q_max)
+        for d in (d_c, d_p):
+            mj.set_state(d, q, np.zeros(robot.nq))
+            mujoco.mj_forward(mj.model, d)
+        names = rng.choice(sorted(frames), size=int(rng.integers(0, 4)), replace=True)
+        forces = [_F(n, rng.normal(0, 0.05, 3) * (step % 2), rng.normal(0, 20, 3)) for n in names]
+        a_c.write(d_c, forces)
+        a_p.write(d_p, forces)
+        np.testing.assert_allclose(d_c.xfrc_applied, d_p.xfrc_applied, rtol=0, atol=WRENCH_TOL)
+        for x, y in zip(a_c.applied(), a_p.applied(), strict=True):
+            assert x.frame == y.frame and x.force == y.force
+            np.testing.assert_allclose(x.point, y.point, rtol=0, atol=WRENCH_TOL)
+        assert a_c.norms() == pytest.approx(a_p.norms(), abs=WRENCH_TOL)
+
+
+def test_clamp_into_clips_like_numpy() -> None:
+    """clamp_into = np.clip(raw, -limit, limit) into both outputs, NaN kept."""
+    rng = np.random.default_rng(2)
+    raw = rng.normal(0, 100, 19)
+    raw[3] = np.nan
+    limit = rng.uniform(1, 80, 19)
+    tau, ctrl = np.empty(19), np.zeros(25)[4:23]
+    K.clamp_into(raw, limit, tau, ctrl)
+    ref = np.minimum(np.maximum(raw, -limit), limit)
+    np.testing.assert_array_equal(tau, ref)
+    np.testing.assert_array_equal(ctrl, ref)
+    K.clamp_into(raw, limit, tau, None)
+    np.testing.assert_array_equal(tau, ref)
+
+
+def test_track_error_accumulates_as_tracking_error() -> None:
+    """track_error's sums equal TrackingError.add's bit for bit, the reference held after its
+    last row."""
+    rng = np.random.default_rng(4)
+    P = rng.normal(0, 0.3, (20, 3))
+    acc = np.zeros(6)
+    ref = TrackingError()
+    for k in range(30):
+        p = rng.normal(0, 0.3, 3)
+        K.track_error(P, k, p, acc)
+        r = P[min(k, 19)]
+        ref.add(*p.tolist(), *r.tolist())
+    got = TrackingError()
+    got.set_sums(*acc.tolist())
+    assert got.as_dict() == ref.as_dict()
+    assert (got.n, got.sum_sq, got.max, got.final) == (ref.n, ref.sum_sq, ref.max, ref.final)
+
+
+def test_state_ok_agrees_with_the_monitor() -> None:
+    """state_ok is True exactly when DivergenceMonitor.check finds nothing (NaN, runaway
+    velocity, limit blow-through, infinite velocity limits)."""
+    rng = np.random.default_rng(6)
+    lo, hi = -np.ones(7), np.ones(7)
+    vmax = np.array([1.0, 2.0, np.inf, 1.0, 0.0, 3.0, 1.0])
+    mon = DivergenceMonitor(tuple(f"j{i}" for i in range(7)), lo, hi, vmax)
+    for _ in range(500):
+        q = rng.uniform(-1.2, 1.2, 7)
+        qd = rng.normal(0, 3.0, 7)
+        if rng.random() < 0.1:
+            q[rng.integers(7)] = np.nan
+        ok = K.state_ok(q, qd, mon.lo, mon.hi, mon.vlim)
+        assert ok == (mon.check(0.0, q, qd) is None)
+
+
+@pytest.mark.slow
+def test_a_run_gives_the_same_numbers_with_and_without_kernels(tmp_path: Path) -> None:
+    """A 0.5 s lwr4 impedance run under a 20 N push: the summary's tracking errors and the
+    taught motion agree to 1e-9 m with the C kernels and with the numpy laws."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "sim" / "conftest.py"  # its primitive recipe
+    spec = importlib.util.spec_from_file_location("sim_conftest", path)
+    helpers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(helpers)
+    from kinteach.sim import simulate
+    from kinteach.sim.config import RunConfig
+
+    p0 = helpers.home_ee_position()
+    prim = helpers.line_primitive(p0, p0 + np.array([0.03, -0.03, 0.02]), duration=0.5)
+    script = tmp_path / "push.toml"
+    script.write_text(
+        '[[force]]\nframe = "ee"\nstart = 0.1\ndirection = [0.0, 0.0, -1.0]\nmagnitude = 20.0\n'
+        "filter = { order = 2, cutoff_hz = 5.0 }\n"
+    )
+    cfg = RunConfig("lwr4", prim, controller="impedance", teach_script=script, duration=0.5)
+    results = {}
+    saved = native._KERNELS
+    try:
+        for mode in ("native", "python"):
+            native._KERNELS = saved if mode == "native" else None
+            results[mode] = simulate(cfg)
+    finally:
+        native._KERNELS = saved
+    a, b = results["native"], results["python"]
+    for name, e in a.summary["frames"].items():
+        f = b.summary["frames"][name]
+        assert e["error_max_m"] == pytest.approx(f["error_max_m"], abs=RUN_TOL)
+        assert e["error_rms_m"] == pytest.approx(f["error_rms_m"], abs=RUN_TOL)
+    np.testing.assert_allclose(a.taught["positions"], b.taught["positions"], atol=RUN_TOL)
+    assert a.taught["interaction"] == b.taught["interaction"]
