@@ -18,10 +18,11 @@ floor then has damping ``2 zeta omega_floor`` in its modal coordinates: more tha
 for the actual (softer) stiffness, i.e. it creeps rather than oscillates. Negative eigenvalues
 from rounding are treated as 0.
 
-Cost (nv = 19, the 2-core dev machine): about 52 us per call when the machine is quiet, 90-125 us
-under load from other processes (OpenBLAS threading on tiny matrices suffers most; one BLAS thread,
-``OPENBLAS_NUM_THREADS=1``, helped there). :class:`CachedDamping` recomputes it every N steps
-(about 5 us per call amortized for N = 10, quiet machine).
+Cost (nv = 17, the 2-core dev machine, one BLAS thread): about 30 us per call (LAPACK ``dsygvd``
+called directly, ~23 us of it the eigen-solver itself; ``scipy.linalg.eigh`` adds ~12 us of
+checks and workspace queries), more under load from other processes (OpenBLAS threading on tiny
+matrices suffers most; ``OPENBLAS_NUM_THREADS=1`` helps there). :class:`CachedDamping`
+recomputes it every N steps.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import math
 
 import numpy as np
 from scipy.linalg import eigh
+from scipy.linalg.lapack import dsygvd as _dsygvd
 
 from kinteach.errors import InputError
 
@@ -59,7 +61,11 @@ def double_diagonalization_damping(
     Returns:
         (nv, nv) symmetric PSD damping matrix, Nm s/rad.
     """
-    lam, Q = eigh(K, M, check_finite=False)  # (nv,), (nv, nv): Q^T M Q = I, Q^T K Q = diag(lam)
+    # LAPACK dsygvd directly (what eigh(K, M) calls: its checks and lwork query cost ~12 us on
+    # nv = 17); eigh itself on failure, for its error message (M not positive definite, ...).
+    lam, Q, info = _dsygvd(K, M, itype=1, jobz="V", uplo="L")  # lower triangles, as eigh
+    if info != 0:  # (nv,), (nv, nv): Q^T M Q = I, Q^T K Q = diag(lam)
+        lam, Q = eigh(K, M, check_finite=False)
     omega = np.sqrt(np.maximum(lam, 0.0))  # (nv,) modal frequencies, rad/s
     if omega_floor > 0.0:
         omega = np.maximum(omega, omega_floor)

@@ -205,6 +205,16 @@ def _radial_tangential(k_r: float, k_t: float, a: tuple[float, float, float]) ->
     ]
 
 
+def _radial_tangential_flat(
+    k_r: float, k_t: float, a: tuple[float, float, float]
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """:func:`_radial_tangential` as its 9 entries in row order (one indexed write per step)."""
+    ax, ay, az = a
+    dk = k_r - k_t
+    xy, xz, yz = dk * ax * ay, dk * ax * az, dk * ay * az
+    return (k_t + dk * ax * ax, xy, xz, xy, k_t + dk * ay * ay, yz, xz, yz, k_t + dk * az * az)
+
+
 def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Gradient ``w = [f(e_t) n; f(e_r) a]`` (6,) of ``V_c`` w.r.t. the frame twist and the
     (6, 6) symmetric Cartesian Hessian ``H`` (None unless ``hessian``).

@@ -6,15 +6,21 @@ Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
 
 - ``q_d(t)``: the C2 joint reference from the primitive's frames by multi-frame IK
   (:mod:`kinteach.sim.multiframe`), or from a joint-space primitive directly.
-- ``C(q, qd) qd_d`` without the matrix: Pinocchio's Coriolis matrix is the Christoffel one
-  (measured: equal to ``Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` contracted with
-  ``qd`` to finite-difference accuracy), so ``C(q, v) w = Gamma(v, w)`` is a *symmetric* bilinear
-  form whose diagonal is ``h(v) = C(q, v) v = nle(q, v) - g(q)``; polarization gives, exactly,
-  ``C(q, qd) qd_d = (nle(q, qd + qd_d) - nle(q, qd - qd_d)) / 4`` (gravity cancels). Two
-  ``pin.nonLinearEffects`` calls (~3.5 us each on justin19, correct with mimic joints) replace
-  ``computeCoriolisMatrix`` (which hangs on Pinocchio 4.1 mimic models) and the matrix product;
-  ``tests/control/test_tube_controller.py`` checks it against ``Robot.dynamics().coriolis``.
-  ``nle`` at ``qd_d`` alone is not the same (DESIGN.md 4.6).
+- ``M(q) qdd_d + C(q, qd) qd_d`` without the matrices: Pinocchio's Coriolis matrix is the
+  Christoffel one (measured: equal to ``Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2``
+  contracted with ``qd`` to finite-difference accuracy), so ``C(q, v) w = Gamma(v, w)`` is a
+  *symmetric* bilinear form whose diagonal is ``h(v) = C(q, v) v = nle(q, v) - g(q)``;
+  polarization gives, exactly, ``C(q, qd) qd_d = (h(qd + qd_d) - h(qd - qd_d)) / 4``. With
+  ``rnea(q, v, a) = M(q) a + h(v) + g(q)`` (armature included) the two evaluations also carry
+  the inertial term::
+
+      M qdd_d + C(q, qd) qd_d = (rnea(q, qd + qd_d, 2 qdd_d) - rnea(q, qd - qd_d, -2 qdd_d)) / 4
+
+  (gravity cancels). Two ``pin.rnea`` calls (~2.7 us each on justin19, correct with mimic
+  joints) replace ``computeCoriolisMatrix`` (which hangs on Pinocchio 4.1 mimic models) and both
+  matrix products; ``tests/control/test_tube_controller.py`` checks it against
+  ``Robot.dynamics().coriolis`` and ``mass_matrix``. ``nle`` at ``qd_d`` alone is not the same
+  (DESIGN.md 4.6).
 - ``M``, ``g``: the loop's ``data.M`` and ``data.g`` (``Robot.dynamics().compute_all_terms`` on
   a robot with mimic joints: Pinocchio's ``crba`` is wrong there).
 - ``s = d/dq sum_i V_c,i = J^T w`` (eqs. 9-10) with one stacked Jacobian ``J`` (6m, nv) of the
@@ -30,10 +36,10 @@ Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
 - ``D``: double diagonalization of ``M`` and ``K = J^T H J`` (Gauss-Newton ``ds/dq``, ``H`` the
   block-diagonal Cartesian Hessian) on the impedance-controlled joints, modal damping ratio
   ``zeta`` (0.7) with the modal-frequency floor ``omega_floor`` (5 rad/s), recomputed every
-  ``damping_every`` steps (:data:`DAMPING_EVERY` = 20: 50 Hz; the eigen-decomposition costs
-  50-120 us on nv = 19). ``M(q)`` and ``K`` change over tens of ms (the fastest closed-loop
-  mode is ~100 rad/s, hand orientation), and a held ``D`` is still symmetric PSD, so the law
-  stays passive between updates.
+  ``damping_every`` steps (:data:`DAMPING_EVERY` = 20: 50 Hz; an update costs ~45 us on
+  nv = 17, ~30 us of it the eigen-decomposition). ``M(q)`` and ``K`` change over tens of ms
+  (the fastest closed-loop mode is ~100 rad/s, hand orientation), and a held ``D`` is still
+  symmetric PSD, so the law stays passive between updates.
 - Joints that move no tube frame (on justin19: the neck, [Lee2011] VI "a standard position
   controller for the neck") are under joint PD instead of ``-D e_dot - s``:
   ``Kp (q_d - q) + Kd (qd_d - qd)`` with the robot's joint gains (their Jacobian columns are
@@ -41,11 +47,18 @@ Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
 
 Where the reference is at rest (every ``|qd_d|`` below :data:`STILL_QD`, every ``|qdd_d|``
 below :data:`STILL_QDD`: holds, a primitive's end) ``C qd_d`` and ``M qdd_d`` are skipped
-(they are below 1e-7 Nm there).
+(they are below 1e-7 Nm there); with ``qd_d`` at rest and ``qdd_d`` not, ``M qdd_d`` is a
+matrix product.
 
-Cost on justin19 (6 tube frames, 2-core machine under load 1-2): ~40-55 us per step, of
-which ~25 us the frame errors (Python float math per frame), ~7 us ``C qd_d``, ~5 us the
-damping amortized; see ``benchmarks/tube_loop.py`` for the whole loop.
+The feedback ``s + D (qd - qd_d) + Kp (q - q_d)`` is one product ``B^T x`` with
+``B = [J; D_full; diag(Kp)]`` and ``x = [w; qd - qd_d; q - q_d]`` held in preallocated arrays
+(the Jacobians are written into ``B``'s top rows); the frames' placements are read through
+views of ``data.oMf``.
+
+Cost on justin19 (6 tube frames, isolated, 2-core machine under load ~1): ~30 us per step
+with a moving reference (was ~60), of which ~15 us the frame errors and Jacobians (Python
+float math per frame), ~6 us ``M qdd_d + C qd_d``, ~2 us the damping amortized; see
+``benchmarks/tube_loop.py`` for the whole loop.
 
 Defaults ([Lee2011] Table II): torso orientation k0 = 800, kl = 1600 Nm/rad, Fmax = 3 Nm; elbow
 and hand position 1500, 1500 N/m, 30 N; hand orientation 100, 100 Nm/rad, 3 Nm. Frames Table II
@@ -78,7 +91,7 @@ from kinteach.control.stiffness import (
     TubeStiffness,
     _half_cot_ratio,
     _logcosh,
-    _radial_tangential,
+    _radial_tangential_flat,
     _sech2,
 )
 from kinteach.errors import InputError
@@ -370,12 +383,15 @@ class _Frame:
 
     __slots__ = ("a", "d_r", "d_t", "e_t", "fid", "gains_r", "gains_t", "max_r", "max_t",
                  "min_rad_r", "min_rad_t", "n", "n_in", "n_in_r", "n_in_t", "name", "nvec",
-                 "over", "p_d", "R_d", "radius_r", "radius_t", "row", "theta")  # fmt: skip
+                 "over", "p_d", "R_d", "R_d9", "R_view", "radius_r", "radius_t", "row", "t_view",
+                 "theta")  # fmt: skip
 
     def __init__(self, name, fid, row, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:  # noqa: ANN001
         self.name, self.fid, self.row = name, fid, row
         self.gains_t, self.gains_r = gains_t, gains_r  # (k0, kl, Fmax) or None
         self.p_d, self.R_d = p_d, R_d  # (K+1, 3) lists, (K+1, 3, 3) array
+        self.R_d9 = R_d.reshape(R_d.shape[0], 9)  # (K+1, 9) view: one row's tolist() per step
+        self.t_view = self.R_view = None  # views of data.oMf[fid] (TubeController.__init__)
         self.radius_t, self.radius_r = radius_t, radius_r  # (K+1,) lists or None
         self.d_t = self.d_r = 0.0  # radii in force at this step
         self.e_t = self.theta = 0.0  # deviations of this step: m, rad
@@ -475,11 +491,40 @@ class TubeController:
             for i, (spec, fid, rt, rr) in enumerate(frames)
         ]  # fmt: skip
         self.references = dict(references or {})
-        self._J = np.zeros((6 * len(self.frames), nv))  # stacked frame Jacobians [v; omega]
-        self._w = [0.0] * (6 * len(self.frames))  # stacked frame wrenches w_i
-        self._D = np.zeros((self.imp_idx.size, self.imp_idx.size))
-        self._D_full = np.zeros((nv, nv))  # D on the impedance joints, Kd on the position joints
+        # Frame placements read through views of data.oMf (they follow the loop's
+        # updateFramePlacements; Pinocchio's bindings return views of the SE3's members).
+        oMf = ctx.data.oMf
+        for fr in self.frames:
+            X = oMf[fr.fid]
+            if np.shares_memory(X.translation, oMf[fr.fid].translation):
+                fr.t_view, fr.R_view = X.translation, X.rotation
+        # The feedback torque J^T w + D e_dot + Kp e in one product B^T x (step):
+        # B = [J (6m, nv); D_full (nv, nv); diag(Kp_full)], x = [w; qd - qd_d; q - q_d].
+        m6 = 6 * len(self.frames)
+        self._B = np.zeros((m6 + 2 * nv, nv))
+        self._J = self._B[:m6]  # stacked frame Jacobians [v; omega] (a view)
+        self._D_full = self._B[m6 : m6 + nv]  # D on the impedance joints, Kd on the position ones
         self._D_full[self.pos_idx, self.pos_idx] = self.Kd
+        self._B[m6 + nv :] = np.diag(self._Kp_full)  # joint PD stiffness, position joints only
+        self._x = np.zeros(m6 + 2 * nv)
+        self._xw, self._xe, self._xq = self._x[:m6], self._x[m6 : m6 + nv], self._x[m6 + nv :]
+        self._w = [0.0] * m6  # stacked frame wrenches w_i (floats; copied into x each step)
+        self._D = np.zeros((self.imp_idx.size, self.imp_idx.size))
+        self._imp_grid = np.ix_(self.imp_idx, self.imp_idx)
+        # Cartesian Hessian (6m, 6m): flat indices of the 3x3 blocks the frames have
+        self._H = np.zeros((m6, m6))
+        blocks = [
+            fr.row + o
+            for fr in self.frames
+            for o, has in ((0, fr.gains_t is not None), (3, fr.gains_r is not None))
+            if has
+        ]
+        self._H_idx = np.array([(b + i) * m6 + b + j for b in blocks
+                                for i in range(3) for j in range(3)], dtype=np.intp)  # fmt: skip
+        self._rnea = pin.rnea
+        self._v1, self._v2 = np.empty(nv), np.empty(nv)  # qd +- qd_d
+        self._a1, self._a2 = np.empty(nv), np.empty(nv)  # +-2 qdd_d
+        self._dt = ctx.dt
         self._k = 0
         self._q_d = self.Pq[0]
         self._last_K: np.ndarray | None = None
@@ -517,21 +562,25 @@ class TubeController:
             )
         return out
 
-    def _errors(self, k: int) -> np.ndarray:
+    def _errors(self, k: int) -> None:
         """Stack the frames' Jacobians into ``self._J`` (6m, nv), set every frame's deviation
-        and radius of this step, and return the stacked wrench ``w`` (6m,) ([Lee2011] eq. 10:
-        ``s = J^T w``). Components a frame lacks keep ``w = 0``."""
+        and radius of this step, and write the stacked wrench ``w`` (6m,) into ``self._xw``
+        ([Lee2011] eq. 10: ``s = J^T w``). Components a frame lacks keep ``w = 0``."""
         model, data = self.ctx.model, self.ctx.data
-        getJ, LWA, oMf = self._getJ, self._LWA, data.oMf
+        getJ, LWA = self._getJ, self._LWA
         Jb, w = self._J, self._w
         for fr in self.frames:
             r = fr.row
             Jb[r : r + 6] = getJ(model, data, fr.fid, LWA)
-            (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = oMf[
-                fr.fid
-            ].homogeneous.tolist()
+            tv = fr.t_view
+            if tv is None:  # bindings without member views: read the placement itself
+                X = data.oMf[fr.fid]
+                tv, Rv = X.translation, X.rotation
+            else:
+                Rv = fr.R_view
             gt = fr.gains_t
             if gt is not None:
+                px, py, pz = tv.tolist()
                 qx, qy, qz = fr.p_d[k]
                 dx, dy, dz = px - qx, py - qy, pz - qz
                 e = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -543,7 +592,8 @@ class TubeController:
             gr = fr.gains_r
             if gr is not None:
                 # E = R R_d^T (world): trace and skew part from the rows, E_ij = R_i . Rd_j
-                (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = fr.R_d[k].tolist()
+                (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Rv.tolist()
+                a00, a01, a02, a10, a11, a12, a20, a21, a22 = fr.R_d9[k].tolist()
                 tr = (r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 + r12 * a12
                       + r20 * a20 + r21 * a21 + r22 * a22)  # fmt: skip
                 vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22
@@ -555,65 +605,87 @@ class TubeController:
                     th = math.atan2(0.5 * s2, c if c < 1.0 else 1.0)
                     a = (vx / s2, vy / s2, vz / s2) if s2 > 0.0 else (0.0, 0.0, 0.0)
                 else:  # large deviations (rare): the robust general formula
-                    th, a = angle_axis_floats(oMf[fr.fid].rotation @ fr.R_d[k].T)
+                    th, a = angle_axis_floats(Rv @ fr.R_d[k].T)
                 d = fr.d_r = fr.radius_r[k]
                 f, _g = _tube_force(th, gr[0], gr[1], gr[2], d)
                 w[r + 3], w[r + 4], w[r + 5] = f * a[0], f * a[1], f * a[2]
                 fr.theta, fr.a = th, a
-        return np.array(w)
+        self._xw[:] = w
 
     def _hessian(self) -> np.ndarray:
         """Block-diagonal Cartesian Hessian (6m, 6m) of the summed potentials at this step's
-        deviations (radial ``f'``, tangential ``f/e``; see ``stiffness._frame_wrench``)."""
-        H = np.zeros((6 * len(self.frames),) * 2)
+        deviations (radial ``f'``, tangential ``f/e``; see ``stiffness._frame_wrench``).
+        Written into ``self._H`` (its zero blocks stay zero) with one indexed assignment."""
+        vals: list[float] = []
         for fr in self.frames:
-            r = fr.row
             if fr.gains_t is not None:
                 e, gt = fr.e_t, fr.gains_t
                 _f, g = _tube_force(e, *gt, fr.d_t)
                 kr = _tube_slope(e, *gt, fr.d_t) if e > 0.0 else g
-                H[r : r + 3, r : r + 3] = _radial_tangential(kr, g, fr.nvec)
+                vals += _radial_tangential_flat(kr, g, fr.nvec)
             if fr.gains_r is not None:
                 th, gr = fr.theta, fr.gains_r
                 _f, g = _tube_force(th, *gr, fr.d_r)
                 kt = g * _half_cot_ratio(th)
                 kr = _tube_slope(th, *gr, fr.d_r) if th > 0.0 else kt
-                H[r + 3 : r + 6, r + 3 : r + 6] = _radial_tangential(kr, kt, fr.a)
+                vals += _radial_tangential_flat(kr, kt, fr.a)
+        H = self._H
+        H.ravel()[self._H_idx] = vals
         return H
+
+    def _update_damping(self) -> None:
+        """``K`` (Gauss-Newton ds/dq) and ``D`` (double diagonalization) on the impedance
+        joints at this step's Jacobians and deviations."""
+        imp = self.imp_idx
+        Ji = self._J[:, imp]  # (6m, n_imp)
+        K = Ji.T @ (self._hessian() @ Ji)  # Gauss-Newton ds/dq on the impedance joints
+        K = 0.5 * (K + K.T)
+        self._last_K = K
+        M = self._sym(self.ctx.data.M)[self._imp_grid]  # (n_imp, n_imp)
+        self._D = _dd(M, K, zeta=self.zeta, omega_floor=self.omega_floor)
+        self._D_full[self._imp_grid] = self._D
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """[Lee2011] eq. 7 torque (nv,) [Nm] at sim time ``t`` [s]."""
-        k = self._index(t)
+        k = int(t / self._dt + 0.5)
+        if k > self.K_end:
+            k = self.K_end
         self._k = k
         n = self._count
         self._count = n + 1
         q_d, qd_d, qdd_d = self.Pq[k], self.Vq[k], self.Aq[k]  # (nv,) each
         self._q_d = q_d
-        model, data = self.ctx.model, self.ctx.data
-        M = self._sym(data.M)  # (nv, nv)
-        w = self._errors(k)  # (6m,)
-        Jb = self._J  # (6m, nv)
-        s = Jb.T @ w  # (nv,) eq. 10, zero on the position joints
+        self._errors(k)  # J (6m, nv) into B, w (6m,) into x
+        np.subtract(qd, qd_d, out=self._xe)
+        np.subtract(q, q_d, out=self._xq)
         if n % self.damping_every == 0:
-            imp = self.imp_idx
-            Ji = Jb[:, imp]  # (6m, n_imp)
-            K = Ji.T @ self._hessian() @ Ji  # Gauss-Newton ds/dq on the impedance joints
-            K = 0.5 * (K + K.T)
-            self._last_K = K
-            self._D = _dd(M[np.ix_(imp, imp)], K, zeta=self.zeta, omega_floor=self.omega_floor)
-            self._D_full[np.ix_(imp, imp)] = self._D
+            self._update_damping()
         if n % STATS_EVERY == 0:
             self._stats()
-        # C(q, qd) qd_d by polarization of the quadratic form h(v) = C(q, v) v (module docstring)
-        tau = data.g.copy()  # (nv,)
-        if self._moving_a[k]:
-            tau += M @ qdd_d
+        fb = self._x @ self._B  # (nv,) = J^T w + D (qd - qd_d) + Kp (q - q_d); s = J^T w (eq. 10)
+        data = self.ctx.data
         if self._moving_v[k]:
-            nle, cd = self._nle, self._cdata
-            Cqd = nle(model, cd, q, qd + qd_d)
-            Cqd -= nle(model, cd, q, qd - qd_d)
-            tau += 0.25 * Cqd
-        tau -= self._D_full @ (qd - qd_d) + s + self._Kp_full * (q - q_d)
+            # g + M qdd_d + C(q, qd) qd_d by polarization of rnea (module docstring)
+            v1, v2, a1, a2 = self._v1, self._v2, self._a1, self._a2
+            np.add(qd, qd_d, out=v1)
+            np.subtract(qd, qd_d, out=v2)
+            if self._moving_a[k]:
+                np.multiply(qdd_d, 2.0, out=a1)
+                np.negative(a1, out=a2)
+            else:
+                a1.fill(0.0)
+                a2.fill(0.0)
+            model, cd, rnea = self.ctx.model, self._cdata, self._rnea
+            tau = rnea(model, cd, q, v1, a1)
+            tau -= rnea(model, cd, q, v2, a2)
+            tau *= 0.25
+            tau += data.g
+        elif self._moving_a[k]:
+            tau = self._sym(data.M) @ qdd_d
+            tau += data.g
+        else:
+            tau = data.g.copy()  # (nv,)
+        tau -= fb
         return tau
 
     def _stats(self) -> None:

@@ -69,3 +69,23 @@ def test_cached_damping_recomputes_every_n_calls() -> None:
     np.testing.assert_allclose(cache(M, K2), double_diagonalization_damping(M, K2))
     with pytest.raises(InputError):
         CachedDamping(update_every=0)
+
+
+def test_lapack_path_equals_the_eigh_formula() -> None:
+    """D from the direct LAPACK dsygvd call equals the documented formula computed with
+    scipy.linalg.eigh, ``(M Q) diag(2 zeta max(omega, floor)) (M Q)^T``, on random SPD M and
+    PSD K (rank-deficient too) of the justin19 size; a non-SPD M raises LinAlgError."""
+    from scipy.linalg import eigh
+
+    rng = np.random.default_rng(21)
+    for rank in (17, 9, 0):
+        M = _spd(rng, 17, 0.3)
+        B = rng.normal(size=(17, rank))
+        K = 200.0 * B @ B.T
+        lam, Q = eigh(K, M)
+        omega = np.maximum(np.sqrt(np.maximum(lam, 0.0)), 5.0)
+        ref = (M @ Q) @ np.diag(2.0 * 0.7 * omega) @ (M @ Q).T
+        D = double_diagonalization_damping(M, K, zeta=0.7, omega_floor=5.0)
+        assert np.abs(D - ref).max() <= 1e-12 * np.abs(ref).max()
+    with pytest.raises(np.linalg.LinAlgError):
+        double_diagonalization_damping(-np.eye(3), np.eye(3))

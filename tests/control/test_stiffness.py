@@ -223,3 +223,22 @@ def test_at_the_reference_torque_is_zero_and_K_is_exact(name: str, chain) -> Non
     np.testing.assert_allclose(s, 0.0, atol=1e-12)
     ds = _grad_fd(lambda v: tube_torque(_frames(chain, v, q_d)), q_d)
     np.testing.assert_allclose(K, ds, rtol=1e-6, atol=1e-5)
+
+
+def test_radial_tangential_flat_is_the_matrix_row_by_row() -> None:
+    """``_radial_tangential_flat`` lists ``k_r a a^T + k_t (I - a a^T)`` row by row, equal to
+    the nested-list version and to the matrix formula for random unit axes."""
+    from kinteach.control.stiffness import _radial_tangential, _radial_tangential_flat
+
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        a = rng.normal(size=3)
+        a /= np.linalg.norm(a)
+        k_r, k_t = rng.uniform(0.0, 2000.0, size=2)
+        ax = tuple(float(v) for v in a)
+        flat = _radial_tangential_flat(float(k_r), float(k_t), ax)
+        assert list(flat) == [
+            v for row in _radial_tangential(float(k_r), float(k_t), ax) for v in row
+        ]
+        ref = k_r * np.outer(a, a) + k_t * (np.eye(3) - np.outer(a, a))
+        assert np.allclose(np.reshape(flat, (3, 3)), ref, rtol=0, atol=1e-12 * 2000.0)

@@ -127,3 +127,60 @@ def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
     ref[pos] += c.Kp * (q_d[pos] - q[pos]) - c.Kd * e_dot[pos]
     assert np.abs(s_ref[pos]).max() == 0.0  # the neck moves no tube frame
     assert np.allclose(tau, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("moving", ["v_and_a", "a_only"])
+def test_step_with_a_moving_acceleration_equals_eq7(setup, moving: str) -> None:  # noqa: ANN001
+    """With qdd_d (and qd_d) nonzero the torque still equals eq. 7 from independent terms:
+    ``M qdd_d + C qd_d`` by the controller's rnea polarization (both moving) or its matrix
+    product (qd_d at rest) against ``dynamics().mass_matrix`` and ``coriolis``; a few steps
+    in a row (the views of data.oMf and the preallocated arrays follow each new state)."""
+    from kinteach.control.stiffness import tube_terms
+
+    c = setup.controller
+    dyn = setup.robot.dynamics()
+    rng = np.random.default_rng(SEED + 1)
+    k = c.K_end // 3
+    t = k * setup.config.dt
+    tables = c.Vq, c.Aq, list(c._moving_v), list(c._moving_a)
+    c.Vq, c.Aq = c.Vq.copy(), c.Aq.copy()
+    c.Vq[k] = 0.0 if moving == "a_only" else 0.2 * rng.standard_normal(c.nv)
+    c.Aq[k] = 2.0 * rng.standard_normal(c.nv)
+    c._moving_v[k], c._moving_a[k] = moving != "a_only", True
+    try:
+        c.reset(0.0, c.Pq[k], np.zeros(c.nv))
+        for i in range(3):
+            q = c.Pq[k] + PERTURB_RAD * rng.standard_normal(c.nv)
+            qd = rng.standard_normal(c.nv)
+            _state(setup, q, qd)
+            tau = c.step(t, q, qd)  # D recomputed at the first step only (damping_every)
+            qd_d, qdd_d = c.Vq[k], c.Aq[k]
+            s_ref, _K = tube_terms(c.frame_errors(k))
+            imp, pos = c.imp_idx, c.pos_idx
+            e_dot = qd - qd_d
+            ref = dyn.gravity(q) + dyn.mass_matrix(q) @ qdd_d + dyn.coriolis(q, qd) @ qd_d
+            ref[imp] -= c.damping_matrix @ e_dot[imp] + s_ref[imp]
+            ref[pos] += c.Kp * (c.Pq[k][pos] - q[pos]) - c.Kd * e_dot[pos]
+            assert np.allclose(tau, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max()), i
+    finally:
+        c.Vq, c.Aq = tables[0], tables[1]
+        c._moving_v[:], c._moving_a[:] = tables[2], tables[3]
+
+
+def test_hessian_blocks_equal_the_frame_wrench_hessians(setup) -> None:  # noqa: ANN001
+    """The controller's stacked Cartesian Hessian (written with one indexed assignment) is the
+    block diagonal of ``stiffness._frame_wrench``'s (6, 6) Hessians of the same frame errors,
+    with zero blocks for the components a frame lacks."""
+    from scipy.linalg import block_diag
+
+    from kinteach.control.stiffness import _frame_wrench
+
+    c = setup.controller
+    rng = np.random.default_rng(SEED + 2)
+    k = c.K_end // 2
+    q = c.Pq[k] + PERTURB_RAD * rng.standard_normal(c.nv)
+    _state(setup, q, np.zeros(c.nv))
+    c._errors(k)
+    H = c._hessian()
+    ref = block_diag(*[_frame_wrench(fe)[1] for fe in c.frame_errors(k)])
+    assert np.allclose(H, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max())
