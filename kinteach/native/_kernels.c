@@ -18,6 +18,7 @@
  *   track_error(P, k, p, acc)                                  tracking error statistics
  *   state_ok(q, qd, lo, hi, vlim) -> bool                      the divergence monitor's test
  *   apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points)   teacher forces
+ *   poses_xyzquat(poses, out)                                  frame poses for the log
  *
  * Built by hatch_build.py at install time; kinteach.native falls back to the numpy laws when
  * this extension is missing.
@@ -505,6 +506,76 @@ done:
     Py_RETURN_NONE;
 }
 
+/* ---- poses for the log ------------------------------------------------------------------ */
+
+/* q = (x, y, z, w) of R, Eigen's Quaternion(Matrix3) algorithm step by step (what Pinocchio's
+ * SE3ToXYZQUAT returns, so the C and Python logs hold the same quaternion sign). */
+static void quat_of(const view R, double q[4]) {
+    double t = V2(R, 0, 0) + V2(R, 1, 1) + V2(R, 2, 2);
+    if (t > 0.0) {
+        t = sqrt(t + 1.0);
+        q[3] = 0.5 * t;
+        t = 0.5 / t;
+        q[0] = (V2(R, 2, 1) - V2(R, 1, 2)) * t;
+        q[1] = (V2(R, 0, 2) - V2(R, 2, 0)) * t;
+        q[2] = (V2(R, 1, 0) - V2(R, 0, 1)) * t;
+    } else {
+        int i = 0;
+        if (V2(R, 1, 1) > V2(R, 0, 0)) i = 1;
+        if (V2(R, 2, 2) > V2(R, i, i)) i = 2;
+        const int j = (i + 1) % 3, k = (j + 1) % 3;
+        t = sqrt(V2(R, i, i) - V2(R, j, j) - V2(R, k, k) + 1.0);
+        q[i] = 0.5 * t;
+        t = 0.5 / t;
+        q[3] = (V2(R, k, j) - V2(R, j, k)) * t;
+        q[j] = (V2(R, j, i) + V2(R, i, j)) * t;
+        q[k] = (V2(R, k, i) + V2(R, i, k)) * t;
+    }
+}
+
+/* poses_xyzquat(poses (tuple of (p (3,), R (3, 3))), out (n, 7)): out[i] = x y z qx qy qz qw
+ * of each pose (pin.SE3ToXYZQUAT of data.oMf[...] from its translation and rotation views). */
+static PyObject *py_poses_xyzquat(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 2 || !PyTuple_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError, "poses_xyzquat(poses: tuple, out) takes 2 arguments");
+        return NULL;
+    }
+    const Py_ssize_t n = PyTuple_GET_SIZE(args[0]);
+    Py_buffer bo;
+    view out;
+    if (get_view(args[1], &bo, &out, 2, n, 7, 1, "out") < 0) return NULL;
+    int ok = 1;
+    for (Py_ssize_t i = 0; i < n && ok; i++) {
+        PyObject *pr = PyTuple_GET_ITEM(args[0], i);
+        if (!PyTuple_Check(pr) || PyTuple_GET_SIZE(pr) != 2) {
+            PyErr_SetString(PyExc_ValueError, "poses_xyzquat: each pose is (p, R)");
+            ok = 0;
+            break;
+        }
+        Py_buffer bp, bR;
+        view p, R;
+        if (get_view(PyTuple_GET_ITEM(pr, 0), &bp, &p, 1, 3, -1, 0, "p") < 0) {
+            ok = 0;
+            break;
+        }
+        if (get_view(PyTuple_GET_ITEM(pr, 1), &bR, &R, 2, 3, 3, 0, "R") < 0) {
+            PyBuffer_Release(&bp);
+            ok = 0;
+            break;
+        }
+        double q[4];
+        quat_of(R, q);
+        V2(out, i, 0) = V1(p, 0), V2(out, i, 1) = V1(p, 1), V2(out, i, 2) = V1(p, 2);
+        for (int c = 0; c < 4; c++) V2(out, i, 3 + c) = q[c];
+        PyBuffer_Release(&bp);
+        PyBuffer_Release(&bR);
+    }
+    PyBuffer_Release(&bo);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
      "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
@@ -526,6 +597,9 @@ static PyMethodDef methods[] = {
     {"apply_forces", (PyCFunction)(void (*)(void))py_apply_forces, METH_FASTCALL,
      "apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points): the teacher's "
      "point forces into MjData.xfrc_applied (kinteach.sim.forces.ForceApplier.write)."},
+    {"poses_xyzquat", (PyCFunction)(void (*)(void))py_poses_xyzquat, METH_FASTCALL,
+     "poses_xyzquat(poses, out): out (n, 7) = x y z qx qy qz qw of each (p, R) view pair "
+     "(pin.SE3ToXYZQUAT, Eigen's quaternion)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -149,6 +149,12 @@ class _Loop:
         self.link_names = tuple(n for n, _ in self.link_fids)
         self.link_ids = tuple(i for _, i in self.link_fids)
         self.frame_items = tuple(setup.frame_ids.items())
+        # (translation, rotation) views into data.oMf (updated in place) for poses_xyzquat
+        oMf = setup.pin_data.oMf
+        self.frame_views = tuple((oMf[f].translation, oMf[f].rotation) for _, f in self.frame_items)
+        self.link_views = tuple((oMf[f].translation, oMf[f].rotation) for f in self.link_ids)
+        self._frame_poses = np.zeros((len(self.frame_views), 7))
+        self._link_poses = np.zeros((len(self.link_views), 7))
         self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
         self._zero_nv = np.zeros(nv)
         self._ref_quats: dict[str, tuple[list, tuple]] = {}  # frame -> (R_ref rows, quat)
@@ -170,14 +176,23 @@ class _Loop:
         tel = self.s.controller.telemetry() or {}
         tel_ref = tel.get("ref") or {}
         frames = {}
-        for name, fid in self.frame_items:
-            x, y, z, qx, qy, qz, qw = xyzquat(oMf[fid]).tolist()
+        kern = self.kernels
+        if kern is not None:  # every frame's x y z qx qy qz qw in one call
+            kern.poses_xyzquat(self.frame_views, self._frame_poses)
+            rows = self._frame_poses.tolist()
+        else:
+            rows = [xyzquat(oMf[fid]).tolist() for _name, fid in self.frame_items]
+        for (name, _fid), (x, y, z, qx, qy, qz, qw) in zip(self.frame_items, rows, strict=True):
             R_ref = tel_ref[name][1] if name in tel_ref else None
             ref_quat = None if R_ref is None else self._ref_quat(name, R_ref)
             frames[name] = ([x, y, z], [qw, qx, qy, qz], ref_now.get(name), ref_quat)
         log.frames(t, frames)
         if tf:
-            poses = [xyzquat(oMf[fid]) for fid in self.link_ids]  # (n,) of (7,)
+            if kern is not None:
+                poses = self._link_poses
+                kern.poses_xyzquat(self.link_views, poses)
+            else:
+                poses = [xyzquat(oMf[fid]) for fid in self.link_ids]  # (n,) of (7,)
             log.transforms_xyzquat(t, "world", self.link_names, poses)
         etel = est.telemetry() if est is not None else {}
         log.wrench(
