@@ -13,6 +13,7 @@
  *   impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g,
  *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
+ *   prioritized_solve(terms, damping, rank_tol, qdot)          prioritized IK stack
  *   observer_step(M, qd, qd_prev, r, c, gain, a)               r <- a r + gain M (qd - qd_prev) - c
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
  *   track_error(P, k, p, acc)                                  tracking error statistics
@@ -258,6 +259,284 @@ done:
     for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
     if (rc < 0) return NULL;
     return PyLong_FromLong(rc);
+}
+
+/* ---- prioritized IK (kinteach.control.prioritized) --------------------------------------- */
+
+#define M_MAX 6 /* rows of one task */
+
+/* Thin SVD of Jbar (m, nv) by one-sided Jacobi on the columns of B = Jbar^T (nv, m):
+ * B G = W with orthogonal columns, so Jbar = G diag(s) V^T with s_i = |W_i|, V_i = W_i / s_i.
+ * Outputs sorted by s descending: s (m,), U (m, m) = G column-permuted, V (m, nv) rows V_i
+ * (zero for s_i = 0). Returns 0, or 1 if it did not converge in 60 sweeps. */
+static int svd_jacobi(int m, Py_ssize_t nv, const double *Jbar, double *s, double U[M_MAX][M_MAX],
+                      double *V) {
+    double W[M_MAX][NV_MAX], G[M_MAX][M_MAX];
+    for (int i = 0; i < m; i++) {
+        for (Py_ssize_t c = 0; c < nv; c++) W[i][c] = Jbar[i * nv + c];
+        for (int j = 0; j < m; j++) G[i][j] = i == j ? 1.0 : 0.0; /* G[row][col] */
+    }
+    int converged = 0;
+    for (int sweep = 0; sweep < 60 && !converged; sweep++) {
+        converged = 1;
+        for (int a = 0; a < m - 1; a++)
+            for (int b = a + 1; b < m; b++) {
+                double alpha = 0.0, beta = 0.0, gamma = 0.0;
+                for (Py_ssize_t c = 0; c < nv; c++) {
+                    alpha += W[a][c] * W[a][c];
+                    beta += W[b][c] * W[b][c];
+                    gamma += W[a][c] * W[b][c];
+                }
+                if (gamma == 0.0 || fabs(gamma) <= 1e-15 * sqrt(alpha * beta)) continue;
+                converged = 0;
+                const double zeta = (beta - alpha) / (2.0 * gamma);
+                const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                const double cs = 1.0 / sqrt(1.0 + t * t), sn = cs * t;
+                for (Py_ssize_t c = 0; c < nv; c++) {
+                    const double wa = W[a][c], wb = W[b][c];
+                    W[a][c] = cs * wa - sn * wb;
+                    W[b][c] = sn * wa + cs * wb;
+                }
+                for (int i = 0; i < m; i++) {
+                    const double ga = G[i][a], gb = G[i][b];
+                    G[i][a] = cs * ga - sn * gb;
+                    G[i][b] = sn * ga + cs * gb;
+                }
+            }
+    }
+    double norm[M_MAX];
+    int order[M_MAX];
+    for (int i = 0; i < m; i++) {
+        double n2 = 0.0;
+        for (Py_ssize_t c = 0; c < nv; c++) n2 += W[i][c] * W[i][c];
+        norm[i] = sqrt(n2);
+        order[i] = i;
+    }
+    for (int i = 1; i < m; i++) /* insertion sort, descending */
+        for (int j = i; j > 0 && norm[order[j]] > norm[order[j - 1]]; j--) {
+            const int tmp = order[j];
+            order[j] = order[j - 1], order[j - 1] = tmp;
+        }
+    for (int k = 0; k < m; k++) {
+        const int i = order[k];
+        s[k] = norm[i];
+        for (int r = 0; r < m; r++) U[r][k] = G[r][i];
+        for (Py_ssize_t c = 0; c < nv; c++) V[k * nv + c] = norm[i] > 0.0 ? W[i][c] / norm[i] : 0.0;
+    }
+    return converged ? 0 : 1;
+}
+
+/* One level of the recursion (prioritized.prioritized_step): qdot += Jbar^# r, N -= P.
+ * Jbar = J N (m, nv), r = xdot - J qdot. N is (nv, nv) row-major, identity when !have_N.
+ * Returns 0, or -1 if the SVD did not converge. */
+static int prio_level(int m, Py_ssize_t nv, const view J, const view xdot, double *qdot,
+                      double *N, int *have_N, double damping, double rank_tol, int project) {
+    double Jbar[M_MAX * NV_MAX], r[M_MAX];
+    for (int i = 0; i < m; i++) {
+        double ri = V1(xdot, i);
+        for (Py_ssize_t c = 0; c < nv; c++) ri -= V2(J, i, c) * qdot[c];
+        r[i] = ri;
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            double x;
+            if (*have_N) {
+                x = 0.0;
+                for (Py_ssize_t k = 0; k < nv; k++) x += V2(J, i, k) * N[k * nv + c];
+            } else {
+                x = V2(J, i, c);
+            }
+            Jbar[i * nv + c] = x;
+        }
+    }
+    double P[NV_MAX * NV_MAX];
+    int rank = 0;
+    const double lam2_max = damping * damping;
+    if (m == 1) { /* sigma = |jb|, v = jb / sigma */
+        double s2 = 0.0;
+        for (Py_ssize_t c = 0; c < nv; c++) s2 += Jbar[c] * Jbar[c];
+        if (!(s2 < INFINITY)) goto svd; /* NaN / inf: the SVD path (which fails) */
+        const double sigma = sqrt(s2);
+        if (sigma <= rank_tol * (sigma > 1.0 ? sigma : 1.0)) return 0; /* rank 0 */
+        const double lam2 = lam2_max - 0.5 * s2;
+        const double g = sigma / (s2 + (lam2 > 0.0 ? lam2 : 0.0));
+        const double f = g * r[0] / sigma;
+        for (Py_ssize_t c = 0; c < nv; c++) qdot[c] += Jbar[c] * f;
+        if (project)
+            for (Py_ssize_t a = 0; a < nv; a++)
+                for (Py_ssize_t b = 0; b < nv; b++) P[a * nv + b] = Jbar[a] * (Jbar[b] / s2);
+        rank = 1;
+    } else {
+        /* certified Cholesky (prioritized.cholesky_step): A = Jbar Jbar^T = L L^T */
+        double A[M_MAX][M_MAX], L[M_MAX][M_MAX], Li[M_MAX][M_MAX];
+        double tr = 0.0;
+        for (int i = 0; i < m; i++)
+            for (int j = 0; j <= i; j++) {
+                double a = 0.0;
+                for (Py_ssize_t c = 0; c < nv; c++) a += Jbar[i * nv + c] * Jbar[j * nv + c];
+                A[i][j] = A[j][i] = a;
+            }
+        for (int i = 0; i < m; i++) tr += A[i][i];
+        int ok = 1;
+        for (int j = 0; j < m && ok; j++) {
+            double d = A[j][j];
+            for (int k = 0; k < j; k++) d -= L[j][k] * L[j][k];
+            if (!(d > 0.0)) {
+                ok = 0;
+                break;
+            }
+            L[j][j] = sqrt(d);
+            for (int i = j + 1; i < m; i++) {
+                double x = A[i][j];
+                for (int k = 0; k < j; k++) x -= L[i][k] * L[j][k];
+                L[i][j] = x / L[j][j];
+            }
+        }
+        if (ok) { /* Li = L^-1, lower triangular */
+            double inv_s2 = 0.0;
+            for (int j = 0; j < m; j++) {
+                Li[j][j] = 1.0 / L[j][j];
+                for (int i = j + 1; i < m; i++) {
+                    double x = 0.0;
+                    for (int k = j; k < i; k++) x -= L[i][k] * Li[k][j];
+                    Li[i][j] = x / L[i][i];
+                }
+            }
+            for (int i = 0; i < m; i++)
+                for (int j = 0; j <= i; j++) inv_s2 += Li[i][j] * Li[i][j];
+            const double floor2 = rank_tol * rank_tol * (tr > 1.0 ? tr : 1.0);
+            const double eps2 = 2.0 * lam2_max;
+            if (inv_s2 * (eps2 > floor2 ? eps2 : floor2) < 1.0) { /* every sigma exact */
+                double Wr[M_MAX * NV_MAX], y[M_MAX];
+                for (int i = 0; i < m; i++) {
+                    double yi = 0.0;
+                    for (int k = 0; k <= i; k++) yi += Li[i][k] * r[k];
+                    y[i] = yi;
+                    for (Py_ssize_t c = 0; c < nv; c++) {
+                        double x = 0.0;
+                        for (int k = 0; k <= i; k++) x += Li[i][k] * Jbar[k * nv + c];
+                        Wr[i * nv + c] = x;
+                    }
+                }
+                for (Py_ssize_t c = 0; c < nv; c++) {
+                    double x = 0.0;
+                    for (int i = 0; i < m; i++) x += Wr[i * nv + c] * y[i];
+                    qdot[c] += x;
+                }
+                if (project)
+                    for (Py_ssize_t a = 0; a < nv; a++)
+                        for (Py_ssize_t b = 0; b <= a; b++) {
+                            double x = 0.0;
+                            for (int i = 0; i < m; i++) x += Wr[i * nv + a] * Wr[i * nv + b];
+                            P[a * nv + b] = P[b * nv + a] = x;
+                        }
+                rank = m;
+                goto projected;
+            }
+        }
+    svd:;
+        double sv[M_MAX], U[M_MAX][M_MAX], Vt[M_MAX * NV_MAX];
+        if (svd_jacobi(m, nv, Jbar, sv, U, Vt) != 0) return -1;
+        const double tol = rank_tol * (sv[0] > 1.0 ? sv[0] : 1.0);
+        const double inv_eps2 = 1.0 / (2.0 * lam2_max);
+        double coef[M_MAX];
+        for (int k = 0; k < m; k++) {
+            const double sigma = sv[k];
+            if (!(sigma > tol)) break;
+            double lam2 = lam2_max * (1.0 - sigma * sigma * inv_eps2);
+            const double g = sigma / (sigma * sigma + (lam2 > 0.0 ? lam2 : 0.0));
+            double ur = 0.0;
+            for (int i = 0; i < m; i++) ur += U[i][k] * r[i];
+            coef[k] = g * ur;
+            rank = k + 1;
+        }
+        if (rank == 0) return 0;
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            double x = 0.0;
+            for (int k = 0; k < rank; k++) x += Vt[k * nv + c] * coef[k];
+            qdot[c] += x;
+        }
+        if (project)
+            for (Py_ssize_t a = 0; a < nv; a++)
+                for (Py_ssize_t b = 0; b <= a; b++) {
+                    double x = 0.0;
+                    for (int k = 0; k < rank; k++) x += Vt[k * nv + a] * Vt[k * nv + b];
+                    P[a * nv + b] = P[b * nv + a] = x;
+                }
+    }
+projected:
+    if (project && rank > 0) {
+        for (Py_ssize_t a = 0; a < nv; a++)
+            for (Py_ssize_t b = 0; b < nv; b++) {
+                const double n0 = *have_N ? N[a * nv + b] : (a == b ? 1.0 : 0.0);
+                N[a * nv + b] = n0 - P[a * nv + b];
+            }
+        *have_N = 1;
+    }
+    return 0;
+}
+
+/* prioritized_solve(terms (tuple of (J (m, nv), xdot (m,))), damping, rank_tol, qdot (nv,)):
+ * qdot <- the stack's joint velocity (prioritized.prioritized_velocity). */
+static PyObject *py_prioritized_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4 || !PyTuple_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "prioritized_solve(terms: tuple, damping, rank_tol, qdot) takes 4 "
+                        "arguments");
+        return NULL;
+    }
+    int bad = 0;
+    const double damping = as_double(args[1], &bad), rank_tol = as_double(args[2], &bad);
+    if (bad) return NULL;
+    if (!(damping > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "prioritized_solve: damping must be > 0");
+        return NULL;
+    }
+    Py_buffer bq;
+    view qv;
+    if (get_view(args[3], &bq, &qv, 1, -1, -1, 1, "qdot") < 0) return NULL;
+    const Py_ssize_t nv = qv.n0;
+    const Py_ssize_t n = PyTuple_GET_SIZE(args[0]);
+    int ok = 0;
+    double qdot[NV_MAX], N[NV_MAX * NV_MAX];
+    int have_N = 0;
+    if (nv < 1 || nv > NV_MAX) {
+        PyErr_Format(PyExc_ValueError, "qdot: %zd joints; 1 to %d are allowed", nv, NV_MAX);
+        goto done;
+    }
+    for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = 0.0;
+    for (Py_ssize_t k = 0; k < n; k++) {
+        PyObject *term = PyTuple_GET_ITEM(args[0], k);
+        if (!PyTuple_Check(term) || PyTuple_GET_SIZE(term) != 2) {
+            PyErr_SetString(PyExc_ValueError, "prioritized_solve: each term is (J, xdot)");
+            goto done;
+        }
+        Py_buffer bJ, bx;
+        view J, x;
+        if (get_view(PyTuple_GET_ITEM(term, 0), &bJ, &J, 2, -1, nv, 0, "J") < 0) goto done;
+        if (J.n0 < 1 || J.n0 > M_MAX) {
+            PyErr_Format(PyExc_ValueError, "J: %zd rows; 1 to %d are allowed", J.n0, M_MAX);
+            PyBuffer_Release(&bJ);
+            goto done;
+        }
+        if (get_view(PyTuple_GET_ITEM(term, 1), &bx, &x, 1, J.n0, -1, 0, "xdot") < 0) {
+            PyBuffer_Release(&bJ);
+            goto done;
+        }
+        const int rc = prio_level((int)J.n0, nv, J, x, qdot, N, &have_N, damping, rank_tol,
+                                  k < n - 1);
+        PyBuffer_Release(&bJ);
+        PyBuffer_Release(&bx);
+        if (rc != 0) {
+            PyErr_SetString(PyExc_ArithmeticError, "prioritized_solve: the SVD did not converge");
+            goto done;
+        }
+    }
+    for (Py_ssize_t c = 0; c < nv; c++) V1(qv, c) = qdot[c];
+    ok = 1;
+done:
+    PyBuffer_Release(&bq);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
 }
 
 /* ---- momentum observer (kinteach.estimation.observer) ----------------------------------- */
@@ -583,6 +862,9 @@ static PyMethodDef methods[] = {
      "impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2, "
      "tau, e_p) -> info: the Cartesian impedance law of kinteach.control.impedance into tau "
      "(nv,) [Nm] and e_p (3,) [m]; info 1: J J^T + lam2 I not positive definite (tau NaN)."},
+    {"prioritized_solve", (PyCFunction)(void (*)(void))py_prioritized_solve, METH_FASTCALL,
+     "prioritized_solve(terms, damping, rank_tol, qdot): qdot (nv,) <- the joint velocity of "
+     "the prioritized stack ((J, xdot), ...) (kinteach.control.prioritized)."},
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
      "observer_step(M, qd, qd_prev, r, c, gain, a): r <- a r + gain M (qd - qd_prev) - c, "
      "reading M's upper triangle (kinteach.estimation.observer)."},

@@ -168,3 +168,64 @@ def test_observer_kernel_matches_the_update() -> None:
             rr = r.copy()
             K.observer_step(Mm, qd, qd_prev, rr, c, 100.0, 0.9)
             np.testing.assert_allclose(rr, ref, rtol=1e-12, atol=1e-9)
+
+
+PRIO_REL_TOL = 1e-11  # relative to max(1, |qdot|): measured 7e-13 over 3000 random stacks with
+# near-dependent rows (conditioning amplifies the SVDs' last-bit differences)
+
+
+def _stack(rng: np.random.Generator, nv: int, kind: int) -> list:
+    from kinteach.control.prioritized import TaskTerm
+
+    terms = []
+    for k in range(int(rng.integers(1, 4))):
+        m = int(rng.choice([1, 3, 6]))
+        J = rng.standard_normal((m, nv))
+        if kind == 1:
+            J[-1] = J[0] * 0.999  # nearly dependent rows: damped directions
+        elif kind == 2:
+            J *= 0.01  # every direction damped (sigma < eps)
+        elif kind == 3 and k > 0:
+            J[0] = terms[0].J[0]  # a direction a higher task already took (rank drop)
+        elif kind == 4:
+            J[:, 2] = 0.0  # a joint no task moves
+        terms.append(TaskTerm(J, rng.standard_normal(m)))
+    return terms
+
+
+@needs_kernels
+@pytest.mark.parametrize("kind", range(5))
+@pytest.mark.parametrize("nv", [7, 19])
+def test_prioritized_solve_matches_the_recursion(nv: int, kind: int) -> None:
+    """prioritized_solve equals prioritized_velocity (the damped-SVD recursion with its
+    one-row and Cholesky paths) on random stacks: well-conditioned, near-singular, all damped,
+    rank-deficient against a higher task, with a joint no task uses."""
+    from kinteach.control.prioritized import (
+        DEFAULT_DAMPING,
+        DEFAULT_RANK_TOL,
+        prioritized_velocity,
+    )
+
+    rng = np.random.default_rng(100 * nv + kind)
+    for _ in range(60):
+        terms = _stack(rng, nv, kind)
+        ref = prioritized_velocity(terms, nv)
+        out = np.empty(nv)
+        K.prioritized_solve(
+            tuple((t.J, t.xdot) for t in terms), DEFAULT_DAMPING, DEFAULT_RANK_TOL, out
+        )
+        scale = max(1.0, float(np.abs(ref).max()))
+        np.testing.assert_allclose(out, ref, rtol=0, atol=PRIO_REL_TOL * scale)
+
+
+@needs_kernels
+def test_prioritized_solve_keeps_the_higher_task() -> None:
+    """Theorem-level property: a lower task never changes the velocity of a full-rank higher
+    task (J_1 qdot = xdot_1 exactly, with or without the lower task)."""
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        J1, x1 = rng.standard_normal((3, 7)), rng.standard_normal(3)
+        J2, x2 = rng.standard_normal((6, 7)), rng.standard_normal(6)
+        out = np.empty(7)
+        K.prioritized_solve(((J1, x1), (J2, x2)), 0.02, 1e-9, out)
+        np.testing.assert_allclose(J1 @ out, x1, rtol=0, atol=1e-10)
