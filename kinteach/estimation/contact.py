@@ -118,13 +118,27 @@ def point_jacobian(model, data, joint: int, point: np.ndarray) -> np.ndarray:
 
     ``v_p = v_o + w x (p - o) = (Jv - [p - o]_x Jw) qd`` with ``[Jv; Jw]`` the joint's
     LOCAL_WORLD_ALIGNED Jacobian (needs ``data.J`` fresh, e.g. after ``computeAllTerms``).
+    (``[I, -[r]_x] @ J`` would save one numpy call but rounds differently, and the contact
+    link choice between links whose ends coincide is a tie that rounding decides: see
+    ``resolve_contact``.)
     """
-    import pinocchio as pin
-
+    pin = _pin()
     J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
     rx, ry, rz = (point - data.oMi[joint].translation).tolist()  # r = p - o
     rx_ = np.array(((0.0, -rz, ry), (rz, 0.0, -rx), (-ry, rx, 0.0)))  # [r]_x (np.cross: ~24 us)
     return J[:3] - rx_ @ J[3:]
+
+
+_PIN = []
+
+
+def _pin():  # noqa: ANN202
+    """pinocchio, imported on first use (kept out of this module's import)."""
+    if not _PIN:
+        import pinocchio
+
+        _PIN.append(pinocchio)
+    return _PIN[0]
 
 
 def force_from_torque(
@@ -132,10 +146,28 @@ def force_from_torque(
 ) -> tuple[np.ndarray, float]:
     """``f_e = (J_C J_C^T + lambda^2 I)^-1 J_C tau_e`` (3,) [N] and the residual norm
     ``|tau_e - J_C^T f_e|`` [Nm] (the part of ``tau_e`` a force at that point cannot explain)."""
-    A = J_C @ J_C.T + (damping * damping) * _I3  # (3, 3) SPD
-    f = _solve3(A, J_C @ tau_e)  # (3,)
-    res = tau_e - J_C.T @ f  # (nv,)
-    return f, math.sqrt(res @ res)
+    (a, b, c), (_, e, f), (_, _, i) = (J_C @ J_C.T).tolist()  # (3, 3) symmetric
+    l2 = damping * damping
+    x, y, z = (J_C @ tau_e).tolist()  # (3,)
+    fe = np.array(_solve3_sym(a + l2, b, c, e + l2, f, i + l2, x, y, z))  # (3,) SPD solve
+    res = tau_e - J_C.T @ fe  # (nv,)
+    return fe, math.sqrt(res @ res)
+
+
+def _solve3_sym(
+    a: float, b: float, c: float, e: float, f: float, i: float, x: float, y: float, z: float
+) -> tuple[float, float, float]:
+    """``A^-1 [x, y, z]`` for the symmetric ``A = [[a, b, c], [b, e, f], [c, f, i]]`` by
+    cofactors, in Python floats (``np.linalg.solve`` costs 4-5 us)."""
+    c00, c01, c02 = e * i - f * f, f * c - b * i, b * f - e * c
+    c11, c12 = a * i - c * c, b * c - a * f
+    c22 = a * e - b * b
+    det = a * c00 + b * c01 + c * c02
+    return (
+        (c00 * x + c01 * y + c02 * z) / det,
+        (c01 * x + c11 * y + c12 * z) / det,
+        (c02 * x + c12 * y + c22 * z) / det,
+    )
 
 
 def _solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ DT = 1e-3
 FD_STEP = 1e-7  # rad: central differences of FK
 FD_TOL = 1e-6  # m/rad: point Jacobian vs finite differences
 FORCE_REL_TOL = 1e-3  # f from tau_e = J^T f: the 5 mm DLS damping biases by lambda^2/sigma^2
+SOLVE_REL = 1e-9  # cofactor vs LU solve of the damped 3x3 system (cond <= 4e4): rounding ~1e-11
 
 
 def _terms(lwr, q, qd=None):
@@ -132,3 +133,26 @@ def test_contact_link_detected_for_pushes_on_links_2_to_7(lwr, link) -> None:
     assert result.link == expected
     if link == "flange":
         assert np.linalg.norm(result.f_e) == pytest.approx(20.0, rel=0.01)
+
+
+def test_force_from_torque_equals_the_numpy_formula() -> None:
+    """force_from_torque's cofactor solve in Python floats gives np.linalg.solve's damped LS
+    force and the residual norm, for well- and ill-conditioned J_C (sigma down to 1e-6 m)."""
+    from kinteach.estimation.contact import FORCE_DAMPING, force_from_torque
+
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        U, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        V, _ = np.linalg.qr(rng.normal(size=(7, 7)))
+        s = rng.uniform(0.05, 1.0, size=3)
+        if k % 2:
+            s[-1] = 10.0 ** -rng.uniform(1, 6)  # near-singular: the damping matters
+        J_C = U @ np.diag(s) @ V[:3]  # (3, 7) m
+        tau = rng.normal(size=7)
+        A = J_C @ J_C.T + FORCE_DAMPING**2 * np.eye(3)
+        f_ref = np.linalg.solve(A, J_C @ tau)
+        f, res = force_from_torque(J_C, tau)
+        scale = float(np.abs(f_ref).max())
+        # cofactors vs LU: both backward stable; cond(A) <= (1 / 5e-3)^2 = 4e4 -> ~1e-11
+        np.testing.assert_allclose(f, f_ref, rtol=0, atol=SOLVE_REL * scale)
+        assert res == pytest.approx(np.linalg.norm(tau - J_C.T @ f_ref), rel=SOLVE_REL, abs=1e-12)
