@@ -1,6 +1,6 @@
 """Real-time factor of the justin19 tube loop ([Lee2011] eq. 7) beside the bare loop.
 
-Run:  python benchmarks/tube_loop.py [--seconds 5] [--repeat 2] [--log] [--profile]
+Run:  python benchmarks/tube_loop.py [--seconds 5] [--repeat 2] [--log] [--parts] [--profile]
 
 One process, ``OPENBLAS_NUM_THREADS=1`` (as the CLI): a hold primitive over [Lee2011] VI's
 frames (``tests/sim/test_tube_run.motion_primitive``'s recipe: three FK demos near home), the
@@ -10,7 +10,11 @@ frames (``tests/sim/test_tube_run.motion_primitive``'s recipe: three FK demos ne
   ``updateFramePlacements``, gravity torque, ``mj_step2`` (the floor on this stack);
 - ``tube``: ``kinteach.sim.simulate`` with the tube controller (no log; ``--log`` adds a run
   with the MCAP log written to a temporary file);
-- ``controller``: ``TubeController.step`` alone, per call, at the state the run ended in.
+- ``controller``: ``TubeController.step`` alone, per call, at the state the run ended in;
+- ``--parts``: per-call CPU cost (best of 7 batches) of the pieces this loop pays per step, at
+  a state off a *moving* reference in mid-run (so ``M qdd_d + C qd_d`` is computed): the coupled
+  dynamics, the whole controller step (damping amortized) and its frame errors, damping update
+  and rnea pair.
 
 RTF = sim seconds / seconds, best of ``--repeat``; wall and process-CPU both, and the 1-minute
 load average before and after (the machine is shared: CPU time is the steadier figure).
@@ -81,11 +85,57 @@ def tube_run(cfg, log_path: Path | None) -> tuple[float, float, object]:  # noqa
     return time.perf_counter() - w0, time.process_time() - c0, setup
 
 
+def per_call_us(f, number: int = 1000, batches: int = 7) -> float:  # noqa: ANN001
+    """Best-of-``batches`` process-CPU microseconds per call of ``f()``."""
+    f()
+    best = np.inf
+    for _ in range(batches):
+        c0 = time.process_time()
+        for _ in range(number):
+            f()
+        best = min(best, time.process_time() - c0)
+    return best / number * 1e6
+
+
+def parts(setup) -> None:  # noqa: ANN001
+    """Print the per-call costs of ``--parts`` (module docstring)."""
+    import pinocchio as pin
+
+    ctrl = setup.controller
+    pm, pd = setup.pin_model, setup.pin_data
+    dyn = setup.robot.dynamics()
+    k = int(np.argmax(np.abs(ctrl.Vq).max(axis=1)))  # the fastest reference sample
+    t = k * setup.config.dt
+    rng = np.random.default_rng(0)
+    q = ctrl.Pq[k] + 0.02 * rng.standard_normal(pm.nv)
+    qd = 0.2 * rng.standard_normal(pm.nv)
+    dyn.compute_all_terms(pm, pd, q, qd)
+    pin.updateFramePlacements(pm, pd)
+    ctrl.reset(0.0, q, qd)
+    qd_d, a2 = ctrl.Vq[k], 2.0 * ctrl.Aq[k]
+    rows = {
+        "dynamics().compute_all_terms": lambda: dyn.compute_all_terms(pm, pd, q, qd),
+        "updateFramePlacements": lambda: pin.updateFramePlacements(pm, pd),
+        "controller step (moving ref)": lambda: ctrl.step(t, q, qd),
+        "  frame errors + Jacobians": lambda: ctrl._errors(k),
+        "  damping update (1 in 20)": ctrl._update_damping,
+        "  rnea pair (M qdd_d + C qd_d)": lambda: (
+            pin.rnea(pm, ctrl._cdata, q, qd + qd_d, a2),
+            pin.rnea(pm, ctrl._cdata, q, qd - qd_d, -a2),
+        ),
+    }
+    print(f"  parts (us cpu per call, isolated; reference sample {k}, |qd_d| max "
+          f"{np.abs(qd_d).max():.2e} rad/s):")  # fmt: skip
+    for name, f in rows.items():
+        print(f"    {name:32s} {per_call_us(f, 200 if 'damping' in name else 1000):7.1f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--log", action="store_true", help="also time a logged run")
+    ap.add_argument("--parts", action="store_true", help="per-call cost of the loop's pieces")
     ap.add_argument("--profile", action="store_true", help="cProfile one unlogged run")
     a = ap.parse_args()
 
@@ -122,6 +172,8 @@ def main() -> None:
     us = timeit.timeit(lambda: ctrl.step(t_end, q, qd), number=n) / n * 1e6
     print(f"  controller step {us:.1f} us per call (damping every {ctrl.damping_every} steps, "
           f"{len(ctrl.frames)} tube frames)")  # fmt: skip
+    if a.parts:
+        parts(setup)
     if a.profile:
         import cProfile
         import pstats
