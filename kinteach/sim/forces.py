@@ -15,6 +15,7 @@ only when it needs them.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -48,6 +49,9 @@ class ForceApplier:
         k = native.kernels()
         self._kernel = None if k is None else k.apply_forces  # None: the scalar Python below
         self._points: dict[int, object] = {}  # rows -> (rows, 3) buffer the kernel writes into
+        self._pending: tuple | None = None  # (forces, rows, points, bodies cleared, all
+        # arrays read-only) of the last write
+        self._arrays: tuple | None = None  # (data, xfrc_applied, site_xpos, site_xmat, xipos)
         self._touched: list[int] = []
         self._rows: list[tuple] = []  # (frame, p0, p1, p2, F0, F1, F2) of the last write
         # the scalars of the forces of the last call, by object: a force handed in again (the
@@ -77,27 +81,35 @@ class ForceApplier:
         kernel = self._kernel
         if kernel is None:
             return self._write_python(data, forces)
-        import numpy as np
+        last = self._pending
+        if last is not None and last[4] and _same_objects(forces, last[0]):  # held forces
+            rows, pts, clear = last[1], last[2], last[3]
+        else:
+            import numpy as np
 
-        cache: dict[int, tuple[object, tuple]] = {}
-        rows = tuple(self._scalars(f, cache) for f in forces)
-        n = len(rows)
-        pts = self._points.get(n)
-        if pts is None:
-            pts = self._points[n] = np.empty((n, 3))
-        kernel(
-            data.xfrc_applied, data.site_xpos, data.site_xmat, data.xipos,
-            tuple(self._touched), rows, pts,
-        )  # fmt: skip
-        self._touched = list(dict.fromkeys(r[0] for r in rows))
-        self._cache = cache
-        self._pending = (forces, rows, pts)  # -> self._rows when asked (``_written``)
+            cache: dict[int, tuple[object, tuple]] = {}
+            rows = tuple(self._scalars(f, cache) for f in forces)
+            self._cache = cache
+            n = len(rows)
+            pts = self._points.get(n)
+            if pts is None:
+                pts = self._points[n] = np.empty((n, 3))
+            clear = tuple(dict.fromkeys([*self._touched, *(r[0] for r in rows)]))
+            self._touched = [r[0] for r in rows]
+            frozen = all(id(f) in cache for f in forces)  # read-only arrays: same values
+        arrays = self._arrays
+        if arrays is None or arrays[0] is not data:  # MjData's arrays never move
+            arrays = self._arrays = (data, data.xfrc_applied, data.site_xpos, data.site_xmat,
+                                     data.xipos)  # fmt: skip
+        kernel(arrays[1], arrays[2], arrays[3], arrays[4], clear, rows, pts)
+        if last is None or rows is not last[1]:
+            self._pending = (list(forces), rows, pts, clear, frozen)  # -> self._rows when asked
         self._rows = None
 
     def _written(self) -> list[tuple]:
         """(frame, p0, p1, p2, F0, F1, F2) of each force of the last ``write``."""
         if self._rows is None:
-            forces, rows, pts = self._pending
+            forces, rows, pts, _clear, _frozen = self._pending
             P = pts.tolist()
             self._rows = [
                 (f.frame, *P[i], r[5], r[6], r[7])
@@ -186,3 +198,9 @@ def force_norms(applied: Sequence[PointForce]) -> dict[str, float]:
         s[1] += a.force[1]
         s[2] += a.force[2]
     return {k: math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) for k, v in acc.items()}
+
+
+def _same_objects(a: Sequence, b: Sequence) -> bool:
+    """Whether two force lists hold the same objects (the Teacher repeats unchanged forces;
+    their arrays are read-only, so the same object has the same values)."""
+    return len(a) == len(b) and all(map(operator.is_, a, b))

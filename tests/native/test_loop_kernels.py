@@ -149,3 +149,33 @@ def test_a_run_gives_the_same_numbers_with_and_without_kernels(tmp_path: Path) -
         assert e["error_rms_m"] == pytest.approx(f["error_rms_m"], abs=RUN_TOL)
     np.testing.assert_allclose(a.taught["positions"], b.taught["positions"], atol=RUN_TOL)
     assert a.taught["interaction"] == b.taught["interaction"]
+
+
+def test_apply_forces_held_forces_follow_the_state(sim) -> None:
+    """The Teacher's held forces (the same read-only objects every step) are not re-read, but
+    their points and moments follow the new state: equal to the Python path at each step."""
+    import mujoco
+
+    from kinteach.teach.teacher import AppliedForce, _frozen
+
+    robot, _model, _data, mj, _md = sim
+    frames = {"ee": robot.link("ee"), "elbow": robot.link("elbow")}
+    held = [
+        AppliedForce("ee", _frozen((0.0, 0.02, 0.05)), _frozen((3.0, 0.0, -20.0))),
+        AppliedForce("elbow", _frozen((0.0, 0.0, 0.0)), _frozen((0.0, 55.0, 0.0))),
+    ]
+    rng = np.random.default_rng(8)
+    d_c, d_p = mujoco.MjData(mj.model), mujoco.MjData(mj.model)
+    a_c, a_p = _applier(mj, frames), _applier(mj, frames)
+    a_p._kernel = None
+    for step in range(10):
+        q = np.clip(robot.home + 0.4 * rng.standard_normal(robot.nq), robot.q_min, robot.q_max)
+        for d in (d_c, d_p):
+            mj.set_state(d, q, np.zeros(robot.nq))
+            mujoco.mj_forward(mj.model, d)
+        forces = held if step != 6 else held[:1]  # one force released for a step
+        a_c.write(d_c, forces)
+        a_p.write(d_p, forces)
+        np.testing.assert_allclose(d_c.xfrc_applied, d_p.xfrc_applied, rtol=0, atol=WRENCH_TOL)
+        for x, y in zip(a_c.applied(), a_p.applied(), strict=True):
+            np.testing.assert_allclose(x.point, y.point, rtol=0, atol=WRENCH_TOL)
