@@ -153,6 +153,48 @@ def push_row(J: np.ndarray, r: Sequence[float], n: Sequence[float]) -> np.ndarra
     return (a @ J).reshape(1, -1)  # (1, nv)
 
 
+def point_jacobian_rows(J: np.ndarray, r: Sequence[float]) -> np.ndarray:
+    """``J_C = Jv - [r]_x Jw = [I, -[r]_x] J`` (3, nv): the Jacobian of the point ``r`` (3,)
+    (world, relative to the frame's origin) fixed to the frame whose world-aligned Jacobian
+    ``[Jv; Jw]`` is ``J`` (6, nv); one (3, 6) @ (6, nv) product."""
+    rx, ry, rz = r
+    K = np.array(
+        [
+            [1.0, 0.0, 0.0, 0.0, rz, -ry],
+            [0.0, 1.0, 0.0, -rz, 0.0, rx],
+            [0.0, 0.0, 1.0, ry, -rx, 0.0],
+        ]
+    )  # (3, 6)
+    return K @ J  # (3, nv)
+
+
+def point_in_frame(
+    R: Sequence[Sequence[float]], o: Sequence[float], p: Sequence[float]
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """``(R^T (p - o), p - o)`` in Python floats: the world point ``p`` (3,) in the frame of
+    rotation ``R`` (3, 3) and origin ``o`` (3,) (``SE3(R, o).actInv(p)``), and its world
+    offset from the origin."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    d0, d1, d2 = p[0] - o[0], p[1] - o[1], p[2] - o[2]
+    local = (
+        r00 * d0 + r10 * d1 + r20 * d2,
+        r01 * d0 + r11 * d1 + r21 * d2,
+        r02 * d0 + r12 * d1 + r22 * d2,
+    )
+    return local, (d0, d1, d2)
+
+
+def rotate(R: Sequence[Sequence[float]], x: Sequence[float]) -> tuple[float, float, float]:
+    """``R x`` (3,) in Python floats, ``R`` (3, 3) as nested lists."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    x0, x1, x2 = x
+    return (
+        r00 * x0 + r01 * x1 + r02 * x2,
+        r10 * x0 + r11 * x1 + r12 * x2,
+        r20 * x0 + r21 * x1 + r22 * x2,
+    )
+
+
 def definition_name(definition: tuple[str, ...]) -> str:
     """``"[T_ee, T_ic]"`` for ``("T_ee", "T_ic")``."""
     return "[" + ", ".join(definition) + "]"
@@ -401,16 +443,10 @@ class TTCController:
             j = int(model.frames[model.getFrameId(est.link)].parentJoint)
             self._joint_of[est.link] = j
         Mj = self.ctx.data.oMi[j]
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Mj.rotation.tolist()
-        o0, o1, o2 = Mj.translation.tolist()
-        p0, p1, p2 = est.point.tolist()
-        d0, d1, d2 = p0 - o0, p1 - o1, p2 - o2  # p - o, world
-        local = (
-            r00 * d0 + r10 * d1 + r20 * d2,
-            r01 * d0 + r11 * d1 + r21 * d2,
-            r02 * d0 + r12 * d1 + r22 * d2,
-        )  # R^T (p - o), the point in the joint frame (= oMi.actInv(p))
-        self._contact = (j, local, (d0, d1, d2))
+        local, d = point_in_frame(
+            Mj.rotation.tolist(), Mj.translation.tolist(), est.point.tolist()
+        )  # = Mj.actInv(p), p - o
+        self._contact = (j, local, d)
 
     def _ic_term(self, f_e: np.ndarray) -> TaskTerm:
         """``T_ic`` on the contact point's Jacobian ``J_C`` (3, nv) (eq. 6; module docstring).
@@ -431,28 +467,13 @@ class TTCController:
         j, local, r = self._contact
         data = self._kin
         if r is None or self._commanded:  # r = R local at the current pose of the joint
-            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = data.oMi[j].rotation.tolist()
-            l0, l1, l2 = local
-            r = (
-                r00 * l0 + r01 * l1 + r02 * l2,
-                r10 * l0 + r11 * l1 + r12 * l2,
-                r20 * l0 + r21 * l1 + r22 * l2,
-            )  # p - o, world
+            r = rotate(data.oMi[j].rotation.tolist(), local)  # p - o, world
         J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
         if along:
             n0, n1, n2 = self._n
             xdot = self.opts.admittance * (n0 * fx + n1 * fy + n2 * fz)  # c n^T f_e, m/s
             return TaskTerm(push_row(J, r, self._n), np.array([xdot]))
-        rx, ry, rz = r
-        # v_p = v_o + w x r = (Jv - [r]_x Jw) qd = [I, -[r]_x] J qd
-        K = np.array(
-            [
-                [1.0, 0.0, 0.0, 0.0, rz, -ry],
-                [0.0, 1.0, 0.0, -rz, 0.0, rx],
-                [0.0, 0.0, 1.0, ry, -rx, 0.0],
-            ]
-        )  # (3, 6)
-        J_c = K @ J  # (3, nv)
+        J_c = point_jacobian_rows(J, r)  # (3, nv) v_p = v_o + w x r = (Jv - [r]_x Jw) qd
         return TaskTerm(J_c, self.opts.admittance * f_e)
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:

@@ -161,3 +161,22 @@ def test_discrete_step_response_is_monotone(order_s: int) -> None:
     h = np.array([ttc.step(1)[1] for _ in range(3000)])
     assert np.all(np.diff(h) >= -ULP)  # renormalization near 1 can cost one ulp
     assert h[0] >= 0.0 and h[-1] == pytest.approx(1.0, abs=1e-6) and h.max() <= 1.0
+
+
+@pytest.mark.parametrize("order_s", [0, 1, 3])
+def test_step_equals_the_plain_discrete_update(order_s: int) -> None:
+    """step()'s in-place column add and Python-float clipping give the plain update
+    X <- A_d X, X[:, target] += B_d, w = max(X[0], 0) / sum, and active() reads the same
+    state, through random switching."""
+    rng = np.random.default_rng(40 + order_s)
+    ttc = TaskTransitionController(DEFINITIONS_NULLSPACE, order_s=order_s)
+    X = np.zeros((order_s + 1, 3))
+    X[0, 0] = 1.0
+    for target in _random_switching(rng, 3, 2000):
+        w = ttc.step(int(target))
+        X = ttc.A_d @ X
+        X[:, target] += ttc.B_d
+        w_ref = np.maximum(X[0], 0.0)
+        w_ref /= w_ref.sum()
+        np.testing.assert_allclose(w, w_ref, rtol=0, atol=1e-15)
+        assert ttc.active(1e-6) == [j for j in range(3) if X[0, j] > 1e-6]

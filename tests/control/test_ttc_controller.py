@@ -12,7 +12,10 @@ from kinteach.control.ttc_controller import (
     TTCOptions,
     definition_name,
     first_task,
+    point_in_frame,
+    point_jacobian_rows,
     push_row,
+    rotate,
 )
 from kinteach.errors import InputError
 
@@ -80,6 +83,48 @@ def test_push_row_is_the_contact_points_speed_along_n() -> None:
     h = 1e-6
     fd = n @ (point(q + h * qd) - point(q - h * qd)) / (2 * h)
     assert push_row(J, r.tolist(), n.tolist()) @ qd == pytest.approx([fd], abs=FD_TOL)
+
+
+def test_point_jacobian_rows_equal_the_skew_formula_and_finite_differences() -> None:
+    """point_jacobian_rows(J, r) = Jv - [r]_x Jw (numpy skew product) on random inputs, and on
+    the LWR it gives the contact point's velocity (central difference)."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        J = rng.normal(size=(6, 7))
+        r = rng.normal(size=3)
+        rx, ry, rz = r
+        skew = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])
+        np.testing.assert_allclose(point_jacobian_rows(J, r.tolist()), J[:3] - skew @ J[3:],
+                                   rtol=0, atol=EXACT)  # fmt: skip
+    model, data, q, fid, _, J, r = _lwr_jacobians()
+    qd = rng.normal(size=7)
+    local = np.array([0.0, 0.0, 0.2])
+
+    def point(qq: np.ndarray) -> np.ndarray:
+        d = model.createData()
+        pin.framesForwardKinematics(model, d, qq)
+        return d.oMf[fid].act(local)
+
+    h = 1e-6
+    fd = (point(q + h * qd) - point(q - h * qd)) / (2 * h)
+    np.testing.assert_allclose(point_jacobian_rows(J, r.tolist()) @ qd, fd, atol=FD_TOL)
+
+
+def test_point_in_frame_and_rotate_equal_pinocchio() -> None:
+    """point_in_frame(R, o, p) = (SE3(R, o).actInv(p), p - o) and rotate(R, x) = R @ x, so
+    rotate(R, local) gives p - o back, for random poses."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        M = pin.SE3.Random()
+        p = rng.normal(size=3)
+        local, d = point_in_frame(M.rotation.tolist(), M.translation.tolist(), p.tolist())
+        np.testing.assert_allclose(local, M.actInv(p), rtol=0, atol=EXACT)
+        np.testing.assert_allclose(d, p - M.translation, rtol=0, atol=EXACT)
+        np.testing.assert_allclose(rotate(M.rotation.tolist(), local), d, rtol=0, atol=EXACT)
 
 
 def test_one_d_interaction_first_keeps_the_ee_task_full_reading_breaks_it() -> None:
