@@ -14,7 +14,9 @@ coordinate, no mimic) and reduces them with the constant coupling matrix G:
     M = G^T M_full G,   g = G^T g_full,   C = G^T C_full G,  nle = G^T nle_full
 
 (the Lagrangian of the coupled system; with G constant, dM/dt - 2 C stays skew-symmetric).
-For a robot without mimic joints G = I and it calls Pinocchio directly.
+For a robot without mimic joints G = I and it calls Pinocchio directly. The per-step
+:meth:`CoupledDynamics.compute_all_terms` takes g and nle from the mimic model itself (right
+there, and equal to the reductions to ~1e-15) and only M from the expanded model.
 """
 
 from __future__ import annotations
