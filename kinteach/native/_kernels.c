@@ -20,6 +20,7 @@
  *   state_ok(q, qd, lo, hi, vlim) -> bool                      the divergence monitor's test
  *   apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points)   teacher forces
  *   poses_xyzquat(poses, out)                                  frame poses for the log
+ *   pack_floats(buf, sid, parts) -> n                          a log record's floats
  *
  * Built by hatch_build.py at install time; kinteach.native falls back to the numpy laws when
  * this extension is missing.
@@ -27,6 +28,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #define NV_MAX 64 /* joints a kernel accepts (stack buffers); more raises ValueError */
@@ -855,6 +857,100 @@ static PyObject *py_poses_xyzquat(PyObject *self, PyObject *const *args, Py_ssiz
     Py_RETURN_NONE;
 }
 
+/* ---- log records (kinteach.record.wire) -------------------------------------------------- */
+
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "the log's float records are little-endian: this build would write them wrongly"
+#endif
+
+/* Count (out NULL) or write the float64s of one part: a number, a list/tuple of numbers, or a
+ * C-contiguous float64 buffer. -1 with an exception if a value is not a number. ``out`` may be
+ * unaligned (records follow JSON ones of any length): values go through memcpy. */
+static Py_ssize_t part_floats(PyObject *o, char *out) {
+    if (PyFloat_CheckExact(o)) {
+        if (out) {
+            const double v = PyFloat_AS_DOUBLE(o);
+            memcpy(out, &v, 8);
+        }
+        return 1;
+    }
+    if (PyList_CheckExact(o) || PyTuple_CheckExact(o)) {
+        const Py_ssize_t n = PySequence_Fast_GET_SIZE(o);
+        PyObject **items = PySequence_Fast_ITEMS(o);
+        if (out)
+            for (Py_ssize_t i = 0; i < n; i++) {
+                PyObject *x = items[i];
+                const double v = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
+                if (v == -1.0 && PyErr_Occurred()) return -1;
+                memcpy(out + 8 * i, &v, 8);
+            }
+        return n;
+    }
+    if (PyObject_CheckBuffer(o)) {
+        Py_buffer b;
+        if (PyObject_GetBuffer(o, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+        if (b.itemsize != 8 || (b.format != NULL && strcmp(b.format, "d") != 0)) {
+            PyBuffer_Release(&b);
+            PyErr_SetString(PyExc_TypeError, "pack_floats: a buffer part must be float64");
+            return -1;
+        }
+        const Py_ssize_t n = b.len / 8;
+        if (out) memcpy(out, b.buf, (size_t)b.len);
+        PyBuffer_Release(&b);
+        return n;
+    }
+    const double v = PyFloat_AsDouble(o); /* int, bool, numpy scalar, __float__ */
+    if (v == -1.0 && PyErr_Occurred()) return -1;
+    if (out) memcpy(out, &v, 8);
+    return 1;
+}
+
+/* pack_floats(buf: bytearray, sid, parts: tuple) -> n: append the record <II (sid, 8 n) and the
+ * n float64s of the parts to buf (kinteach.record.wire's float record). On an error buf is left
+ * as it was. */
+static PyObject *py_pack_floats(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3 || !PyByteArray_Check(args[0]) || !PyTuple_Check(args[2])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "pack_floats(buf: bytearray, sid: int, parts: tuple) takes 3 arguments");
+        return NULL;
+    }
+    const long sid = PyLong_AsLong(args[1]);
+    if (sid == -1 && PyErr_Occurred()) return NULL;
+    if (sid < 0 || sid > 0x7fffffffL) {
+        PyErr_SetString(PyExc_OverflowError, "pack_floats: sid out of range");
+        return NULL;
+    }
+    PyObject *parts = args[2];
+    const Py_ssize_t np_ = PyTuple_GET_SIZE(parts);
+    Py_ssize_t n = 0;
+    for (Py_ssize_t i = 0; i < np_; i++) {
+        const Py_ssize_t k = part_floats(PyTuple_GET_ITEM(parts, i), NULL);
+        if (k < 0) return NULL;
+        n += k;
+    }
+    if (n > 0x0fffffff) {
+        PyErr_SetString(PyExc_OverflowError, "pack_floats: record too long");
+        return NULL;
+    }
+    PyObject *buf = args[0];
+    const Py_ssize_t old = PyByteArray_GET_SIZE(buf);
+    if (PyByteArray_Resize(buf, old + 8 + 8 * n) < 0) return NULL;
+    char *p = PyByteArray_AS_STRING(buf) + old;
+    const uint32_t hdr[2] = {(uint32_t)sid, (uint32_t)(8 * n)};
+    memcpy(p, hdr, 8);
+    Py_ssize_t off = 0;
+    for (Py_ssize_t i = 0; i < np_; i++) {
+        const Py_ssize_t k = part_floats(PyTuple_GET_ITEM(parts, i), p + 8 + 8 * off);
+        if (k < 0) {
+            PyByteArray_Resize(buf, old);
+            return NULL;
+        }
+        off += k;
+    }
+    return PyLong_FromSsize_t(n);
+}
+
 static PyMethodDef methods[] = {
     {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
      "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
@@ -882,6 +978,9 @@ static PyMethodDef methods[] = {
     {"poses_xyzquat", (PyCFunction)(void (*)(void))py_poses_xyzquat, METH_FASTCALL,
      "poses_xyzquat(poses, out): out (n, 7) = x y z qx qy qz qw of each (p, R) view pair "
      "(pin.SE3ToXYZQUAT, Eigen's quaternion)."},
+    {"pack_floats", (PyCFunction)(void (*)(void))py_pack_floats, METH_FASTCALL,
+     "pack_floats(buf, sid, parts) -> n: append a float record (<II sid, 8 n; n float64) of "
+     "the parts (numbers, lists/tuples of numbers, float64 buffers) to the bytearray buf."},
     {NULL, NULL, 0, NULL},
 };
 

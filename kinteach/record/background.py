@@ -80,6 +80,21 @@ def _extend(vals: list, x: Any) -> int:
     return len(f)
 
 
+def _n1(x: Any) -> int:
+    """The value count of ``x`` when ``pack_floats`` takes it as it is (a list or tuple, or a
+    1-D C-contiguous float64 array), else -1 (then ``_extend``'s path)."""
+    tx = type(x)
+    if tx is list or tx is tuple:
+        return len(x)
+    if tx is np.ndarray and x.ndim == 1 and x.dtype == _F64 and x.flags.c_contiguous:
+        return x.shape[0]
+    return -1
+
+
+_F64 = np.dtype(np.float64)
+_PACK_ERRORS = (TypeError, ValueError, BufferError, OverflowError)
+
+
 def _strs(*xs: Any) -> bool:
     return all(type(x) is str for x in xs)
 
@@ -142,6 +157,10 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._js: tuple[Any, tuple, int] | None = None  # (names object, lengths, id)
         self._tf: tuple[Any, str, Any, tuple] | None = None  # (links object, parent, key)
         self._buf = bytearray()
+        from kinteach import native
+
+        k = native.kernels()
+        self._pack = None if k is None else k.pack_floats  # None: struct packs lists of floats
         self._path = p = check_output_path(target, force=force)
         try:
             fd, self._tmp = tempfile.mkstemp(
@@ -225,6 +244,17 @@ class BackgroundRunLogWriter(RunLogWriter):
             return False
         return self._put_sid(sid, vals)
 
+    def _put_parts(self, sid: int, parts: tuple) -> bool:
+        """Append one float record of ``parts`` (``kinteach.native.pack_floats``: numbers,
+        lists and 1-D float64 arrays, no list built here); False if a value is not a number."""
+        try:
+            self._pack(self._buf, sid, parts)
+        except _PACK_ERRORS:
+            return False
+        if len(self._buf) >= self._flush_at:
+            self._flush()
+        return True
+
     def _put_sid(self, sid: int, vals: list[float]) -> bool:
         n = len(vals)
         try:
@@ -251,6 +281,12 @@ class BackgroundRunLogWriter(RunLogWriter):
         time_ns(t)
         if self.closed:
             raise ValueError("run log is closed")
+        if self._pack is not None:
+            lens = (_n1(q), _n1(qd), _n1(tau))
+            js = self._js
+            if js is not None and js[1] == lens and (js[0] is names or js[0] == tuple(names)):
+                if self._put_parts(js[2], (float(t), q, qd, tau)):
+                    return
         vals = [float(t)]
         lens = (_extend(vals, q), _extend(vals, qd), _extend(vals, tau))
         js = self._js  # (names as a tuple, lengths, id): a list may change between calls
@@ -267,6 +303,8 @@ class BackgroundRunLogWriter(RunLogWriter):
         time_ns(t)
         if not _strs(*poses):
             return super().frames(t, poses)
+        if self._pack is not None and self._frames_fast(t, poses):
+            return
         vals = [float(t)]
         layout = []
         for name in sorted(poses):
@@ -280,6 +318,31 @@ class BackgroundRunLogWriter(RunLogWriter):
             layout.append((name, n_p, n_q, n_r, n_rq))
         if not self._put(("frames", tuple(layout)), vals):
             super().frames(t, poses)
+
+    def _frames_fast(self, t: float, poses: Mapping[str, tuple[Any, Any, Any, Any]]) -> bool:
+        """``frames`` by ``pack_floats``; False when a part is unusual (then the list path)."""
+        parts: list = [float(t)]
+        layout = []
+        for name in sorted(poses):
+            pos, quat, ref_pos, ref_quat = poses[name]
+            n_p, n_q = _n1(pos), _n1(quat)
+            n_r = -1 if ref_pos is None else _n1(ref_pos)
+            n_rq = -1 if ref_quat is None else _n1(ref_quat)
+            if n_p < 0 or n_q < 0 or (ref_pos is not None and n_r != n_p):
+                return False
+            if ref_quat is not None and n_rq < 0:
+                return False
+            parts.append(pos)
+            parts.append(quat)
+            if ref_pos is not None:
+                parts.append(ref_pos)
+            if ref_quat is not None:
+                parts.append(ref_quat)
+            layout.append((name, n_p, n_q, n_r, n_rq))
+        if self.closed:
+            raise ValueError("run log is closed")
+        sid = self._sid(("frames", tuple(layout)))
+        return sid is not None and self._put_parts(sid, tuple(parts))
 
     def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
         X = np.asarray(poses, dtype=float)
