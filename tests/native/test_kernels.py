@@ -229,3 +229,27 @@ def test_prioritized_solve_keeps_the_higher_task() -> None:
         out = np.empty(7)
         K.prioritized_solve(((J1, x1), (J2, x2)), 0.02, 1e-9, out)
         np.testing.assert_allclose(J1 @ out, x1, rtol=0, atol=1e-10)
+
+
+@needs_kernels
+def test_pack_floats_writes_the_wire_float_record() -> None:
+    """pack_floats appends exactly wire.float_record's bytes (header, then float64s) for
+    numbers, lists, tuples and float64 arrays, after a buffer of any length (unaligned); a part
+    that is not a number raises TypeError and leaves the buffer as it was."""
+    from kinteach.record import wire
+
+    rng = np.random.default_rng(9)
+    for lead in (b"", b"x", b"abcdefg"):
+        buf = bytearray(lead)
+        a, v = rng.standard_normal(7), rng.standard_normal((2, 3))
+        parts = (0.25, [1, 2.5, True], (3.0,), a, np.ascontiguousarray(v), np.float64(-1.0))
+        n = K.pack_floats(buf, 42, parts)
+        vals = [0.25, 1.0, 2.5, 1.0, 3.0, *a.tolist(), *v.ravel().tolist(), -1.0]
+        assert n == len(vals)
+        assert bytes(buf) == lead + wire.float_record(n).pack(42, 8 * n, *vals)
+        before = bytes(buf)
+        with pytest.raises(TypeError):
+            K.pack_floats(buf, 42, (1.0, [2.0, "x"]))
+        with pytest.raises(TypeError):
+            K.pack_floats(buf, 42, (np.arange(3),))  # int64: not float64
+        assert bytes(buf) == before
