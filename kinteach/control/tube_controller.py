@@ -382,7 +382,7 @@ class _Frame:
     """Per-frame state of the running controller (tables on the 1 kHz grid)."""
 
     __slots__ = ("a", "d_r", "d_t", "e_t", "fid", "gains_r", "gains_t", "max_r", "max_t",
-                 "min_rad_r", "min_rad_t", "n", "n_in", "n_in_r", "n_in_t", "name", "nvec",
+                 "min_rad_r", "min_rad_t", "n", "n_in", "n_in_r", "n_in_t", "name", "dvec",
                  "over", "p_d", "R_d", "R_d9", "R_view", "radius_r", "radius_t", "row", "t_view",
                  "theta")  # fmt: skip
 
@@ -395,7 +395,7 @@ class _Frame:
         self.radius_t, self.radius_r = radius_t, radius_r  # (K+1,) lists or None
         self.d_t = self.d_r = 0.0  # radii in force at this step
         self.e_t = self.theta = 0.0  # deviations of this step: m, rad
-        self.nvec = self.a = (0.0, 0.0, 0.0)  # (p - p_d) / e_t and the rotation axis
+        self.dvec = self.a = (0.0, 0.0, 0.0)  # p - p_d (m) and the rotation axis
         self.reset_stats()
 
     def reset_stats(self) -> None:
@@ -498,6 +498,8 @@ class TubeController:
             X = oMf[fr.fid]
             if np.shares_memory(X.translation, oMf[fr.fid].translation):
                 fr.t_view, fr.R_view = X.translation, X.rotation
+        self._hot = [(fr.row, fr.fid, fr.t_view, fr.R_view, fr.gains_t, fr.p_d, fr.radius_t,
+                      fr.gains_r, fr.R_d9, fr.radius_r, fr) for fr in self.frames]  # fmt: skip
         # The feedback torque J^T w + D e_dot + Kp e in one product B^T x (step):
         # B = [J (6m, nv); D_full (nv, nv); diag(Kp_full)], x = [w; qd - qd_d; q - q_d].
         m6 = 6 * len(self.frames)
@@ -569,31 +571,24 @@ class TubeController:
         model, data = self.ctx.model, self.ctx.data
         getJ, LWA = self._getJ, self._LWA
         Jb, w = self._J, self._w
-        for fr in self.frames:
-            r = fr.row
-            Jb[r : r + 6] = getJ(model, data, fr.fid, LWA)
-            tv = fr.t_view
+        for r, fid, tv, Rv, gt, p_d, rad_t, gr, R_d9, rad_r, fr in self._hot:
+            Jb[r : r + 6] = getJ(model, data, fid, LWA)
             if tv is None:  # bindings without member views: read the placement itself
-                X = data.oMf[fr.fid]
+                X = data.oMf[fid]
                 tv, Rv = X.translation, X.rotation
-            else:
-                Rv = fr.R_view
-            gt = fr.gains_t
             if gt is not None:
                 px, py, pz = tv.tolist()
-                qx, qy, qz = fr.p_d[k]
+                qx, qy, qz = p_d[k]
                 dx, dy, dz = px - qx, py - qy, pz - qz
                 e = math.sqrt(dx * dx + dy * dy + dz * dz)
-                d = fr.d_t = fr.radius_t[k]
+                d = rad_t[k]
                 _f, g = _tube_force(e, gt[0], gt[1], gt[2], d)
                 w[r], w[r + 1], w[r + 2] = g * dx, g * dy, g * dz
-                fr.e_t = e
-                fr.nvec = (dx / e, dy / e, dz / e) if e > 0.0 else (0.0, 0.0, 0.0)
-            gr = fr.gains_r
+                fr.e_t, fr.d_t, fr.dvec = e, d, (dx, dy, dz)
             if gr is not None:
                 # E = R R_d^T (world): trace and skew part from the rows, E_ij = R_i . Rd_j
                 (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Rv.tolist()
-                a00, a01, a02, a10, a11, a12, a20, a21, a22 = fr.R_d9[k].tolist()
+                a00, a01, a02, a10, a11, a12, a20, a21, a22 = R_d9[k].tolist()
                 tr = (r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 + r12 * a12
                       + r20 * a20 + r21 * a21 + r22 * a22)  # fmt: skip
                 vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22
@@ -606,10 +601,10 @@ class TubeController:
                     a = (vx / s2, vy / s2, vz / s2) if s2 > 0.0 else (0.0, 0.0, 0.0)
                 else:  # large deviations (rare): the robust general formula
                     th, a = angle_axis_floats(Rv @ fr.R_d[k].T)
-                d = fr.d_r = fr.radius_r[k]
+                d = rad_r[k]
                 f, _g = _tube_force(th, gr[0], gr[1], gr[2], d)
                 w[r + 3], w[r + 4], w[r + 5] = f * a[0], f * a[1], f * a[2]
-                fr.theta, fr.a = th, a
+                fr.theta, fr.a, fr.d_r = th, a, d
         self._xw[:] = w
 
     def _hessian(self) -> np.ndarray:
@@ -622,7 +617,9 @@ class TubeController:
                 e, gt = fr.e_t, fr.gains_t
                 _f, g = _tube_force(e, *gt, fr.d_t)
                 kr = _tube_slope(e, *gt, fr.d_t) if e > 0.0 else g
-                vals += _radial_tangential_flat(kr, g, fr.nvec)
+                dx, dy, dz = fr.dvec
+                n = (dx / e, dy / e, dz / e) if e > 0.0 else (0.0, 0.0, 0.0)  # (p - p_d) / e
+                vals += _radial_tangential_flat(kr, g, n)
             if fr.gains_r is not None:
                 th, gr = fr.theta, fr.gains_r
                 _f, g = _tube_force(th, *gr, fr.d_r)

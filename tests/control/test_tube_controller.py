@@ -184,3 +184,23 @@ def test_hessian_blocks_equal_the_frame_wrench_hessians(setup) -> None:  # noqa:
     H = c._hessian()
     ref = block_diag(*[_frame_wrench(fe)[1] for fe in c.frame_errors(k)])
     assert np.allclose(H, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max())
+
+
+def test_frame_errors_without_placement_views_are_the_same(setup) -> None:  # noqa: ANN001
+    """The fallback that reads ``data.oMf`` per step (for bindings whose SE3 members are not
+    views) gives the same stacked Jacobian and wrench as the cached views."""
+    c = setup.controller
+    rng = np.random.default_rng(SEED + 3)
+    k = c.K_end // 2
+    _state(setup, c.Pq[k] + PERTURB_RAD * rng.standard_normal(c.nv), np.zeros(c.nv))
+    c._errors(k)
+    J, x = c._J.copy(), c._xw.copy()
+    hot = c._hot
+    c._hot = [(h[0], h[1], None, None, *h[4:]) for h in hot]
+    try:
+        c._J[:] = 0.0
+        c._errors(k)
+    finally:
+        c._hot = hot
+    assert np.array_equal(c._J, J) and np.array_equal(c._xw, x)
+    assert all(fr.t_view is not None for fr in c.frames)  # this stack's bindings give views
