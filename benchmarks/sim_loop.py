@@ -20,6 +20,8 @@ show it flat (the log streams to disk). Parts: the per-call cost of each compone
 isolation at the state the logged run ended in (inside the loop each costs ~1.3x more: MuJoCo
 and Pinocchio evict the caches between calls).
 Targets (issue 3): >= 20x real time for the LWR, >= 10x for justin19, within 3x of the bare loop.
+The per-step laws run as C kernels when they were built (``kinteach.native``; the header says
+which); ``--numpy`` adds a logged run with them off (the numpy laws), for the ratio.
 
 ``OPENBLAS_NUM_THREADS`` is set (``--blas-threads``, default 1, as ``kinteach`` CLI runs do)
 before numpy is imported: a multi-threaded OpenBLAS spends more on waking its threads than on
@@ -290,14 +292,21 @@ def main() -> None:
     ap.add_argument("--profile", action="store_true", help="cProfile the logged LWR run")
     ap.add_argument("--no-memory", action="store_true")
     ap.add_argument("--no-parts", action="store_true")
+    ap.add_argument(
+        "--numpy",
+        action="store_true",
+        help="add a logged run with the C kernels off (kinteach.native: the numpy laws)",
+    )
     args = ap.parse_args()
+    from kinteach import native
     from kinteach.sim.loop import TF_RATE_HZ
     from kinteach.sim.setup import prepare
 
     T = args.seconds
     print(
         f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}, "
-        f"{T:g} s sim, best of {args.repeat}, log at 100 Hz with /tf at {TF_RATE_HZ:g} Hz"
+        f"{T:g} s sim, best of {args.repeat}, log at 100 Hz with /tf at {TF_RATE_HZ:g} Hz, "
+        f"C kernels: {native.status()}"
     )
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
@@ -317,6 +326,13 @@ def main() -> None:
                 last = prepare(cfg)
                 runs["simulate (log)"].append(full(last, tmp / "run.mcap"))
                 runs["simulate (sync log)"].append(full(prepare(cfg), tmp / "s.mcap", False))
+                if args.numpy and native.kernels() is not None:
+                    kernels, native._KERNELS = native._KERNELS, None  # read as a run starts
+                    try:
+                        numpy_run = full(prepare(cfg), tmp / "n.mcap")
+                    finally:
+                        native._KERNELS = kernels
+                    runs.setdefault("log, numpy laws", []).append(numpy_run)
             rows = {k: (min(w for w, _ in v), min(c for _, c in v)) for k, v in runs.items()}
             steps = round(T / cfg.dt)
             print(f"\n{robot}: {controller}, {T:g} s sim, 20 N push on {FRAME[robot]}")
