@@ -30,7 +30,7 @@ task and a well-conditioned one take cheaper, equivalent paths (:func:`prioritiz
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -58,6 +58,34 @@ class TaskTerm(NamedTuple):
 
     J: np.ndarray
     xdot: np.ndarray
+
+
+class CholeskyMemo:
+    """Where :func:`cholesky_step` declined: such a level skips it for ``retry`` calls.
+
+    A level that stays rank-deficient (``[T_ic, T_ee]`` with ``T_ic`` inside ``T_ee``'s span:
+    a push on the end effector) or near-singular would otherwise pay the Cholesky (~4 us on a
+    6x7) before every SVD. Only the cost depends on it: the Cholesky path is taken only when it
+    equals the SVD's result.
+    """
+
+    __slots__ = ("_wait", "retry")
+
+    def __init__(self, retry: int = 100) -> None:
+        self.retry = int(retry)
+        self._wait: dict[Hashable, int] = {}
+
+    def try_now(self, key: Hashable) -> bool:
+        """Whether to try the Cholesky path at level ``key`` now (counts a skipped call)."""
+        w = self._wait.get(key, 0)
+        if w > 0:
+            self._wait[key] = w - 1
+            return False
+        return True
+
+    def declined(self, key: Hashable) -> None:
+        """The Cholesky path declined at ``key``: skip it for the next ``retry`` calls."""
+        self._wait[key] = self.retry
 
 
 def damped_gain_bound(damping: float = DEFAULT_DAMPING) -> float:
@@ -134,6 +162,8 @@ def prioritized_step(
     damping: float = DEFAULT_DAMPING,
     rank_tol: float = DEFAULT_RANK_TOL,
     project: bool = True,
+    memo: CholeskyMemo | None = None,
+    key: Hashable = None,
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """One level of the recursion: add task ``term`` below the stack solved so far.
 
@@ -143,6 +173,9 @@ def prioritized_step(
         N: (nv, nv) its null-space projector (None: identity).
         nv: number of joint velocities.
         project: also return the updated projector (False for the last task saves ~3 us).
+        memo, key: a :class:`CholeskyMemo` and this level's key in it (e.g. the stack's task
+            names), so a level where the Cholesky path keeps declining goes straight to the
+            SVD (the result is the same; only the cost differs).
 
     Returns:
         ``(qdot_k, N_k)``; ``N_k`` is the old ``N`` when ``project`` is False. Stacks that share
@@ -163,10 +196,12 @@ def prioritized_step(
         s2 = float(jb @ jb)
         if s2 < math.inf:  # finite (NaN fails too: left to the SVD path, which raises)
             return _row_step(jb, s2, float(r[0]), qdot, N, nv, damping, rank_tol, project)
-    elif m > 1:
+    elif m > 1 and (memo is None or memo.try_now(key)):
         out = cholesky_step(Jbar, r, qdot, N, nv, damping, rank_tol, project)
         if out is not None:
             return out
+        if memo is not None:
+            memo.declined(key)
     return _svd_update(Jbar, r, qdot, N, nv, damping, rank_tol, project)
 
 

@@ -82,7 +82,12 @@ import numpy as np
 from scipy.linalg import blas
 
 from kinteach.control.grasp import TOUCH_MODES, TouchReference
-from kinteach.control.prioritized import TaskTerm, cholesky_step, prioritized_step
+from kinteach.control.prioritized import (
+    CholeskyMemo,
+    TaskTerm,
+    cholesky_step,
+    prioritized_step,
+)
 from kinteach.control.tasks import ORIENTATION_GAIN, POSITION_GAIN, T_EE, T_IC
 from kinteach.control.transition import TransitionRule
 from kinteach.control.ttc import TaskTransitionController
@@ -421,6 +426,7 @@ class TTCController:
         self._ns_ref: list[float] | None = None
         self._qdot = np.zeros(self.nv)
         self._kin = self.ctx.data
+        self._memo = CholeskyMemo()  # levels where the Cholesky path declined (cost only)
         self.transitions: list[dict[str, Any]] = []
         self._steps_in = [0] * len(self.definitions)
         # n, sum e^2, max e^2, last position (only kept when touch adapts the reference)
@@ -640,9 +646,14 @@ class TTCController:
     def _solve_one(self, names: tuple[str, ...], terms: Mapping[str, TaskTerm]) -> np.ndarray:
         """``qdot^j`` of one definition (prioritized IK; the first task by the fast path)."""
         last = len(names) - 1
-        qdot, N = prioritized_step(terms[names[0]], None, None, self.nv, project=last > 0)
+        memo = self._memo
+        qdot, N = prioritized_step(
+            terms[names[0]], None, None, self.nv, project=last > 0, memo=memo, key=names[:1]
+        )
         for k in range(1, last + 1):
-            qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=k < last)
+            qdot, N = prioritized_step(
+                terms[names[k]], qdot, N, self.nv, project=k < last, memo=memo, key=names[: k + 1]
+            )
         return self._zero_nv if qdot is None else qdot
 
     def _solve(self, active: list[int], terms: Mapping[str, TaskTerm]) -> np.ndarray:
@@ -658,7 +669,9 @@ class TTCController:
             for k in range(known, len(names)):
                 prefix = names[: k + 1]
                 project = prefix in self._extended
-                qdot, N = prioritized_step(terms[names[k]], qdot, N, self.nv, project=project)
+                qdot, N = prioritized_step(
+                    terms[names[k]], qdot, N, self.nv, project=project, memo=self._memo, key=prefix
+                )
                 solved[prefix] = (qdot, N)
             if qdot is not None:
                 qdots[j] = qdot

@@ -7,6 +7,7 @@ import pytest
 
 from kinteach.control.prioritized import (
     DEFAULT_DAMPING,
+    CholeskyMemo,
     TaskTerm,
     cholesky_step,
     damped_gain_bound,
@@ -226,3 +227,21 @@ def test_nan_task_still_raises() -> None:
         prioritized_step(TaskTerm(np.full((1, 7), np.nan), np.ones(1)), None, None, 7)
     with pytest.raises(np.linalg.LinAlgError):
         prioritized_step(TaskTerm(np.full((6, 7), np.nan), np.ones(6)), None, None, 7)
+
+
+def test_cholesky_memo_changes_only_the_path() -> None:
+    """With a CholeskyMemo, a level where the Cholesky path declined goes to the SVD for
+    ``retry`` calls and then tries again; every result equals the memo-less one."""
+    rng = np.random.default_rng(30)
+    memo = CholeskyMemo(retry=3)
+    U, _, Vt = np.linalg.svd(rng.normal(size=(6, 7)), full_matrices=False)
+    singular = U @ np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.0]) @ Vt  # Cholesky declines
+    for k in range(20):
+        J = singular if k < 10 else _well_conditioned(rng, 6, 7)
+        term = TaskTerm(J, rng.normal(size=6))
+        q_ref, N_ref = prioritized_step(term, None, None, 7)
+        q, N = prioritized_step(term, None, None, 7, memo=memo, key="T_ee")
+        np.testing.assert_allclose(q, q_ref, rtol=0, atol=SAME)
+        np.testing.assert_allclose(N, N_ref, rtol=0, atol=SAME)
+        assert memo.try_now("other")  # keys are independent
+    assert memo.try_now("T_ee")  # after the singular phase the Cholesky was retried and taken
