@@ -14,7 +14,8 @@
  *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
  *   prioritized_solve(terms, damping, rank_tol, qdot)          prioritized IK stack
- *   observer_step(M, qd, qd_prev, r, c, gain, a)               r <- a r + gain M (qd - qd_prev) - c
+ *   observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev)
+ *                                                              the momentum observer's step
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
  *   track_error(P, k, p, acc)                                  tracking error statistics
  *   state_ok(q, qd, lo, hi, vlim) -> bool                      the divergence monitor's test
@@ -543,47 +544,70 @@ done:
 
 /* ---- momentum observer (kinteach.estimation.observer) ----------------------------------- */
 
+/* observer_step(M, nle, qd, tau, D | None, M_prev, qd_prev, r, c, gain, a, kdt, have_prev):
+ * one step of kinteach.estimation.observer.MomentumObserver, in place:
+ *   if have_prev: r <- a r + gain M_prev (qd - qd_prev) - c     (M_prev's upper triangle)
+ *   M_prev <- M (upper triangle), qd_prev <- qd, c <- kdt (tau - D qd - nle)
+ * M, M_prev (nv, nv); the others (nv,). */
 static PyObject *py_observer_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 7) {
+    if (nargs != 13) {
         PyErr_SetString(PyExc_TypeError,
-                        "observer_step(M, qd, qd_prev, r, c, gain, a) takes 7 arguments");
+                        "observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, "
+                        "have_prev) takes 13 arguments");
         return NULL;
     }
-    Py_buffer b[5];
-    view v[5];
-    static const char *names[5] = {"M", "qd", "qd_prev", "r", "c"};
-    int got = 0, ok = 0;
-    if (get_view(args[1], &b[0], &v[1], 1, -1, -1, 0, "qd") < 0) return NULL;
-    const Py_ssize_t nv = v[1].n0;
-    PyBuffer_Release(&b[0]);
-    for (; got < 5; got++)
-        if (get_view(args[got], &b[got], &v[got], got == 0 ? 2 : 1, nv, got == 0 ? nv : -1,
-                     got == 3, names[got]) < 0)
+    enum { O_M, O_NLE, O_QD, O_TAU, O_D, O_MP, O_QP, O_R, O_C, O_N };
+    static const char *names[O_N] = {"M", "nle", "qd", "tau", "D", "M_prev", "qd_prev", "r", "c"};
+    Py_buffer b[O_N];
+    view v[O_N];
+    int held[O_N] = {0};
+    int ok = 0;
+    if (get_view(args[O_QD], &b[O_QD], &v[O_QD], 1, -1, -1, 0, "qd") < 0) return NULL;
+    held[O_QD] = 1;
+    const Py_ssize_t nv = v[O_QD].n0;
+    if (nv > NV_MAX) {
+        PyErr_Format(PyExc_ValueError, "qd: %zd joints; at most %d are allowed", nv, NV_MAX);
+        goto done;
+    }
+    for (int i = 0; i < O_N; i++) {
+        if (i == O_QD || (i == O_D && args[i] == Py_None)) continue;
+        const int two = i == O_M || i == O_MP;
+        const int writable = i == O_MP || i == O_QP || i == O_R || i == O_C;
+        if (get_view(args[i], &b[i], &v[i], two ? 2 : 1, nv, two ? nv : -1, writable, names[i]) < 0)
             goto done;
+        held[i] = 1;
+    }
     int bad = 0;
-    const double gain = as_double(args[5], &bad), a = as_double(args[6], &bad);
-    if (bad) goto done;
+    const double gain = as_double(args[9], &bad), a = as_double(args[10], &bad);
+    const double kdt = as_double(args[11], &bad);
+    const int have_prev = PyObject_IsTrue(args[12]);
+    if (bad || have_prev < 0) goto done;
     {
-        /* r <- a r + gain M (qd - qd_prev) - c, M's upper triangle (symmetric) */
-        const view M = v[0], qd = v[1], qp = v[2], r = v[3], c = v[4];
-        double dq[NV_MAX], out[NV_MAX];
-        if (nv > NV_MAX) {
-            PyErr_Format(PyExc_ValueError, "qd: %zd joints; at most %d are allowed", nv, NV_MAX);
-            goto done;
+        const view M = v[O_M], nle = v[O_NLE], qd = v[O_QD], tau = v[O_TAU], D = v[O_D];
+        const view Mp = v[O_MP], qp = v[O_QP], r = v[O_R], c = v[O_C];
+        if (have_prev) {
+            double dq[NV_MAX], out[NV_MAX];
+            for (Py_ssize_t i = 0; i < nv; i++) dq[i] = V1(qd, i) - V1(qp, i);
+            for (Py_ssize_t i = 0; i < nv; i++) {
+                double sum = 0.0;
+                for (Py_ssize_t j = 0; j < nv; j++)
+                    sum += (j >= i ? V2(Mp, i, j) : V2(Mp, j, i)) * dq[j];
+                out[i] = gain * sum + a * V1(r, i) - V1(c, i);
+            }
+            for (Py_ssize_t i = 0; i < nv; i++) V1(r, i) = out[i];
         }
-        for (Py_ssize_t i = 0; i < nv; i++) dq[i] = V1(qd, i) - V1(qp, i);
         for (Py_ssize_t i = 0; i < nv; i++) {
-            double s = 0.0;
-            for (Py_ssize_t j = 0; j < nv; j++)
-                s += (j >= i ? V2(M, i, j) : V2(M, j, i)) * dq[j];
-            out[i] = gain * s + a * V1(r, i) - V1(c, i);
+            for (Py_ssize_t j = i; j < nv; j++) V2(Mp, i, j) = V2(M, i, j);
+            const double tk = held[O_D] ? V1(tau, i) - V1(D, i) * V1(qd, i) : V1(tau, i);
+            V1(c, i) = kdt * (tk - V1(nle, i));
+            V1(qp, i) = V1(qd, i);
         }
-        for (Py_ssize_t i = 0; i < nv; i++) V1(r, i) = out[i];
         ok = 1;
     }
 done:
-    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    for (int i = 0; i < O_N; i++)
+        if (held[i]) PyBuffer_Release(&b[i]);
     if (!ok) return NULL;
     Py_RETURN_NONE;
 }
@@ -962,8 +986,8 @@ static PyMethodDef methods[] = {
      "prioritized_solve(terms, damping, rank_tol, qdot): qdot (nv,) <- the joint velocity of "
      "the prioritized stack ((J, xdot), ...) (kinteach.control.prioritized)."},
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
-     "observer_step(M, qd, qd_prev, r, c, gain, a): r <- a r + gain M (qd - qd_prev) - c, "
-     "reading M's upper triangle (kinteach.estimation.observer)."},
+     "observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev): one "
+     "step of the momentum observer in place (kinteach.estimation.observer)."},
     {"clamp_into", (PyCFunction)(void (*)(void))py_clamp_into, METH_FASTCALL,
      "clamp_into(raw, limit, tau, ctrl): tau = ctrl = clip(raw, -limit, limit) (ctrl may be "
      "None); NaN stays NaN."},

@@ -154,20 +154,35 @@ def test_impedance_controller_same_torque_with_and_without_kernels(sim) -> None:
 
 
 @needs_kernels
-def test_observer_kernel_matches_the_update() -> None:
-    """observer_step: r <- a r + gain M (qd - qd_prev) - c with M read from its upper triangle
-    (the lower one holds garbage, as after Pinocchio's crba)."""
-    rng = np.random.default_rng(3)
+@pytest.mark.parametrize("damped", [False, True])
+def test_observer_kernel_matches_the_momentum_observer(damped: bool) -> None:
+    """observer_step run over a random sequence of states gives MomentumObserver's estimate at
+    every step (M read from its upper triangle: the lower one holds garbage, as Pinocchio's crba
+    may leave it; with and without joint damping D)."""
+    from kinteach.estimation.observer import MomentumObserver
+
+    class _Data:
+        pass
+
     for nv in (7, 19):
-        A = rng.standard_normal((nv, nv))
-        M = A @ A.T + nv * np.eye(nv)
-        M_upper = np.triu(M) + np.tril(rng.standard_normal((nv, nv)), -1) * 1e3
-        qd, qd_prev, r, c = (rng.standard_normal(nv) for _ in range(4))
-        ref = 0.9 * r + 100.0 * M @ (qd - qd_prev) - c
-        for Mm in (M_upper, np.asfortranarray(M_upper)):
-            rr = r.copy()
-            K.observer_step(Mm, qd, qd_prev, rr, c, 100.0, 0.9)
-            np.testing.assert_allclose(rr, ref, rtol=1e-12, atol=1e-9)
+        rng = np.random.default_rng(nv + damped)
+        model = type("M", (), {"nv": nv})()
+        D = rng.uniform(0.1, 2.0, nv) if damped else None
+        obs = MomentumObserver(model, 1e-3, 100.0, damping=D)
+        Mp, qp, r, c = np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        for k in range(20):
+            A = rng.standard_normal((nv, nv))
+            M = A @ A.T + nv * np.eye(nv)
+            data = _Data()
+            data.M = np.triu(M) + np.tril(rng.standard_normal((nv, nv)), -1) * 1e3
+            data.nle = rng.standard_normal(nv)
+            qd, tau = rng.standard_normal(nv), rng.standard_normal(nv)
+            ref = obs.step(qd * 0.0, qd, tau, data).copy()
+            K.observer_step(
+                data.M, data.nle, qd, tau, D, Mp, qp, r, c,
+                obs.gain, 1.0 - obs.gain * obs.dt, obs.gain * obs.dt, k > 0,
+            )  # fmt: skip
+            np.testing.assert_allclose(r, ref, rtol=1e-12, atol=1e-9)
 
 
 PRIO_REL_TOL = 1e-11  # relative to max(1, |qdot|): measured 7e-13 over 3000 random stacks with
