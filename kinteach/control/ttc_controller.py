@@ -644,7 +644,7 @@ class TTCController:
         return TaskTerm(J, np.array([v[0] + kp * e0, v[1] + kp * e1, v[2] + kp * e2]))
 
     def _solve_one(self, names: tuple[str, ...], terms: Mapping[str, TaskTerm]) -> np.ndarray:
-        """``qdot^j`` of one definition (prioritized IK; the first task by the fast path)."""
+        """``qdot^j`` of one definition (prioritized IK; its fast paths, ``self._memo``)."""
         last = len(names) - 1
         memo = self._memo
         qdot, N = prioritized_step(
