@@ -500,6 +500,25 @@ class TubeController:
                 fr.t_view, fr.R_view = X.translation, X.rotation
         self._hot = [(fr.row, fr.fid, fr.t_view, fr.R_view, fr.gains_t, fr.p_d, fr.radius_t,
                       fr.gains_r, fr.R_d9, fr.radius_r, fr) for fr in self.frames]  # fmt: skip
+        # kinteach.native.tube_errors: the frames' wrenches in one call (needs the views);
+        # state rows [e_t, d_t, dx, dy, dz, theta, ax, ay, az, d_r] go into the frames lazily
+        from kinteach import native
+
+        kern = native.kernels()
+        self._tube_errors = None
+        self._state = np.zeros((len(self.frames), 10))
+        self._state_fresh = True  # the frames' attributes hold the last step's values
+        if kern is not None and all(fr.t_view is not None for fr in self.frames):
+            self._tube_errors = kern.tube_errors
+            self._kframes = tuple(
+                (fr.t_view, fr.R_view, np.ascontiguousarray(P[fr.name]),
+                 np.ascontiguousarray(fr.R_d9),
+                 None if fr.radius_t is None else np.asarray(fr.radius_t, float),
+                 None if fr.gains_t is None else tuple(float(x) for x in fr.gains_t),
+                 None if fr.radius_r is None else np.asarray(fr.radius_r, float),
+                 None if fr.gains_r is None else tuple(float(x) for x in fr.gains_r))
+                for fr in self.frames
+            )  # fmt: skip
         # The feedback torque J^T w + D e_dot + Kp e in one product B^T x (step):
         # B = [J (6m, nv); D_full (nv, nv); diag(Kp_full)], x = [w; qd - qd_d; q - q_d].
         m6 = 6 * len(self.frames)
@@ -571,6 +590,13 @@ class TubeController:
         model, data = self.ctx.model, self.ctx.data
         getJ, LWA = self._getJ, self._LWA
         Jb, w = self._J, self._w
+        if self._tube_errors is not None:  # the same formulas in C, all frames at once
+            for r, fid, *_ in self._hot:
+                Jb[r : r + 6] = getJ(model, data, fid, LWA)
+            self._tube_errors(self._kframes, k, self._xw, self._state)
+            self._state_fresh = False
+            return
+        self._state_fresh = True  # the loop below writes the frames' attributes itself
         for r, fid, tv, Rv, gt, p_d, rad_t, gr, R_d9, rad_r, fr in self._hot:
             Jb[r : r + 6] = getJ(model, data, fid, LWA)
             if tv is None:  # bindings without member views: read the placement itself
@@ -607,10 +633,24 @@ class TubeController:
                 fr.theta, fr.a, fr.d_r = th, a, d
         self._xw[:] = w
 
+    def _sync_state(self) -> None:
+        """Copy the kernel's state rows into the frames' attributes (when they are stale)."""
+        if self._state_fresh:
+            return
+        self._state_fresh = True
+        for fr, (e, d_t, dx, dy, dz, th, ax, ay, az, d_r) in zip(
+            self.frames, self._state.tolist(), strict=True
+        ):
+            if fr.gains_t is not None:
+                fr.e_t, fr.d_t, fr.dvec = e, d_t, (dx, dy, dz)
+            if fr.gains_r is not None:
+                fr.theta, fr.a, fr.d_r = th, (ax, ay, az), d_r
+
     def _hessian(self) -> np.ndarray:
         """Block-diagonal Cartesian Hessian (6m, 6m) of the summed potentials at this step's
         deviations (radial ``f'``, tangential ``f/e``; see ``stiffness._frame_wrench``).
         Written into ``self._H`` (its zero blocks stay zero) with one indexed assignment."""
+        self._sync_state()
         vals: list[float] = []
         for fr in self.frames:
             if fr.gains_t is not None:
@@ -686,6 +726,7 @@ class TubeController:
         return tau
 
     def _stats(self) -> None:
+        self._sync_state()
         for fr in self.frames:
             inside = True
             fr.n += 1
@@ -717,6 +758,7 @@ class TubeController:
         :data:`NO_WALL_M` for translations (the log's JSON has no inf, and its translation
         radius must be a number)."""
         k = self._k
+        self._sync_state()
         ref = {fr.name: (np.array(fr.p_d[k]), fr.R_d[k]) for fr in self.frames}
         tube = {}
         for fr in self.frames:

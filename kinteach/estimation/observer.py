@@ -40,7 +40,8 @@ class MomentumObserver:
     the estimate overshoots, so values above 1 are refused too unless ``allow_overshoot``).
     """
 
-    __slots__ = ("_D", "_Kdt", "_M", "_a", "_c", "_qd_prev", "_r", "_symv", "dt", "gain")
+    __slots__ = ("_D", "_Kdt", "_M", "_a", "_c", "_kernel", "_qd_prev", "_r", "_symv", "dt",
+                 "gain")  # fmt: skip
 
     def __init__(
         self,
@@ -71,7 +72,11 @@ class MomentumObserver:
         self._c = None  # K_O dt (tau_k - nle_k) (nv,)
         from scipy.linalg.blas import dsymv
 
+        from kinteach import native
+
         self._symv = dsymv  # y <- alpha A x + beta y from A's upper triangle (BLAS symv)
+        k = native.kernels()  # the whole step in C (in place), or None: the numpy step
+        self._kernel = None if k is None else k.observer_step
 
     def reset(self) -> None:
         """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
@@ -89,6 +94,16 @@ class MomentumObserver:
 
         Returns the estimate (nv,) [Nm] of the external torque that acted over the last step.
         """
+        kernel = self._kernel
+        if kernel is not None:  # the same update in place (kinteach.native.observer_step)
+            have = self._qd_prev is not None
+            if not have:
+                self._qd_prev, self._c = np.empty_like(self._r), np.empty_like(self._r)
+            r = self._r.copy()  # a new array, as the numpy step returns: callers may keep it
+            kernel(data.M, data.nle, qd, tau, self._D, self._M, self._qd_prev, r, self._c,
+                   self.gain, self._a, self._Kdt, have)  # fmt: skip
+            self._r = r
+            return r
         if self._qd_prev is not None:
             # (*): r <- (1 - K_O dt) r + K_O M_k (qd_k+1 - qd_k) - K_O dt (tau_k - nle_k)
             r = self._symv(self.gain, self._M, qd - self._qd_prev, self._a, self._r)  # (nv,)

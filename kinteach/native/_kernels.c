@@ -14,6 +14,7 @@
  *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
  *   prioritized_solve(terms, damping, rank_tol, qdot)          prioritized IK stack
+ *   tube_errors(frames, k, w, state)                           the tube frames' wrenches
  *   observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev)
  *                                                              the momentum observer's step
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
@@ -542,6 +543,186 @@ done:
     Py_RETURN_NONE;
 }
 
+/* ---- the refinement tube ([Lee2011] eq. 7-10, kinteach.control.tube_controller) --------- */
+
+static double logcosh_c(double u) { /* ln cosh u without overflow (stiffness._logcosh) */
+    u = fabs(u);
+    return u + log1p(exp(-2.0 * u)) - M_LN2;
+}
+
+/* (f(x), f(x) / x) of eq. 8 for x >= 0 (tube_controller._tube_force, operation for operation) */
+static void tube_force_c(double x, double k0, double kl, double F, double delta, double *f_out,
+                         double *g_out) {
+    const double u = k0 * x / F;
+    double f = F * tanh(u);
+    double g = u < 1e-6 ? k0 * (1.0 - u * u / 3.0) : f / x;
+    if (x >= delta && x > 0.0) {
+        const double wall = F * logcosh_c(kl * (x - delta) / F);
+        f += wall;
+        g += wall / x;
+    }
+    *f_out = f, *g_out = g;
+}
+
+/* angle and axis of E (3x3 row-major) (orientation.angle_axis_floats) */
+static void angle_axis_c(const double E[9], double *theta, double a[3]) {
+    const double e00 = E[0], e01 = E[1], e02 = E[2], e10 = E[3], e11 = E[4], e12 = E[5];
+    const double e20 = E[6], e21 = E[7], e22 = E[8];
+    const double vx = e21 - e12, vy = e02 - e20, vz = e10 - e01;
+    double c = 0.5 * (e00 + e11 + e22 - 1.0);
+    c = c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c);
+    const double s2 = sqrt(vx * vx + vy * vy + vz * vz);
+    *theta = atan2(0.5 * s2, c);
+    if (c > 0.0 || 0.5 * s2 > 1e-6) {
+        if (s2 == 0.0) {
+            a[0] = a[1] = a[2] = 0.0;
+            return;
+        }
+        a[0] = vx / s2, a[1] = vy / s2, a[2] = vz / s2;
+        return;
+    }
+    const double d[3] = {e00 - c, e11 - c, e22 - c};
+    int i = 0;
+    if (d[1] > d[i]) i = 1; /* max(range(3), key=d.__getitem__): the first of equal maxima */
+    if (d[2] > d[i]) i = 2;
+    const double B[3][3] = {{e00 - c, 0.5 * (e01 + e10), 0.5 * (e02 + e20)},
+                            {0.5 * (e01 + e10), e11 - c, 0.5 * (e12 + e21)},
+                            {0.5 * (e02 + e20), 0.5 * (e12 + e21), e22 - c}};
+    double ax = B[i][0], ay = B[i][1], az = B[i][2];
+    if (ax * vx + ay * vy + az * vz < 0.0) ax = -ax, ay = -ay, az = -az;
+    const double n = sqrt(ax * ax + ay * ay + az * az);
+    a[0] = ax / n, a[1] = ay / n, a[2] = az / n;
+}
+
+/* tube_errors(frames, k, w (6m,), state (m, 10)): each frame i is a tuple
+ *   (p (3,), R (3, 3), P_d (K+1, 3), R_d9 (K+1, 9), rad_t (K+1,) | None, gains_t | None,
+ *    rad_r (K+1,) | None, gains_r | None), gains = (k0, kl, Fmax);
+ * w[6i:6i+6] <- the frame's wrench [g (p - p_d); f(theta) a] (components a frame lacks: 0),
+ * state[i] <- [e_t, d_t, dx, dy, dz, theta, ax, ay, az, d_r] (TubeController._errors). */
+static int gains3(PyObject *o, double g[3]) {
+    if (!PyTuple_Check(o) || PyTuple_GET_SIZE(o) != 3) {
+        PyErr_SetString(PyExc_ValueError, "tube_errors: gains are (k0, kl, Fmax)");
+        return -1;
+    }
+    for (int i = 0; i < 3; i++) {
+        g[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(o, i));
+        if (g[i] == -1.0 && PyErr_Occurred()) return -1;
+    }
+    return 0;
+}
+
+static PyObject *py_tube_errors(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 4 || !PyTuple_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError, "tube_errors(frames: tuple, k, w, state) takes 4 arguments");
+        return NULL;
+    }
+    const Py_ssize_t m = PyTuple_GET_SIZE(args[0]);
+    const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
+    if (k == -1 && PyErr_Occurred()) return NULL;
+    Py_buffer bw, bs;
+    view w, st;
+    if (get_view(args[2], &bw, &w, 1, 6 * m, -1, 1, "w") < 0) return NULL;
+    if (get_view(args[3], &bs, &st, 2, m, 10, 1, "state") < 0) {
+        PyBuffer_Release(&bw);
+        return NULL;
+    }
+    int ok = 1;
+    for (Py_ssize_t i = 0; i < m && ok; i++) {
+        PyObject *fr = PyTuple_GET_ITEM(args[0], i);
+        if (!PyTuple_Check(fr) || PyTuple_GET_SIZE(fr) != 8) {
+            PyErr_SetString(PyExc_ValueError, "tube_errors: a frame is an 8-tuple");
+            ok = 0;
+            break;
+        }
+        Py_buffer b[6];
+        view v[6];
+        int held[6] = {0};
+        static const char *names[6] = {"p", "R", "P_d", "R_d9", "rad_t", "rad_r"};
+        PyObject *objs[6] = {PyTuple_GET_ITEM(fr, 0), PyTuple_GET_ITEM(fr, 1),
+                             PyTuple_GET_ITEM(fr, 2), PyTuple_GET_ITEM(fr, 3),
+                             PyTuple_GET_ITEM(fr, 4), PyTuple_GET_ITEM(fr, 6)};
+        const int nd[6] = {1, 2, 2, 2, 1, 1};
+        const Py_ssize_t n0[6] = {3, 3, -1, -1, -1, -1}, n1[6] = {-1, 3, 3, 9, -1, -1};
+        PyObject *gt = PyTuple_GET_ITEM(fr, 5), *gr = PyTuple_GET_ITEM(fr, 7);
+        const int has_t = gt != Py_None, has_r = gr != Py_None;
+        for (int j = 0; j < 6 && ok; j++) {
+            if ((j == 4 && !has_t) || (j == 5 && !has_r) || (j == 3 && !has_r) ||
+                (j == 2 && !has_t))
+                continue;
+            if (get_view(objs[j], &b[j], &v[j], nd[j], n0[j], n1[j], 0, names[j]) < 0) ok = 0;
+            else held[j] = 1;
+        }
+        if (ok && ((has_t && (k >= v[2].n0 || k >= v[4].n0)) ||
+                   (has_r && (k >= v[3].n0 || k >= v[5].n0)) || k < 0)) {
+            PyErr_SetString(PyExc_IndexError, "tube_errors: k beyond a frame's tables");
+            ok = 0;
+        }
+        double g3[3];
+        double *wi = NULL;
+        (void)wi;
+        for (int c = 0; c < 6 && ok; c++) V1(w, 6 * i + c) = 0.0;
+        if (ok && has_t && gains3(gt, g3) == 0) {
+            const view pv = v[0], P_d = v[2];
+            const double dx = V1(pv, 0) - V2(P_d, k, 0), dy = V1(pv, 1) - V2(P_d, k, 1),
+                         dz = V1(pv, 2) - V2(P_d, k, 2);
+            const double e = sqrt(dx * dx + dy * dy + dz * dz);
+            const double d = V1(v[4], k);
+            double f, g;
+            tube_force_c(e, g3[0], g3[1], g3[2], d, &f, &g);
+            V1(w, 6 * i + 0) = g * dx, V1(w, 6 * i + 1) = g * dy, V1(w, 6 * i + 2) = g * dz;
+            V2(st, i, 0) = e, V2(st, i, 1) = d;
+            V2(st, i, 2) = dx, V2(st, i, 3) = dy, V2(st, i, 4) = dz;
+        } else if (ok && has_t) {
+            ok = 0;
+        }
+        if (ok && has_r && gains3(gr, g3) == 0) {
+            const view R = v[1], Rd = v[3];
+            const double r00 = V2(R, 0, 0), r01 = V2(R, 0, 1), r02 = V2(R, 0, 2);
+            const double r10 = V2(R, 1, 0), r11 = V2(R, 1, 1), r12 = V2(R, 1, 2);
+            const double r20 = V2(R, 2, 0), r21 = V2(R, 2, 1), r22 = V2(R, 2, 2);
+            const double a00 = V2(Rd, k, 0), a01 = V2(Rd, k, 1), a02 = V2(Rd, k, 2);
+            const double a10 = V2(Rd, k, 3), a11 = V2(Rd, k, 4), a12 = V2(Rd, k, 5);
+            const double a20 = V2(Rd, k, 6), a21 = V2(Rd, k, 7), a22 = V2(Rd, k, 8);
+            const double tr = r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 +
+                              r12 * a12 + r20 * a20 + r21 * a21 + r22 * a22;
+            const double vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22;
+            const double vy = r00 * a20 + r01 * a21 + r02 * a22 - r20 * a00 - r21 * a01 - r22 * a02;
+            const double vz = r10 * a00 + r11 * a01 + r12 * a02 - r00 * a10 - r01 * a11 - r02 * a12;
+            const double c = 0.5 * (tr - 1.0);
+            const double s2 = sqrt(vx * vx + vy * vy + vz * vz);
+            double th, a[3];
+            if (c > 0.0) {
+                th = atan2(0.5 * s2, c < 1.0 ? c : 1.0);
+                if (s2 > 0.0) a[0] = vx / s2, a[1] = vy / s2, a[2] = vz / s2;
+                else a[0] = a[1] = a[2] = 0.0;
+            } else { /* E = R R_d^T: E_ij = R_i . Rd_j */
+                const double Rr[3][3] = {{r00, r01, r02}, {r10, r11, r12}, {r20, r21, r22}};
+                const double Ad[3][3] = {{a00, a01, a02}, {a10, a11, a12}, {a20, a21, a22}};
+                double E[9];
+                for (int x = 0; x < 3; x++)
+                    for (int y = 0; y < 3; y++)
+                        E[3 * x + y] = Rr[x][0] * Ad[y][0] + Rr[x][1] * Ad[y][1] + Rr[x][2] * Ad[y][2];
+                angle_axis_c(E, &th, a);
+            }
+            const double d = V1(v[5], k);
+            double f, g;
+            tube_force_c(th, g3[0], g3[1], g3[2], d, &f, &g);
+            V1(w, 6 * i + 3) = f * a[0], V1(w, 6 * i + 4) = f * a[1], V1(w, 6 * i + 5) = f * a[2];
+            V2(st, i, 5) = th, V2(st, i, 6) = a[0], V2(st, i, 7) = a[1], V2(st, i, 8) = a[2];
+            V2(st, i, 9) = d;
+        } else if (ok && has_r) {
+            ok = 0;
+        }
+        for (int j = 0; j < 6; j++)
+            if (held[j]) PyBuffer_Release(&b[j]);
+    }
+    PyBuffer_Release(&bw);
+    PyBuffer_Release(&bs);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* ---- momentum observer (kinteach.estimation.observer) ----------------------------------- */
 
 /* observer_step(M, nle, qd, tau, D | None, M_prev, qd_prev, r, c, gain, a, kdt, have_prev):
@@ -985,6 +1166,9 @@ static PyMethodDef methods[] = {
     {"prioritized_solve", (PyCFunction)(void (*)(void))py_prioritized_solve, METH_FASTCALL,
      "prioritized_solve(terms, damping, rank_tol, qdot): qdot (nv,) <- the joint velocity of "
      "the prioritized stack ((J, xdot), ...) (kinteach.control.prioritized)."},
+    {"tube_errors", (PyCFunction)(void (*)(void))py_tube_errors, METH_FASTCALL,
+     "tube_errors(frames, k, w, state): every tube frame's wrench (eq. 8-10) into w (6m,) and "
+     "its deviations into state (m, 10) (kinteach.control.tube_controller)."},
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
      "observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev): one "
      "step of the momentum observer in place (kinteach.estimation.observer)."},

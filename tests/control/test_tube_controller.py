@@ -195,12 +195,46 @@ def test_frame_errors_without_placement_views_are_the_same(setup) -> None:  # no
     _state(setup, c.Pq[k] + PERTURB_RAD * rng.standard_normal(c.nv), np.zeros(c.nv))
     c._errors(k)
     J, x = c._J.copy(), c._xw.copy()
-    hot = c._hot
+    hot, kernel = c._hot, c._tube_errors
     c._hot = [(h[0], h[1], None, None, *h[4:]) for h in hot]
+    c._tube_errors = None  # the Python path reads the placements itself
     try:
         c._J[:] = 0.0
         c._errors(k)
     finally:
-        c._hot = hot
+        c._hot, c._tube_errors = hot, kernel
     assert np.array_equal(c._J, J) and np.array_equal(c._xw, x)
     assert all(fr.t_view is not None for fr in c.frames)  # this stack's bindings give views
+
+
+KERNEL_TOL = 1e-12  # relative: the C kernel runs the same scalar formulas (libm's tanh, atan2)
+
+
+@pytest.mark.parametrize("spread", [PERTURB_RAD, 1.5])
+def test_tube_errors_kernel_equals_the_python_formulas(setup, spread: float) -> None:  # noqa: ANN001
+    """kinteach.native.tube_errors gives the Python path's stacked wrench, deviations, radii
+    and axes (small deviations and, at 1.5 rad joint spread, large rotations past pi/2 that take
+    the general angle-axis formula), and so the same torque."""
+    from kinteach import native
+
+    c = setup.controller
+    if native.kernels() is None or c._tube_errors is None:
+        pytest.skip("C kernels not built")
+    rng = np.random.default_rng(SEED + 4)
+    kernel = c._tube_errors
+    for _ in range(20):
+        k = int(rng.integers(0, c.K_end + 1))
+        q = c.Pq[k] + spread * rng.standard_normal(c.nv)
+        qd = rng.standard_normal(c.nv)
+        _state(setup, q, qd)
+        out = {}
+        for mode in ("python", "native"):
+            c._tube_errors = None if mode == "python" else kernel
+            c._count = 1  # no damping update or statistics inside step
+            c._errors(k)
+            c._sync_state()
+            attrs = [(fr.e_t, fr.d_t, *fr.dvec, fr.theta, *fr.a, fr.d_r) for fr in c.frames]
+            out[mode] = (c._xw.copy(), np.array(attrs), c.step(k * c._dt, q, qd))
+        c._tube_errors = kernel
+        for a, b in zip(out["native"], out["python"], strict=True):
+            np.testing.assert_allclose(a, b, rtol=KERNEL_TOL, atol=KERNEL_TOL * 1e-3)
