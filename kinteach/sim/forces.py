@@ -19,6 +19,8 @@ import operator
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True, slots=True)
 class PointForce:
@@ -49,6 +51,7 @@ class ForceApplier:
         k = native.kernels()
         self._kernel = None if k is None else k.apply_forces  # None: the scalar Python below
         self._points: dict[int, object] = {}  # rows -> (rows, 3) buffer the kernel writes into
+        self._offsets: dict[int, tuple] = {}  # id(read-only offset array) -> (it, its floats)
         self._pending: tuple | None = None  # (forces, rows, points, bodies cleared, all
         # arrays read-only) of the last write
         self._arrays: tuple | None = None  # (data, xfrc_applied, site_xpos, site_xmat, xipos)
@@ -84,19 +87,32 @@ class ForceApplier:
         last = self._pending
         if last is not None and last[4] and _same_objects(forces, last[0]):  # held forces
             rows, pts, clear = last[1], last[2], last[3]
-        else:
-            import numpy as np
-
-            cache: dict[int, tuple[object, tuple]] = {}
-            rows = tuple(self._scalars(f, cache) for f in forces)
-            self._cache = cache
+        else:  # new force objects (a filtered or ramped force makes one every step)
+            fbody, fsite, ocache = self.frame_body, self.frame_site, self._offsets
+            rows_l = []
+            frozen = True
+            for f in forces:
+                po, F = f.point_offset, f.force
+                hit = ocache.get(id(po))  # the Teacher hands out one offset array per entry
+                if hit is not None and hit[0] is po:
+                    o = hit[1]
+                else:
+                    o = tuple(po.tolist())
+                    if not po.flags.writeable:
+                        ocache[id(po)] = (po, o)
+                    else:
+                        frozen = False
+                if F.flags.writeable:
+                    frozen = False
+                fr = f.frame
+                rows_l.append((fbody[fr], fsite[fr], *o, *F.tolist()))
+            rows = tuple(rows_l)
             n = len(rows)
             pts = self._points.get(n)
             if pts is None:
                 pts = self._points[n] = np.empty((n, 3))
-            clear = tuple(dict.fromkeys([*self._touched, *(r[0] for r in rows)]))
+            clear = tuple(self._touched)  # the kernel zeros the rows' own bodies too
             self._touched = [r[0] for r in rows]
-            frozen = all(id(f) in cache for f in forces)  # read-only arrays: same values
         arrays = self._arrays
         if arrays is None or arrays[0] is not data:  # MjData's arrays never move
             arrays = self._arrays = (data, data.xfrc_applied, data.site_xpos, data.site_xmat,
@@ -174,6 +190,10 @@ class ForceApplier:
 
     def norms(self) -> dict[str, float]:
         """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
+        if self._rows is None and len(self._pending[1]) == 1:  # the kernel's one force
+            forces, rows = self._pending[0], self._pending[1]
+            _b, _s, _o0, _o1, _o2, F0, F1, F2 = rows[0]
+            return {forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
         rows = self._written()
         if len(rows) == 1:
             fr, _p0, _p1, _p2, F0, F1, F2 = rows[0]
