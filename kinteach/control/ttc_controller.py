@@ -83,6 +83,8 @@ from scipy.linalg import blas
 
 from kinteach.control.grasp import TOUCH_MODES, TouchReference
 from kinteach.control.prioritized import (
+    DEFAULT_DAMPING,
+    DEFAULT_RANK_TOL,
     CholeskyMemo,
     TaskTerm,
     cholesky_step,
@@ -427,6 +429,10 @@ class TTCController:
         self._qdot = np.zeros(self.nv)
         self._kin = self.ctx.data
         self._memo = CholeskyMemo()  # levels where the Cholesky path declined (cost only)
+        from kinteach import native
+
+        k = native.kernels()  # prioritized_solve: a definition's whole stack in C, or None
+        self._stack_solve = None if k is None else k.prioritized_solve
         self.transitions: list[dict[str, Any]] = []
         self._steps_in = [0] * len(self.definitions)
         # n, sum e^2, max e^2, last position (only kept when touch adapts the reference)
@@ -644,7 +650,13 @@ class TTCController:
         return TaskTerm(J, np.array([v[0] + kp * e0, v[1] + kp * e1, v[2] + kp * e2]))
 
     def _solve_one(self, names: tuple[str, ...], terms: Mapping[str, TaskTerm]) -> np.ndarray:
-        """``qdot^j`` of one definition (prioritized IK; its fast paths, ``self._memo``)."""
+        """``qdot^j`` of one definition (prioritized IK; its fast paths, ``self._memo``; with the
+        C kernels the same recursion in one call)."""
+        solve = self._stack_solve
+        if solve is not None:
+            qdot = np.empty(self.nv)  # (nv,)
+            solve(tuple(terms[n] for n in names), DEFAULT_DAMPING, DEFAULT_RANK_TOL, qdot)
+            return qdot
         last = len(names) - 1
         memo = self._memo
         qdot, N = prioritized_step(
@@ -659,6 +671,12 @@ class TTCController:
     def _solve(self, active: list[int], terms: Mapping[str, TaskTerm]) -> np.ndarray:
         """``qdot^j`` (l, nv) of the active definitions; shared prefixes solved once."""
         qdots = np.zeros((len(self.definitions), self.nv))
+        solve = self._stack_solve
+        if solve is not None:  # each stack in C (sharing a prefix saves less than a call)
+            for j in active:
+                solve(tuple(terms[n] for n in self.definitions[j]), DEFAULT_DAMPING,
+                      DEFAULT_RANK_TOL, qdots[j])  # fmt: skip
+            return qdots
         solved: dict[tuple[str, ...], tuple[Any, Any]] = {(): (None, None)}
         for j in active:
             names = self.definitions[j]

@@ -29,6 +29,7 @@ DEFAULT_THRESHOLD = 0.1  # per-joint |tau_e| threshold [Nm]; see ForceEstimator
 FORCE_DAMPING = 5e-3  # DLS damping lambda [m] of tau_e = J_C^T f_e (bias < 0.25 % if sigma > 0.1 m)
 AXIS_TOL_M = 1e-3  # a point closer than 1 mm to a joint axis gives that joint ~no torque
 RESIDUAL_REL = 0.05  # a contact point "explains" tau_e when |tau_e - J_C^T f_e| < 5 % |tau_e|
+TIE_REL = 1e-6  # a distal candidate must beat the best residual by this share of the tolerance
 
 
 @dataclass(frozen=True, slots=True)
@@ -215,7 +216,9 @@ def resolve_contact(
     rule's index ``i``: keep ``i`` when a force at its end explains ``tau_e`` (residual below
     ``RESIDUAL_REL |tau_e|``); otherwise take the distal link whose end explains it best, if one
     does and its end lies on the axes of the joints in between (they saw no torque because of
-    the geometry, not because the contact is before them).
+    the geometry, not because the contact is before them). A distal link must explain it
+    better by ``TIE_REL`` of the tolerance: links whose ends coincide (the LWR's link_5 and
+    link_6) explain it equally, and the proximal one is kept whatever the last bit says.
     ``hint``: the index chosen at the previous step; tried first (one solve per step while a
     contact persists)."""
     tol = RESIDUAL_REL * math.sqrt(tau_e @ tau_e)
@@ -231,13 +234,14 @@ def resolve_contact(
     if res <= tol:
         return i, p, f
     best = (res, i, p, f)
+    margin = TIE_REL * tol
     for c in range(i + 1, len(chain.joints)):
         pc = contact_point(data, chain, c)
         J_c = point_jacobian(model, data, chain.joints[c], pc)  # (3, nv)
         if not _on_axes(J_c, chain, range(i + 1, c + 1)):
             continue  # a force at pc would load the joints between: not a hidden contact
         fc, rc = force_from_torque(J_c, tau_e, damping)
-        if rc < best[0]:
+        if rc < best[0] - margin:  # ties (coinciding link ends) keep the proximal link
             best = (rc, c, pc, fc)
     if best[1] != i and best[0] <= tol:
         return best[1], best[2], best[3]
