@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kinteach import native
+
 _I3 = np.eye(3)
 DEFAULT_THRESHOLD = 0.1  # per-joint |tau_e| threshold [Nm]; see ForceEstimator
 FORCE_DAMPING = 5e-3  # DLS damping lambda [m] of tau_e = J_C^T f_e (bias < 0.25 % if sigma > 0.1 m)
@@ -223,29 +225,46 @@ def resolve_contact(
     contact persists)."""
     tol = RESIDUAL_REL * math.sqrt(tau_e @ tau_e)
     if hint is not None and hint > i and hint < len(chain.joints):
-        p = contact_point(data, chain, hint)
-        f, res = force_from_torque(
-            point_jacobian(model, data, chain.joints[hint], p), tau_e, damping
-        )
+        p, f, res, _ = _candidate(model, data, chain, hint, tau_e, damping, False)
         if res <= tol:
             return hint, p, f
-    p = contact_point(data, chain, i)
-    f, res = force_from_torque(point_jacobian(model, data, chain.joints[i], p), tau_e, damping)
+    p, f, res, _ = _candidate(model, data, chain, i, tau_e, damping, False)
     if res <= tol:
         return i, p, f
     best = (res, i, p, f)
     margin = TIE_REL * tol
     for c in range(i + 1, len(chain.joints)):
-        pc = contact_point(data, chain, c)
-        J_c = point_jacobian(model, data, chain.joints[c], pc)  # (3, nv)
+        pc, fc, rc, J_c = _candidate(model, data, chain, c, tau_e, damping, True)
         if not _on_axes(J_c, chain, range(i + 1, c + 1)):
             continue  # a force at pc would load the joints between: not a hidden contact
-        fc, rc = force_from_torque(J_c, tau_e, damping)
         if rc < best[0] - margin:  # ties (coinciding link ends) keep the proximal link
             best = (rc, c, pc, fc)
     if best[1] != i and best[0] <= tol:
         return best[1], best[2], best[3]
     return i, p, f
+
+
+def _candidate(
+    model, data, chain: ContactChain, c: int, tau_e: np.ndarray, damping: float, want_jc: bool
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None]:
+    """``(point (3,), f_e (3,), residual, J_C (3, nv) or None)`` of a contact at the end of
+    link ``c``: ``contact_point``, ``point_jacobian`` and ``force_from_torque`` (or the same in
+    one call of ``kinteach.native.contact_force``; ``J_C`` only if ``want_jc`` there)."""
+    kern = native.kernels()
+    if kern is None:
+        p = contact_point(data, chain, c)
+        J_C = point_jacobian(model, data, chain.joints[c], p)
+        f, res = force_from_torque(J_C, tau_e, damping)
+        return p, f, res, J_C
+    pin = _pin()
+    j = chain.joints[c]
+    M = data.oMi[j]
+    J = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)  # (6, nv)
+    p, f = np.empty(3), np.empty(3)
+    J_C = np.empty((3, J.shape[1])) if want_jc else None
+    res = kern.contact_force(J, M.translation, M.rotation, chain.offsets[c], tau_e, damping,
+                             p, f, J_C)  # fmt: skip
+    return p, f, res, J_C
 
 
 def _on_axes(J_C: np.ndarray, chain: ContactChain, positions: range) -> bool:

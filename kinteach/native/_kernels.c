@@ -14,6 +14,7 @@
  *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
  *   prioritized_solve(terms, damping, rank_tol, qdot)          prioritized IK stack
+ *   contact_force(J, o, R, offset, tau_e, damping, p, f, J_C)  contact point and force
  *   tube_errors(frames, k, w, state)                           the tube frames' wrenches
  *   observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev)
  *                                                              the momentum observer's step
@@ -541,6 +542,103 @@ done:
     PyBuffer_Release(&bq);
     if (!ok) return NULL;
     Py_RETURN_NONE;
+}
+
+/* ---- contact force (kinteach.estimation.contact) ------------------------------------------ */
+
+/* contact_force(J (6, nv), o (3,), R (3, 3), offset (3,), tau_e (nv,), damping, p (3,), f (3,),
+ *               J_C (3, nv) | None) -> residual:
+ * the contact point p = o + R offset (the link end, contact_point), its Jacobian
+ * J_C = Jv - [p - o]x Jw from the joint's LOCAL_WORLD_ALIGNED J (point_jacobian), the damped
+ * force f = (J_C J_C^T + damping^2 I)^-1 J_C tau_e by cofactors and the residual norm
+ * |tau_e - J_C^T f| (force_from_torque). */
+static PyObject *py_contact_force(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError,
+                        "contact_force(J, o, R, offset, tau_e, damping, p, f, J_C) takes 9 "
+                        "arguments");
+        return NULL;
+    }
+    enum { C_J, C_O, C_R, C_OFF, C_TAU, C_P, C_F, C_JC, C_N };
+    static const char *names[C_N] = {"J", "o", "R", "offset", "tau_e", "p", "f", "J_C"};
+    PyObject *objs[C_N] = {args[0], args[1], args[2], args[3], args[4], args[6], args[7], args[8]};
+    Py_buffer b[C_N];
+    view v[C_N];
+    int held[C_N] = {0};
+    double res = -1.0;
+    if (get_view(objs[C_TAU], &b[C_TAU], &v[C_TAU], 1, -1, -1, 0, "tau_e") < 0) return NULL;
+    held[C_TAU] = 1;
+    const Py_ssize_t nv = v[C_TAU].n0;
+    const int nd[C_N] = {2, 1, 2, 1, 1, 1, 1, 2};
+    const Py_ssize_t n0[C_N] = {6, 3, 3, 3, nv, 3, 3, 3}, n1[C_N] = {nv, -1, 3, -1, -1, -1, -1, nv};
+    for (int i = 0; i < C_N; i++) {
+        if (i == C_TAU || (i == C_JC && objs[i] == Py_None)) continue;
+        if (get_view(objs[i], &b[i], &v[i], nd[i], n0[i], n1[i], i >= C_P, names[i]) < 0) goto done;
+        held[i] = 1;
+    }
+    int bad = 0;
+    const double damping = as_double(args[5], &bad);
+    if (bad) goto done;
+    {
+        const view J = v[C_J], o = v[C_O], R = v[C_R], off = v[C_OFF], tau = v[C_TAU];
+        double p[3], r[3];
+        for (int i = 0; i < 3; i++) {
+            p[i] = V2(R, i, 0) * V1(off, 0) + V2(R, i, 1) * V1(off, 1) + V2(R, i, 2) * V1(off, 2) +
+                   V1(o, i);
+            r[i] = p[i] - V1(o, i);
+            V1(v[C_P], i) = p[i];
+        }
+        /* J_C = Jv - [r]x Jw: row0 = Jv0 - (-rz Jw1 + ry Jw2), row1 = Jv1 - (rz Jw0 - rx Jw2),
+         * row2 = Jv2 - (-ry Jw0 + rx Jw1) */
+        double JC[3][NV_MAX];
+        if (nv > NV_MAX) {
+            PyErr_Format(PyExc_ValueError, "tau_e: %zd joints; at most %d are allowed", nv, NV_MAX);
+            goto done;
+        }
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            const double w0 = V2(J, 3, c), w1 = V2(J, 4, c), w2 = V2(J, 5, c);
+            JC[0][c] = V2(J, 0, c) - (-r[2] * w1 + r[1] * w2);
+            JC[1][c] = V2(J, 1, c) - (r[2] * w0 - r[0] * w2);
+            JC[2][c] = V2(J, 2, c) - (-r[1] * w0 + r[0] * w1);
+        }
+        if (held[C_JC])
+            for (int i = 0; i < 3; i++)
+                for (Py_ssize_t c = 0; c < nv; c++) V2(v[C_JC], i, c) = JC[i][c];
+        double A[3][3], x[3];
+        for (int i = 0; i < 3; i++) {
+            double xi = 0.0;
+            for (Py_ssize_t c = 0; c < nv; c++) xi += JC[i][c] * V1(tau, c);
+            x[i] = xi;
+            for (int j = i; j < 3; j++) {
+                double a = 0.0;
+                for (Py_ssize_t c = 0; c < nv; c++) a += JC[i][c] * JC[j][c];
+                A[i][j] = A[j][i] = a;
+            }
+        }
+        const double l2 = damping * damping;
+        const double a = A[0][0] + l2, bb = A[0][1], cc = A[0][2], e = A[1][1] + l2, ff = A[1][2],
+                     ii = A[2][2] + l2;
+        const double c00 = e * ii - ff * ff, c01 = ff * cc - bb * ii, c02 = bb * ff - e * cc;
+        const double c11 = a * ii - cc * cc, c12 = bb * cc - a * ff, c22 = a * e - bb * bb;
+        const double det = a * c00 + bb * c01 + cc * c02;
+        double f[3];
+        f[0] = (c00 * x[0] + c01 * x[1] + c02 * x[2]) / det;
+        f[1] = (c01 * x[0] + c11 * x[1] + c12 * x[2]) / det;
+        f[2] = (c02 * x[0] + c12 * x[1] + c22 * x[2]) / det;
+        double r2 = 0.0;
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            const double d = V1(tau, c) - (JC[0][c] * f[0] + JC[1][c] * f[1] + JC[2][c] * f[2]);
+            r2 += d * d;
+        }
+        for (int i = 0; i < 3; i++) V1(v[C_F], i) = f[i];
+        res = sqrt(r2);
+    }
+done:
+    for (int i = 0; i < C_N; i++)
+        if (held[i]) PyBuffer_Release(&b[i]);
+    if (res < 0.0) return NULL;
+    return PyFloat_FromDouble(res);
 }
 
 /* ---- the refinement tube ([Lee2011] eq. 7-10, kinteach.control.tube_controller) --------- */
@@ -1166,6 +1264,10 @@ static PyMethodDef methods[] = {
     {"prioritized_solve", (PyCFunction)(void (*)(void))py_prioritized_solve, METH_FASTCALL,
      "prioritized_solve(terms, damping, rank_tol, qdot): qdot (nv,) <- the joint velocity of "
      "the prioritized stack ((J, xdot), ...) (kinteach.control.prioritized)."},
+    {"contact_force", (PyCFunction)(void (*)(void))py_contact_force, METH_FASTCALL,
+     "contact_force(J, o, R, offset, tau_e, damping, p, f, J_C) -> residual: the link-end "
+     "contact point, its force from tau_e = J_C^T f (damped) and the residual norm "
+     "(kinteach.estimation.contact)."},
     {"tube_errors", (PyCFunction)(void (*)(void))py_tube_errors, METH_FASTCALL,
      "tube_errors(frames, k, w, state): every tube frame's wrench (eq. 8-10) into w (6m,) and "
      "its deviations into state (m, 10) (kinteach.control.tube_controller)."},

@@ -179,3 +179,33 @@ def test_apply_forces_held_forces_follow_the_state(sim) -> None:
         np.testing.assert_allclose(d_c.xfrc_applied, d_p.xfrc_applied, rtol=0, atol=WRENCH_TOL)
         for x, y in zip(a_c.applied(), a_p.applied(), strict=True):
             np.testing.assert_allclose(x.point, y.point, rtol=0, atol=WRENCH_TOL)
+
+
+def test_contact_force_matches_the_python_candidate(sim) -> None:
+    """contact_force gives contact_point, point_jacobian and force_from_torque's point, J_C,
+    force and residual for every link end of the lwr4's chain at random states and torques."""
+    import pinocchio as pin
+
+    from kinteach.estimation import contact
+
+    robot, model, data, _mj, _md = sim
+    chain = contact.build_chain(model, model.getFrameId(robot.frames["ee"]))
+    rng = np.random.default_rng(12)
+    saved = native._KERNELS
+    try:
+        for _ in range(30):
+            q = robot.home + rng.normal(0.0, 0.5, model.nv)
+            pin.computeAllTerms(model, data, q, np.zeros(model.nv))
+            tau_e = rng.normal(0.0, 10.0, model.nv)
+            for c in range(len(chain.joints)):
+                out = {}
+                for mode in ("native", "python"):
+                    native._KERNELS = saved if mode == "native" else None
+                    out[mode] = contact._candidate(model, data, chain, c, tau_e, 5e-3, True)
+                (p1, f1, r1, J1), (p2, f2, r2, J2) = out["native"], out["python"]
+                np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-14)
+                np.testing.assert_allclose(J1, J2, rtol=0, atol=1e-14)
+                np.testing.assert_allclose(f1, f2, rtol=1e-10, atol=1e-10)
+                assert r1 == pytest.approx(r2, rel=1e-10, abs=1e-12)
+    finally:
+        native._KERNELS = saved
