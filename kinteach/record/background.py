@@ -154,6 +154,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._templates: dict[tuple, str] = {}
         self._end_ns = 0
         self._sids: dict[Any, int] = {}
+        self._flat: dict[str, tuple] = {}  # topic -> (key, structure id, value count) of the last
         self._js: tuple[Any, tuple, int] | None = None  # (names object, lengths, id)
         self._tf: tuple[Any, str, Any, tuple] | None = None  # (links object, parent, key)
         self._buf = bytearray()
@@ -343,6 +344,40 @@ class BackgroundRunLogWriter(RunLogWriter):
             raise ValueError("run log is closed")
         sid = self._sid(("frames", tuple(layout)))
         return sid is not None and self._put_parts(sid, tuple(parts))
+
+    def frames_flat(self, t: float, layout: tuple, vals: list[float]) -> None:
+        time_ns(t)
+        if self.closed:
+            raise ValueError("run log is closed")
+        last = self._flat.get("frames")
+        if last is None or last[0] != layout:
+            n = sum(e[1] + e[2] + max(e[3], 0) + max(e[4], 0) for e in layout)
+            sid = self._sid(("frames", layout)) if _strs(*(e[0] for e in layout)) else None
+            last = self._flat["frames"] = (layout, sid, n)
+        if last[1] is None or len(vals) != last[2] or not self._put_flat(last[1], t, vals):
+            super().frames_flat(t, layout, vals)
+
+    def wrench_flat(
+        self, t: float, items: tuple, vals: list[float], n_tau: int, n_f: int, link: str | None
+    ) -> None:
+        time_ns(t)
+        if self.closed:
+            raise ValueError("run log is closed")
+        key = ("wrench", items, n_tau, n_f, link)
+        last = self._flat.get("wrench")
+        if last is None or last[0] != key:
+            n = sum(e[2] + e[3] for e in items) + max(n_tau, 0) + max(n_f, 0)
+            ok = _strs(*(e[0] for e in items)) and all(e[1] is None or _strs(e[1]) for e in items)
+            ok = ok and all(e[2] >= 3 for e in items) and (link is None or _strs(link))
+            last = self._flat["wrench"] = (key, self._sid(key) if ok else None, n)
+        if last[1] is None or len(vals) != last[2] or not self._put_flat(last[1], t, vals):
+            super().wrench_flat(t, items, vals, n_tau, n_f, link)
+
+    def _put_flat(self, sid: int, t: float, vals: list[float]) -> bool:
+        """One float record ``[t, *vals]``; False if a value is not a number."""
+        if self._pack is not None:
+            return self._put_parts(sid, (float(t), vals))
+        return self._put_sid(sid, [float(t), *vals])
 
     def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
         X = np.asarray(poses, dtype=float)

@@ -454,6 +454,51 @@ class RunLogWriter:
         ]
         self._write_json("/tf", ns, ('{"transforms":[' + ",".join(parts) + "]}").encode())
 
+    def frames_flat(self, t: float, layout: tuple, vals: list[float]) -> None:
+        """``frames`` from one flat list (the loop's fast path): ``layout`` is
+        ``((name, n_pos, n_quat, n_ref_pos | -1, n_ref_quat | -1), ...)`` in sorted name order
+        and ``vals`` each frame's pos, quat_wxyz, ref_pos and ref_quat (those present), in that
+        order. Same message as ``frames`` with the dict these give."""
+        poses: dict[str, tuple] = {}
+        i = 0
+        for name, n_p, n_q, n_r, n_rq in layout:
+            pos, quat = vals[i : i + n_p], vals[i + n_p : i + n_p + n_q]
+            i += n_p + n_q
+            ref = None if n_r < 0 else vals[i : i + n_r]
+            i += max(n_r, 0)
+            rq = None if n_rq < 0 else vals[i : i + n_rq]
+            i += max(n_rq, 0)
+            poses[name] = (pos, quat, ref, rq)
+        if i != len(vals):
+            raise ValueError(f"/frames layout holds {i} values, got {len(vals)}")
+        self.frames(t, poses)
+
+    def wrench_flat(
+        self, t: float, items: tuple, vals: list[float], n_tau: int, n_f: int, link: str | None
+    ) -> None:
+        """``wrench`` from one flat list (the loop's fast path): ``items`` is
+        ``((frame, label | None, n_force, n_point), ...)``, ``vals`` each applied force and
+        point, then ``tau_ext_est`` (``n_tau`` values, -1: None) and ``f_est`` (``n_f``)."""
+        applied = []
+        i = 0
+        for frame, label, n_fo, n_pt in items:
+            a = {
+                "frame": frame,
+                "force": vals[i : i + n_fo],
+                "point": vals[i + n_fo : i + n_fo + n_pt],
+            }
+            if label:
+                a["label"] = label
+            applied.append(a)
+            i += n_fo + n_pt
+        tau = None if n_tau < 0 else vals[i : i + n_tau]
+        i += max(n_tau, 0)
+        f = None if n_f < 0 else vals[i : i + n_f]
+        i += max(n_f, 0)
+        if i != len(vals):
+            raise ValueError(f"/wrench layout holds {i} values, got {len(vals)}")
+        self.wrench(t, applied=applied, tau_ext_est=tau, f_est=f, contact_link=link)
+
     def wrench(
         self,
         t: float,

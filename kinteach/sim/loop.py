@@ -154,6 +154,11 @@ class _Loop:
         self.frame_views = tuple((oMf[f].translation, oMf[f].rotation) for _, f in self.frame_items)
         self.link_views = tuple((oMf[f].translation, oMf[f].rotation) for f in self.link_ids)
         self._frame_poses = np.zeros((len(self.frame_views), 7))
+        # /frames' order (sorted names) over frame_items' rows, for the flat fast path
+        self._frame_order = sorted(
+            ((i, name) for i, (name, _f) in enumerate(self.frame_items)), key=lambda e: e[1]
+        )
+        self._flat_log = log is not None and hasattr(log, "frames_flat")
         self._link_poses = np.zeros((len(self.link_views), 7))
         self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
         self._zero_nv = np.zeros(nv)
@@ -175,18 +180,34 @@ class _Loop:
         log.joint_state(t, self.names, q, qd, tau)
         tel = self.s.controller.telemetry() or {}
         tel_ref = tel.get("ref") or {}
-        frames = {}
         kern = self.kernels
+        flat = self._flat_log
         if kern is not None:  # every frame's x y z qx qy qz qw in one call
             kern.poses_xyzquat(self.frame_views, self._frame_poses)
             rows = self._frame_poses.tolist()
         else:
             rows = [xyzquat(oMf[fid]).tolist() for _name, fid in self.frame_items]
-        for (name, _fid), (x, y, z, qx, qy, qz, qw) in zip(self.frame_items, rows, strict=True):
-            R_ref = tel_ref[name][1] if name in tel_ref else None
-            ref_quat = None if R_ref is None else self._ref_quat(name, R_ref)
-            frames[name] = ([x, y, z], [qw, qx, qy, qz], ref_now.get(name), ref_quat)
-        log.frames(t, frames)
+        if flat:  # one flat list in the sorted-name order /frames keeps (writer.frames_flat)
+            vals: list[float] = []
+            layout = []
+            for i, name in self._frame_order:
+                x, y, z, qx, qy, qz, qw = rows[i]
+                vals += (x, y, z, qw, qx, qy, qz)
+                r = ref_now.get(name)
+                R_ref = tel_ref[name][1] if name in tel_ref else None
+                if r is not None:
+                    vals += r
+                if R_ref is not None:
+                    vals += self._ref_quat(name, R_ref)
+                layout.append((name, 3, 4, -1 if r is None else len(r), -1 if R_ref is None else 4))
+            log.frames_flat(t, tuple(layout), vals)
+        else:
+            frames = {}
+            for (name, _fid), (x, y, z, qx, qy, qz, qw) in zip(self.frame_items, rows, strict=True):
+                R_ref = tel_ref[name][1] if name in tel_ref else None
+                ref_quat = None if R_ref is None else self._ref_quat(name, R_ref)
+                frames[name] = ([x, y, z], [qw, qx, qy, qz], ref_now.get(name), ref_quat)
+            log.frames(t, frames)
         if tf:
             if kern is not None:
                 poses = self._link_poses
@@ -195,13 +216,26 @@ class _Loop:
                 poses = [xyzquat(oMf[fid]) for fid in self.link_ids]  # (n,) of (7,)
             log.transforms_xyzquat(t, "world", self.link_names, poses)
         etel = est.telemetry() if est is not None else {}
-        log.wrench(
-            t,
-            applied=self.applier.applied_dicts(),
-            tau_ext_est=etel.get("tau_ext", self._zero_nv),
-            f_est=etel.get("f", _ZERO3),
-            contact_link=etel.get("contact_link"),
-        )
+        tau_e = etel.get("tau_ext", self._zero_nv)
+        f_e = etel.get("f", _ZERO3)
+        if flat:
+            vals = []
+            items = []
+            for fr, p0, p1, p2, F0, F1, F2 in self.applier._written():
+                vals += (F0, F1, F2, p0, p1, p2)
+                items.append((fr, None, 3, 3))
+            tl, fl = tau_e.tolist(), f_e.tolist()
+            vals += tl
+            vals += fl
+            log.wrench_flat(t, tuple(items), vals, len(tl), len(fl), etel.get("contact_link"))
+        else:
+            log.wrench(
+                t,
+                applied=self.applier.applied_dicts(),
+                tau_ext_est=tau_e,
+                f_est=f_e,
+                contact_link=etel.get("contact_link"),
+            )
         f_i = self.cfg.f_interaction
         for frame in self.interaction_frames:
             f = norms.get(frame, 0.0)

@@ -51,6 +51,11 @@ def _odd_calls(w: RunLogWriter) -> None:
     w.tube(0.5, "ee", np.float64(0.01), 0.02, 0.3, None)
     w.message("/custom", 0.5, {"x": [1, 2.5, None], "s": "é"})
     w.transforms(0.5, "world", {"b": ((0, 0, 0), (1, 0, 0, 0))})
+    # the loop's flat fast paths: a changed layout, NaN, a label, no estimate
+    w.frames_flat(0.6, (("ee", 3, 4, 3, -1),), [0.1, 0.2, 0.3, 1, 0, 0, 0, 0.1, 0.2, nan])
+    w.frames_flat(0.6, (("a", 3, 4, -1, 4), ("ee", 3, 4, -1, -1)), [0.0] * 18)
+    w.wrench_flat(0.6, (("ee", "push", 3, 3),), [1, 2, 3, 0, 0, 0, *[0.5] * 7, 1, 1, 1], 7, 3, "l7")
+    w.wrench_flat(0.6, (), [], -1, -1, None)
 
 
 def _write(path: Path, *, background: bool) -> None:
@@ -263,3 +268,24 @@ def test_names_changed_in_place_are_seen(tmp_path: Path, where: str) -> None:
         with RunLogWriter(tmp_path / f"{bg}.mcap", background=bg) as w:
             calls(w)
     assert (tmp_path / "False.mcap").read_bytes() == (tmp_path / "True.mcap").read_bytes()
+
+
+def test_flat_fast_paths_equal_the_dict_calls(tmp_path: Path) -> None:
+    """frames_flat / wrench_flat write exactly what frames / wrench write for the same values,
+    and refuse a layout that does not match the values' count."""
+    a, b = tmp_path / "dict.mcap", tmp_path / "flat.mcap"
+    pos, quat, ref, rq = [0.1, 0.2, 0.3], [1.0, 0.0, 0.0, 0.0], [0.1, 0.2, 0.25], (0.0, 1.0, 0, 0)
+    tau, f = [0.5] * 7, [1.0, -2.0, 3.0]
+    with RunLogWriter(a, metadata=META, urdf_text=URDF, background=False) as w:
+        for k in range(3):
+            w.frames(k * 0.01, {"ee": (pos, quat, ref, rq), "base": (pos, quat, None, None)})
+            w.wrench(k * 0.01, applied=[{"frame": "ee", "point": pos, "force": f}],
+                     tau_ext_est=tau, f_est=f, contact_link="link_7")  # fmt: skip
+    with RunLogWriter(b, metadata=META, urdf_text=URDF, background=True) as w:
+        layout = (("base", 3, 4, -1, -1), ("ee", 3, 4, 3, 4))
+        for k in range(3):
+            w.frames_flat(k * 0.01, layout, [*pos, *quat, *pos, *quat, *ref, *rq])
+            w.wrench_flat(k * 0.01, (("ee", None, 3, 3),), [*f, *pos, *tau, *f], 7, 3, "link_7")
+        with pytest.raises(ValueError, match="layout holds"):
+            w.frames_flat(0.1, layout, [0.0] * 5)
+    assert a.read_bytes() == b.read_bytes()
