@@ -29,10 +29,12 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import signal
 import struct
 import subprocess
 import sys
 import tempfile
+import time
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -115,9 +117,82 @@ def _cleanup(ring: Ring, proc: subprocess.Popen | None) -> None:
             proc.wait(JOIN_TIMEOUT_S)
 
 
-def _start(fds: list[int], tmp: str, path: Path, force: bool) -> subprocess.Popen:
+class _Forked:
+    """The ``subprocess.Popen`` calls the writer makes (pid, poll, wait, kill, returncode) for a
+    child made by ``os.fork``."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self.returncode: int | None = None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid == self.pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        if self.returncode is not None:
+            return self.returncode
+        if timeout is None:
+            _pid, status = os.waitpid(self.pid, 0)
+            self.returncode = os.waitstatus_to_exitcode(status)
+            return self.returncode
+        end = time.monotonic() + timeout
+        delay = 1e-4
+        while self.poll() is None:
+            if time.monotonic() > end:
+                raise subprocess.TimeoutExpired(f"log process {self.pid}", timeout)
+            time.sleep(delay)
+            delay = min(2 * delay, 0.01)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.returncode is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+
+
+def _fork(fds: list[int], tmp: str, path: Path, force: bool) -> _Forked:
+    """The log process as a fork of this one (~2 ms; a new interpreter takes ~0.2 s to import
+    what it needs, which for a short fast run was most of the log's wall time). The child starts
+    its own session, keeps only ``fds`` open (so other writers' doorbell pipes still see their
+    producer go away), freezes the objects it inherited (no finalizer of this process runs in
+    it), replays the ring and leaves by ``os._exit``."""
+    import gc
+
+    from kinteach.record import logproc
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid:
+        return _Forked(pid)
+    code = 1  # the child: nothing below may return into the parent's code
+    try:
+        gc.freeze()
+        os.setsid()
+        keep = sorted(fds)
+        lo = 3
+        for fd in keep:
+            os.closerange(lo, fd)
+            lo = fd + 1
+        os.closerange(lo, 1 << 20)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        code = logproc.run(*fds, tmp, str(path), force)
+    except BaseException:  # noqa: BLE001 - the ring's status tells the producer
+        code = 1
+    finally:
+        os._exit(code)
+
+
+def _start(fds: list[int], tmp: str, path: Path, force: bool) -> subprocess.Popen | _Forked:
     """Start the log process with ``fds`` = (output temp file, ring, doorbell in, doorbell out)
-    in its own session (terminal signals reach this process only)."""
+    in its own session (terminal signals reach this process only): a fork where the platform
+    has one (``KINTEACH_LOG_PROCESS=spawn`` starts a new interpreter instead)."""
+    if hasattr(os, "fork") and os.environ.get("KINTEACH_LOG_PROCESS", "fork") != "spawn":
+        return _fork(fds, tmp, path, force)
     root = str(Path(__file__).resolve().parents[2])  # the folder holding the kinteach package
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
@@ -171,7 +246,7 @@ class BackgroundRunLogWriter(RunLogWriter):
             raise InputError(f"cannot write: {e.strerror or e}", path=p) from None
         self._fd = fd  # the temp file, until the log process (or close) takes it
         self._force = force
-        self._proc: subprocess.Popen | None = None
+        self._proc: subprocess.Popen | _Forked | None = None
         self._ring: Ring | None = None
         self._flush_at = START_BYTES  # FLUSH_BYTES once the log process runs
         self._finalizer = weakref.finalize(self, _drop, fd, self._tmp)
