@@ -172,7 +172,9 @@ def peak_memory(
     robot: str, prim, script: Path, seconds: float, tmp: Path, controller: str
 ) -> tuple[float, float]:  # noqa: ANN001
     """(tracemalloc peak [MiB] of a logged run in this process, setup excluded; the log
-    process's peak resident set VmHWM [MiB], read from /proc while it runs, NaN if unknown)."""
+    process's largest private memory [MiB] (Private_Clean + Private_Dirty of
+    /proc/PID/smaps_rollup, sampled every 50 ms while it runs; a forked log process shares the
+    rest with this one), NaN if unknown)."""
     import threading
 
     from kinteach.record import RunLogWriter
@@ -189,16 +191,19 @@ def peak_memory(
     ) as log:
         done = threading.Event()
 
-        def watch() -> None:  # the log process's VmHWM until the run ends
+        def watch() -> None:  # the log process's own memory until the run ends
             while not done.wait(0.05):
                 proc = getattr(log, "_proc", None)  # started once some records wait
                 if proc is None:
                     continue
-                try:
-                    with open(f"/proc/{proc.pid}/status") as f:
-                        for line in f:
-                            if line.startswith("VmHWM:"):
-                                hwm[0] = int(line.split()[1]) / 1024
+                try:  # private pages only: a forked log process shares this one's
+                    with open(f"/proc/{proc.pid}/smaps_rollup") as f:
+                        kb = sum(
+                            int(line.split()[1])
+                            for line in f
+                            if line.startswith(("Private_Clean:", "Private_Dirty:"))
+                        )
+                    hwm[0] = max(kb / 1024, 0.0 if hwm[0] != hwm[0] else hwm[0])
                 except OSError:
                     return
 
@@ -348,7 +353,7 @@ def main() -> None:
                 m10, r10 = peak_memory(robot, prim, script, T, tmp, controller)
                 print(
                     f"  peak memory: loop (traced) {T / 2:g} s run {m5:.2f} MiB, {T:g} s run "
-                    f"{m10:.2f} MiB; log process (VmHWM) {r5:.1f} MiB, {r10:.1f} MiB"
+                    f"{m10:.2f} MiB; log process (private) {r5:.1f} MiB, {r10:.1f} MiB"
                 )
             if not args.no_parts:
                 print("  parts (us per call, cpu, isolated):")

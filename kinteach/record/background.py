@@ -55,7 +55,8 @@ from kinteach.record.writer import (
     time_ns,
 )
 
-FLUSH_BYTES = 64 << 10  # records buffered here before they go into the ring
+FLUSH_BYTES = 16 << 10  # records buffered here before they go into the ring (what the log
+# process still has to replay when the run closes)
 START_BYTES = 64 << 10  # records buffered before the log process starts (~0.4 s of an LWR
 # log at 100 Hz, so its ~0.3 s start overlaps the run): a log that closes smaller is replayed
 # here at close, without a process
