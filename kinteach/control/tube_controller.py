@@ -759,7 +759,7 @@ class TubeController:
         radius must be a number)."""
         k = self._k
         self._sync_state()
-        ref = {fr.name: (np.array(fr.p_d[k]), fr.R_d[k]) for fr in self.frames}
+        ref = {fr.name: (fr.p_d[k], fr.R_d[k]) for fr in self.frames}  # p_d: a list of 3
         tube = {}
         for fr in self.frames:
             has_t, has_r = fr.gains_t is not None, fr.gains_r is not None

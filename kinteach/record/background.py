@@ -230,6 +230,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._templates: dict[tuple, str] = {}
         self._end_ns = 0
         self._sids: dict[Any, int] = {}
+        self._tube_sids: dict[tuple, int] = {}  # (frame, has dev_r, has radius_r) -> id
         self._flat: dict[str, tuple] = {}  # topic -> (key, structure id, value count) of the last
         self._js: tuple[Any, tuple, int] | None = None  # (names object, lengths, id)
         self._tf: tuple[Any, str, Any, tuple] | None = None  # (links object, parent, key)
@@ -552,6 +553,30 @@ class BackgroundRunLogWriter(RunLogWriter):
         key = ("tube", frame, deviation_r is not None, radius_r is not None)
         if not _strs(frame) or not self._put(key, vals):
             super().tube(t, frame, deviation_t, radius_t, deviation_r, radius_r)
+
+    def tubes(self, t: float, rows: Sequence[tuple]) -> None:
+        time_ns(t)
+        if self.closed:
+            raise ValueError("run log is closed")
+        sids = self._tube_sids
+        tf = float(t)
+        for row in rows:
+            frame, dev_t, rad_t, dev_r, rad_r = row
+            key = (frame, dev_r is not None, rad_r is not None)
+            sid = sids.get(key)
+            if sid is None:
+                sid = self._sid(("tube", *key)) if _strs(frame) else None
+                if sid is None:
+                    super().tube(t, frame, dev_t, rad_t, dev_r, rad_r)
+                    continue
+                sids[key] = sid
+            vals = [tf, dev_t, rad_t]
+            if dev_r is not None:
+                vals.append(dev_r)
+            if rad_r is not None:
+                vals.append(rad_r)
+            if not self._put_sid(sid, vals):
+                super().tube(t, frame, dev_t, rad_t, dev_r, rad_r)
 
     # ---- end ----------------------------------------------------------------------------------
     def close(self, status: str = "ok") -> None:

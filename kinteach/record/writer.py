@@ -577,6 +577,12 @@ class RunLogWriter:
             },
         )
 
+    def tubes(self, t: float, rows: Sequence[tuple]) -> None:
+        """``tube`` for each ``(frame, deviation_t, radius_t, deviation_r, radius_r)`` row (one
+        call for every tube frame of a sample)."""
+        for frame, dev_t, rad_t, dev_r, rad_r in rows:
+            self.tube(t, frame, dev_t, rad_t, dev_r, rad_r)
+
     def message(self, topic: str, t: float, payload: Mapping[str, Any]) -> None:
         """Any JSON object on ``topic`` (schema ``kinteach.Generic`` unless the topic is known)."""
         if not topic.startswith("/"):

@@ -56,6 +56,8 @@ def _odd_calls(w: RunLogWriter) -> None:
     w.frames_flat(0.6, (("a", 3, 4, -1, 4), ("ee", 3, 4, -1, -1)), [0.0] * 18)
     w.wrench_flat(0.6, (("ee", "push", 3, 3),), [1, 2, 3, 0, 0, 0, *[0.5] * 7, 1, 1, 1], 7, 3, "l7")
     w.wrench_flat(0.6, (), [], -1, -1, None)
+    w.tubes(0.6, [("ee", 0.01, 0.02, None, None), ("ee", 0.01, 0.02, 0.3, 0.4)])
+    w.tubes(0.6, [("x", nan, 1.0, None, 0.5), ("ee", np.float64(0.01), 0.02, None, None)])
 
 
 def _write(path: Path, *, background: bool) -> None:
