@@ -17,11 +17,12 @@ Contract, per control step at sim time ``t`` (seconds from the run's start):
    other values the run log wants for this step. It must not recompute anything expensive.
 4. ``controller.reset(t0, q0, qd0)`` is called once before the first step (and again to restart).
 
-Cost budget: a 1 kHz Python loop must run >= 20x real time for 7 DoF (50 us a step in all;
-the bare MuJoCo + Pinocchio step takes ~10 us, see ``benchmarks/sim_loop.py``), so a
-controller's ``step`` should take about 15-20 us and the observer's about 5 us (small numpy
-calls cost 1-8 us each; Pinocchio reads 0.3-3 us). Measured: impedance ~15 us, TTC 30-50 us in
-free motion and about twice that in contact, the tube controller on justin19 ~48 us.
+Cost budget: the 1 kHz loop must run >= 20x real time for 7 DoF (50 us a step in all; the bare
+MuJoCo + Pinocchio step takes ~10 us, see ``benchmarks/sim_loop.py``), so a controller's
+``step`` should take well under 20 us. In Python each small numpy call costs 0.5-1.5 us and a
+Pinocchio read 0.3-3 us, so the laws run as C kernels where they were built
+(``kinteach.native``; the numpy forms stay as fallback and reference). Measured with them:
+impedance ~4 us, the tube controller on justin19 ~20-25 us, TTC ~45 us in contact.
 Controllers precompute their references on the loop's
 time grid at construction or reset.
 """

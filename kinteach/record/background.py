@@ -18,6 +18,10 @@ Guarantees:
 - ``close(status)`` sends the summary and status, waits for the log process, which finishes
   the MCAP, fsyncs it and moves it into place (temp file beside the target, as
   ``fileio.atomic_output``); ``abort()`` makes it delete the temp file (no output);
+- the log process is a fork of this one (~5 ms; ``KINTEACH_LOG_PROCESS=spawn`` starts a new
+  interpreter instead, ~0.2 s of imports): it closes every inherited descriptor but its own four,
+  freezes the inherited objects (none of this process's finalizers runs there) and leaves by
+  ``os._exit``;
 - the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own
   session): the loop catches them and closes the log with status "interrupted". If this
   process dies without closing, the log process sees its doorbell pipe close, writes what it

@@ -20,8 +20,13 @@ estimated), /interaction, and TTC/tube telemetry when the controller has it
 controller with a ``summary()`` method adds its keys to the run summary. /tf (every URDF link,
 for Foxglove's 3D panel) is logged at ``TF_RATE_HZ`` = 25 Hz (every 4th sample at 100 Hz; at
 the log rate when that is lower): a 3D view needs no more, and each /tf message formats 7
-floats per link (~45 us for the LWR's 9 links, ~130 us for justin19's 26), which at 100 Hz
-cost the loop 4-13 us per step. /frames keeps the named frames' poses at the full log rate.
+floats per link (~45 us for the LWR's 9 links, ~130 us for justin19's 26, in the log process).
+/frames keeps the named frames' poses at the full log rate.
+
+With the C kernels (``kinteach.native``) the loop's glue runs there: the torque limits into
+``MjData.ctrl``, the tracking-error sums, the divergence test, the teacher's forces into
+``xfrc_applied`` and the logged poses; /frames and /wrench go to the writer as flat lists
+(``frames_flat``, ``wrench_flat``). Without them the same steps run in Python.
 The per-step statistics (tracking errors, interaction windows) use every step.
 
 Stops: divergence (NaN, runaway velocity, joint-limit blow-through; :mod:`kinteach.sim.monitor`)
