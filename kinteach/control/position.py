@@ -152,6 +152,12 @@ class JointVelocityServo:
         self._q_d = np.zeros(nv) if q_ref is None else np.array(q_ref, dtype=float)
         self._q_used = self._q_d
         self._qdot = np.zeros(nv)
+        from kinteach import native
+
+        k = native.kernels()
+        ok = all(np.asarray(a).dtype == np.float64 and np.shape(a) == (nv,)
+                 for a in (self.Kp, self.Kd, self.q_min, self.q_max))  # fmt: skip
+        self._kernel = k.servo_step if k is not None and ok else None
 
     @property
     def q_d(self) -> np.ndarray:
@@ -168,6 +174,13 @@ class JointVelocityServo:
         self._qdot = np.zeros_like(self._q_d)
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        kernel = self._kernel
+        if kernel is not None:  # the same two lines in C (kinteach.native.servo_step)
+            tau, q_next = np.empty(q.shape[0]), np.empty(q.shape[0])
+            kernel(self.ctx.data.g, self.Kp, self.Kd, self._q_d, self._qdot, q, qd,
+                   self.ctx.dt, self.q_min, self.q_max, tau, q_next)  # fmt: skip
+            self._q_used, self._q_d = self._q_d, q_next
+            return tau
         tau = self.ctx.data.g + self.Kp * (self._q_d - q) + self.Kd * (self._qdot - qd)
         self._q_used = self._q_d
         self._q_d = np.clip(self._q_d + self._qdot * self.ctx.dt, self.q_min, self.q_max)

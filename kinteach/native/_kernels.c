@@ -18,6 +18,7 @@
  *   tube_errors(frames, k, w, state)                           the tube frames' wrenches
  *   observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev)
  *                                                              the momentum observer's step
+ *   servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next)   TTC's servo
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
  *   track_error(P, k, p, acc)                                  tracking error statistics
  *   state_ok(q, qd, lo, hi, vlim) -> bool                      the divergence monitor's test
@@ -891,6 +892,52 @@ done:
     Py_RETURN_NONE;
 }
 
+/* ---- TTC's joint servo (kinteach.control.position.JointVelocityServo) ---------------------- */
+
+/* servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next), all (nv,):
+ * tau = g + Kp (q_d - q) + Kd (qdot - qd), q_d_next = clip(q_d + qdot dt, q_min, q_max). */
+static PyObject *py_servo_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError,
+                        "servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next) "
+                        "takes 12 arguments");
+        return NULL;
+    }
+    enum { S_G, S_KP, S_KD, S_QD_REF, S_QDOT, S_Q, S_QD, S_MIN, S_MAX, S_TAU, S_NEXT, S_N };
+    static const char *names[S_N] = {"g",  "Kp",    "Kd",    "q_d", "qdot",    "q",
+                                     "qd", "q_min", "q_max", "tau", "q_d_next"};
+    PyObject *objs[S_N] = {args[0], args[1], args[2], args[3], args[4], args[5],
+                           args[6], args[8], args[9], args[10], args[11]};
+    Py_buffer b[S_N];
+    view v[S_N];
+    int got = 0, ok = 0;
+    if (get_view(objs[0], &b[0], &v[0], 1, -1, -1, 0, names[0]) < 0) return NULL;
+    got = 1;
+    const Py_ssize_t nv = v[0].n0;
+    for (; got < S_N; got++)
+        if (get_view(objs[got], &b[got], &v[got], 1, nv, -1, got >= S_TAU, names[got]) < 0)
+            goto done;
+    int bad = 0;
+    const double dt = as_double(args[7], &bad);
+    if (bad) goto done;
+    for (Py_ssize_t i = 0; i < nv; i++) {
+        const double qr = V1(v[S_QD_REF], i), w = V1(v[S_QDOT], i);
+        V1(v[S_TAU], i) = V1(v[S_G], i) + V1(v[S_KP], i) * (qr - V1(v[S_Q], i)) +
+                          V1(v[S_KD], i) * (w - V1(v[S_QD], i));
+        double x = qr + w * dt;
+        const double lo = V1(v[S_MIN], i), hi = V1(v[S_MAX], i);
+        if (x < lo) x = lo; /* np.clip = minimum(maximum(x, lo), hi); NaN stays NaN */
+        if (x > hi) x = hi;
+        V1(v[S_NEXT], i) = x;
+    }
+    ok = 1;
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* ---- the loop's glue (kinteach.sim.loop, forces, stats, monitor) ------------------------ */
 
 /* clamp_into(raw (n,), limit (n,), tau (n,), ctrl (n,) or None): tau = ctrl = clip(raw, -limit,
@@ -1274,6 +1321,9 @@ static PyMethodDef methods[] = {
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
      "observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev): one "
      "step of the momentum observer in place (kinteach.estimation.observer)."},
+    {"servo_step", (PyCFunction)(void (*)(void))py_servo_step, METH_FASTCALL,
+     "servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next): TTC's joint "
+     "servo (kinteach.control.position.JointVelocityServo.step)."},
     {"clamp_into", (PyCFunction)(void (*)(void))py_clamp_into, METH_FASTCALL,
      "clamp_into(raw, limit, tau, ctrl): tau = ctrl = clip(raw, -limit, limit) (ctrl may be "
      "None); NaN stays NaN."},

@@ -209,3 +209,26 @@ def test_contact_force_matches_the_python_candidate(sim) -> None:
                 assert r1 == pytest.approx(r2, rel=1e-10, abs=1e-12)
     finally:
         native._KERNELS = saved
+
+
+def test_servo_step_matches_the_numpy_servo(sim) -> None:
+    """JointVelocityServo's C step gives the numpy step's torque and next reference (clipped
+    at the joint limits) over a sequence of commands."""
+    from kinteach.control.interface import ControllerContext
+    from kinteach.control.position import JointVelocityServo
+
+    robot, model, data, _mj, _md = sim
+    ctx = ControllerContext(model, data, robot, 1e-3)
+    a, b = JointVelocityServo(ctx), JointVelocityServo(ctx)
+    assert a._kernel is not None
+    b._kernel = None
+    rng = np.random.default_rng(13)
+    for s in (a, b):
+        s.reset(0.0, robot.home, np.zeros(model.nv))
+    for k in range(50):
+        q, qd = robot.home + rng.normal(0, 0.2, model.nv), rng.normal(0, 1.0, model.nv)
+        qdot = rng.normal(0.0, 200.0 if k % 7 == 0 else 1.0, model.nv)  # some past the limits
+        for s in (a, b):
+            s.command(qdot)
+        np.testing.assert_array_equal(a.step(k * 1e-3, q, qd), b.step(k * 1e-3, q, qd))
+        np.testing.assert_array_equal(a.q_d, b.q_d)
