@@ -111,6 +111,10 @@ class TaskTransitionController:
             Bj.flags.writeable = False
             self._B_cols.append(Bj)
         self._X = np.zeros((n, l))  # (n, l) state of every weight
+        from kinteach import native
+
+        k = native.kernels()
+        self._kernel = None if k is None else k.ttc_weights
         self._X[0, initial_index] = 1.0
         self._target = initial_index
         self._update_weights()
@@ -164,6 +168,14 @@ class TaskTransitionController:
                 f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
             )
         self._target = target_index
+        kernel = self._kernel
+        if kernel is not None:  # the same step in one call (kinteach.native.ttc_weights)
+            X, w = np.empty_like(self._X), np.empty(self._X.shape[1])
+            kernel(self.A_d, self._X, self.B_d, target_index, X, w)
+            self._X, self._x0 = X, X[0].tolist()
+            w.flags.writeable = False
+            self._w = w
+            return w
         X = self.A_d @ self._X  # (n, l)
         X += self._B_cols[target_index]  # column target_index += B_d
         self._X = X

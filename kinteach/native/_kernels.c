@@ -18,6 +18,7 @@
  *   tube_errors(frames, k, w, state)                           the tube frames' wrenches
  *   observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev)
  *                                                              the momentum observer's step
+ *   ttc_weights(A_d, X, B_d, target, X_out, w)                 TTC's weight dynamics
  *   servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next)   TTC's servo
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
  *   track_error(P, k, p, acc)                                  tracking error statistics
@@ -892,6 +893,59 @@ done:
     Py_RETURN_NONE;
 }
 
+/* ---- TTC's weights ([Saveriano2015] eq. 2, kinteach.control.ttc) -------------------------- */
+
+/* ttc_weights(A_d (n, n), X (n, l), B_d (n,), target, X_out (n, l), w (l,)):
+ * X_out = A_d X, X_out[:, target] += B_d (zero-order hold of w_d = e_target over dt), and
+ * w = max(X_out[0], 0) / sum(max(X_out[0], 0)) (TaskTransitionController.step). */
+static PyObject *py_ttc_weights(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError,
+                        "ttc_weights(A_d, X, B_d, target, X_out, w) takes 6 arguments");
+        return NULL;
+    }
+    Py_buffer b[5];
+    view A, X, B, Xo, w;
+    int got = 0, ok = 0;
+    if (get_view(args[1], &b[got], &X, 2, -1, -1, 0, "X") < 0) goto done;
+    got++;
+    const Py_ssize_t n = X.n0, l = X.n1;
+    if (get_view(args[0], &b[got], &A, 2, n, n, 0, "A_d") < 0) goto done;
+    got++;
+    if (get_view(args[2], &b[got], &B, 1, n, -1, 0, "B_d") < 0) goto done;
+    got++;
+    if (get_view(args[4], &b[got], &Xo, 2, n, l, 1, "X_out") < 0) goto done;
+    got++;
+    if (get_view(args[5], &b[got], &w, 1, l, -1, 1, "w") < 0) goto done;
+    got++;
+    const Py_ssize_t target = PyLong_AsSsize_t(args[3]);
+    if (target == -1 && PyErr_Occurred()) goto done;
+    if (target < 0 || target >= l || n > 8 || l > 64) {
+        PyErr_SetString(PyExc_IndexError, "ttc_weights: target or sizes out of range");
+        goto done;
+    }
+    {
+        double Y[8][64];
+        for (Py_ssize_t i = 0; i < n; i++)
+            for (Py_ssize_t j = 0; j < l; j++) {
+                double sum = 0.0;
+                for (Py_ssize_t k = 0; k < n; k++) sum += V2(A, i, k) * V2(X, k, j);
+                Y[i][j] = sum + (j == target ? V1(B, i) : 0.0);
+            }
+        double total = 0.0;
+        for (Py_ssize_t j = 0; j < l; j++) total += Y[0][j] > 0.0 ? Y[0][j] : 0.0;
+        for (Py_ssize_t i = 0; i < n; i++)
+            for (Py_ssize_t j = 0; j < l; j++) V2(Xo, i, j) = Y[i][j];
+        for (Py_ssize_t j = 0; j < l; j++) V1(w, j) = (Y[0][j] > 0.0 ? Y[0][j] : 0.0) / total;
+    }
+    ok = 1;
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* ---- TTC's joint servo (kinteach.control.position.JointVelocityServo) ---------------------- */
 
 /* servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next), all (nv,):
@@ -1321,6 +1375,9 @@ static PyMethodDef methods[] = {
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
      "observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev): one "
      "step of the momentum observer in place (kinteach.estimation.observer)."},
+    {"ttc_weights", (PyCFunction)(void (*)(void))py_ttc_weights, METH_FASTCALL,
+     "ttc_weights(A_d, X, B_d, target, X_out, w): one step of TTC's weight dynamics "
+     "([Saveriano2015] eq. 2, kinteach.control.ttc)."},
     {"servo_step", (PyCFunction)(void (*)(void))py_servo_step, METH_FASTCALL,
      "servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next): TTC's joint "
      "servo (kinteach.control.position.JointVelocityServo.step)."},

@@ -232,3 +232,23 @@ def test_servo_step_matches_the_numpy_servo(sim) -> None:
             s.command(qdot)
         np.testing.assert_array_equal(a.step(k * 1e-3, q, qd), b.step(k * 1e-3, q, qd))
         np.testing.assert_array_equal(a.q_d, b.q_d)
+
+
+@pytest.mark.parametrize("order_s", [0, 2, 6])
+def test_ttc_weights_match_the_numpy_step(order_s: int) -> None:
+    """TaskTransitionController's C step keeps the numpy step's weights (to rounding: the
+    (n, n) @ (n, l) product's sum order) over a random switching sequence."""
+    from kinteach.control.ttc import TaskTransitionController
+
+    defs = (("T_ee",), ("T_ee", "T_ic"), ("T_ic", "T_ee"))
+    a = TaskTransitionController(defs, order_s=order_s, settling_time=0.5, dt=1e-3)
+    b = TaskTransitionController(defs, order_s=order_s, settling_time=0.5, dt=1e-3)
+    assert a._kernel is not None
+    b._kernel = None
+    rng = np.random.default_rng(order_s)
+    target = 0
+    for k in range(3000):
+        if k % 400 == 0:
+            target = int(rng.integers(0, 3))
+        np.testing.assert_allclose(a.step(target), b.step(target), rtol=0, atol=1e-13)
+        assert a.active(1e-6) == b.active(1e-6)
