@@ -433,6 +433,8 @@ class TTCController:
 
         k = native.kernels()  # prioritized_solve: a definition's whole stack in C, or None
         self._stack_solve = None if k is None else k.prioritized_solve
+        self._k = k  # log3_of_product, push_row, symv_add (None: numpy)
+        self._w_rot = np.empty(3)
         self.transitions: list[dict[str, Any]] = []
         self._steps_in = [0] * len(self.definitions)
         # n, sum e^2, max e^2, last position (only kept when touch adapts the reference)
@@ -484,6 +486,11 @@ class TTCController:
         if along:
             n0, n1, n2 = self._n
             xdot = self.opts.admittance * (n0 * fx + n1 * fy + n2 * fz)  # c n^T f_e, m/s
+            kern = self._k
+            if kern is not None:
+                row = np.empty((1, J.shape[1]))  # (1, nv)
+                kern.push_row(J, *r, n0, n1, n2, row)
+                return TaskTerm(row, np.array([xdot]))
             return TaskTerm(push_row(J, r, self._n), np.array([xdot]))
         J_c = point_jacobian_rows(J, r)  # (3, nv) v_p = v_o + w x r = (Jv - [r]_x Jw) qd
         return TaskTerm(J_c, self.opts.admittance * f_e)
@@ -537,7 +544,12 @@ class TTCController:
         if n2 > self._e_max2:
             k = math.sqrt(self._e_max2 / n2)
             e0, e1, e2 = k * e0, k * e1, k * e2
-        w_rot = pin.log3(self.R0 @ M.rotation.T).tolist()  # vee(log(R0 R^T)), rad
+        kern = self._k
+        if kern is not None:
+            kern.log3_of_product(self.R0, M.rotation, self._w_rot)
+            w_rot = self._w_rot.tolist()  # vee(log(R0 R^T)), rad
+        else:
+            w_rot = pin.log3(self.R0 @ M.rotation.T).tolist()  # vee(log(R0 R^T)), rad
         ko = opts.orientation_gain
         xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
                             ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
@@ -585,7 +597,10 @@ class TTCController:
         self.servo.command(qdot)
         tau = self.servo.step(t, q, qd)
         if self._ff:  # + M(q) qddot_d, qddot_d by the backward difference; M's upper triangle
-            tau = tau + _symv(self._inv_dt, data.M, qdot - self._qdot, lower=0)
+            if kern is not None:  # in place into the servo's fresh torque
+                kern.symv_add(tau, self._inv_dt, data.M, qdot, self._qdot)
+            else:
+                tau = tau + _symv(self._inv_dt, data.M, qdot - self._qdot, lower=0)
         self._qdot = qdot
         return tau
 

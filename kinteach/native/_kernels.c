@@ -10,6 +10,9 @@
  * a mismatch raises ValueError naming the argument.
  *
  *   log3(R (3,3), out (3,))                                   rotation log, angle-axis [rad]
+ *   log3_of_product(A, B, out)                                 log(A B^T), an orientation error
+ *   push_row(J, r0, r1, r2, n0, n1, n2, out)                   n^T J_C of a contact point
+ *   symv_add(y, alpha, M, x, x_prev)                           y += alpha M (x - x_prev)
  *   impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g,
  *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
@@ -146,6 +149,117 @@ static PyObject *py_log3(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     V1(o, 0) = w[0], V1(o, 1) = w[1], V1(o, 2) = w[2];
     PyBuffer_Release(&bR);
     PyBuffer_Release(&bo);
+    Py_RETURN_NONE;
+}
+
+/* log3_of_product(A (3, 3), B (3, 3), out (3,)): out <- log(A B^T) (the orientation error
+ * vee(log(R_d R^T)) without forming the product in numpy) */
+static PyObject *py_log3_of_product(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "log3_of_product(A, B, out) takes 3 arguments");
+        return NULL;
+    }
+    Py_buffer ba, bb, bo;
+    view A, B, o;
+    if (get_view(args[0], &ba, &A, 2, 3, 3, 0, "A") < 0) return NULL;
+    if (get_view(args[1], &bb, &B, 2, 3, 3, 0, "B") < 0) {
+        PyBuffer_Release(&ba);
+        return NULL;
+    }
+    if (get_view(args[2], &bo, &o, 1, 3, -1, 1, "out") < 0) {
+        PyBuffer_Release(&ba);
+        PyBuffer_Release(&bb);
+        return NULL;
+    }
+    double E[9], w[3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            E[3 * i + j] = V2(A, i, 0) * V2(B, j, 0) + V2(A, i, 1) * V2(B, j, 1) +
+                           V2(A, i, 2) * V2(B, j, 2);
+    const view Ev = {E, 3, 1, 3, 3};
+    log3_c(Ev, w);
+    V1(o, 0) = w[0], V1(o, 1) = w[1], V1(o, 2) = w[2];
+    PyBuffer_Release(&ba);
+    PyBuffer_Release(&bb);
+    PyBuffer_Release(&bo);
+    Py_RETURN_NONE;
+}
+
+/* push_row(J (6, nv), r0, r1, r2, n0, n1, n2, out (1, nv)): out = [n; r x n]^T J, the speed of
+ * the point r (world, from the joint's origin) along n per joint velocity (n^T J_C). */
+static PyObject *py_push_row(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "push_row(J, r0, r1, r2, n0, n1, n2, out) takes 8 arguments");
+        return NULL;
+    }
+    Py_buffer bj, bo;
+    view J, o;
+    if (get_view(args[0], &bj, &J, 2, 6, -1, 0, "J") < 0) return NULL;
+    if (get_view(args[7], &bo, &o, 2, 1, J.n1, 1, "out") < 0) {
+        PyBuffer_Release(&bj);
+        return NULL;
+    }
+    int bad = 0;
+    double x[6];
+    for (int i = 0; i < 6; i++) x[i] = as_double(args[1 + i], &bad);
+    int ok = !bad;
+    if (ok) {
+        const double rx = x[0], ry = x[1], rz = x[2], n0 = x[3], n1 = x[4], n2 = x[5];
+        const double a[6] = {n0, n1, n2, ry * n2 - rz * n1, rz * n0 - rx * n2, rx * n1 - ry * n0};
+        for (Py_ssize_t c = 0; c < J.n1; c++) {
+            double sum = 0.0;
+            for (int k = 0; k < 6; k++) sum += a[k] * V2(J, k, c);
+            V2(o, 0, c) = sum;
+        }
+    }
+    PyBuffer_Release(&bj);
+    PyBuffer_Release(&bo);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* symv_add(y (nv,), alpha, M (nv, nv), x (nv,), x_prev (nv,)): y += alpha M (x - x_prev), M read
+ * from its upper triangle (TTC's acceleration feed-forward M(q) qddot_d). */
+static PyObject *py_symv_add(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "symv_add(y, alpha, M, x, x_prev) takes 5 arguments");
+        return NULL;
+    }
+    Py_buffer b[4];
+    view y, M, x, xp;
+    int got = 0, ok = 0;
+    if (get_view(args[0], &b[got], &y, 1, -1, -1, 1, "y") < 0) goto done;
+    got++;
+    const Py_ssize_t nv = y.n0;
+    if (get_view(args[2], &b[got], &M, 2, nv, nv, 0, "M") < 0) goto done;
+    got++;
+    if (get_view(args[3], &b[got], &x, 1, nv, -1, 0, "x") < 0) goto done;
+    got++;
+    if (get_view(args[4], &b[got], &xp, 1, nv, -1, 0, "x_prev") < 0) goto done;
+    got++;
+    int bad = 0;
+    const double alpha = as_double(args[1], &bad);
+    if (bad) goto done;
+    if (nv > NV_MAX) {
+        PyErr_Format(PyExc_ValueError, "y: %zd joints; at most %d are allowed", nv, NV_MAX);
+        goto done;
+    }
+    {
+        double d[NV_MAX];
+        for (Py_ssize_t i = 0; i < nv; i++) d[i] = V1(x, i) - V1(xp, i);
+        for (Py_ssize_t i = 0; i < nv; i++) {
+            double sum = 0.0;
+            for (Py_ssize_t j = 0; j < nv; j++) sum += (j >= i ? V2(M, i, j) : V2(M, j, i)) * d[j];
+            V1(y, i) += alpha * sum;
+        }
+    }
+    ok = 1;
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
     Py_RETURN_NONE;
 }
 
@@ -1358,6 +1472,12 @@ static PyObject *py_pack_floats(PyObject *self, PyObject *const *args, Py_ssize_
 static PyMethodDef methods[] = {
     {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
      "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
+    {"log3_of_product", (PyCFunction)(void (*)(void))py_log3_of_product, METH_FASTCALL,
+     "log3_of_product(A, B, out): out <- log(A B^T) (3,) [rad]."},
+    {"push_row", (PyCFunction)(void (*)(void))py_push_row, METH_FASTCALL,
+     "push_row(J, r0, r1, r2, n0, n1, n2, out): out (1, nv) = [n; r x n]^T J (n^T J_C)."},
+    {"symv_add", (PyCFunction)(void (*)(void))py_symv_add, METH_FASTCALL,
+     "symv_add(y, alpha, M, x, x_prev): y += alpha M (x - x_prev), M's upper triangle."},
     {"impedance_tau", (PyCFunction)(void (*)(void))py_impedance_tau, METH_FASTCALL,
      "impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2, "
      "tau, e_p) -> info: the Cartesian impedance law of kinteach.control.impedance into tau "

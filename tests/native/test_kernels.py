@@ -269,3 +269,31 @@ def test_pack_floats_writes_the_wire_float_record() -> None:
         with pytest.raises(TypeError):
             K.pack_floats(buf, 42, (np.arange(3),))  # int64: not float64
         assert bytes(buf) == before
+
+
+@needs_kernels
+def test_small_ttc_kernels_match_numpy() -> None:
+    """log3_of_product = pin.log3(A @ B.T); push_row = ttc_controller.push_row ([n; r x n]^T J);
+    symv_add = y + alpha M (x - x_prev) from M's upper triangle."""
+    import pinocchio as pin
+
+    from kinteach.control.ttc_controller import push_row
+
+    rng = np.random.default_rng(21)
+    for _ in range(50):
+        A, B = pin.exp3(rng.standard_normal(3)), np.asfortranarray(pin.exp3(rng.standard_normal(3)))
+        out = np.empty(3)
+        K.log3_of_product(A, B, out)
+        np.testing.assert_allclose(out, pin.log3(A @ B.T), rtol=0, atol=LOG3_TOL)
+        J = rng.standard_normal((6, 7))
+        r, n = tuple(rng.standard_normal(3).tolist()), tuple(rng.standard_normal(3).tolist())
+        row = np.empty((1, 7))
+        K.push_row(J, *r, *n, row)
+        np.testing.assert_allclose(row, push_row(J, r, n), rtol=1e-12, atol=1e-12)
+        S = rng.standard_normal((7, 7))
+        M = S @ S.T
+        M_up = np.triu(M) + np.tril(rng.standard_normal((7, 7)), -1)
+        y, x, xp = (rng.standard_normal(7) for _ in range(3))
+        ref = y + 1e3 * M @ (x - xp)
+        K.symv_add(y, 1e3, M_up, x, xp)
+        np.testing.assert_allclose(y, ref, rtol=1e-12, atol=1e-9)
