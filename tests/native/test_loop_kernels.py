@@ -36,32 +36,46 @@ def _applier(mj, frames):  # noqa: ANN001, ANN202
     )
 
 
+class _Pair:
+    """Two MjData and two ForceAppliers on them: the kernel's and the Python one."""
+
+    def __init__(self, mj, frames) -> None:  # noqa: ANN001
+        import mujoco
+
+        self.mj = mj
+        self.d = (mujoco.MjData(mj.model), mujoco.MjData(mj.model))
+        self.a = (_applier(mj, frames), _applier(mj, frames))
+        self.a[1]._kernel = None
+
+    def write_at(self, robot, rng: np.random.Generator, forces) -> None:  # noqa: ANN001
+        """Both appliers write ``forces`` at the same random state; they must agree."""
+        import mujoco
+
+        q = np.clip(robot.home + 0.4 * rng.standard_normal(robot.nq), robot.q_min, robot.q_max)
+        for d, a in zip(self.d, self.a, strict=True):
+            self.mj.set_state(d, q, np.zeros(robot.nq))
+            mujoco.mj_forward(self.mj.model, d)
+            a.write(d, forces)
+        np.testing.assert_allclose(self.d[0].xfrc_applied, self.d[1].xfrc_applied, rtol=0,
+                                   atol=WRENCH_TOL)  # fmt: skip
+        for x, y in zip(self.a[0].applied(), self.a[1].applied(), strict=True):
+            assert x.frame == y.frame and x.force == y.force
+            np.testing.assert_allclose(x.point, y.point, rtol=0, atol=WRENCH_TOL)
+        assert self.a[0].norms() == pytest.approx(self.a[1].norms(), abs=WRENCH_TOL)
+
+
 def test_apply_forces_matches_the_scalar_python(sim) -> None:
     """Random point forces (offsets, two on one link, frames coming and going between calls):
     the kernel writes the same xfrc_applied and reports the same applied points as
     ForceApplier's Python path."""
-    import mujoco
-
     robot, _model, _data, mj, _md = sim
     frames = {"ee": robot.link("ee"), "elbow": robot.link("elbow"), "wrist": robot.link("wrist")}
+    pair = _Pair(mj, frames)
     rng = np.random.default_rng(5)
-    d_c, d_p = mujoco.MjData(mj.model), mujoco.MjData(mj.model)
-    a_c, a_p = _applier(mj, frames), _applier(mj, frames)
-    a_p._kernel = None
     for step in range(40):
-        q = np.clip(robot.home + 0.4 * rng.standard_normal(robot.nq), robot.q_min, robot.q_max)
-        for d in (d_c, d_p):
-            mj.set_state(d, q, np.zeros(robot.nq))
-            mujoco.mj_forward(mj.model, d)
         names = rng.choice(sorted(frames), size=int(rng.integers(0, 4)), replace=True)
         forces = [_F(n, rng.normal(0, 0.05, 3) * (step % 2), rng.normal(0, 20, 3)) for n in names]
-        a_c.write(d_c, forces)
-        a_p.write(d_p, forces)
-        np.testing.assert_allclose(d_c.xfrc_applied, d_p.xfrc_applied, rtol=0, atol=WRENCH_TOL)
-        for x, y in zip(a_c.applied(), a_p.applied(), strict=True):
-            assert x.frame == y.frame and x.force == y.force
-            np.testing.assert_allclose(x.point, y.point, rtol=0, atol=WRENCH_TOL)
-        assert a_c.norms() == pytest.approx(a_p.norms(), abs=WRENCH_TOL)
+        pair.write_at(robot, rng, forces)
 
 
 def test_clamp_into_clips_like_numpy() -> None:
@@ -154,31 +168,17 @@ def test_a_run_gives_the_same_numbers_with_and_without_kernels(tmp_path: Path) -
 def test_apply_forces_held_forces_follow_the_state(sim) -> None:
     """The Teacher's held forces (the same read-only objects every step) are not re-read, but
     their points and moments follow the new state: equal to the Python path at each step."""
-    import mujoco
-
     from kinteach.teach.teacher import AppliedForce, _frozen
 
     robot, _model, _data, mj, _md = sim
-    frames = {"ee": robot.link("ee"), "elbow": robot.link("elbow")}
+    pair = _Pair(mj, {"ee": robot.link("ee"), "elbow": robot.link("elbow")})
     held = [
         AppliedForce("ee", _frozen((0.0, 0.02, 0.05)), _frozen((3.0, 0.0, -20.0))),
         AppliedForce("elbow", _frozen((0.0, 0.0, 0.0)), _frozen((0.0, 55.0, 0.0))),
     ]
     rng = np.random.default_rng(8)
-    d_c, d_p = mujoco.MjData(mj.model), mujoco.MjData(mj.model)
-    a_c, a_p = _applier(mj, frames), _applier(mj, frames)
-    a_p._kernel = None
     for step in range(10):
-        q = np.clip(robot.home + 0.4 * rng.standard_normal(robot.nq), robot.q_min, robot.q_max)
-        for d in (d_c, d_p):
-            mj.set_state(d, q, np.zeros(robot.nq))
-            mujoco.mj_forward(mj.model, d)
-        forces = held if step != 6 else held[:1]  # one force released for a step
-        a_c.write(d_c, forces)
-        a_p.write(d_p, forces)
-        np.testing.assert_allclose(d_c.xfrc_applied, d_p.xfrc_applied, rtol=0, atol=WRENCH_TOL)
-        for x, y in zip(a_c.applied(), a_p.applied(), strict=True):
-            np.testing.assert_allclose(x.point, y.point, rtol=0, atol=WRENCH_TOL)
+        pair.write_at(robot, rng, held if step != 6 else held[:1])  # one released for a step
 
 
 def test_contact_force_matches_the_python_candidate(sim) -> None:
