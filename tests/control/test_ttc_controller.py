@@ -64,15 +64,11 @@ def _lwr_jacobians(q_offset: float = 0.3):  # noqa: ANN202
     return model, data, q, fid, J_ee, J, r
 
 
-def test_push_row_is_the_contact_points_speed_along_n() -> None:
-    """push_row(J, r, n) qdot equals n . d/dt(contact point), by a central difference of the
-    point's position along a random joint velocity."""
+def _point_velocity_fd(model, fid: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """Central-difference velocity (3,) of the point 0.2 m along z of frame ``fid`` (the
+    ``local`` point of ``_lwr_jacobians``' r)."""
     import pinocchio as pin
 
-    model, data, q, fid, _, J, r = _lwr_jacobians()
-    n = np.array([0.3, -0.8, 0.52])
-    n /= np.linalg.norm(n)
-    qd = np.random.default_rng(3).normal(size=7)
     local = np.array([0.0, 0.0, 0.2])
 
     def point(qq: np.ndarray) -> np.ndarray:
@@ -81,14 +77,24 @@ def test_push_row_is_the_contact_points_speed_along_n() -> None:
         return d.oMf[fid].act(local)
 
     h = 1e-6
-    fd = n @ (point(q + h * qd) - point(q - h * qd)) / (2 * h)
+    return (point(q + h * qd) - point(q - h * qd)) / (2 * h)
+
+
+def test_push_row_is_the_contact_points_speed_along_n() -> None:
+    """push_row(J, r, n) qdot equals n . d/dt(contact point), by a central difference of the
+    point's position along a random joint velocity."""
+
+    model, data, q, fid, _, J, r = _lwr_jacobians()
+    n = np.array([0.3, -0.8, 0.52])
+    n /= np.linalg.norm(n)
+    qd = np.random.default_rng(3).normal(size=7)
+    fd = n @ _point_velocity_fd(model, fid, q, qd)
     assert push_row(J, r.tolist(), n.tolist()) @ qd == pytest.approx([fd], abs=FD_TOL)
 
 
 def test_point_jacobian_rows_equal_the_skew_formula_and_finite_differences() -> None:
     """point_jacobian_rows(J, r) = Jv - [r]_x Jw (numpy skew product) on random inputs, and on
     the LWR it gives the contact point's velocity (central difference)."""
-    import pinocchio as pin
 
     rng = np.random.default_rng(4)
     for _ in range(100):
@@ -100,15 +106,7 @@ def test_point_jacobian_rows_equal_the_skew_formula_and_finite_differences() -> 
                                    rtol=0, atol=EXACT)  # fmt: skip
     model, data, q, fid, _, J, r = _lwr_jacobians()
     qd = rng.normal(size=7)
-    local = np.array([0.0, 0.0, 0.2])
-
-    def point(qq: np.ndarray) -> np.ndarray:
-        d = model.createData()
-        pin.framesForwardKinematics(model, d, qq)
-        return d.oMf[fid].act(local)
-
-    h = 1e-6
-    fd = (point(q + h * qd) - point(q - h * qd)) / (2 * h)
+    fd = _point_velocity_fd(model, fid, q, qd)
     np.testing.assert_allclose(point_jacobian_rows(J, r.tolist()) @ qd, fd, atol=FD_TOL)
 
 
