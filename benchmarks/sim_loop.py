@@ -1,7 +1,7 @@
 """Real-time factor of the closed loop, beside the same loop stripped to MuJoCo + Pinocchio.
 
-Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--repeat 2]
-                                    [--controllers impedance,ttc] [--blas-threads 1]
+Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--repeat 3]
+                                    [--controllers impedance,ttc] [--blas-threads 1] [--numpy]
                                     [--no-memory] [--no-parts] [--profile]
 
 For each robot and controller (impedance on both robots, TTC on the LWR when
@@ -290,7 +290,7 @@ def main() -> None:
     ap.add_argument(
         "--controllers", default="impedance,ttc", help="impedance, ttc (LWR only), position"
     )
-    ap.add_argument("--repeat", type=int, default=2, help="runs per variant; the best is shown")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per variant; the best is shown")
     ap.add_argument(
         "--blas-threads", default="1", help="OPENBLAS_NUM_THREADS ('default': leave unset)"
     )
