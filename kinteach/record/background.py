@@ -194,9 +194,12 @@ def _fork(fds: list[int], tmp: str, path: Path, force: bool) -> _Forked:
 
 def _start(fds: list[int], tmp: str, path: Path, force: bool) -> subprocess.Popen | _Forked:
     """Start the log process with ``fds`` = (output temp file, ring, doorbell in, doorbell out)
-    in its own session (terminal signals reach this process only): a fork where the platform
-    has one (``KINTEACH_LOG_PROCESS=spawn`` starts a new interpreter instead)."""
-    if hasattr(os, "fork") and os.environ.get("KINTEACH_LOG_PROCESS", "fork") != "spawn":
+    in its own session (terminal signals reach this process only): a fork on Linux
+    (``KINTEACH_LOG_PROCESS=spawn`` starts a new interpreter instead, as on other systems)."""
+    # fork on Linux only: on macOS a forked child of a process that loaded system frameworks
+    # (GL, Cocoa) may crash, so there the log process is a new interpreter
+    forking = sys.platform.startswith("linux") and hasattr(os, "fork")
+    if forking and os.environ.get("KINTEACH_LOG_PROCESS", "fork") != "spawn":
         return _fork(fds, tmp, path, force)
     root = str(Path(__file__).resolve().parents[2])  # the folder holding the kinteach package
     env = dict(os.environ)
