@@ -29,6 +29,7 @@
  *   apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points)   teacher forces
  *   poses_xyzquat(poses, out)                                  frame poses for the log
  *   pack_floats(buf, sid, parts) -> n                          a log record's floats
+ *   pack_frames(buf, sid, t, views, refs, ref_Rs) -> n         a /frames record from views
  *
  * Built by hatch_build.py at install time; kinteach.native falls back to the numpy laws when
  * this extension is missing.
@@ -1469,6 +1470,83 @@ static PyObject *py_pack_floats(PyObject *self, PyObject *const *args, Py_ssize_
     return PyLong_FromSsize_t(n);
 }
 
+/* pack_frames(buf, sid, t, views, refs, ref_Rs) -> n: append the /frames float record of
+ * frames_flat to buf: t, then per frame (in the given order) x y z, the quaternion w x y z of
+ * its rotation (Eigen's, as poses_xyzquat), the reference position (3,) if not None and the
+ * reference rotation's quaternion w x y z if not None. views: tuple of (p (3,), R (3, 3));
+ * refs: tuple of (3,) sequences or None; ref_Rs: tuple of (3, 3) or None. */
+static PyObject *py_pack_frames(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6 || !PyByteArray_Check(args[0]) || !PyTuple_Check(args[3]) ||
+        !PyTuple_Check(args[4]) || !PyTuple_Check(args[5])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "pack_frames(buf: bytearray, sid, t, views: tuple, refs: tuple, ref_Rs: "
+                        "tuple) takes 6 arguments");
+        return NULL;
+    }
+    const long sid = PyLong_AsLong(args[1]);
+    if (sid == -1 && PyErr_Occurred()) return NULL;
+    const double t = PyFloat_AsDouble(args[2]);
+    if (t == -1.0 && PyErr_Occurred()) return NULL;
+    PyObject *views = args[3], *refs = args[4], *rRs = args[5];
+    const Py_ssize_t m = PyTuple_GET_SIZE(views);
+    if (PyTuple_GET_SIZE(refs) != m || PyTuple_GET_SIZE(rRs) != m || m > 256) {
+        PyErr_SetString(PyExc_ValueError, "pack_frames: views, refs and ref_Rs differ in length");
+        return NULL;
+    }
+    double vals[1 + 256 * 14];
+    Py_ssize_t n = 0;
+    vals[n++] = t;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        PyObject *pr = PyTuple_GET_ITEM(views, i);
+        if (!PyTuple_Check(pr) || PyTuple_GET_SIZE(pr) != 2) {
+            PyErr_SetString(PyExc_ValueError, "pack_frames: each view is (p, R)");
+            return NULL;
+        }
+        Py_buffer bp, bR;
+        view pv, R;
+        if (get_view(PyTuple_GET_ITEM(pr, 0), &bp, &pv, 1, 3, -1, 0, "p") < 0) return NULL;
+        if (get_view(PyTuple_GET_ITEM(pr, 1), &bR, &R, 2, 3, 3, 0, "R") < 0) {
+            PyBuffer_Release(&bp);
+            return NULL;
+        }
+        double q[4];
+        quat_of(R, q);
+        vals[n++] = V1(pv, 0), vals[n++] = V1(pv, 1), vals[n++] = V1(pv, 2);
+        vals[n++] = q[3], vals[n++] = q[0], vals[n++] = q[1], vals[n++] = q[2];
+        PyBuffer_Release(&bp);
+        PyBuffer_Release(&bR);
+        PyObject *r = PyTuple_GET_ITEM(refs, i);
+        if (r != Py_None) {
+            const Py_ssize_t k = part_floats(r, NULL);
+            if (k < 0) return NULL;
+            if (k != 3) {
+                PyErr_SetString(PyExc_ValueError, "pack_frames: a reference position has 3 values");
+                return NULL;
+            }
+            if (part_floats(r, (char *)(vals + n)) < 0) return NULL;
+            n += 3;
+        }
+        PyObject *Rr = PyTuple_GET_ITEM(rRs, i);
+        if (Rr != Py_None) {
+            Py_buffer bq;
+            view Rq;
+            if (get_view(Rr, &bq, &Rq, 2, 3, 3, 0, "ref_R") < 0) return NULL;
+            quat_of(Rq, q);
+            PyBuffer_Release(&bq);
+            vals[n++] = q[3], vals[n++] = q[0], vals[n++] = q[1], vals[n++] = q[2];
+        }
+    }
+    PyObject *buf = args[0];
+    const Py_ssize_t old = PyByteArray_GET_SIZE(buf);
+    if (PyByteArray_Resize(buf, old + 8 + 8 * (n - 0)) < 0) return NULL;
+    char *out = PyByteArray_AS_STRING(buf) + old;
+    const uint32_t hdr[2] = {(uint32_t)sid, (uint32_t)(8 * n)};
+    memcpy(out, hdr, 8);
+    memcpy(out + 8, vals, (size_t)(8 * n));
+    return PyLong_FromSsize_t(n);
+}
+
 static PyMethodDef methods[] = {
     {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
      "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
@@ -1515,6 +1593,9 @@ static PyMethodDef methods[] = {
     {"poses_xyzquat", (PyCFunction)(void (*)(void))py_poses_xyzquat, METH_FASTCALL,
      "poses_xyzquat(poses, out): out (n, 7) = x y z qx qy qz qw of each (p, R) view pair "
      "(pin.SE3ToXYZQUAT, Eigen's quaternion)."},
+    {"pack_frames", (PyCFunction)(void (*)(void))py_pack_frames, METH_FASTCALL,
+     "pack_frames(buf, sid, t, views, refs, ref_Rs) -> n: a /frames float record (poses from "
+     "(p, R) views, Eigen's quaternions) appended to buf."},
     {"pack_floats", (PyCFunction)(void (*)(void))py_pack_floats, METH_FASTCALL,
      "pack_floats(buf, sid, parts) -> n: append a float record (<II sid, 8 n; n float64) of "
      "the parts (numbers, lists/tuples of numbers, float64 buffers) to the bytearray buf."},

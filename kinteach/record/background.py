@@ -245,6 +245,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         from kinteach import native
 
         k = native.kernels()
+        self._kernels = k
         self._pack = None if k is None else k.pack_floats  # None: struct packs lists of floats
         self._path = p = check_output_path(target, force=force)
         try:
@@ -440,6 +441,27 @@ class BackgroundRunLogWriter(RunLogWriter):
             last = self._flat["frames"] = (layout, sid, n)
         if last[1] is None or len(vals) != last[2] or not self._put_flat(last[1], t, vals):
             super().frames_flat(t, layout, vals)
+
+    def frames_views(
+        self, t: float, layout: tuple, views: tuple, refs: tuple, ref_Rs: tuple
+    ) -> None:
+        time_ns(t)
+        if self.closed:
+            raise ValueError("run log is closed")
+        last = self._flat.get("frames")
+        if last is None or last[0] != layout:
+            n = sum(e[1] + e[2] + max(e[3], 0) + max(e[4], 0) for e in layout)
+            sid = self._sid(("frames", layout)) if _strs(*(e[0] for e in layout)) else None
+            last = self._flat["frames"] = (layout, sid, n)
+        k = self._kernels
+        if last[1] is None or k is None:
+            return super().frames_views(t, layout, views, refs, ref_Rs)
+        n = k.pack_frames(self._buf, last[1], float(t), views, refs, ref_Rs)
+        if n != last[2] + 1:  # a layout that does not match the values: undo, say so
+            del self._buf[len(self._buf) - 8 * (n + 1) :]
+            raise ValueError(f"/frames layout holds {last[2]} values, got {n - 1}")
+        if len(self._buf) >= self._flush_at:
+            self._flush()
 
     def wrench_flat(
         self, t: float, items: tuple, vals: list[float], n_tau: int, n_f: int, link: str | None

@@ -22,6 +22,7 @@ import contextlib
 import json
 import math
 import os
+import struct
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -472,6 +473,23 @@ class RunLogWriter:
         if i != len(vals):
             raise ValueError(f"/frames layout holds {i} values, got {len(vals)}")
         self.frames(t, poses)
+
+    def frames_views(
+        self, t: float, layout: tuple, views: tuple, refs: tuple, ref_Rs: tuple
+    ) -> None:
+        """``frames_flat`` from the poses themselves (the loop's path with the C kernels):
+        ``views`` ((p (3,), R (3, 3)), ...) in ``layout``'s order, ``refs`` the reference
+        positions (3,) or None, ``ref_Rs`` the reference rotations (3, 3) or None; quaternions
+        by ``kinteach.native.pack_frames`` (Eigen's), so every writer logs the same bytes."""
+        from kinteach import native
+
+        k = native.kernels()
+        if k is None:
+            raise RuntimeError("frames_views needs the C kernels (use frames or frames_flat)")
+        tmp = bytearray()
+        n = k.pack_frames(tmp, 0, t, views, refs, ref_Rs)
+        vals = list(struct.unpack_from(f"<{n}d", tmp, 8))
+        self.frames_flat(vals[0], layout, vals[1:])
 
     def wrench_flat(
         self, t: float, items: tuple, vals: list[float], n_tau: int, n_f: int, link: str | None

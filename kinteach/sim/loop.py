@@ -164,6 +164,9 @@ class _Loop:
             ((i, name) for i, (name, _f) in enumerate(self.frame_items)), key=lambda e: e[1]
         )
         self._flat_log = log is not None and hasattr(log, "frames_flat")
+        self._sorted_views = tuple(self.frame_views[i] for i, _name in self._frame_order)
+        self._frames_pattern: tuple | None = None  # which references were None last sample
+        self._frames_layout: tuple = ()
         self._ref_buf: dict[int, np.ndarray] = {}  # n -> (n, 7) for the reference quaternions
         self._link_poses = np.zeros((len(self.link_views), 7))
         self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
@@ -188,12 +191,27 @@ class _Loop:
         tel_ref = tel.get("ref") or {}
         kern = self.kernels
         flat = self._flat_log
-        if kern is not None:  # every frame's x y z qx qy qz qw in one call
+        if flat and kern is not None:
+            rows = None  # frames_views reads the poses itself
+        elif kern is not None:  # every frame's x y z qx qy qz qw in one call
             kern.poses_xyzquat(self.frame_views, self._frame_poses)
             rows = self._frame_poses.tolist()
         else:
             rows = [xyzquat(oMf[fid]).tolist() for _name, fid in self.frame_items]
-        if flat:  # one flat list in the sorted-name order /frames keeps (writer.frames_flat)
+        if flat and kern is not None:  # poses, references and quaternions packed in C
+            refs = tuple(ref_now.get(name) for _i, name in self._frame_order)
+            R_refs = tuple(
+                tel_ref[name][1] if name in tel_ref else None for _i, name in self._frame_order
+            )
+            pattern = tuple(r is None for r in refs) + tuple(R is None for R in R_refs)
+            if pattern != self._frames_pattern:
+                self._frames_pattern = pattern
+                self._frames_layout = tuple(
+                    (name, 3, 4, -1 if r is None else 3, -1 if R is None else 4)
+                    for (_i, name), r, R in zip(self._frame_order, refs, R_refs, strict=True)
+                )
+            log.frames_views(t, self._frames_layout, self._sorted_views, refs, R_refs)
+        elif flat:  # one flat list in the sorted-name order /frames keeps (writer.frames_flat)
             vals: list[float] = []
             layout = []
             R_refs = [

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from runlog_fixture import META, URDF, write_run, write_steps
 
+from kinteach import native
 from kinteach.record import RunLog, RunLogWriter
 from kinteach.record.background import BackgroundRunLogWriter
 
@@ -57,6 +58,11 @@ def _odd_calls(w: RunLogWriter) -> None:
     w.wrench_flat(0.6, (("ee", "push", 3, 3),), [1, 2, 3, 0, 0, 0, *[0.5] * 7, 1, 1, 1], 7, 3, "l7")
     w.wrench_flat(0.6, (), [], -1, -1, None)
     w.tubes(0.6, [("ee", 0.01, 0.02, None, None), ("ee", 0.01, 0.02, 0.3, 0.4)])
+    R = np.asfortranarray([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    views = ((np.array([0.1, 0.2, 0.3]), R), (np.zeros(3), np.eye(3)))
+    lay = (("a", 3, 4, 3, 4), ("b", 3, 4, -1, -1))
+    if native.kernels() is not None:  # frames_views packs with the C kernels
+        w.frames_views(0.7, lay, views, ([0.1, 0.2, 0.25], None), (np.eye(3), None))
     w.tubes(0.6, [("x", nan, 1.0, None, 0.5), ("ee", np.float64(0.01), 0.02, None, None)])
 
 
