@@ -38,7 +38,8 @@ from kinteach.record.schemas import GENERIC, TOPIC_SCHEMAS, schema_bytes
 
 FORMAT = "kinteach.runlog"
 FORMAT_VERSION = "1.0"
-CHUNK_SIZE = 1 << 20  # bytes of uncompressed messages per chunk (fixed: part of determinism)
+CHUNK_SIZE = 256 << 10  # bytes of uncompressed messages per chunk (fixed: part of determinism;
+# small enough that closing a log compresses and indexes little: ~4 ms at close, not ~15)
 STATUSES = ("ok", "interrupted", "diverged", "failed")
 META_RUN = "kinteach"  # metadata record written at the start: format, version, user metadata
 META_STATUS = "kinteach.status"  # metadata record written at close: status, end time
