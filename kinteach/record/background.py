@@ -33,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import select
 import signal
 import struct
 import subprocess
@@ -145,12 +146,23 @@ class _Forked:
             self.returncode = os.waitstatus_to_exitcode(status)
             return self.returncode
         end = time.monotonic() + timeout
-        delay = 1e-4
-        while self.poll() is None:
-            if time.monotonic() > end:
-                raise subprocess.TimeoutExpired(f"log process {self.pid}", timeout)
-            time.sleep(delay)
-            delay = min(2 * delay, 0.01)
+        pidfd = -1
+        with contextlib.suppress(AttributeError, OSError):
+            pidfd = os.pidfd_open(self.pid)  # readable once the child has exited (Linux 5.3+)
+        try:
+            delay = 1e-4
+            while self.poll() is None:
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise subprocess.TimeoutExpired(f"log process {self.pid}", timeout)
+                if pidfd >= 0:
+                    select.select([pidfd], [], [], left)
+                else:  # no pidfd: poll, backing off
+                    time.sleep(min(delay, left))
+                    delay = min(2 * delay, 0.01)
+        finally:
+            if pidfd >= 0:
+                os.close(pidfd)
         return self.returncode
 
     def kill(self) -> None:
