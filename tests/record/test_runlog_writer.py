@@ -128,6 +128,7 @@ def test_closed_log_reopens_and_writes_are_refused(tmp_path: Path) -> None:
 def test_tf_messages_follow_foxglove_schema(tmp_path: Path) -> None:
     """Every /tf message validates against foxglove.FrameTransforms; times are sec/nsec."""
     import jsonschema
+
     p = tmp_path / "r.mcap"
     write_run(p, steps=30)
     t, msgs = RunLog.open(p).messages("/tf")
