@@ -3,6 +3,8 @@ terms, the stiffness against the independent implementation, the modal damping r
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -218,8 +220,9 @@ def test_tube_errors_kernel_equals_the_python_formulas(setup, spread: float) -> 
     from kinteach import native
 
     c = setup.controller
-    if native.kernels() is None or c._tube_errors is None:
-        pytest.skip("C kernels not built")
+    if native.kernels() is None and not os.environ.get("CI"):  # CI builds them (tests/native)
+        pytest.skip("C kernels not built (KINTEACH_NATIVE=0?)")
+    assert c._tube_errors is not None  # the kernels are there and the frames have views
     rng = np.random.default_rng(SEED + 4)
     kernel = c._tube_errors
     for _ in range(20):
