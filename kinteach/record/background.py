@@ -442,15 +442,21 @@ class BackgroundRunLogWriter(RunLogWriter):
         sid = self._sid(("frames", tuple(layout)))
         return sid is not None and self._put_parts(sid, tuple(parts))
 
-    def frames_flat(self, t: float, layout: tuple, vals: list[float]) -> None:
-        time_ns(t)
-        if self.closed:
-            raise ValueError("run log is closed")
+    def _frames_structure(self, layout: tuple) -> tuple:
+        """(layout, structure id or None, value count) of a flat /frames layout, kept for the
+        next sample (the layout rarely changes)."""
         last = self._flat.get("frames")
         if last is None or last[0] != layout:
             n = sum(e[1] + e[2] + max(e[3], 0) + max(e[4], 0) for e in layout)
             sid = self._sid(("frames", layout)) if _strs(*(e[0] for e in layout)) else None
             last = self._flat["frames"] = (layout, sid, n)
+        return last
+
+    def frames_flat(self, t: float, layout: tuple, vals: list[float]) -> None:
+        time_ns(t)
+        if self.closed:
+            raise ValueError("run log is closed")
+        last = self._frames_structure(layout)
         if last[1] is None or len(vals) != last[2] or not self._put_flat(last[1], t, vals):
             super().frames_flat(t, layout, vals)
 
@@ -460,11 +466,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         time_ns(t)
         if self.closed:
             raise ValueError("run log is closed")
-        last = self._flat.get("frames")
-        if last is None or last[0] != layout:
-            n = sum(e[1] + e[2] + max(e[3], 0) + max(e[4], 0) for e in layout)
-            sid = self._sid(("frames", layout)) if _strs(*(e[0] for e in layout)) else None
-            last = self._flat["frames"] = (layout, sid, n)
+        last = self._frames_structure(layout)
         k = self._kernels
         if last[1] is None or k is None:
             return super().frames_views(t, layout, views, refs, ref_Rs)
