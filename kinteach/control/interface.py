@@ -22,7 +22,8 @@ MuJoCo + Pinocchio step takes ~10 us, see ``benchmarks/sim_loop.py``), so a cont
 ``step`` should take well under 20 us. In Python each small numpy call costs 0.5-1.5 us and a
 Pinocchio read 0.3-3 us, so the laws run as C kernels where they were built
 (``kinteach.native``; the numpy forms stay as fallback and reference). Measured with them:
-impedance ~4 us, the tube controller on justin19 ~20-25 us, TTC ~45 us in contact.
+impedance ~3 us, the tube controller on justin19 ~20-30 us, TTC 20-65 us in contact (more
+with several definitions solved just after a transition).
 Controllers precompute their references on the loop's
 time grid at construction or reset.
 """
