@@ -135,10 +135,6 @@ def _opt_floats(x: Any) -> list[float] | None:
     return None if x is None else _floats(x)
 
 
-def _opt_float(x: Any) -> float | None:
-    return None if x is None else float(x)
-
-
 LOG_WRITER_ENV = "KINTEACH_LOG_WRITER"  # "sync": write run logs in the calling process
 
 
@@ -583,18 +579,19 @@ class RunLogWriter:
         deviation_r: float | None,
         radius_r: float | None,
     ) -> None:
-        """``/tube``: translation deviation and radius (m), rotation ones (rad) or None."""
-        self._write(
-            "/tube",
-            t,
-            {
-                "frame": frame,
-                "deviation_t": float(deviation_t),
-                "radius_t": float(radius_t),
-                "deviation_r": _opt_float(deviation_r),
-                "radius_r": _opt_float(radius_r),
-            },
+        """``/tube``: translation deviation and radius (m), rotation ones (rad) or None.
+
+        Formatted from a template (the bytes ``dumps`` gives the same dict: sorted keys, repr
+        floats, null for None and non-finite; tests/record checks it): six /tube messages a
+        sample on justin19 made ``json.dumps`` the log process's largest single cost."""
+        body = '{"deviation_r":%s,"deviation_t":%s,"frame":%s,"radius_r":%s,"radius_t":%s}' % (
+            "null" if deviation_r is None else _jnum(float(deviation_r)),
+            _jnum(float(deviation_t)),
+            self._str(frame),
+            "null" if radius_r is None else _jnum(float(radius_r)),
+            _jnum(float(radius_t)),
         )
+        self._write_json("/tube", time_ns(t), body.encode())
 
     def tubes(self, t: float, rows: Sequence[tuple]) -> None:
         """``tube`` for each ``(frame, deviation_t, radius_t, deviation_r, radius_r)`` row (one

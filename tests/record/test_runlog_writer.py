@@ -10,6 +10,7 @@ import threading
 import tracemalloc
 from pathlib import Path
 
+import numpy as np
 import pytest
 from runlog_fixture import META, write_run, write_steps
 
@@ -313,3 +314,27 @@ def test_templates_give_the_bytes_of_json_dumps() -> None:
     assert [topic for topic, _ in got] == [topic for topic, _ in expected]
     for (topic, data), (_, payload) in zip(got, expected, strict=True):
         assert data == dumps(payload), topic
+
+
+def test_tube_template_gives_the_dumps_bytes() -> None:
+    """/tube's template writes exactly what ``dumps`` writes for the same dict (sorted keys,
+    repr floats, null for None, NaN and inf), for numpy and Python numbers."""
+    import io
+
+    from kinteach.record.writer import dumps
+
+    w = RunLogWriter(io.BytesIO())
+    bodies: list[bytes] = []
+    w._write_json = lambda topic, ns, data: bodies.append(data)  # type: ignore[method-assign]
+    cases = [
+        ("ee", 0.01, 0.02, None, None),
+        ("r_elbow", np.float64(1e-17), 3.0, 0.25, np.inf),
+        ("t\u00f6rso", math.nan, 1, None, 0.5),
+        ('we"ird\\', -0.0, 1e300, -math.inf, 7),
+    ]
+    for frame, dt_, rt, dr, rr in cases:
+        w.tube(0.5, frame, dt_, rt, dr, rr)
+        ref = {"frame": frame, "deviation_t": float(dt_), "radius_t": float(rt),
+               "deviation_r": None if dr is None else float(dr),
+               "radius_r": None if rr is None else float(rr)}  # fmt: skip
+        assert bodies[-1] == dumps(ref)
