@@ -74,14 +74,17 @@ def _write(path: Path, *, background: bool) -> None:
         w.summary({"status": "ok", "x": [1.5, math.nan]})
 
 
-@pytest.fixture(params=["process", "in-process"])
+@pytest.fixture(params=["process", "spawned process", "in-process"])
 def where(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
-    """Both ways a BackgroundRunLogWriter writes: from its log process (started at once) and,
-    for a log that closes below START_BYTES, by replaying the records in this process."""
+    """Every way a BackgroundRunLogWriter writes: from its log process (started at once; a fork
+    of this one, or a new interpreter with KINTEACH_LOG_PROCESS=spawn) and, for a log that
+    closes below START_BYTES, by replaying the records in this process."""
     import kinteach.record.background as bgmod
 
-    if request.param == "process":
+    if request.param != "in-process":
         monkeypatch.setattr(bgmod, "START_BYTES", 0)
+    if request.param == "spawned process":
+        monkeypatch.setenv("KINTEACH_LOG_PROCESS", "spawn")
     return request.param
 
 
