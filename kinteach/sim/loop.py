@@ -167,7 +167,6 @@ class _Loop:
         self._sorted_views = tuple(self.frame_views[i] for i, _name in self._frame_order)
         self._frames_pattern: tuple | None = None  # which references were None last sample
         self._frames_layout: tuple = ()
-        self._ref_buf: dict[int, np.ndarray] = {}  # n -> (n, 7) for the reference quaternions
         self._link_poses = np.zeros((len(self.link_views), 7))
         self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
         self._zero_nv = np.zeros(nv)
@@ -214,18 +213,15 @@ class _Loop:
         elif flat:  # one flat list in the sorted-name order /frames keeps (writer.frames_flat)
             vals: list[float] = []
             layout = []
-            R_refs = [
-                tel_ref[name][1] if name in tel_ref else None for _i, name in self._frame_order
-            ]
-            ref_quats = self._ref_quats_of(R_refs)
-            for (i, name), R_ref, rq in zip(self._frame_order, R_refs, ref_quats, strict=True):
+            for i, name in self._frame_order:  # (without the kernels: see frames_views)
                 x, y, z, qx, qy, qz, qw = rows[i]
                 vals += (x, y, z, qw, qx, qy, qz)
                 r = ref_now.get(name)
+                R_ref = tel_ref[name][1] if name in tel_ref else None
                 if r is not None:
                     vals += r
                 if R_ref is not None:
-                    vals += rq
+                    vals += self._ref_quat(name, R_ref)
                 layout.append((name, 3, 4, -1 if r is None else len(r), -1 if R_ref is None else 4))
             log.frames_flat(t, tuple(layout), vals)
         else:
@@ -276,30 +272,6 @@ class _Loop:
             else:
                 for frame, (dev_t, rad_t, dev_r, rad_r) in tube.items():
                     log.tube(t, frame, dev_t, rad_t, dev_r, rad_r)
-
-    def _ref_quats_of(self, R_refs: list) -> list:
-        """(w, x, y, z) of each reference rotation (None stays None): one kernel call for a
-        controller whose references move (the tube's), else ``_quat_wxyz`` per frame."""
-        kern = self.kernels
-        given = [(_ZERO3, R) for R in R_refs if R is not None]
-        if kern is None or len(given) < 2:
-            return [
-                None if R is None else self._ref_quat(name, R)
-                for (_i, name), R in zip(self._frame_order, R_refs, strict=True)
-            ]
-        buf = self._ref_buf.get(len(given))
-        if buf is None:
-            buf = self._ref_buf[len(given)] = np.zeros((len(given), 7))
-        kern.poses_xyzquat(tuple(given), buf)
-        it = iter(buf[:, 3:].tolist())
-        out = []
-        for R in R_refs:
-            if R is None:
-                out.append(None)
-            else:
-                qx, qy, qz, qw = next(it)
-                out.append((qw, qx, qy, qz))
-        return out
 
     def _ref_quat(self, name: str, R_ref: np.ndarray) -> tuple[float, float, float, float]:
         """``_quat_wxyz(R_ref)``, recomputed only when R_ref's values change (usually held)."""
