@@ -285,6 +285,53 @@ def _on_axes(J_C: np.ndarray, chain: ContactChain, positions: range) -> bool:
     return True
 
 
+def contact_resolver(  # noqa: ANN201
+    model,
+    data,
+    chains: Sequence[ContactChain],
+    thresholds: np.ndarray,
+    damping: float = FORCE_DAMPING,
+):
+    """``kinteach.native``'s ``ContactResolver`` for ``chains`` on ``data``, or None.
+
+    The resolver does in one C call what ``ForceEstimator.step`` does after the observer (every
+    chain's ``contact_index``, the hint, ``resolve_contact`` with ``_candidate`` and
+    ``_on_axes``), reading zero-copy views of ``data.J`` (the world-frame joint Jacobian columns
+    [v at the world origin; w], (6, nv)) and of each chain joint's ``data.oMi[j]`` translation
+    and rotation, which Pinocchio updates in place; so it is valid for this ``data`` only (it
+    keeps ``data`` referenced). The point Jacobian of a link end P on joint j's body is formed
+    as ``getJointJacobian(LOCAL_WORLD_ALIGNED)`` and ``point_jacobian`` form it, operation for
+    operation (so ties round alike): column k = ``(v_k - o x w_k) - [P - o]_x w_k`` (which is
+    ``v_k + w_k x P``) for the dofs k that move j (``model.supports[j]``), 0 elsewhere, with o
+    joint j's origin. The constants ``RESIDUAL_REL``, ``AXIS_TOL_M`` and ``TIE_REL`` are passed
+    from here (one source of truth).
+
+    None when the kernels are missing or off, when ``data.J`` is not (6, nv) (justin19's Data
+    has extra columns for its mimic joints) or when a chain joint is not 1-DoF: the Python path
+    (``contact_index`` + ``resolve_contact``) runs then, and stays the reference.
+    """
+    kern = native.kernels()
+    cls = getattr(kern, "ContactResolver", None) if kern is not None else None
+    if cls is None:
+        return None
+    J = data.J
+    if J.shape != (6, model.nv) or any(model.nvs[j] != 1 for c in chains for j in c.joints):
+        return None
+    specs = []
+    for chain in chains:
+        supports = []
+        for j in chain.joints:
+            dofs: list[int] = []
+            for s in model.supports[j].tolist()[1:]:  # joint ids root..j, without the universe
+                dofs.extend(range(int(model.idx_vs[s]), int(model.idx_vs[s] + model.nvs[s])))
+            supports.append(tuple(dofs))
+        origins = tuple(data.oMi[j].translation for j in chain.joints)  # (3,) views
+        rotations = tuple(data.oMi[j].rotation for j in chain.joints)  # (3, 3) views
+        specs.append((chain.dofs, chain.offsets, origins, rotations, tuple(supports)))
+    return cls(J, tuple(specs), np.ascontiguousarray(thresholds, dtype=float), float(damping),
+               RESIDUAL_REL, AXIS_TOL_M, TIE_REL, data)  # fmt: skip
+
+
 def as_thresholds(thresholds: float | Sequence[float] | np.ndarray, nv: int) -> np.ndarray:
     """Per-joint thresholds (nv,) [Nm] from a scalar or a sequence; positive, finite."""
     thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (nv,)).copy()

@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from kinteach import native
 from kinteach.estimation.contact import (
     DEFAULT_THRESHOLD,
     FORCE_DAMPING,
@@ -28,6 +29,7 @@ from kinteach.estimation.contact import (
     as_thresholds,
     build_chain,
     contact_index,
+    contact_resolver,
     resolve_contact,
 )
 from kinteach.estimation.observer import DEFAULT_GAIN, MomentumObserver
@@ -57,7 +59,7 @@ class ForceEstimator:
     ``force_damping`` the DLS lambda [m] of the force solve.
     """
 
-    __slots__ = ("_chains", "_damp", "_hint", "_model", "_thr", "observer")
+    __slots__ = ("_chains", "_damp", "_hint", "_model", "_rdata", "_resolver", "_thr", "observer")
 
     def __init__(
         self,
@@ -83,6 +85,8 @@ class ForceEstimator:
         self._damp = float(force_damping)
         self.observer = MomentumObserver(model, dt, gain, damping=damping)
         self._hint: tuple[int, int] | None = None  # (chain, index) resolved at the last step
+        self._rdata = None  # the pinocchio Data the resolver was built for
+        self._resolver = None  # its kinteach.native ContactResolver (None: the Python path)
 
     @property
     def chains(self) -> tuple[ContactChain, ...]:
@@ -96,8 +100,21 @@ class ForceEstimator:
 
     def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> ForceEstimate:
         """Observer update with the applied torque ``tau`` (nv,) [Nm]; ``data`` fresh at (q, qd)
-        (``M``, ``nle``, ``J``, ``oMi``: the loop contract of ``kinteach.control.interface``)."""
+        (``M``, ``nle``, ``J``, ``oMi``: the loop contract of ``kinteach.control.interface``).
+
+        With the C kernels the contact resolution after the observer is one call of a
+        ``ContactResolver`` built for ``data`` on first use (``contact.contact_resolver``: it
+        reads ``data``'s Jacobian and placements in place, so it is rebuilt when another Data
+        comes): the same (link, point, f_e, chain) as the Python path below to rounding, and the
+        same hint. ~1.5 us instead of 7-25 us on the lwr4."""
         tau_e = self.observer.step(q, qd, tau, data)
+        if native.kernels() is not None:
+            if data is not self._rdata:
+                self._rdata = data
+                self._resolver = contact_resolver(self._model, data, self._chains, self._thr,
+                                                  self._damp)  # fmt: skip
+            if self._resolver is not None:
+                return self._resolved(tau_e)
         best, best_i = -1, -1
         for n, chain in enumerate(self._chains):
             i = contact_index(tau_e, self._thr, chain)
@@ -111,3 +128,14 @@ class ForceEstimator:
         i, p, f = resolve_contact(self._model, data, chain, best_i, tau_e, self._damp, hint)
         self._hint = (best, i)
         return ForceEstimate(tau_e, chain.links[i], p, f, chain.tip)
+
+    def _resolved(self, tau_e: np.ndarray) -> ForceEstimate:
+        """``step``'s contact resolution by the native resolver (fresh p, f: estimates are kept)."""
+        p, f = np.empty(3), np.empty(3)  # (3,) [m], (3,) [N] world
+        hc, hi = (-1, -1) if self._hint is None else self._hint
+        found = self._resolver.resolve(tau_e, hc, hi, p, f)  # (chain, index) or None
+        self._hint = found
+        if found is None:
+            return ForceEstimate(tau_e, None, None, _ZERO3, None)
+        chain = self._chains[found[0]]
+        return ForceEstimate(tau_e, chain.links[found[1]], p, f, chain.tip)
