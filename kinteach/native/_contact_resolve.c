@@ -30,6 +30,8 @@
  *     forms them (bit-identical, measured), then contact_force's J_C = Jv - [p - o]x Jw, damped
  *     solve by cofactors and residual. Columns of dofs not supporting the joint are zero.
  *   p, f receive the chosen contact point [m, world] and force [N, world].
+ candidate(tau_e, chain, index, p, f, J_C | None) -> residual: one link end's point, force,
+ *   residual and J_C, as contact._candidate gives them (the tests compare the two).
  * No allocation per call (the (chain, index) result tuple aside); ValueError/TypeError on bad
  * arguments.
  */
@@ -412,11 +414,56 @@ static PyObject *cr_resolve(ContactResolverObject *s, PyObject *const *args, Py_
     return out;
 }
 
+/* candidate(tau_e, chain, index, p, f, J_C | None) -> residual: one link end's point, force
+ * and residual (and its J_C (3, nv)), as contact._candidate gives them (for tests). */
+static PyObject *cr_candidate(ContactResolverObject *s, PyObject *const *args,
+                              Py_ssize_t nargs) {
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError,
+                        "candidate(tau_e, chain, index, p, f, J_C) takes 6 arguments");
+        return NULL;
+    }
+    const Py_ssize_t c = PyNumber_AsSsize_t(args[1], PyExc_OverflowError);
+    if (c == -1 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t i = PyNumber_AsSsize_t(args[2], PyExc_OverflowError);
+    if (i == -1 && PyErr_Occurred()) return NULL;
+    if (c < 0 || c >= s->nchains) {
+        PyErr_Format(PyExc_ValueError, "chain: %zd outside [0, %zd)", c, s->nchains);
+        return NULL;
+    }
+    if (i < 0 || i >= s->chains[c].n) {
+        PyErr_Format(PyExc_ValueError, "index: %zd outside [0, %zd)", i, s->chains[c].n);
+        return NULL;
+    }
+    Py_buffer b[4] = {{0}};
+    view v[4];
+    PyObject *out = NULL;
+    if (get_view(args[0], &b[0], &v[0], 1, s->nv, -1, 0, "tau_e") < 0 ||
+        get_view(args[3], &b[1], &v[1], 1, 3, -1, 1, "p") < 0 ||
+        get_view(args[4], &b[2], &v[2], 1, 3, -1, 1, "f") < 0 ||
+        (args[5] != Py_None && get_view(args[5], &b[3], &v[3], 2, 3, s->nv, 1, "J_C") < 0))
+        goto done;
+    double JC[3][NV_MAX], p[3], f[3];
+    cr_point_jacobian(s, &s->chains[c], i, JC, p);
+    const double res = cr_force(s, JC, v[0], f);
+    for (int a = 0; a < 3; a++) V1(v[1], a) = p[a], V1(v[2], a) = f[a];
+    if (args[5] != Py_None)
+        for (int a = 0; a < 3; a++)
+            for (Py_ssize_t k = 0; k < s->nv; k++) V2(v[3], a, k) = JC[a][k];
+    out = PyFloat_FromDouble(res);
+done:
+    for (int k = 0; k < 4; k++) PyBuffer_Release(&b[k]);
+    return out;
+}
+
 static PyMethodDef cr_methods[] = {
     {"resolve", (PyCFunction)(void (*)(void))cr_resolve, METH_FASTCALL,
      "resolve(tau_e, hint_chain, hint_index, p, f) -> (chain, index) or None: the contact "
      "link of ForceEstimator.step (threshold rule over the chains, hint, hidden distal "
      "contacts); p (3,) [m] and f (3,) [N] receive its point and force."},
+    {"candidate", (PyCFunction)(void (*)(void))cr_candidate, METH_FASTCALL,
+     "candidate(tau_e, chain, index, p, f, J_C) -> residual [Nm]: the contact at the end of "
+     "link index of chain: point p (3,) [m], force f (3,) [N], J_C (3, nv) (or None)."},
     {NULL, NULL, 0, NULL},
 };
 
