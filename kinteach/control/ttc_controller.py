@@ -378,6 +378,8 @@ class TTCController:
             ns_frame, ns_fid, ns_ref = refs.nullspace
             Pn, Vn, _ = ns_ref.table
             self.ns = (ns_frame, int(ns_fid), Pn.tolist(), Vn.tolist(), Pn.shape[0] - 1)
+            self._ns_tables = (np.ascontiguousarray(Pn, dtype=float),
+                               np.ascontiguousarray(Vn, dtype=float))  # fmt: skip
         self.definitions = DEFINITIONS_TEACH if self.ns is not None else DEFINITIONS_PLAIN
         self.names = [definition_name(d) for d in self.definitions]
         self._uses_ic = [T_IC in d for d in self.definitions]
@@ -409,6 +411,7 @@ class TTCController:
             e[j] = 1.0
             e.flags.writeable = False
             self._onehot.append(e)
+        self._single = tuple((j,) for j in range(len(self.definitions)))
         self.reset(0.0, np.asarray(refs.q0, dtype=float), np.zeros(self.nv))
 
     # -- loop contract --------------------------------------------------------------------------
@@ -434,6 +437,9 @@ class TTCController:
         k = native.kernels()  # prioritized_solve: a definition's whole stack in C, or None
         self._stack_solve = None if k is None else k.prioritized_solve
         self._k = k  # log3_of_product, push_row, symv_add (None: numpy)
+        self._core = self._make_core()  # the whole velocity law in C, or None
+        self._adapted = self.touch.adapted
+        self._ns_k = 0
         self._w_rot = np.empty(3)
         self.transitions: list[dict[str, Any]] = []
         self._steps_in = [0] * len(self.definitions)
@@ -451,11 +457,7 @@ class TTCController:
         at this step; ``d`` is dropped (None) at the first step without a new estimate, after
         which ``R local`` is taken at the current joint pose.
         """
-        j = self._joint_of.get(est.link)
-        if j is None:
-            model = self.ctx.model
-            j = int(model.frames[model.getFrameId(est.link)].parentJoint)
-            self._joint_of[est.link] = j
+        j = self._joint_of_link(est.link)
         Mj = self.ctx.data.oMi[j]
         local, d = point_in_frame(
             Mj.rotation.tolist(), Mj.translation.tolist(), est.point.tolist()
@@ -495,8 +497,145 @@ class TTCController:
         J_c = point_jacobian_rows(J, r)  # (3, nv) v_p = v_o + w x r = (Jv - [r]_x Jw) qd
         return TaskTerm(J_c, self.opts.admittance * f_e)
 
+    def _make_core(self) -> Any:
+        """``kinteach.native``'s ``TTCCore`` on this controller's Data, or None.
+
+        The core computes steps 3-4 of the module docstring (the tasks, the stacks, the blend,
+        the speed limit) in one call, reading the Jacobian and the poses from views into
+        ``ctx.data``. It needs the measured-state feedback (the default) and a Data whose
+        Jacobian has one column per joint velocity (not justin19's mimic-extended one);
+        otherwise the Python laws below run (they are the reference: ``tests/native``).
+        """
+        k = self._k
+        model, data = self.ctx.model, self.ctx.data
+        nv = self.nv
+        if k is None or not hasattr(k, "TTCCore") or self._commanded:
+            return None
+        if tuple(data.J.shape) != (6, nv):
+            return None
+
+        def mask(joint: int) -> np.ndarray:  # (nv,) 1 for the dofs that move the joint
+            m = np.zeros(nv)
+            for s in model.supports[joint]:
+                if s > 0:
+                    m[model.idx_vs[s] : model.idx_vs[s] + model.nvs[s]] = 1.0
+            return m
+
+        oMf, oMi = data.oMf, data.oMi
+        ee_joint = model.frames[self.fid].parentJoint
+        ns = None
+        if self.ns is not None:
+            ns_fid = self.ns[1]
+            ns = (oMf[ns_fid].translation, mask(model.frames[ns_fid].parentJoint),
+                  *self._ns_tables)  # fmt: skip
+        joints = (None,) + tuple(
+            (oMi[j].translation, oMi[j].rotation, mask(j)) for j in range(1, model.njoints)
+        )
+        code = {T_EE: 0, T_IC: 1, T_NS: 2}
+        opts = self.opts
+        return k.TTCCore(
+            data.J,
+            (oMf[self.fid].translation, oMf[self.fid].rotation),
+            self.R0,
+            mask(ee_joint),
+            ns,
+            joints,
+            tuple(tuple(code[n] for n in d) for d in self.definitions),
+            self._along,
+            (opts.position_gain, opts.orientation_gain, self._e_max2, opts.admittance,
+             DEFAULT_DAMPING, DEFAULT_RANK_TOL, DIRECTION_MIN_N),  # fmt: skip
+            self.v_max,
+        )
+
+    def _joint_of_link(self, link: str) -> int:
+        """The joint moving the touched link (cached)."""
+        j = self._joint_of.get(link)
+        if j is None:
+            model = self.ctx.model
+            j = int(model.frames[model.getFrameId(link)].parentJoint)
+            self._joint_of[link] = j
+        return j
+
+    def _definition(self, t: float, index: int) -> tuple[np.ndarray, Sequence[int]]:
+        """Record a change of the target definition and step eq. 2 toward it: ``(w (l,),
+        the active definitions)``."""
+        if index != self._index:
+            self.transitions.append(
+                {"t": round(t, 6), "from": self.names[self._index], "to": self.names[index],
+                 "force_n": round(self.rule.filtered_force, 4)}
+            )  # fmt: skip
+            self._index = index
+            self._held = 0
+        self._steps_in[index] += 1
+        # eq. 2; once a target has been held for SETTLED_S the weights equal e_target to
+        # rounding, and stepping them changes nothing: skip it
+        self._held += 1
+        if self._held <= self._settled_steps:
+            return self.ttc.step(index), self.ttc.active(ACTIVE_WEIGHT)
+        return self._onehot[index], self._single[index]
+
+    def _step_core(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """``step`` with the tasks, stacks, blend and speed limit in ``TTCCore``."""
+        core = self._core
+        est = getattr(self.ctx.estimator, "last", None)
+        if est is not None and est.link is not None:
+            f = core.contact(self._joint_of_link(est.link), est.point, est.f_e)
+        else:
+            f = core.contact(-1, None, None)
+        raw = self.rule.step(f)
+        touch = self.touch
+        if self._adapted:
+            p_meas = self.ctx.data.oMf[self.fid].translation.tolist()
+            p_ref, v_ref = touch.step(t, p_meas, raw > 0)
+            index = 2 if (raw > 0 and touch.waiting) else raw
+        else:  # the reference is the primitive's: the frame's position is not needed
+            p_ref, v_ref = touch.step(t, None, raw > 0)  # type: ignore[arg-type]
+            index = raw
+        w, active = self._definition(t, index)
+        self._p_ref = p_ref
+        k_ns = 0
+        ns = self.ns
+        if ns is not None:
+            k_ns = int(touch.primitive_time(t) * self._inv_dt + 0.5)
+            self._ns_k = k_ns
+        if self._adapted:
+            self._add_error(self.frame, p_meas, p_ref)
+            if ns is not None:
+                r = ns[2][k_ns if k_ns < ns[4] else ns[4]]
+                self._add_error(ns[0], self.ctx.data.oMf[ns[1]].translation.tolist(), r)
+        qdot = np.empty(self.nv)  # (nv,) rad/s
+        bound = core.step(w, active, p_ref, v_ref, k_ns, qdot)
+        if self.opts.record:
+            self._record(t, w, qdot, bound)
+        return self._servo_torque(t, q, qd, qdot)
+
+    def _record(self, t: float, w: np.ndarray, qdot: np.ndarray, bound: float) -> None:
+        tr = self.trace
+        tr["t"].append(t)
+        tr["w"].append(np.array(w))
+        tr["qdot_norm"].append(float(np.linalg.norm(qdot)))
+        tr["bound"].append(bound)
+        tr["qdot"].append(qdot.copy())
+
+    def _servo_torque(
+        self, t: float, q: np.ndarray, qd: np.ndarray, qdot: np.ndarray
+    ) -> np.ndarray:
+        """Step 5: ``qdot`` through the joint servo (+ ``M(q) qddot_d``), torque (nv,) [Nm]."""
+        self.servo.command(qdot)
+        tau = self.servo.step(t, q, qd)
+        if self._ff:  # + M(q) qddot_d, qddot_d by the backward difference; M's upper triangle
+            kern = self._k
+            if kern is not None:  # in place into the servo's fresh torque
+                kern.symv_add(tau, self._inv_dt, self.ctx.data.M, qdot, self._qdot)
+            else:
+                tau = tau + _symv(self._inv_dt, self.ctx.data.M, qdot - self._qdot, lower=0)
+        self._qdot = qdot
+        return tau
+
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Commanded torque (nv,) [Nm]: TTC's blended qdot through the joint servo."""
+        if self._core is not None:
+            return self._step_core(t, q, qd)
         pin, data, model, opts = self._pin, self.ctx.data, self.ctx.model, self.opts
         est = getattr(self.ctx.estimator, "last", None)
         if est is not None and est.link is not None:
@@ -521,22 +660,7 @@ class TTCController:
         p = M.translation.tolist() if self._commanded else p_meas
         p_ref, v_ref = self.touch.step(t, p_meas, raw > 0)
         index = 2 if (raw > 0 and self.touch.waiting) else raw
-        if index != self._index:
-            self.transitions.append(
-                {"t": round(t, 6), "from": self.names[self._index], "to": self.names[index],
-                 "force_n": round(self.rule.filtered_force, 4)}
-            )  # fmt: skip
-            self._index = index
-            self._held = 0
-        self._steps_in[index] += 1
-        # eq. 2; once a target has been held for SETTLED_S the weights equal e_target to
-        # rounding, and stepping them changes nothing: skip it
-        self._held += 1
-        if self._held <= self._settled_steps:
-            w = self.ttc.step(index)
-            active = self.ttc.active(ACTIVE_WEIGHT)
-        else:
-            w, active = self._onehot[index], [index]
+        w, active = self._definition(t, index)
         # T_ee: 6-D, xdot = [v_ref + K_p e_p (clipped); K_o vee(log(R0 R^T))]
         kp = opts.position_gain
         e0, e1, e2 = p_ref[0] - p[0], p_ref[1] - p[1], p_ref[2] - p[2]
@@ -584,31 +708,18 @@ class TTCController:
                     qdot_j if bound is not None else None,
                 )
         if opts.record:
-            tr = self.trace
-            tr["t"].append(t)
-            tr["w"].append(np.array(w))
-            tr["qdot_norm"].append(float(np.linalg.norm(qdot)))
             if bound is None:
                 b = max(float(np.linalg.norm(qdots[j])) for j in active)
             else:
                 b = float(np.linalg.norm(bound))
-            tr["bound"].append(max(b, q0_norm))
-            tr["qdot"].append(qdot.copy())
-        self.servo.command(qdot)
-        tau = self.servo.step(t, q, qd)
-        if self._ff:  # + M(q) qddot_d, qddot_d by the backward difference; M's upper triangle
-            if kern is not None:  # in place into the servo's fresh torque
-                kern.symv_add(tau, self._inv_dt, data.M, qdot, self._qdot)
-            else:
-                tau = tau + _symv(self._inv_dt, data.M, qdot - self._qdot, lower=0)
-        self._qdot = qdot
-        return tau
+            self._record(t, w, qdot, max(b, q0_norm))
+        return self._servo_torque(t, q, qd, qdot)
 
     def _speed_limit(
         self,
         qdot: np.ndarray,
         terms: Mapping[str, TaskTerm],
-        active: list[int],
+        active: Sequence[int],
         qdots: np.ndarray | None,
         qdot_one: np.ndarray | None,
     ) -> tuple[np.ndarray, float]:
@@ -624,7 +735,7 @@ class TTCController:
         """
         if qdots is not None and 0 in active:
             q0 = qdots[0]
-        elif qdot_one is not None and active == [0]:
+        elif qdot_one is not None and len(active) == 1 and active[0] == 0:
             q0 = qdot_one
         else:
             q0 = self._solve_one(self.definitions[0], terms)
@@ -683,7 +794,7 @@ class TTCController:
             )
         return self._zero_nv if qdot is None else qdot
 
-    def _solve(self, active: list[int], terms: Mapping[str, TaskTerm]) -> np.ndarray:
+    def _solve(self, active: Sequence[int], terms: Mapping[str, TaskTerm]) -> np.ndarray:
         """``qdot^j`` (l, nv) of the active definitions; shared prefixes solved once."""
         qdots = np.zeros((len(self.definitions), self.nv))
         solve = self._stack_solve
@@ -724,7 +835,9 @@ class TTCController:
         (p_ref (3,) m, R_ref (3, 3) | None)} for the EE and the null-space frame, ``q_ref``,
         ``qdot_cmd`` (nv,) rad/s, ``ttc_force_n`` (the filtered force norm)."""
         ref = {self.frame: (self._p_ref, self.R0)}
-        if self.ns is not None and self._ns_ref is not None:
+        if self.ns is not None and self._core is not None:  # the row the core used
+            ref[self.ns[0]] = (self.ns[2][min(self._ns_k, self.ns[4])], None)
+        elif self.ns is not None and self._ns_ref is not None:
             ref[self.ns[0]] = (self._ns_ref, None)
         return {
             "ttc_definition": self.names[self._index],

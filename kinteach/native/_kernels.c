@@ -390,14 +390,23 @@ done:
 /* Thin SVD of Jbar (m, nv) by one-sided Jacobi on the columns of B = Jbar^T (nv, m):
  * B G = W with orthogonal columns, so Jbar = G diag(s) V^T with s_i = |W_i|, V_i = W_i / s_i.
  * Outputs sorted by s descending: s (m,), U (m, m) = G column-permuted, V (m, nv) rows V_i
- * (zero for s_i = 0). Returns 0, or 1 if it did not converge in 60 sweeps. */
+ * (zero for s_i = 0). Returns 0, or 1 if it did not converge in 60 sweeps.
+ * A column whose norm is below 8 eps ||Jbar||_F is rounding noise (a zero singular value of a
+ * rank-deficient Jbar): it is not rotated against the others, because rounding keeps it from
+ * ever becoming orthogonal to them relative to its own norm (the sweeps would not converge);
+ * its singular value is far below any rank tolerance, so it is dropped either way. */
 static int svd_jacobi(int m, Py_ssize_t nv, const double *Jbar, double *s, double U[M_MAX][M_MAX],
                       double *V) {
     double W[M_MAX][NV_MAX], G[M_MAX][M_MAX];
+    double fro2 = 0.0;
     for (int i = 0; i < m; i++) {
-        for (Py_ssize_t c = 0; c < nv; c++) W[i][c] = Jbar[i * nv + c];
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            W[i][c] = Jbar[i * nv + c];
+            fro2 += W[i][c] * W[i][c];
+        }
         for (int j = 0; j < m; j++) G[i][j] = i == j ? 1.0 : 0.0; /* G[row][col] */
     }
+    const double noise2 = 64.0 * 4.930380657631324e-32 * fro2; /* (8 eps)^2 ||Jbar||_F^2 */
     int converged = 0;
     for (int sweep = 0; sweep < 60 && !converged; sweep++) {
         converged = 1;
@@ -409,7 +418,9 @@ static int svd_jacobi(int m, Py_ssize_t nv, const double *Jbar, double *s, doubl
                     beta += W[b][c] * W[b][c];
                     gamma += W[a][c] * W[b][c];
                 }
-                if (gamma == 0.0 || fabs(gamma) <= 1e-15 * sqrt(alpha * beta)) continue;
+                if (gamma == 0.0 || fabs(gamma) <= 1e-15 * sqrt(alpha * beta) ||
+                    alpha <= noise2 || beta <= noise2)
+                    continue;
                 converged = 0;
                 const double zeta = (beta - alpha) / (2.0 * gamma);
                 const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));

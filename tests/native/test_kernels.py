@@ -205,17 +205,22 @@ def _stack(rng: np.random.Generator, nv: int, kind: int) -> list:
             J[0] = terms[0].J[0]  # a direction a higher task already took (rank drop)
         elif kind == 4:
             J[:, 2] = 0.0  # a joint no task moves
+        elif kind == 5 and m > 1:  # a contact point near the base: two joints move it, and
+            J[:, 2:] = 0.0  # with 3 rows one singular value is exactly 0 (rounding noise in
+            J *= 0.01  # the SVD, which must not be chased: it kept 60 sweeps from converging)
+            J[-1] = -(J[0] + J[1]) if m == 3 else J[-1]
         terms.append(TaskTerm(J, rng.standard_normal(m)))
     return terms
 
 
 @needs_kernels
-@pytest.mark.parametrize("kind", range(5))
+@pytest.mark.parametrize("kind", range(6))
 @pytest.mark.parametrize("nv", [7, 19])
 def test_prioritized_solve_matches_the_recursion(nv: int, kind: int) -> None:
     """prioritized_solve equals prioritized_velocity (the damped-SVD recursion with its
     one-row and Cholesky paths) on random stacks: well-conditioned, near-singular, all damped,
-    rank-deficient against a higher task, with a joint no task uses."""
+    rank-deficient against a higher task, with a joint no task uses, exactly rank-deficient
+    (a zero singular value)."""
     from kinteach.control.prioritized import (
         DEFAULT_DAMPING,
         DEFAULT_RANK_TOL,
