@@ -106,7 +106,8 @@ class ForceEstimator:
         ``ContactResolver`` built for ``data`` on first use (``contact.contact_resolver``: it
         reads ``data``'s Jacobian and placements in place, so it is rebuilt when another Data
         comes): the same (link, point, f_e, chain) as the Python path below to rounding, and the
-        same hint. ~1.5 us instead of 7-25 us on the lwr4."""
+        same hint. On the lwr4 the whole step takes 2.3-2.8 us (observer 1.3 us) with it, 7.7-23
+        us without (the distal-link searches cost the most)."""
         tau_e = self.observer.step(q, qd, tau, data)
         if native.kernels() is not None:
             if data is not self._rdata:
