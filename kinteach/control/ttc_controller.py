@@ -533,6 +533,15 @@ class TTCController:
         )
         code = {T_EE: 0, T_IC: 1, T_NS: 2}
         opts = self.opts
+        gains = (
+            opts.position_gain,
+            opts.orientation_gain,
+            self._e_max2,
+            opts.admittance,
+            DEFAULT_DAMPING,
+            DEFAULT_RANK_TOL,
+            DIRECTION_MIN_N,
+        )
         return k.TTCCore(
             data.J,
             (oMf[self.fid].translation, oMf[self.fid].rotation),
@@ -542,8 +551,7 @@ class TTCController:
             joints,
             tuple(tuple(code[n] for n in d) for d in self.definitions),
             self._along,
-            (opts.position_gain, opts.orientation_gain, self._e_max2, opts.admittance,
-             DEFAULT_DAMPING, DEFAULT_RANK_TOL, DIRECTION_MIN_N),  # fmt: skip
+            gains,
             self.v_max,
         )
 

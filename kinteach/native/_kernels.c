@@ -31,6 +31,10 @@
  *   pack_floats(buf, sid, parts) -> n                          a log record's floats
  *   pack_frames(buf, sid, t, views, refs, ref_Rs) -> n         a /frames record from views
  *
+ * and two types that hold views into a Pinocchio Data (built once per run, one call a step):
+ *   ContactResolver (_contact_resolve.c)   the estimator's contact link, point and force
+ *   TTCCore (_ttc_core.c)                  TTC's tasks, stacks, blend and speed limit
+ *
  * Built by hatch_build.py at install time; kinteach.native falls back to the numpy laws when
  * this extension is missing.
  */
