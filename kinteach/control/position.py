@@ -173,6 +173,13 @@ class JointVelocityServo:
         self._q_used = self._q_d
         self._qdot = np.zeros_like(self._q_d)
 
+    def advance(self, qdot: np.ndarray, q_d_next: np.ndarray) -> None:
+        """The state after a step whose torque was computed elsewhere with this servo's law
+        (``kinteach.native``'s ``TTCCore``): ``qdot`` (nv,) [rad/s] was commanded and
+        ``q_d_next`` (nv,) [rad] is the integrated, clipped reference."""
+        self._qdot = qdot
+        self._q_used, self._q_d = self._q_d, q_d_next
+
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         kernel = self._kernel
         if kernel is not None:  # the same two lines in C (kinteach.native.servo_step)

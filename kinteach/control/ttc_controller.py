@@ -500,8 +500,8 @@ class TTCController:
     def _make_core(self) -> Any:
         """``kinteach.native``'s ``TTCCore`` on this controller's Data, or None.
 
-        The core computes steps 3-4 of the module docstring (the tasks, the stacks, the blend,
-        the speed limit) in one call, reading the Jacobian and the poses from views into
+        The core computes steps 3-5 of the module docstring (the tasks, the stacks, the blend,
+        the speed limit, the servo) in one call, reading the Jacobian and the poses from views into
         ``ctx.data``. It needs the measured-state feedback (the default) and a Data whose
         Jacobian has one column per joint velocity (not justin19's mimic-extended one);
         otherwise the Python laws below run (they are the reference: ``tests/native``).
@@ -533,6 +533,9 @@ class TTCController:
         )
         code = {T_EE: 0, T_IC: 1, T_NS: 2}
         opts = self.opts
+        servo = self.servo
+        if servo._kernel is None or tuple(data.M.shape) != (nv, nv):
+            return None
         gains = (
             opts.position_gain,
             opts.orientation_gain,
@@ -542,7 +545,7 @@ class TTCController:
             DEFAULT_RANK_TOL,
             DIRECTION_MIN_N,
         )
-        return k.TTCCore(
+        core = k.TTCCore(
             data.J,
             (oMf[self.fid].translation, oMf[self.fid].rotation),
             self.R0,
@@ -554,6 +557,9 @@ class TTCController:
             gains,
             self.v_max,
         )
+        core.servo(data.g, data.M, servo.Kp, servo.Kd, servo.q_min, servo.q_max, self.ctx.dt,
+                   self._ff)  # fmt: skip
+        return core
 
     def _joint_of_link(self, link: str) -> int:
         """The joint moving the touched link (cached)."""
@@ -583,7 +589,7 @@ class TTCController:
         return self._onehot[index], self._single[index]
 
     def _step_core(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """``step`` with the tasks, stacks, blend and speed limit in ``TTCCore``."""
+        """``step`` with the tasks, stacks, blend, speed limit and servo in ``TTCCore``."""
         core = self._core
         est = getattr(self.ctx.estimator, "last", None)
         if est is not None and est.link is not None:
@@ -611,11 +617,16 @@ class TTCController:
             if ns is not None:
                 r = ns[2][k_ns if k_ns < ns[4] else ns[4]]
                 self._add_error(ns[0], self.ctx.data.oMf[ns[1]].translation.tolist(), r)
-        qdot = np.empty(self.nv)  # (nv,) rad/s
-        bound = core.step(w, active, p_ref, v_ref, k_ns, qdot)
+        nv = self.nv
+        qdot, tau, q_next = np.empty(nv), np.empty(nv), np.empty(nv)  # rad/s, Nm, rad
+        servo = self.servo  # step 5 in the same call: the servo's law, + M(q) qddot_d
+        bound = core.step(w, active, p_ref, v_ref, k_ns, qdot, q, qd, servo.q_d, self._qdot, tau,
+                          q_next)  # fmt: skip
+        servo.advance(qdot, q_next)
+        self._qdot = qdot
         if self.opts.record:
             self._record(t, w, qdot, bound)
-        return self._servo_torque(t, q, qd, qdot)
+        return tau
 
     def _record(self, t: float, w: np.ndarray, qdot: np.ndarray, bound: float) -> None:
         tr = self.trace

@@ -27,6 +27,12 @@
  *     w (l,) weights, active: indices of the definitions to solve (ascending), p_ref / v_ref
  *     (3 numbers each, m and m/s), k_ns the null-space table row, qdot (nv,) out; returns
  *     max(max_j ||qdot^j||, ||qdot^0||) over what was solved (Theorem 1's bound).
+ *   core.servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward)   holds data.g, data.M views and
+ *                                                   copies the servo's gains and limits; then
+ *   core.step(w, active, p_ref, v_ref, k_ns, qdot, q, qd, q_d, qdot_prev, tau, q_d_next)
+ *     also runs JointVelocityServo.step on this qdot (servo_step) and the acceleration
+ *     feed-forward (symv_add): tau = g + Kp (q_d - q) + Kd (qdot - qd)
+ *     [+ M (qdot - qdot_prev) / dt], q_d_next = clip(q_d + qdot dt, q_min, q_max).
  *
  * Frame Jacobians from the world one: column k of a point P fixed to a body moved by dof k is
  * [J_v,k + J_w,k x P; J_w,k] (LOCAL_WORLD_ALIGNED at P), zero for dofs that do not move it. */
@@ -62,6 +68,10 @@ typedef struct {
     double n[3];
     int have_n;
     double f[3];
+    /* the joint servo (servo()): gains and limits copied, data.g and data.M held */
+    int have_servo, ff;
+    view g, M;
+    double Kp[NV_MAX], Kd[NV_MAX], q_min[NV_MAX], q_max[NV_MAX], dt, inv_dt;
 } TTCCore;
 
 static int tc_hold(TTCCore *self, PyObject *o, view *v, int ndim, Py_ssize_t n0, Py_ssize_t n1,
@@ -292,6 +302,50 @@ static PyObject *TTCCore_contact(TTCCore *self, PyObject *const *args, Py_ssize_
     return PyFloat_FromDouble(sqrt(f0 * f0 + f1 * f1 + f2 * f2));
 }
 
+/* servo(g (nv,), M (nv, nv), Kp, Kd, q_min, q_max (nv,), dt, feedforward): see the header. */
+static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError,
+                        "servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward) takes 8 arguments");
+        return NULL;
+    }
+    if (self->have_servo) {
+        PyErr_SetString(PyExc_RuntimeError, "servo: already set");
+        return NULL;
+    }
+    const Py_ssize_t nv = self->nv;
+    int bad = 0;
+    const double dt = as_double(args[6], &bad);
+    const int ff = PyObject_IsTrue(args[7]);
+    if (bad || ff < 0) return NULL;
+    if (!(dt > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "servo: dt must be > 0");
+        return NULL;
+    }
+    double *dst[4] = {self->Kp, self->Kd, self->q_min, self->q_max};
+    static const char *names[4] = {"Kp", "Kd", "q_min", "q_max"};
+    for (int i = 0; i < 4; i++) {
+        Py_buffer b;
+        view v;
+        if (get_view(args[2 + i], &b, &v, 1, nv, -1, 0, names[i]) < 0) return NULL;
+        for (Py_ssize_t c = 0; c < nv; c++) dst[i][c] = V1(v, c);
+        PyBuffer_Release(&b);
+    }
+    const int n0 = self->nbufs;
+    if (tc_hold(self, args[0], &self->g, 1, nv, -1, "g") < 0) return NULL;
+    if (tc_hold(self, args[1], &self->M, 2, nv, nv, "M") < 0) {
+        PyBuffer_Release(&self->bufs[n0]);
+        self->nbufs = n0;
+        return NULL;
+    }
+    PyObject *refs = PyTuple_Pack(3, self->refs, args[0], args[1]);
+    if (refs == NULL) return NULL;
+    Py_SETREF(self->refs, refs);
+    self->dt = dt, self->inv_dt = 1.0 / dt, self->ff = ff;
+    self->have_servo = 1;
+    Py_RETURN_NONE;
+}
+
 typedef struct {
     int m;
     double J[M_MAX * NV_MAX];
@@ -322,10 +376,55 @@ static double tc_norm(const double *x, Py_ssize_t n) {
     return sqrt(s);
 }
 
+/* The joint servo on this step's qdot (servo_step, then symv_add): args are (q, qd, q_d,
+ * qdot_prev, tau, q_d_next). Returns 0, or -1 with an exception set. */
+static int tc_servo_step(const TTCCore *self, PyObject *const *args, const double *qdot) {
+    enum { S_Q, S_QD, S_QREF, S_QPREV, S_TAU, S_NEXT, S_N };
+    static const char *names[S_N] = {"q", "qd", "q_d", "qdot_prev", "tau", "q_d_next"};
+    const Py_ssize_t nv = self->nv;
+    Py_buffer b[S_N];
+    view v[S_N];
+    int got = 0, ok = 0;
+    for (; got < S_N; got++)
+        if (get_view(args[got], &b[got], &v[got], 1, nv, -1, got >= S_TAU, names[got]) < 0)
+            goto done;
+    {
+        const view g = self->g, M = self->M;
+        double tau[NV_MAX], d[NV_MAX];
+        for (Py_ssize_t i = 0; i < nv; i++) {
+            const double qr = V1(v[S_QREF], i), w = qdot[i];
+            tau[i] = V1(g, i) + self->Kp[i] * (qr - V1(v[S_Q], i)) +
+                     self->Kd[i] * (w - V1(v[S_QD], i));
+            double x = qr + w * self->dt;
+            if (x < self->q_min[i]) x = self->q_min[i]; /* np.clip; NaN stays NaN */
+            if (x > self->q_max[i]) x = self->q_max[i];
+            V1(v[S_NEXT], i) = x;
+            d[i] = w - V1(v[S_QPREV], i);
+        }
+        if (self->ff)
+            for (Py_ssize_t i = 0; i < nv; i++) {
+                double sum = 0.0;
+                for (Py_ssize_t j = 0; j < nv; j++)
+                    sum += (j >= i ? V2(M, i, j) : V2(M, j, i)) * d[j];
+                tau[i] += self->inv_dt * sum;
+            }
+        for (Py_ssize_t i = 0; i < nv; i++) V1(v[S_TAU], i) = tau[i];
+        ok = 1;
+    }
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return ok ? 0 : -1;
+}
+
 static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t nargs) {
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "step(w, active, p_ref, v_ref, k_ns, qdot) takes 6 "
-                                         "arguments");
+    if (nargs != 6 && nargs != 12) {
+        PyErr_SetString(PyExc_TypeError,
+                        "step(w, active, p_ref, v_ref, k_ns, qdot[, q, qd, q_d, qdot_prev, tau, "
+                        "q_d_next]) takes 6 or 12 arguments");
+        return NULL;
+    }
+    if (nargs == 12 && !self->have_servo) {
+        PyErr_SetString(PyExc_RuntimeError, "step: call servo(...) before stepping the servo");
         return NULL;
     }
     const Py_ssize_t nv = self->nv;
@@ -520,12 +619,16 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
         PyErr_SetString(PyExc_ArithmeticError, "TTCCore.step: the SVD did not converge");
         return NULL;
     }
+    if (nargs == 12 && tc_servo_step(self, args + 6, qdot) < 0) return NULL;
     return PyFloat_FromDouble(bound);
 }
 
 static PyMethodDef TTCCore_methods[] = {
     {"contact", (PyCFunction)(void (*)(void))TTCCore_contact, METH_FASTCALL,
      "contact(j, point, f_e) -> ||f_e|| [N]: this step's force estimate (j = -1: none)."},
+    {"servo", (PyCFunction)(void (*)(void))TTCCore_servo, METH_FASTCALL,
+     "servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward): hold the joint servo's terms, so "
+     "step(..., q, qd, q_d, qdot_prev, tau, q_d_next) also computes its torque."},
     {"step", (PyCFunction)(void (*)(void))TTCCore_step, METH_FASTCALL,
      "step(w, active, p_ref, v_ref, k_ns, qdot) -> bound: TTC's blended, speed-limited qdot "
      "(nv,) [rad/s] into qdot; returns max_j ||qdot^j|| (with ||qdot^0|| when limited)."},

@@ -70,6 +70,7 @@ def _links(model) -> list[str]:  # noqa: ANN001
         ({}, True),
         ({"interaction": "full", "ttc_order": 2, "f_s": 8.0}, True),
         ({"wait_for_touch": "both"}, False),
+        ({"acceleration_feedforward": False}, True),
     ],
 )
 def test_core_steps_equal_the_python_laws(options: dict, nullspace: bool) -> None:
@@ -161,7 +162,7 @@ def test_a_ttc_run_gives_the_same_numbers_with_and_without_the_core(tmp_path: Pa
 
 
 def test_bad_arguments_raise_instead_of_crashing() -> None:
-    """Wrong shapes and types are errors naming the argument."""
+    """Wrong shapes and types are errors naming the argument; the servo is set once."""
     a, _ = _pair({}, False)
     core = a.controller._core
     qdot = np.empty(7)
@@ -177,6 +178,11 @@ def test_bad_arguments_raise_instead_of_crashing() -> None:
         core.step(np.ones(2), (0,), (0, 0, 0), (0, 0, 0), 0, qdot)
     with pytest.raises(IndexError):
         core.contact(99, np.zeros(3), np.zeros(3))
+    with pytest.raises(RuntimeError, match="already"):
+        core.servo(a.pin_data.g, a.pin_data.M, *([np.ones(7)] * 4), 1e-3, True)
+    with pytest.raises(ValueError, match="tau"):
+        core.step(np.ones(3) / 3, (0,), (0, 0, 0), (0, 0, 0), 0, qdot, *([np.zeros(7)] * 4),
+                  np.zeros(6), np.zeros(7))  # fmt: skip
     with pytest.raises(TypeError):
         K.TTCCore()
     with pytest.raises(ValueError, match="task code"):
