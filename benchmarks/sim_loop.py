@@ -2,11 +2,12 @@
 
 Run:  python benchmarks/sim_loop.py [--seconds 10] [--robots lwr4,justin19] [--repeat 3]
                                     [--controllers impedance,ttc] [--blas-threads 1] [--numpy]
-                                    [--no-memory] [--no-parts] [--profile]
+                                    [--teach push|guide] [--no-memory] [--no-parts] [--profile]
 
 For each robot and controller (impedance on both robots, TTC on the LWR when
 kinteach/control/ttc_controller.py exists; a small line primitive, a 20 N teacher push on the
-primitive's frame), in one process:
+primitive's frame; ``--teach guide``: a guiding hand instead, as in a teaching run), in one
+process:
 - ``bare``: ``mj_step1``, state read, ``pin.computeAllTerms`` + ``updateFramePlacements``,
   gravity torque, ``mj_step2`` -- the floor any loop on this stack pays;
 - ``simulate``: the full ``kinteach.sim.simulate`` without a log, and with the MCAP log written
@@ -98,6 +99,21 @@ def push_script(frame: str, tmp: Path) -> Path:
     p.write_text(
         f'name = "20 N push"\n[[force]]\nframe = "{frame}"\nstart = 0.5\n'
         "direction = [0.0, 0.0, -1.0]\nmagnitude = 20.0\n"
+    )
+    return p
+
+
+def guide_script(frame: str, tmp: Path, seconds: float, target) -> Path:  # noqa: ANN001
+    """A guiding hand (a spring, as ``teach/new_goal.toml``) pulling the frame 6 cm aside
+    from 0.5 s to 80 % of the run: forces that change every step and hover around TTC's
+    thresholds (transitions, two or three definitions active)."""
+    p = tmp / f"guide_{frame}.toml"
+    x, y, z = (float(v) for v in target)
+    p.write_text(
+        f'name = "guide"\n[[guide]]\nframe = "{frame}"\nstart = 0.5\nstop = {0.8 * seconds:g}\n'
+        f"target = [{x!r}, {y!r}, {z!r}]\nstiffness = 2000.0\ndamping = 60.0\n"
+        "max_force = 40.0\nramp = 0.3\nescalate = 20.0\nescalate_above = 0.02\n"
+        "escalate_max = 80.0\n"
     )
     return p
 
@@ -250,6 +266,10 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
     push = {setup.driven[0].name: 20.0}
     ref_now = {setup.driven[0].name: setup.driven[0].reference.table[0][-1].tolist()}
     clock = [1.0]
+    points = {  # a guiding hand's frames: position, velocity, reference (as the loop passes)
+        g.frame: (pd.oMf[setup.frame_ids[g.frame]].translation, np.zeros(3), None)
+        for g in setup.teach_script.guides
+    }
 
     def tick() -> float:
         clock[0] += setup.config.dt
@@ -263,7 +283,7 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
         "controller.step": lambda: ctrl.step(1.0, q, qd),
         "observer step": lambda: est.step(q, qd, tau, pd, False),
         "observer + contact resolve": lambda: est.step(q, qd, tau, pd, True),
-        "teacher.forces + apply": lambda: loop.applier.write(d, teacher.forces(tick(), None)),
+        "teacher.forces + apply": lambda: loop.applier.write(d, teacher.forces(tick(), points)),
         "log sample (no /tf)": lambda: loop._log_sample(
             tick(), q, qd, tau, ref_now, push, est, False
         ),
@@ -294,6 +314,13 @@ def main() -> None:
     ap.add_argument(
         "--blas-threads", default="1", help="OPENBLAS_NUM_THREADS ('default': leave unset)"
     )
+    ap.add_argument(
+        "--teach",
+        choices=("push", "guide"),
+        default="push",
+        help="the teacher: a 20 N push from 0.5 s on (default), or a guiding hand (a spring "
+        "toward a point 6 cm aside, 0.5 s to 80 %% of the run)",
+    )
     ap.add_argument("--profile", action="store_true", help="cProfile the logged LWR run")
     ap.add_argument("--no-memory", action="store_true")
     ap.add_argument("--no-parts", action="store_true")
@@ -317,7 +344,15 @@ def main() -> None:
         tmp = Path(td)
         for robot, controller in cases(args.robots, args.controllers):
             prim = line_primitive(robot)
-            script = push_script(FRAME[robot], tmp)
+            if args.teach == "guide":
+                end = np.asarray(prim.model.means)[-1].reshape(-1)[-3:]  # last state, m
+                goal = end + np.array([0.0, 0.06, 0.0])  # m, world
+                script = guide_script(FRAME[robot], tmp, T, goal)
+                what = f"a guiding hand on {FRAME[robot]} (a spring to a point 6 cm aside)"
+            else:
+                script = push_script(FRAME[robot], tmp)
+                what = f"20 N push on {FRAME[robot]}"
+
             cfg = config(robot, prim, script, T, controller)
             runs: dict[str, list[tuple[float, float]]] = {
                 "bare": [],
@@ -340,7 +375,7 @@ def main() -> None:
                     runs.setdefault("log, numpy laws", []).append(numpy_run)
             rows = {k: (min(w for w, _ in v), min(c for _, c in v)) for k, v in runs.items()}
             steps = round(T / cfg.dt)
-            print(f"\n{robot}: {controller}, {T:g} s sim, 20 N push on {FRAME[robot]}")
+            print(f"\n{robot}: {controller}, {T:g} s sim, {what}")
             bw, bc = rows["bare"]
             for name, (w, c) in rows.items():
                 print(

@@ -159,7 +159,24 @@ class TaskTransitionController:
         and stays nonzero for tens of seconds, so a loop may pass e.g. 1e-6: dropping those rows
         changes qdot by at most ``threshold * sum ||qdot^j||`` and keeps Theorem 1's bound.
         """
-        return [j for j, wj in enumerate(self._x0) if wj > threshold]
+        x0 = self._x0
+        if x0 is None:  # stepped by the kernel, which leaves X[0] in place
+            x0 = self._x0 = self._X[0].tolist()
+        return [j for j, wj in enumerate(x0) if wj > threshold]
+
+    def step_active(self, target_index: int, threshold: float) -> tuple[np.ndarray, Sequence[int]]:
+        """``(step(target_index), active(threshold))`` in one call (the loop's: with the C
+        kernels one kernel call; the indices are then a tuple)."""
+        kernel = self._kernel
+        if kernel is None or not 0 <= target_index < len(self._B_cols):
+            return self.step(target_index), self.active(threshold)
+        self._target = target_index
+        w = np.empty(self._X.shape[1])  # (l,) a new array: callers may keep the last one
+        active = kernel(self.A_d, self._X, self.B_d, target_index, self._X, w, threshold)
+        self._x0 = None
+        w.flags.writeable = False
+        self._w = w
+        return w, active
 
     def step(self, target_index: int) -> np.ndarray:
         """Advance one period ``dt`` with ``w_d = e_target`` held over the step; returns ``w``."""
@@ -170,9 +187,9 @@ class TaskTransitionController:
         self._target = target_index
         kernel = self._kernel
         if kernel is not None:  # the same step in one call (kinteach.native.ttc_weights)
-            X, w = np.empty_like(self._X), np.empty(self._X.shape[1])
-            kernel(self.A_d, self._X, self.B_d, target_index, X, w)
-            self._X, self._x0 = X, X[0].tolist()
+            w = np.empty(self._X.shape[1])  # (l,) a new array: callers may keep the last one
+            kernel(self.A_d, self._X, self.B_d, target_index, self._X, w)  # X in place
+            self._x0 = None  # active() reads X[0] when asked
             w.flags.writeable = False
             self._w = w
             return w

@@ -585,7 +585,7 @@ class TTCController:
         # rounding, and stepping them changes nothing: skip it
         self._held += 1
         if self._held <= self._settled_steps:
-            return self.ttc.step(index), self.ttc.active(ACTIVE_WEIGHT)
+            return self.ttc.step_active(index, ACTIVE_WEIGHT)
         return self._onehot[index], self._single[index]
 
     def _step_core(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:

@@ -7,7 +7,10 @@ agree to 1e-12 relative on random inputs, so a run's numbers do not depend on wh
 beyond the last few bits.
 
 ``kernels()`` returns the extension module or None. Its functions (see ``_kernels.c``):
-``log3(R, out)``, ``impedance_tau(...)``, ``observer_step(...)``.
+``log3(R, out)``, ``impedance_tau(...)``, ``observer_step(...)``, ``prioritized_solve(...)``
+and the others listed there, and two types built once per run that hold views into a Pinocchio
+Data: ``ContactResolver`` (the force estimator's contact link, point and force) and ``TTCCore``
+(TTC's tasks, stacks, blend, speed limit and joint servo).
 """
 
 from __future__ import annotations

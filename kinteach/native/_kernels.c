@@ -21,7 +21,7 @@
  *   tube_errors(frames, k, w, state)                           the tube frames' wrenches
  *   observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev)
  *                                                              the momentum observer's step
- *   ttc_weights(A_d, X, B_d, target, X_out, w)                 TTC's weight dynamics
+ *   ttc_weights(A_d, X, B_d, target, X_out, w[, thr]) -> active  TTC's weight dynamics
  *   servo_step(g, Kp, Kd, q_d, qdot, q, qd, dt, q_min, q_max, tau, q_d_next)   TTC's servo
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
  *   track_error(P, k, p, acc)                                  tracking error statistics
@@ -1025,16 +1025,26 @@ done:
 
 /* ---- TTC's weights ([Saveriano2015] eq. 2, kinteach.control.ttc) -------------------------- */
 
-/* ttc_weights(A_d (n, n), X (n, l), B_d (n,), target, X_out (n, l), w (l,)):
+/* ttc_weights(A_d (n, n), X (n, l), B_d (n,), target, X_out (n, l), w (l,)[, threshold]):
  * X_out = A_d X, X_out[:, target] += B_d (zero-order hold of w_d = e_target over dt), and
- * w = max(X_out[0], 0) / sum(max(X_out[0], 0)) (TaskTransitionController.step). */
+ * w = max(X_out[0], 0) / sum(max(X_out[0], 0)) (TaskTransitionController.step). X_out may be
+ * X (the product is formed first). With a threshold, returns the tuple of the j (ascending)
+ * with X_out[0, j] > threshold (TaskTransitionController.active), else None. */
 static PyObject *py_ttc_weights(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 6) {
+    if (nargs != 6 && nargs != 7) {
         PyErr_SetString(PyExc_TypeError,
-                        "ttc_weights(A_d, X, B_d, target, X_out, w) takes 6 arguments");
+                        "ttc_weights(A_d, X, B_d, target, X_out, w[, threshold]) takes 6 or 7 "
+                        "arguments");
         return NULL;
     }
+    double threshold = 0.0;
+    if (nargs == 7) {
+        int bad_t = 0;
+        threshold = as_double(args[6], &bad_t);
+        if (bad_t) return NULL;
+    }
+    PyObject *active = NULL;
     Py_buffer b[5];
     view A, X, B, Xo, w;
     int got = 0, ok = 0;
@@ -1068,11 +1078,21 @@ static PyObject *py_ttc_weights(PyObject *self, PyObject *const *args, Py_ssize_
         for (Py_ssize_t i = 0; i < n; i++)
             for (Py_ssize_t j = 0; j < l; j++) V2(Xo, i, j) = Y[i][j];
         for (Py_ssize_t j = 0; j < l; j++) V1(w, j) = (Y[0][j] > 0.0 ? Y[0][j] : 0.0) / total;
+        if (nargs == 7) {
+            Py_ssize_t na = 0;
+            for (Py_ssize_t j = 0; j < l; j++) na += Y[0][j] > threshold;
+            active = PyTuple_New(na);
+            if (active == NULL) goto done;
+            na = 0;
+            for (Py_ssize_t j = 0; j < l; j++)
+                if (Y[0][j] > threshold) PyTuple_SET_ITEM(active, na++, PyLong_FromSsize_t(j));
+        }
     }
     ok = 1;
 done:
     for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
     if (!ok) return NULL;
+    if (active != NULL) return active;
     Py_RETURN_NONE;
 }
 

@@ -157,10 +157,11 @@ class RunEstimator:
 
     Wraps ``kinteach.estimation.ForceEstimator`` on the chains toward the robot's named tip
     frames (``ee`` on the LWR; both hands and the head on Justin). The observer integrates every
-    step (``step``); the contact link and force, which cost ~60 us, are resolved only on the
-    steps that need them (``step(..., resolve=True)``: the logged ones, or every step for a
-    controller that reads them), so a 1 kHz loop with a 100 Hz log pays for them 100 times a
-    second.
+    step (``step``); the contact link and force are resolved only on the steps that need them
+    (``step(..., resolve=True)``: the logged ones, or every step for a controller that reads
+    them). On the LWR resolving costs ~1-1.5 us with the C kernels (``ContactResolver``) and
+    7-23 us with the Python laws, which justin19 always runs (its Data's Jacobians are
+    mimic-extended).
     """
 
     def __init__(self, robot: Any, model: Any, dt: float) -> None:

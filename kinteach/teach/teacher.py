@@ -42,6 +42,15 @@ def _frozen(v: Sequence[float]) -> np.ndarray:
 
 _ZERO3 = _frozen((0.0, 0.0, 0.0))
 
+
+def _floats3(v: Sequence[float]) -> tuple[float, float, float]:
+    """The first three entries of a (3,) array or sequence as Python floats (one ``tolist``
+    for an array: indexing it three times costs ~3x more)."""
+    if isinstance(v, np.ndarray):
+        a, b, c = v.tolist()[:3]
+        return (float(a), float(b), float(c))
+    return (float(v[0]), float(v[1]), float(v[2]))
+
 PointState = tuple[Sequence[float], Sequence[float], Sequence[float] | None]
 
 
@@ -78,6 +87,7 @@ class Teacher:
             for i, spec in enumerate(script.forces)
         ]
         self._last: list[tuple[float, AppliedForce] | None] = [None] * len(script.forces)
+        self._guide_labels = [f"guide[{i}]" for i in range(len(script.guides))]
         self._dt_tol = DT_REL_TOL * self.dt + 1e-12
 
     def forces(
@@ -117,7 +127,7 @@ class Teacher:
             for i, g in enumerate(script.guides):
                 f = self._guide_force(i, g, t, pts)
                 if f is not None and math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) >= FORCE_EPS:
-                    out.append(AppliedForce(g.frame, _ZERO3, _frozen(f), f"guide[{i}]"))
+                    out.append(AppliedForce(g.frame, _ZERO3, _frozen(f), self._guide_labels[i]))
         return out
 
     def firmness(self, i: int) -> float:
@@ -136,8 +146,8 @@ class Teacher:
                 f"{sorted(points)}"
             )
         pos, vel, ref = points[g.frame]
-        x = (float(pos[0]), float(pos[1]), float(pos[2]))
-        xdot = (float(vel[0]), float(vel[1]), float(vel[2]))
+        x = _floats3(pos)
+        xdot = _floats3(vel)
         if g.target is not None:
             x_d = g.target
         else:
@@ -149,7 +159,8 @@ class Teacher:
         s = 1.0 + E / g.max_force if g.max_force > 0 else 1.0
         f = spring_force(x_d, x, xdot, g.stiffness, g.damping, g.max_force, s)
         if g.escalate > 0.0:
-            err = math.sqrt(sum((a - b) ** 2 for a, b in zip(x_d, x, strict=True)))
+            e0, e1, e2 = x_d[0] - x[0], x_d[1] - x[1], x_d[2] - x[2]
+            err = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
             if err > g.escalate_above:
                 self._firmness[i] = min(E + g.escalate * self.dt, g.escalate_max - g.max_force)
         return (w * f[0], w * f[1], w * f[2])

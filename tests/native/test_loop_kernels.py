@@ -252,3 +252,32 @@ def test_ttc_weights_match_the_numpy_step(order_s: int) -> None:
             target = int(rng.integers(0, 3))
         np.testing.assert_allclose(a.step(target), b.step(target), rtol=0, atol=1e-13)
         assert a.active(1e-6) == b.active(1e-6)
+
+
+@pytest.mark.parametrize("order_s", [1, 3])
+def test_ttc_step_active_matches_step_then_active(order_s: int) -> None:
+    """``step_active`` (one kernel call, X updated in place) gives the weights and active
+    definitions of the numpy ``step`` followed by ``active``, and leaves the same state (a
+    plain ``step``/``active`` afterwards agrees too)."""
+    from kinteach.control.ttc import TaskTransitionController
+
+    defs = (("T_ee",), ("T_ee", "T_ic"), ("T_ic", "T_ee"))
+    a = TaskTransitionController(defs, order_s=order_s, settling_time=0.3, dt=1e-3)
+    b = TaskTransitionController(defs, order_s=order_s, settling_time=0.3, dt=1e-3)
+    b._kernel = None
+    rng = np.random.default_rng(10 + order_s)
+    target = 0
+    held, copies = [], []
+    for k in range(4000):
+        if k % 300 == 0:
+            target = int(rng.integers(0, 3))
+        thr = 1e-6 if k % 2 else 0.0
+        w, active = a.step_active(target, thr)
+        held.append(w)
+        copies.append(w.copy())
+        np.testing.assert_allclose(w, b.step(target), rtol=0, atol=1e-13)
+        assert list(active) == b.active(thr)
+        assert a.active(thr) == b.active(thr)
+    assert len({id(w) for w in held}) == len(held), "a returned weight array was reused"
+    assert not held[-1].flags.writeable
+    np.testing.assert_array_equal(np.array(held), np.array(copies))  # kept arrays unchanged
