@@ -20,7 +20,8 @@ to the bare loop. Memory: tracemalloc peak of a logged run of half and of the fu
 show it flat (the log streams to disk). Parts: the per-call cost of each component, timed in
 isolation at the state the logged run ended in (inside the loop each costs ~1.3x more: MuJoCo
 and Pinocchio evict the caches between calls).
-Targets (issue 3): >= 20x real time for the LWR, >= 10x for justin19, within 3x of the bare loop.
+Targets (issue 3): >= 20x real time for the LWR, >= 10x for justin19, within 3x of the bare loop;
+(issue 4) the TTC loop >= 20x for the LWR.
 The per-step laws run as C kernels when they were built (``kinteach.native``; the header says
 which); ``--numpy`` adds a logged run with them off (the numpy laws), for the ratio.
 
