@@ -282,37 +282,10 @@ static void cr_point_jacobian(const ContactResolverObject *s, const cr_chain *ch
     }
 }
 
-/* f = (J_C J_C^T + lambda^2 I)^-1 J_C tau_e (3,) [N] by cofactors; returns the residual norm
- * |tau_e - J_C^T f| [Nm] (force_from_torque, contact_force's order of operations). */
+/* The damped force and residual of J_C (force_of_jc in _kernels.c, contact_force's). */
 static double cr_force(const ContactResolverObject *s, double JC[3][NV_MAX], const view tau,
                        double f[3]) {
-    const Py_ssize_t nv = s->nv;
-    double A[3][3], x[3];
-    for (int i = 0; i < 3; i++) {
-        double xi = 0.0;
-        for (Py_ssize_t k = 0; k < nv; k++) xi += JC[i][k] * V1(tau, k);
-        x[i] = xi;
-        for (int j = i; j < 3; j++) {
-            double a = 0.0;
-            for (Py_ssize_t k = 0; k < nv; k++) a += JC[i][k] * JC[j][k];
-            A[i][j] = A[j][i] = a;
-        }
-    }
-    const double l2 = s->damping * s->damping;
-    const double a = A[0][0] + l2, bb = A[0][1], cc = A[0][2], e = A[1][1] + l2, ff = A[1][2],
-                 ii = A[2][2] + l2;
-    const double c00 = e * ii - ff * ff, c01 = ff * cc - bb * ii, c02 = bb * ff - e * cc;
-    const double c11 = a * ii - cc * cc, c12 = bb * cc - a * ff, c22 = a * e - bb * bb;
-    const double det = a * c00 + bb * c01 + cc * c02;
-    f[0] = (c00 * x[0] + c01 * x[1] + c02 * x[2]) / det;
-    f[1] = (c01 * x[0] + c11 * x[1] + c12 * x[2]) / det;
-    f[2] = (c02 * x[0] + c12 * x[1] + c22 * x[2]) / det;
-    double r2 = 0.0;
-    for (Py_ssize_t k = 0; k < nv; k++) {
-        const double d = V1(tau, k) - (JC[0][k] * f[0] + JC[1][k] * f[1] + JC[2][k] * f[2]);
-        r2 += d * d;
-    }
-    return sqrt(r2);
+    return force_of_jc(JC, s->nv, tau, s->damping, f);
 }
 
 /* _on_axes: every joint of ch at positions [lo, hi] within axis_tol of the point (J_C's column

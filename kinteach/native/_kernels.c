@@ -678,6 +678,38 @@ done:
 
 /* ---- contact force (kinteach.estimation.contact) ------------------------------------------ */
 
+/* f = (J_C J_C^T + damping^2 I)^-1 J_C tau_e (3,) [N] by cofactors (force_from_torque);
+ * returns the residual norm |tau_e - J_C^T f| [Nm]. J_C (3, nv) rows in JC. */
+static double force_of_jc(double JC[3][NV_MAX], Py_ssize_t nv, const view tau, double damping,
+                          double f[3]) {
+    double A[3][3], x[3];
+    for (int i = 0; i < 3; i++) {
+        double xi = 0.0;
+        for (Py_ssize_t c = 0; c < nv; c++) xi += JC[i][c] * V1(tau, c);
+        x[i] = xi;
+        for (int j = i; j < 3; j++) {
+            double a = 0.0;
+            for (Py_ssize_t c = 0; c < nv; c++) a += JC[i][c] * JC[j][c];
+            A[i][j] = A[j][i] = a;
+        }
+    }
+    const double l2 = damping * damping;
+    const double a = A[0][0] + l2, bb = A[0][1], cc = A[0][2], e = A[1][1] + l2, ff = A[1][2],
+                 ii = A[2][2] + l2;
+    const double c00 = e * ii - ff * ff, c01 = ff * cc - bb * ii, c02 = bb * ff - e * cc;
+    const double c11 = a * ii - cc * cc, c12 = bb * cc - a * ff, c22 = a * e - bb * bb;
+    const double det = a * c00 + bb * c01 + cc * c02;
+    f[0] = (c00 * x[0] + c01 * x[1] + c02 * x[2]) / det;
+    f[1] = (c01 * x[0] + c11 * x[1] + c12 * x[2]) / det;
+    f[2] = (c02 * x[0] + c12 * x[1] + c22 * x[2]) / det;
+    double r2 = 0.0;
+    for (Py_ssize_t c = 0; c < nv; c++) {
+        const double d = V1(tau, c) - (JC[0][c] * f[0] + JC[1][c] * f[1] + JC[2][c] * f[2]);
+        r2 += d * d;
+    }
+    return sqrt(r2);
+}
+
 /* contact_force(J (6, nv), o (3,), R (3, 3), offset (3,), tau_e (nv,), damping, p (3,), f (3,),
  *               J_C (3, nv) | None) -> residual:
  * the contact point p = o + R offset (the link end, contact_point), its Jacobian
@@ -737,34 +769,9 @@ static PyObject *py_contact_force(PyObject *self, PyObject *const *args, Py_ssiz
         if (held[C_JC])
             for (int i = 0; i < 3; i++)
                 for (Py_ssize_t c = 0; c < nv; c++) V2(v[C_JC], i, c) = JC[i][c];
-        double A[3][3], x[3];
-        for (int i = 0; i < 3; i++) {
-            double xi = 0.0;
-            for (Py_ssize_t c = 0; c < nv; c++) xi += JC[i][c] * V1(tau, c);
-            x[i] = xi;
-            for (int j = i; j < 3; j++) {
-                double a = 0.0;
-                for (Py_ssize_t c = 0; c < nv; c++) a += JC[i][c] * JC[j][c];
-                A[i][j] = A[j][i] = a;
-            }
-        }
-        const double l2 = damping * damping;
-        const double a = A[0][0] + l2, bb = A[0][1], cc = A[0][2], e = A[1][1] + l2, ff = A[1][2],
-                     ii = A[2][2] + l2;
-        const double c00 = e * ii - ff * ff, c01 = ff * cc - bb * ii, c02 = bb * ff - e * cc;
-        const double c11 = a * ii - cc * cc, c12 = bb * cc - a * ff, c22 = a * e - bb * bb;
-        const double det = a * c00 + bb * c01 + cc * c02;
         double f[3];
-        f[0] = (c00 * x[0] + c01 * x[1] + c02 * x[2]) / det;
-        f[1] = (c01 * x[0] + c11 * x[1] + c12 * x[2]) / det;
-        f[2] = (c02 * x[0] + c12 * x[1] + c22 * x[2]) / det;
-        double r2 = 0.0;
-        for (Py_ssize_t c = 0; c < nv; c++) {
-            const double d = V1(tau, c) - (JC[0][c] * f[0] + JC[1][c] * f[1] + JC[2][c] * f[2]);
-            r2 += d * d;
-        }
+        res = force_of_jc(JC, nv, tau, damping, f);
         for (int i = 0; i < 3; i++) V1(v[C_F], i) = f[i];
-        res = sqrt(r2);
     }
 done:
     for (int i = 0; i < C_N; i++)

@@ -7,12 +7,12 @@ whole TTC run with and without the resolver."""
 from __future__ import annotations
 
 import gc
-import importlib.util
 import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from native_recipes import sim_recipes
 
 from kinteach import native
 from kinteach.estimation import ForceEstimator, build_chain
@@ -337,10 +337,7 @@ def test_a_ttc_run_is_the_same_with_and_without_the_resolver(tmp_path: Path, mon
     """A 0.4 s lwr4 TTC run (contact resolved every step) under a 20 N push: the summary's
     tracking errors and interaction and the taught motion agree to 1e-9 with the native
     resolver and with the Python resolution (the other kernels on in both)."""
-    path = Path(__file__).resolve().parents[1] / "sim" / "conftest.py"  # its primitive recipe
-    spec = importlib.util.spec_from_file_location("sim_conftest", path)
-    helpers = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(helpers)
+    helpers = sim_recipes()  # tests/sim/conftest.py's primitive recipes
     from kinteach.sim import simulate
     from kinteach.sim.config import RunConfig
 

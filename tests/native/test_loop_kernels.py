@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from native_recipes import sim_recipes
 
 from kinteach import native
 from kinteach.sim.forces import ForceApplier
@@ -131,12 +132,7 @@ def test_state_ok_agrees_with_the_monitor() -> None:
 def test_a_run_gives_the_same_numbers_with_and_without_kernels(tmp_path: Path) -> None:
     """A 0.5 s lwr4 impedance run under a 20 N push: the summary's tracking errors and the
     taught motion agree to 1e-9 m with the C kernels and with the numpy laws."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[1] / "sim" / "conftest.py"  # its primitive recipe
-    spec = importlib.util.spec_from_file_location("sim_conftest", path)
-    helpers = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(helpers)
+    helpers = sim_recipes()  # tests/sim/conftest.py's primitive recipes
     from kinteach.sim import simulate
     from kinteach.sim.config import RunConfig
 

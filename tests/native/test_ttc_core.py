@@ -4,12 +4,12 @@ run."""
 
 from __future__ import annotations
 
-import importlib.util
 import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from native_recipes import sim_recipes
 
 from kinteach import native
 from kinteach.estimation.estimator import ForceEstimate
@@ -24,18 +24,10 @@ STEPS = 400
 LINKS = ("link_2", "link_4", "link_6", "link_7")
 
 
-def _helpers():  # noqa: ANN202
-    path = Path(__file__).resolve().parents[1] / "sim" / "conftest.py"  # its primitive recipe
-    spec = importlib.util.spec_from_file_location("sim_conftest", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def _config(options: dict, nullspace: bool, duration: float = 1.0, script: Path | None = None):  # noqa: ANN202
     from kinteach.sim.config import RunConfig
 
-    h = _helpers()
+    h = sim_recipes()  # tests/sim/conftest.py's primitive recipes
     p0 = h.home_ee_position()
     prim = h.line_primitive(p0, p0 + np.array([0.05, -0.04, 0.03]), duration=duration)
     ns = None
