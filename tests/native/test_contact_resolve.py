@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from native_recipes import sim_recipes
+from native_recipes import push_run
 
 from kinteach import native
 from kinteach.estimation import ForceEstimator, build_chain
@@ -337,18 +337,9 @@ def test_a_ttc_run_is_the_same_with_and_without_the_resolver(tmp_path: Path, mon
     """A 0.4 s lwr4 TTC run (contact resolved every step) under a 20 N push: the summary's
     tracking errors and interaction and the taught motion agree to 1e-9 with the native
     resolver and with the Python resolution (the other kernels on in both)."""
-    helpers = sim_recipes()  # tests/sim/conftest.py's primitive recipes
     from kinteach.sim import simulate
-    from kinteach.sim.config import RunConfig
 
-    p0 = helpers.home_ee_position()
-    prim = helpers.line_primitive(p0, p0 + np.array([0.03, -0.03, 0.02]), duration=0.4)
-    script = tmp_path / "push.toml"
-    script.write_text(
-        '[[force]]\nframe = "ee"\nstart = 0.05\ndirection = [0.0, 0.0, -1.0]\nmagnitude = 20.0\n'
-        "filter = { order = 2, cutoff_hz = 20.0 }\n"
-    )
-    cfg = RunConfig("lwr4", prim, controller="ttc", teach_script=script, duration=0.4)
+    cfg = push_run(tmp_path, "ttc", duration=0.4, start=0.05, cutoff_hz=20.0)
     fast = simulate(cfg)
     used = []
     real = est_mod.contact_resolver

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from native_recipes import sim_recipes
+from native_recipes import push_run
 
 from kinteach import native
 from kinteach.sim.forces import ForceApplier
@@ -132,18 +132,9 @@ def test_state_ok_agrees_with_the_monitor() -> None:
 def test_a_run_gives_the_same_numbers_with_and_without_kernels(tmp_path: Path) -> None:
     """A 0.5 s lwr4 impedance run under a 20 N push: the summary's tracking errors and the
     taught motion agree to 1e-9 m with the C kernels and with the numpy laws."""
-    helpers = sim_recipes()  # tests/sim/conftest.py's primitive recipes
     from kinteach.sim import simulate
-    from kinteach.sim.config import RunConfig
 
-    p0 = helpers.home_ee_position()
-    prim = helpers.line_primitive(p0, p0 + np.array([0.03, -0.03, 0.02]), duration=0.5)
-    script = tmp_path / "push.toml"
-    script.write_text(
-        '[[force]]\nframe = "ee"\nstart = 0.1\ndirection = [0.0, 0.0, -1.0]\nmagnitude = 20.0\n'
-        "filter = { order = 2, cutoff_hz = 5.0 }\n"
-    )
-    cfg = RunConfig("lwr4", prim, controller="impedance", teach_script=script, duration=0.5)
+    cfg = push_run(tmp_path, "impedance", duration=0.5, start=0.1, cutoff_hz=5.0)
     results = {}
     saved = native._KERNELS
     try:
