@@ -511,7 +511,7 @@ class TTCController:
         nv = self.nv
         if k is None or not hasattr(k, "TTCCore") or self._commanded:
             return None
-        if tuple(data.J.shape) != (6, nv):
+        if tuple(data.J.shape) != (6, nv) or model.nq != nv:  # (q and qdot sized alike)
             return None
 
         def mask(joint: int) -> np.ndarray:  # (nv,) 1 for the dofs that move the joint

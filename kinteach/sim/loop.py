@@ -426,6 +426,15 @@ class _Loop:
                 k = steps
         except KeyboardInterrupt:
             status, cause = "interrupted", f"interrupted by the user at t = {k * dt:.3f} s"
+        except (ArithmeticError, np.linalg.LinAlgError) as e:
+            # a numeric breakdown (an SVD that cannot converge on NaN) between two monitor
+            # checks is the divergence the next check would report; with a finite state it is
+            # a bug and propagates
+            q_now, qd_now = qpos[qi], qvel[vi]
+            if np.all(np.isfinite(q_now)) and np.all(np.isfinite(qd_now)):
+                raise
+            status = "diverged"
+            cause = f"non-finite state at t = {k * dt:.3f} s (the controller stopped: {e})"
         wall = time.perf_counter() - t0_wall
         if kern is not None:  # the kernels' sums into the summary's TrackingErrors
             for name, _P, _p, acc in track_tables:

@@ -120,6 +120,45 @@ def test_absurd_gains_diverge_with_a_readable_log(still_primitive, tmp_path) -> 
     assert 0 < log.summary["steps"] < 1000
 
 
+class _BreaksAt:
+    """A controller that, at ``t_break``, finds the simulator's state non-finite (``nan``) or
+    not, and fails as an SVD on a NaN Jacobian does (ArithmeticError)."""
+
+    def __init__(self, inner, loop, t_break: float, nan: bool) -> None:  # noqa: ANN001
+        self.inner, self.loop, self.t_break, self.nan = inner, loop, t_break, nan
+
+    def __getattr__(self, name: str):  # noqa: ANN204
+        return getattr(self.inner, name)
+
+    def step(self, t: float, q, qd):  # noqa: ANN001, ANN201
+        if t >= self.t_break:
+            if self.nan:
+                self.loop.d.qpos[:] = np.nan
+            raise ArithmeticError("prioritized_solve: the SVD did not converge")
+        return self.inner.step(t, q, qd)
+
+
+@pytest.mark.parametrize("nan", [True, False])
+def test_a_numeric_breakdown_on_a_nan_state_is_a_divergence(still_primitive, nan) -> None:  # noqa: ANN001
+    """An ArithmeticError from the controller while the state is non-finite ends the run as
+    'diverged' (what the next monitor check would say); with a finite state it is a bug and
+    propagates unchanged."""
+    from kinteach.sim.loop import _Loop
+    from kinteach.sim.setup import prepare
+
+    setup = prepare(RunConfig("lwr4", still_primitive, controller="ttc", duration=0.3))
+    loop = _Loop(setup, None, None)
+    setup.controller = _BreaksAt(setup.controller, loop, 0.1, nan)
+    if nan:
+        with pytest.raises(DivergenceError, match="non-finite state at t = 0.100 s") as info:
+            loop.run()
+        assert info.value.result.summary["status"] == "diverged"
+        assert "\n" not in str(info.value)
+    else:
+        with pytest.raises(ArithmeticError, match="SVD"):
+            loop.run()
+
+
 def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> None:  # noqa: ANN001
     """Ctrl-C (raised from the progress callback at 0.3 s) closes the log as 'interrupted'."""
     from kinteach.record import RunLog, RunLogWriter
