@@ -159,9 +159,9 @@ class RunEstimator:
     frames (``ee`` on the LWR; both hands and the head on Justin). The observer integrates every
     step (``step``); the contact link and force are resolved only on the steps that need them
     (``step(..., resolve=True)``: the logged ones, or every step for a controller that reads
-    them). On the LWR resolving costs ~1-1.5 us with the C kernels (``ContactResolver``) and
-    7-23 us with the Python laws, which justin19 always runs (its Data's Jacobians are
-    mimic-extended).
+    them). On the LWR a resolving step (observer included) costs 2.3-2.8 us with the C kernels
+    (``ContactResolver``) and 7.7-23 us with the Python laws, which justin19 always runs (its
+    Data's Jacobians are mimic-extended).
     """
 
     def __init__(self, robot: Any, model: Any, dt: float) -> None:
