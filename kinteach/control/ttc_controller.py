@@ -17,6 +17,13 @@ Each 1 ms step:
    (:class:`~kinteach.control.position.JointVelocityServo`, + gravity), as the LWR does through
    FRI (DESIGN.md 4.4).
 
+With the C kernels (``kinteach.native``) steps 3-5 are one call of ``TTCCore``, which reads the
+Jacobian and the poses from views into the loop's Pinocchio Data (``_make_core``); steps 1-2
+(the rule, the weights, the touch reference, the transition log) stay in Python. The Python
+laws below remain the reference and run where the core does not apply (no kernels,
+``feedback = commanded``, a Data with mimic-extended Jacobians); ``tests/native/test_ttc_core.py``
+checks the two step by step.
+
 Definitions (index = Table I's)::
 
     no null-space primitive:  [T_ee]          [T_ee, T_ic]          [T_ic, T_ee]
@@ -513,6 +520,9 @@ class TTCController:
             return None
         if tuple(data.J.shape) != (6, nv) or model.nq != nv:  # (q and qdot sized alike)
             return None
+        servo = self.servo
+        if servo._kernel is None or tuple(data.M.shape) != (nv, nv):
+            return None
 
         def mask(joint: int) -> np.ndarray:  # (nv,) 1 for the dofs that move the joint
             m = np.zeros(nv)
@@ -533,9 +543,6 @@ class TTCController:
         )
         code = {T_EE: 0, T_IC: 1, T_NS: 2}
         opts = self.opts
-        servo = self.servo
-        if servo._kernel is None or tuple(data.M.shape) != (nv, nv):
-            return None
         gains = (
             opts.position_gain,
             opts.orientation_gain,
