@@ -22,9 +22,9 @@ MuJoCo + Pinocchio step takes ~10 us, see ``benchmarks/sim_loop.py``), so a cont
 ``step`` should take well under 20 us. In Python each small numpy call costs 0.5-1.5 us and a
 Pinocchio read 0.3-3 us, so the laws run as C kernels where they were built
 (``kinteach.native``; the numpy forms stay as fallback and reference). Measured with them:
-impedance ~3 us, the tube controller on justin19 ~20-30 us, TTC 3-6 us in free motion and
-8-12 us in contact (its tasks, stacks, blend and servo in one call: ``TTCCore``; up to ~15 us
-with two or three definitions solved while the weights move after a transition).
+impedance ~3 us, the tube controller on justin19 ~20-30 us, TTC 4-8 us under a push (its
+tasks, stacks, blend and servo in one call: ``TTCCore``) and ~10 us while the weights move
+between definitions (two or three stacks solved).
 Controllers precompute their references on the loop's time grid at construction or reset.
 """
 

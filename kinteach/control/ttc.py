@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from math import comb, factorial
+from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
@@ -167,12 +168,21 @@ class TaskTransitionController:
     def step_active(self, target_index: int, threshold: float) -> tuple[np.ndarray, Sequence[int]]:
         """``(step(target_index), active(threshold))`` in one call (the loop's: with the C
         kernels one kernel call; the indices are then a tuple)."""
-        kernel = self._kernel
-        if kernel is None or not 0 <= target_index < len(self._B_cols):
+        if self._kernel is None:
             return self.step(target_index), self.active(threshold)
+        return self._kernel_step(target_index, threshold)
+
+    def _kernel_step(self, target_index: int, threshold: float | None) -> tuple[np.ndarray, Any]:
+        """``step`` by ``kinteach.native.ttc_weights`` (X in place; ``active`` then reads X[0]
+        when asked): ``(w, the active tuple or None without a threshold)``."""
+        if not 0 <= target_index < len(self._B_cols):
+            raise IndexError(
+                f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
+            )
         self._target = target_index
         w = np.empty(self._X.shape[1])  # (l,) a new array: callers may keep the last one
-        active = kernel(self.A_d, self._X, self.B_d, target_index, self._X, w, threshold)
+        args = (self.A_d, self._X, self.B_d, target_index, self._X, w)
+        active = self._kernel(*args) if threshold is None else self._kernel(*args, threshold)
         self._x0 = None
         w.flags.writeable = False
         self._w = w
@@ -180,19 +190,13 @@ class TaskTransitionController:
 
     def step(self, target_index: int) -> np.ndarray:
         """Advance one period ``dt`` with ``w_d = e_target`` held over the step; returns ``w``."""
+        if self._kernel is not None:  # the same step in one call (kinteach.native.ttc_weights)
+            return self._kernel_step(target_index, None)[0]
         if not 0 <= target_index < len(self._B_cols):
             raise IndexError(
                 f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
             )
         self._target = target_index
-        kernel = self._kernel
-        if kernel is not None:  # the same step in one call (kinteach.native.ttc_weights)
-            w = np.empty(self._X.shape[1])  # (l,) a new array: callers may keep the last one
-            kernel(self.A_d, self._X, self.B_d, target_index, self._X, w)  # X in place
-            self._x0 = None  # active() reads X[0] when asked
-            w.flags.writeable = False
-            self._w = w
-            return w
         X = self.A_d @ self._X  # (n, l)
         X += self._B_cols[target_index]  # column target_index += B_d
         self._X = X

@@ -453,8 +453,6 @@ static PyTypeObject ContactResolverType = {
     .tp_new = cr_new,
 };
 
-#define CONTACT_RESOLVE_METHODS
-
 static int contact_resolve_module_init(PyObject *m) {
     if (PyType_Ready(&ContactResolverType) < 0) return -1;
     return PyModule_AddObjectRef(m, "ContactResolver", (PyObject *)&ContactResolverType);

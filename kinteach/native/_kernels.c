@@ -1589,14 +1589,12 @@ static PyObject *py_pack_frames(PyObject *self, PyObject *const *args, Py_ssize_
     return PyLong_FromSsize_t(n);
 }
 
-/* Larger kernels, each in its own file (included: one extension, one compile). Each defines
- * <NAME>_METHODS (method table entries) and <name>_module_init(PyObject *m) (its types). */
+/* Larger kernels, each in its own file (included: one extension, one compile): each defines a
+ * type and <name>_module_init(PyObject *m), which adds it to the module. */
 #include "_contact_resolve.c"
 #include "_ttc_core.c"
 
 static PyMethodDef methods[] = {
-    CONTACT_RESOLVE_METHODS
-    TTC_CORE_METHODS
     {"log3", (PyCFunction)(void (*)(void))py_log3, METH_FASTCALL,
      "log3(R, out): out <- log(R) (3,) [rad] of a rotation matrix R (3, 3)."},
     {"log3_of_product", (PyCFunction)(void (*)(void))py_log3_of_product, METH_FASTCALL,

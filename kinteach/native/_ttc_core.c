@@ -646,8 +646,6 @@ static PyTypeObject TTCCoreType = {
     .tp_new = TTCCore_new,
 };
 
-#define TTC_CORE_METHODS
-
 static int ttc_core_module_init(PyObject *m) {
     if (PyType_Ready(&TTCCoreType) < 0) return -1;
     Py_INCREF(&TTCCoreType);
