@@ -4,18 +4,23 @@
   Step 1, duration in samples of dt: ``T = tmu_N + (-3 + sqrt(1 + 48 ttS_N)) / 4`` with
   ``tmu_N = tmu/dt`` and ``ttS_N = ttS/dt^2`` of the last state; the time grid is
   ``t_k = k dt``, k = 0..round(T), so it ends at ``duration(model, dt)`` seconds.
-  Step 2, eq. 1: ``zeta_i(t) = alpha_i(t) beta_i(t) / sum_j alpha_j(t) beta_j(t)`` (the sum over
-  all j; the paper prints j = i) by forward-backward over the temporal sequence alone, with
-  emissions ``b_i(t) = sum_m c_im N(t | tmu_im, ttS_im)`` and the HMM's pi and A.
-  Step 3, eqs. 2 and 3 (Gaussian mixture regression, per component h_im = zeta_i c_im N_im / b_i):
+  Step 2, the responsibilities on that grid, by the model's ``blend`` (``kinteach.hmm.blend``):
+  ``eq1`` is eq. 1 as printed, ``zeta_i(t) = alpha_i(t) beta_i(t) / sum_j alpha_j(t) beta_j(t)``
+  (the sum over all j; the paper prints j = i) by forward-backward over the temporal sequence
+  alone, emissions ``b_i(t) = sum_m c_im N(t | tmu_im, ttS_im)`` and the HMM's pi and A;
+  ``smooth`` is Gaussian mixture regression's ``h_im ~ p_i c_im N(t | tmu_im, ttS_im)``.
+  Step 3, eqs. 2 and 3 (per component h_im; for eq1 ``h_im = zeta_i c_im N_im / b_i``):
   ``s(t) = sum h (smu + stS ttS^-1 (t - tmu))``, ``var(t) = sum h (diag(ssS) - stS ttS^-1 tsS)``.
-``duration`` ([Saveriano2015] III-A): a deterministic state sequence Q: start at argmax pi,
-  stay ``d_i = 1 / (1 - a_ii)`` steps of the model's dt (the paper prints a_ij; the expected
-  stay of a geometric duration is 1/(1 - a_ii)), then go to ``argmax_{j != i} a_ij``. The last
-  (absorbing, a_ii = 1) state stays ``sqrt(1 + 12 ttS/dt^2)`` steps, the length of a uniform
-  run of samples with its temporal variance. The paper leaves open how "the relative temporal
-  sequence" follows from Q; here Q sets the time grid ``t_k = k dt`` over its length, and the
-  responsibilities and GMR are those of the continuous method on that grid.
+``duration`` ([Saveriano2015] III-A, read as printed): a deterministic state sequence Q: start
+  at argmax pi, stay ``d_i = 1 / (1 - a_ii)`` steps of the output dt (the paper prints a_ij; the
+  expected stay of a geometric duration is 1/(1 - a_ii)), then go to ``argmax_{j != i} a_ij``.
+  The last (absorbing, a_ii = 1) state stays ``sqrt(1 + 12 ttS/dt^2)`` steps, the length of a
+  uniform run of samples with its temporal variance. The relative temporal sequence is the
+  per-state phase ``tau = (k + 1/2) / d_i`` of each step (``kinteach.hmm.phase``); the output
+  uses the phase Gaussians. ``eq1``: the responsibilities gamma by forward-backward on tau (they
+  are returned), the output by GMR over the Gaussians of the state ``q(t)`` alone (steps where
+  two states' regressions meet); ``smooth``: the states blended on the global phase
+  ``phi = q(t) + tau`` with GMR weights, every state spanning one unit of phi.
 Tube, eq. 4: ``delta(t) = 3 sqrt(var(t)) + epsilon`` per dim.
 
 If ``dt`` differs from the model's, A is converted to the new step: ``a_ii' = a_ii^(dt/dt0)``.
@@ -28,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
-from kinteach.hmm.emission import LOG_2PI
-from kinteach.hmm.inference import forward_backward
-from kinteach.hmm.model import HMM
+from kinteach.hmm.blend import component_logpdf, eq1_weights, smooth_weights, span_prior
+from kinteach.hmm.model import BLENDS, HMM
+from kinteach.hmm.phase import derived_phase, phase_of_path
 
 METHODS = ("continuous", "duration")
 
@@ -97,37 +102,27 @@ def transition_at(model: HMM, dt: float) -> np.ndarray:
     return out
 
 
-def temporal_logpdf(model: HMM, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``log b_i(t)`` (T, N) and ``log c_im N(t | tmu_im, ttS_im)`` (T, N, M)."""
-    tmu, ttS, _ = model.temporal()  # (N, M)
-    with np.errstate(divide="ignore"):
-        logc = np.log(model.weights)
-    d = t[:, None, None] - tmu[None]  # (T, N, M)
-    logNc = -0.5 * (d**2 / ttS + np.log(ttS) + LOG_2PI) + logc
-    mx = logNc.max(axis=2)
-    logb = mx + np.log(np.exp(logNc - mx[..., None]).sum(axis=2))
-    return logb, logNc
-
-
-def responsibilities(model: HMM, t: np.ndarray, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """zeta (T, N) by forward-backward over the temporal sequence t, eq. 1, and the per-component
-    GMR weights h (T, N, M)."""
-    logb, logNc = temporal_logpdf(model, t)
-    zeta = forward_backward(logb, np.array([len(t)]), model.initial, A).gamma
-    h = zeta[:, :, None] * np.exp(logNc - logb[:, :, None])
-    return zeta, h
-
-
-def regression(model: HMM, t: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """GMR mean (T, D) and conditional variance (T, D), [Lee2011] eqs. 2 and 3."""
-    tmu, ttS, tsS = model.temporal()  # (N, M), (N, M), (N, M, D)
+def regression(
+    x: np.ndarray, h: np.ndarray, xmu: np.ndarray, xxS: np.ndarray, xsS: np.ndarray, model: HMM
+) -> tuple[np.ndarray, np.ndarray]:
+    """GMR mean (T, D) and conditional variance (T, D), [Lee2011] eqs. 2 and 3, on the time
+    variable x (T,) with its (N, M) means xmu, variances xxS and (N, M, D) covariances xsS."""
     smu, ssS = model.spatial()
-    slope = tsS / ttS[..., None]  # (N, M, D): stS ttS^-1
-    d = t[:, None, None] - tmu[None]  # (T, N, M)
+    slope = xsS / xxS[..., None]  # (N, M, D): stS ttS^-1
+    d = x[:, None, None] - xmu[None]  # (T, N, M)
     mean = np.einsum("tnm,nmd->td", h, smu) + np.einsum("tnm,nmd->td", h * d, slope)
-    cvar = np.diagonal(ssS, axis1=-2, axis2=-1) - tsS * slope  # (N, M, D)
+    cvar = np.diagonal(ssS, axis1=-2, axis2=-1) - xsS * slope  # (N, M, D)
     var = np.einsum("tnm,nmd->td", h, cvar)
     return mean, var
+
+
+def responsibilities(model: HMM, t: np.ndarray, A: np.ndarray, blend: str) -> tuple:
+    """zeta (T, N) and GMR weights h (T, N, M) on the seconds grid t (``kinteach.hmm.blend``)."""
+    tmu, ttS, _ = model.temporal()
+    if blend == "eq1":
+        return eq1_weights(t, tmu, ttS, model.weights, model.initial, A)
+    _, Sigma = model.state_gaussians()
+    return smooth_weights(t, tmu, ttS, model.weights, span_prior(Sigma[:, 0, 0]))
 
 
 def state_sequence(model: HMM, dt: float) -> np.ndarray:
@@ -151,12 +146,49 @@ def state_sequence(model: HMM, dt: float) -> np.ndarray:
     return np.array(Q, dtype=np.int64)
 
 
+def phase_model(model: HMM) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """tau_mu (N, M), tau_tau S (N, M), tau_s S (N, M, D): learned, or derived for old files."""
+    if model.phase_means is not None:
+        mu, S = model.phase_means, model.phase_covariances
+    else:
+        mu, S = derived_phase(model.means, model.covariances)
+    return mu[..., 0], S[..., 0, 0], S[..., 0, 1:]
+
+
+def phase_sequence(Q: np.ndarray) -> np.ndarray:
+    """(T,) tau of every step of Q: ``(k + 1/2) / d`` within each state's run of d steps."""
+    return phase_of_path(Q, np.array([len(Q)]))
+
+
+def _duration_method(model: HMM, dt: float, blend: str):
+    """[Saveriano2015] III-A: Q, its relative temporal sequence, responsibilities, GMR."""
+    Q = state_sequence(model, dt)  # (T,)
+    tau = phase_sequence(Q)  # (T,) in (0, 1) within each state
+    xmu, xxS, xsS = phase_model(model)  # (N, M), (N, M), (N, M, D)
+    if blend == "eq1":
+        # as printed: forward-backward on tau gives gamma; the output is GMR within q(t)
+        zeta, _ = eq1_weights(tau, xmu, xxS, model.weights, model.initial, transition_at(model, dt))
+        _, logNc = component_logpdf(tau, xmu, xxS, model.weights)  # (T, N, M)
+        k = np.arange(len(Q))
+        h = np.zeros_like(logNc)
+        h[k, Q] = np.exp(logNc[k, Q] - logNc[k, Q].max(axis=1, keepdims=True))
+        h /= h.sum(axis=(1, 2), keepdims=True)
+        return tau, h, xmu, xxS, xsS, zeta
+    # smooth: the states blended on the global phase phi = i + tau, every state spanning 1
+    phi = Q + tau  # (T,)
+    N = model.n_states
+    gmu = xmu + np.arange(N)[:, None]  # (N, M) each state's phase mean on phi
+    zeta, h = smooth_weights(phi, gmu, xxS, model.weights, np.ones(N))
+    return phi, h, gmu, xxS, xsS, zeta
+
+
 def generate(
     model: HMM,
     *,
     method: str = "continuous",
     dt: float | None = None,
     epsilon: float | np.ndarray = 0.0,
+    blend: str | None = None,
 ) -> Trajectory:
     """Generate the mean trajectory, its conditional variance and the tube.
 
@@ -165,15 +197,22 @@ def generate(
         method: ``"continuous"`` ([Lee2011] IV-B) or ``"duration"`` ([Saveriano2015] III-A).
         dt: sample period [s] of the output (default the model's).
         epsilon: minimum tube allowance (dims' units), scalar or (D,).
+        blend: ``"smooth"`` or ``"eq1"`` (``kinteach.hmm.blend``); default the model's own.
     """
     if method not in METHODS:
         raise HMMInputError(f"method must be one of {METHODS}, got {method!r}")
+    blend = model.blend if blend is None else blend
+    if blend not in BLENDS:
+        raise HMMInputError(f"blend must be one of {BLENDS}, got {blend!r}")
     dt = _check_dt(model, dt)
     if method == "continuous":
         n = max(2, int(round(duration(model, dt) / dt)) + 1)
+        t = np.arange(n) * dt  # (T,) s
+        zeta, h = responsibilities(model, t, transition_at(model, dt), blend)
+        tmu, ttS, tsS = model.temporal()
+        mean, var = regression(t, h, tmu, ttS, tsS, model)
     else:
-        n = max(2, len(state_sequence(model, dt)))
-    t = np.arange(n) * dt  # (T,) s
-    zeta, h = responsibilities(model, t, transition_at(model, dt))
-    mean, var = regression(model, t, h)
+        x, h, xmu, xxS, xsS, zeta = _duration_method(model, dt, blend)
+        t = np.arange(len(x)) * dt
+        mean, var = regression(x, h, xmu, xxS, xsS, model)
     return Trajectory(t, mean, var, tube_radius(var, epsilon), zeta)

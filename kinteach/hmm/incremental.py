@@ -57,7 +57,7 @@ Rules this module adds, where the papers are silent:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -236,7 +236,7 @@ def keep_dims(old: HMM, new: HMM, update: np.ndarray, keep: np.ndarray) -> HMM:
                     S[np.ix_(u, k)] *= 0.5
                     ss = S[1:, 1:]
             Sigma[i, m] = joint_covariance(S[0, 0], S[0, 1:], S[1:, 1:])
-    return HMM(new.initial, new.transition, new.weights, means, Sigma, new.dt)
+    return replace(new, means=means, covariances=Sigma)
 
 
 def _spatial_params(model: HMM) -> SpatialParams:
@@ -286,7 +286,7 @@ def _refit(
         frozen=frozen,
         log_extra=log_extra,
     )
-    new = temporal_model(data, p, model.dt, log_extra)
+    new = temporal_model(data, p, model.dt, log_extra, blend=model.blend)
     summary = (log.log_likelihoods, log.iterations, log.converged, log.fell)
     return _assemble(model, new, p, update, window, summary)
 
@@ -302,11 +302,22 @@ def _assemble(model, new: HMM, p, update, window, log) -> tuple[HMM, RefineRepor
     free_mass = 1.0 - pi[frozen].sum()
     if p.pi[update].sum() > 0:
         pi[update] = p.pi[update] / p.pi[update].sum() * free_mass
-    refined = HMM(pi, A, c, means, Sigma, model.dt)
+    pmu, pS = _phase_assembled(model, new, frozen)
+    refined = HMM(pi, A, c, means, Sigma, model.dt, pmu, pS, model.blend)
     report = RefineReport(
         log[0], log[1], log[2], log[3], tuple(int(i) for i in np.flatnonzero(update)), window
     )
     return refined, report
+
+
+def _phase_assembled(model: HMM, new: HMM, frozen: np.ndarray):
+    """The new model's phase Gaussians with the frozen states' copied back (None if absent)."""
+    if new.phase_means is None:
+        return None, None
+    pmu, pS = np.array(new.phase_means), np.array(new.phase_covariances)
+    if model.phase_means is not None:
+        pmu[frozen], pS[frozen] = model.phase_means[frozen], model.phase_covariances[frozen]
+    return pmu, pS
 
 
 def _refit_temporal(model, t, X, eta, update, window) -> tuple[HMM, RefineReport]:
@@ -326,6 +337,6 @@ def _refit_temporal(model, t, X, eta, update, window) -> tuple[HMM, RefineReport
     r = ridge(data.X, np.repeat(data.seq_w, data.lengths))
     p, _ = m_step(data.X, data.lengths, data.seq_w, logB, logNc, post, old, r)
     p = _restore(p, old, ~update)
-    new = temporal_model(data, p, model.dt, logT, spatial=False)
+    new = temporal_model(data, p, model.dt, logT, spatial=False, blend=model.blend)
     ll = float(data.seq_w @ post.loglik)
     return _assemble(model, new, p, update, window, ((ll,), 1, True, False))

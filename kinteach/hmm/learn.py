@@ -24,6 +24,7 @@ from kinteach.hmm._errors import HMMInputError
 from kinteach.hmm.em import SpatialParams, baum_welch, e_step, ridge
 from kinteach.hmm.inference import forward_backward, viterbi_paths
 from kinteach.hmm.model import HMM
+from kinteach.hmm.phase import phase_gaussians
 from kinteach.hmm.temporal import joint_covariance, temporal_stats
 
 #: k-means iterations for the M > 1 start.
@@ -179,7 +180,13 @@ def initial_params(data: Pooled, N: int, M: int, r: np.ndarray, rng=None):
 
 
 def temporal_model(
-    data: Pooled, p: SpatialParams, dt: float, log_extra=None, *, spatial: bool = True
+    data: Pooled,
+    p: SpatialParams,
+    dt: float,
+    log_extra=None,
+    *,
+    spatial: bool = True,
+    blend: str = "smooth",
 ) -> HMM:
     """Viterbi alignment -> tmu, ttS, tsS; joint PD covariance; the HMM.
 
@@ -202,7 +209,8 @@ def temporal_model(
     tmu, ttS, tsS = temporal_stats(data.t, data.X, owner, soft, dt)
     Sigma = joint_covariance(ttS, tsS, p.Sigma)
     means = np.concatenate([tmu[..., None], p.mu], axis=2)
-    return HMM(p.pi, p.A, p.c, means, Sigma, dt)
+    phase_mu, phase_S = phase_gaussians(path, data.lengths, data.X, owner, p.Sigma, means, Sigma)
+    return HMM(p.pi, p.A, p.c, means, Sigma, dt, phase_mu, phase_S, blend)
 
 
 def learn(
@@ -214,6 +222,7 @@ def learn(
     max_iter: int = 100,
     tol: float = 1e-6,
     rng: np.random.Generator | None = None,
+    blend: str = "smooth",
 ) -> tuple[HMM, FitReport]:
     """Learn a left-to-right HMM primitive from demonstrations.
 
@@ -224,6 +233,7 @@ def learn(
         weights: (E,) sequence weights (default all 1).
         max_iter: EM iterations at most. tol: relative log-likelihood tolerance.
         rng: seeds the k-means start of the components when M > 1 (None: time order).
+        blend: how the model's generation weighs its states (``kinteach.hmm.blend``).
     Returns:
         The model (dt = the median sample period) and the FitReport.
     Raises:
@@ -240,7 +250,7 @@ def learn(
     p, log = baum_welch(
         data.X, data.lengths, data.seq_w, start, r, max_iter=max_iter, tol=tol, reseed=reseed
     )
-    model = temporal_model(data, p, data.dt)
+    model = temporal_model(data, p, data.dt, blend=blend)
     report = FitReport(
         log.log_likelihoods,
         log.iterations,

@@ -14,6 +14,8 @@ import numpy as np
 
 #: Rows of pi, A and c must sum to 1 within this (float64 round-off of a normalisation).
 STOCHASTIC_TOL = 1e-8
+#: How generation weighs the states over time (see ``HMM.blend``).
+BLENDS = ("smooth", "eq1")
 #: Relative asymmetry allowed in a covariance before it is rejected (then it is symmetrised).
 SYMMETRY_TOL = 1e-9
 
@@ -50,6 +52,14 @@ class HMM:
         means: (N, M, 1+D) ``[tmu, smu]`` per component: seconds, then the dims' units.
         covariances: (N, M, 1+D, 1+D) ``[[ttS, tsS], [stS, ssS]]``, symmetric positive definite.
         dt: sample period in seconds of the data A was learned at (A counts steps of dt).
+        phase_means: (N, M, 1+D) ``[tau_mu, smu]`` over the per-state time tau in [0, 1]
+            ([Saveriano2015] III-A: "a normalized time variable, linearly varying from 0 to 1,
+            is introduced for each state"), learned along every demo's Viterbi path; None for a
+            model that has none (files written before kinteach 1.1).
+        phase_covariances: (N, M, 1+D, 1+D) the matching ``[[ttS, tsS], [stS, ssS]]`` over tau.
+        blend: how generation weighs the states over time: ``"smooth"`` (overlapping Gaussian
+            responsibilities, ``kinteach.hmm.blend``) or ``"eq1"`` ([Lee2011] eq. 1 as printed:
+            forward-backward on the temporal sequence, sharp switches).
 
     Invalid values raise ``ValueError`` naming the field. Arrays are stored as read-only
     float64 copies, so a model can be shared freely.
@@ -61,6 +71,9 @@ class HMM:
     means: np.ndarray
     covariances: np.ndarray
     dt: float
+    phase_means: np.ndarray | None = None
+    phase_covariances: np.ndarray | None = None
+    blend: str = "smooth"
 
     def __post_init__(self) -> None:
         pi = _frozen("initial", self.initial, 1)
@@ -113,6 +126,26 @@ class HMM:
             a.setflags(write=False)
             object.__setattr__(self, name, a)
         object.__setattr__(self, "dt", dt)
+        if self.blend not in BLENDS:
+            raise ValueError(f"HMM.blend must be one of {BLENDS}, got {self.blend!r}")
+        if (self.phase_means is None) != (self.phase_covariances is None):
+            raise ValueError("HMM.phase_means and HMM.phase_covariances go together")
+        if self.phase_means is not None:
+            pmu = _frozen("phase_means", self.phase_means, 3)
+            pS = _frozen("phase_covariances", self.phase_covariances, 4)
+            if pmu.shape != mu.shape or pS.shape != Sigma.shape:
+                raise ValueError(
+                    f"HMM.phase_means/phase_covariances must be shaped like means/covariances "
+                    f"{mu.shape}/{Sigma.shape}, got {pmu.shape}/{pS.shape}"
+                )
+            pS = 0.5 * (pS + np.swapaxes(pS, -1, -2))
+            try:
+                np.linalg.cholesky(pS)
+            except np.linalg.LinAlgError:
+                raise ValueError("HMM.phase_covariances must be positive definite") from None
+            for name, a in (("phase_means", pmu), ("phase_covariances", pS)):
+                a.setflags(write=False)
+                object.__setattr__(self, name, a)
 
     @property
     def n_states(self) -> int:

@@ -19,7 +19,7 @@ ENUM = 1e-10  # forward-backward vs path enumeration on 7-9 samples
 TMU, TTS, SMU, SSS, TSS = (1.0, 2.5), (0.25, 0.36), (0.0, 1.0), (0.04, 0.09), (0.05, 0.06)
 
 
-def hand_model(dt: float = 0.5) -> HMM:
+def hand_model(dt: float = 0.5, blend: str = "eq1") -> HMM:
     cov = [[[[TTS[i], TSS[i]], [TSS[i], SSS[i]]]] for i in range(2)]
     return HMM(
         initial=[1.0, 0.0],
@@ -28,6 +28,7 @@ def hand_model(dt: float = 0.5) -> HMM:
         means=[[[TMU[i], SMU[i]]] for i in range(2)],
         covariances=cov,
         dt=dt,
+        blend=blend,
     )
 
 
@@ -87,19 +88,83 @@ def test_continuous_generation_equals_eq_1_to_4_by_hand():
     assert traj.var[0, 0] == pytest.approx(0.03, abs=EXACT)
 
 
-def test_duration_method_state_sequence_and_values_by_hand():
-    """d_0 = 1/(1 - 0.8) = 5 steps; the absorbing last state stays round(sqrt(1 + 12 * 1.44))
-    = round(4.28) = 4 steps; Q = 0 0 0 0 0 1 1 1 1; then eq. 1-3 on that 9-sample grid."""
+def phase_by_hand():
+    """Q = 0 0 0 0 0 1 1 1 1 and its per-state phase tau = (k + 1/2) / d; the derived phase
+    Gaussians of a model without learned ones: tau_mu 1/2, tau_tau S 1/12, tau_s S tsS / L with
+    L = sqrt(12 ttS)."""
+    Q = np.array([0] * 5 + [1] * 4)
+    tau = np.r_[(np.arange(5) + 0.5) / 5, (np.arange(4) + 0.5) / 4]
+    L = np.sqrt(12.0 * np.array(TTS))
+    slope = np.array(TSS) / L / (1.0 / 12.0)  # tau_s S / tau_tau S, m per unit phase
+    return Q, tau, slope
+
+
+def test_duration_method_as_printed_by_hand():
+    """[Saveriano2015] III-A: d_0 = 1/(1 - 0.8) = 5 steps, the absorbing last state
+    round(sqrt(1 + 12 * 1.44)) = 4 steps; the output is the regression of state q(t) alone on
+    its phase tau; the variance is that state's conditional variance (the same in seconds and
+    in phase)."""
     model = hand_model()
     np.testing.assert_array_equal(state_sequence(model, 0.5), [0] * 5 + [1] * 4)
     traj = generate(model, method="duration")
-    t = np.arange(9) * 0.5
-    np.testing.assert_allclose(traj.t, t, atol=EXACT)
-    zeta = enumerate_zeta(t, np.array([[0.8, 0.2], [0.0, 1.0]]))
-    np.testing.assert_allclose(traj.responsibilities, zeta, atol=ENUM)
-    mean, var = gmr_by_hand(t, zeta)
-    np.testing.assert_allclose(traj.mean[:, 0], mean, atol=ENUM)
-    np.testing.assert_allclose(traj.var[:, 0], var, atol=ENUM)
+    Q, tau, slope = phase_by_hand()
+    np.testing.assert_allclose(traj.t, np.arange(9) * 0.5, atol=EXACT)
+    mean = np.array(SMU)[Q] + slope[Q] * (tau - 0.5)
+    var = (np.array(SSS) - np.array(TSS) ** 2 / np.array(TTS))[Q]
+    np.testing.assert_allclose(traj.mean[:, 0], mean, atol=EXACT)
+    np.testing.assert_allclose(traj.var[:, 0], var, atol=EXACT)
+    np.testing.assert_allclose(traj.responsibilities.sum(axis=1), 1.0, atol=EXACT)
+
+
+def test_duration_method_smooth_blends_states_on_the_global_phase_by_hand():
+    """Smooth: phi = q + tau, weights h_i ~ N(phi | i + 1/2, 1/12) (equal priors), the output
+    sum_i h_i (smu_i + slope_i (phi - i - 1/2))."""
+    traj = generate(hand_model(blend="smooth"), method="duration")
+    Q, tau, slope = phase_by_hand()
+    phi = Q + tau
+    w = np.exp(-0.5 * (phi[:, None] - (np.arange(2) + 0.5)) ** 2 * 12.0)  # (T, 2)
+    h = w / w.sum(axis=1, keepdims=True)
+    lines = np.array(SMU) + slope * (phi[:, None] - np.arange(2) - 0.5)
+    np.testing.assert_allclose(traj.responsibilities, h, atol=EXACT)
+    np.testing.assert_allclose(traj.mean[:, 0], (h * lines).sum(axis=1), atol=EXACT)
+
+
+def test_continuous_smooth_blend_is_gmr_on_time_by_hand():
+    """Smooth: h_i(t) ~ sqrt(12 ttS_i) N(t | tmu_i, ttS_i), normalized; mean and variance
+    by eqs. 2-3 with those weights."""
+    traj = generate(hand_model(blend="smooth"))
+    t = np.arange(7) * 0.5
+    w = np.array(
+        [
+            np.sqrt(12 * TTS[i]) * np.exp(-0.5 * (t - TMU[i]) ** 2 / TTS[i]) / np.sqrt(TTS[i])
+            for i in range(2)
+        ]
+    ).T
+    h = w / w.sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(traj.responsibilities, h, atol=EXACT)
+    mean, var = gmr_by_hand(t, h)
+    np.testing.assert_allclose(traj.mean[:, 0], mean, atol=EXACT)
+    np.testing.assert_allclose(traj.var[:, 0], var, atol=EXACT)
+
+
+def test_smooth_blend_has_no_steps_where_eq1_steps():
+    """Two states whose regression lines disagree by 0.2 m at their border: eq. 1's
+    responsibilities switch within a few samples (a step of most of the gap in one 10 ms
+    sample), the smooth blend spreads it (the largest sample-to-sample change stays a small
+    part of the gap)."""
+    cov = [[[0.25, 0.0], [0.0, 0.01]], [[0.25, 0.0], [0.0, 0.01]]]
+    kw = dict(
+        initial=[1.0, 0.0],
+        transition=[[1 - 0.01 / 1.73, 0.01 / 1.73], [0.0, 1.0]],
+        weights=[[1.0], [1.0]],
+        means=[[[0.87, 0.0]], [[2.6, 0.2]]],
+        covariances=[[c] for c in cov],
+        dt=0.01,
+    )
+    step_eq1 = np.abs(np.diff(generate(HMM(**kw, blend="eq1")).mean[:, 0])).max()
+    step_smooth = np.abs(np.diff(generate(HMM(**kw, blend="smooth")).mean[:, 0])).max()
+    assert step_eq1 > 0.02  # > 10 % of the gap in one sample
+    assert step_smooth < 0.006  # the gap spread over more than 30 samples
 
 
 def test_other_dt_converts_the_transition_per_step():
