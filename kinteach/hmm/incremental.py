@@ -68,6 +68,7 @@ from kinteach.hmm.generate import generate
 from kinteach.hmm.inference import forward_backward
 from kinteach.hmm.learn import pool, temporal_model
 from kinteach.hmm.model import HMM
+from kinteach.hmm.segments import refit_segments
 
 #: Time-support half width in temporal standard deviations (``time_support``; informative only).
 SUPPORT_SIGMAS = 2.0
@@ -90,6 +91,8 @@ class RefineReport:
         iterations: M-steps done. converged: relative tolerance met. fell: a fall happened.
         updated_states: states whose parameters changed (all of them without a window).
         window: the correction window [s] used, or None.
+        split_states: the two states (indices in the new model) a split at the window's start
+            made of one (``kinteach.hmm.segments``), or ().
     """
 
     log_likelihoods: tuple[float, ...]
@@ -98,6 +101,7 @@ class RefineReport:
     fell: bool
     updated_states: tuple[int, ...]
     window: tuple[float, float] | None
+    split_states: tuple[int, ...] = ()
 
 
 def time_support(model: HMM) -> np.ndarray:
@@ -189,12 +193,16 @@ def refine(
     if alignment not in ALIGNMENTS:
         raise HMMInputError(f"alignment must be one of {ALIGNMENTS}, got {alignment!r}")
     t, X, eta, window = _check(model, t, X, eta, window)
-    update = states_in_window(model, window)
     if dims is not None:
         dims = np.asarray(dims, dtype=bool)
         if dims.shape != (model.n_dims,):
             raise HMMInputError(f"dims must be {model.n_dims} booleans, got shape {dims.shape}")
-    if eta == 0.0 or not np.any(update) or (dims is not None and not dims.any()):
+    if eta == 0.0 or (dims is not None and not dims.any()):
+        return model, RefineReport((), 0, True, False, (), window)
+    if alignment == "temporal" and model.n_gaussians == 1:
+        return _refit_segments(model, t, X, eta, window, dims)
+    update = states_in_window(model, window)
+    if not np.any(update):
         return model, RefineReport((), 0, True, False, (), window)
     if alignment == "spatial":
         new, rep = _refit(model, t, X, eta, update, window, max_iter, tol)
@@ -203,6 +211,32 @@ def refine(
     if dims is not None and not dims.all():
         new = keep_dims(model, new, update, ~dims)
     return new, rep
+
+
+def _on_clock(model: HMM, gen_t: np.ndarray, t: np.ndarray, X: np.ndarray):
+    """The demo on the primitive's duration: cut at its end when at most ``RESCALE_TOL``
+    longer (a run's settling), otherwise stretched linearly in time."""
+    T_gen = float(gen_t[-1])
+    if t[-1] > T_gen and t[-1] <= (1.0 + RESCALE_TOL) * T_gen:
+        keep = t <= T_gen + 0.5 * model.dt
+        return t[keep], X[keep]
+    if T_gen > 0 and abs(t[-1] / T_gen - 1.0) > 1e-9:
+        return t * (T_gen / t[-1]), X
+    return t, X
+
+
+def _refit_segments(model, t, X, eta, window, dims) -> tuple[HMM, RefineReport]:
+    """The default for M = 1: segments refit on the primitive's clock (``kinteach.hmm.segments``)."""
+    gen = generate(model, method="continuous", dt=model.dt)
+    t, X = _on_clock(model, gen.t, t, X)
+    r = ridge(np.vstack([X, gen.mean]), np.ones(len(X) + len(gen.mean)))
+    keep = None if dims is None else ~dims
+    new, refit, split = refit_segments(
+        model, t, X, gen.t, gen.mean, gen.responsibilities, eta, window, r, keep
+    )
+    if not refit:
+        return model, RefineReport((), 0, True, False, (), window)
+    return new, RefineReport((), 1, True, False, refit, window, split)
 
 
 def keep_dims(old: HMM, new: HMM, update: np.ndarray, keep: np.ndarray) -> HMM:
@@ -323,12 +357,7 @@ def _phase_assembled(model: HMM, new: HMM, frozen: np.ndarray):
 def _refit_temporal(model, t, X, eta, update, window) -> tuple[HMM, RefineReport]:
     """Temporal alignment + one weighted M-step (the default; see the module docstring)."""
     gen = generate(model, method="continuous", dt=model.dt)
-    T_gen = float(gen.t[-1])
-    if t[-1] > T_gen and t[-1] <= (1.0 + RESCALE_TOL) * T_gen:
-        keep = t <= T_gen + 0.5 * model.dt  # a run's settling after the primitive's end
-        t, X = t[keep], X[keep]
-    elif T_gen > 0 and abs(t[-1] / T_gen - 1.0) > 1e-9:
-        t = t * (T_gen / t[-1])  # stretch the demo's time axis to the primitive's duration
+    t, X = _on_clock(model, gen.t, t, X)
     data = pool([(t, X), (gen.t, gen.mean)], weights=[eta, 1.0 - eta])
     old = _spatial_params(model)
     logT = temporal_anchor(model, data.t)  # (L, N) the alignment emissions

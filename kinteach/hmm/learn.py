@@ -213,6 +213,23 @@ def temporal_model(
     return HMM(p.pi, p.A, p.c, means, Sigma, dt, phase_mu, phase_S, blend)
 
 
+def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth") -> HMM:
+    """The HMM of an EM run on ``[t, s]`` (time as the first column of ``data.X``): its
+    Gaussians are the temporal-spatial ones; the phase Gaussians come from the Viterbi paths."""
+    logB, logNc, _ = e_step(data.X, data.lengths, p)
+    path, _ = viterbi_paths(logB, data.lengths, p.pi, p.A, end_state=True)
+    L = len(path)
+    N, M, _ = p.mu.shape
+    owner = np.zeros((L, N, M))
+    owner[np.arange(L), path] = np.exp(logNc - logB[:, :, None])[np.arange(L), path]
+    owner *= np.repeat(data.seq_w, data.lengths)[:, None, None]
+    X = data.X[:, 1:]
+    phase_mu, phase_S = phase_gaussians(
+        path, data.lengths, X, owner, p.Sigma[..., 1:, 1:], p.mu, p.Sigma
+    )
+    return HMM(p.pi, p.A, p.c, p.mu, p.Sigma, dt, phase_mu, phase_S, blend)
+
+
 def learn(
     sequences: Sequence[tuple[np.ndarray, np.ndarray]],
     n_states: int,
@@ -223,6 +240,7 @@ def learn(
     tol: float = 1e-6,
     rng: np.random.Generator | None = None,
     blend: str = "smooth",
+    joint_time: bool = False,
 ) -> tuple[HMM, FitReport]:
     """Learn a left-to-right HMM primitive from demonstrations.
 
@@ -234,6 +252,9 @@ def learn(
         max_iter: EM iterations at most. tol: relative log-likelihood tolerance.
         rng: seeds the k-means start of the components when M > 1 (None: time order).
         blend: how the model's generation weighs its states (``kinteach.hmm.blend``).
+        joint_time: EM on ``[t, s]`` jointly (for demos on one aligned time axis, where time
+            is a reliable cue) instead of the papers' EM on s followed by Viterbi temporal
+            statistics (step 3 of the module docstring).
     Returns:
         The model (dt = the median sample period) and the FitReport.
     Raises:
@@ -244,13 +265,18 @@ def learn(
     if max_iter < 0 or not tol >= 0:
         raise HMMInputError(f"max_iter must be >= 0 and tol >= 0, got {max_iter}, {tol}")
     data = pool(sequences, weights)
+    if joint_time:
+        data = Pooled(data.t, np.column_stack([data.t, data.X]), data.lengths, data.seq_w, data.dt)
     N, M = int(n_states), int(n_gaussians)
     r = ridge(data.X, np.repeat(data.seq_w, data.lengths))
     start, reseed = initial_params(data, N, M, r, rng)
     p, log = baum_welch(
         data.X, data.lengths, data.seq_w, start, r, max_iter=max_iter, tol=tol, reseed=reseed
     )
-    model = temporal_model(data, p, data.dt, blend=blend)
+    if joint_time:
+        model = joint_model(data, p, data.dt, blend)
+    else:
+        model = temporal_model(data, p, data.dt, blend=blend)
     report = FitReport(
         log.log_likelihoods,
         log.iterations,
