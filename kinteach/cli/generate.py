@@ -27,8 +27,14 @@ from kinteach.cli.options import force_option, output_option, say
     show_default=True,
     help="Minimum tube allowance epsilon in the dims' units (seed 001 eq. 4).",
 )
+@click.option(
+    "--blend",
+    type=click.Choice(["smooth", "eq1"]),
+    default=None,
+    help="Override the primitive's own blend: smooth, or [Lee2011] eq. 1 as printed.",
+)
 @force_option
-def generate(primitive, output, method, dt, epsilon, force):
+def generate(primitive, output, method, dt, epsilon, blend, force):
     """Generate the smooth trajectory of PRIMITIVE with its conditional variance and tube radius.
 
     \b
@@ -40,7 +46,7 @@ def generate(primitive, output, method, dt, epsilon, force):
     from kinteach.primitive.ops import generate_primitive, trajectory_csv
 
     prim = load_primitive(primitive)
-    traj = generate_primitive(prim, method=method, dt=dt, epsilon=epsilon)
+    traj = generate_primitive(prim, method=method, dt=dt, epsilon=epsilon, blend=blend)
     atomic_write(output, trajectory_csv(prim, traj), force=force)
     if output != "-":
         std = float((traj.var.max()) ** 0.5)

@@ -33,9 +33,28 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
     help="Comma-separated unit per column (default: m for x/y/z, rad otherwise).",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed for the initialisation.")
+@click.option(
+    "--time",
+    "time_mode",
+    type=click.Choice(["aligned", "scaled", "raw"]),
+    default="aligned",
+    show_default=True,
+    help="Time axis: demos aligned by DTW, linearly scaled to their median duration, or the "
+    "papers' raw seconds.",
+)
+@click.option(
+    "--blend",
+    type=click.Choice(["smooth", "eq1"]),
+    default="smooth",
+    show_default=True,
+    help="How generation weighs the states: smooth (GMR weights) or [Lee2011] eq. 1 as printed.",
+)
 @force_option
 @json_option
-def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, seed, force, as_json):
+def learn(
+    demos, output, n_states, n_gaussians, columns, name, frame, units, seed, time_mode, blend,
+    force, as_json,
+):
     """Batch-learn a left-to-right HMM primitive from DEMOS (CSV, NPZ or run logs .mcap).
 
     \b
@@ -58,6 +77,8 @@ def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, see
         name=name or (Path(output).stem if output != "-" else "primitive"),
         frame=frame,
         units=[u.strip() for u in units.split(",")] if units else None,
+        time=time_mode,
+        blend=blend,
     )
     sha = save_primitive(prim, output, force=force)
     fell = f", likelihood fell at iteration {report.fall_iteration}" if report.fell else ""
@@ -66,6 +87,8 @@ def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, see
         "content_sha256": sha,
         "states": n_states,
         "gaussians": n_gaussians,
+        "time": time_mode,
+        "blend": blend,
         "demos": len(data),
         "dims": list(prim.dims),
         "iterations": report.iterations,
@@ -78,6 +101,6 @@ def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, see
     else:
         say(
             f"learned {output}: {n_states} states x {n_gaussians} gaussian(s) over "
-            f"{','.join(prim.dims)} from {len(data)} demos, {report.iterations} EM iterations "
+            f"{','.join(prim.dims)} from {len(data)} demos on {time_mode} time, {report.iterations} EM iterations "
             f"({'converged' if report.converged else 'not converged'}{fell}), sha {sha[:12]}"
         )

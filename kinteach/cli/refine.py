@@ -69,7 +69,12 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
     prim = load_primitive(primitive)
     names = [d.strip() for d in dims.split(",") if d.strip()] if dims else None
     new, report = refine_primitive(
-        prim, read_demo(demo, primitive=prim), eta=eta, window=win, dims=names
+        prim,
+        read_demo(demo, primitive=prim),
+        eta=eta,
+        window=win,
+        dims=names,
+        on_warning=lambda message: say(f"warning: {message}"),
     )
     sha = save_primitive(new, output, force=force)
     summary = {

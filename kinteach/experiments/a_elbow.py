@@ -32,6 +32,7 @@ import numpy as np
 
 from kinteach.experiments.common import (
     N_STATES,
+    PAPER_SETTINGS,
     CpuClock,
     deviation_from,
     generated,
@@ -95,7 +96,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
     taught = run_logged(out_dir, "teach1", teach_script=teach, **common)
     runs.append(("taught run 1", read_series(taught.log)))
     demos: list[Demo] = [read_run_demo(taught.log, frame="elbow")]
-    ns, _ = learn_primitive(demos[:1], n_states=N_STATES, name="elbow", frame="elbow")
+    ns, _ = learn_primitive(
+        demos[:1], n_states=N_STATES, name="elbow", frame="elbow", **PAPER_SETTINGS
+    )
     save_primitive(ns, out_dir / "elbow.r1.json", force=True)
     prims = [ns]
     s_t = runs[-1][1]

@@ -58,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from kinteach.experiments.common import CpuClock, refine_step, shipped
+from kinteach.experiments.common import PAPER_SETTINGS, CpuClock, refine_step, shipped
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-dance"
@@ -227,7 +227,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     obs = read_demo(obs_path, columns=dims)
     duration = float(obs.t[-1] - obs.t[0])
     z_star = intended_height(obs_path, markers_path, duration)
-    prim, _ = learn_primitive([obs], n_states=N_STATES, frame=HAND, name="dance")
+    prim, _ = learn_primitive([obs], n_states=N_STATES, frame=HAND, name="dance", **PAPER_SETTINGS)
     save_primitive(prim, out_dir / "dance.r1.json", force=True)
     prims, trajs = [prim], [generate(prim.model)]
     training = [(obs.t - obs.t[0], obs.data[:, dims.index(f"{HAND}.z")])]

@@ -142,7 +142,7 @@ def hold_primitive(out_dir: Path):  # noqa: ANN201
         )
         d = frames_demo_from_joints(robot, t, Q, FRAMES)
         seqs.append((d.t, d.data))
-    model, _ = learn(seqs, 2, rng=np.random.default_rng(0))
+    model, _ = learn(seqs, 2, rng=np.random.default_rng(0), blend="eq1")  # as the paper
     prim = Primitive(model, d.columns, frame="r_hand", name="hold",
                      provenance={"experiment": NAME, "demos": HOLD_DEMOS,
                                  "noise_rad": HOLD_NOISE_RAD})  # fmt: skip

@@ -35,6 +35,9 @@ NEW_GOAL = (-0.5, 0.006, 0.027)  # m, [Saveriano2015] V-A p_bar
 N_BATCH_DEMOS = 5  # [Saveriano2015] V-A: "learned in batch mode from 5 demonstrations"
 N_STATES = 7  # [Saveriano2015] V-A: 7 hidden states, 1 Gaussian each
 ROBOT = "lwr4"
+#: The papers learn on raw seconds and generate with eq. 1 as printed; the experiments that
+#: reproduce them do too (kinteach's defaults are aligned time and the smooth blend).
+PAPER_SETTINGS = {"time": "raw", "blend": "eq1"}
 TTC_MODULE = "kinteach.control.ttc_controller"
 
 
@@ -83,7 +86,7 @@ def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick
     from kinteach.primitive.ops import learn_primitive
 
     demos = [read_demo(p) for p in pick_demo_paths(n_demos)]
-    prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name)
+    prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name, **PAPER_SETTINGS)
     path = out_dir / f"{name}.r1.json"
     save_primitive(prim, path, force=True)
     return prim, path, fit, demos

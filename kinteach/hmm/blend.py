@@ -7,13 +7,15 @@ eq. 2, 3). What sets the responsibilities decides whether the motion is smooth:
   sequence, with emissions ``N(t | tmu_i, ttS_i)`` and the HMM's pi and A. The left-to-right
   chain makes these switch from one state to the next within ~0.1-0.2 s whatever the states'
   temporal spread, so where adjacent regression lines disagree the mean steps.
-- ``smooth`` (kinteach's default, the responsibilities of Gaussian mixture regression on time,
-  as in gmr and [Calinon2007]): ``h_im(t) = p_i c_im N(t | tmu_im, ttS_im) / sum``, with the
-  state prior ``p_i`` proportional to the time the state spans, ``sqrt(12 ttS_i)`` (a state
-  that owns a uniform run of L seconds has ``ttS = L^2 / 12``), so every state peaks at the
-  same height and the weights cross over at the state borders. The transition between two
-  states of length L is a logistic of slope ~12 / L: it spans ~+-0.2 L and is infinitely
-  differentiable, so mean and variance have no steps for any number of states.
+- ``smooth`` (kinteach's default): the states as consecutive time segments, read from their
+  temporal Gaussians (state i spans ``tmu_i +- sqrt(3 ttS_i)``, the uniform run with that mean
+  and variance), each state's regression alone inside its segment, and a C2 transition (the
+  quintic smoothstep) of half-width ``TRANSITION`` times the shorter neighbour's length across
+  each border. The weights form a partition of unity with compact support, so mean and variance
+  have no steps for any number of states, and a state acts on nothing outside its segment and
+  its transitions: a refinement that adds a state from a teacher's touch on leaves the motion
+  before the touch exactly as it was (``kinteach.hmm.segments``). Gaussian mixture regression's
+  own weights (gmr, [Calinon2007]) are smooth too, but their tails reach every instant.
 
 Both are computed here for a time variable ``x`` that is seconds (continuous method) or the
 per-state phase (duration method, ``kinteach.hmm.phase``).
@@ -25,6 +27,12 @@ import numpy as np
 
 from kinteach.hmm.emission import LOG_2PI
 from kinteach.hmm.inference import forward_backward
+
+#: Half-width of the transition between two states, as a fraction of the shorter one's length:
+#: 1/2, so the shorter state is never alone and its line blends into both neighbours'. Measured
+#: in ``benchmarks/reproduction.py`` against 1/4 and 0.35: on the shipped pick demos the RMS
+#: from the demos' mean falls from 7.6 to 5.2 mm at 10 states, 3.6 to 1.8 mm at 20.
+TRANSITION = 0.5
 
 
 def component_logpdf(
@@ -55,23 +63,61 @@ def eq1_weights(
     return zeta, h
 
 
-def smooth_weights(
-    x: np.ndarray, xmu: np.ndarray, xxS: np.ndarray, c: np.ndarray, prior: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """GMR responsibilities ``h_im = p_i c_im N(x | xmu_im, xxS_im) / sum_jn (...)`` (T, N, M)
-    and their state sums zeta (T, N).
+def segment_bounds(xmu: np.ndarray, xxS: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The states' segments on the time variable, and the half-widths of the transitions.
+
+    State i spans ``[xmu_i - sqrt(3 xxS_i), xmu_i + sqrt(3 xxS_i)]`` (the uniform run with its
+    mean and variance); two neighbours meet half-way between the end of one and the start of the
+    next. The transition at the border between states i-1 and i has the half-width
+    ``TRANSITION * min(L_{i-1}, L_i)``, ``L = 2 sqrt(3 xxS)`` the states' own lengths.
 
     Args:
-        prior: (N,) state priors p_i (any positive scale).
+        xmu, xxS: (N,) each state's (moment-matched) mean and variance of the time variable.
+    Returns:
+        bounds (N + 1,): the first state's start, the N - 1 borders, the last state's end;
+        r (N - 1,): the transitions' half-widths. A border may precede the one before it (a
+        refinement's inserted state, ``kinteach.hmm.segments``): ``smooth_weights`` caps it.
     """
-    _, logNc = component_logpdf(x, xmu, xxS, c)
-    logh = logNc + np.log(prior)[None, :, None]  # (T, N, M)
-    mx = logh.max(axis=(1, 2), keepdims=True)
-    h = np.exp(logh - mx)
-    h /= h.sum(axis=(1, 2), keepdims=True)
-    return h.sum(axis=2), h
+    half = np.sqrt(3.0 * np.asarray(xxS, dtype=float))  # (N,)
+    lo, hi = xmu - half, xmu + half
+    inner = 0.5 * (hi[:-1] + lo[1:])  # (N-1,); smooth_weights caps any disorder
+    bounds = np.concatenate([[lo[0]], inner, [max(hi[-1], inner[-1] if len(inner) else hi[-1])]])
+    r = TRANSITION * np.minimum(2.0 * half[:-1], 2.0 * half[1:])
+    return bounds, r
 
 
-def span_prior(xxS_state: np.ndarray) -> np.ndarray:
-    """(N,) ``sqrt(12 xxS_i)``: the length of the uniform run with the state's variance."""
-    return np.sqrt(12.0 * np.asarray(xxS_state, dtype=float))
+def smoothstep(u: np.ndarray) -> np.ndarray:
+    """The quintic ``6u^5 - 15u^4 + 10u^3`` on [0, 1], 0 below, 1 above (C2: its first and
+    second derivatives vanish at both ends)."""
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * u * (u * (6.0 * u - 15.0) + 10.0)
+
+
+def smooth_weights(x: np.ndarray, bounds: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """zeta (T, N): a partition of unity over the states' segments with C2 transitions.
+
+    ``S_i(x)`` (the weight of "state i or later") rises by ``smoothstep`` over
+    ``[b_i - r_i, b_i + r_i]`` at each inner border b_i; ``zeta_i = S_i - S_{i+1}``. The S are
+    made nonincreasing in i (a cumulative minimum), so the weights stay >= 0 where two
+    transitions overlap. Every weight is exactly 0 outside its state's segment widened by the
+    transitions: a state acts on nothing before its first transition starts.
+    """
+    N = len(bounds) - 1
+    T = len(x)
+    S = np.ones((T, N + 1))
+    S[:, N] = 0.0
+    if N > 1:
+        b = bounds[1:-1]  # (N-1,)
+        rr = np.maximum(r, 1e-12)
+        S[:, 1:N] = smoothstep((x[:, None] - (b - rr)) / (2.0 * rr))
+        S = np.minimum.accumulate(S, axis=1)
+    return S[:, :-1] - S[:, 1:]
+
+
+def within_state(
+    zeta: np.ndarray, x: np.ndarray, xmu: np.ndarray, xxS: np.ndarray, c: np.ndarray
+) -> np.ndarray:
+    """GMR weights h (T, N, M) ``zeta_i c_im N_im(x) / sum_m c_im N_im(x)`` of the components
+    within each state (M = 1: h = zeta)."""
+    logb, logNc = component_logpdf(x, xmu, xxS, c)
+    return zeta[:, :, None] * np.exp(logNc - logb[:, :, None])

@@ -8,7 +8,7 @@
   ``eq1`` is eq. 1 as printed, ``zeta_i(t) = alpha_i(t) beta_i(t) / sum_j alpha_j(t) beta_j(t)``
   (the sum over all j; the paper prints j = i) by forward-backward over the temporal sequence
   alone, emissions ``b_i(t) = sum_m c_im N(t | tmu_im, ttS_im)`` and the HMM's pi and A;
-  ``smooth`` is Gaussian mixture regression's ``h_im ~ p_i c_im N(t | tmu_im, ttS_im)``.
+  ``smooth`` weighs each state alone inside its time segment with C2 transitions between.
   Step 3, eqs. 2 and 3 (per component h_im; for eq1 ``h_im = zeta_i c_im N_im / b_i``):
   ``s(t) = sum h (smu + stS ttS^-1 (t - tmu))``, ``var(t) = sum h (diag(ssS) - stS ttS^-1 tsS)``.
 ``duration`` ([Saveriano2015] III-A, read as printed): a deterministic state sequence Q: start
@@ -20,7 +20,7 @@
   uses the phase Gaussians. ``eq1``: the responsibilities gamma by forward-backward on tau (they
   are returned), the output by GMR over the Gaussians of the state ``q(t)`` alone (steps where
   two states' regressions meet); ``smooth``: the states blended on the global phase
-  ``phi = q(t) + tau`` with GMR weights, every state spanning one unit of phi.
+  ``phi = q(t) + tau``, state i spanning ``[i, i + 1)``, with the smooth blend's transitions.
 Tube, eq. 4: ``delta(t) = 3 sqrt(var(t)) + epsilon`` per dim.
 
 If ``dt`` differs from the model's, A is converted to the new step: ``a_ii' = a_ii^(dt/dt0)``.
@@ -33,7 +33,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
-from kinteach.hmm.blend import component_logpdf, eq1_weights, smooth_weights, span_prior
+from kinteach.hmm.blend import (
+    component_logpdf,
+    TRANSITION,
+    eq1_weights,
+    segment_bounds,
+    smooth_weights,
+    within_state,
+)
 from kinteach.hmm.model import BLENDS, HMM
 from kinteach.hmm.phase import derived_phase, phase_of_path
 
@@ -121,8 +128,9 @@ def responsibilities(model: HMM, t: np.ndarray, A: np.ndarray, blend: str) -> tu
     tmu, ttS, _ = model.temporal()
     if blend == "eq1":
         return eq1_weights(t, tmu, ttS, model.weights, model.initial, A)
-    _, Sigma = model.state_gaussians()
-    return smooth_weights(t, tmu, ttS, model.weights, span_prior(Sigma[:, 0, 0]))
+    mu, Sigma = model.state_gaussians()
+    zeta = smooth_weights(t, *segment_bounds(mu[:, 0], Sigma[:, 0, 0]))
+    return zeta, within_state(zeta, t, tmu, ttS, model.weights)
 
 
 def state_sequence(model: HMM, dt: float) -> np.ndarray:
@@ -174,12 +182,13 @@ def _duration_method(model: HMM, dt: float, blend: str):
         h[k, Q] = np.exp(logNc[k, Q] - logNc[k, Q].max(axis=1, keepdims=True))
         h /= h.sum(axis=(1, 2), keepdims=True)
         return tau, h, xmu, xxS, xsS, zeta
-    # smooth: the states blended on the global phase phi = i + tau, every state spanning 1
+    # smooth: the states blended on the global phase phi = i + tau, state i spanning [i, i + 1)
     phi = Q + tau  # (T,)
     N = model.n_states
     gmu = xmu + np.arange(N)[:, None]  # (N, M) each state's phase mean on phi
-    zeta, h = smooth_weights(phi, gmu, xxS, model.weights, np.ones(N))
-    return phi, h, gmu, xxS, xsS, zeta
+    bounds = np.arange(N + 1, dtype=float)
+    zeta = smooth_weights(phi, bounds, np.full(N - 1, TRANSITION))
+    return phi, within_state(zeta, phi, gmu, xxS, model.weights), gmu, xxS, xsS, zeta
 
 
 def generate(

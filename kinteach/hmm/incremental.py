@@ -231,12 +231,10 @@ def _refit_segments(model, t, X, eta, window, dims) -> tuple[HMM, RefineReport]:
     t, X = _on_clock(model, gen.t, t, X)
     r = ridge(np.vstack([X, gen.mean]), np.ones(len(X) + len(gen.mean)))
     keep = None if dims is None else ~dims
-    new, refit, split = refit_segments(
-        model, t, X, gen.t, gen.mean, gen.responsibilities, eta, window, r, keep
-    )
-    if not refit:
+    fit = refit_segments(model, t, X, gen.t, gen.mean, eta, window, r, keep)
+    if not fit.refit:
         return model, RefineReport((), 0, True, False, (), window)
-    return new, RefineReport((), 1, True, False, refit, window, split)
+    return fit.model, RefineReport((), 1, True, False, fit.refit, window, fit.split)
 
 
 def keep_dims(old: HMM, new: HMM, update: np.ndarray, keep: np.ndarray) -> HMM:

@@ -25,7 +25,7 @@ from kinteach.hmm.em import SpatialParams, baum_welch, e_step, ridge
 from kinteach.hmm.inference import forward_backward, viterbi_paths
 from kinteach.hmm.model import HMM
 from kinteach.hmm.phase import phase_gaussians
-from kinteach.hmm.temporal import joint_covariance, temporal_stats
+from kinteach.hmm.temporal import EMPTY_WEIGHT, joint_covariance, temporal_stats
 
 #: k-means iterations for the M > 1 start.
 KMEANS_ITER = 10
@@ -214,20 +214,38 @@ def temporal_model(
 
 
 def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth") -> HMM:
-    """The HMM of an EM run on ``[t, s]`` (time as the first column of ``data.X``): its
-    Gaussians are the temporal-spatial ones; the phase Gaussians come from the Viterbi paths."""
-    logB, logNc, _ = e_step(data.X, data.lengths, p)
+    """The HMM of an EM run on ``[t, s]`` (time as the first column of ``data.X``).
+
+    EM finds the segmentation; the Gaussians are then those of the samples each state owns on
+    the Viterbi paths (weighted, a ridge on the spatial diagonal, ``dt^2 / 12`` on the temporal
+    variance), as the papers' temporal statistics are: a state's regression line is the
+    least-squares fit of its own samples, and its temporal Gaussian spans its own segment (EM's
+    soft Gaussians overlap their neighbours by up to half a state on the shipped demos, which
+    blurs both). The phase Gaussians come from the same paths.
+    """
+    logB, logNc, post = e_step(data.X, data.lengths, p)
     path, _ = viterbi_paths(logB, data.lengths, p.pi, p.A, end_state=True)
     L = len(path)
-    N, M, _ = p.mu.shape
+    N, M, d = p.mu.shape
+    w_t = np.repeat(data.seq_w, data.lengths)
+    resp = np.exp(logNc - logB[:, :, None])  # (L, N, M)
     owner = np.zeros((L, N, M))
-    owner[np.arange(L), path] = np.exp(logNc - logB[:, :, None])[np.arange(L), path]
-    owner *= np.repeat(data.seq_w, data.lengths)[:, None, None]
-    X = data.X[:, 1:]
+    owner[np.arange(L), path] = resp[np.arange(L), path]
+    owner *= w_t[:, None, None]
+    n = owner.sum(axis=0)  # (N, M)
+    use = np.where((n > EMPTY_WEIGHT)[None], owner, post.gamma[:, :, None] * resp * w_t[:, None, None])
+    n = np.maximum(use.sum(axis=0), 1e-300)
+    mu = np.einsum("lnm,ld->nmd", use, data.X) / n[..., None]  # (N, M, 1+D)
+    dZ = data.X[:, None, None, :] - mu[None]  # (L, N, M, 1+D)
+    Sigma = np.einsum("lnm,lnmd,lnme->nmde", use, dZ, dZ) / n[..., None, None]
+    r = ridge(data.X[:, 1:], w_t)
+    Sigma[..., 0, 0] += dt**2 / 12.0
+    Sigma[..., 1:, 1:] += np.diag(r)
+    Sigma = 0.5 * (Sigma + np.swapaxes(Sigma, -1, -2))
     phase_mu, phase_S = phase_gaussians(
-        path, data.lengths, X, owner, p.Sigma[..., 1:, 1:], p.mu, p.Sigma
+        path, data.lengths, data.X[:, 1:], owner, Sigma[..., 1:, 1:], mu, Sigma
     )
-    return HMM(p.pi, p.A, p.c, p.mu, p.Sigma, dt, phase_mu, phase_S, blend)
+    return HMM(p.pi, p.A, p.c, mu, Sigma, dt, phase_mu, phase_S, blend)
 
 
 def learn(

@@ -3,32 +3,36 @@
 kinteach's default reading of [Lee2011] IV-C for demos that live on the primitive's time axis
 (a run log of the primitive, or a demo aligned to it, ``kinteach.hmm.align``). Both sequences
 of IV-C, the new demo with weight ``eta`` and the motion generated from the current model with
-weight ``1 - eta``, are on one clock, so the state that explains an instant is known from the
-current model itself: state i owns the segment ``[b_i, b_{i+1})`` of the generated motion where
-its responsibility is the largest. IV-C's M-step is then the weighted Gaussian of the samples of
-both sequences in the segment, over ``[t, s]`` (mean, covariance with a ridge, ``dt^2 / 12``
-added to the temporal variance), and over ``[tau, s]`` for the per-state phase
+weight ``1 - eta``, are on one clock, so the instants a state explains are known from the
+current model itself: its segment ``[b_i, b_{i+1})`` of the smooth blend
+(``kinteach.hmm.blend.segment_bounds``). IV-C's M-step is then the weighted Gaussian of the
+samples of both sequences in the segment, over ``[t, s]`` (mean, covariance with a ridge,
+``dt^2 / 12`` on the temporal variance), and over ``[tau, s]`` for the per-state phase
 (``kinteach.hmm.phase``).
-
-A correction window ``[t0, t1]`` (the teacher's touch) selects the segments it overlaps. The
-segment that holds ``t0`` is split there when both parts are at least ``MIN_SPLIT_S`` long:
-its part before ``t0`` is refit on the generated motion alone (the motion it already had), its
-part from ``t0`` on is refit like every corrected segment. So the refined motion changes from
-the touch on, not from the next state boundary, and the motion before the touch stays as it was
-(it changes only in the smooth blend's tail just before ``t0``, by the next segment's offset
-there, which is small where the teacher's correction starts gently). A split adds one state,
-with ``a_ii = 1 - dt / L`` for a segment of L seconds. Segments after ``t1`` and before ``t0``
-keep their parameters bitwise.
 
 The generated motion stands for the old model's distribution, not for one trajectory: its
 samples carry the old state's conditional covariance ``ssS - stS ttS^-1 tsS`` into the fit
-(weighted like them), so a refit segment's tube is ``(1 - eta)`` the old spread plus the
-spread between old and new motion, and ``eta = 0`` would keep it (a plain M-step on the
-generated mean would shrink it to the ridge).
+(weighted like them), so a refit segment's tube is ``(1 - eta)`` times the old spread plus the
+spread between old and new motion (a plain M-step on the generated mean would shrink it to the
+ridge).
 
-``dims`` (a refinement of some dims only): the other dims of the demo are replaced by the
-generated motion before the fit, and carry the old conditional covariance with the demo's
-weight too, so their motion and their tube stay.
+A correction window ``[t0, t1]`` (the teacher's touch) selects the segments it overlaps;
+the states that act before ``t0`` keep their parameters bitwise, and so do those that start
+after ``t1``. The last state k that acts before the touch (whose incoming transition starts
+before ``t0``) is split: it stays as it was (bitwise, so the blend before the touch is
+unchanged), and a new state k' is inserted after it whose transition from k starts exactly at
+the touch ``t_e = t0`` and whose end is k's (if the touch falls inside k's own incoming
+transition, the two overlap and the cap below keeps the weights a partition of unity). The smooth blend's weights have compact support and the weight of "k' or
+later" is capped by k''s own (``kinteach.hmm.blend.smooth_weights``), so nothing after k acts
+before ``t_e``: the motion before the touch is the old motion, to round-off. k' regresses on the samples from ``t_e`` to k's
+border with the line through the old motion at ``t_e`` (no offset to blend in), and the
+correction grows over k's transition into k'. With k's own segment cut short, its expected stay
+(its A row) is that of the part before the transition's middle. A segment that ends less than
+``MIN_SPLIT_S`` after ``t_e`` is kept, and the correction starts with the next one.
+
+``keep`` (a refinement of some dims only): the demo's other dims are replaced by the generated
+motion before the fit and carry the old conditional covariance with the demo's weight too, so
+their motion and tube stay.
 """
 
 from __future__ import annotations
@@ -37,34 +41,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kinteach.hmm.blend import TRANSITION, segment_bounds
 from kinteach.hmm.model import HMM
+from kinteach.hmm.phase import derived_phase
 
-#: The corrected part of a split segment lasts at least this [s]; a segment that ends sooner
-#: after the touch is kept, and the correction starts with the next one.
+#: A segment is split at the touch only if it lasts at least this long after it [s].
 MIN_SPLIT_S = 0.15
-#: The split's border lies this far after the touch, so the smooth blend's tail of the
-#: corrected state barely reaches before the touch.
-SPLIT_LEAD_S = 0.2
 
 
 @dataclass(frozen=True, slots=True)
-class Segments:
-    """The states' time segments on the generated grid: ``bounds`` (N + 1,) in seconds."""
+class Refit:
+    """A refinement's result: the model, the indices (in it) of the refit states, and of the two
+    states a split made of one (empty without a split)."""
 
-    bounds: np.ndarray
-
-
-def state_segments(zeta: np.ndarray, t: np.ndarray) -> Segments:
-    """Segments from generated responsibilities zeta (T, N) on the grid t (T,) [s]: state i
-    owns the samples where it is the most responsible (made monotone: left-to-right)."""
-    N = zeta.shape[1]
-    owner = np.maximum.accumulate(np.argmax(zeta, axis=1))  # (T,), nondecreasing
-    bounds = np.empty(N + 1)
-    bounds[0], bounds[N] = t[0], t[-1] + (t[1] - t[0])
-    for i in range(1, N):
-        k = np.searchsorted(owner, i, side="left")  # first sample owned by state >= i
-        bounds[i] = t[min(k, len(t) - 1)] if k < len(t) else bounds[N]
-    return Segments(np.maximum.accumulate(bounds))
+    model: HMM
+    refit: tuple[int, ...]
+    split: tuple[int, ...]
 
 
 def weighted_gaussian(
@@ -88,14 +80,11 @@ def weighted_gaussian(
 
 
 def line_gaussian(
-    a: float, b: float, y_mid: np.ndarray, beta: np.ndarray, C_res: np.ndarray, dx: float
+    tmu: float, ttS: float, y_mid: np.ndarray, beta: np.ndarray, C_res: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The Gaussian over ``[t, s]`` of a state spanning ``[a, b)`` whose regression (eq. 2) is
-    the line through ``y_mid`` at the segment's middle with slope ``beta`` (D,) and whose
-    conditional covariance (eq. 3) is ``C_res`` (D, D): ``tmu`` and ``ttS`` of the uniform
-    segment, ``tsS = beta ttS``, ``ssS = C_res + beta beta^T ttS``."""
-    tmu = 0.5 * (a + b)
-    ttS = (b - a) ** 2 / 12.0 + dx**2 / 12.0
+    """The Gaussian over ``[t, s]`` with temporal mean tmu and variance ttS whose regression
+    (eq. 2) is the line through ``y_mid`` at tmu with slope ``beta`` (D,), and whose conditional
+    covariance (eq. 3) is ``C_res`` (D, D): ``tsS = beta ttS``, ``ssS = C_res + beta beta^T ttS``."""
     D = len(y_mid)
     C = np.empty((1 + D, 1 + D))
     C[0, 0] = ttS
@@ -115,114 +104,124 @@ def anchored_fit(
     return beta, (R * w[:, None]).T @ R / w.sum() + np.diag(ridge)
 
 
+def split_border(t_e: float, hi: float, L_k: float) -> float:
+    """The border c between the kept state k (length L_k, end hi) and the inserted state k'
+    (end hi) whose transition ``[c - r, c + r]`` starts at t_e, with
+    ``r = TRANSITION min(L_k, L_k')`` and ``L_k' = 2 (hi - c)``."""
+    c = (t_e + 2.0 * TRANSITION * hi) / (1.0 + 2.0 * TRANSITION)  # when L_k' <= L_k
+    if 2.0 * (hi - c) > L_k:
+        c = t_e + TRANSITION * L_k
+    return c
+
+
 def refit_segments(
     model: HMM,
     t: np.ndarray,
     X: np.ndarray,
     gen_t: np.ndarray,
     gen_X: np.ndarray,
-    zeta: np.ndarray,
     eta: float,
     window: tuple[float, float] | None,
     ridge: np.ndarray,
     keep: np.ndarray | None = None,
-) -> tuple[HMM, tuple[int, ...], tuple[int, ...]]:
-    """The refined model, the indices (in the new model) of the states refit, and of the states
-    that come from a split.
+    split: bool = True,
+) -> Refit:
+    """Refit the segments a demo corrects (module docstring).
 
     Args:
         model: the current primitive (M = 1).
         t, X: (T,), (T, D) the new demo on the primitive's clock [s].
-        gen_t, gen_X, zeta: the motion the model generates on its dt, and its responsibilities.
+        gen_t, gen_X: the motion the model generates on its dt.
         eta: weight of the new demo. window: (t0, t1) [s] or None (every state).
         ridge: (D,) spatial ridge in the data's units squared.
         keep: (D,) bool, dims whose motion stays (None: none).
+        split: split the state that holds the touch (False keeps it: the correction then
+            starts with the next state, the rule this one replaces; for comparison).
     """
     dt = model.dt
-    bounds = state_segments(zeta, gen_t).bounds  # (N + 1,)
-    N = model.n_states
-    if keep is not None and keep.any():
-        X = np.array(X)
-        X[:, keep] = np.column_stack([np.interp(t, gen_t, gen_X[:, d]) for d in np.flatnonzero(keep)])
-    # each new segment: (start, stop, source state, refit?, split?)
-    plan: list[tuple[float, float, int, bool, bool]] = []
-    t0, t1 = (-np.inf, np.inf) if window is None else window
-    for i in range(N):
-        a, b = bounds[i], bounds[i + 1]
-        if b <= t0 or a > t1:
-            plan.append((a, b, i, False, False))
-        elif a < t0 and b - t0 >= MIN_SPLIT_S + SPLIT_LEAD_S:
-            t_s = t0 + SPLIT_LEAD_S
-            plan.append((a, t_s, i, False, True))
-            plan.append((t_s, b, i, True, True))
-        elif a < t0:  # ends within MIN_SPLIT_S + SPLIT_LEAD_S of the touch: kept
-            plan.append((a, b, i, False, False))
-        else:
-            plan.append((a, b, i, True, False))
-    mu, Sigma = model.state_gaussians()
+    mu, Sigma = model.state_gaussians()  # (N, 1+D), (N, 1+D, 1+D)
+    bounds, r = segment_bounds(mu[:, 0], Sigma[:, 0, 0])  # (N + 1,), (N - 1,)
+    half = np.sqrt(3.0 * Sigma[:, 0, 0])  # (N,)
     if model.phase_means is not None:
         pmu, pS = model.phase_means[:, 0], model.phase_covariances[:, 0]
     else:
-        from kinteach.hmm.phase import derived_phase
-
         pmu, pS = derived_phase(mu, Sigma)
-    n_new = len(plan)
-    means = np.empty((n_new, 1 + model.n_dims))
-    covs = np.empty((n_new, 1 + model.n_dims, 1 + model.n_dims))
+    N, D = model.n_states, model.n_dims
+    if keep is not None and keep.any():
+        X = np.array(X)
+        X[:, keep] = np.column_stack([np.interp(t, gen_t, gen_X[:, d]) for d in np.flatnonzero(keep)])
+    states: list[tuple] = []  # (kind, source state, ...)
+    if window is None:
+        states = [("fit", i, bounds[i], bounds[i + 1]) for i in range(N)]
+    else:
+        t0, t1 = window
+        # s_i: where state i starts to act (its incoming transition); k: the last before t0
+        s_in = np.r_[-np.inf, bounds[1:-1] - r]  # (N,)
+        k = int(np.flatnonzero(s_in < t0)[-1])
+        for i in range(N):
+            if i < k or bounds[i] > t1:
+                states.append(("keep", i))
+            elif i > k:
+                states.append(("fit", i, bounds[i], bounds[i + 1]))
+            else:
+                t_e = t0
+                end = mu[i, 0] + half[i]
+                if not split or min(end, bounds[i + 1]) - t_e < MIN_SPLIT_S:
+                    states.append(("keep", i))
+                    continue
+                c = split_border(t_e, end, 2.0 * half[i])
+                states.append(("cut", i, c))
+                states.append(("anchored", i, t_e, bounds[i + 1], c))
+    n_new = len(states)
+    means = np.empty((n_new, 1 + D))
+    covs = np.empty((n_new, 1 + D, 1 + D))
     pmeans, pcovs = np.empty_like(means), np.empty_like(covs)
     stay = np.empty(n_new)
-    refit, split = [], []
-    for k, (a, b, i, fit, is_split) in enumerate(plan):
-        if not fit and not is_split:  # untouched: bitwise the old state
-            means[k], covs[k], pmeans[k], pcovs[k] = mu[i], Sigma[i], pmu[i], pS[i]
-            stay[k] = model.transition[i, i]
+    refit, pair = [], []
+    for k, (kind, i, *rest) in enumerate(states):
+        means[k], covs[k], pmeans[k], pcovs[k] = mu[i], Sigma[i], pmu[i], pS[i]
+        stay[k] = model.transition[i, i]
+        if kind == "keep":
             continue
-        L = max(b - a, dt)
-        stay[k] = 1.0 - min(dt / L, 1.0) if k < n_new - 1 else 1.0
-        # the old state's line and conditional covariance (eq. 2, 3)
-        slope_old = Sigma[i, 1:, 0] / Sigma[i, 0, 0]  # (D,)
-        C_old = Sigma[i, 1:, 1:] - np.outer(slope_old, Sigma[i, 0, 1:])
-        if not fit:  # the part of a split state before the touch: the old line on [a, b)
-            y_mid = mu[i, 1:] + slope_old * (0.5 * (a + b) - mu[i, 0])
-            means[k], covs[k] = line_gaussian(a, b, y_mid, slope_old, C_old, dt)
-            pmeans[k], pcovs[k] = line_gaussian(0.0, 1.0, y_mid, slope_old * L, C_old, dt / L)
-            split.append(k)
+        if kind == "cut":  # the state before the touch: bitwise, its stay shortened
+            L = max(rest[0] - bounds[i], dt)
+            stay[k] = 1.0 - min(dt / L, 1.0)
+            pair.append(k)
             continue
-        lo = max(a, t0)  # a state holding the touch is fit from the touch on
-        sel_g = (gen_t >= lo) & (gen_t < b)
-        sel_d = (t >= lo) & (t < b)
-        w_demo = eta if fit else 0.0
+        lo, hi = rest[0], rest[1]
+        sel_g = (gen_t >= lo) & (gen_t < hi)
+        sel_d = (t >= lo) & (t < hi)
         x = np.r_[t[sel_d], gen_t[sel_g]]
         S = np.vstack([X[sel_d], gen_X[sel_g]])
-        w = np.r_[np.full(sel_d.sum(), w_demo), np.full(sel_g.sum(), 1.0 - w_demo if fit else 1.0)]
+        w = np.r_[np.full(sel_d.sum(), eta), np.full(sel_g.sum(), 1.0 - eta)]
         if w.sum() <= 0 or len(x) < 2:
-            means[k], covs[k], pmeans[k], pcovs[k] = mu[i], Sigma[i], pmu[i], pS[i]
-            stay[k] = model.transition[i, i]
             continue
-        # the generated motion stands for the old model's distribution: its samples carry the
-        # old state's conditional covariance (else the tube would shrink to the ridge)
-        w_gen = w[sel_d.sum() :].sum() / w.sum()
+        # the old distribution's spread, carried by the generated motion (module docstring)
+        w_gen = (1.0 - eta) * sel_g.sum() / w.sum()
         C = Sigma[i, 1:, 1:] - np.outer(Sigma[i, 1:, 0], Sigma[i, 0, 1:]) / Sigma[i, 0, 0]
         extra = w_gen * C
         if keep is not None and keep.any():
             kk = np.ix_(keep, keep)
-            extra[kk] += (1.0 - w_gen) * C[kk]  # kept dims: the demo's part is the old motion
-        if a < t0:  # the line through the old motion at the touch, so nothing steps there
-            y0 = np.array([np.interp(t0, gen_t, g) for g in gen_X.T])
-            beta, C_res = anchored_fit(x, S, w, t0, y0, ridge)
-            y_mid = y0 + beta * (0.5 * (a + b) - t0)
-            means[k], covs[k] = line_gaussian(a, b, y_mid, beta, C_res + extra, dt)
-            pmeans[k], pcovs[k] = line_gaussian(0.0, 1.0, y_mid, beta * L, C_res + extra, dt / L)
+            extra[kk] += (1.0 - w_gen) * C[kk]
+        if kind == "anchored":
+            c = rest[2]
+            L = 2.0 * (mu[i, 0] + half[i] - c)  # k' spans [c - L/2, k's end]
+            y0 = np.array([np.interp(lo, gen_t, g) for g in gen_X.T])
+            beta, C_res = anchored_fit(x, S, w, lo, y0, ridge)
+            y_c = y0 + beta * (c - lo)
+            means[k], covs[k] = line_gaussian(c, L**2 / 12.0, y_c, beta, C_res + extra)
+            pmeans[k], pcovs[k] = line_gaussian(0.5, 1.0 / 12.0, y_c, beta * L, C_res + extra)
+            pair.append(k)
         else:
+            L = max(hi - lo, dt)
             means[k], covs[k] = weighted_gaussian(x, S, w, ridge, dt)
             covs[k, 1:, 1:] += extra
-            pmeans[k], pcovs[k] = weighted_gaussian((x - a) / L, S, w, ridge, dt / L)
+            pmeans[k], pcovs[k] = weighted_gaussian((x - lo) / L, S, w, ridge, dt / L)
             pcovs[k, 1:, 1:] += extra
+        stay[k] = 1.0 - min(dt / L, 1.0)
         refit.append(k)
-        if is_split:
-            split.append(k)
+    stay[-1] = 1.0
     A = np.diag(stay) + np.diag(1.0 - stay[:-1], 1)
-    A[-1, -1] = 1.0
     pi = np.zeros(n_new)
     pi[0] = 1.0
     new = HMM(
@@ -236,4 +235,4 @@ def refit_segments(
         pcovs[:, None],
         model.blend,
     )
-    return new, tuple(refit), tuple(split)
+    return Refit(new, tuple(refit), tuple(pair))

@@ -38,7 +38,7 @@ from kinteach.hmm.model import HMM
 from kinteach.primitive.types import Primitive
 
 FORMAT = "kinteach.primitive"
-FORMAT_VERSION = "1.0"
+FORMAT_VERSION = "1.1"
 SUPPORTED_MAJOR = 1
 SCHEMA_PATH = Path(__file__).with_name("primitive.schema.json")
 
@@ -71,7 +71,10 @@ def primitive_to_doc(prim: Primitive) -> dict[str, Any]:
         "covariances": _tolist(Sigma),
         "sample_period_s": float(m.dt),
         "n_gaussians": int(m.n_gaussians),
+        "blend": m.blend,
     }
+    if m.phase_means is not None:
+        model["phase"] = {"means": _tolist(m.phase_means), "covariances": _tolist(m.phase_covariances)}
     if m.n_gaussians > 1:
         model["mixture"] = {
             "weights": _tolist(m.weights),
@@ -239,8 +242,29 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
         raise InputError(
             f"model.sample_period_s must be a positive number, got {repr(dt)[:40]}", path=source
         )
+    # 1.0 files have no blend and were generated with eq. 1 as printed; they keep it
+    blend = m.get("blend", "eq1")
+    if blend not in ("smooth", "eq1"):
+        raise InputError(f"model.blend must be 'smooth' or 'eq1', got {str(blend)[:40]!r}", path=source)
+    phase_mu = phase_S = None
+    if "phase" in m:
+        ph = m["phase"]
+        if not isinstance(ph, dict):
+            raise InputError("model.phase must be a JSON object", path=source)
+        phase_mu = _array(ph, "means", 3, source)
+        phase_S = _array(ph, "covariances", 4, source)
     try:
-        hmm = HMM(initial=pi, transition=A, weights=c, means=mu, covariances=Sigma, dt=float(dt))
+        hmm = HMM(
+            initial=pi,
+            transition=A,
+            weights=c,
+            means=mu,
+            covariances=Sigma,
+            dt=float(dt),
+            phase_means=phase_mu,
+            phase_covariances=phase_S,
+            blend=blend,
+        )
     except ValueError as e:
         raise InputError(f"invalid model: {e}", path=source) from None
     units = doc.get("units") or []

@@ -60,10 +60,18 @@ def learn_primitive(
     frame: str = "ee",
     units: Sequence[str] | None = None,
     max_iter: int = 100,
+    time: str = "aligned",
+    blend: str = "smooth",
 ) -> tuple[Primitive, FitReport]:
     """Batch-learn a primitive from ``demos`` (which share their columns).
 
-    Raises InputError for too few samples for ``n_states`` or demos at different sample rates.
+    ``time``: ``aligned`` (default: DTW onto one axis, then EM on ``[t, s]``), ``scaled``
+    (linear time scaling, then EM on ``[t, s]``) or ``raw`` (the papers' seconds and their EM on
+    s with Viterbi temporal statistics); see ``kinteach.hmm.align``. ``blend``: ``smooth``
+    (default) or ``eq1`` ([Lee2011] eq. 1 as printed), see ``kinteach.hmm.blend``.
+
+    Raises InputError for too few samples for ``n_states`` or, in raw time, demos at different
+    sample rates (aligned and scaled demos are resampled on one grid).
     """
     if not demos:
         raise InputError("no demonstrations given")
@@ -79,10 +87,17 @@ def learn_primitive(
                 f"({MIN_SAMPLES_PER_STATE} per state)",
                 path=d.source,
             )
+    from kinteach.hmm.align import MODES, align_demos
+    from kinteach.hmm.model import BLENDS
+
+    if time not in MODES:
+        raise InputError(f"--time must be one of {', '.join(MODES)}, got {time!r}")
+    if blend not in BLENDS:
+        raise InputError(f"--blend must be one of {', '.join(BLENDS)}, got {blend!r}")
     periods = [_period(d) for d in demos]
     ref = periods[0]
     for d, h in zip(demos, periods, strict=True):
-        if abs(h - ref) > RATE_TOLERANCE * ref:
+        if time == "raw" and abs(h - ref) > RATE_TOLERANCE * ref:
             raise InputError(
                 f"is sampled every {h:.6g} s but {Path(demos[0].source).name} every {ref:.6g} s; "
                 "demos learned together must share their sample rate",
@@ -93,9 +108,17 @@ def learn_primitive(
     if len(units) != len(columns):
         raise InputError(f"--units has {len(units)} entries for {len(columns)} columns")
     rng = np.random.default_rng(seed)
-    sequences = [(d.t - d.t[0], d.data) for d in demos]
     try:
-        model, report = learn(sequences, n_states, n_gaussians, max_iter=max_iter, rng=rng)
+        aligned = align_demos([(d.t - d.t[0], d.data) for d in demos], time)
+        model, report = learn(
+            list(aligned.sequences),
+            n_states,
+            n_gaussians,
+            max_iter=max_iter,
+            rng=rng,
+            blend=blend,
+            joint_time=time != "raw",
+        )
     except ValueError as e:
         raise InputError(f"cannot learn from these demonstrations: {e}") from None
     provenance = {
@@ -106,6 +129,8 @@ def learn_primitive(
         "states": n_states,
         "gaussians": n_gaussians,
         "seed": seed,
+        "time": aligned.provenance(),
+        "blend": blend,
         "fit": _fit_summary(report),
     }
     prim = Primitive(
@@ -168,6 +193,7 @@ def refine_primitive(
     eta: float,
     window: tuple[float, float] | str | None = "auto",
     dims: Sequence[str] | None = None,
+    on_warning=None,
 ) -> tuple[Primitive, RefineReport]:
     """One incremental refinement of ``prim`` with ``demo`` and forgetting factor ``eta``.
 
@@ -176,7 +202,15 @@ def refine_primitive(
     ``dims``: the dims to update, by name or by frame (``r_hand`` means every ``r_hand.*``
     dim); the others keep their motion and tube (``kinteach.hmm.incremental.keep_dims``).
     None updates every dim.
+
+    Time: a run log (``.mcap``) already lives on the primitive's clock; any other demo of a
+    primitive learned on aligned (scaled) time is warped onto the primitive's axis by DTW to its
+    generated mean (linear scaling), ``kinteach.hmm.align.align_to``; of a raw-time primitive it
+    is used as recorded. ``on_warning(message)`` hears what does not fit the primitive (start
+    far from the primitive's start, duration off by more than ``DURATION_WARN``, columns the
+    primitive does not use) and what was done about it.
     """
+    warn = on_warning or (lambda message: None)
     if not (isinstance(eta, (int, float)) and 0.0 <= eta <= 1.0):
         raise InputError(f"--eta must be in [0, 1], got {eta}")
     missing = [c for c in prim.dims if c not in demo.columns]
@@ -193,6 +227,9 @@ def refine_primitive(
             f"it has {list(demo.columns)}",
             path=demo.source,
         )
+    extra = [c for c in demo.columns if c not in prim.dims]
+    if extra:
+        warn(f"{Path(demo.source).name}: columns {extra} are not dims of the primitive; ignored")
     d = demo.select(prim.dims)
     if window == "auto":
         win = correction_window(d)
@@ -204,6 +241,7 @@ def refine_primitive(
             raise InputError(f"--window must be T0:T1 with 0 <= T0 < T1, got {t0}:{t1}")
         win = (float(t0), float(t1))
     t, X = _resample(d, prim.model.dt)
+    t, X, warp = _on_primitive_axis(prim, d, t, X, warn)
     if t.size < 2 * prim.model.n_states:
         raise InputError(
             f"has {t.size} samples; the primitive's {prim.model.n_states} states need at least "
@@ -232,6 +270,9 @@ def refine_primitive(
         if dims is None
         else [d for d, u in zip(prim.dims, _dim_mask(prim, dims), strict=True) if u],
         "updated_states": [int(i) for i in report.updated_states],
+        "split_states": [int(i) for i in report.split_states],
+        "time": {**dict(prim.provenance.get("time", {"mode": "raw"})), "warps": [warp]},
+        "blend": prim.model.blend,
         "fit": _fit_summary(report),
         **(
             {"orientation_reference": prim.provenance["orientation_reference"]}
@@ -254,6 +295,39 @@ def refine_primitive(
     return new, report
 
 
+#: A refinement demo whose duration differs from the primitive's by more than this fraction is
+#: reported (it is still mapped onto the primitive's duration).
+DURATION_WARN = 0.3
+#: A refinement demo that starts farther than this from the primitive's start is reported
+#: (dims' units: m for positions).
+START_WARN = 0.05
+
+
+def _on_primitive_axis(prim: Primitive, demo: Demo, t: np.ndarray, X: np.ndarray, warn):
+    """(t, X, warp record) of a refinement demo on the primitive's time axis."""
+    from kinteach.hmm.align import align_to
+
+    mode = str(prim.provenance.get("time", {}).get("mode", "raw"))
+    gen = generate(prim.model)
+    name = Path(demo.source).name
+    T, T_demo = float(gen.t[-1]), float(t[-1] - t[0])
+    if T > 0 and abs(T_demo / T - 1.0) > DURATION_WARN:
+        warn(
+            f"{name}: lasts {T_demo:.2f} s, the primitive {T:.2f} s (off by more than "
+            f"{DURATION_WARN:.0%}); mapped onto the primitive's duration"
+        )
+    gap = float(np.linalg.norm(X[0] - gen.mean[0]))
+    if gap > START_WARN:
+        warn(
+            f"{name}: starts {gap:.3g} from the primitive's start (more than {START_WARN}); "
+            "refined as recorded"
+        )
+    if str(demo.source).lower().endswith(".mcap") or mode == "raw":
+        return t, X, {"mode": "clock" if mode != "raw" else "raw"}
+    grid, Xa, w = align_to(gen.mean, prim.model.dt, t, X, mode)
+    return grid, Xa, {"mode": mode, **w.as_dict()}
+
+
 def _dim_mask(prim: Primitive, names: Sequence[str] | None) -> list[bool] | None:
     """(D,) bool from dim names or frame names (InputError listing what is allowed)."""
     if names is None:
@@ -273,7 +347,12 @@ def _dim_mask(prim: Primitive, names: Sequence[str] | None) -> list[bool] | None
 
 
 def generate_primitive(
-    prim: Primitive, *, method: str = "continuous", dt: float | None = None, epsilon: float = 0.0
+    prim: Primitive,
+    *,
+    method: str = "continuous",
+    dt: float | None = None,
+    epsilon: float = 0.0,
+    blend: str | None = None,
 ) -> Trajectory:
     """The generated trajectory of ``prim`` with its conditional variance and tube."""
     if method not in ("continuous", "duration"):
@@ -282,7 +361,9 @@ def generate_primitive(
         raise InputError(f"--dt must be in (0, 10] s, got {dt}")
     if not (np.isfinite(epsilon) and epsilon >= 0):
         raise InputError(f"--epsilon must be >= 0, got {epsilon}")
-    return generate(prim.model, method=method, dt=dt, epsilon=epsilon)
+    if blend not in (None, "smooth", "eq1"):
+        raise InputError(f"--blend must be 'smooth' or 'eq1', got {blend!r}")
+    return generate(prim.model, method=method, dt=dt, epsilon=epsilon, blend=blend)
 
 
 def trajectory_csv(prim: Primitive, traj: Trajectory) -> bytes:

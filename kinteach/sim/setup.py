@@ -95,6 +95,8 @@ def _position_dims(prim: Any, path: Any) -> None:
 #: peak at 0.28 m/s. A controller needs a twice-differentiable reference ([Lee2011] V-A), so the
 #: run smooths it: with 0.1 s the peaks drop to 0.45 m/s and 2.3 m/s^2, the start and the goal
 #: move by < 0.1 mm, the path by at most the jump. ``kinteach generate`` still writes eq. 2.
+#: Primitives with the smooth blend (``kinteach.hmm.blend``, the default since 1.1) are used as
+#: generated: their peak speed is 0.85-1.0x the demos' (``benchmarks/reproduction.py``).
 REFERENCE_SMOOTHING_S = 0.1
 
 
@@ -117,7 +119,9 @@ def _reference(prim: Any, dt: float) -> tuple[Any, float]:
 
     traj = generate(prim.model, dt=dt)
     t = np.asarray(traj.t, dtype=float)  # (T,)
-    X = smooth_reference(np.asarray(traj.mean, dtype=float), dt)  # (T, 3)
+    X = np.asarray(traj.mean, dtype=float)  # (T, 3)
+    if prim.model.blend == "eq1":  # only eq. 1's sharp switches need it (see above)
+        X = smooth_reference(X, dt)
     t = t - t[0]
     return CartesianReference(t, X, dt=dt), float(t[-1])
 

@@ -116,31 +116,37 @@ def test_duration_method_as_printed_by_hand():
     np.testing.assert_allclose(traj.responsibilities.sum(axis=1), 1.0, atol=EXACT)
 
 
+def smoothstep(u):
+    u = np.clip(u, 0.0, 1.0)
+    return 6 * u**5 - 15 * u**4 + 10 * u**3
+
+
 def test_duration_method_smooth_blends_states_on_the_global_phase_by_hand():
-    """Smooth: phi = q + tau, weights h_i ~ N(phi | i + 1/2, 1/12) (equal priors), the output
-    sum_i h_i (smu_i + slope_i (phi - i - 1/2))."""
+    """Smooth: phi = q + tau, state i spanning [i, i + 1); the weight of state 1 rises by the
+    quintic smoothstep over [1 - 1/2, 1 + 1/2]; the output sum_i h_i (smu_i + slope_i
+    (phi - i - 1/2))."""
     traj = generate(hand_model(blend="smooth"), method="duration")
     Q, tau, slope = phase_by_hand()
     phi = Q + tau
-    w = np.exp(-0.5 * (phi[:, None] - (np.arange(2) + 0.5)) ** 2 * 12.0)  # (T, 2)
-    h = w / w.sum(axis=1, keepdims=True)
+    s1 = smoothstep((phi - 0.5) / 1.0)
+    h = np.column_stack([1 - s1, s1])
     lines = np.array(SMU) + slope * (phi[:, None] - np.arange(2) - 0.5)
     np.testing.assert_allclose(traj.responsibilities, h, atol=EXACT)
     np.testing.assert_allclose(traj.mean[:, 0], (h * lines).sum(axis=1), atol=EXACT)
 
 
-def test_continuous_smooth_blend_is_gmr_on_time_by_hand():
-    """Smooth: h_i(t) ~ sqrt(12 ttS_i) N(t | tmu_i, ttS_i), normalized; mean and variance
-    by eqs. 2-3 with those weights."""
+def test_continuous_smooth_blend_by_hand():
+    """Smooth: state i spans tmu_i +- sqrt(3 ttS_i): [0.134, 1.866] and [1.461, 3.539] s; they
+    meet half-way, at 1.6635 s; the transition's half-width is 1/2 of the shorter length
+    (sqrt(3) s); the weights are 1 - s and s with s the quintic smoothstep across it; mean and
+    variance by eqs. 2-3 with those weights."""
     traj = generate(hand_model(blend="smooth"))
     t = np.arange(7) * 0.5
-    w = np.array(
-        [
-            np.sqrt(12 * TTS[i]) * np.exp(-0.5 * (t - TMU[i]) ** 2 / TTS[i]) / np.sqrt(TTS[i])
-            for i in range(2)
-        ]
-    ).T
-    h = w / w.sum(axis=1, keepdims=True)
+    half = np.sqrt(3 * np.array(TTS))
+    border = 0.5 * (TMU[0] + half[0] + TMU[1] - half[1])
+    r = 0.5 * 2 * half.min()
+    s1 = smoothstep((t - (border - r)) / (2 * r))
+    h = np.column_stack([1 - s1, s1])
     np.testing.assert_allclose(traj.responsibilities, h, atol=EXACT)
     mean, var = gmr_by_hand(t, h)
     np.testing.assert_allclose(traj.mean[:, 0], mean, atol=EXACT)
