@@ -5,10 +5,11 @@ kinteach's default reading of [Lee2011] IV-C for demos that live on the primitiv
 of IV-C, the new demo with weight ``eta`` and the motion generated from the current model with
 weight ``1 - eta``, are on one clock, so the instants a state explains are known from the
 current model itself: its segment ``[b_i, b_{i+1})`` of the smooth blend
-(``kinteach.hmm.blend.segment_bounds``). IV-C's M-step is then the weighted Gaussian of the
-samples of both sequences in the segment, over ``[t, s]`` (mean, covariance with a ridge,
-``dt^2 / 12`` on the temporal variance), and over ``[tau, s]`` for the per-state phase
-(``kinteach.hmm.phase``).
+(``kinteach.hmm.blend.segment_bounds``). IV-C's M-step is then, for the spatial part, the
+weighted least-squares line of the samples of both sequences in the segment (the regression of
+eq. 2, with the residual covariance of eq. 3 and a ridge); the state keeps its temporal
+Gaussian, because both sequences are on the primitive's own clock. The phase Gaussians
+(``kinteach.hmm.phase``) carry the same line over the state's phase.
 
 The generated motion stands for the old model's distribution, not for one trajectory: its
 samples carry the old state's conditional covariance ``ssS - stS ttS^-1 tsS`` into the fit
@@ -30,9 +31,9 @@ correction grows over k's transition into k'. With k's own segment cut short, it
 (its A row) is that of the part before the transition's middle. A segment that ends less than
 ``MIN_SPLIT_S`` after ``t_e`` is kept, and the correction starts with the next one.
 
-``keep`` (a refinement of some dims only): the demo's other dims are replaced by the generated
-motion before the fit and carry the old conditional covariance with the demo's weight too, so
-their motion and tube stay.
+``keep`` (a refinement of some dims only): the kept dims keep their old line and conditional
+covariance bitwise in every refit state (their cross terms with the refit dims halved until PD),
+so their motion and tube stay.
 """
 
 from __future__ import annotations
@@ -59,24 +60,36 @@ class Refit:
     split: tuple[int, ...]
 
 
-def weighted_gaussian(
-    x: np.ndarray, S: np.ndarray, w: np.ndarray, ridge: np.ndarray, dx: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mean (1+D,) and covariance (1+D, 1+D) of the weighted samples ``[x, S]``.
-
-    Args:
-        x: (n,) the time variable (seconds or phase). S: (n, D) spatial samples.
-        w: (n,) sample weights. ridge: (D,) added to the spatial diagonal.
-        dx: the time variable's sample step (``dx^2 / 12`` is added to its variance).
-    """
-    Z = np.column_stack([x, S])  # (n, 1+D)
+def line_fit(
+    x: np.ndarray, S: np.ndarray, w: np.ndarray, x_at: float, ridge: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Weighted least-squares line ``s = y + beta (t - x_at)``: beta (D,), y (D,) and the
+    weighted residual covariance (D, D) plus the ridge."""
     W = w.sum()
-    mu = w @ Z / W
-    dZ = Z - mu
-    C = (dZ * w[:, None]).T @ dZ / W
-    C[0, 0] += dx**2 / 12.0
-    C[1:, 1:] += np.diag(ridge)
-    return mu, 0.5 * (C + C.T)
+    xm = w @ x / W
+    Sm = w @ S / W  # (D,)
+    d = x - xm
+    beta = (w * d) @ (S - Sm) / max(float(w @ d**2), 1e-300)  # (D,)
+    R = S - Sm - np.outer(d, beta)  # (n, D)
+    return beta, Sm + beta * (x_at - xm), (R * w[:, None]).T @ R / W + np.diag(ridge)
+
+
+def keep_block(C_new: np.ndarray, C_old: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """C_new (D, D) with the kept dims' block from C_old, the cross terms between kept and
+    refit dims halved until the matrix is positive definite."""
+    C = np.array(C_new)
+    kk, ku = np.ix_(keep, keep), np.ix_(keep, ~keep)
+    C[kk] = C_old[kk]
+    for _ in range(60):
+        try:
+            np.linalg.cholesky(C)
+            return C
+        except np.linalg.LinAlgError:
+            C[ku] *= 0.5
+            C[np.ix_(~keep, keep)] *= 0.5
+    C[ku] = 0.0
+    C[np.ix_(~keep, keep)] = 0.0
+    return C
 
 
 def line_gaussian(
@@ -147,9 +160,6 @@ def refit_segments(
     else:
         pmu, pS = derived_phase(mu, Sigma)
     N, D = model.n_states, model.n_dims
-    if keep is not None and keep.any():
-        X = np.array(X)
-        X[:, keep] = np.column_stack([np.interp(t, gen_t, gen_X[:, d]) for d in np.flatnonzero(keep)])
     states: list[tuple] = []  # (kind, source state, ...)
     if window is None:
         states = [("fit", i, bounds[i], bounds[i + 1]) for i in range(N)]
@@ -198,27 +208,28 @@ def refit_segments(
             continue
         # the old distribution's spread, carried by the generated motion (module docstring)
         w_gen = (1.0 - eta) * sel_g.sum() / w.sum()
-        C = Sigma[i, 1:, 1:] - np.outer(Sigma[i, 1:, 0], Sigma[i, 0, 1:]) / Sigma[i, 0, 0]
-        extra = w_gen * C
-        if keep is not None and keep.any():
-            kk = np.ix_(keep, keep)
-            extra[kk] += (1.0 - w_gen) * C[kk]
-        if kind == "anchored":
+        slope_old = Sigma[i, 1:, 0] / Sigma[i, 0, 0]  # (D,)
+        C_old = Sigma[i, 1:, 1:] - np.outer(slope_old, Sigma[i, 0, 1:])  # (D, D), eq. 3
+        if kind == "anchored":  # k': from the touch, through the old motion there
             c = rest[2]
             L = 2.0 * (mu[i, 0] + half[i] - c)  # k' spans [c - L/2, k's end]
+            tmu, ttS = c, L**2 / 12.0
             y0 = np.array([np.interp(lo, gen_t, g) for g in gen_X.T])
             beta, C_res = anchored_fit(x, S, w, lo, y0, ridge)
-            y_c = y0 + beta * (c - lo)
-            means[k], covs[k] = line_gaussian(c, L**2 / 12.0, y_c, beta, C_res + extra)
-            pmeans[k], pcovs[k] = line_gaussian(0.5, 1.0 / 12.0, y_c, beta * L, C_res + extra)
+            y_mid = y0 + beta * (c - lo)
             pair.append(k)
-        else:
-            L = max(hi - lo, dt)
-            means[k], covs[k] = weighted_gaussian(x, S, w, ridge, dt)
-            covs[k, 1:, 1:] += extra
-            pmeans[k], pcovs[k] = weighted_gaussian((x - lo) / L, S, w, ridge, dt / L)
-            pcovs[k, 1:, 1:] += extra
-        stay[k] = 1.0 - min(dt / L, 1.0)
+        else:  # the state keeps its timing (the clock is the primitive's), refits its line
+            tmu, ttS = mu[i, 0], Sigma[i, 0, 0]
+            L = 2.0 * half[i]
+            beta, y_mid, C_res = line_fit(x, S, w, tmu, ridge)
+        C_new = C_res + w_gen * C_old
+        if keep is not None and keep.any():  # kept dims: the old line and spread, bitwise
+            y_old = mu[i, 1:] + slope_old * (tmu - mu[i, 0])
+            beta[keep], y_mid[keep] = slope_old[keep], y_old[keep]
+            C_new = keep_block(C_new, C_old, keep)
+        means[k], covs[k] = line_gaussian(tmu, ttS, y_mid, beta, C_new)
+        pmeans[k], pcovs[k] = line_gaussian(0.5, 1.0 / 12.0, y_mid, beta * L, C_new)
+        stay[k] = 1.0 - min(dt / max(L, dt), 1.0)
         refit.append(k)
     stay[-1] = 1.0
     A = np.diag(stay) + np.diag(1.0 - stay[:-1], 1)

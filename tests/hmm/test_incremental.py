@@ -209,16 +209,17 @@ def test_three_refinements_reach_a_new_goal_geometrically(primitive):
 
 
 def test_kept_dims_keep_their_motion_and_tube(primitive):
-    """dims=[x, y] updates x and y only: z keeps its generated motion (within the states' new
-    timing, < 1 cm) and its tube does not shrink, while y still follows the correction."""
+    """dims=[x, y] updates x and y only: z keeps its generated motion and its tube (to
+    round-off: the refit states keep their timing and z's line and spread), while y still
+    follows the correction."""
     g = generate(primitive)
     s = (g.t / g.t[-1])[:, None]
     ramp = 10 * s**3 - 15 * s**4 + 6 * s**5
     X = g.mean + ramp * np.array([0.0, 0.10, 0.05])  # the demo also moved z: not to be learned
     m, _ = refine(primitive, g.t, X, eta=0.8, dims=[True, True, False])
     g2 = generate(m)
-    assert np.abs(g2.mean[:, 2] - g.mean[:, 2]).max() < 0.01
-    assert (g2.var[:, 2] / g.var[:, 2]).min() > 0.9  # the states' new timing moves it a little
+    assert np.abs(g2.mean[:, 2] - g.mean[:, 2]).max() < 1e-9
+    np.testing.assert_allclose(g2.var[:, 2], g.var[:, 2], rtol=1e-9)
     assert (g2.mean[-1, 1] - g.mean[-1, 1]) / 0.10 == pytest.approx(0.8, abs=PROPORTION)
     with pytest.raises(ValueError, match="dims must be 3 booleans"):
         refine(primitive, g.t, X, eta=0.8, dims=[True, False])
