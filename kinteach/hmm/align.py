@@ -15,10 +15,10 @@ Modes:
   [Petitjean2011]): start from the mean of the linearly scaled demos; then, ``ITERATIONS``
   times, warp every demo onto the reference by DTW (dtaidistance, with a Sakoe-Chiba band) and
   take the warped demos' mean as the new reference. A DTW path is a staircase, not a warp a
-  motion can follow, so each warp is made smooth and monotone: its slope along the demo
-  (reference samples per demo sample) is smoothed by a Gaussian of ``SMOOTH_FRACTION`` of the
-  demo's length, clipped to ``[1/MAX_RATE, MAX_RATE]`` times the mean rate, integrated, and
-  scaled to end at T. The distance is Euclidean on the dims scaled by their spread, so metres and
+  motion can follow, so each warp is made smooth and monotone: the path's mean reference index
+  per demo sample is smoothed by a Gaussian of ``SMOOTH_FRACTION`` of the demo's length (ends
+  padded by odd reflection), its steps clipped to ``[1/MAX_RATE, MAX_RATE]`` times the mean
+  rate and summed again, and the result scaled to end at T. The distance is Euclidean on the dims scaled by their spread, so metres and
   radians weigh alike.
 
 Every demo is first resampled on its own uniform grid (the median sample period of all demos),
@@ -47,6 +47,8 @@ SMOOTH_FRACTION = 0.04
 MAX_RATE = 3.0
 #: DTW band half-width as a fraction of the longer sequence (plus the length difference).
 BAND_FRACTION = 0.15
+#: Longest sequence handed to DTW; longer ones are decimated (``dtw_warp``).
+DTW_MAX_SAMPLES = 2000
 #: Knots of each warp kept for provenance.
 WARP_KNOTS = 21
 
@@ -110,34 +112,56 @@ def _resample_on(u_grid: np.ndarray, u: np.ndarray, X: np.ndarray) -> np.ndarray
 
 
 def _gaussian_smooth(y: np.ndarray, sigma: float) -> np.ndarray:
-    """(n,) zero-phase Gaussian smoothing with std sigma samples, ends held."""
+    """(n,) zero-phase Gaussian smoothing with std sigma samples; the ends padded by odd
+    reflection, so a straight line stays exactly as it is (no bias at the ends)."""
     if sigma <= 0.5 or len(y) < 3:
         return y
-    r = int(np.ceil(3.0 * sigma))
+    r = min(int(np.ceil(3.0 * sigma)), len(y) - 1)
     k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
     k /= k.sum()
-    padded = np.concatenate([np.full(r, y[0]), y, np.full(r, y[-1])])
-    return np.convolve(padded, k, mode="valid")
+    head = 2.0 * y[0] - y[r:0:-1]
+    tail = 2.0 * y[-1] - y[-2 : -r - 2 : -1]
+    return np.convolve(np.concatenate([head, y, tail]), k, mode="valid")
 
 
 def smooth_warp(jbar: np.ndarray, n_ref: int) -> np.ndarray:
     """(n,) a smooth, strictly increasing map from demo samples to reference samples.
 
+    The DTW staircase ``jbar`` is smoothed by a Gaussian of ``SMOOTH_FRACTION`` of its length;
+    its steps are then clipped to ``[1/MAX_RATE, MAX_RATE]`` times the mean rate and summed
+    again, and the map is scaled to run from 0 to ``n_ref - 1``.
+
     Args:
         jbar: (n,) the mean reference index matched to each demo sample by DTW.
-        n_ref: the reference's length; the map runs from 0 to ``n_ref - 1``.
+        n_ref: the reference's length.
     """
     n = len(jbar)
-    rate = (n_ref - 1) / max(n - 1, 1)  # mean reference samples per demo sample
-    slope = np.gradient(jbar) if n > 1 else np.ones(1)
-    slope = _gaussian_smooth(slope, SMOOTH_FRACTION * n)
-    slope = np.clip(slope, rate / MAX_RATE, rate * MAX_RATE)
-    w = np.concatenate([[0.0], np.cumsum(0.5 * (slope[1:] + slope[:-1]))])
-    return w * ((n_ref - 1) / w[-1]) if w[-1] > 0 else np.linspace(0.0, n_ref - 1, n)
+    if n < 2:
+        return np.zeros(n)
+    rate = (n_ref - 1) / (n - 1)  # mean reference samples per demo sample
+    w = _gaussian_smooth(np.asarray(jbar, dtype=float), SMOOTH_FRACTION * n)
+    steps = np.clip(np.diff(w), rate / MAX_RATE, rate * MAX_RATE)
+    w = np.concatenate([[0.0], np.cumsum(steps)])
+    return w * ((n_ref - 1) / w[-1])
 
 
 def dtw_warp(F: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """(n,) smooth monotone warp (in reference samples) of features F (n, D) onto R (m, D)."""
+    """(n,) smooth monotone warp (in reference samples) of features F (n, D) onto R (m, D).
+
+    Sequences longer than ``DTW_MAX_SAMPLES`` are decimated for the DTW (its cost matrix is
+    n x m doubles) and the warp is read back at every sample; a warp smoothed over
+    ``SMOOTH_FRACTION`` of the demo loses nothing by it.
+    """
+    n, m = len(F), len(R)
+    kf, kr = -(-n // DTW_MAX_SAMPLES), -(-m // DTW_MAX_SAMPLES)  # ceil
+    if kf > 1 or kr > 1:
+        w = _dtw_warp(F[::kf], R[::kr]) * kr  # in reference samples
+        idx = np.arange(0, n, kf)
+        return np.interp(np.arange(n), idx, w) * ((m - 1) / max(w[-1], 1e-12) if w[-1] else 1.0)
+    return _dtw_warp(F, R)
+
+
+def _dtw_warp(F: np.ndarray, R: np.ndarray) -> np.ndarray:
     from dtaidistance import dtw_ndim
 
     n, m = len(F), len(R)

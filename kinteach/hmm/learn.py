@@ -23,6 +23,7 @@ import numpy as np
 from kinteach.hmm._errors import HMMInputError
 from kinteach.hmm.em import SpatialParams, baum_welch, e_step, ridge
 from kinteach.hmm.inference import forward_backward, viterbi_paths
+from kinteach.hmm.lines import line_fit, line_gaussian
 from kinteach.hmm.model import HMM
 from kinteach.hmm.phase import phase_gaussians
 from kinteach.hmm.temporal import EMPTY_WEIGHT, joint_covariance, temporal_stats
@@ -213,15 +214,37 @@ def temporal_model(
     return HMM(p.pi, p.A, p.c, means, Sigma, dt, phase_mu, phase_S, blend)
 
 
+def run_extents(path: np.ndarray, data: Pooled, N: int) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) start and end [s] of each state's run on the Viterbi paths, averaged over the
+    sequences with their weights (a left-to-right path visits every state once, in order, so
+    consecutive states' extents meet)."""
+    lo, hi = np.zeros(N), np.zeros(N)
+    start = 0
+    for n_e, w in zip(data.lengths, data.seq_w, strict=True):
+        t = data.t[start : start + n_e]
+        q = path[start : start + n_e]
+        dt_e = t[1] - t[0] if n_e > 1 else 0.0
+        first = np.searchsorted(q, np.arange(N), side="left")  # q is nondecreasing
+        last = np.searchsorted(q, np.arange(N), side="right")
+        lo += w * np.where(first < n_e, t[np.minimum(first, n_e - 1)] - 0.5 * dt_e, t[-1])
+        hi += w * np.where(last > 0, t[np.maximum(last - 1, 0)] + 0.5 * dt_e, t[0])
+        start += n_e
+    W = data.seq_w.sum()
+    return lo / W, np.maximum(hi / W, lo / W + 1e-9)
+
+
 def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth") -> HMM:
     """The HMM of an EM run on ``[t, s]`` (time as the first column of ``data.X``).
 
-    EM finds the segmentation; the Gaussians are then those of the samples each state owns on
-    the Viterbi paths (weighted, a ridge on the spatial diagonal, ``dt^2 / 12`` on the temporal
-    variance), as the papers' temporal statistics are: a state's regression line is the
-    least-squares fit of its own samples, and its temporal Gaussian spans its own segment (EM's
-    soft Gaussians overlap their neighbours by up to half a state on the shipped demos, which
-    blurs both). The phase Gaussians come from the same paths.
+    EM finds the segmentation. Each state then spans, on the common axis, the mean of its
+    Viterbi runs' extents over the demos (so neighbours meet), and regresses by the weighted
+    least-squares line of every demo's samples in that span, with their residual covariance and
+    a ridge (``kinteach.hmm.lines``): the same instants of every demo, so a demo that is offset
+    in space and segmented a little earlier does not tilt the line. A state whose timing differs between demos (a pause, which no
+    alignment can pin) would otherwise get a temporal Gaussian as wide as that spread and
+    overlap its neighbours; measured on the shipped pick demos at 20 states: one state with a
+    1.8 s wide Gaussian owning 0.06 s, and up to 17 mm error there. The phase Gaussians come
+    from the same paths. M > 1: the components' owned-sample Gaussians, unchanged.
     """
     logB, logNc, post = e_step(data.X, data.lengths, p)
     path, _ = viterbi_paths(logB, data.lengths, p.pi, p.A, end_state=True)
@@ -233,7 +256,8 @@ def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth"
     owner[np.arange(L), path] = resp[np.arange(L), path]
     owner *= w_t[:, None, None]
     n = owner.sum(axis=0)  # (N, M)
-    use = np.where((n > EMPTY_WEIGHT)[None], owner, post.gamma[:, :, None] * resp * w_t[:, None, None])
+    soft = post.gamma[:, :, None] * resp * w_t[:, None, None]
+    use = np.where((n > EMPTY_WEIGHT)[None], owner, soft)
     n = np.maximum(use.sum(axis=0), 1e-300)
     mu = np.einsum("lnm,ld->nmd", use, data.X) / n[..., None]  # (N, M, 1+D)
     dZ = data.X[:, None, None, :] - mu[None]  # (L, N, M, 1+D)
@@ -241,6 +265,17 @@ def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth"
     r = ridge(data.X[:, 1:], w_t)
     Sigma[..., 0, 0] += dt**2 / 12.0
     Sigma[..., 1:, 1:] += np.diag(r)
+    if M == 1:
+        lo, hi = run_extents(path, data, N)
+        t = data.X[:, 0]
+        for i in range(N):
+            own = (t >= lo[i]) & ((t < hi[i]) | (i == N - 1))  # the same instants in every demo
+            if own.sum() < 2:
+                own = use[:, i, 0] > 0
+            beta, y_mid, C = line_fit(t[own], data.X[own, 1:], w_t[own], 0.5 * (lo[i] + hi[i]), r)
+            mu[i, 0], Sigma[i, 0] = line_gaussian(
+                0.5 * (lo[i] + hi[i]), (hi[i] - lo[i]) ** 2 / 12.0, y_mid, beta, C
+            )
     Sigma = 0.5 * (Sigma + np.swapaxes(Sigma, -1, -2))
     phase_mu, phase_S = phase_gaussians(
         path, data.lengths, data.X[:, 1:], owner, Sigma[..., 1:, 1:], mu, Sigma
