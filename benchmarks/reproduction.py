@@ -112,7 +112,9 @@ def bench(label, seqs):
     v_demo, a_demo = pk.mean(axis=0)
     T_demo = float(np.median([t[-1] for t, _ in seqs]))
     print(f"\n{label}: {len(seqs)} demos, durations {[round(t[-1], 2) for t, _ in seqs]} s")
-    print(f"{'N':>3} {'variant':<22} {'rms_mm':>7} {'v_peak':>7} {'a_peak':>7} {'tube':>6} {'T':>5}")
+    print(
+        f"{'N':>3} {'variant':<22} {'rms_mm':>7} {'v_peak':>7} {'a_peak':>7} {'tube':>6} {'T':>5}"
+    )
     for N in STATES:
         rows = []
         for mode in ("raw", "aligned"):
@@ -120,18 +122,32 @@ def bench(label, seqs):
             model, _ = learn(data, N, joint_time=mode == "aligned")
             for blend in ("eq1", "smooth"):
                 g = generate(model, blend=blend)
-                rows.append(row(f"{mode}/{blend}", g.t, g.mean, g.var, ref, spread, v_demo,
-                                a_demo, T_demo))
+                rows.append(
+                    row(f"{mode}/{blend}", g.t, g.mean, g.var, ref, spread, v_demo, a_demo, T_demo)
+                )
             if mode == "aligned":
                 for blend in ("eq1", "smooth"):
                     g = generate(model, method="duration", blend=blend)
-                    rows.append(row(f"duration/{blend}", g.t, g.mean, g.var, ref, spread,
-                                    v_demo, a_demo, T_demo))
+                    rows.append(
+                        row(
+                            f"duration/{blend}",
+                            g.t,
+                            g.mean,
+                            g.var,
+                            ref,
+                            spread,
+                            v_demo,
+                            a_demo,
+                            T_demo,
+                        )
+                    )
         u, mean, var = gmr_mean(aligned, N)
         rows.append(row("gmr (aligned)", u, mean, var, ref, spread, v_demo, a_demo, T_demo))
         for r in rows:
-            print(f"{N:>3} {r['name']:<22} {r['rms_mm']:7.2f} {r['v_peak']:7.2f} "
-                  f"{r['a_peak']:7.2f} {r['tube']:6.2f} {r['T']:5.2f}")
+            print(
+                f"{N:>3} {r['name']:<22} {r['rms_mm']:7.2f} {r['v_peak']:7.2f} "
+                f"{r['a_peak']:7.2f} {r['tube']:6.2f} {r['T']:5.2f}"
+            )
 
 
 def learn_wall_time() -> float:
@@ -156,7 +172,9 @@ def learn_wall_time() -> float:
 def main() -> None:
     bench("demos/pick", pick_demos())
     bench("synthetic S, durations +-20 %, warped speed", synthetic_demos())
-    print(f"\nkinteach learn, 5 x 1000 samples, whole process: {learn_wall_time():.2f} s (best of 3)")
+    print(
+        f"\nkinteach learn, 5 x 1000 samples, whole process: {learn_wall_time():.2f} s (best of 3)"
+    )
 
 
 if __name__ == "__main__":

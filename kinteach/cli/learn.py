@@ -52,8 +52,19 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
 @force_option
 @json_option
 def learn(
-    demos, output, n_states, n_gaussians, columns, name, frame, units, seed, time_mode, blend,
-    force, as_json,
+    demos,
+    output,
+    n_states,
+    n_gaussians,
+    columns,
+    name,
+    frame,
+    units,
+    seed,
+    time_mode,
+    blend,
+    force,
+    as_json,
 ):
     """Batch-learn a left-to-right HMM primitive from DEMOS (CSV, NPZ or run logs .mcap).
 
@@ -101,6 +112,7 @@ def learn(
     else:
         say(
             f"learned {output}: {n_states} states x {n_gaussians} gaussian(s) over "
-            f"{','.join(prim.dims)} from {len(data)} demos on {time_mode} time, {report.iterations} EM iterations "
+            f"{','.join(prim.dims)} from {len(data)} demos on {time_mode} time, "
+            f"{report.iterations} EM iterations "
             f"({'converged' if report.converged else 'not converged'}{fell}), sha {sha[:12]}"
         )

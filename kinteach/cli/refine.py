@@ -85,6 +85,8 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         "eta": eta,
         "window": list(report.window) if report.window else None,
         "updated_states": list(report.updated_states),
+        "split_states": list(report.split_states),
+        "states": new.model.n_states,
         "iterations": report.iterations,
     }
     if as_json:
@@ -97,5 +99,11 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         )
         say(
             f"refined {output}: revision {new.revision} (eta {eta}, {win_txt}), updated states "
-            f"{list(report.updated_states)} of {prim.model.n_states}, sha {sha[:12]}"
+            f"{list(report.updated_states)} of {new.model.n_states}"
+            + (
+                f" (state {report.split_states[0]} split at the touch)"
+                if report.split_states
+                else ""
+            )
+            + f", sha {sha[:12]}"
         )

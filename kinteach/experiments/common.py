@@ -86,7 +86,9 @@ def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick
     from kinteach.primitive.ops import learn_primitive
 
     demos = [read_demo(p) for p in pick_demo_paths(n_demos)]
-    prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name, **PAPER_SETTINGS)
+    prim, fit = learn_primitive(
+        demos, n_states=N_STATES, n_gaussians=1, name=name, **PAPER_SETTINGS
+    )
     path = out_dir / f"{name}.r1.json"
     save_primitive(prim, path, force=True)
     return prim, path, fit, demos

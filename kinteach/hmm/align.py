@@ -12,14 +12,14 @@ Modes:
 - ``raw``: the papers' choice, seconds from each demo's start (no warp).
 - ``scaled``: ``w_e(t) = t T / T_e``, linear time scaling to the common duration.
 - ``aligned`` (default): dynamic time warping to a reference refined as a barycenter (DBA,
-  [Petitjean2011]): start from the mean of the linearly scaled demos; then, ``ITERATIONS``
-  times, warp every demo onto the reference by DTW (dtaidistance, with a Sakoe-Chiba band) and
-  take the warped demos' mean as the new reference. A DTW path is a staircase, not a warp a
-  motion can follow, so each warp is made smooth and monotone: the path's mean reference index
-  per demo sample is smoothed by a Gaussian of ``SMOOTH_FRACTION`` of the demo's length (ends
-  padded by odd reflection), its steps clipped to ``[1/MAX_RATE, MAX_RATE]`` times the mean
-  rate and summed again, and the result scaled to end at T. The distance is Euclidean on the dims scaled by their spread, so metres and
-  radians weigh alike.
+  [Petitjean2011]): start from the mean of the linearly scaled demos; then, ``ITERATIONS`` times,
+  warp every demo onto the reference by DTW (dtaidistance, with a Sakoe-Chiba band) and take the
+  warped demos' mean as the new reference. A DTW path is a staircase, not a warp a motion can
+  follow, so each warp is made smooth and monotone: the path's mean reference index per demo
+  sample is smoothed by a Gaussian of ``SMOOTH_FRACTION`` of the demo's length (ends padded by odd
+  reflection), its steps clipped to ``[1/MAX_RATE, MAX_RATE]`` times the mean rate and summed
+  again, and the result scaled to end at T. The distance is Euclidean on the dims scaled by their
+  spread, so metres and radians weigh alike.
 
 Every demo is first resampled on its own uniform grid (the median sample period of all demos),
 so uneven sampling does not count as a change of speed. The warp of each demo is kept as
@@ -53,6 +53,10 @@ DTW_MAX_SAMPLES = 2000
 WARP_KNOTS = 21
 
 
+def _rounded(a: np.ndarray) -> list[float]:
+    return [round(float(v), 6) for v in a]
+
+
 @dataclass(frozen=True, slots=True)
 class TimeWarp:
     """A monotone map from a demo's seconds (from its start) to the common axis.
@@ -67,7 +71,10 @@ class TimeWarp:
 
     def as_dict(self) -> dict[str, list[float]]:
         """Knots rounded to 1 us, for a provenance record."""
-        return {"t": [round(float(v), 6) for v in self.t], "u": [round(float(v), 6) for v in self.u]}
+        return {
+            "t": [round(float(v), 6) for v in self.t],
+            "u": [round(float(v), 6) for v in self.u],
+        }
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,6 +185,13 @@ def _dtw_warp(F: np.ndarray, R: np.ndarray) -> np.ndarray:
     return smooth_warp(jsum / np.maximum(cnt, 1), m)
 
 
+def _mean_on(grid: np.ndarray, warped: list, uniform: list) -> np.ndarray:
+    """(n, D) the warped demos' mean on the common grid."""
+    return np.mean(
+        [_resample_on(grid, u, X) for u, (_, X) in zip(warped, uniform, strict=True)], axis=0
+    )
+
+
 def _knots(t: np.ndarray, u: np.ndarray) -> TimeWarp:
     tk = np.linspace(0.0, t[-1], WARP_KNOTS)
     return TimeWarp(tk, np.interp(tk, t, u))
@@ -221,7 +235,9 @@ def align_demos(
     warped = [t * (T / t[-1]) for t, _ in uniform]
     if mode == "aligned":
         scale = _scale(np.vstack([X for _, X in uniform]))
-        R = np.mean([_resample_on(grid, u, X) for u, (_, X) in zip(warped, uniform, strict=True)], 0)
+        R = np.mean(
+            [_resample_on(grid, u, X) for u, (_, X) in zip(warped, uniform, strict=True)], 0
+        )
         for _ in range(ITERATIONS):
             warped = [dtw_warp(X / scale, R / scale) * dt for _, X in uniform]
             R = np.mean(

@@ -34,8 +34,8 @@ import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
 from kinteach.hmm.blend import (
-    component_logpdf,
     TRANSITION,
+    component_logpdf,
     eq1_weights,
     segment_bounds,
     smooth_weights,

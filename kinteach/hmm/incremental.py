@@ -226,7 +226,7 @@ def _on_clock(model: HMM, gen_t: np.ndarray, t: np.ndarray, X: np.ndarray):
 
 
 def _refit_segments(model, t, X, eta, window, dims) -> tuple[HMM, RefineReport]:
-    """The default for M = 1: segments refit on the primitive's clock (``kinteach.hmm.segments``)."""
+    """The default for M = 1: refit on the primitive's clock (``kinteach.hmm.segments``)."""
     gen = generate(model, method="continuous", dt=model.dt)
     t, X = _on_clock(model, gen.t, t, X)
     r = ridge(np.vstack([X, gen.mean]), np.ones(len(X) + len(gen.mean)))

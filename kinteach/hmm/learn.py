@@ -240,11 +240,10 @@ def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth"
     Viterbi runs' extents over the demos (so neighbours meet), and regresses by the weighted
     least-squares line of every demo's samples in that span, with their residual covariance and
     a ridge (``kinteach.hmm.lines``): the same instants of every demo, so a demo that is offset
-    in space and segmented a little earlier does not tilt the line. A state whose timing differs between demos (a pause, which no
-    alignment can pin) would otherwise get a temporal Gaussian as wide as that spread and
-    overlap its neighbours; measured on the shipped pick demos at 20 states: one state with a
-    1.8 s wide Gaussian owning 0.06 s, and up to 17 mm error there. The phase Gaussians come
-    from the same paths. M > 1: the components' owned-sample Gaussians, unchanged.
+    in space and segmented a little earlier does not tilt the line, and a state whose timing
+    differs between demos (a pause, which no alignment can pin) does not get a temporal Gaussian
+    as wide as that spread (``docs/reproduction.md``). The phase Gaussians come from the same
+    paths. M > 1: the components' owned-sample Gaussians, unchanged.
     """
     logB, logNc, post = e_step(data.X, data.lengths, p)
     path, _ = viterbi_paths(logB, data.lengths, p.pi, p.A, end_state=True)

@@ -49,7 +49,8 @@ def line_gaussian(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The Gaussian over ``[t, s]`` with temporal mean tmu and variance ttS whose regression
     (eq. 2) is the line through ``y_mid`` at tmu with slope ``beta`` (D,), and whose conditional
-    covariance (eq. 3) is ``C_res`` (D, D): ``tsS = beta ttS``, ``ssS = C_res + beta beta^T ttS``."""
+    covariance (eq. 3) is ``C_res`` (D, D): ``tsS = beta ttS``,
+    ``ssS = C_res + beta beta^T ttS``."""
     D = len(y_mid)
     C = np.empty((1 + D, 1 + D))
     C[0, 0] = ttS
@@ -67,5 +68,3 @@ def anchored_fit(
     beta = (w * d) @ (S - y0) / max(float(w @ d**2), 1e-300)  # (D,)
     R = S - y0 - np.outer(d, beta)  # (n, D)
     return beta, (R * w[:, None]).T @ R / w.sum() + np.diag(ridge)
-
-

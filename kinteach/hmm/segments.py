@@ -17,19 +17,19 @@ samples carry the old state's conditional covariance ``ssS - stS ttS^-1 tsS`` in
 spread between old and new motion (a plain M-step on the generated mean would shrink it to the
 ridge).
 
-A correction window ``[t0, t1]`` (the teacher's touch) selects the segments it overlaps;
-the states that act before ``t0`` keep their parameters bitwise, and so do those that start
-after ``t1``. The last state k that acts before the touch (whose incoming transition starts
-before ``t0``) is split: it stays as it was (bitwise, so the blend before the touch is
-unchanged), and a new state k' is inserted after it whose transition from k starts exactly at
-the touch ``t_e = t0`` and whose end is k's (if the touch falls inside k's own incoming
-transition, the two overlap and the cap below keeps the weights a partition of unity). The smooth blend's weights have compact support and the weight of "k' or
-later" is capped by k''s own (``kinteach.hmm.blend.smooth_weights``), so nothing after k acts
-before ``t_e``: the motion before the touch is the old motion, to round-off. k' regresses on the samples from ``t_e`` to k's
-border with the line through the old motion at ``t_e`` (no offset to blend in), and the
-correction grows over k's transition into k'. With k's own segment cut short, its expected stay
-(its A row) is that of the part before the transition's middle. A segment that ends less than
-``MIN_SPLIT_S`` after ``t_e`` is kept, and the correction starts with the next one.
+A correction window ``[t0, t1]`` (the teacher's touch) selects the segments it overlaps; the states
+that act before ``t0`` keep their parameters bitwise, and so do those that start after ``t1``. The
+last state k that acts before the touch (whose incoming transition starts before ``t0``) is split:
+it stays as it was (bitwise, so the blend before the touch is unchanged), and a new state k' is
+inserted after it whose transition from k starts exactly at the touch ``t_e = t0`` and whose end is
+k's (if the touch falls inside k's own incoming transition, the two overlap and the cap below keeps
+the weights a partition of unity). The smooth blend's weights have compact support and the weight of
+"k' or later" is capped by k''s own (``kinteach.hmm.blend.smooth_weights``), so nothing after k acts
+before ``t_e``: the motion before the touch is the old motion, to round-off. k' regresses on the
+samples from ``t_e`` to k's border with the line through the old motion at ``t_e`` (no offset to
+blend in), and the correction grows over k's transition into k'. With k's own segment cut short, its
+expected stay (its A row) is that of the part before the transition's middle. A segment that ends
+less than ``MIN_SPLIT_S`` after ``t_e`` is kept, and the correction starts with the next one.
 
 ``keep`` (a refinement of some dims only): the kept dims keep their old line and conditional
 covariance bitwise in every refit state (their cross terms with the refit dims halved until PD),

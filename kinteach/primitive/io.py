@@ -74,7 +74,10 @@ def primitive_to_doc(prim: Primitive) -> dict[str, Any]:
         "blend": m.blend,
     }
     if m.phase_means is not None:
-        model["phase"] = {"means": _tolist(m.phase_means), "covariances": _tolist(m.phase_covariances)}
+        model["phase"] = {
+            "means": _tolist(m.phase_means),
+            "covariances": _tolist(m.phase_covariances),
+        }
     if m.n_gaussians > 1:
         model["mixture"] = {
             "weights": _tolist(m.weights),
@@ -245,7 +248,9 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
     # 1.0 files have no blend and were generated with eq. 1 as printed; they keep it
     blend = m.get("blend", "eq1")
     if blend not in ("smooth", "eq1"):
-        raise InputError(f"model.blend must be 'smooth' or 'eq1', got {str(blend)[:40]!r}", path=source)
+        raise InputError(
+            f"model.blend must be 'smooth' or 'eq1', got {str(blend)[:40]!r}", path=source
+        )
     phase_mu = phase_S = None
     if "phase" in m:
         ph = m["phase"]

@@ -7,15 +7,16 @@ import pytest
 from hmm_demos import make_demos
 
 from kinteach.hmm import generate, learn, refine
+from kinteach.hmm.blend import segment_bounds
 from kinteach.hmm.em import ridge
 from kinteach.hmm.incremental import _refit
 from kinteach.hmm.segments import refit_segments
-from kinteach.hmm.blend import segment_bounds
 
 
 def model_bounds(model):
     mu, Sigma = model.state_gaussians()
     return segment_bounds(mu[:, 0], Sigma[:, 0, 0])[0]
+
 
 UNCHANGED = 1e-6  # m: eta = 0 must leave the generated trajectory as it was
 GOAL_MM = 3e-3  # m: eta = 1 reaches the new goal within a few mm
@@ -118,7 +119,9 @@ def test_correction_starts_at_the_touch_not_at_the_next_state(primitive, start):
     gap = X[k, 1] - g.mean[k, 1]
     assert gm.mean[k, 1] - g.mean[k, 1] > 0.05 * gap
     step = np.abs(np.diff(gm.mean, axis=0)).max()
-    assert step <= 1.2 * max(np.abs(np.diff(g.mean, axis=0)).max(), np.abs(np.diff(X, axis=0)).max())
+    assert step <= 1.2 * max(
+        np.abs(np.diff(g.mean, axis=0)).max(), np.abs(np.diff(X, axis=0)).max()
+    )
     assert (gm.mean[-1, 1] - g.mean[-1, 1]) / shift == pytest.approx(0.9, abs=PROPORTION)
 
 
