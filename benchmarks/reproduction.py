@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 from kinteach.demo.readers import read_demos  # noqa: E402
 from kinteach.hmm import generate, learn  # noqa: E402
 from kinteach.hmm.align import align_demos  # noqa: E402
+from kinteach.primitive.ops import ALIGNED_TOL  # noqa: E402
 
 STATES = (5, 7, 10, 14, 20)
 PHASE = np.linspace(0.0, 1.0, 501)
@@ -119,7 +120,9 @@ def bench(label, seqs):
         rows = []
         for mode in ("raw", "aligned"):
             data = seqs if mode == "raw" else aligned.sequences
-            model, _ = learn(data, N, joint_time=mode == "aligned")
+            model, _ = learn(
+                data, N, **({"joint_time": True, "tol": ALIGNED_TOL} if mode == "aligned" else {})
+            )
             for blend in ("eq1", "smooth"):
                 g = generate(model, blend=blend)
                 rows.append(

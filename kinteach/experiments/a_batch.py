@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach.experiments.common import CpuClock, generated, learn_pick
+from kinteach.experiments.common import PAPER_NOTE, CpuClock, generated, learn_pick
 from kinteach.experiments.report import Report, claim
 
 NAME = "a-batch"
@@ -86,6 +86,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     fig = "fig2_batch.png"
     batch_figure(prim, demos, out_dir / fig)
     notes = (
+        PAPER_NOTE,
         f"primitive {path.name}: {prim.model.n_states} states, EM {fit.iterations} iterations, "
         f"converged {fit.converged}",
         f"demo goal spread {spread * 1e3:.2f} mm; generated goal {goal_err * 1e3:.2f} mm from "

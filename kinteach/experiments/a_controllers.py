@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from kinteach.experiments.common import (
+    PAPER_NOTE,
     CpuClock,
     learn_pick,
     read_series,
@@ -121,7 +122,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         ]
     fig = "fig6_controllers.png"
     errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
-    notes = [
+    notes = [PAPER_NOTE] + [
         f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
         f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
     ]

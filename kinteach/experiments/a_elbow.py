@@ -32,6 +32,7 @@ import numpy as np
 
 from kinteach.experiments.common import (
     N_STATES,
+    PAPER_NOTE,
     PAPER_SETTINGS,
     CpuClock,
     deviation_from,
@@ -141,7 +142,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     lineage_figure(prims, demos, out_dir / figs[0])
     iterations_figure(runs, out_dir / figs[1], frame="elbow", axes_idx=(0, 1, 2),
                       mark_t=T_TEACH_S, title="elbow x, y, z against time per iteration")
-    notes = [f"ball clearance before {c0 * 1e3:.1f} mm, autonomous {cN * 1e3:.1f} mm",
+    notes = [PAPER_NOTE, f"ball clearance before {c0 * 1e3:.1f} mm, autonomous {cN * 1e3:.1f} mm",
              f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, "
              f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
              "EE tracking error max (against each run's own reference): before "

@@ -43,6 +43,7 @@ import numpy as np
 
 from kinteach.experiments.common import (
     NEW_GOAL,
+    PAPER_NOTE,
     PICK_GOAL,
     CpuClock,
     generated,
@@ -141,6 +142,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     iterations_figure(runs, out_dir / fig, frame="ee", target=NEW_GOAL, mark_t=T_TEACH_S,
                       title="EE x, y against time per iteration (dotted: p_bar)")
     notes = (
+        PAPER_NOTE,
         f"p = {list(PICK_GOAL)} m, p_bar = {list(NEW_GOAL)} m, eta = {ETA}, window: the "
         "interaction mask; updated states per refinement: "
         + "; ".join(str(list(u)) for u in updated),

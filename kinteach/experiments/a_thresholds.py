@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from kinteach.experiments.common import (
+    PAPER_NOTE,
     CpuClock,
     deviation_from,
     joint_config_at,
@@ -137,6 +138,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
                          title="barycentric coordinates and EE error for f_s = 5, 30, 15 N")
     e_free = s_free.error("ee")
     notes = (
+        PAPER_NOTE,
         f"push direction {np.round(d, 4).tolist()} (world), {PUSH_N:g} N, "
         f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
         f"free run: EE tracking error max {np.nanmax(e_free) * 1e3:.1f} mm, RMS "

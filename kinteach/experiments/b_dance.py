@@ -58,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from kinteach.experiments.common import PAPER_SETTINGS, CpuClock, refine_step, shipped
+from kinteach.experiments.common import PAPER_NOTE, PAPER_SETTINGS, CpuClock, refine_step, shipped
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-dance"
@@ -286,6 +286,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     dance_heights_figure(trajs, [p.dims.index(f"{HAND}.z") for p in prims], training,
                          out_dir / fig, intended=z_star, windows=windows)
     notes = (
+        PAPER_NOTE,
         f"intended height z* = {z_star:.4f} m (robot head centre + the dancer's hand-to-head "
         f"offset, mean over the raised span); eta = {ETA}; guide {GUIDE_STIFFNESS:g} N/m, "
         f"<= {GUIDE_MAX_N:g} N, {TEACH_START_S:g}-{TEACH_STOP_S:g} s",

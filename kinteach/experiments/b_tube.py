@@ -68,7 +68,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach.experiments.common import CpuClock
+from kinteach.experiments.common import PAPER_NOTE, CpuClock
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-tube"
@@ -238,6 +238,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
                        units={label: u for label, _f, _c, u in COMPONENTS})  # fmt: skip
     rtf = {rname: r["summary"].get("realtime_factor") for rname, r in runs.items()}
     notes = (
+        PAPER_NOTE,
         "Radii chosen by hand, as the paper's were: torso 0.005 rad, elbow 0.12 m, hand "
         "0.025 m and 0.03 rad; Table II gains; left arm under joint PD, neck under position "
         "control; the 55 N push is held (teach/b_tube_elbow_push.toml).",

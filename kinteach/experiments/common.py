@@ -38,6 +38,11 @@ ROBOT = "lwr4"
 #: The papers learn on raw seconds and generate with eq. 1 as printed; the experiments that
 #: reproduce them do too (kinteach's defaults are aligned time and the smooth blend).
 PAPER_SETTINGS = {"time": "raw", "blend": "eq1"}
+#: What each report says of them.
+PAPER_NOTE = (
+    "primitives learned on raw time and generated with [Lee2011] eq. 1 as printed (the papers' "
+    "settings; kinteach's defaults are aligned time and the smooth blend)"
+)
 TTC_MODULE = "kinteach.control.ttc_controller"
 
 

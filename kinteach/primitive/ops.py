@@ -26,6 +26,11 @@ from kinteach.hmm.learn import FitReport
 from kinteach.primitive.io import primitive_to_doc
 from kinteach.primitive.types import Primitive
 
+#: EM's relative tolerance on an aligned axis: there the model's parameters come from the
+#: segmentation EM finds (``kinteach.hmm.learn.joint_model``), which settles long before the
+#: likelihood's sixth digit (``benchmarks/reproduction.py``: 7-16 iterations instead of 22-100,
+#: the same RMS within 0.3 mm).
+ALIGNED_TOL = 1e-4
 RATE_TOLERANCE = 0.05  # relative difference of median sample periods accepted as "the same rate"
 MIN_SAMPLES_PER_STATE = 2
 MAX_STATES = 200
@@ -118,6 +123,7 @@ def learn_primitive(
             rng=rng,
             blend=blend,
             joint_time=time != "raw",
+            **({} if time == "raw" else {"tol": ALIGNED_TOL}),
         )
     except ValueError as e:
         raise InputError(f"cannot learn from these demonstrations: {e}") from None

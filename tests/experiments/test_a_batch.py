@@ -12,3 +12,16 @@ def test_a_batch_claims_hold(tmp_path):
     assert report.passed, failed(report)
     assert (tmp_path / "pick.r1.json").is_file() and (tmp_path / "pick.r1.csv").is_file()
     assert len(report.claims) == 5
+
+
+@pytest.mark.slow
+def test_a_batch_uses_and_reports_the_papers_settings(tmp_path):
+    """The reproduction learns on raw time with eq. 1 as printed (seed 000 did) and its report
+    says so (issue 12 item 6)."""
+    from kinteach.experiments.common import PAPER_NOTE
+    from kinteach.primitive import load_primitive
+
+    report = run_short("a-batch", tmp_path)
+    prim = load_primitive(tmp_path / "pick.r1.json")
+    assert prim.provenance["time"]["mode"] == "raw" and prim.model.blend == "eq1"
+    assert PAPER_NOTE in report.notes
