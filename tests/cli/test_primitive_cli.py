@@ -139,3 +139,35 @@ def test_refine_dims_updates_only_the_named_dims(tmp_path, learned):
         "refine", learned, NEW_GOAL[0], "--eta", "0.6", "--dims", "w", "-o", tmp_path / "r3.json"
     )
     assert bad.returncode == 2 and "neither a dim nor a frame" in bad.stderr
+
+
+def test_learn_time_and_blend_flags_reach_the_file(tmp_path):
+    """--time raw --blend eq1 writes the papers' settings into the primitive; generate --blend
+    overrides the file's blend for one generation (eq. 1 steps where smooth does not)."""
+    out = tmp_path / "raw.json"
+    res = invoke("learn", *PICK[:5], "--states", "7", "--time", "raw", "--blend", "eq1", "-o", out)
+    assert res.exit_code == 0, res.output
+    prim = load_primitive(out)
+    assert prim.provenance["time"]["mode"] == "raw" and prim.model.blend == "eq1"
+    steps = {}
+    for blend in ("eq1", "smooth"):
+        csv = tmp_path / f"{blend}.csv"
+        assert invoke("generate", out, "-o", csv, "--blend", blend).exit_code == 0
+        X = np.loadtxt(csv, delimiter=",", comments="#", skiprows=3)[:, 1:4]
+        steps[blend] = np.linalg.norm(np.diff(X, axis=0), axis=1).max()
+    assert steps["smooth"] < 0.5 * steps["eq1"]
+    bad = kinteach("learn", *PICK[:2], "--time", "dtw", "-o", tmp_path / "x.json")
+    assert bad.returncode == 2 and "aligned" in bad.stderr
+
+
+def test_refine_warns_on_stderr_when_the_demo_does_not_fit(tmp_path, learned):
+    """A demo with an extra column: refine prints one warning line naming it and still
+    writes the refined primitive."""
+    d = read_demo(PICK[5])
+    csv = tmp_path / "odd.csv"
+    table = np.column_stack([d.t, d.data, np.zeros(len(d.t))])
+    np.savetxt(csv, table, delimiter=",", header="t,x,y,z,gripper", comments="")
+    res = kinteach("refine", learned, csv, "--eta", "0.5", "-o", tmp_path / "r.json")
+    assert res.returncode == 0, res.stderr
+    assert "warning:" in res.stderr and "gripper" in res.stderr
+    assert (tmp_path / "r.json").is_file()
