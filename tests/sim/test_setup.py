@@ -54,3 +54,24 @@ def test_controller_config_flags_win_and_bad_keys_name_the_file(tmp_path) -> Non
     p.write_text("f_i = 4.0\n")
     with pytest.raises(InputError, match="takes no options"):
         load_controller_config(p, "impedance")
+
+
+def test_smooth_primitives_are_run_as_generated_and_eq1_ones_smoothed():
+    """Issue 12 item 5: a smooth-blend primitive's run reference is its generated mean as it is;
+    an eq. 1 primitive's is smoothed (its switches step), so it differs from the raw mean."""
+    import numpy as np
+
+    from kinteach.demo.readers import read_demos
+    from kinteach.hmm import generate
+    from kinteach.primitive.ops import learn_primitive
+    from kinteach.resources import data_dir
+    from kinteach.sim.setup import _reference
+
+    demos = read_demos(sorted((data_dir("demos") / "pick").glob("demo_0[0-4].csv")))
+    for blend, differs in (("smooth", False), ("eq1", True)):
+        prim, _ = learn_primitive(demos, n_states=7, time="raw", blend=blend)
+        ref, _ = _reference(prim, 0.001)
+        P, _, _ = ref.table
+        mean = generate(prim.model, dt=0.001).mean
+        gap = np.abs(P[: len(mean)] - mean[: len(P)]).max()
+        assert (gap > 1e-3) if differs else (gap < 1e-9), (blend, gap)
