@@ -32,6 +32,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "inspect": ("kinteach.cli.inspect:inspect_cmd", "Summarize a run log."),
     "retarget": ("kinteach.cli.retarget:retarget", "Retarget motion-capture markers to a robot."),
     "experiment": ("kinteach.cli.experiment:experiment", "Reproduce the papers' experiments."),
+    "sweep": ("kinteach.cli.sweep:sweep", "Run a grid of runs on a local pool or a Dask cluster."),
+    "render": ("kinteach.cli.render:render", "Replay a run log as a video or a strip of frames."),
 }
 
 
