@@ -17,7 +17,7 @@ Dask is imported here only, when a scheduler address is given (the ``cluster`` e
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from kinteach.errors import InputError
@@ -49,12 +49,17 @@ def _init_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's, which stops the pool
 
 
-def run_local(payloads: Iterable[dict[str, Any]], jobs: int) -> Iterator[Result]:
-    """Run the payloads on ``jobs`` local processes (see the module docstring)."""
+def run_local(
+    payloads: Iterable[dict[str, Any]], jobs: int, execute: Callable[[dict], dict] | None = None
+) -> Iterator[Result]:
+    """Run the payloads on ``jobs`` local processes (see the module docstring); ``execute``
+    (default ``kinteach.sweep.worker.execute``) is what runs a payload, a module-level
+    function."""
     import concurrent.futures as cf
     import multiprocessing
 
-    from kinteach.sweep.worker import execute
+    if execute is None:
+        from kinteach.sweep.worker import execute
 
     ctx = multiprocessing.get_context("spawn")  # no fork of a process with threads
     source = iter(payloads)
@@ -103,7 +108,6 @@ def run_dask(payloads: Iterable[dict[str, Any]], address: str) -> Iterator[Resul
     """Run the payloads on the Dask cluster at ``address`` (``tcp://HOST:PORT``)."""
     try:
         from distributed import Client, as_completed
-        from distributed.client import FutureCancelledError  # noqa: F401 - checks the version
         from distributed.scheduler import KilledWorker
     except ImportError:
         raise InputError(
@@ -129,7 +133,7 @@ def run_dask(payloads: Iterable[dict[str, Any]], address: str) -> Iterator[Resul
             return fut
 
         first = [submit(p) for p in _take(source, workers * WINDOW_PER_WORKER)]
-        queue = as_completed(first)
+        queue = as_completed(first, loop=client.loop)
         for fut in queue:
             payload = futures.pop(fut.key)
             try:

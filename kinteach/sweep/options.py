@@ -132,5 +132,6 @@ def run_config(options: Mapping[str, Any], teach_script: Any = None) -> Any:
             controller_options=controller_options,
             **kw,
         )
-    except ValueError as e:
-        raise InputError(str(e)) from None
+    except ValueError as e:  # RunConfig's own checks: say them with the option's long name
+        text = str(e).replace("RunConfig.log_rate", "log-rate").replace("RunConfig.", "")
+        raise InputError(text) from None

@@ -52,7 +52,7 @@ def flat_row(row: Mapping[str, Any]) -> dict[str, Any]:
     cells: dict[str, Any] = {k: row[k] for k in FIRST}
     cells.update({f"{k}": v for k, v in row["params"]})
     cells.update({k: row[k] for k in STATUS})
-    cells.update(flatten(row["summary"]))
+    cells.update(flatten({k: v for k, v in row["summary"].items() if k != "status"}))
     cells.update(flatten({"refine": row["refine"]}))
     cells.update(flatten({"timing": row["timing"]}))
     return cells

@@ -296,5 +296,7 @@ def _check_values(spec: SweepSpec, path: Any) -> None:
                 run_config({**options, key: v})
             except InputError as e:
                 raise _fail(path, f"grid.{key}", f"value {v!r}: {e}") from None
-    if not spec.grid or all(k.startswith(TEACH_PREFIX) for k, _ in spec.grid):
+    try:
         run_config(options)
+    except InputError as e:
+        raise _fail(path, "base", str(e)) from None

@@ -1,0 +1,42 @@
+"""``kinteach sweep`` through the CLI: exit 2 on a bad spec, the JSON summary, a rerun skips."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from kinteach.cli.main import cli
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "sweep"))
+from sweep_helpers import write_spec  # noqa: E402
+
+
+def invoke(*args: object):  # noqa: ANN201
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path) -> None:  # noqa: ANN001
+    """An unknown run option in [grid] exits 2 with one line naming the file and the key, and
+    creates no output folder."""
+    spec = write_spec(tmp_path, "stiffness = [1.0, 2.0]")
+    res = invoke("sweep", spec, "-o", tmp_path / "out")
+    assert res.exit_code == 2
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "spec.toml" in lines[0] and "grid.stiffness" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_json_summary_counts_ran_and_skipped(tmp_path) -> None:  # noqa: ANN001
+    """--json prints the counts; the same command again runs nothing and skips every task."""
+    spec = write_spec(tmp_path, "f-s = [10.0, 15.0]")
+    first = json.loads(
+        invoke("sweep", spec, "-o", tmp_path / "out", "--jobs", "1", "--json").stdout
+    )
+    again = json.loads(invoke("sweep", spec, "-o", tmp_path / "out", "--json").stdout)
+    assert (first["tasks"], first["ran"], first["skipped"]) == (2, 2, 0)
+    assert (again["ran"], again["skipped"], again["statuses"]) == (0, 2, {"ok": 2})

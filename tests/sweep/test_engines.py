@@ -1,0 +1,57 @@
+"""The engines: a lost local worker is retried; a real Dask cluster gives the pool's table."""
+
+from __future__ import annotations
+
+import pytest
+from sweep_helpers import always_die, die_once, write_spec
+
+from kinteach.sweep import load_sweep_spec, run_sweep
+from kinteach.sweep.engines import ATTEMPTS, run_local
+from kinteach.sweep.results import read_results_csv
+from kinteach.sweep.tasks import iter_tasks
+
+
+def _payloads(tmp_path, n: int) -> list[dict]:  # noqa: ANN001
+    grid = "f-s = [" + ", ".join(f"{10.0 + i}" for i in range(n)) + "]"
+    spec = load_sweep_spec(write_spec(tmp_path, grid))
+    return [t.payload(str(tmp_path / "runs")) for t in iter_tasks(spec)]
+
+
+@pytest.mark.slow
+def test_task_of_a_lost_worker_is_run_again(tmp_path) -> None:  # noqa: ANN001
+    """A worker process dying mid-task breaks the pool; its task runs again on a new pool and
+    every task comes back ok."""
+    rows = [row for _, row in run_local(_payloads(tmp_path, 3), 1, execute=die_once)]
+    assert (tmp_path / "runs" / "died.marker").exists()
+    assert sorted(r["index"] for r in rows) == [0, 1, 2]
+    assert all(r["status"] == "ok" for r in rows)
+
+
+def test_task_that_always_kills_its_worker_is_a_lost_row(tmp_path) -> None:  # noqa: ANN001
+    """A task whose worker dies every time becomes a ``lost`` row after ATTEMPTS tries."""
+    rows = [row for _, row in run_local(_payloads(tmp_path, 1), 1, execute=always_die)]
+    assert [r["status"] for r in rows] == ["lost"]
+    assert f"{ATTEMPTS} times" in rows[0]["cause"]
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_the_pools_results(tmp_path) -> None:  # noqa: ANN001
+    """The same spec on a Dask LocalCluster (two worker processes, started here) and on the
+    local pool gives the same results.csv but for its timing columns, and byte-identical
+    run logs."""
+    distributed = pytest.importorskip("distributed")
+    spec = load_sweep_spec(
+        write_spec(tmp_path, '"teach.force.0.magnitude" = [12.0, 500.0]\nf-s = [10.0, 15.0]')
+    )
+    local = run_sweep(spec, tmp_path / "local", jobs=2)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        dask = run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert (dask.engine, dask.ran, dask.statuses) == ("dask", 4, local.statuses)
+    a = read_results_csv(local.results_csv, timing=False)
+    b = read_results_csv(dask.results_csv, timing=False)
+    assert a == b and len(a) == 4
+    first = a[0]["id"]
+    log = f"runs/{first}/run.mcap"
+    assert (tmp_path / "local" / log).read_bytes() == (tmp_path / "dask" / log).read_bytes()
