@@ -1,0 +1,126 @@
+"""A run's overlays in a MuJoCo scene: the reference path, the tube, the path so far, the
+teacher's force as an arrow at its point and the estimated contact point.
+
+Colours: reference path blue, travelled path grey, tube translucent green spheres of the tube
+radius along the reference, teacher force red arrow (length ``ARROW_M_PER_N`` per newton, its head
+at the point it pushes), estimated contact point a yellow sphere with the estimated force as a
+thin orange arrow. Geoms are appended to ``scene.geoms`` after ``update_scene`` (the
+``mujoco.Renderer`` idiom), up to the scene's ``maxgeom``.
+
+The contact point drawn is where the estimator puts it: the end of the contact link, i.e. the
+origin of the link's child body, or the primitive's frame for the last link
+(``kinteach.estimation.contact``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from kinteach.render.replay import Replay, Sample
+
+ARROW_M_PER_N = 0.01  # m of arrow per N: a 20 N push is a 0.2 m arrow
+ARROW_MAX_M = 0.5  # longest arrow [m] (a 500 N push would leave the picture)
+PATH_SEGMENTS = 150  # at most this many segments per drawn path
+TUBE_SPHERES = 25  # tube radius drawn as this many spheres along the reference
+
+REF_RGBA = (0.15, 0.35, 0.95, 1.0)
+TRAIL_RGBA = (0.3, 0.3, 0.3, 1.0)
+TUBE_RGBA = (0.2, 0.8, 0.3, 0.15)
+FORCE_RGBA = (0.9, 0.1, 0.1, 1.0)
+CONTACT_RGBA = (1.0, 0.85, 0.0, 1.0)
+ESTIMATE_RGBA = (1.0, 0.5, 0.0, 0.9)
+
+
+def _add(scene: Any) -> Any | None:
+    if scene.ngeom >= scene.maxgeom:
+        return None
+    g = scene.geoms[scene.ngeom]
+    scene.ngeom += 1
+    return g
+
+
+def _sphere(scene: Any, p: np.ndarray, r: float, rgba: tuple[float, ...]) -> None:
+    import mujoco
+
+    g = _add(scene)
+    if g is not None:
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([r, r, r]), p,
+                            np.eye(3).ravel(), np.array(rgba, dtype=np.float32))  # fmt: skip
+
+
+def _connector(scene: Any, kind: int, width: float, a: np.ndarray, b: np.ndarray, rgba) -> None:  # noqa: ANN001
+    import mujoco
+
+    g = _add(scene)
+    if g is not None:
+        mujoco.mjv_initGeom(g, kind, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                            np.array(rgba, dtype=np.float32))  # fmt: skip
+        mujoco.mjv_connector(g, kind, width, a, b)
+
+
+def _polyline(scene: Any, P: np.ndarray, rgba: tuple[float, ...], width: float) -> None:
+    import mujoco
+
+    P = P[np.all(np.isfinite(P), axis=1)]  # (n, 3)
+    if len(P) < 2:
+        return
+    idx = np.unique(np.linspace(0, len(P) - 1, min(len(P), PATH_SEGMENTS + 1)).astype(int))
+    for a, b in zip(idx[:-1], idx[1:], strict=True):
+        if np.linalg.norm(P[b] - P[a]) > 1e-6:
+            _connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, width, P[a], P[b], rgba)
+
+
+def _arrow(scene: Any, p: np.ndarray, f: np.ndarray, rgba: tuple[float, ...], width: float) -> None:
+    import mujoco
+
+    n = float(np.linalg.norm(f))
+    if n < 1e-6:
+        return
+    length = min(ARROW_MAX_M, ARROW_M_PER_N * n)
+    # the arrow ends at the point it pushes (a hand pushing in), its head there
+    _connector(scene, mujoco.mjtGeom.mjGEOM_ARROW, width, p - f / n * length, p, rgba)
+
+
+def contact_point(mj: Any, data: Any, replay: Replay, sample: Sample) -> np.ndarray | None:
+    """World position [m] of the end of the estimated contact link (see the module docstring)."""
+    link = sample.contact_link
+    if link is None or link not in mj.link_body:
+        return None
+    body = mj.link_body[link]
+    children = [b for b in range(mj.model.nbody) if mj.model.body_parentid[b] == body and b != body]
+    if children:
+        return np.array(data.xpos[min(children)])
+    i = max(0, int(np.searchsorted(replay.path_t, sample.t + 1e-9, side="right")) - 1)
+    p = replay.path[i] if replay.path.size else None
+    return None if p is None or not np.all(np.isfinite(p)) else p
+
+
+def draw_overlays(scene: Any, mj: Any, data: Any, replay: Replay, sample: Sample) -> None:
+    """Append the run's overlays at ``sample`` to ``scene`` (see the module docstring)."""
+    k = int(np.searchsorted(replay.path_t, sample.t + 1e-9, side="right"))  # samples so far
+    _polyline(scene, replay.ref, REF_RGBA, 0.004)
+    _polyline(scene, replay.path[:k], TRAIL_RGBA, 0.003)
+    ok = np.isfinite(replay.radius) & np.all(np.isfinite(replay.ref), axis=1)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        for i in idx[np.linspace(0, len(idx) - 1, min(len(idx), TUBE_SPHERES)).astype(int)]:
+            _sphere(scene, replay.ref[i], float(replay.radius[i]), TUBE_RGBA)
+    for push in sample.pushes:
+        _arrow(scene, np.array(push.point), np.array(push.force), FORCE_RGBA, 0.012)
+    c = contact_point(mj, data, replay, sample)
+    if c is not None:
+        _sphere(scene, c, 0.025, CONTACT_RGBA)
+        if sample.f_est is not None:
+            _arrow(scene, c, sample.f_est, ESTIMATE_RGBA, 0.006)
+
+
+def default_lookat(mj: Any, data: Any, replay: Replay) -> np.ndarray:
+    """The middle of the robot's bodies (at the first frame) and its reference path [m]."""
+    pts = [np.array(data.xpos[1:])]
+    ref = replay.ref[np.all(np.isfinite(replay.ref), axis=1)]
+    if len(ref):
+        pts.append(ref)
+    P = np.vstack(pts)  # (n, 3)
+    return 0.5 * (P.min(axis=0) + P.max(axis=0))
