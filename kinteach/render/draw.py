@@ -61,6 +61,8 @@ def _connector(scene: Any, kind: int, width: float, a: np.ndarray, b: np.ndarray
 
 
 def _polyline(scene: Any, P: np.ndarray, rgba: tuple[float, ...], width: float) -> None:
+    """Line segments through ``P`` (n, 3) [m], ``width`` in pixels (MuJoCo's LINE geoms: a
+    capsule per segment costs ~0.3 ms each in a software GL, lines almost nothing)."""
     import mujoco
 
     P = P[np.all(np.isfinite(P), axis=1)]  # (n, 3)
@@ -69,7 +71,7 @@ def _polyline(scene: Any, P: np.ndarray, rgba: tuple[float, ...], width: float) 
     idx = np.unique(np.linspace(0, len(P) - 1, min(len(P), PATH_SEGMENTS + 1)).astype(int))
     for a, b in zip(idx[:-1], idx[1:], strict=True):
         if np.linalg.norm(P[b] - P[a]) > 1e-6:
-            _connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, width, P[a], P[b], rgba)
+            _connector(scene, mujoco.mjtGeom.mjGEOM_LINE, width, P[a], P[b], rgba)
 
 
 def _arrow(scene: Any, p: np.ndarray, f: np.ndarray, rgba: tuple[float, ...], width: float) -> None:
@@ -100,8 +102,8 @@ def contact_point(mj: Any, data: Any, replay: Replay, sample: Sample) -> np.ndar
 def draw_overlays(scene: Any, mj: Any, data: Any, replay: Replay, sample: Sample) -> None:
     """Append the run's overlays at ``sample`` to ``scene`` (see the module docstring)."""
     k = int(np.searchsorted(replay.path_t, sample.t + 1e-9, side="right"))  # samples so far
-    _polyline(scene, replay.ref, REF_RGBA, 0.004)
-    _polyline(scene, replay.path[:k], TRAIL_RGBA, 0.003)
+    _polyline(scene, replay.ref, REF_RGBA, 3.0)
+    _polyline(scene, replay.path[:k], TRAIL_RGBA, 2.0)
     ok = np.isfinite(replay.radius) & np.all(np.isfinite(replay.ref), axis=1)
     if ok.any():
         idx = np.flatnonzero(ok)
