@@ -3,7 +3,8 @@
 #   learn a pick-and-place primitive from 5 demonstrations, run it on the simulated LWR under
 #   Task Transition Control while a scripted teacher guides the end effector to a new goal,
 #   refine the primitive from the run log, three times; then run the refined primitive alone
-#   and print how far it lands from the teacher's goal after each step. Pictures go to OUT.
+#   and print how far it lands from the teacher's goal after each step. Pictures and a video
+#   of the last taught run go to OUT.
 # Usage: bash examples/teach_loop.sh [OUT]   (default OUT: out/teach_loop)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -41,6 +42,8 @@ kinteach run --robot lwr4 --primitive "$out/pick.r4.json" --controller ttc \
     -o "$out/final.mcap" --json --force > "$out/final.json"
 kinteach plot "$out"/pick.r{1,2,3,4}.json -o "$out/lineage.png" --force
 kinteach plot "$out/final.mcap" -o "$out/final.png" --force
+echo "== video of the last taught run (the teacher's hand as a red arrow)" >&2
+kinteach render "$out/teach3.mcap" -o "$out/teach3.mp4" --force
 
 python3 - "$out" "$goal" <<'PY'
 import json, math, subprocess, sys
@@ -57,5 +60,5 @@ for i in (1, 2, 3):
     print(f"  taught run {i}: end effector ended {dist(final):6.1f} mm away")
 final = json.load(open(f"{out}/final.json"))["frames"]["ee"]["final"]
 print(f"  autonomous run of revision 4: end effector ended {dist(final):6.1f} mm away")
-print(f"pictures: {out}/pick.r1.png {out}/lineage.png {out}/final.png")
+print(f"pictures: {out}/pick.r1.png {out}/lineage.png {out}/final.png; video: {out}/teach3.mp4")
 PY
