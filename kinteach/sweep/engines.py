@@ -26,6 +26,14 @@ ATTEMPTS = 3  # tries of a task whose worker dies: once is bad luck, three times
 WINDOW_PER_WORKER = 2  # tasks in flight per worker: one running, one queued behind it
 
 Result = tuple[dict[str, Any], dict[str, Any]]
+PRELOAD = [
+    "kinteach.sweep.worker",
+    "kinteach.sim.loop",
+    "kinteach.sim.setup",
+    "kinteach.record.writer",
+    "kinteach.control.ttc_controller",
+    "kinteach.robot",
+]
 
 
 def lost_row(payload: dict[str, Any], cause: str) -> dict[str, Any]:
@@ -61,7 +69,10 @@ def run_local(
     if execute is None:
         from kinteach.sweep.worker import execute
 
-    ctx = multiprocessing.get_context("spawn")  # no fork of a process with threads
+    # forkserver: a fresh server process (no fork of this one, which may run threads) imports
+    # the run's modules once; each worker forks from it with them loaded (~1 s saved a worker)
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(PRELOAD)
     source = iter(payloads)
     retry: list[dict[str, Any]] = []
     attempts: dict[str, int] = {}

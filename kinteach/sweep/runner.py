@@ -24,7 +24,8 @@ Progress = Callable[[int, int], None]  # (tasks finished or skipped, total)
 @dataclass(frozen=True, slots=True)
 class SweepReport:
     """What a sweep did: task counts by status, what it skipped (done before) and ran, where
-    the results are, and how long it took (wall clock)."""
+    the results are, and how long it took (wall clock: ``wall_s`` in all, ``tasks_wall_s``
+    from the first task submitted to the last result, without writing the table)."""
 
     tasks: int
     ran: int
@@ -36,13 +37,14 @@ class SweepReport:
     engine: str = "local"
     workers: int = 1
     wall_s: float = 0.0
+    tasks_wall_s: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "tasks": self.tasks, "ran": self.ran, "skipped": self.skipped,
             "statuses": dict(sorted(self.statuses.items())), "results_csv": self.results_csv,
             "results_jsonl": self.results_jsonl, "figure": self.figure, "engine": self.engine,
-            "workers": self.workers, "wall_s": self.wall_s,
+            "workers": self.workers, "wall_s": self.wall_s, "tasks_wall_s": self.tasks_wall_s,
         }  # fmt: skip
 
 
@@ -95,11 +97,14 @@ def run_sweep(
     else:
         workers = jobs or engines.default_jobs()
         stream, engine = engines.run_local(todo(), workers), "local"
+    t_tasks = time.perf_counter()
     for payload, row in stream:
         write_row(runs / payload["id"] / ROW_FILE, {**row, "params": payload["params"]})
         counts["ran"] += 1
         if progress is not None:
             progress(counts["skipped"] + counts["ran"], total)
+
+    tasks_wall = time.perf_counter() - t_tasks
 
     def rows() -> Iterator[dict[str, Any]]:
         for task in iter_tasks(spec):
@@ -116,5 +121,5 @@ def run_sweep(
     return SweepReport(
         tasks=total, ran=counts["ran"], skipped=counts["skipped"], statuses=dict(statuses),
         results_csv=str(csv_path), results_jsonl=str(jsonl_path), figure=str(fig),
-        engine=engine, workers=workers, wall_s=time.perf_counter() - t0,
+        engine=engine, workers=workers, wall_s=time.perf_counter() - t0, tasks_wall_s=tasks_wall,
     )  # fmt: skip
