@@ -115,8 +115,11 @@ def run_local(
         retry.sort(key=lambda p: p["index"])
 
 
-def run_dask(payloads: Iterable[dict[str, Any]], address: str) -> Iterator[Result]:
-    """Run the payloads on the Dask cluster at ``address`` (``tcp://HOST:PORT``)."""
+def run_dask(
+    payloads: Iterable[dict[str, Any]], address: str, execute: Callable[[dict], dict] | None = None
+) -> Iterator[Result]:
+    """Run the payloads on the Dask cluster at ``address`` (``tcp://HOST:PORT``); ``execute``
+    as for ``run_local`` (importable by the workers)."""
     try:
         from distributed import Client, as_completed
         from distributed.scheduler import KilledWorker
@@ -124,7 +127,8 @@ def run_dask(payloads: Iterable[dict[str, Any]], address: str) -> Iterator[Resul
         raise InputError(
             "--scheduler needs Dask: pip install 'kinteach[cluster]' (dask[distributed])"
         ) from None
-    from kinteach.sweep.worker import execute
+    if execute is None:
+        from kinteach.sweep.worker import execute
 
     try:
         client = Client(address, timeout="10s", set_as_default=False)

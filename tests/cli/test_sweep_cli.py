@@ -40,3 +40,24 @@ def test_json_summary_counts_ran_and_skipped(tmp_path) -> None:  # noqa: ANN001
     again = json.loads(invoke("sweep", spec, "-o", tmp_path / "out", "--json").stdout)
     assert (first["tasks"], first["ran"], first["skipped"]) == (2, 2, 0)
     assert (again["ran"], again["skipped"], again["statuses"]) == (0, 2, {"ok": 2})
+
+
+def test_help_and_spec_loading_import_no_engine() -> None:
+    """``kinteach sweep --help``, ``kinteach render --help`` and loading a sweep's modules
+    import neither Dask nor MuJoCo nor imageio (they are imported where they are used)."""
+    import subprocess
+
+    code = (
+        "import sys\n"
+        "from kinteach.cli.main import main\n"
+        "import kinteach.sweep.spec, kinteach.sweep.runner, kinteach.render\n"
+        "for cmd in ('sweep', 'render'):\n"
+        "    try:\n"
+        "        main([cmd, '--help'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "heavy = ('distributed', 'dask', 'mujoco', 'imageio', 'pinocchio')\n"
+        "print(sorted(m for m in heavy if m in sys.modules), file=sys.stderr)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stderr.strip().splitlines()[-1] == "[]"

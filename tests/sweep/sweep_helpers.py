@@ -44,3 +44,9 @@ def die_once(payload: dict) -> dict:
 def always_die(payload: dict) -> dict:
     """A task that kills its worker every time."""
     os._exit(9)
+
+
+def echo(payload: dict) -> dict:
+    """A task that returns at once (for the engines' bookkeeping)."""
+    return {"index": payload["index"], "id": payload["id"], "status": "ok", "cause": None,
+            "summary": {}, "refine": {}, "timing": {}}  # fmt: skip
