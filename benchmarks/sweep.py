@@ -60,7 +60,7 @@ def _spec(folder: Path, tasks: int, duration: float) -> Path:
 def shell_loop(spec_path: Path, out: Path) -> float:
     """The same tasks as ``kinteach run`` commands in a bash loop; returns wall seconds."""
     from kinteach.sweep import iter_tasks, load_sweep_spec
-    from kinteach.sweep.tasks import dumps_toml, set_teach_fields, teach_document
+    from kinteach.sweep.teach_fields import dumps_toml, set_teach_fields, teach_document
 
     out.mkdir(parents=True)
     spec = load_sweep_spec(spec_path)

@@ -3,7 +3,8 @@ teach-script fields, on a local process pool or a Dask cluster, resumable, into 
 
 ``load_sweep_spec(path)`` reads and checks a spec (``kinteach.sweep.spec``),
 ``iter_tasks(spec)`` lists its tasks lazily, each named by a hash of its inputs
-(``kinteach.sweep.tasks``), ``run_sweep(spec, out_dir, jobs=..., scheduler=...)`` runs the
+(``kinteach.sweep.tasks``; teach-script fields set by ``kinteach.sweep.teach_fields``),
+``run_sweep(spec, out_dir, jobs=..., scheduler=...)`` runs the
 unfinished ones (``kinteach.sweep.runner``) through an engine (``kinteach.sweep.engines``:
 the only module that imports Dask) and writes ``results.csv``, ``results.jsonl`` and
 ``summary.png`` (``kinteach.sweep.results``, ``kinteach.sweep.figure``).

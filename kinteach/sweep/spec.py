@@ -261,7 +261,7 @@ def _check_values(spec: SweepSpec, path: Any) -> None:
     """Each grid value merged into the base must make a valid run configuration and teach
     script (the product itself is not enumerated: it may be huge)."""
     from kinteach.sweep.options import run_config
-    from kinteach.sweep.tasks import teach_document, teach_overridden_script
+    from kinteach.sweep.teach_fields import teach_document, teach_overridden_script
 
     options = dict(spec.base)
     for key, values in spec.grid:

@@ -75,7 +75,7 @@ def _run(payload: dict[str, Any], out: Path) -> tuple[dict[str, Any], float]:
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
     from kinteach.sweep.options import run_config
-    from kinteach.sweep.tasks import teach_document, teach_overridden_script
+    from kinteach.sweep.teach_fields import teach_document, teach_overridden_script
 
     options = payload["options"]
     script = None

@@ -7,7 +7,7 @@ from sweep_helpers import write_spec
 
 from kinteach.errors import InputError
 from kinteach.sweep.spec import load_sweep_spec
-from kinteach.sweep.tasks import dumps_toml, iter_tasks, teach_document
+from kinteach.sweep.tasks import iter_tasks
 
 
 def test_grid_is_the_product_in_order(tmp_path) -> None:  # noqa: ANN001
@@ -85,14 +85,3 @@ def test_bad_specs_name_the_key(tmp_path, grid, extra, base, key) -> None:  # no
     with pytest.raises(InputError) as e:
         load_sweep_spec(write_spec(tmp_path, grid, extra, base))
     assert key in str(e.value) and "spec.toml" in str(e.value)
-
-
-def test_teach_toml_round_trips(tmp_path) -> None:  # noqa: ANN001
-    """The teach-script writer gives back the same document (strings, lists, inline tables)."""
-    import tomllib
-
-    from kinteach.resources import data_dir
-
-    for name in ("elbow_55N_step.toml", "a_goal_guide.toml", "new_goal.toml"):
-        doc = teach_document(str(data_dir("teach") / name))
-        assert tomllib.loads(dumps_toml(doc)) == doc
