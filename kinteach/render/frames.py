@@ -72,7 +72,7 @@ class FrameRenderer:
                 f"cannot render offscreen ({type(e).__name__}: {e}); without a display set "
                 "MUJOCO_GL=egl (or osmesa)"
             ) from None
-        self.mj.set_state(self.data, replay.q[0], np.zeros(model.nv)[: replay.q.shape[1]])
+        self.mj.set_state(self.data, replay.q[0], np.zeros(replay.q.shape[1]))
         from kinteach.render.draw import default_lookat
 
         self.camera = mujoco.MjvCamera()
@@ -93,8 +93,7 @@ class FrameRenderer:
         from kinteach.render.draw import draw_overlays
 
         sample = self.replay.at(t)
-        nv = self.mj.model.nv
-        self.mj.set_state(self.data, sample.q, np.zeros(len(sample.q)) if nv else sample.q)
+        self.mj.set_state(self.data, sample.q, np.zeros(len(sample.q)))  # poses only
         self.renderer.update_scene(self.data, camera=self.camera)
         scene = self.renderer.scene
         if scene.ngeom < scene.maxgeom:  # the floor

@@ -61,3 +61,39 @@ def test_help_and_spec_loading_import_no_engine() -> None:
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stderr.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.slow
+def test_progress_bar_on_a_terminal_only(tmp_path) -> None:  # noqa: ANN001
+    """On a terminal the sweep draws a progress bar (terminal control sequences on stderr);
+    with CI set, or stderr not a terminal, it draws none."""
+    import os
+    import pty
+    import subprocess
+
+    spec = write_spec(tmp_path, "f-s = [10.0]")
+
+    def stderr_on_tty(ci: bool) -> bytes:
+        main, child = pty.openpty()
+        env = {k: v for k, v in os.environ.items() if k != "CI"} | ({"CI": "1"} if ci else {})
+        cmd = [sys.executable, "-m", "kinteach", "sweep", str(spec), "-o", str(tmp_path / "o"),
+               "--jobs", "1"]  # fmt: skip
+        subprocess.run(cmd, stderr=child, stdout=subprocess.DEVNULL, env=env, check=True)
+        os.close(child)
+        out = b""
+        while True:
+            try:
+                chunk = os.read(main, 65536)
+            except OSError:
+                break
+            if not chunk:
+                break
+            out += chunk
+        os.close(main)
+        return out
+
+    assert b"\x1b[" in stderr_on_tty(ci=False)
+    assert b"\x1b[" not in stderr_on_tty(ci=True)
+    res = subprocess.run([sys.executable, "-m", "kinteach", "sweep", str(spec), "-o",
+                          str(tmp_path / "o")], capture_output=True, check=True)  # fmt: skip
+    assert b"\x1b[" not in res.stderr
