@@ -20,7 +20,7 @@ import numpy as np
 
 from kinteach.render.replay import Replay, Sample
 
-ARROW_M_PER_N = 0.01  # m of arrow per N: a 20 N push is a 0.2 m arrow
+ARROW_M_PER_N = 0.015  # m of arrow per N: a 20 N push is a 0.3 m arrow
 ARROW_MAX_M = 0.5  # longest arrow [m] (a 500 N push would leave the picture)
 PATH_SEGMENTS = 150  # at most this many segments per drawn path
 TUBE_SPHERES = 25  # tube radius drawn as this many spheres along the reference
@@ -110,7 +110,7 @@ def draw_overlays(scene: Any, mj: Any, data: Any, replay: Replay, sample: Sample
         for i in idx[np.linspace(0, len(idx) - 1, min(len(idx), TUBE_SPHERES)).astype(int)]:
             _sphere(scene, replay.ref[i], float(replay.radius[i]), TUBE_RGBA)
     for push in sample.pushes:
-        _arrow(scene, np.array(push.point), np.array(push.force), FORCE_RGBA, 0.012)
+        _arrow(scene, np.array(push.point), np.array(push.force), FORCE_RGBA, 0.02)
     c = contact_point(mj, data, replay, sample)
     if c is not None:
         _sphere(scene, c, 0.025, CONTACT_RGBA)
