@@ -72,6 +72,7 @@ def run_sweep(
     if out.exists() and not out.is_dir():
         raise InputError("is not a folder; give a folder for the sweep's results", path=out)
     runs = out / "runs"
+    created = not out.exists()
     try:
         runs.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -98,11 +99,17 @@ def run_sweep(
         workers = jobs or engines.default_jobs()
         stream, engine = engines.run_local(todo(), workers), "local"
     t_tasks = time.perf_counter()
-    for payload, row in stream:
-        write_row(runs / payload["id"] / ROW_FILE, {**row, "params": payload["params"]})
-        counts["ran"] += 1
-        if progress is not None:
-            progress(counts["skipped"] + counts["ran"], total)
+    try:
+        for payload, row in stream:
+            write_row(runs / payload["id"] / ROW_FILE, {**row, "params": payload["params"]})
+            counts["ran"] += 1
+            if progress is not None:
+                progress(counts["skipped"] + counts["ran"], total)
+    except InputError:  # e.g. no scheduler at the address: leave no empty folder behind
+        if created and not any(runs.iterdir()):
+            runs.rmdir()
+            out.rmdir()
+        raise
 
     tasks_wall = time.perf_counter() - t_tasks
 
