@@ -32,6 +32,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from kinteach.errors import InputError
@@ -72,6 +73,9 @@ class SweepSpec:
     seed: int = 0
     refine_eta: tuple[float, ...] = ()
     metric: str = DEFAULT_METRIC
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "base", MappingProxyType(dict(self.base)))
 
     @property
     def parameters(self) -> tuple[str, ...]:

@@ -108,3 +108,38 @@ def test_snapshot_times_outside_the_run_are_bad_input(run_log) -> None:  # noqa:
 
     with pytest.raises(InputError, match="snapshots"):
         render_snapshots(run_log, [0.0, 99.0], size=SIZE)
+
+
+def _overlay_geoms(replay, t: float) -> list[tuple[int, tuple[float, ...]]]:  # noqa: ANN001
+    """(geom type, rgba) of the overlay geoms drawn at ``t`` (after the model's own)."""
+    from kinteach.render.draw import draw_overlays
+
+    with FrameRenderer(replay, SIZE, Camera()) as r:
+        sample = replay.at(t)
+        r.mj.set_state(r.data, sample.q, np.zeros(len(sample.q)))
+        r.renderer.update_scene(r.data, camera=r.camera)
+        scene = r.renderer.scene
+        n0 = scene.ngeom
+        draw_overlays(scene, r.mj, r.data, replay, sample)
+        return [(int(g.type), tuple(round(float(c), 3) for c in g.rgba))
+                for g in scene.geoms[n0 : scene.ngeom]]  # fmt: skip
+
+
+def test_overlays_draw_what_the_log_holds(run_log) -> None:  # noqa: ANN001
+    """At a time the teacher pushes, one red arrow (the push) and the reference path as lines
+    are drawn; the tube's spheres appear when the log has tube radii and not otherwise."""
+    import mujoco
+
+    from kinteach.render import draw
+
+    replay = load_replay(run_log)
+    rgba = lambda c: tuple(round(v, 3) for v in c)  # noqa: E731
+    geoms = _overlay_geoms(replay, 0.3)
+    arrows = [g for g in geoms if g == (int(mujoco.mjtGeom.mjGEOM_ARROW), rgba(draw.FORCE_RGBA))]
+    ref = [g for g in geoms if g == (int(mujoco.mjtGeom.mjGEOM_LINE), rgba(draw.REF_RGBA))]
+    tube = [g for g in geoms if g[1] == rgba(draw.TUBE_RGBA)]
+    assert len(arrows) == 1 and len(ref) > 10 and tube == []
+    with_tube = dataclasses.replace(replay, radius=np.full(len(replay.path_t), 0.02))
+    tube = [g for g in _overlay_geoms(with_tube, 0.3) if g[1] == rgba(draw.TUBE_RGBA)]
+    assert len(tube) == draw.TUBE_SPHERES
+    assert _overlay_geoms(replay, 0.0).count(arrows[0]) == 0  # before the push starts
