@@ -36,6 +36,7 @@ def die_once(payload: dict) -> dict:
 
     marker = Path(payload["dir"]).parent / "died.marker"
     if payload["index"] == 1 and not marker.exists():
+        marker.parent.mkdir(parents=True, exist_ok=True)  # task 1 may run before task 0
         marker.write_text("died")
         os._exit(9)
     return execute(payload)
