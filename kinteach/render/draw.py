@@ -74,15 +74,25 @@ def _polyline(scene: Any, P: np.ndarray, rgba: tuple[float, ...], width: float) 
             _connector(scene, mujoco.mjtGeom.mjGEOM_LINE, width, P[a], P[b], rgba)
 
 
-def _arrow(scene: Any, p: np.ndarray, f: np.ndarray, rgba: tuple[float, ...], width: float) -> None:
+def add_arrow(
+    scene: Any, p: np.ndarray, f: np.ndarray, rgba: tuple[float, ...], width: float
+) -> None:
+    """An arrow along force ``f`` [N] whose head is at ``p`` [m] (a hand pushing in), of
+    length ``ARROW_M_PER_N * |f|`` up to ``ARROW_MAX_M``.
+
+    ``mjv_connector`` sets the arrow's ``size[2]`` to ``|to - from|``, but MuJoCo's renderer
+    draws an ARROW geom ``size[2] / 2`` long (measured with mujoco 4.2: the head stopped half
+    way, ``tests/render`` checks the pixels), so the length is doubled after the call.
+    """
     import mujoco
 
     n = float(np.linalg.norm(f))
     if n < 1e-6:
         return
     length = min(ARROW_MAX_M, ARROW_M_PER_N * n)
-    # the arrow ends at the point it pushes (a hand pushing in), its head there
     _connector(scene, mujoco.mjtGeom.mjGEOM_ARROW, width, p - f / n * length, p, rgba)
+    if scene.ngeom and scene.geoms[scene.ngeom - 1].type == mujoco.mjtGeom.mjGEOM_ARROW:
+        scene.geoms[scene.ngeom - 1].size[2] = 2.0 * length
 
 
 def contact_point(mj: Any, data: Any, replay: Replay, sample: Sample) -> np.ndarray | None:
@@ -110,12 +120,12 @@ def draw_overlays(scene: Any, mj: Any, data: Any, replay: Replay, sample: Sample
         for i in idx[np.linspace(0, len(idx) - 1, min(len(idx), TUBE_SPHERES)).astype(int)]:
             _sphere(scene, replay.ref[i], float(replay.radius[i]), TUBE_RGBA)
     for push in sample.pushes:
-        _arrow(scene, np.array(push.point), np.array(push.force), FORCE_RGBA, 0.02)
+        add_arrow(scene, np.array(push.point), np.array(push.force), FORCE_RGBA, 0.02)
     c = contact_point(mj, data, replay, sample)
     if c is not None:
         _sphere(scene, c, 0.025, CONTACT_RGBA)
         if sample.f_est is not None:
-            _arrow(scene, c, sample.f_est, ESTIMATE_RGBA, 0.006)
+            add_arrow(scene, c, sample.f_est, ESTIMATE_RGBA, 0.006)
 
 
 def default_lookat(mj: Any, data: Any, replay: Replay) -> np.ndarray:

@@ -143,3 +143,27 @@ def test_overlays_draw_what_the_log_holds(run_log) -> None:  # noqa: ANN001
     tube = [g for g in _overlay_geoms(with_tube, 0.3) if g[1] == rgba(draw.TUBE_RGBA)]
     assert len(tube) == draw.TUBE_SPHERES
     assert _overlay_geoms(replay, 0.0).count(arrows[0]) == 0  # before the push starts
+
+
+def test_arrow_head_reaches_the_point() -> None:
+    """A force arrow drawn at a point ends there on screen: a 20 N push straight down at the
+    origin, seen from the side, has its lowest red pixels within a few pixels of the origin's
+    row (MuJoCo's ARROW geoms are drawn half as long as mjv_connector says; draw corrects it)."""
+    import mujoco
+
+    from kinteach.render.draw import ARROW_M_PER_N, FORCE_RGBA, add_arrow
+
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    cam = mujoco.MjvCamera()
+    cam.lookat[:], cam.distance, cam.azimuth, cam.elevation = [0, 0, 0], 1.5, 0.0, 0.0
+    with mujoco.Renderer(model, 240, 320) as r:
+        r.update_scene(data, camera=cam)
+        add_arrow(r.scene, np.zeros(3), np.array([0.0, 0.0, -20.0]), FORCE_RGBA, 0.02)
+        img = r.render().astype(int)
+    red = (img[..., 0] > 60) & (img[..., 1] < 40) & (img[..., 2] < 40)
+    rows = np.flatnonzero(red.any(axis=1))
+    px_per_m = (120 - rows.min()) / (20.0 * ARROW_M_PER_N)  # the tail is 0.3 m above
+    assert px_per_m > 100  # the arrow is on screen and long
+    assert abs(rows.max() - 120) <= 4  # the head's tip is at the origin's row (image centre)
