@@ -24,8 +24,8 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
     "--camera",
     default=None,
     metavar="AZ,EL,DIST[,X,Y,Z]",
-    help="Free camera: azimuth, elevation (deg), distance (m), look-at point (m; "
-    "default the middle of the robot and its path).",
+    help="Free camera: azimuth, elevation (deg), distance (m), look-at point (m). Default: "
+    "across the teacher's mean force, -30 deg, 2.2 m, the middle of the robot and its path.",
 )
 @click.option(
     "--snapshots",

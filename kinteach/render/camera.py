@@ -13,20 +13,23 @@ class Camera:
     """A MuJoCo free camera.
 
     Attributes:
-        azimuth: deg about the world z axis (0: looking along +x).
+        azimuth: deg about the world z axis (0: looking along +x); None = side-on to the
+            teacher's mean horizontal force, so its arrows are seen along their length
+            (``kinteach.render.draw.default_azimuth``; 135 deg in a run without one).
         elevation: deg (negative: looking down).
         distance: m from the look-at point.
         lookat: world point [m] the camera looks at; None = the middle of the robot's reach
             and its reference path (``kinteach.render.draw.default_lookat``).
     """
 
-    azimuth: float = 135.0
-    elevation: float = -20.0
+    azimuth: float | None = None
+    elevation: float = -30.0
     distance: float = 2.2
     lookat: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
-        vals = (self.azimuth, self.elevation, self.distance, *(self.lookat or ()))
+        az = () if self.azimuth is None else (self.azimuth,)
+        vals = (*az, self.elevation, self.distance, *(self.lookat or ()))
         if not all(math.isfinite(v) for v in vals):
             raise InputError(f"--camera: values must be finite, got {vals}")
         if not -90.0 <= self.elevation <= 90.0:

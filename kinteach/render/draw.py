@@ -128,6 +128,26 @@ def draw_overlays(scene: Any, mj: Any, data: Any, replay: Replay, sample: Sample
             add_arrow(scene, c, sample.f_est, ESTIMATE_RGBA, 0.006)
 
 
+DEFAULT_AZIMUTH_DEG = 135.0  # a view of the robot from the front left, without a teacher
+
+
+def default_azimuth(replay: Replay) -> float:
+    """A camera azimuth [deg] looking across the teacher's mean horizontal force (of the two
+    such views, the one nearer ``DEFAULT_AZIMUTH_DEG``), so its arrows are not hidden behind
+    the arm; ``DEFAULT_AZIMUTH_DEG`` when the run has no teacher force."""
+    F = np.zeros(2)  # (2,) N, sum of the applied forces' horizontal parts
+    for w in replay.wrench:
+        for a in w.get("applied", []):
+            f = a.get("force")
+            if f is not None and None not in f:
+                F += np.asarray(f[:2], dtype=float)
+    if np.linalg.norm(F) < 1e-9:
+        return DEFAULT_AZIMUTH_DEG
+    angle = np.degrees(np.arctan2(F[1], F[0]))
+    views = (angle + 90.0, angle - 90.0)
+    return float(min(views, key=lambda a: abs((a - DEFAULT_AZIMUTH_DEG + 180.0) % 360.0 - 180.0)))
+
+
 def default_lookat(mj: Any, data: Any, replay: Replay) -> np.ndarray:
     """The middle of the robot's bodies (at the first frame) and its reference path [m]."""
     pts = [np.array(data.xpos[1:])]

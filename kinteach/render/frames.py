@@ -73,11 +73,12 @@ class FrameRenderer:
                 "MUJOCO_GL=egl (or osmesa)"
             ) from None
         self.mj.set_state(self.data, replay.q[0], np.zeros(replay.q.shape[1]))
-        from kinteach.render.draw import default_lookat
+        from kinteach.render.draw import default_azimuth, default_lookat
 
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self.camera.azimuth, self.camera.elevation = camera.azimuth, camera.elevation
+        az = camera.azimuth if camera.azimuth is not None else default_azimuth(replay)
+        self.camera.azimuth, self.camera.elevation = az, camera.elevation
         self.camera.distance = camera.distance
         look = (
             camera.lookat

@@ -167,3 +167,13 @@ def test_arrow_head_reaches_the_point() -> None:
     px_per_m = (120 - rows.min()) / (20.0 * ARROW_M_PER_N)  # the tail is 0.3 m above
     assert px_per_m > 100  # the arrow is on screen and long
     assert abs(rows.max() - 120) <= 4  # the head's tip is at the origin's row (image centre)
+
+
+def test_default_camera_looks_across_the_teachers_force(run_log) -> None:  # noqa: ANN001
+    """The run's push is along +x: the default azimuth is 90 deg (the view across it nearer
+    the no-teacher default), and a run without forces gets DEFAULT_AZIMUTH_DEG."""
+    from kinteach.render.draw import DEFAULT_AZIMUTH_DEG, default_azimuth
+
+    replay = load_replay(run_log)
+    assert default_azimuth(replay) == pytest.approx(90.0, abs=1e-6)
+    assert default_azimuth(dataclasses.replace(replay, wrench=())) == DEFAULT_AZIMUTH_DEG
