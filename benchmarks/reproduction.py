@@ -16,7 +16,7 @@ smooth on aligned time, beside gmr's GMR (``gmr.GMM.from_samples`` with the same
 components, on the same aligned data). Then the wall time of ``kinteach learn`` of 5 x 1000
 samples as a whole process.
 
-Run: ``python benchmarks/reproduction.py`` (needs the benchmark extra: ``pip install gmr``).
+Run: ``python benchmarks/reproduction.py`` (needs the benchmark extra: ``pip install '.[bench]'``).
 """
 
 from __future__ import annotations
