@@ -21,9 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
+from kinteach.hmm.blend import segment_bounds, smooth_weights
 from kinteach.hmm.em import SpatialParams, baum_welch, e_step, ridge
 from kinteach.hmm.inference import forward_backward, viterbi_paths
-from kinteach.hmm.lines import line_fit, line_gaussian
+from kinteach.hmm.lines import blended_lines, line_gaussian
 from kinteach.hmm.model import HMM
 from kinteach.hmm.phase import phase_gaussians
 from kinteach.hmm.temporal import EMPTY_WEIGHT, joint_covariance, temporal_stats
@@ -237,12 +238,13 @@ def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth"
     """The HMM of an EM run on ``[t, s]`` (time as the first column of ``data.X``).
 
     EM finds the segmentation. Each state then spans, on the common axis, the mean of its
-    Viterbi runs' extents over the demos (so neighbours meet), and regresses by the weighted
-    least-squares line of every demo's samples in that span, with their residual covariance and
-    a ridge (``kinteach.hmm.lines``): the same instants of every demo, so a demo that is offset
-    in space and segmented a little earlier does not tilt the line, and a state whose timing
-    differs between demos (a pause, which no alignment can pin) does not get a temporal Gaussian
-    as wide as that spread (``docs/reproduction.md``). The phase Gaussians come from the same
+    Viterbi runs' extents over the demos (so neighbours meet), and the states' regression lines
+    are the weighted least-squares fit of every demo's samples through the smooth blend
+    (``kinteach.hmm.lines.blended_lines``), with each state's residual covariance and a ridge:
+    the same instants of every demo count for a state, so a demo that is offset in space and
+    segmented a little earlier does not tilt its line, and a state whose timing differs between
+    demos (a pause, which no alignment can pin) does not get a temporal Gaussian as wide as that
+    spread (``docs/reproduction.md``). The phase Gaussians come from the same
     paths. M > 1: the components' owned-sample Gaussians, unchanged.
     """
     logB, logNc, post = e_step(data.X, data.lengths, p)
@@ -266,15 +268,12 @@ def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth"
     Sigma[..., 1:, 1:] += np.diag(r)
     if M == 1:
         lo, hi = run_extents(path, data, N)
+        tmu, ttS = 0.5 * (lo + hi), (hi - lo) ** 2 / 12.0  # (N,) each state's own span
         t = data.X[:, 0]
+        zeta = smooth_weights(t, *segment_bounds(tmu, ttS))  # (L, N)
+        y, beta, C = blended_lines(t, data.X[:, 1:], w_t, zeta, tmu, r)
         for i in range(N):
-            own = (t >= lo[i]) & ((t < hi[i]) | (i == N - 1))  # the same instants in every demo
-            if own.sum() < 2:
-                own = use[:, i, 0] > 0
-            beta, y_mid, C = line_fit(t[own], data.X[own, 1:], w_t[own], 0.5 * (lo[i] + hi[i]), r)
-            mu[i, 0], Sigma[i, 0] = line_gaussian(
-                0.5 * (lo[i] + hi[i]), (hi[i] - lo[i]) ** 2 / 12.0, y_mid, beta, C
-            )
+            mu[i, 0], Sigma[i, 0] = line_gaussian(tmu[i], ttS[i], y[i], beta[i], C[i])
     Sigma = 0.5 * (Sigma + np.swapaxes(Sigma, -1, -2))
     phase_mu, phase_S = phase_gaussians(
         path, data.lengths, data.X[:, 1:], owner, Sigma[..., 1:, 1:], mu, Sigma

@@ -68,3 +68,33 @@ def anchored_fit(
     beta = (w * d) @ (S - y0) / max(float(w @ d**2), 1e-300)  # (D,)
     R = S - y0 - np.outer(d, beta)  # (n, D)
     return beta, (R * w[:, None]).T @ R / w.sum() + np.diag(ridge)
+
+
+def blended_lines(
+    t: np.ndarray, S: np.ndarray, w: np.ndarray, zeta: np.ndarray, tmu: np.ndarray, ridge
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The N lines whose blend fits the samples best: weighted least squares of
+    ``s(t) = sum_i zeta_i(t) (y_i + beta_i (t - tmu_i))`` on all samples at once.
+
+    Fitting each state's line on its own segment ignores that the output near a border is a
+    blend of two lines extrapolated past their segments; fitting them through the blend makes
+    the generated mean the least-squares fit of the demonstrations for the given weights.
+
+    Args:
+        t: (n,) times [s]. S: (n, D) samples. w: (n,) sample weights.
+        zeta: (n, N) the blend's weights at the samples. tmu: (N,) each line's reference time.
+        ridge: (D,) spatial ridge.
+    Returns:
+        y (N, D), beta (N, D) and each state's residual covariance (N, D, D), the residuals
+        weighted by ``w zeta_i``, plus the ridge.
+    """
+    n, N = zeta.shape
+    Phi = np.concatenate([zeta, zeta * (t[:, None] - tmu[None])], axis=1)  # (n, 2N)
+    G = (Phi * w[:, None]).T @ Phi  # (2N, 2N)
+    G[np.diag_indices_from(G)] += 1e-10 * max(float(np.trace(G)) / (2 * N), 1e-300)
+    coef = np.linalg.solve(G, (Phi * w[:, None]).T @ S)  # (2N, D)
+    R = S - Phi @ coef  # (n, D)
+    wz = w[:, None] * zeta  # (n, N)
+    C = np.einsum("ni,nd,ne->ide", wz, R, R) / np.maximum(wz.sum(axis=0), 1e-300)[:, None, None]
+    C += np.diag(np.asarray(ridge, dtype=float))[None]
+    return coef[:N], coef[N:], C
