@@ -24,8 +24,11 @@ Guarantees:
   ``os._exit``;
 - the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own
   session): the loop catches them and closes the log with status "interrupted". If this
-  process dies without closing, the log process sees its doorbell pipe close, writes what it
-  received with status "interrupted" and exits; it never outlives this process by more.
+  process dies without closing (SIGKILL), the log process sees its doorbell pipe close, deletes
+  the temp file and exits: nothing is written after this process is gone (a CI clean-up that
+  follows the kill never races a late file). The temp file carries this process's pid, so
+  should both die at once the next write to the same target removes it
+  (``fileio.clean_stale_temps``).
 """
 
 from __future__ import annotations
@@ -38,7 +41,6 @@ import signal
 import struct
 import subprocess
 import sys
-import tempfile
 import time
 import weakref
 from collections.abc import Mapping, Sequence
@@ -48,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from kinteach.errors import InputError
-from kinteach.fileio import check_output_path
+from kinteach.fileio import check_output_path, make_temp
 from kinteach.record import wire
 from kinteach.record.ring import DONE, FAIL_INPUT, FAIL_OS, FAILED, Ring, create_backing
 from kinteach.record.writer import (
@@ -260,12 +262,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._kernels = k
         self._pack = None if k is None else k.pack_floats  # None: struct packs lists of floats
         self._path = p = check_output_path(target, force=force)
-        try:
-            fd, self._tmp = tempfile.mkstemp(
-                prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or "."
-            )
-        except OSError as e:  # as fileio.atomic_output
-            raise InputError(f"cannot write: {e.strerror or e}", path=p) from None
+        fd, self._tmp = make_temp(p)
         self._fd = fd  # the temp file, until the log process (or close) takes it
         self._force = force
         self._proc: subprocess.Popen | _Forked | None = None

@@ -3,11 +3,13 @@
 ``python -m kinteach.record.logproc FILE_FD RING_FD BELL_IN BELL_OUT TMP PATH FORCE``
 (started by :mod:`kinteach.record.background`, never by hand). It replays the ring's records
 (:mod:`kinteach.record.wire`) on a synchronous ``RunLogWriter`` writing to the temp file
-``TMP`` (open as ``FILE_FD``), and at CLOSE fsyncs it and moves it to ``PATH`` (refusing to
-replace a file that appeared meanwhile unless FORCE is 1), as ``fileio.atomic_output`` does;
+``TMP`` (open as ``FILE_FD``), and at CLOSE fsyncs it and commits it to ``PATH`` with
+``fileio.commit_temp`` (a link that fails when a file appeared meanwhile, unless FORCE is 1);
 at ABORT it deletes the temp file. If the producer goes away without CLOSE (its doorbell pipe
-reaches end of file) or SIGTERM arrives (then after ``TERM_GRACE_S`` for a CLOSE to come), it
-writes what it received, closes the log with status "interrupted" and moves it into place.
+reaches end of file: it was killed), it deletes the temp file and exits, so nothing is written
+after its parent is gone. If SIGTERM arrives while the producer lives (then after
+``TERM_GRACE_S`` for a CLOSE to come), it writes what it received, closes the log with status
+"interrupted" and commits it.
 SIGINT is ignored: Ctrl-C is the producer's to handle. The outcome goes into the ring's status
 area (DONE, or FAILED with a kind and a message) before the process exits.
 """
@@ -21,6 +23,7 @@ import sys
 import time
 
 from kinteach.errors import InputError
+from kinteach.fileio import commit_temp
 from kinteach.record.ring import DONE, FAIL_BUG, FAIL_INPUT, FAIL_OS, FAILED, Ring
 from kinteach.record.wire import Replayer
 
@@ -46,10 +49,7 @@ def finish_file(out, tmp: str, path: str, force: bool) -> None:  # noqa: ANN001
     out.flush()
     os.fsync(out.fileno())
     out.close()
-    if os.path.exists(path) and not force:  # another writer got there first
-        raise InputError("exists; pass --force to overwrite it", path=path)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    commit_temp(tmp, path, force=force)
 
 
 def run(
@@ -71,15 +71,19 @@ def run(
             if data:
                 outcome = replay.feed(data)
                 continue
-            if ring.peer_gone or (term_at and time.monotonic() - term_at[0] > TERM_GRACE_S):
-                data = ring.take()  # anything committed just before the producer went away
+            if ring.peer_gone:  # the producer was killed: nothing more is written
+                outcome = "<gone>"
+                break
+            if term_at and time.monotonic() - term_at[0] > TERM_GRACE_S:
+                data = ring.take()  # anything committed just before the grace ran out
                 if data:
                     outcome = replay.feed(data)
                 if outcome is None:
                     outcome = "<gone>"
                 break
             ring.wait(IDLE_WAIT_S)
-        if outcome == "<abort>" or (outcome == "<gone>" and replay.writer is None):
+        gone = outcome == "<gone>" and (ring.peer_gone or replay.writer is None)
+        if outcome == "<abort>" or gone:  # aborted, or the producer was killed: no output
             out.close()
             with contextlib.suppress(OSError):
                 os.unlink(tmp)

@@ -196,9 +196,10 @@ def test_back_pressure_and_ctrl_c_while_waiting(
     assert len(q0) in (written, written + 1)  # the interrupted call may or may not have landed
 
 
-def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
-    """A producer killed by SIGKILL: the log process writes what it got, status interrupted,
-    moves the file into place and exits (it does not outlive the producer)."""
+def test_parent_killed_log_process_writes_nothing(tmp_path: Path) -> None:
+    """A producer killed by SIGKILL: the log process deletes the temp file and exits without
+    writing the log (nothing appears after its parent is gone, so a clean-up that follows the
+    kill never races a late file), and it does not outlive the producer."""
     path = tmp_path / "killed.mcap"
     code = textwrap.dedent(f"""
         import os, signal, numpy as np
@@ -215,10 +216,6 @@ def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
     assert r.returncode == -signal.SIGKILL, r.stderr
     child = int(r.stdout.split()[0])
     deadline = time.monotonic() + WAIT_S
-    while time.monotonic() < deadline and not path.exists():
-        time.sleep(0.05)
-    log = RunLog.open(path)
-    assert log.status == "interrupted"
     while time.monotonic() < deadline:
         try:
             os.kill(child, 0)
@@ -227,7 +224,8 @@ def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
         time.sleep(0.05)
     else:
         pytest.fail("the log process outlived its producer")
-    assert [p.name for p in tmp_path.iterdir()] == ["killed.mcap"]
+    time.sleep(0.2)  # a late writer would show up here
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_dead_log_process_is_an_error_and_leaves_nothing(tmp_path: Path) -> None:
