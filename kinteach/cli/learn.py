@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    force_option,
+    incomplete_logs,
+    json_option,
+    output_option,
+    say,
+)
 
 
 @click.command()
@@ -49,7 +56,8 @@ def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, see
     from kinteach.primitive.ops import learn_primitive
 
     cols = [c.strip() for c in columns.split(",")] if columns else None
-    data = read_demos(demos, cols)
+    with incomplete_logs() as incomplete:
+        data = read_demos(demos, cols)
     prim, report = learn_primitive(
         data,
         n_states=n_states,
@@ -72,6 +80,7 @@ def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, see
         "converged": report.converged,
         "likelihood_fell": report.fell,
         "log_likelihood": report.log_likelihoods[-1] if report.log_likelihoods else None,
+        "truncated": incomplete["truncated"],
     }
     if as_json:
         emit_json(summary)

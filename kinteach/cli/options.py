@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
-from collections.abc import Mapping
+import warnings
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import click
@@ -37,3 +39,22 @@ def emit_json(doc: Mapping[str, Any]) -> None:
     """One JSON document on stdout."""
     sys.stdout.write(json.dumps(doc, sort_keys=True, indent=1, allow_nan=False) + "\n")
     sys.stdout.flush()
+
+
+@contextlib.contextmanager
+def incomplete_logs() -> Iterator[dict[str, bool]]:
+    """Collect the ``RunLogWarning``s of the block (a truncated or interrupted run log read
+    as a demo): each becomes a "kinteach: warning:" line on stderr, and the yielded dict's
+    ``truncated`` is True when one of the logs had no end (the JSON summary's field)."""
+    from kinteach.record.reader import RunLogWarning
+
+    flags = {"truncated": False}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RunLogWarning)
+        yield flags
+    for w in caught:
+        if isinstance(w.message, RunLogWarning):
+            click.echo(f"kinteach: warning: {w.message}", err=True)
+            flags["truncated"] = flags["truncated"] or w.message.truncated
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)

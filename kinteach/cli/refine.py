@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    force_option,
+    incomplete_logs,
+    json_option,
+    output_option,
+    say,
+)
 
 
 def _parse_window(text: str | None):  # noqa: ANN202
@@ -68,9 +75,9 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         check_output_path(output, force=force)
     prim = load_primitive(primitive)
     names = [d.strip() for d in dims.split(",") if d.strip()] if dims else None
-    new, report = refine_primitive(
-        prim, read_demo(demo, primitive=prim), eta=eta, window=win, dims=names
-    )
+    with incomplete_logs() as incomplete:
+        new_demo = read_demo(demo, primitive=prim)
+    new, report = refine_primitive(prim, new_demo, eta=eta, window=win, dims=names)
     sha = save_primitive(new, output, force=force)
     summary = {
         "output": output,
@@ -81,6 +88,7 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         "window": list(report.window) if report.window else None,
         "updated_states": list(report.updated_states),
         "iterations": report.iterations,
+        "truncated": incomplete["truncated"],
     }
     if as_json:
         emit_json(summary)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
 import struct
 import sys
 from collections.abc import Iterator, Mapping, Sequence
@@ -18,6 +19,7 @@ from kinteach.errors import InputError
 from kinteach.record.writer import FORMAT, META_RUN, META_STATUS, SUMMARY_NAME
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+MAX_STDIN_BYTES = 512 << 20  # a run log piped to ``inspect -``
 POSE_COLUMNS = {
     "x": ("pos", 0),
     "y": ("pos", 1),
@@ -29,6 +31,25 @@ POSE_COLUMNS = {
 }
 
 
+class RunLogWarning(UserWarning):
+    """A run log read as a demonstration is incomplete: truncated (no end) or interrupted.
+
+    Attributes: ``path``, ``truncated`` (no end record) and ``status``."""
+
+    def __init__(self, path: str, status: str, truncated: bool, samples: int) -> None:
+        self.path, self.status, self.truncated = path, status, truncated
+        what = "is truncated (the writer was killed)" if truncated else f"is {status}"
+        super().__init__(f"{path}: run log {what}; using its {samples} complete samples")
+
+
+def warn_if_incomplete(log: RunLog, samples: int) -> None:
+    """Warn (``RunLogWarning``) when ``log`` is truncated or was interrupted."""
+    import warnings
+
+    if log.truncated or log.status in ("truncated", "interrupted"):
+        warnings.warn(RunLogWarning(log.path, log.status, log.truncated, samples), stacklevel=3)
+
+
 class RunLog:
     """A run log opened for reading (the file is reopened per query, no handle is kept).
 
@@ -37,6 +58,7 @@ class RunLog:
         metadata: the ``kinteach`` metadata record (format, versions, robot, frame, config, ...).
         status: "ok" | "interrupted" | "diverged" | "failed", or "truncated" when the file has
             no end (a killed writer; the complete chunks are still read).
+        truncated: True when the file has no end (then status is "truncated").
         summary: the run summary (``summary.json``) or None.
         urdf_text: the attached URDF or None.
         end_time: the last message time, s.
@@ -50,29 +72,35 @@ class RunLog:
         self.end_time = 0.0
         self.summary: dict[str, Any] | None = None
         self.urdf_text: str | None = None
+        self.truncated = False
         self._counts: dict[str, int] | None = None
         self._cache: dict[str, tuple[np.ndarray, list[dict[str, Any]]]] = {}
 
     # ---- opening -----------------------------------------------------------------------------
     @classmethod
     def open(cls, path: str | Path) -> RunLog:
-        """Open ``path`` (``"-"``: stdin).
+        """Open ``path`` (``"-"``: stdin, at most ``MAX_STDIN_BYTES``), reading every record
+        once with its CRCs checked and its sizes bounded (:mod:`kinteach.record.scan`).
 
-        Raises InputError for a missing, non-MCAP or non-kinteach file, naming it."""
-        from mcap.exceptions import McapError
-
+        Raises InputError for a missing, non-MCAP, corrupt or non-kinteach file, naming it and,
+        when corrupt, the first bad record. A truncated file (a killed writer) opens with
+        ``truncated`` True and status "truncated": its complete records are read."""
         p = str(path)
-        data = sys.stdin.buffer.read() if p == "-" else None
+        data = None
+        if p == "-":
+            data = sys.stdin.buffer.read(MAX_STDIN_BYTES + 1)
+            if len(data) > MAX_STDIN_BYTES:
+                raise InputError(
+                    f"a run log on stdin is limited to {MAX_STDIN_BYTES} bytes", path=p
+                )
         log = cls(p, data)
         try:
-            with log._stream() as f:
-                if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                    raise InputError("is not an MCAP file (no MCAP magic)", path=p)
             log._load()
         except OSError as e:
             raise InputError(f"cannot read: {e.strerror or e}", path=p) from e
-        except (McapError, EOFError, ValueError, KeyError, struct.error, MemoryError) as e:
-            raise InputError(f"corrupt MCAP file: {type(e).__name__}: {e}", path=p) from e
+        except (EOFError, ValueError, KeyError, UnicodeDecodeError, MemoryError) as e:
+            what = f"corrupt run log: {type(e).__name__}: {e}".splitlines()[0][:200]
+            raise InputError(what, path=p) from e
         if log.metadata.get("format") != FORMAT:
             raise InputError(
                 "is an MCAP file but not a kinteach run log (no 'kinteach' metadata record)", path=p
@@ -92,55 +120,45 @@ class RunLog:
         return open(self.path, "rb")  # noqa: SIM115 - used as a context manager by callers
 
     def _load(self) -> None:
-        from mcap.reader import make_reader
+        """One validated pass: metadata, attachments, status and the message counts."""
+        from mcap.records import Attachment, Channel, Message, Metadata
 
-        with self._stream() as f:
-            reader = make_reader(f)
-            try:
-                summary = reader.get_summary()
-            except Exception:  # noqa: BLE001 - no footer: a truncated file, read linearly
-                summary = None
-            if summary is None:
-                self._load_linear()
-                return
-            self._counts = {}
-            if summary.statistics is not None:
-                for cid, n in summary.statistics.channel_message_counts.items():
-                    topic = summary.channels[cid].topic
-                    self._counts[topic] = self._counts.get(topic, 0) + n
-                self.end_time = summary.statistics.message_end_time * 1e-9
-            for m in reader.iter_metadata():
-                self._metadata_record(m.name, m.metadata)
-            for a in reader.iter_attachments():
-                self._attachment(a.name, a.data)
-
-    def _load_linear(self) -> None:
-        from mcap.records import Attachment, Metadata
-
+        topics: dict[int, str] = {}
+        counts: dict[str, int] = {}
+        end_ns = 0
         for rec in self._records():
-            if isinstance(rec, Metadata):
+            if isinstance(rec, Message):
+                t = topics.get(rec.channel_id)
+                if t is None:
+                    raise InputError(
+                        f"corrupt run log: a message of unknown channel {rec.channel_id}",
+                        path=self.path,
+                    )
+                counts[t] = counts.get(t, 0) + 1
+                end_ns = max(end_ns, rec.log_time)
+            elif isinstance(rec, Channel):
+                topics[rec.id] = rec.topic
+                counts.setdefault(rec.topic, 0)
+            elif isinstance(rec, Metadata):
                 self._metadata_record(rec.name, rec.metadata)
             elif isinstance(rec, Attachment):
                 self._attachment(rec.name, rec.data)
+        self._counts = counts
+        if self.status == "truncated" or not self.end_time:
+            self.end_time = end_ns * 1e-9
+        if self.truncated:
+            self.status = "truncated"
 
     def _records(self) -> Iterator[Any]:
-        """Records of the file in order, decompressing chunks; stops quietly at a truncation."""
-        from mcap.exceptions import McapError
-        from mcap.records import Chunk
-        from mcap.stream_reader import StreamReader, breakup_chunk
+        """Records of the file in order, validated (:func:`kinteach.record.scan.scan_records`);
+        sets ``truncated`` when the file ends early (what came before stands)."""
+        from kinteach.record.scan import ScanResult, scan_records
 
+        result = ScanResult()
         with self._stream() as f:
-            try:
-                for rec in StreamReader(f, skip_magic=False).records:
-                    if isinstance(rec, Chunk):
-                        yield from breakup_chunk(rec)
-                    else:
-                        yield rec
-            except (McapError, EOFError, ValueError, struct.error, MemoryError):
-                return  # a truncated file or a corrupt record length: what came before stands
-            except Exception as e:  # noqa: BLE001 - zstandard.ZstdError and the like
-                what = f"corrupt MCAP chunk ({type(e).__name__}: {e})"
-                raise InputError(what, path=self.path) from e
+            size = len(self._data) if self._data is not None else os.fstat(f.fileno()).st_size
+            yield from scan_records(f, size, self.path, result)
+        self.truncated = result.truncated
 
     def _metadata_record(self, name: str, data: dict[str, str]) -> None:
         if name == META_RUN:
@@ -332,7 +350,9 @@ def read_run_demo(
         frame = frame or getattr(primitive, "frame", None)
     log = RunLog.open(path)
     try:
-        return _run_demo(log, frame, columns, interaction_frame)
+        demo = _run_demo(log, frame, columns, interaction_frame)
+        warn_if_incomplete(log, demo.t.size)
+        return demo
     except (KeyError, TypeError, AttributeError, IndexError, ValueError, struct.error) as e:
         # the records decoded but do not hold what a kinteach run log writes: corrupt
         raise InputError(
@@ -402,6 +422,7 @@ def read_run_frames_demo(
         for idx, kind in ((pos_idx, "pos"), (rot_idx, "rot")):
             if idx is not None:
                 data[:, list(idx)] = cols[frame, kind]
+    warn_if_incomplete(log, t.size)
     return Demo(t, data, dims, source=log.path, mask=_mask_at(log, t, interaction_frame))
 
 

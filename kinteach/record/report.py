@@ -70,6 +70,7 @@ def run_report(log: RunLog) -> dict[str, Any]:
         {
             "file": log.path,
             "status": log.status,
+            "truncated": log.truncated,
             "duration_s": round(log.end_time, 9),
             "steps": stored.get("steps"),
             "samples": counts.get("/joint_state", 0),
