@@ -1,3 +1,3 @@
-from kinteach.cli.main import main
+from kinteach.cli.entry import main
 
 main()

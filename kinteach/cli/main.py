@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import importlib
 import os
 import signal
@@ -18,6 +20,7 @@ if not os.environ.get("DISPLAY"):
 import click
 
 from kinteach import __version__
+from kinteach.cli.entry import install_handlers, interrupted_code
 from kinteach.errors import KinteachError
 
 # command name -> "module:attribute"; modules are imported only when the command is used.
@@ -58,6 +61,54 @@ class OneLineUsageError(click.UsageError):
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
 
 
+class StdoutError(click.ClickException):
+    """stdout cannot be written (closed, full, a broken pipe): one line, exit 2."""
+
+    exit_code = 2
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(f"cannot write to stdout: {error.strerror or error}")
+
+    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+        click.echo(f"kinteach: error: {self.format_message()}", err=True)
+        _silence_stdout()
+
+
+class _ClosedStdout:
+    """sys.stdout when fd 1 was closed at start (``>&-``): every write fails with EBADF, so a
+    command that prints reports it (exit 2) and one that does not is unaffected."""
+
+    encoding = "utf-8"
+
+    @property
+    def buffer(self) -> _ClosedStdout:
+        return self
+
+    def write(self, data: object) -> int:
+        raise OSError(errno.EBADF, "stdout is closed")
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return False
+
+    def fileno(self) -> int:
+        raise OSError(errno.EBADF, "stdout is closed")
+
+
+def _guard_closed_stdout() -> None:
+    """Keep fd 1 taken (by /dev/null, so no output file gets it) and writes failing."""
+    if sys.stdout is not None:
+        return
+    with contextlib.suppress(OSError):
+        fd = os.open(os.devnull, os.O_WRONLY)
+        if fd != 1:
+            os.dup2(fd, 1)
+            os.close(fd)
+    sys.stdout = _ClosedStdout()  # type: ignore[assignment]
+
+
 class LazyGroup(click.Group):
     """A group whose subcommands are imported on first use."""
 
@@ -87,6 +138,10 @@ class LazyGroup(click.Group):
             return super().invoke(ctx)
         except KinteachError as e:
             raise KinteachClickError(e) from e
+        except OSError as e:  # before click's own EPIPE handling (exit 1)
+            if isinstance(e, BrokenPipeError) or e.errno in STDOUT_ERRNOS:
+                raise StdoutError(e) from e
+            raise
         except click.UsageError as e:
             if isinstance(e, OneLineUsageError):
                 raise
@@ -109,21 +164,60 @@ def cli() -> None:
     """
 
 
-def _terminate(signum: int, frame: object) -> None:
-    """SIGTERM handler: unwind like Ctrl-C, so temp files are removed and a run log is closed
-    with status "interrupted" (the default handler kills the process where it stands)."""
-    raise KeyboardInterrupt(f"signal {signum}")
+STDOUT_ERRNOS = {errno.EPIPE, errno.ENOSPC, errno.EBADF, errno.EDQUOT, errno.EFBIG, errno.EIO}
+
+
+def _silence_stdout() -> None:
+    """Point fd 1 at /dev/null so the interpreter's last flush cannot fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
+def _ignore_signals() -> None:
+    """Once the outcome is decided, a late Ctrl-C or SIGTERM no longer changes it."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(ValueError, OSError):
+            signal.signal(sig, signal.SIG_IGN)
+
+
+def run_cli(argv: list[str] | None = None) -> int:
+    """Run the command line; the exit code (DESIGN.md 3.1): KinteachErrors their own, usage
+    errors and an unwritable stdout (closed, full, a broken pipe) 2, SIGINT 130, SIGTERM 143
+    at any moment, anything else a bug (1, with its traceback)."""
+    _guard_closed_stdout()
+    try:
+        try:
+            rv = cli.main(args=argv, prog_name="kinteach", standalone_mode=False)
+            try:
+                sys.stdout.flush()
+            except OSError as e:
+                raise StdoutError(e) from e
+        except click.exceptions.Abort as e:  # click's wrapper of KeyboardInterrupt
+            _ignore_signals()
+            click.echo("kinteach: interrupted", err=True)
+            return interrupted_code(e)
+        except KeyboardInterrupt as e:
+            _ignore_signals()
+            click.echo("kinteach: interrupted", err=True)
+            return interrupted_code(e)
+        except click.ClickException as e:
+            _ignore_signals()
+            e.show()
+            return e.exit_code
+        _ignore_signals()
+        return rv if isinstance(rv, int) else 0
+    except KeyboardInterrupt as e:  # a signal while the outcome was being reported
+        return interrupted_code(e)
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point."""
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _terminate)
-    try:
-        cli.main(args=argv, prog_name="kinteach", standalone_mode=True)
-    except KeyboardInterrupt:  # pragma: no cover - click handles most of these
-        click.echo("kinteach: interrupted", err=True)
-        sys.exit(130)
+    """Entry point (after ``kinteach.cli.entry`` set the signal handlers)."""
+    install_handlers()
+    code = run_cli(argv)
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        sys.stdout.flush()
+    sys.exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

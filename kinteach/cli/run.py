@@ -284,18 +284,21 @@ def run(
         check_output_path(output, force=force)
     for _frame, path in demo_outs:
         check_output_path(path, force=force)
-    config = RunConfig(
-        robot=robot,
-        primitive=primitive,
-        controller=controller,
-        frames=_frames(frame_pairs),
-        nullspace=nullspace,
-        teach_script=teach_script,
-        scene=scene,
-        duration=duration,
-        log_rate=log_rate,
-        controller_options=options,
-    )
+    try:
+        config = RunConfig(
+            robot=robot,
+            primitive=primitive,
+            controller=controller,
+            frames=_frames(frame_pairs),
+            nullspace=nullspace,
+            teach_script=teach_script,
+            scene=scene,
+            duration=duration,
+            log_rate=log_rate,
+            controller_options=options,
+        )
+    except ValueError as e:  # an out-of-range --duration or --log-rate
+        raise InputError(_flag_message(str(e))) from None
     setup = prepare(config)
     target = sys.stdout.buffer if output == "-" else output
     try:
@@ -307,9 +310,11 @@ def run(
         if as_json and getattr(e, "result", None) is not None:
             emit_json(e.result.summary)
         raise
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
+        from kinteach.cli.entry import interrupted_code
+
         say(f"kinteach: interrupted; the log ({output}) was closed with status 'interrupted'")
-        raise click.exceptions.Exit(130) from None
+        raise click.exceptions.Exit(interrupted_code(e)) from None
     for frame, path in demo_outs:
         if frame == "<nullspace>":
             frame = setup.driven[1].name
@@ -323,6 +328,13 @@ def run(
     else:
         say(_one_line(result, output))
     check_gates(gates, result.summary)
+
+
+def _flag_message(text: str) -> str:
+    """A RunConfig message in the flags' names (``RunConfig.duration`` -> ``--duration``)."""
+    return text.replace("RunConfig.log_rate", "--log-rate").replace(
+        "RunConfig.duration", "--duration"
+    )
 
 
 def _simulate_with_progress(simulate, setup, log):  # noqa: ANN001, ANN202

@@ -13,6 +13,8 @@ from kinteach.sim.stats import F_INTERACTION_N
 
 DT_S = 0.001  # control and physics period
 LOG_RATE_HZ = 100.0  # heavy topics: /joint_states, /frames, /tf, /wrench, /interaction
+MAX_DURATION_S = 1e5  # longest run, s
+MAX_LOGGED_SAMPLES = 5e6  # duration x log_rate: ~14 h at 100 Hz, a log of about 1.5 GB
 SETTLE_S = 1.0  # default duration = the primitive's generated duration + this settling time
 
 STATUSES = ("ok", "diverged", "interrupted")
@@ -63,12 +65,20 @@ class RunConfig:
         if not (math.isfinite(self.dt) and 0.0 < self.dt <= 0.01):
             raise ValueError(f"RunConfig.dt must be in (0, 0.01] s, got {self.dt}")
         if self.duration is not None and not (
-            math.isfinite(self.duration) and 0.0 < self.duration <= 1e5
+            math.isfinite(self.duration) and self.dt <= self.duration <= MAX_DURATION_S
         ):
-            raise ValueError(f"RunConfig.duration must be in (0, 1e5] s, got {self.duration}")
+            raise ValueError(
+                f"RunConfig.duration must be a finite time in [{self.dt:g}, {MAX_DURATION_S:g}] s "
+                f"(at least one step), got {self.duration}"
+            )
         if not (math.isfinite(self.log_rate) and 0.0 < self.log_rate <= 1.0 / self.dt):
             raise ValueError(
                 f"RunConfig.log_rate must be in (0, {1.0 / self.dt:g}] Hz, got {self.log_rate}"
+            )
+        if self.duration is not None and self.duration * self.log_rate > MAX_LOGGED_SAMPLES:
+            raise ValueError(
+                f"RunConfig.duration x log_rate = {self.duration * self.log_rate:.3g} logged "
+                f"samples; at most {MAX_LOGGED_SAMPLES:g} (shorten the run or lower the rate)"
             )
         if not (math.isfinite(self.f_interaction) and self.f_interaction >= 0.0):
             raise ValueError(f"RunConfig.f_interaction must be >= 0 N, got {self.f_interaction}")

@@ -1,0 +1,51 @@
+"""The console script's first code: signal handlers before any import, then the CLI.
+
+``kinteach`` (and ``python -m kinteach``) start here so that SIGINT and SIGTERM give their exit
+codes (130, 143) at every moment, start-up included: the handlers are set before click and the
+commands are imported, and an interrupt that lands during those imports ends the process with
+the same code and one line instead of a traceback. (Before this module runs, in the
+interpreter's own start-up, the default dispositions apply: SIGTERM kills the process, which
+shells report as 143, and SIGINT as 130.)
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+EXIT_SIGINT = 130  # 128 + SIGINT, what shells report for Ctrl-C
+EXIT_SIGTERM = 143  # 128 + SIGTERM, what shells report for a process ended by SIGTERM
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program stands so that it unwinds as Ctrl-C does (temp files
+    removed, a run log closed with status "interrupted"); exit 143."""
+
+
+def terminate(signum: int, frame: object) -> None:
+    """SIGTERM handler (the default one kills the process where it stands)."""
+    raise Terminated(f"signal {signum}")
+
+
+def interrupted_code(e: BaseException) -> int:
+    """130 for Ctrl-C, 143 for SIGTERM (``e`` or the exception it wraps)."""
+    cause = e if isinstance(e, KeyboardInterrupt) else e.__context__
+    return EXIT_SIGTERM if isinstance(cause, Terminated) else EXIT_SIGINT
+
+
+def install_handlers() -> None:
+    """SIGTERM -> ``Terminated``, SIGINT -> KeyboardInterrupt, unless someone set their own."""
+    for sig, handler in ((signal.SIGTERM, terminate), (signal.SIGINT, signal.default_int_handler)):
+        if signal.getsignal(sig) in (signal.SIG_DFL, signal.default_int_handler):
+            signal.signal(sig, handler)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    install_handlers()
+    try:
+        from kinteach.cli.main import main as cli_main
+    except KeyboardInterrupt as e:
+        sys.stderr.write("kinteach: interrupted\n")
+        sys.exit(interrupted_code(e))
+    cli_main(argv)
