@@ -22,6 +22,7 @@ import rb_helpers as rb
 ENV = {**os.environ, "CI": "1"}
 BIG_T = 30000  # samples of the demo that keeps learn/refine busy for seconds
 SIGNALS = [signal.SIGINT, signal.SIGTERM]
+EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}  # README: 130 for Ctrl-C, 143 for SIGTERM
 
 
 def _big_demo(path: Path) -> Path:
@@ -88,7 +89,7 @@ def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig
                             "90", "-o", str(prim)], env=ENV, check=True, capture_output=True)
         args = ["refine", str(prim), str(work["demo"]), "--eta", "0.5", "-o", str(out)]
     code, err = _interrupt(args, 1.5, sig, tmp_path)
-    assert code != 0
+    assert code == EXIT[sig], err
     assert "Traceback" not in err, err
     assert not out.exists()
     assert _leftovers(tmp_path) == []
@@ -107,7 +108,7 @@ def test_signal_during_run_leaves_readable_log(seeds, tmp_path: Path, sig: int) 
     args = ["run", "--robot", "lwr4", "--primitive", str(seeds["primitive"]), "--controller",
             "position", "--duration", "600", "-o", str(log), "--demo-out", str(demo)]
     code, err = _interrupt(args, 1.0, sig, tmp_path, ready=tmp_path)
-    assert code != 0 and "Traceback" not in err, err
+    assert code == EXIT[sig] and "Traceback" not in err, err
     assert _leftovers(tmp_path) == []
     assert not demo.exists()
     assert RunLog.open(log).status == "interrupted"
@@ -122,7 +123,7 @@ def test_signal_during_experiment(tmp_path: Path, sig: int) -> None:
     out = tmp_path / "exp"
     code, err = _interrupt(["experiment", "run", "a-goal", "--short", "-o", str(out)], 2.0, sig,
                            tmp_path)
-    assert code != 0 and "Traceback" not in err, err
+    assert code == EXIT[sig] and "Traceback" not in err, err
     assert not (out / "report.md").exists() and not (out / "report.json").exists()
     if out.exists():
         assert _leftovers(out) == []
@@ -193,32 +194,39 @@ def test_full_disk(seeds, tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
     rb.record("faults", "full disk", how, "exit 2, one line, no partial or temp file")
 
 
+RACERS = 6  # concurrent refine processes per round
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("force", [False, True], ids=["no-force", "force"])
 def test_racing_refines(seeds, tmp_path: Path, force: bool) -> None:  # noqa: ANN001
-    """Two refines writing the same output at once: the result is one complete, valid file;
-    without --force the loser exits 2 'exists', with --force both succeed."""
+    """Six refines writing the same output at once: the result is one complete, valid file;
+    without --force exactly one exits 0 and its printed sha is the file's (the others exit 2
+    'exists', one line); with --force all succeed."""
     from kinteach.primitive import load_primitive
 
     out = tmp_path / "r.json"
     args = [sys.executable, "-m", "kinteach", "refine", str(seeds["primitive"]),
-            str(seeds["csv"]), "--eta", "0.5", "-o", str(out)] + (["--force"] if force else [])
+            str(seeds["csv"]), "--eta", "0.5", "-o", str(out), "--json"]
+    args += ["--force"] if force else []
     codes = []
     for _ in range(3):
         out.unlink(missing_ok=True)
-        procs = [subprocess.Popen(args, env=ENV, stderr=subprocess.PIPE, text=True)
-                 for _ in range(2)]
-        res = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
-        codes.append(sorted(c for c, _ in res))
+        procs = [subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                  text=True) for _ in range(RACERS)]
+        res = [(p.wait(timeout=120), *p.communicate()) for p in procs]
+        codes.append(sorted(c for c, _, _ in res))
         load_primitive(out)  # complete and valid (hash checked)
         assert json.loads(out.read_text())["revision"] == 2
         assert _leftovers(tmp_path) == []
         if force:
-            assert all(c == 0 for c, _ in res), res
+            assert all(c == 0 for c, _, _ in res), res
         else:
-            assert sorted(c for c, _ in res) in ([0, 2], [0, 0]), res
-            for c, e in res:
+            assert sorted(c for c, _, _ in res) == [0] + [2] * (RACERS - 1), res
+            (winner,) = [o for c, o, _ in res if c == 0]
+            assert json.loads(winner)["content_sha256"] == json.loads(out.read_text())["content_sha256"]
+            for c, _, e in res:
                 if c == 2:
                     assert "exists" in e and len(e.strip().splitlines()) == 1, e
-    rb.record("faults", "two refines racing", "--force" if force else "no --force",
+    rb.record("faults", f"{RACERS} refines racing", "--force" if force else "no --force",
               f"one valid file; exit codes {codes}", 3)
