@@ -17,6 +17,9 @@ EXIT_SIGINT = 130  # 128 + SIGINT, what shells report for Ctrl-C
 EXIT_SIGTERM = 143  # 128 + SIGTERM, what shells report for a process ended by SIGTERM
 
 
+_received: list[int] = []  # the signals that interrupted this process, in order
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the program stands so that it unwinds as Ctrl-C does (temp files
     removed, a run log closed with status "interrupted"); exit 143."""
@@ -24,18 +27,28 @@ class Terminated(KeyboardInterrupt):
 
 def terminate(signum: int, frame: object) -> None:
     """SIGTERM handler (the default one kills the process where it stands)."""
+    _received.append(signum)
     raise Terminated(f"signal {signum}")
 
 
-def interrupted_code(e: BaseException) -> int:
-    """130 for Ctrl-C, 143 for SIGTERM (``e`` or the exception it wraps)."""
-    cause = e if isinstance(e, KeyboardInterrupt) else e.__context__
+def interrupt(signum: int, frame: object) -> None:
+    """SIGINT handler: Python's KeyboardInterrupt, remembered."""
+    _received.append(signum)
+    raise KeyboardInterrupt
+
+
+def interrupted_code(e: BaseException | None = None) -> int:
+    """130 for Ctrl-C, 143 for SIGTERM: by the first signal received (code on the way may
+    re-raise the interrupt as a plain KeyboardInterrupt), else by ``e``'s type."""
+    if _received:
+        return EXIT_SIGTERM if _received[0] == signal.SIGTERM else EXIT_SIGINT
+    cause = e if isinstance(e, KeyboardInterrupt) else getattr(e, "__context__", None)
     return EXIT_SIGTERM if isinstance(cause, Terminated) else EXIT_SIGINT
 
 
 def install_handlers() -> None:
     """SIGTERM -> ``Terminated``, SIGINT -> KeyboardInterrupt, unless someone set their own."""
-    for sig, handler in ((signal.SIGTERM, terminate), (signal.SIGINT, signal.default_int_handler)):
+    for sig, handler in ((signal.SIGTERM, terminate), (signal.SIGINT, interrupt)):
         if signal.getsignal(sig) in (signal.SIG_DFL, signal.default_int_handler):
             signal.signal(sig, handler)
 

@@ -20,6 +20,16 @@ import numpy as np
 
 from kinteach.demo.types import Demo
 from kinteach.errors import InputError
+from kinteach.limits import (
+    MAX_CSV_BYTES,
+    MAX_DEMO_SAMPLES,
+    MAX_DIMS,
+    MAX_LINE_BYTES,
+    check_count,
+    check_npz_members,
+    check_text_file,
+    excerpt,
+)
 
 MASK_COLUMN = "interaction"
 SUFFIXES = (".csv", ".npz", ".mcap")
@@ -101,6 +111,8 @@ def _check_time(t: np.ndarray, p: Path) -> None:
 
 
 def _read_csv(p: Path) -> Demo:
+    check_text_file(p, "CSV demo", max_bytes=MAX_CSV_BYTES, max_line_bytes=MAX_LINE_BYTES,
+                    max_lines=MAX_DEMO_SAMPLES + 1000)  # fmt: skip
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError:
@@ -114,14 +126,15 @@ def _read_csv(p: Path) -> Demo:
     if n == len(lines):
         raise InputError("has no header line (expected e.g. 't,x,y,z')", path=p)
     header = [h.strip() for h in lines[n].split(",")]
+    check_count(len(header) - 1, MAX_DIMS + 1, "columns besides 't'", p)
     header_line = n + 1
     if "t" not in header:
-        raise InputError(f"has no 't' column; header is {lines[n].strip()!r}", path=p)
+        raise InputError(f"has no 't' column; header is {excerpt(lines[n].strip())}", path=p)
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
-        raise InputError(f"column {dup!r} appears twice in the header", path=p)
+        raise InputError(f"column {excerpt(dup)} appears twice in the header", path=p)
     if any(not h for h in header):
-        raise InputError(f"header has an empty column name: {lines[n].strip()!r}", path=p)
+        raise InputError(f"header has an empty column name: {excerpt(lines[n].strip())}", path=p)
     rows: list[list[str]] = []
     line_no: list[int] = []
     for k in range(n + 1, len(lines)):
@@ -150,7 +163,7 @@ def _read_csv(p: Path) -> Demo:
                     float(cell)
                 except ValueError:
                     raise InputError(
-                        f"line {line_no[r]}, column {header[c]!r}: {cell.strip()!r} "
+                        f"line {line_no[r]}, column {excerpt(header[c])}: {excerpt(cell.strip())} "
                         "is not a number",
                         path=p,
                     ) from None
@@ -159,8 +172,8 @@ def _read_csv(p: Path) -> Demo:
     if bad.any():
         r, c = (int(i) for i in np.argwhere(bad)[0])
         raise InputError(
-            f"line {line_no[r]}, column {header[c]!r}: {rows[r][c].strip()!r} is not finite "
-            "(NaN and inf are not allowed)",
+            f"line {line_no[r]}, column {excerpt(header[c])}: {excerpt(rows[r][c].strip())} "
+            "is not finite (NaN and inf are not allowed)",
             path=p,
         )
     t = values[:, header.index("t")]
@@ -181,6 +194,7 @@ def _read_npz(p: Path) -> Demo:
     with open(p, "rb") as f:
         if f.read(4) != b"PK\x03\x04":
             raise InputError("is not a readable .npz archive (not a zip file)", path=p)
+    check_npz_members(p)
     try:
         with np.load(p, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}

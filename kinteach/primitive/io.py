@@ -35,6 +35,7 @@ from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
 from kinteach.fileio import atomic_write
 from kinteach.hmm.model import HMM
+from kinteach.limits import MAX_PRIMITIVE_BYTES, check_primitive_values, check_size
 from kinteach.primitive.types import Primitive
 
 FORMAT = "kinteach.primitive"
@@ -124,6 +125,7 @@ def save_primitive(prim: Primitive, path: str | os.PathLike[str], *, force: bool
 def load_primitive(path: str | os.PathLike[str]) -> Primitive:
     """Read a primitive file; InputError (naming the file) for anything malformed."""
     p = Path(path)
+    check_size(p, MAX_PRIMITIVE_BYTES, "primitive file")
     try:
         raw = p.read_bytes()
     except FileNotFoundError:
@@ -239,6 +241,7 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
         raise InputError(
             f"model.sample_period_s must be a positive number, got {repr(dt)[:40]}", path=source
         )
+    check_primitive_values(mu, Sigma, float(dt), source)
     try:
         hmm = HMM(initial=pi, transition=A, weights=c, means=mu, covariances=Sigma, dt=float(dt))
     except ValueError as e:

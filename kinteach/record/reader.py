@@ -349,6 +349,7 @@ def read_run_demo(
             return read_run_frames_demo(path, primitive, interaction_frame=interaction_frame)
         frame = frame or getattr(primitive, "frame", None)
     log = RunLog.open(path)
+    _check_samples(log)
     try:
         demo = _run_demo(log, frame, columns, interaction_frame)
         warn_if_incomplete(log, demo.t.size)
@@ -358,6 +359,14 @@ def read_run_demo(
         raise InputError(
             f"corrupt run log ({type(e).__name__}: {e})".splitlines()[0], path=log.path
         ) from e
+
+
+def _check_samples(log: RunLog) -> None:
+    """A demo from a log holds at most ``limits.MAX_DEMO_SAMPLES`` samples."""
+    from kinteach.limits import MAX_DEMO_SAMPLES, check_count
+
+    check_count(log.topic_counts().get("/frames", 0), MAX_DEMO_SAMPLES, "samples in /frames",
+                log.path)  # fmt: skip
 
 
 def _run_demo(
@@ -410,6 +419,7 @@ def read_run_frames_demo(
 
     parts = split_frames(primitive)
     log = RunLog.open(path)
+    _check_samples(log)
     try:
         t, cols = _frames_columns(log, primitive, parts, references)
     except (KeyError, TypeError, AttributeError, IndexError, ValueError, struct.error) as e:

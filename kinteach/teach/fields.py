@@ -16,6 +16,7 @@ from typing import Any
 
 from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
 from kinteach.errors import InputError
+from kinteach.limits import MAX_TOML_BYTES, check_size
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -26,6 +27,7 @@ else:  # pragma: no cover - exercised on 3.10 only
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Parse a TOML file; InputError (naming the file) if it is missing or malformed."""
     p = Path(path)
+    check_size(p, MAX_TOML_BYTES, "TOML file")
     try:
         raw = p.read_bytes()
     except OSError as e:

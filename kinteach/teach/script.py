@@ -21,6 +21,7 @@ from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 
+from kinteach.limits import MAX_TEACH_ENTRIES, check_count
 from kinteach.teach.fields import Table, read_toml
 from kinteach.teach.profile import DEFAULT_RAMP_S, PROFILES, FilterSpec, ForceProfile
 
@@ -150,7 +151,10 @@ def load_teach_script(path: str | Path, frames: Collection[str] | None = None) -
         InputError: naming the file and the key, e.g.
             ``teach.toml: force[0].magnitude: must be a number in [0, 500] N, got -3``.
     """
-    top = Table(read_toml(path), "", path)
+    doc = read_toml(path)
+    entries = sum(len(v) for k in ("force", "guide") if isinstance(v := doc.get(k), list))
+    check_count(entries, MAX_TEACH_ENTRIES, "[[force]] and [[guide]] entries", path)
+    top = Table(doc, "", path)
     name = top.string("name", Path(path).stem)
     top.string("description", "")
     forces = tuple(_force(t, frames) for t in top.tables("force"))

@@ -137,8 +137,8 @@ def test_decompression_bombs_are_refused(log: Path, what: str, chunk, words: str
 
 
 def test_zeros_inside_a_chunk_are_not_walked(log: Path) -> None:
-    """An uncompressed chunk of 8 MiB of zero bytes with a matching CRC (the 9-bytes-at-a-time walk of
-    the old reader) is refused at its first record, within a second."""
+    """An uncompressed chunk of 8 MiB of zero bytes with a matching CRC (the old reader
+    walked it 9 bytes at a time) is refused at its first record, within a second."""
     zeros = bytes(8 << 20)
     c = Chunk("", zeros, 0, 0, zlib.crc32(zeros), len(zeros))  # uncompressed: no ratio
     log.write_bytes(_with_chunk(log.read_bytes(), c))
@@ -155,14 +155,16 @@ def test_bomb_through_the_cli_is_fast_and_small(tmp_path: Path, log: Path) -> No
     r = _cli(["inspect", str(log), "--json"])
     assert r["code"] == 2 and r["lines"] == 1 and str(log) in r["err"], r
     assert r["work_s"] < REFUSE_S and r["rss_mb"] < REFUSE_MB, r
+    print(f"bomb refused in {r['work_s']:.3f} s, peak RSS {r['rss_mb']:.0f} MB")
 
 
 def _cli(args: list[str]) -> dict:
-    """Run ``kinteach ARGS`` in a child; its exit code, stderr, work time after start-up
-    (wall time minus a ``--help`` start) and peak RSS."""
+    """Run ``kinteach ARGS`` in a child; its exit code, stderr, work time (after the
+    imports, which a loaded machine makes slow) and peak RSS."""
     code = (
         "import resource, sys, time\n"
         "from kinteach.cli.main import main\n"
+        "import kinteach.record.scan, kinteach.record.report, kinteach.demo.readers\n"
         "t0 = time.perf_counter()\n"
         "try:\n    main(sys.argv[1:])\n"
         "except SystemExit as e:\n    c = e.code\n"
