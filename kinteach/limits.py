@@ -24,6 +24,7 @@ from kinteach.errors import InputError
 MAX_DEMO_SAMPLES = 500_000  # samples per demo (100,000 learn in ~23 s, docs/limits.md)
 MAX_DIMS = 64  # data columns of a demo, dims of a primitive
 MAX_LINE_BYTES = 64 << 10  # one CSV line (64 dims of 17-digit numbers need ~1.2 kB)
+MAX_GAP_STEPS = 100  # largest time step of a demo, in median steps
 MAX_CSV_BYTES = 256 << 20  # a CSV demo file (500,000 rows of 64 dims fit)
 # primitives
 MAX_PRIMITIVE_BYTES = 64 << 20  # a primitive JSON file (200 states x 65 x 65 covariances fit)
@@ -112,6 +113,26 @@ def _long_line(p: Path, what: str, line_no: int, limit: int) -> None:
     )
 
 
+def check_time_gaps(t: Any, path: object) -> None:
+    """Refuse a demo whose time ``t`` (T,) s jumps by more than ``MAX_GAP_STEPS`` median
+    steps (a recording paused or two recordings joined): learning from it divides by empty
+    states' weights (NaN) far from the file that caused it."""
+    import numpy as np
+
+    dt = np.diff(np.asarray(t, dtype=float))  # (T-1,)
+    if dt.size < 2:
+        return
+    step = float(np.median(dt))
+    i = int(np.argmax(dt))
+    if step > 0 and dt[i] > MAX_GAP_STEPS * step:
+        raise InputError(
+            f"t jumps by {dt[i]:.4g} s after sample {i} (t={float(t[i]):.4g} s), "
+            f"{dt[i] / step:.0f} times the median step {step:.4g} s; a demo must be one "
+            f"evenly sampled recording (gaps up to {MAX_GAP_STEPS} steps): split or resample it",
+            path=path,
+        )
+
+
 def check_count(n: int, limit: int, what: str, path: object) -> None:
     """InputError when ``n`` (of ``what``) exceeds ``limit``."""
     if n > limit:
@@ -151,6 +172,25 @@ def check_npz_members(path: str | os.PathLike[str]) -> None:
                     )
     except (zipfile.BadZipFile, ValueError, OSError, EOFError):
         return  # the reader reports a malformed archive in its own words
+
+
+def check_primitive_counts(raw: bytes, source: str) -> None:
+    """Count a primitive file's states from its raw bytes before it is parsed (a JSON parse
+    of a 1500-state file takes about a second, its strict checks and hash several): the one
+    ``"initial": [...]`` key's flat list, found and counted by C-speed byte searches. More
+    than ``MAX_STATES`` is refused at once. When the key is absent, repeated or not a flat
+    list, nothing is decided here (the strict reader still checks the count)."""
+    import re
+
+    keys = [m.end() for m in re.finditer(rb'"initial"\s*:\s*\[', raw)]
+    if len(keys) != 1:
+        return
+    end = raw.find(b"]", keys[0])
+    if end < 0 or raw.find(b"[", keys[0], end) >= 0:
+        return
+    body = raw[keys[0] : end]
+    n = body.count(b",") + 1 if body.strip() else 0
+    check_count(n, MAX_STATES, "states", source)
 
 
 def check_primitive_values(means: Any, covariances: Any, dt: float, source: str) -> None:

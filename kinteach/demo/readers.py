@@ -28,6 +28,7 @@ from kinteach.limits import (
     check_count,
     check_npz_members,
     check_text_file,
+    check_time_gaps,
     excerpt,
 )
 
@@ -108,6 +109,7 @@ def _check_time(t: np.ndarray, p: Path) -> None:
             f"t={float(t[i - 1])!r}",
             path=p,
         )
+    check_time_gaps(t, p)
 
 
 def _read_csv(p: Path) -> Demo:

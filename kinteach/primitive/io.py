@@ -35,7 +35,12 @@ from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
 from kinteach.fileio import atomic_write
 from kinteach.hmm.model import HMM
-from kinteach.limits import MAX_PRIMITIVE_BYTES, check_primitive_values, check_size
+from kinteach.limits import (
+    MAX_PRIMITIVE_BYTES,
+    check_primitive_counts,
+    check_primitive_values,
+    check_size,
+)
 from kinteach.primitive.types import Primitive
 
 FORMAT = "kinteach.primitive"
@@ -134,6 +139,7 @@ def load_primitive(path: str | os.PathLike[str]) -> Primitive:
         raise InputError("is a folder, expected a primitive .json file", path=p) from None
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror or e}", path=p) from None
+    check_primitive_counts(raw, str(p))
     try:
         doc = json.loads(
             raw.decode("utf-8"), parse_constant=_reject_constant, parse_float=_finite_float

@@ -162,13 +162,14 @@ def _cli(args: list[str]) -> dict:
     """Run ``kinteach ARGS`` in a child; its exit code, stderr, work time (after the
     imports, which a loaded machine makes slow) and peak RSS."""
     code = (
-        "import resource, sys, time\n"
+        "import sys, time\n"
         "from kinteach.cli.main import main\n"
         "import kinteach.record.scan, kinteach.record.report, kinteach.demo.readers\n"
         "t0 = time.perf_counter()\n"
         "try:\n    main(sys.argv[1:])\n"
         "except SystemExit as e:\n    c = e.code\n"
-        "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "rss = [int(x.split()[1]) for x in open('/proc/self/status')\n"
+        "       if x.startswith('VmHWM')][0] / 1024\n"
         "sys.stderr.write(f'@@{c} {time.perf_counter() - t0} {rss}\\n')\n"
     )
     p = subprocess.run(
