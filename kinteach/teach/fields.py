@@ -16,7 +16,7 @@ from typing import Any
 
 from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
 from kinteach.errors import InputError
-from kinteach.limits import MAX_TOML_BYTES, check_size
+from kinteach.limits import EXCERPT_CHARS, MAX_TOML_BYTES, check_size
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -66,7 +66,10 @@ class Table:
         return f"{self.where}.{name}" if self.where else name
 
     def fail(self, key: str, message: str) -> None:
-        """Raise InputError for ``key``."""
+        """Raise InputError for ``key`` (a key path longer than ``limits.EXCERPT_CHARS`` is
+        cut, so a hostile key is never echoed whole)."""
+        if len(key) > EXCERPT_CHARS:
+            key = key[: EXCERPT_CHARS - 3] + "..."
         raise InputError(f"{key}: {message}", path=self.path)
 
     def has(self, name: str) -> bool:
@@ -89,7 +92,7 @@ class Table:
             self.fail(self.key(name), f"must be a string, got {_show(v)}")
         if choices is not None and v not in choices:
             allowed = ", ".join(sorted(choices))
-            self.fail(self.key(name), f"unknown value {v!r}; allowed: {allowed}")
+            self.fail(self.key(name), f"unknown value {_show(v)}; allowed: {allowed}")
         return v
 
     def number(

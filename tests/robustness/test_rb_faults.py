@@ -224,7 +224,8 @@ def test_racing_refines(seeds, tmp_path: Path, force: bool) -> None:  # noqa: AN
         else:
             assert sorted(c for c, _, _ in res) == [0] + [2] * (RACERS - 1), res
             (winner,) = [o for c, o, _ in res if c == 0]
-            assert json.loads(winner)["content_sha256"] == json.loads(out.read_text())["content_sha256"]
+            file_sha = json.loads(out.read_text())["content_sha256"]
+            assert json.loads(winner)["content_sha256"] == file_sha
             for c, _, e in res:
                 if c == 2:
                     assert "exists" in e and len(e.strip().splitlines()) == 1, e
