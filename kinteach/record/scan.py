@@ -12,7 +12,10 @@ schemas, channels and messages) and checks, as it goes:
   so garbage is never walked 9 bytes at a time);
 - each attachment's CRC, the data section's CRC (``DataEnd``) and the summary's (``Footer``).
 
-A CRC of 0 means "not computed" (MCAP spec) and is not checked. The first failure raises
+kinteach's writer (mcap's, ``enable_crcs``) always computes the chunk, attachment and summary
+CRCs, so these must match even when they read 0 (the MCAP spec's "not computed", which here
+is a damaged CRC unless the bytes' CRC really is 0); mcap's writer leaves the data-section CRC
+at 0, which is accepted as "not computed" (metadata records have no other protection). The first failure raises
 ``InputError`` naming the file, the record (its index and byte offset) and what is wrong.
 
 A file that does not end with the MCAP magic is a truncated (interrupted) write: its records are
@@ -104,7 +107,7 @@ def scan_records(f: BinaryIO, size: int, path: str, result: ScanResult) -> Itera
             return
         stream = ReadDataStream(io.BytesIO(body))
         if opcode == DATA_END:
-            rec = DataEnd.read(stream)
+            rec = _parse(DataEnd, stream, path, where)
             if rec.data_section_crc not in (0, data_crc):
                 raise _corrupt(
                     path,
@@ -115,10 +118,10 @@ def scan_records(f: BinaryIO, size: int, path: str, result: ScanResult) -> Itera
             summary_crc = 0
             summary_start = pos + 9 + length
         elif opcode == FOOTER:
-            rec = Footer.read(stream)
+            rec = _parse(Footer, stream, path, where)
             if rec.summary_start not in (0, summary_start):
                 raise _corrupt(path, where, f"footer summary_start {rec.summary_start} is wrong")
-            if rec.summary_start and summary_crc is not None and rec.summary_crc != 0:
+            if rec.summary_start and summary_crc is not None:
                 crc = zlib.crc32(body[:16], zlib.crc32(head, summary_crc))
                 if crc != rec.summary_crc:
                     raise _corrupt(path, where, "summary section CRC mismatch")
@@ -138,7 +141,7 @@ def scan_records(f: BinaryIO, size: int, path: str, result: ScanResult) -> Itera
             yield from _chunk_records(chunk, path, where)
         elif opcode == ATTACHMENT:
             crc = _U32.unpack_from(body, length - 4)[0] if length >= 4 else 0
-            if crc and zlib.crc32(body[:-4]) != crc:
+            if length < 4 or zlib.crc32(body[:-4]) != crc:
                 raise _corrupt(path, where, "attachment CRC mismatch")
             yield _parse(Attachment, stream, path, where)
         elif opcode != DATA_END:
@@ -208,7 +211,7 @@ def _inflate(chunk: Any, path: str, where: str) -> bytes:
         raise _corrupt(
             path, where, f"chunk holds {len(data)}{'+' if len(data) > n else ''} bytes, claims {n}"
         )
-    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+    if zlib.crc32(data) != chunk.uncompressed_crc:
         raise _corrupt(
             path,
             where,
