@@ -276,10 +276,16 @@ class BackgroundRunLogWriter(RunLogWriter):
         """Start the log process on the temp file and a fresh ring (once)."""
         if self._proc is not None:
             return
-        child_fds: list[int] = [self._fd]
+        try:
+            backing = create_backing()
+        except OSError as e:  # ``ulimit -f``, a full /dev/shm: no output, the temp file goes
+            self.abort()
+            raise InputError(
+                f"cannot write: the run log's buffer: {e.strerror or e}", path=self._path
+            ) from None
+        child_fds: list[int] = [self._fd, backing]
         self._fd = -1
         try:
-            child_fds.append(create_backing())
             p2c_r, p2c_w = os.pipe()
             child_fds.append(p2c_r)
             c2p_r, c2p_w = os.pipe()
