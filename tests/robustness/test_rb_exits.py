@@ -171,11 +171,13 @@ def test_signal_at_start_up(seeds, tmp_path: Path, sig: int, delay: float) -> No
     assert proc.returncode in (EXIT[sig], -sig), (proc.returncode, err)
     assert "Traceback" not in err, err
     assert not out.exists() and list(tmp_path.iterdir()) == []
+    code = proc.returncode
+    how = f"exit {code}" if code >= 0 else f"killed by the signal (shells: exit {128 - code})"
     rb.record(
         "exit codes",
         f"{signal.Signals(sig).name} at start-up",
         f"after {delay} s",
-        f"exit {EXIT[sig]}, no output",
+        f"{how}, no output",
     )
 
 
