@@ -15,8 +15,9 @@ schemas, channels and messages) and checks, as it goes:
 kinteach's writer (mcap's, ``enable_crcs``) always computes the chunk, attachment and summary
 CRCs, so these must match even when they read 0 (the MCAP spec's "not computed", which here
 is a damaged CRC unless the bytes' CRC really is 0); mcap's writer leaves the data-section CRC
-at 0, which is accepted as "not computed" (metadata records have no other protection). The first failure raises
-``InputError`` naming the file, the record (its index and byte offset) and what is wrong.
+at 0, which is accepted as "not computed" (metadata records have no other protection).
+The first failure raises ``InputError`` naming the file, the record (its index and byte
+offset) and what is wrong.
 
 A file that does not end with the MCAP magic is a truncated (interrupted) write: its records are
 read up to the first one that does not fit, which is not an error; ``ScanResult.truncated`` says

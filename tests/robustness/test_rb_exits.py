@@ -160,8 +160,12 @@ def test_signal_at_start_up(seeds, tmp_path: Path, sig: int, delay: float) -> No
     if proc.returncode == 1 and "init_import_site" in err and sig == signal.SIGINT:
         # CPython's own start-up (site import, before any kinteach code): its fatal error is
         # not kinteach's to change (docs/limits.md)
-        rb.record("exit codes", "SIGINT at start-up", f"after {delay} s, in CPython's init",
-                  "exit 1 by CPython (before kinteach runs)")
+        rb.record(
+            "exit codes",
+            "SIGINT at start-up",
+            f"after {delay} s, in CPython's init",
+            "exit 1 by CPython (before kinteach runs)",
+        )
         return
     if proc.returncode == 0:  # a loaded machine got past the work: the signal came at close
         from kinteach.primitive import load_primitive

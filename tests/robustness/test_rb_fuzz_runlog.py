@@ -55,9 +55,21 @@ def _messages(log: RunLog) -> list[tuple[str, int, list]]:
 def runlog_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
     recs = _records(seed)
     chunks = [(p, n) for op, p, n in recs if op == CHUNK]
-    kind = draw(st.sampled_from(["chunk bit flip", "chunk CRC", "attachment CRC",
-                                 "record length", "cut at a byte", "cut at a record",
-                                 "bomb chunk", "duplicate chunk", "byte mutation"]))
+    kind = draw(
+        st.sampled_from(
+            [
+                "chunk bit flip",
+                "chunk CRC",
+                "attachment CRC",
+                "record length",
+                "cut at a byte",
+                "cut at a record",
+                "bomb chunk",
+                "duplicate chunk",
+                "byte mutation",
+            ]
+        )
+    )
     b = bytearray(seed)
     if kind == "chunk bit flip":
         p, n = draw(st.sampled_from(chunks))
@@ -73,8 +85,14 @@ def runlog_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
         b[p + n - 4 : p + n] = draw(st.binary(min_size=4, max_size=4))
     elif kind == "record length":
         _, p, _ = draw(st.sampled_from(recs))
-        b[p + 1 : p + 9] = struct.pack("<Q", draw(st.sampled_from(
-            [0, 1, 2**32, 2**63, 2**64 - 1, struct.unpack_from("<Q", seed, p + 1)[0] + 1])))
+        b[p + 1 : p + 9] = struct.pack(
+            "<Q",
+            draw(
+                st.sampled_from(
+                    [0, 1, 2**32, 2**63, 2**64 - 1, struct.unpack_from("<Q", seed, p + 1)[0] + 1]
+                )
+            ),
+        )
     elif kind == "cut at a byte":
         b = b[: draw(st.integers(8, len(seed) - 1))]
     elif kind == "cut at a record":
@@ -86,8 +104,13 @@ def runlog_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
         claim = draw(st.sampled_from([size, 1000, 2**40]))
         zeros = bytes(size)
         data = zstandard.ZstdCompressor(level=3).compress(zeros)
-        body = struct.pack("<QQQI", 0, 0, claim, zlib.crc32(zeros)) + struct.pack("<I", 4) + \
-            b"zstd" + struct.pack("<Q", len(data)) + data
+        body = (
+            struct.pack("<QQQI", 0, 0, claim, zlib.crc32(zeros))
+            + struct.pack("<I", 4)
+            + b"zstd"
+            + struct.pack("<Q", len(data))
+            + data
+        )
         b = b[:p] + bytes([CHUNK]) + struct.pack("<Q", len(body)) + body + b[p + n :]
     elif kind == "duplicate chunk":
         p, n = draw(st.sampled_from(chunks))
@@ -111,8 +134,11 @@ def _check_runlog(seed_raw: bytes, seed_messages, case: tuple[str, bytes]) -> No
             log = RunLog.open(p)
             run_report(log)
             got = _messages(log)
-            outcome = "truncated, a prefix of the messages" if log.truncated else \
-                "accepted, the original messages"
+            outcome = (
+                "truncated, a prefix of the messages"
+                if log.truncated
+                else "accepted, the original messages"
+            )
         except InputError as e:
             msg = str(e)
             assert "\n" not in msg and str(p) in msg, msg
@@ -165,20 +191,35 @@ def test_fuzz_runlog_full(seed_log) -> None:  # noqa: ANN001
 
 
 # ---- teach scripts -------------------------------------------------------------------------
-FORCE = '[[force]]\nframe = "ee"\nstart = 0.0\nstop = 1.0\ndirection = [0.0, 0.0, 1.0]\n' \
-        "magnitude = {m}\n"
+FORCE = (
+    '[[force]]\nframe = "ee"\nstart = 0.0\nstop = 1.0\ndirection = [0.0, 0.0, 1.0]\n'
+    "magnitude = {m}\n"
+)
 
 
 @st.composite
 def teach_case(draw: st.DrawFn) -> tuple[str, str]:
-    kind = draw(st.sampled_from(["entries near the limit", "long string", "long array",
-                                 "deep nesting", "bound values", "long key"]))
+    kind = draw(
+        st.sampled_from(
+            [
+                "entries near the limit",
+                "long string",
+                "long array",
+                "deep nesting",
+                "bound values",
+                "long key",
+            ]
+        )
+    )
     if kind == "entries near the limit":
         n = draw(st.sampled_from([999, 1000, 1001, 5000]))
         return kind, 'name = "n"\n' + FORCE.format(m=1.0) * n
     if kind == "long string":
-        return kind, f'name = "{"x" * draw(st.sampled_from([10**3, 10**5, 10**6]))}"\n' + \
-            FORCE.format(m=1.0)
+        return (
+            kind,
+            f'name = "{"x" * draw(st.sampled_from([10**3, 10**5, 10**6]))}"\n'
+            + FORCE.format(m=1.0),
+        )
     if kind == "long array":
         k = draw(st.sampled_from([4, 1000, 100_000]))
         return kind, FORCE.format(m=1.0).replace("[0.0, 0.0, 1.0]", "[" + "1.0, " * k + "1.0]")
