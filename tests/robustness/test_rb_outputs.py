@@ -114,10 +114,14 @@ def test_file_size_limit_during_run(seeds, tmp_path: Path) -> None:  # noqa: ANN
 
 
 @pytest.mark.slow
-def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(seeds, tmp_path: Path) -> None:  # noqa: ANN001
-    """SIGKILL of a ``run`` once its log process works: no ``r.mcap`` appears afterwards (the
-    log process writes nothing once its parent is gone); the pid-named temp file that may
-    remain is removed by the next run to the same target, which succeeds."""
+@pytest.mark.parametrize("after_s", [0.0, 3.0], ids=["before the log process", "during it"])
+def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(
+    seeds, tmp_path: Path, after_s: float
+) -> None:  # noqa: ANN001
+    """SIGKILL of a ``run`` as soon as its temp file appears (before the log process starts:
+    the hidden 0-byte file that used to stay) or once its log process works: no ``r.mcap``
+    appears afterwards (the log process writes nothing once its parent is gone); the
+    pid-named temp file that remains is removed by the next run to the same target."""
     out = tmp_path / "r.mcap"
     args = [
         "run",
@@ -136,13 +140,15 @@ def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(seeds, tmp_path: Pa
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(tmp_path.glob(".r.mcap.kt*.tmp")):
         time.sleep(0.02)
-    time.sleep(3.0)  # past START_BYTES: the log process runs
+    time.sleep(after_s)  # 3 s: past START_BYTES, the log process runs
     proc.send_signal(signal.SIGKILL)
     proc.wait(60)
     time.sleep(LATE_WRITE_S)
     assert not out.exists(), "a log appeared after its writer was killed"
     leftovers = sorted(p.name for p in tmp_path.iterdir())
     assert all(n.startswith(f".r.mcap.kt{proc.pid}-") for n in leftovers), leftovers
+    if after_s == 0.0:  # the parent's own temp file, which no code of it could remove
+        assert leftovers, "expected the killed run's temp file"
     r = _kinteach([*args[:-4], "--duration", "0.1", "-o", str(out)])
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]
