@@ -37,6 +37,7 @@ MAX_ABS_COVARIANCE = 1e12  # covariance entries, in the squared units
 # teach scripts, scenes and other TOML
 MAX_TOML_BYTES = 1 << 20  # a teach script or scene file
 MAX_TEACH_ENTRIES = 1000  # [[force]] + [[guide]] tables of one teach script
+MAX_SYNTH_DEMOS = 1000  # ``demos synth --count``
 EXCERPT_CHARS = 40  # longest quote of an input in a message
 BLOCK_BYTES = 1 << 20  # the scan's read size
 
@@ -236,10 +237,25 @@ def check_primitive_values(means: Any, covariances: Any, dt: float, source: str)
             f"{float(np.max(np.abs(Sigma))):.3g}",
             path=source,
         )
-    T = float(np.max(t) + 3.0 * math.sqrt(max(float(np.max(Sigma[..., 0, 0])), 0.0)))
+    check_generated_samples(mu, Sigma, dt, source, what="the sample period")
+
+
+def check_generated_samples(
+    means: Any, covariances: Any, dt: float, source: object, *, what: str = "--dt"
+) -> None:
+    """Refuse a generation of more than ``MAX_GENERATED_SAMPLES`` samples: the duration is
+    bounded by the last time mean plus 3 time standard deviations, sampled every ``dt`` s
+    (``what`` names where ``dt`` came from)."""
+    import numpy as np
+
+    mu = np.asarray(means, dtype=float)  # (N, M, 1+D)
+    Sigma = np.asarray(covariances, dtype=float)  # (N, M, 1+D, 1+D)
+    if mu.ndim != 3 or Sigma.ndim != 4 or mu.size == 0:
+        return
+    T = float(np.max(mu[..., 0]) + 3.0 * math.sqrt(max(float(np.max(Sigma[..., 0, 0])), 0.0)))
     if T / dt > MAX_GENERATED_SAMPLES:
         raise InputError(
-            f"generates {T:.3g} s at a sample period of {dt:g} s = {T / dt:.3g} samples; at most "
+            f"generates about {T:.3g} s at {what} {dt:g} s = {T / dt:.3g} samples; at most "
             f"{MAX_GENERATED_SAMPLES} (docs/limits.md)",
             path=source,
         )

@@ -111,3 +111,25 @@ def test_excerpt_is_short() -> None:
     """An excerpt of a long value is at most EXCERPT_CHARS characters plus quotes."""
     assert len(limits.excerpt("x" * 10_000)) <= limits.EXCERPT_CHARS + 2
     assert limits.excerpt("ab") == "'ab'"
+
+
+def test_generate_dt_bounded_by_the_sample_count() -> None:
+    """``generate --dt 1e-9`` asks for 1.2e10 samples: refused naming --dt (it was a
+    MemoryError traceback); 1e-5 s (1.2e6 samples) is within the limit."""
+    from kinteach.primitive import load_primitive
+    from kinteach.primitive.ops import generate_primitive
+
+    prim = load_primitive(PICK)
+    with pytest.raises(InputError, match=r"--dt 1e-09 s = 1.\d+e\+10 samples"):
+        generate_primitive(prim, dt=1e-9)
+    limits.check_generated_samples(prim.model.means, prim.model.covariances, 1e-5, None)
+
+
+def test_synth_count_bounded(tmp_path: Path) -> None:
+    """``demos synth --count`` above MAX_SYNTH_DEMOS is refused before writing anything (10^8
+    ran until killed)."""
+    from kinteach.demo.synth import SynthSpec, write_demo_set
+
+    with pytest.raises(InputError, match="--count must be in"):
+        write_demo_set(SynthSpec(), tmp_path / "o", count=limits.MAX_SYNTH_DEMOS + 1, seed=0)
+    assert list(tmp_path.iterdir()) == []

@@ -250,8 +250,10 @@ def write_demo_set(
     The folder is created if needed. Nothing is written when any target exists and ``force``
     is false (InputError naming it).
     """
-    if count < 1:
-        raise InputError(f"--count must be >= 1, got {count}")
+    from kinteach.limits import MAX_SYNTH_DEMOS
+
+    if not 1 <= count <= MAX_SYNTH_DEMOS:
+        raise InputError(f"--count must be in [1, {MAX_SYNTH_DEMOS}], got {count}")
     if seed < 0:
         raise InputError(f"--seed must be >= 0, got {seed}")
     out = Path(out_dir)

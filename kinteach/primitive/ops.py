@@ -282,6 +282,10 @@ def generate_primitive(
         raise InputError(f"--dt must be in (0, 10] s, got {dt}")
     if not (np.isfinite(epsilon) and epsilon >= 0):
         raise InputError(f"--epsilon must be >= 0, got {epsilon}")
+    if dt is not None:
+        from kinteach.limits import check_generated_samples
+
+        check_generated_samples(prim.model.means, prim.model.covariances, dt, None)
     return generate(prim.model, method=method, dt=dt, epsilon=epsilon)
 
 
