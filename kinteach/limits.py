@@ -47,6 +47,12 @@ def excerpt(text: str) -> str:
     return repr(text if len(text) <= EXCERPT_CHARS else text[: EXCERPT_CHARS - 3] + "...")
 
 
+def check_regular(path: str | os.PathLike[str], what: str) -> None:
+    """Refuse a path that exists but is not a regular file or a folder (a FIFO would block
+    the read forever, a device would stream without end)."""
+    check_size(path, 1 << 62, what)
+
+
 def check_size(path: str | os.PathLike[str], max_bytes: int, what: str) -> int:
     """The size of ``path``; InputError when above ``max_bytes`` (a FIFO or device: refused,
     it has no size to check)."""

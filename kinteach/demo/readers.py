@@ -27,6 +27,7 @@ from kinteach.limits import (
     MAX_LINE_BYTES,
     check_count,
     check_npz_members,
+    check_regular,
     check_text_file,
     check_time_gaps,
     excerpt,
@@ -56,6 +57,7 @@ def read_demo(
         raise InputError("no such file", path=p)
     if p.is_dir():
         raise InputError("is a folder, expected a demonstration file", path=p)
+    check_regular(p, "demonstration")
     if suffix == ".csv":
         demo = _read_csv(p)
     elif suffix == ".npz":

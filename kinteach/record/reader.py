@@ -87,7 +87,11 @@ class RunLog:
         ``truncated`` True and status "truncated": its complete records are read."""
         p = str(path)
         data = None
-        if p == "-":
+        if p != "-":
+            from kinteach.limits import check_regular
+
+            check_regular(p, "run log")
+        else:
             data = sys.stdin.buffer.read(MAX_STDIN_BYTES + 1)
             if len(data) > MAX_STDIN_BYTES:
                 raise InputError(

@@ -158,3 +158,30 @@ def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(
         "then a second run",
         f"no late log; {len(leftovers)} temp file(s) cleaned by the next run",
     )
+
+
+@pytest.mark.parametrize("command", ["inspect", "learn", "show", "refine"])
+def test_a_fifo_input_does_not_hang(seeds, tmp_path: Path, command: str) -> None:  # noqa: ANN001
+    """An input that is a FIFO with no writer (opening it would block forever): exit 2 with
+    one line naming it, promptly."""
+    suffix = {"inspect": ".mcap", "learn": ".csv", "show": ".json", "refine": ".mcap"}[command]
+    fifo = tmp_path / f"in{suffix}"
+    os.mkfifo(fifo)
+    args = {
+        "inspect": ["inspect", str(fifo)],
+        "learn": ["learn", str(fifo), "--states", "2", "-o", str(tmp_path / "p.json")],
+        "show": ["show", str(fifo)],
+        "refine": [
+            "refine",
+            str(seeds["primitive"]),
+            str(fifo),
+            "--eta",
+            "0.5",
+            "-o",
+            str(tmp_path / "r.json"),
+        ],
+    }[command]
+    r = subprocess.run(KINTEACH + args, env=ENV, capture_output=True, text=True, timeout=60)
+    line = _one_line(r.stderr)
+    assert r.returncode == 2 and str(fifo) in line, r.stderr
+    rb.record("inputs", f"{command} of a FIFO", "no writer", "exit 2, one line, no hang")
