@@ -299,7 +299,12 @@ def run(
         )
     except ValueError as e:  # an out-of-range --duration or --log-rate
         raise InputError(_flag_message(str(e))) from None
-    setup = prepare(config)
+    try:
+        setup = prepare(config)
+    except InputError as e:  # e.g. an unreachable path from IK, which knows no file names
+        if e.path is not None or "primitive" in str(e):
+            raise
+        raise InputError(f"{e} (primitive {primitive}, robot {robot})") from None
     target = sys.stdout.buffer if output == "-" else output
     try:
         with RunLogWriter(

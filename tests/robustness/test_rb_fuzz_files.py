@@ -222,10 +222,11 @@ def _cli(seeds: dict[str, Path], reader: str, case: tuple[str, bytes], subproces
             return code
         inputs = [p, seeds["primitive"]] if reader != "marker CSV" else [p]
         robot = reader in ("robot.toml", "URDF")
+        sim = reader == "marker mapping"  # marker control is a simulation: it may diverge (3)
         code, _ = rb.check_cli(reader + f" ({_cli_args(seeds, reader, p, out)[0]})", kind,
                                _cli_args(seeds, reader, p, out), inputs, out,
                                subprocess_run=subprocess_run, tolerate_known=robot,
-                               allowed=(0, 2, 3) if robot else (0, 2))
+                               allowed=(0, 2, 3) if robot or sim else (0, 2))
         return code
 
 
