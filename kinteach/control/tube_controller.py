@@ -341,6 +341,9 @@ def load_tube_config(path: str | Path) -> dict[str, Any]:
     """A tube-controller TOML: top-level ``zeta``, ``omega_floor``, ``damping_every``, ``eps_t``,
     ``eps_r``, ``position_frames`` and ``[frames.<name>]`` tables (see :func:`resolve_frames`)."""
     p = Path(path)
+    from kinteach.limits import MAX_TOML_BYTES, check_size
+
+    check_size(p, MAX_TOML_BYTES, "tube config")
     try:
         doc = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:

@@ -97,6 +97,9 @@ def _number(v: Any, key: str, p: Path, *, lo: float = 0.0, hi: float = math.inf)
 def load_mapping(path: str | os.PathLike[str] | None, robot: Robot) -> MarkerMapping:
     """Read a mapping TOML (None: the robot's shipped mapping) and resolve its frames."""
     p = Path(path) if path is not None else default_mapping_path(robot)
+    from kinteach.limits import MAX_TOML_BYTES, check_size
+
+    check_size(p, MAX_TOML_BYTES, "marker mapping")
     try:
         doc = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:

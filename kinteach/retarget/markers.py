@@ -88,7 +88,12 @@ def read_markers(
     path: str | os.PathLike[str], required: Sequence[str] | None = None
 ) -> MarkerTrajectory:
     """Read and check a marker CSV (see the module docstring); ``required`` selects markers."""
+    from kinteach import limits
+
     p = Path(path)
+    limits.check_text_file(p, "marker CSV", max_bytes=limits.MAX_CSV_BYTES,
+                           max_line_bytes=limits.MAX_LINE_BYTES,
+                           max_lines=limits.MAX_DEMO_SAMPLES + 1000)  # fmt: skip
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -163,6 +163,9 @@ def load_controller_config(
     opts: dict[str, Any] = {}
     if path is not None:
         p = os.fspath(path)
+        from kinteach.limits import MAX_TOML_BYTES, check_size
+
+        check_size(p, MAX_TOML_BYTES, "controller config")
         try:
             with open(p, "rb") as f:
                 opts = tomllib.load(f)

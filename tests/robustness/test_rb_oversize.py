@@ -31,7 +31,12 @@ from kinteach.primitive import load_primitive
 from kinteach.teach.script import load_teach_script
 def _hwm():  # peak RSS of this process image, MB (ru_maxrss would carry the parent's over exec)
     return [int(x.split()[1]) for x in open("/proc/self/status") if x.startswith("VmHWM")][0] / 1024
-call = {"demo": read_demo, "primitive": load_primitive, "teach": load_teach_script}[sys.argv[1]]
+from kinteach.retarget.markers import read_markers
+from kinteach.control.tube_controller import load_tube_config
+from kinteach.sim.config import load_controller_config
+call = {"demo": read_demo, "primitive": load_primitive, "teach": load_teach_script,
+        "markers": read_markers, "tube": load_tube_config,
+        "controller": lambda p: load_controller_config(p, "ttc", {})}[sys.argv[1]]
 t0 = time.perf_counter()
 try:
     call(sys.argv[2])
@@ -119,6 +124,10 @@ CASES = {
     "NPZ of 10^7 samples": ("demo", "big.npz", None),
     "teach script of 10^6 [[force]]": ("teach", "many.toml", lambda p: _teach(p, 1_000_000)),
     "teach script of 1001 [[force]]": ("teach", "some.toml", lambda p: _teach(p, 1001)),
+    "marker CSV of 10^7 rows": ("markers", "markers.csv", _csv_rows),
+    "tube config of 2 MB": ("tube", "tube.toml", lambda p: p.write_text("x = 1\n" * 400_000)),
+    "controller config of 2 MB": ("controller", "ttc.toml",
+                                  lambda p: p.write_text("x = 1\n" * 400_000)),
     "primitive of 1500 states": ("primitive", "p1500.json", None),
     "primitive with time means x 1e6": ("primitive", "slow.json", None),
     "primitive with means 1e308": ("primitive", "far.json", None),
