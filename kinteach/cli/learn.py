@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    force_option,
+    incomplete_logs,
+    json_option,
+    output_option,
+    say,
+)
 
 
 @click.command()
@@ -79,7 +86,8 @@ def learn(
     from kinteach.primitive.ops import learn_primitive
 
     cols = [c.strip() for c in columns.split(",")] if columns else None
-    data = read_demos(demos, cols)
+    with incomplete_logs() as incomplete:
+        data = read_demos(demos, cols)
     prim, report = learn_primitive(
         data,
         n_states=n_states,
@@ -106,6 +114,7 @@ def learn(
         "converged": report.converged,
         "likelihood_fell": report.fell,
         "log_likelihood": report.log_likelihoods[-1] if report.log_likelihoods else None,
+        "truncated": incomplete["truncated"],
     }
     if as_json:
         emit_json(summary)

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    force_option,
+    incomplete_logs,
+    json_option,
+    output_option,
+    say,
+)
 
 
 def _parse_window(text: str | None):  # noqa: ANN202
@@ -68,9 +75,11 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         check_output_path(output, force=force)
     prim = load_primitive(primitive)
     names = [d.strip() for d in dims.split(",") if d.strip()] if dims else None
+    with incomplete_logs() as incomplete:
+        new_demo = read_demo(demo, primitive=prim)
     new, report = refine_primitive(
         prim,
-        read_demo(demo, primitive=prim),
+        new_demo,
         eta=eta,
         window=win,
         dims=names,
@@ -88,6 +97,7 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         "split_states": list(report.split_states),
         "states": new.model.n_states,
         "iterations": report.iterations,
+        "truncated": incomplete["truncated"],
     }
     if as_json:
         emit_json(summary)

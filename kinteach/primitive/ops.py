@@ -369,6 +369,10 @@ def generate_primitive(
         raise InputError(f"--epsilon must be >= 0, got {epsilon}")
     if blend not in (None, "smooth", "eq1"):
         raise InputError(f"--blend must be 'smooth' or 'eq1', got {blend!r}")
+    if dt is not None:
+        from kinteach.limits import check_generated_samples
+
+        check_generated_samples(prim.model.means, prim.model.covariances, dt, None)
     return generate(prim.model, method=method, dt=dt, epsilon=epsilon, blend=blend)
 
 
