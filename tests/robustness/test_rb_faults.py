@@ -73,7 +73,9 @@ def _sig_name(sig: int) -> str:
 @pytest.mark.parametrize("sig", SIGNALS, ids=_sig_name)
 @pytest.mark.parametrize("command", ["learn", "refine"])
 def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig: int) -> None:  # noqa: ANN001
-    """SIGINT/SIGTERM during learn or refine: non-zero exit, no output file, no temp file."""
+    """SIGINT/SIGTERM during learn or refine: 130/143, no output file, no temp file. refine on
+    the primitive's clock has no EM left and finishes within ~0.5 s, so its signal comes 0.25 s
+    in (imports, reading the 30k-sample demo, the DTW); learn's after 1.5 s of EM."""
     out = tmp_path / "p.json"
     if command == "learn":
         # 120 states on 30k samples: ~6 s of EM (40 states finished within 1.5 s once the
@@ -88,12 +90,13 @@ def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig
             subprocess.run([sys.executable, "-m", "kinteach", "learn", str(small), "--states",
                             "90", "-o", str(prim)], env=ENV, check=True, capture_output=True)
         args = ["refine", str(prim), str(work["demo"]), "--eta", "0.5", "-o", str(out)]
-    code, err = _interrupt(args, 1.5, sig, tmp_path)
+    delay = 1.5 if command == "learn" else 0.25
+    code, err = _interrupt(args, delay, sig, tmp_path)
     assert code == EXIT[sig], err
     assert "Traceback" not in err, err
     assert not out.exists()
     assert _leftovers(tmp_path) == []
-    rb.record("faults", f"{_sig_name(sig)} during {command}", "signal after 1.5 s",
+    rb.record("faults", f"{_sig_name(sig)} during {command}", f"signal after {delay} s",
               f"exit {code}, no output, no temp file")
 
 
