@@ -112,7 +112,7 @@ def bench(label, seqs):
     pk = np.array([peaks(t, X) for t, X in seqs])
     v_demo, a_demo = pk.mean(axis=0)
     T_demo = float(np.median([t[-1] for t, _ in seqs]))
-    print(f"\n{label}: {len(seqs)} demos, durations {[round(t[-1], 2) for t, _ in seqs]} s")
+    print(f"\n{label}: {len(seqs)} demos, durations {[round(float(t[-1]), 2) for t, _ in seqs]} s")
     print(
         f"{'N':>3} {'variant':<22} {'rms_mm':>7} {'v_peak':>7} {'a_peak':>7} {'tube':>6} {'T':>5}"
     )
@@ -128,22 +128,12 @@ def bench(label, seqs):
                 rows.append(
                     row(f"{mode}/{blend}", g.t, g.mean, g.var, ref, spread, v_demo, a_demo, T_demo)
                 )
-            if mode == "aligned":
-                for blend in ("eq1", "smooth"):
-                    g = generate(model, method="duration", blend=blend)
-                    rows.append(
-                        row(
-                            f"duration/{blend}",
-                            g.t,
-                            g.mean,
-                            g.var,
-                            ref,
-                            spread,
-                            v_demo,
-                            a_demo,
-                            T_demo,
-                        )
-                    )
+            # seed 000's duration method: its per-state phase aligns the demos through the
+            # HMM's segmentation (on raw time), beside DTW's alignment
+            for blend in ("eq1", "smooth"):
+                g = generate(model, method="duration", blend=blend)
+                name = f"{mode}/duration/{blend}"
+                rows.append(row(name, g.t, g.mean, g.var, ref, spread, v_demo, a_demo, T_demo))
         u, mean, var = gmr_mean(aligned, N)
         rows.append(row("gmr (aligned)", u, mean, var, ref, spread, v_demo, a_demo, T_demo))
         for r in rows:
