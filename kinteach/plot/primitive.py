@@ -1,6 +1,7 @@
 """Primitives with their demonstrations, as in [Saveriano2015] Fig. 2 and [Lee2011] Fig. 6.
 
-One panel per spatial dim against time: the demonstrations (black dashed), each state's Gaussian
+One panel per spatial dim against time: the demonstrations (black dashed; on the primitive's
+time axis when it was learned on aligned time), each state's Gaussian
 as the 2-sigma ellipse of its ``[t, dim]`` block of ``Sigma_i`` (blue), the generated mean
 (red solid) and its tube ``mean +- delta`` (shaded). Then a 2-D panel of the first two dims
 (x-y for a position primitive): demos, the 2-sigma ellipses of the spatial ``[dim0, dim1]``
@@ -49,6 +50,21 @@ def _trajectory(prim, method: str):  # noqa: ANN001, ANN202 - Primitive -> hmm T
 
 ELLIPSE_COLOUR = "tab:blue"
 MEAN_COLOUR = "tab:red"
+
+
+def _on_axis(prims, trajs, t: np.ndarray, X: np.ndarray):  # noqa: ANN001, ANN202
+    """A demo on the first primitive's time axis: warped by DTW onto its generated mean when
+    the primitive was learned on aligned (or scaled) time, so demos and states line up; as
+    recorded for a raw-time primitive or without one."""
+    if not prims:
+        return t, X
+    mode = str(prims[0].provenance.get("time", {}).get("mode", "raw"))
+    if mode not in ("aligned", "scaled") or len(t) < 2:
+        return t, X
+    from kinteach.hmm.align import align_to
+
+    grid, Xa, _ = align_to(trajs[0].mean, prims[0].model.dt, t, X, mode)
+    return grid, Xa
 
 
 def _mean_colours(n: int) -> list:
@@ -111,8 +127,8 @@ def plot_primitive(
         raise InputError("nothing to plot: give primitives (.json) and/or demonstrations")
     dims, units = _dims_of(prims, demos)
     D = len(dims)
-    demo_data = [(d.t - d.t[0], _demo_columns(d, dims)) for d in demos]
     trajs = [_trajectory(p, method) for p in prims]
+    demo_data = [_on_axis(prims, trajs, d.t - d.t[0], _demo_columns(d, dims)) for d in demos]
     n_panels = D + (1 if D >= 2 else 0)
     cols = 1 if n_panels == 1 else 2
     rows = math.ceil(n_panels / cols)
