@@ -84,7 +84,7 @@ PICK = Path(__file__).resolve().parents[1] / "primitives" / "pick.json"
         ("covariance 1e200", lambda m: m["covariances"][0][1].__setitem__(1, 1e200), "covariance"),
         (
             "long generation",
-            lambda m: [r.__setitem__(0, r[0] * 2000) for r in m["means"]],
+            lambda m: [r.__setitem__(0, r[0] * 3000) for r in m["means"]],  # ~3e6 samples
             "samples; at most",
         ),
     ],

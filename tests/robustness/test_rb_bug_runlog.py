@@ -77,7 +77,8 @@ def test_a_truncated_log_is_used_only_with_a_warning(seeds, tmp_path: Path) -> N
     ):
         p = tmp_path / f"{args[0]}.json"
         code, out, err = _kinteach([*args, "-o", str(p), "--json"])
-        warn = [ln for ln in err.splitlines() if "warning" in ln]
+        # refine may add its own fit warnings (this seed log lasts far longer than the primitive)
+        warn = [ln for ln in err.splitlines() if "warning" in ln and "truncated" in ln]
         assert code == 0 and len(warn) == 1 and str(log) in warn[0], err
         assert "truncated" in warn[0] and json.loads(out)["truncated"] is True
         assert p.exists()
@@ -90,8 +91,8 @@ def test_a_truncated_log_is_used_only_with_a_warning(seeds, tmp_path: Path) -> N
 
 
 def test_an_intact_log_gives_no_warning(seeds, tmp_path: Path) -> None:  # noqa: ANN001
-    """The same log uncut: refine says nothing on stderr but its summary and truncated
-    false."""
+    """The same log uncut: refine says nothing of truncation on stderr (only that the log
+    lasts longer than the primitive) and its summary has truncated false."""
     import json
 
     log = _seed_log(tmp_path / "whole.mcap", 3000)
@@ -99,5 +100,5 @@ def test_an_intact_log_gives_no_warning(seeds, tmp_path: Path) -> None:  # noqa:
     code, out, err = _kinteach(
         ["refine", str(seeds["primitive"]), str(log), "--eta", "0.5", "-o", str(p), "--json"]
     )
-    assert code == 0 and "warning" not in err, err
+    assert code == 0 and "truncated" not in err, err
     assert json.loads(out)["truncated"] is False
