@@ -38,7 +38,7 @@ def show(primitive, as_json):
     con.print(
         f"frame {s['frame']}  dims {', '.join(s['dims'])} [{', '.join(s['units'])}]  "
         f"{s['states']} states x {s['gaussians']} gaussian(s)  dt {s['sample_period_s']:.4g} s"
-        f"  duration {s['duration_s']:.2f} s"
+        f"  duration {s['duration_s']:.2f} s  time {s['time_axis']}  blend {s['blend']}"
     )
     prov = s["provenance"]
     for src in prov.get("sources", []):

@@ -25,6 +25,8 @@ zeta       ``zeta_i(t)``, state responsibility on the temporal sequence ([Lee201
 w^e        weight of sequence e in weighted Baum-Welch
 eta        forgetting factor: weight of the new demo in a refinement, ``1 - eta`` the old model
 delta      tube radius ``3 sqrt(s|tS) + epsilon`` ([Lee2011] eq. 4)
+u          the common time axis demos are aligned onto [s] (``align``), ``u = w_e(t)``
+tau        per-state phase in [0, 1] ([Saveriano2015] III-A, ``phase``)
 =========  ==================================================================================
 
 Public API:
@@ -32,7 +34,10 @@ Public API:
 - ``HMM`` (model), ``learn(sequences, n_states, ...) -> (HMM, FitReport)``
 - ``generate(model, method=..., dt=..., epsilon=...) -> Trajectory``, ``duration``,
   ``tube_radius``
-- ``refine(model, t, X, eta=..., window=...) -> (HMM, RefineReport)``
+- ``refine(model, t, X, eta=..., window=...) -> (HMM, RefineReport)`` (on the primitive's
+  clock: ``segments``)
+- ``align.align_demos(sequences, mode)`` / ``align.align_to(reference, dt, t, X)``: demos on one
+  time axis; ``blend``: how generation weighs the states (smooth, or eq. 1 as printed)
 - ``loglikelihood(model, X)``, ``viterbi(model, X)``, ``posterior(model, X)`` and the
   concatenated-sequence ``forward_backward(logB, lengths, pi, A) -> Posterior``
 

@@ -38,6 +38,8 @@ def primitive_summary(prim: Primitive) -> dict[str, Any]:
         "gaussians": m.n_gaussians,
         "sample_period_s": m.dt,
         "duration_s": float(duration(m)),
+        "time_axis": str(prim.provenance.get("time", {}).get("mode", "raw")),
+        "blend": m.blend,
         "provenance": dict(prim.provenance),
         "state_table": states,
     }
