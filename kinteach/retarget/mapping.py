@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import tomllib
+from kinteach._toml import tomllib
 
 from kinteach.errors import InputError
 from kinteach.teach.fields import is_finite_number

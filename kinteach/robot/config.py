@@ -17,7 +17,6 @@ joint_kp = { joint_a1 = 2000.0 }
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,13 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from kinteach._toml import tomllib
 from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
 from kinteach.errors import InputError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 TOP_KEYS = ("name", "description", "frames", "home", "home_deg", "dynamics", "gains")
 DYNAMICS_KEYS = ("armature", "damping")

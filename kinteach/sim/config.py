@@ -148,7 +148,7 @@ def load_controller_config(
     ``overrides`` (the flags given, None values dropped) replace the file's keys. The merged
     options are validated for ``controller`` (InputError naming the key and the file).
     """
-    import tomllib
+    from kinteach._toml import tomllib
 
     opts: dict[str, Any] = {}
     if path is not None:

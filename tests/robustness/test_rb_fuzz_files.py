@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 import rb_helpers as rb
 import toml_dump
-import tomllib
+from kinteach._toml import tomllib
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
