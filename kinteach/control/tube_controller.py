@@ -80,8 +80,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from kinteach._toml import tomllib
 
+from kinteach._toml import tomllib
 from kinteach.control.damping import DEFAULT_OMEGA_FLOOR, DEFAULT_ZETA
 from kinteach.control.damping import double_diagonalization_damping as _dd
 from kinteach.control.interface import ControllerContext, MassMatrixView, default_joint_gains

@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from kinteach._toml import tomllib
-
 from kinteach.errors import InputError
 from kinteach.teach.fields import is_finite_number
 

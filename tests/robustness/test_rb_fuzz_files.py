@@ -19,10 +19,10 @@ from pathlib import Path
 import pytest
 import rb_helpers as rb
 import toml_dump
-from kinteach._toml import tomllib
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from kinteach._toml import tomllib
 from kinteach.primitive import load_primitive
 from kinteach.primitive.io import content_hash
 from kinteach.retarget.markers import MARKER_SET, read_markers
