@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from kinteach.robot.robot import Robot
     from kinteach.robot.urdf import Shape
 
+WORLD_LINK = "world"  # a root link of this name is the world (ROS's fixed-base convention)
 EXCLUDE_HOPS = 2  # link pairs at most this many moving joints apart do not collide
 OBSTACLE_SHAPES = ("box", "sphere", "cylinder", "capsule")
 OBSTACLE_SIZE_LEN = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2}
@@ -127,10 +128,18 @@ def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:  # no
     elif shape.kind == "sphere":
         g.type, g.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.size[0], 0, 0]
     else:
+        from kinteach.robot.meshes import collision_hull, load_mesh
+
+        data = load_mesh(shape.mesh, shape.size)
+        if not visual:
+            data = collision_hull(data)
         mesh = spec.add_mesh()
         mesh.name = f"{name}_mesh"
-        mesh.file = str(shape.mesh)
-        mesh.scale = shape.size
+        mesh.uservert = data.vertices.ravel()
+        mesh.userface = data.faces.ravel()
+        # a visual mesh may be an open surface: its "volume" would be meaningless (geoms carry
+        # no mass here), so MuJoCo treats every mesh as a shell
+        mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
         g.type, g.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh.name
     g.mass = 0.0
     if visual:
@@ -212,11 +221,14 @@ def build_mujoco(
 
     def add_link(parent_body, name: str, T_parent_link: np.ndarray, joint) -> None:  # noqa: ANN001
         link = urdf.links[name]
-        body = parent_body.add_body()
-        body.name = name
-        body.pos = T_parent_link[:3, 3]
-        body.quat = quat_of(T_parent_link[:3, :3])
-        set_inertial(body, link)
+        if joint is None and name == WORLD_LINK:  # a fixed-base URDF's `world` is MuJoCo's world
+            body = parent_body
+        else:
+            body = parent_body.add_body()
+            body.name = name
+            body.pos = T_parent_link[:3, 3]
+            body.quat = quat_of(T_parent_link[:3, :3])
+            set_inertial(body, link)
         if joint is not None and joint.type != "fixed":
             jt = body.add_joint()
             jt.name = joint.name

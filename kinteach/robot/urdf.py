@@ -7,7 +7,8 @@ result is an implementation independent of Pinocchio's and yourdfpy's parsers, w
 compare it against.
 
 Supported: joint types revolute, continuous, prismatic, fixed; ``<mimic>``; shapes box, cylinder,
-sphere and mesh (STL/OBJ, inside the robot's folder). Not URDF, so refused: ``<capsule>``.
+sphere and mesh (STL, OBJ, DAE; ``package://``, ``file://`` and relative names resolved as ROS
+does, ``kinteach.robot.packages``). Not URDF, so refused: ``<capsule>``.
 Frames: ``T_a_b`` is the pose of frame b in frame a as a (4, 4) homogeneous matrix; URDF ``rpy``
 is R = Rz(yaw) Ry(pitch) Rx(roll).
 """
@@ -21,6 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from kinteach.errors import InputError
+from kinteach.robot.meshes import check_suffix
+from kinteach.robot.packages import PackageResolver
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
 MAX_LINK_MASS_KG = 1e4
@@ -29,7 +32,10 @@ industrial arm's heaviest link is a few hundred kg); beyond it the simulation is
 (1e300 kg also overflows products of mass and length)."""
 MAX_LINK_INERTIA_KGM2 = 1e4
 """Largest principal moment of inertia accepted, kg m^2 (10 t at 1 m)."""
-MESH_SUFFIXES = (".stl", ".obj")
+INERTIA_ROUNDING_KGM2 = 1e-6
+"""Inertia tensors off by at most this much (a slightly negative moment, a triangle inequality
+missed by rounding: CAD exports print few digits) are repaired, and reported; larger errors are
+refused. 1e-6 kg m^2 is a 30 g, 1 cm link's moment: far below any link that matters."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,6 +112,7 @@ class Urdf:
     links: dict[str, Link]
     joints: dict[str, Joint]
     root: str
+    notes: tuple[str, ...] = ()  # what was repaired or completed, one line each
 
     def child_joints(self, link: str) -> list[Joint]:
         """Joints whose parent is ``link``, in file order."""
@@ -129,12 +136,22 @@ def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
     )
 
 
+def _repaired_inertia(I: np.ndarray) -> np.ndarray:
+    """The nearest valid tensor: moments clipped at 0, the smallest raised to the triangle."""
+    lam, V = np.linalg.eigh(I)
+    lam = np.maximum(lam, 0.0)
+    lam[0] = max(lam[0], lam[2] - lam[1])
+    return V @ np.diag(lam) @ V.T
+
+
 class _Reader:
     """Parses one file; every error names it."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, resolver: PackageResolver) -> None:
         self.path = path
         self.folder = path.parent.resolve()
+        self.resolver = resolver
+        self.notes: list[str] = []
 
     def fail(self, message: str) -> InputError:
         return InputError(message, path=self.path)
@@ -160,18 +177,10 @@ class _Reader:
         return T
 
     def mesh_path(self, filename: str) -> Path:
-        name = filename
-        if name.startswith("package://"):  # package://<pkg>/<rest>: <rest> inside the folder
-            name = name[len("package://") :].partition("/")[2]
-        elif name.startswith("file://"):
-            name = name[len("file://") :]
-        p = (self.folder / name).resolve()
-        if not p.is_relative_to(self.folder):
-            raise self.fail(f"mesh {filename!r} escapes the robot's folder {self.folder}")
-        if p.suffix.lower() not in MESH_SUFFIXES:
-            raise self.fail(f"mesh {filename!r}: only {', '.join(MESH_SUFFIXES)} meshes are read")
-        if not p.is_file():
-            raise self.fail(f"mesh {filename!r} not found (looked for {p})")
+        if not filename:
+            raise self.fail("<mesh> needs attribute 'filename'")
+        p = self.resolver.resolve(filename, self.path)
+        check_suffix(p, filename, self.path)
         return p
 
     def shape(self, el: ET.Element, link: str, materials: dict[str, tuple]) -> Shape:
@@ -232,6 +241,16 @@ class _Reader:
                 f"moment {float(lam[-1]):g} kg m^2; at most {MAX_LINK_MASS_KG:g} kg and "
                 f"{MAX_LINK_INERTIA_KGM2:g} kg m^2)"
             )
+        fixable = (
+            lam[0] >= -INERTIA_ROUNDING_KGM2 and lam[0] + lam[1] >= lam[2] - INERTIA_ROUNDING_KGM2
+        )
+        if mass >= 0 and fixable and (lam[0] < -tol or not triangle):
+            I = _repaired_inertia(I)
+            self.notes.append(
+                f"link {link!r}: inertia repaired (principal moments {np.round(lam, 9).tolist()} "
+                "kg m^2 violated positivity or the triangle inequality by rounding)"
+            )
+            lam, triangle = np.linalg.eigvalsh(I), True
         if mass < 0 or lam[0] < -tol or not triangle:
             raise self.fail(
                 f"link {link!r}: implausible inertial (mass {mass} kg, principal moments "
@@ -265,11 +284,18 @@ class _Reader:
             axis = axis / np.linalg.norm(axis)
         lim = el.find("limit")
         lower, upper, velocity, effort = -np.inf, np.inf, np.inf, np.inf
+        if jtype == "fixed":
+            lim = None  # a fixed joint's limits mean nothing (exporters write zeros there)
         if lim is not None:
             velocity = (
                 float(self.floats(lim, "velocity", 1, "inf")[0]) if lim.get("velocity") else np.inf
             )
             effort = float(self.floats(lim, "effort", 1)[0]) if lim.get("effort") else np.inf
+            for what, v in (("velocity", velocity), ("effort", effort)):
+                if v == 0.0:  # "unknown" in many exported URDFs; a limit of 0 cannot move
+                    self.notes.append(f"joint {name!r}: <limit {what}=0> read as no limit")
+            velocity = np.inf if velocity == 0.0 else velocity
+            effort = np.inf if effort == 0.0 else effort
             if jtype in ("revolute", "prismatic"):
                 lower = float(self.floats(lim, "lower", 1, "0")[0])
                 upper = float(self.floats(lim, "upper", 1, "0")[0])
@@ -332,6 +358,7 @@ class _Reader:
             links,
             joints,
             self.check_tree(links, joints),
+            tuple(self.notes),
         )
 
     def check_tree(self, links: dict[str, Link], joints: dict[str, Joint]) -> str:
@@ -360,11 +387,12 @@ class _Reader:
         return roots[0]
 
 
-def read_urdf(path: Path, text: str | None = None) -> Urdf:
-    """Parse the URDF at ``path`` (or ``text``, with ``path`` used for messages and meshes)."""
+def read_urdf(path: Path, text: str | None = None, resolver: PackageResolver | None = None) -> Urdf:
+    """Parse the URDF at ``path`` (or ``text``, with ``path`` used for messages and meshes);
+    ``resolver`` finds ``package://`` meshes (default: ROS's search, no --package-dir)."""
     if text is None:
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as e:
             raise InputError(f"cannot read URDF: {e.strerror or e}", path=path) from None
-    return _Reader(path).read(text)
+    return _Reader(path, resolver or PackageResolver()).read(text)

@@ -152,7 +152,8 @@ def test_bad_robot_toml(tmp_path: Path, toml: str, needle: str) -> None:
             '<capsule radius="0.03" length="0.5"/>',
             "capsule",
         ),
-        ('<box size="0.4 0.04 0.04"/>', '<mesh filename="../../outside.stl"/>', "escapes"),
+        ('<box size="0.4 0.04 0.04"/>', '<mesh filename="../../outside.stl"/>', "not found"),
+        ('<box size="0.4 0.04 0.04"/>', '<mesh filename="package://arm/../../x.stl"/>', "arm"),
         ('<box size="0.4 0.04 0.04"/>', '<mesh filename="package://arm/none.stl"/>', "not found"),
         (
             'type="revolute">\n    <parent link="link1"/>',
@@ -173,7 +174,8 @@ def test_bad_urdf(tmp_path: Path, old: str, new: str, needle: str) -> None:
 
 
 def test_stl_mesh_inside_folder(tmp_path: Path) -> None:
-    """An STL mesh inside the robot's folder is read into the MuJoCo model (a 0.1 m tetrahedron)."""
+    """An STL mesh named by a path relative to the URDF is read into the MuJoCo model (a 0.1 m
+    tetrahedron)."""
     import struct
 
     tri = [
@@ -188,7 +190,7 @@ def test_stl_mesh_inside_folder(tmp_path: Path) -> None:
         for t in tri:
             f.write(struct.pack("<12fH", 0, 0, 0, *[c for v in t for c in v], 0))
     text = TWO_LINK.replace(
-        '<box size="0.4 0.04 0.04"/>', '<mesh filename="package://arm/meshes/tet.stl"/>'
+        '<box size="0.4 0.04 0.04"/>', '<mesh filename="meshes/tet.stl"/>'
     )
     r = load_robot(str(_write(tmp_path, text)))
     mj = r.mujoco()

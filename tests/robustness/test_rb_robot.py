@@ -82,28 +82,27 @@ def test_urdf_pinocchio_refuses(seeds, tmp_path: Path) -> None:  # noqa: ANN001
 
 
 MESHES = {
-    "parent folder (../)": "../../../etc/passwd.stl",
-    "absolute path": "/etc/hostname.stl",
-    "package:// with ../": "package://pkg/../../../outside.stl",
-    "file:// absolute": "file:///etc/a.stl",
-    "symlink out of the folder": "link.stl",
+    "parent folder (../), missing": ("../../../etc/passwd.stl", "not found"),
+    "absolute path, missing": ("/etc/hostname.stl", "not found"),
+    "package:// with ../ out of the package": ("package://pkg/../../../outside.stl", "pkg"),
+    "package:// of an unknown package": ("package://nopkg/a.stl", "package 'nopkg' not found"),
+    "file:// absolute, missing": ("file:///etc/a.stl", "not found"),
+    "unknown URL scheme": ("http://example.com/a.stl", "only package://"),
 }
 
 
 @pytest.mark.parametrize("kind", sorted(MESHES))
-def test_mesh_paths_stay_in_the_robot_folder(seeds, tmp_path: Path, kind: str) -> None:  # noqa: ANN001
-    """A mesh filename that resolves outside the robot's folder (by ../, an absolute path, a
-    package:// or file:// URL, or a symlink) is refused, naming the URDF and 'escapes'."""
+def test_bad_mesh_paths_are_refused(seeds, tmp_path: Path, kind: str) -> None:  # noqa: ANN001
+    """A mesh filename that names no file (resolved as ROS does: relative to the URDF, absolute,
+    file://, package:// within its package) is refused in one line naming the URDF and why."""
     import rb_helpers as rb
 
+    name, needle = MESHES[kind]
     u = seeds["robot_dir"].joinpath("robot.urdf").read_text()
     u = re.sub(r'<cylinder radius="[^"]*" length="[^"]*"/>',
-               f'<mesh filename="{MESHES[kind]}"/>', u, count=1)
+               f'<mesh filename="{name}"/>', u, count=1)
     d = _robot_dir(seeds, tmp_path, urdf=u)
-    outside = tmp_path / "outside.stl"
-    outside.write_bytes(b"solid x\nendsolid x\n")
-    (d / "link.stl").symlink_to(outside)
-    with pytest.raises(InputError, match="escapes the robot's folder") as e:
+    with pytest.raises(InputError, match=re.escape(needle)) as e:
         _load(d)
-    assert "robot.urdf" in str(e.value)
+    assert "robot.urdf" in str(e.value) and "\n" not in str(e.value)
     rb.record("library", "URDF mesh path", kind, rb.REJECTED)
