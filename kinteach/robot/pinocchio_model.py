@@ -26,6 +26,8 @@ def build_pinocchio(urdf: Urdf, urdf_text: str, mimic: bool | None = None) -> pi
 
     if mimic is None:
         mimic = any(j.mimic is not None for j in urdf.joints.values())
+    if any(j.type == "continuous" for j in urdf.joints.values()):
+        urdf_text = continuous_as_revolute(urdf_text)
     try:
         model = pin.buildModelFromXML(urdf_text, mimic=mimic)
     except (RuntimeError, ValueError) as e:
@@ -34,6 +36,32 @@ def build_pinocchio(urdf: Urdf, urdf_text: str, mimic: bool | None = None) -> pi
     if missing:
         raise InputError(f"Pinocchio dropped links {missing}", path=urdf.path)
     return model
+
+
+UNBOUNDED_RAD = 1e6  # the "limits" Pinocchio gets for a continuous joint (kinteach keeps +-inf)
+
+
+def continuous_as_revolute(urdf_text: str) -> str:
+    """The URDF with each continuous joint as a revolute one without effective limits.
+
+    Pinocchio models a continuous joint by (cos q, sin q): nq = 2 for nv = 1, where kinteach's q
+    has one angle per joint (and MuJoCo an unlimited hinge). A revolute joint with limits
+    +-``UNBOUNDED_RAD`` has the same kinematics and dynamics with nq = nv = 1.
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(urdf_text)
+    for el in root.findall("joint"):
+        if el.get("type") == "continuous":
+            el.set("type", "revolute")
+            lim = el.find("limit")
+            if lim is None:
+                lim = ET.SubElement(el, "limit")
+            lim.set("lower", repr(-UNBOUNDED_RAD))
+            lim.set("upper", repr(UNBOUNDED_RAD))
+            lim.set("effort", lim.get("effort") or "0")
+            lim.set("velocity", lim.get("velocity") or "0")
+    return ET.tostring(root, encoding="unicode")
 
 
 def actuated_joint_names(model: pin.Model) -> tuple[str, ...]:

@@ -8,7 +8,7 @@ mapped by joint name (DESIGN.md 6).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -16,16 +16,22 @@ import numpy as np
 
 from kinteach.errors import InputError
 from kinteach.robot.config import RobotConfig, per_joint, read_config, resolve_gains
+from kinteach.robot.packages import PackageResolver
 from kinteach.robot.urdf import Urdf, read_urdf
 
 if TYPE_CHECKING:
     import pinocchio as pin
 
+    from kinteach.robot.catalog import NamedRobot
     from kinteach.robot.dynamics import CoupledDynamics
     from kinteach.robot.mujoco_model import MujocoRobot, Obstacle
 
 URDF_NAME = "robot.urdf"
 CONFIG_NAME = "robot.toml"
+HOME_MAX_CONDITION = 50.0
+"""An SRDF pose is taken as home when its ee Jacobian's condition number (rotation rows scaled
+by the reach, kinteach.robot.defaults) is at most this; a singular one (a stretched arm) gives way
+to the computed well-conditioned pose."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +66,8 @@ class Robot:
     damping: np.ndarray
     urdf: Urdf
     description: str = ""
+    notes: tuple[str, ...] = ()  # what loading repaired, completed, locked or defaulted
+    locked: Mapping[str, float] = field(default_factory=dict)  # joints fixed at these values
 
     @property
     def nq(self) -> int:
@@ -124,47 +132,94 @@ def available_robots() -> list[str]:
     return sorted(p.name for p in root.iterdir() if (p / URDF_NAME).is_file())
 
 
-def _find_urdf(spec: str) -> Path:
+def _find_urdf(spec: str) -> tuple[Path, NamedRobot | None]:
     from kinteach.resources import data_dir
+    from kinteach.robot.catalog import named_robots, urdf_of
 
     p = Path(spec)
     looks_like_path = p.suffix.lower() == ".urdf" or "/" in spec or "\\" in spec or p.exists()
     if not looks_like_path:
         if spec in available_robots():
-            return data_dir("robots") / spec / URDF_NAME
+            return data_dir("robots") / spec / URDF_NAME, None
+        named = named_robots()
+        if spec in named:
+            return urdf_of(named[spec]), named[spec]
         raise InputError(
             f"unknown robot {spec!r}; available: {', '.join(available_robots()) or '(none)'}"
-            " (or give a path to a .urdf)"
+            f"; with example-robot-data: {', '.join(named)} (or give a path to a .urdf)"
         )
     if p.is_dir():
         p = p / URDF_NAME
     if not p.is_file():
         raise InputError("URDF file not found", path=p)
-    return p
+    return p, None
 
 
-def load_robot(spec: str, frames: Mapping[str, str] | None = None) -> Robot:
-    """Load a shipped robot by name ("lwr4", "justin19") or a URDF by path.
+def load_robot(
+    spec: str,
+    frames: Mapping[str, str] | None = None,
+    package_dirs: Mapping[str, str] | None = None,
+) -> Robot:
+    """Load a shipped robot by name ("lwr4", "justin19"), a named robot of example-robot-data
+    ("panda", "ur5", ...: ``kinteach.robot.catalog``) or a URDF by path.
 
     A robot.toml beside the URDF is read if present. ``frames`` (semantic name -> link, e.g. from
-    ``--frame ee=LINK``) override and extend its [frames]. Raises InputError (naming the file) for
-    an unknown robot, a missing or malformed file, an unknown TOML key, an unknown link or joint,
-    a home outside the limits, or a mesh path escaping the robot's folder.
+    ``--frame ee=LINK``) override and extend its [frames]. ``package_dirs`` (NAME -> folder, from
+    ``--package-dir``) resolve ``package://`` meshes first (``kinteach.robot.packages``). Without
+    a robot.toml (or without its [frames] / [home]), ``ee``, ``elbow`` and the home pose are
+    ``kinteach.robot.defaults``'. A named robot's joints off its arm are locked at home
+    (``kinteach.robot.lock``). Raises InputError (naming the file) for an unknown robot, a
+    missing or malformed file, an unknown TOML key, an unknown link or joint, a home outside the
+    limits, or a mesh that cannot be found or read.
     """
-    urdf_path = _find_urdf(str(spec))
+    from kinteach.robot.defaults import default_frames, main_chain
+
+    urdf_path, named = _find_urdf(str(spec))
     try:
         text = urdf_path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"cannot read URDF: {e}", path=urdf_path) from None
-    urdf = read_urdf(urdf_path, text)
+    resolver = PackageResolver(dict(package_dirs or {}))
+    urdf = read_urdf(urdf_path, text, resolver)
     toml_path = urdf_path.parent / CONFIG_NAME
-    cfg = read_config(toml_path) if toml_path.is_file() else RobotConfig()
+    use_toml = named is None and toml_path.is_file()
+    cfg = read_config(toml_path) if use_toml else RobotConfig()
     where = cfg.path or urdf_path
 
     from kinteach.robot.pinocchio_model import actuated_joint_names, build_pinocchio
 
     joints = actuated_joint_names(build_pinocchio(urdf, text))
-    all_frames = {**cfg.frames, **dict(frames or {})}
+    notes = list(urdf.notes)
+    defaults: dict[str, str] = {}
+    if not cfg.frames:
+        defaults = default_frames(urdf, joints)
+        if named is not None and named.ee is not None:
+            defaults["ee"] = named.ee
+            chain = _chain_to(urdf, joints, named.ee)
+            if len(chain) >= 3:
+                defaults["elbow"] = urdf.joints[chain[len(chain) // 2]].child
+        if defaults:
+            notes.append("default frames " + ", ".join(f"{k}={v}" for k, v in defaults.items()))
+    locked: dict[str, float] = {}
+    srdf: dict[str, float] = {}
+    if named is not None:
+        from kinteach.robot.catalog import srdf_home
+        from kinteach.robot.lock import lock_joints
+
+        srdf = srdf_home(named)
+        arm = named.arm or tuple(
+            _chain_to(urdf, joints, defaults.get("ee", "")) or main_chain(urdf, joints)
+        )
+        for n in joints:
+            if n not in arm:
+                j = urdf.joints[n]
+                locked[n] = float(np.clip(srdf.get(n, 0.0), j.lower, j.upper))
+        if locked:
+            text = lock_joints(text, locked, urdf_path)
+            urdf = read_urdf(urdf_path, text, resolver)
+            joints = actuated_joint_names(build_pinocchio(urdf, text))
+            notes.append(f"locked {len(locked)} joints off the arm: {', '.join(locked)}")
+    all_frames = {**defaults, **cfg.frames, **dict(frames or {})}
     for sem, link in all_frames.items():
         if link not in urdf.links:
             src = cfg.path if sem in cfg.frames and sem not in (frames or {}) else urdf_path
@@ -176,10 +231,25 @@ def load_robot(spec: str, frames: Mapping[str, str] | None = None) -> Robot:
     J = [urdf.joints[n] for n in joints]
     q_min = np.array([j.lower for j in J])
     q_max = np.array([j.upper for j in J])
+    if not cfg.home and "ee" in all_frames and not use_toml:
+        from kinteach.robot.defaults import home_condition, well_conditioned_home
+
+        model = build_pinocchio(urdf, text)
+        fid = model.getFrameId(all_frames["ee"])
+        q_srdf = np.clip([srdf.get(n, 0.0) for n in joints], q_min, q_max)
+        if srdf and home_condition(model, fid, q_srdf) <= HOME_MAX_CONDITION:
+            q_home = q_srdf
+            notes.append(f"home from the SRDF group_state {named.state!r} (within the limits)")
+        else:
+            q_home = well_conditioned_home(model, fid, q_min, q_max)
+            notes.append("home: a well-conditioned pose of the ee (kinteach.robot.defaults)")
+        cfg = RobotConfig(
+            **{**_fields(cfg), "home": dict(zip(joints, map(float, q_home), strict=True))}
+        )
     home = _home(cfg, joints, q_min, q_max, where)
     urdf_damping = {n: urdf.joints[n].damping for n in joints}
     return Robot(
-        name=cfg.name or urdf.name,
+        name=cfg.name or (named.name if named is not None else urdf.name),
         urdf_path=urdf_path,
         urdf_text=text,
         joint_names=joints,
@@ -195,8 +265,28 @@ def load_robot(spec: str, frames: Mapping[str, str] | None = None) -> Robot:
             urdf_damping if cfg.damping is None else cfg.damping, joints, "dynamics.damping", where
         ),
         urdf=urdf,
-        description=cfg.description,
+        description=cfg.description or (named.description if named is not None else ""),
+        notes=tuple(notes),
+        locked=locked,
     )
+
+
+def _fields(cfg: RobotConfig) -> dict[str, Any]:
+    return {k: getattr(cfg, k) for k in RobotConfig.__dataclass_fields__}
+
+
+def _chain_to(urdf: Urdf, joints: tuple[str, ...], link: str) -> list[str]:
+    """Actuated joints on the path from the root to ``link``, root first ([] if unknown)."""
+    parent = {j.child: j for j in urdf.joints.values()}
+    if link not in urdf.links:
+        return []
+    out = []
+    while link in parent:
+        j = parent[link]
+        if j.name in joints:
+            out.append(j.name)
+        link = j.parent
+    return out[::-1]
 
 
 def _home(

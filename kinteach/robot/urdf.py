@@ -310,7 +310,7 @@ class _Reader:
         damping = 0.0 if dyn is None else float(self.floats(dyn, "damping", 1, "0")[0])
         mim = el.find("mimic")
         mimic = None
-        if mim is not None:
+        if mim is not None and jtype != "fixed":  # a fixed joint's <mimic> moves nothing
             mimic = Mimic(
                 mim.get("joint", ""),
                 float(self.floats(mim, "multiplier", 1, "1")[0]),
