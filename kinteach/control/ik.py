@@ -41,6 +41,19 @@ def _dls_step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
     return J.T @ np.linalg.solve(JJt, e)
 
 
+SECONDARY_STALL_RAD = 1e-7  # a prioritized solve has converged when its step is below this
+
+
+def _prioritized_step(
+    Jp: np.ndarray, e_p: np.ndarray, JR: np.ndarray, e_R: np.ndarray, damping: float
+) -> np.ndarray:
+    """Position first, orientation in its null space (successive projection), (nv,)."""
+    dq1 = _dls_step(Jp, e_p, damping)  # (nv,)
+    N = np.eye(Jp.shape[1]) - np.linalg.pinv(Jp, rcond=1e-6) @ Jp  # (nv, nv)
+    JRN = JR @ N  # (3, nv)
+    return dq1 + N @ _dls_step(JRN, e_R - JR @ dq1, max(damping, 1e-2))
+
+
 def solve_ik(
     model,
     frame_id: int,
@@ -57,14 +70,19 @@ def solve_ik(
     max_iter: int = 500,
     damping: float = IK_DAMPING,
     posture_gain: float = 0.1,
+    R_secondary: np.ndarray | None = None,
 ) -> np.ndarray:
     """Joint configuration (nq,) [rad] putting frame ``frame_id`` at ``p_target`` (3,) [m].
 
     ``R_target`` (3, 3): the frame's world orientation too (6-D task), or ``None`` for position
-    only (3-D task). Starts at ``q_init`` (e.g. the robot's home) and stays near it through a
-    null-space posture term of ``posture_gain`` per iteration. Joint limits ``q_min``/``q_max``
-    [rad] (default: the model's) are kept by clamping; a joint at a limit that the step pushes
-    further out is removed from the next solve (a one-pass active set).
+    only (3-D task). ``R_secondary`` (3, 3), with ``R_target=None``: an orientation sought as a
+    lower-priority task, inside the position task's null space (successive projection: ``dq =
+    J_p# e_p + (J_R N_p)# (e_R - J_R J_p# e_p)``), so a 6-DoF arm reaches every position it can
+    and turns toward ``R_secondary`` as far as that allows; only the position must converge
+    (no posture term then). Otherwise starts at ``q_init`` (e.g. the robot's home) and stays near
+    it through a null-space posture term of ``posture_gain`` per iteration. Joint limits
+    ``q_min``/``q_max`` [rad] (default: the model's) are kept by clamping; a joint at a limit
+    that the step pushes further out is removed from the next solve (a one-pass active set).
 
     Converged when ``|e_p| < tol_m`` and ``|e_R| < tol_rad``. Otherwise raises ``InputError``
     "primitive start [x, y, z] is not reachable by <robot> frame <f> (residual ... mm)".
@@ -86,6 +104,16 @@ def solve_ik(
         err_r = 0.0 if R_target is None else float(np.linalg.norm(e[3:]))
         if err_p < tol_m and err_r < tol_rad:
             return q
+        if R_secondary is not None:
+            e_R = pin.log3(R_secondary @ data.oMf[frame_id].rotation.T)  # (3,)
+            dq = _prioritized_step(J[:3], e, J[3:], e_R, damping)
+            if err_p < tol_m and float(np.linalg.norm(dq)) < SECONDARY_STALL_RAD:
+                return q
+            n = float(np.linalg.norm(dq))
+            if n > IK_MAX_STEP:
+                dq *= IK_MAX_STEP / n
+            q = np.clip(q + dq, q_min, q_max)
+            continue
         J = J[: e.shape[0]]  # (m, nv)
         free = np.ones(model.nv, dtype=bool)
         for _pass in range(2):
@@ -104,6 +132,8 @@ def solve_ik(
         if n > IK_MAX_STEP:
             dq *= IK_MAX_STEP / n
         q = np.clip(q + dq, q_min, q_max)
+    if R_secondary is not None and err_p < tol_m:
+        return q  # position reached; the orientation went as far as the null space allows
     where = frame_name if frame_name is not None else model.frames[frame_id].name
     pos = ", ".join(f"{x:.4f}" for x in p_target)
     extra = "" if R_target is None else f", orientation residual {np.degrees(err_r):.2f} deg"

@@ -210,6 +210,7 @@ def prepare(config: RunConfig) -> RunSetup:
         q0 = multiframe.q0
     else:
         q0 = start_configuration(robot, model, data, driven)
+        _check_reach(robot, model, driven[0], q0, config.dt, _path_or_none(config.primitive))
     duration = config.duration
     if duration is None:
         duration = default_duration(config, driven, script)
@@ -278,7 +279,9 @@ def default_duration(config: RunConfig, driven: list[DrivenFrame], script: Any) 
 
 
 def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFrame]) -> np.ndarray:
-    """``q0``: IK from home to the main primitive's start, the frame's home orientation held.
+    """``q0``: IK from home to the main primitive's start, the frame's home orientation held;
+    where that 6-D pose is out of reach (a 6-DoF arm), the position first and the home
+    orientation as a lower-priority task (``solve_ik(R_secondary=...)``).
 
     (A null-space primitive's start is not imposed: the redundancy stays near home.)
     InputError when the start is out of reach.
@@ -292,18 +295,28 @@ def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFr
     main = driven[0]
     R_home = data.oMf[main.fid].rotation.copy()  # (3, 3)
     p_start = np.asarray(main.reference.at(0.0)[0], dtype=float).copy()  # (3,)
-    q0 = solve_ik(
-        model,
-        main.fid,
-        p_start,
-        R_home,
-        home,
-        robot.q_min,
-        robot.q_max,
-        robot_name=str(robot.name),
-        frame_name=main.name,
-    )
+    args = (model, main.fid, p_start)
+    kw = {"robot_name": str(robot.name), "frame_name": main.name}
+    try:
+        q0 = solve_ik(*args, R_home, home, robot.q_min, robot.q_max, **kw)
+    except InputError:  # position first, the home orientation as far as it goes (a 6-DoF arm)
+        q0 = solve_ik(*args, None, home, robot.q_min, robot.q_max, R_secondary=R_home, **kw)
     return np.asarray(q0, dtype=float)
+
+
+def _check_reach(
+    robot: Any, model: Any, main: DrivenFrame, q0: np.ndarray, dt: float, path: Any
+) -> None:
+    """Every controller's precondition: the main frame's path is reachable by position
+    (``kinteach.control.reach``; InputError naming the first unreachable sample)."""
+    from kinteach.control.reach import check_reachable
+
+    P, _V, _A = main.reference.table
+    t = main.reference.t_start + dt * np.arange(P.shape[0])  # the control grid
+    check_reachable(
+        model, main.fid, t, P, q0, robot.q_min, robot.q_max,
+        robot_name=str(robot.name), frame_name=main.name, path=path,
+    )  # fmt: skip
 
 
 def run_metadata(setup: RunSetup) -> dict[str, str]:
