@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from kinteach.errors import DivergenceError
+from kinteach.sim.alerts import RunAlerts
 from kinteach.sim.clearance import ClearanceMonitor
 from kinteach.sim.config import RunConfig, RunResult
 from kinteach.sim.forces import ForceApplier
@@ -174,6 +175,7 @@ class _Loop:
         # /tf every tf_every logged samples: TF_RATE_HZ at most, the log rate if lower
         self.tf_every = max(1, round(self.cfg.log_rate / TF_RATE_HZ))
         self.start_pos = {}
+        self.alerts = RunAlerts(f_i=self.cfg.f_interaction)
         self.taught_t: list[float] = []
         self.taught_p: list[tuple[float, float, float]] = []
         self.taught_m: list[int] = []
@@ -350,6 +352,7 @@ class _Loop:
         else:
             clamp_into = track_error = state_ok = ctrl_view = None
         ref_now: dict = {}
+        alerts = self.alerts
         t0_wall = time.perf_counter()
         k = 0
         try:
@@ -410,6 +413,16 @@ class _Loop:
                     clearance_update(d)
                     log_sample(t, q, qd, tau, ref_now, norms, est, samples % tf_every == 0)
                     samples += 1
+                    r = ref_now.get(p_name)
+                    if r is not None:
+                        f_est = est.telemetry().get("f") if est is not None else None
+                        alerts.sample(
+                            t,
+                            p_name,
+                            math.dist((p0, p1, p2), tuple(r)),
+                            0.0 if f_est is None else float(np.linalg.norm(f_est)),
+                            max(norms.values(), default=0.0),
+                        )
                 if k % CHECK_EVERY == 0:
                     if state_ok is None or not (
                         state_ok(q, qd, mon_lo, mon_hi, mon_vlim)
@@ -481,6 +494,7 @@ class _Loop:
             # a controller's own summary (TTC: definitions, transitions, time per definition;
             # tube: per-frame deviation, radius and share of time inside the tube)
             **(self.s.controller.summary() if hasattr(self.s.controller, "summary") else {}),
+            **({"warnings": self.alerts.as_list()} if self.alerts.items else {}),
         }
 
 

@@ -54,11 +54,14 @@ def fk_mujoco(robot: Robot, qs: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def fk_yourdfpy(robot: Robot, qs: np.ndarray) -> dict[str, np.ndarray]:
-    """link -> (n, 4, 4) world poses from yourdfpy (its own URDF parser; mimic handled by it)."""
+    """link -> (n, 4, 4) world poses from yourdfpy (its own URDF parser; mimic handled by it),
+    reading the text kinteach simulates (a named robot's off-arm joints locked in it)."""
+    import io
+
     import yourdfpy
 
     u = yourdfpy.URDF.load(
-        str(robot.urdf_path), load_meshes=False, build_collision_scene_graph=False
+        io.BytesIO(robot.urdf_text.encode("utf-8")), load_meshes=False, build_collision_scene_graph=False
     )
     out = {link: np.empty((len(qs), 4, 4)) for link in robot.links}
     for k, q in enumerate(qs):
