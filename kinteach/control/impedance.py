@@ -4,10 +4,13 @@
 
     F   = S (x_d - x) + D (xd_d - xd)                 translation, S = 200 I, D = 2 d sqrt(200) I
     m   = K_r e_R - D_r w                             rotation, e_R = log3(R_d R^T) (world)
-    tau = g(q) + Jv^T F + Jw^T m + N^T tau_0
+    tau = g(q) + B qd + Jv^T F + Jw^T m + N^T tau_0   B: the model's viscous joint damping
     tau_0 = K_n (q_rest - q) - D_n qd                 posture / null-space damping
     N^T = I - J^T (J J^T + lambda^2 I)^-1 J           J = [Jv; Jw] (6, nv)
 
+``B qd`` compensates the joint damping the robot's model declares (URDF ``<dynamics damping>``
+or robot.toml), as ``g`` compensates gravity: uncompensated, 1 N m s/rad per joint (TIAGo, Talos)
+lags the frame by ~0.13 s times its speed. It is zero on the shipped robots.
 ``S``, ``D``: [Saveriano2015] footnote 3, ``S = 200 I`` N/m, ``D = 2 d sqrt(200) I`` N s/m with
 ``d = 0.7`` (the paper's unit-mass form). The paper gives no rotational or null-space terms; a
 7-DoF arm needs both or it turns and drifts, so (documented choices, not the paper's):
@@ -104,6 +107,8 @@ class CartesianImpedanceController:
         self._dposv = dposv
         self._kernel = None  # kinteach.native's impedance_tau, bound at reset when built
         self._pose_views = None  # (p (3,), R (3, 3)): views into data.oMf[frame_id]
+        B = np.array(ctx.model.damping, dtype=float)  # (nv,) viscous joint damping [N m s/rad]
+        self._B = B if np.any(B != 0.0) else None  # compensated like gravity (0: skipped)
 
     def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
         import pinocchio as pin
@@ -150,7 +155,7 @@ class CartesianImpedanceController:
             v_d,
             self._R_d,
             self._q_rest,
-            data.g,
+            data.g if self._B is None else data.g + self._B * qd,
             self.S,
             self.D,
             self.K_r,
@@ -199,7 +204,8 @@ class CartesianImpedanceController:
             )
         )  # (6,)
         self._p_d, self._err = p_d, e_p
-        return data.g + J.T @ z + tau0
+        g = data.g if self._B is None else data.g + self._B * qd  # (nv,)
+        return g + J.T @ z + tau0
 
     def telemetry(self) -> Mapping[str, Any]:
         """``ref``: {frame: (p_ref (3,), R_ref (3, 3))}; ``error`` (3,) [m] of the last step."""

@@ -61,7 +61,9 @@ def fk_yourdfpy(robot: Robot, qs: np.ndarray) -> dict[str, np.ndarray]:
     import yourdfpy
 
     u = yourdfpy.URDF.load(
-        io.BytesIO(robot.urdf_text.encode("utf-8")), load_meshes=False, build_collision_scene_graph=False
+        io.BytesIO(robot.urdf_text.encode("utf-8")),
+        load_meshes=False,
+        build_collision_scene_graph=False,
     )
     out = {link: np.empty((len(qs), 4, 4)) for link in robot.links}
     for k, q in enumerate(qs):
