@@ -32,6 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "inspect": ("kinteach.cli.inspect:inspect_cmd", "Summarize a run log."),
     "retarget": ("kinteach.cli.retarget:retarget", "Retarget motion-capture markers to a robot."),
     "experiment": ("kinteach.cli.experiment:experiment", "Reproduce the papers' experiments."),
+    "robots": ("kinteach.cli.robots:robots", "List the robots that run by name, with frames."),
 }
 
 

@@ -21,6 +21,18 @@ def _frames(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _package_dirs(pairs: tuple[str, ...]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for p in pairs:
+        name, sep, folder = p.partition("=")
+        if not sep or not name or not folder:
+            raise InputError(
+                f"--package-dir expects NAME=DIR (e.g. my_robot=./src/my_robot), got {p!r}"
+            )
+        out[name] = folder
+    return out
+
+
 def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str | None, str]]:  # noqa: ANN001
     """``[(frame or None = the primitive's, path)]`` of the demo CSVs asked for, checked."""
     outs: list[tuple[str | None, str]] = []
@@ -74,7 +86,16 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     "--robot",
     required=True,
     metavar="NAME|PATH",
-    help="Shipped robot (lwr4, justin19), a robot folder or a URDF file.",
+    help="Shipped robot (lwr4, justin19), a named robot of example-robot-data (panda, ur5, ...: "
+    "kinteach robots list), a robot folder or a URDF file.",
+)
+@click.option(
+    "--package-dir",
+    "package_dir_pairs",
+    multiple=True,
+    metavar="NAME=DIR",
+    help="Folder of ROS package NAME for the URDF's package:// meshes (repeatable; searched "
+    "before the URDF's ancestor folders, ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
 )
 @click.option(
     "--primitive",
@@ -208,6 +229,7 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
 @json_option
 def run(
     robot,
+    package_dir_pairs,
     primitive,
     nullspace,
     controller,
@@ -289,6 +311,7 @@ def run(
         primitive=primitive,
         controller=controller,
         frames=_frames(frame_pairs),
+        package_dirs=_package_dirs(package_dir_pairs),
         nullspace=nullspace,
         teach_script=teach_script,
         scene=scene,
@@ -297,6 +320,8 @@ def run(
         controller_options=options,
     )
     setup = prepare(config)
+    for note in setup.robot.notes:  # what loading repaired, completed, locked or defaulted
+        say(f"kinteach: robot {setup.robot.name}: {note}")
     target = sys.stdout.buffer if output == "-" else output
     try:
         with RunLogWriter(

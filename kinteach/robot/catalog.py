@@ -59,8 +59,9 @@ CATALOG: tuple[NamedRobot, ...] = (
     NamedRobot("xarm7", "xarm_description/urdf/xarm7.urdf", "UFactory xArm 7, 7 DoF"),
     NamedRobot("kinova", "kinova_description/robots/kinova.urdf", "Kinova Jaco2 6 DoF",
                "kinova_description/srdf/kinova.srdf", "arm_up"),
-    NamedRobot("z1", "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DoF",
-               "z1_description/srdf/z1.srdf", "home"),
+    NamedRobot("z1", "z1_description/urdf/z1.urdf", "Unitree Z1, 6 DoF (gripper locked)",
+               "z1_description/srdf/z1.srdf", "home", arm=tuple(f"joint{i}" for i in range(1, 7)),
+               ee="gripperStator"),
     NamedRobot("talos_left_arm", "talos_data/robots/talos_left_arm.urdf",
                "PAL Talos left arm, 6 DoF", arm=_arm("arm_left_", 6, first=2),
                ee="gripper_left_base_link"),
@@ -126,3 +127,33 @@ def srdf_home(robot: NamedRobot) -> dict[str, float]:
                     out[j.get("name", "")] = float(vals[0])
             return out
     return {}
+
+
+def describe_robots() -> dict:
+    """What ``kinteach robots list`` shows: ``{"robots": [...], "example_robot_data": path|None}``;
+    each entry ``name``, ``source`` ("shipped" | "example-robot-data"), ``available``, ``dof``,
+    ``joints``, ``frames`` (semantic name -> link), ``description`` (``dof``, ``joints`` and
+    ``frames`` are null for a named robot whose package is not installed)."""
+    from kinteach.robot.robot import available_robots, load_robot
+
+    root = package_root()
+    out = []
+    for name in available_robots():
+        r = load_robot(name)
+        out.append(_entry(name, "shipped", r))
+    for named in CATALOG:
+        r = load_robot(named.name) if root is not None else None
+        out.append(_entry(named.name, PACKAGE, r, named.description))
+    return {"robots": out, "example_robot_data": None if root is None else str(root)}
+
+
+def _entry(name: str, source: str, robot, description: str = "") -> dict:  # noqa: ANN001
+    return {
+        "name": name,
+        "source": source,
+        "available": robot is not None,
+        "dof": None if robot is None else robot.nq,
+        "joints": None if robot is None else list(robot.joint_names),
+        "frames": None if robot is None else dict(robot.frames),
+        "description": description or ("" if robot is None else robot.description),
+    }

@@ -4,7 +4,8 @@
   the root; below its last actuated joint, the first fixed-joint descendant whose name says tool
   (``TOOL_WORDS``, in that preference: ``tcp`` before ``tool`` before ``flange`` ...), else that
   joint's child link.
-- ``elbow``: the child link of the chain's middle actuated joint (index n // 2).
+- ``elbow``: the child link of the chain's middle actuated joint (index (n - 1) // 2: the
+  UR's elbow_joint, the Panda's joint4).
 - home: the configuration, within the limits' central part, where the ee's 6-D Jacobian (its
   rotation rows scaled by the chain's reach, so both halves weigh alike) and its position rows
   are best conditioned,
@@ -71,7 +72,7 @@ def default_frames(urdf: Urdf, actuated: tuple[str, ...]) -> dict[str, str]:
             break
     frames = {"ee": ee}
     if len(chain) >= 3:
-        frames["elbow"] = urdf.joints[chain[len(chain) // 2]].child
+        frames["elbow"] = urdf.joints[chain[(len(chain) - 1) // 2]].child
     return frames
 
 

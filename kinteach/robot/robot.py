@@ -197,7 +197,7 @@ def load_robot(
             defaults["ee"] = named.ee
             chain = _chain_to(urdf, joints, named.ee)
             if len(chain) >= 3:
-                defaults["elbow"] = urdf.joints[chain[len(chain) // 2]].child
+                defaults["elbow"] = urdf.joints[chain[(len(chain) - 1) // 2]].child
         if defaults:
             notes.append("default frames " + ", ".join(f"{k}={v}" for k, v in defaults.items()))
     locked: dict[str, float] = {}
@@ -235,7 +235,9 @@ def load_robot(
         from kinteach.robot.defaults import home_condition, well_conditioned_home
 
         model = build_pinocchio(urdf, text)
-        fid = model.getFrameId(all_frames["ee"])
+        import pinocchio as pin
+
+        fid = model.getFrameId(all_frames["ee"], pin.FrameType.BODY)
         q_srdf = np.clip([srdf.get(n, 0.0) for n in joints], q_min, q_max)
         if srdf and home_condition(model, fid, q_srdf) <= HOME_MAX_CONDITION:
             q_home = q_srdf

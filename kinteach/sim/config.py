@@ -30,6 +30,7 @@ class RunConfig:
             (``ee`` by default) is the robot frame it drives; dims ``x, y, z`` in m, world frame.
         controller: ``position``, ``impedance``, ``ttc`` or ``tube``.
         frames: semantic frame -> URDF link overrides (``--frame ee=LINK``).
+        package_dirs: ROS package name -> folder for ``package://`` meshes (``--package-dir``).
         nullspace: an optional second primitive for another frame (e.g. the elbow).
         controller_options: keyword options handed to the controller's factory.
         teach_script: a teach-script path or a loaded ``TeachScript``, or None (no teacher).
@@ -46,6 +47,7 @@ class RunConfig:
     controller: str = "impedance"
     frames: Mapping[str, str] = field(default_factory=dict)
     nullspace: PathOrObject | None = None
+    package_dirs: Mapping[str, str] = field(default_factory=dict)
     controller_options: Mapping[str, Any] = field(default_factory=dict)
     teach_script: PathOrObject | None = None
     scene: PathOrObject | None = None

@@ -145,7 +145,11 @@ def prepare(config: RunConfig) -> RunSetup:
     from kinteach.robot import load_robot
     from kinteach.sim.controllers import build_controller, build_estimator
 
-    robot = load_robot(os.fspath(config.robot), frames=dict(config.frames) or None)
+    robot = load_robot(
+        os.fspath(config.robot),
+        frames=dict(config.frames) or None,
+        package_dirs=dict(config.package_dirs) or None,
+    )
     model, data = robot.pinocchio()
 
     prim = _load_primitive(config.primitive, "primitive")
@@ -230,8 +234,16 @@ def prepare(config: RunConfig) -> RunSetup:
     pin.updateFramePlacements(model, data)
     estimator = build_estimator(robot, model, data, config.dt)
     controller = build_controller(
-        config.controller, robot, model, data, driven, q0, config.dt, config.controller_options,
-        estimator=estimator, multiframe=multiframe,
+        config.controller,
+        robot,
+        model,
+        data,
+        driven,
+        q0,
+        config.dt,
+        config.controller_options,
+        estimator=estimator,
+        multiframe=multiframe,
     )
 
     setup = RunSetup(
