@@ -26,7 +26,26 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
     "(default: every column but t and interaction).",
 )
 @click.option("--name", default=None, help="Primitive name (default: the output file's stem).")
-@click.option("--frame", default="ee", show_default=True, help="Robot frame the columns describe.")
+@click.option(
+    "--frame",
+    default="ee",
+    show_default=True,
+    help="Robot frame the columns describe; NAME=LINK reads LINK's position from a ROS 2 bag's "
+    "/tf topic as frame NAME.",
+)
+@click.option(
+    "--topic",
+    default=None,
+    help="Topic of a ROS 2 bag (MCAP): sensor_msgs/JointState, geometry_msgs/PoseStamped or "
+    "tf2_msgs/TFMessage (with --frame NAME=LINK).",
+)
+@click.option(
+    "--robot",
+    default=None,
+    metavar="NAME|PATH",
+    help="Turn joint-space demos into --frame's Cartesian positions by this robot's forward "
+    "kinematics (without it, joint-space demos give a joint-space primitive).",
+)
 @click.option(
     "--units",
     default=None,
@@ -35,21 +54,26 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed for the initialisation.")
 @force_option
 @json_option
-def learn(demos, output, n_states, n_gaussians, columns, name, frame, units, seed, force, as_json):
+def learn(
+    demos, output, n_states, n_gaussians, columns, name, frame, topic, robot, units, seed, force,
+    as_json,
+):  # fmt: skip
     """Batch-learn a left-to-right HMM primitive from DEMOS (CSV, NPZ or run logs .mcap).
 
     \b
     Example:
       kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.json
+      kinteach learn demos/ros2/lwr4_pick.mcap --topic /joint_states --robot lwr4 \\
+          --frame ee --states 7 -o pick_from_bag.json
     """
     from pathlib import Path
 
-    from kinteach.demo.readers import read_demos
+    from kinteach.demo.sources import read_sources
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import learn_primitive
 
     cols = [c.strip() for c in columns.split(",")] if columns else None
-    data = read_demos(demos, cols)
+    data, frame = read_sources(demos, cols, frame=frame, topic=topic, robot=robot)
     prim, report = learn_primitive(
         data,
         n_states=n_states,

@@ -47,10 +47,23 @@ def _parse_window(text: str | None):  # noqa: ANN202
     help="Comma-separated dims or frames to update (e.g. r_hand,r_elbow); the others "
     "keep their motion and tube. Default: every dim.",
 )
+@click.option(
+    "--topic",
+    default=None,
+    help="DEMO is a ROS 2 bag: the topic to read (JointState, PoseStamped, or TFMessage with "
+    "--link).",
+)
+@click.option("--link", default=None, help="With a /tf topic: the link that is the frame.")
+@click.option(
+    "--robot",
+    default=None,
+    metavar="NAME|PATH",
+    help="Turn a joint-space DEMO into the primitive's frame positions by this robot's FK.",
+)
 @force_option
 @json_option
-def refine(primitive, demo, eta, output, window, dims, force, as_json):
-    """Refine PRIMITIVE with one new DEMO (CSV, NPZ or a kinteach run log .mcap).
+def refine(primitive, demo, eta, output, window, dims, topic, link, robot, force, as_json):
+    """Refine PRIMITIVE with one new DEMO (CSV, NPZ, a kinteach run log or a ROS 2 bag .mcap).
 
     \b
     Example:
@@ -68,9 +81,14 @@ def refine(primitive, demo, eta, output, window, dims, force, as_json):
         check_output_path(output, force=force)
     prim = load_primitive(primitive)
     names = [d.strip() for d in dims.split(",") if d.strip()] if dims else None
-    new, report = refine_primitive(
-        prim, read_demo(demo, primitive=prim), eta=eta, window=win, dims=names
-    )
+    if topic is None and robot is None:
+        d = read_demo(demo, primitive=prim)
+    else:
+        from kinteach.demo.sources import read_sources
+
+        frame = prim.frame if link is None else f"{prim.frame}={link}"
+        (d,), _ = read_sources([demo], None, frame=frame, topic=topic, robot=robot)
+    new, report = refine_primitive(prim, d, eta=eta, window=win, dims=names)
     sha = save_primitive(new, output, force=force)
     summary = {
         "output": output,

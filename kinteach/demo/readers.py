@@ -4,7 +4,8 @@ CSV: optional ``#`` comment lines, then a header; column ``t`` (seconds, strictl
 and numeric columns. A column named ``interaction`` (0/1, as ``kinteach run --demo-out``
 writes it) is read as the interaction mask, not as data. NPZ: arrays ``t`` (T,), ``data`` (T, D),
 ``columns`` (D,) strings, optional ``mask`` (T,); loaded with ``allow_pickle=False``. MCAP: the
-trajectory of the run's primitive frame and its interaction mask (``kinteach.record``).
+trajectory of the run's primitive frame and its interaction mask (``kinteach.record``), or a
+ROS 2 bag's topic (``kinteach.demo.ros2bag``).
 Every problem raises ``InputError`` naming the file, and the line or column where it can.
 """
 
@@ -26,14 +27,20 @@ SUFFIXES = (".csv", ".npz", ".mcap")
 
 
 def read_demo(
-    path: str | os.PathLike[str], columns: Sequence[str] | None = None, *, primitive: Any = None
+    path: str | os.PathLike[str],
+    columns: Sequence[str] | None = None,
+    *,
+    primitive: Any = None,
+    topic: str | None = None,
+    link: str | None = None,
 ) -> Demo:
     """Read one demonstration; ``columns`` selects (and orders) the data columns.
 
     ``primitive``: the primitive the demo is for (``refine``); a run log then yields that
     primitive's dims (a multi-frame primitive: every frame's position and rotation vector with
     the primitive's orientation references, ``kinteach.record.read_run_demo``). CSV and NPZ
-    files ignore it."""
+    files ignore it. ``topic`` (and ``link`` for a TF topic): the topic of a ROS 2 bag
+    (``kinteach.demo.ros2bag``); an MCAP file is read as a bag when it is one."""
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in SUFFIXES:
@@ -50,9 +57,16 @@ def read_demo(
     elif suffix == ".npz":
         demo = _read_npz(p)
     else:
-        from kinteach.record import read_run_demo  # MCAP support is heavy; import on demand
+        from kinteach.demo.ros2bag import is_ros2_bag, read_ros2_bag
 
-        demo = read_run_demo(p, primitive=primitive)
+        if topic is not None or is_ros2_bag(p):
+            if topic is None:
+                raise InputError("is a ROS 2 bag: choose a topic with --topic", path=p)
+            demo = read_ros2_bag(p, topic, link)
+        else:
+            from kinteach.record import read_run_demo  # MCAP support is heavy; import on demand
+
+            demo = read_run_demo(p, primitive=primitive)
     _check_time(demo.t, p)
     if columns is not None:
         missing = [c for c in columns if c not in demo.columns]
@@ -65,10 +79,14 @@ def read_demo(
 
 
 def read_demos(
-    paths: Sequence[str | os.PathLike[str]], columns: Sequence[str] | None = None
+    paths: Sequence[str | os.PathLike[str]],
+    columns: Sequence[str] | None = None,
+    *,
+    topic: str | None = None,
+    link: str | None = None,
 ) -> list[Demo]:
     """Read several demos that must share their column names (else InputError naming both)."""
-    demos = [read_demo(p, columns) for p in paths]
+    demos = [read_demo(p, columns, topic=topic, link=link) for p in paths]
     first = demos[0]
     for d in demos[1:]:
         if d.columns != first.columns:
