@@ -84,6 +84,7 @@ def _cond(A: np.ndarray, rank: int) -> float:
 def conditioning(J: np.ndarray, reach: float) -> float:
     """The worse of two condition numbers: of ``J`` (6, n) with its rotation rows scaled by
     ``reach`` [m], and of its position rows alone (a position-only primitive needs those)."""
+    J = np.asarray(J).reshape(6, -1)  # (6, n) (a one-joint model's Jacobian comes as (6,))
     Js = np.vstack([J[:3], reach * J[3:]])  # (6, n)
     return max(_cond(Js, 6), _cond(J[:3], 3))
 
