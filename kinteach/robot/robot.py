@@ -219,6 +219,12 @@ def load_robot(
             urdf = read_urdf(urdf_path, text, resolver)
             joints = actuated_joint_names(build_pinocchio(urdf, text))
             notes.append(f"locked {len(locked)} joints off the arm: {', '.join(locked)}")
+    from kinteach.robot.inertia import complete_inertias
+
+    text, completed = complete_inertias(text, urdf)
+    if completed:
+        urdf = read_urdf(urdf_path, text, resolver)
+        notes.extend(completed)
     all_frames = {**defaults, **cfg.frames, **dict(frames or {})}
     for sem, link in all_frames.items():
         if link not in urdf.links:
