@@ -104,14 +104,23 @@ def full_mass_matrix(M_upper: np.ndarray) -> np.ndarray:
     return MassMatrixView(M_upper.shape[0])(M_upper)
 
 
-def default_joint_gains(robot: Any, M: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+SERVO_OMEGA_DT = 0.3
+"""Largest ``omega_n dt`` of a default joint servo (omega_n = sqrt(Kp / M_ii)): an explicit 1 kHz
+PD loop goes unstable near omega_n dt = 2 (less with damping); a light wrist of a real URDF
+(0.2 g m^2 on a UR3's last joint) would need it capped, at 0.3 it keeps a factor 6."""
+
+
+def default_joint_gains(
+    robot: Any, M: np.ndarray | None = None, dt: float = 1e-3
+) -> tuple[np.ndarray, np.ndarray]:
     """Stiff joint PD gains ``(Kp [Nm/rad], Kd [Nm s/rad])``, each (nv,).
 
     From the robot's ``gains["joint_kp"]``/``["joint_kd"]`` (robot.toml ``[gains]``; ``"kp"``/
     ``"kd"`` are accepted too) when it has them. Otherwise ``Kp = 2500 * tau_max / max(tau_max)``
     (2500 Nm/rad on the big joints, ~540 Nm/rad on a 38 Nm wrist joint; 2500 for all joints
     without a robot) and ``Kd = 2 * 0.7 * sqrt(Kp * M_ii)`` (damping ratio 0.7 on each joint's
-    own inertia ``M_ii`` [kg m^2] at the configuration given; 0.5 kg m^2 without ``M``).
+    own inertia ``M_ii`` [kg m^2] at the configuration given; 0.5 kg m^2 without ``M``), with
+    Kp capped at ``(SERVO_OMEGA_DT / dt)^2 M_ii`` so the loop at period ``dt`` [s] stays stable.
     """
     gains = getattr(robot, "gains", None) or {}
     for kp_key, kd_key in (("joint_kp", "joint_kd"), ("kp", "kd")):
@@ -128,5 +137,6 @@ def default_joint_gains(robot: Any, M: np.ndarray | None = None) -> tuple[np.nda
     else:
         raise ValueError("default_joint_gains needs a robot with gains or tau_max, or M")
     M_ii = np.full(Kp.shape, 0.5) if M is None else np.diag(M).astype(float)  # (nv,)
+    Kp = np.minimum(Kp, (SERVO_OMEGA_DT / dt) ** 2 * M_ii)
     Kd = 2.0 * 0.7 * np.sqrt(Kp * M_ii)
     return Kp, Kd

@@ -32,7 +32,7 @@ def _gains(ctx: ControllerContext, kp, kd, q0: np.ndarray | None) -> tuple[np.nd
         M = pin.crba(ctx.model, ctx.model.createData(), np.asarray(q0, dtype=float))
     if ctx.robot is None and M is None:
         M = np.eye(nv) * 0.5
-    return default_joint_gains(ctx.robot, M)
+    return default_joint_gains(ctx.robot, M, ctx.dt)
 
 
 class JointPositionController:

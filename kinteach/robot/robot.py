@@ -28,6 +28,11 @@ if TYPE_CHECKING:
 
 URDF_NAME = "robot.urdf"
 CONFIG_NAME = "robot.toml"
+DEFAULT_ARMATURE = 0.01
+"""Rotor inertia [kg m^2] (kg on a slide) given to every joint of a robot without robot.toml
+[dynamics]: URDFs carry none, but a geared joint reflects 0.01-1 kg m^2 of motor inertia, and
+without any a light wrist (0.1-0.2 g m^2 on a UR3's or a Jaco's last joint) makes a 1 kHz
+impedance or servo loop diverge within 30 ms. Both simulators get it; it is noted."""
 HOME_MAX_CONDITION = 50.0
 """An SRDF pose is taken as home when its ee Jacobian's condition number (rotation rows scaled
 by the reach, kinteach.robot.defaults) is at most this; a singular one (a stretched arm) gives way
@@ -255,6 +260,10 @@ def load_robot(
             **{**_fields(cfg), "home": dict(zip(joints, map(float, q_home), strict=True))}
         )
     home = _home(cfg, joints, q_min, q_max, where)
+    armature = cfg.armature
+    if not use_toml:
+        armature = DEFAULT_ARMATURE
+        notes.append(f"armature {DEFAULT_ARMATURE:g} kg m^2 on every joint (no robot.toml)")
     urdf_damping = {n: urdf.joints[n].damping for n in joints}
     return Robot(
         name=cfg.name or (named.name if named is not None else urdf.name),
@@ -268,7 +277,7 @@ def load_robot(
         v_max=np.array([j.velocity for j in J]),
         tau_max=np.array([j.effort for j in J]),
         gains=resolve_gains(cfg.gains, joints, where),
-        armature=per_joint(cfg.armature, joints, "dynamics.armature", where),
+        armature=per_joint(armature, joints, "dynamics.armature", where),
         damping=per_joint(
             urdf_damping if cfg.damping is None else cfg.damping, joints, "dynamics.damping", where
         ),

@@ -312,7 +312,10 @@ def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFr
     try:
         q0 = solve_ik(*args, R_home, home, robot.q_min, robot.q_max, **kw)
     except InputError:  # position first, the home orientation as far as it goes (a 6-DoF arm)
-        q0 = solve_ik(*args, None, home, robot.q_min, robot.q_max, R_secondary=R_home, **kw)
+        try:
+            q0 = solve_ik(*args, None, home, robot.q_min, robot.q_max, R_secondary=R_home, **kw)
+        except InputError:  # the secondary task kept the position from converging: drop it
+            q0 = solve_ik(*args, None, home, robot.q_min, robot.q_max, **kw)
     return np.asarray(q0, dtype=float)
 
 

@@ -88,7 +88,7 @@ def test_unseen_urdf_with_frame_override(tmp_path: Path) -> None:
     r = load_robot(str(_write(tmp_path, TWO_LINK)), frames={"ee": "link2"})
     assert r.joint_names == ("j1", "j2") and r.frames == {"ee": "link2"}
     assert np.allclose(r.tau_max, [20, 10]) and np.allclose(r.v_max, [2, 3])
-    assert np.allclose(r.armature, 0.0)
+    assert np.allclose(r.armature, 0.01)  # DEFAULT_ARMATURE without robot.toml
     # no robot.toml: home is the default well-conditioned pose, not the stretched q = 0
     assert np.all(r.home >= r.q_min) and np.all(r.home <= r.q_max) and abs(r.home[1]) > 0.5
     model, data = r.pinocchio()
