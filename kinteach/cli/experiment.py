@@ -21,7 +21,13 @@ def experiment():
 @experiment.command("list")
 @json_option
 def list_cmd(as_json):
-    """List the experiments."""
+    """List the experiments.
+
+    \b
+    Example:
+      kinteach experiment list
+      kinteach experiment list --json
+    """
     from kinteach.experiments import available
 
     rows = {name: {"title": m.TITLE, "paper": m.PAPER} for name, m in available().items()}

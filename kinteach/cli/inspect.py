@@ -18,9 +18,9 @@ def inspect_cmd(run, as_json):
 
     \b
     Example:
-      kinteach run --robot lwr4 --primitive primitives/pick.json -o runs/r1.mcap
-      kinteach inspect runs/r1.mcap
-      kinteach inspect runs/r1.mcap --json > runs/r1.inspect.json
+      kinteach run --robot lwr4 --primitive primitives/pick.json --controller position -o r1.mcap
+      kinteach inspect r1.mcap
+      kinteach inspect r1.mcap --json > r1.inspect.json
     """
     from kinteach.record import RunLog
     from kinteach.record.report import run_report

@@ -104,7 +104,7 @@ def cli() -> None:
     Example, the whole loop on the shipped robot and demos:
       kinteach learn demos/pick/*.csv --states 7 -o pick.json
       kinteach generate pick.json -o pick_traj.csv
-      kinteach refine pick.json new_demo.csv --eta 0.6 -o pick.r2.json
+      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.6 -o pick.r2.json
 
     Exit codes: 0 ok, 2 bad input, 3 simulation diverged, 4 a --fail-if gate failed, 1 a bug.
     """

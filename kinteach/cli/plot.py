@@ -42,10 +42,13 @@ def plot(inputs, output, demos, method, force) -> None:  # noqa: ANN001
 
     \b
     Examples:
-      kinteach plot pick.json demos/pick/demo_0[0-4].csv -o pick.png
-      kinteach plot pick.json pick.r2.json pick.r3.json --demos demos/pick_new_goal/demo_00.csv \\
+      kinteach plot primitives/pick.json demos/pick/demo_0[0-4].csv -o pick.png
+      kinteach refine primitives/pick.json demos/pick_new_goal/demo_00.csv --eta 0.7 -o pick.r2.json
+      kinteach plot primitives/pick.json pick.r2.json --demos demos/pick_new_goal/demo_00.csv \\
           -o lineage.png
-      kinteach plot runs/r1.mcap -o r1.png
+      kinteach run --robot lwr4 --primitive primitives/pick.json --controller ttc \\
+          --teach-script teach/new_goal.toml -o r1.mcap
+      kinteach plot r1.mcap -o r1.png
     """
     from kinteach.plot.inputs import plot_inputs
 

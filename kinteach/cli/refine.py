@@ -67,9 +67,11 @@ def refine(primitive, demo, eta, output, window, dims, topic, link, robot, force
 
     \b
     Example:
-      kinteach refine primitives/pick.json runs/r1.mcap --eta 0.6 -o pick.r2.json
-      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 --window 3:12 \\
-          -o pick.r2.json
+      kinteach run --robot lwr4 --primitive primitives/pick.json --controller ttc \\
+          --teach-script teach/new_goal.toml -o r1.mcap
+      kinteach refine primitives/pick.json r1.mcap --eta 0.6 -o pick.r2.json
+      kinteach refine primitives/pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 \\
+          --window 3:12 -o pick.r2b.json
     """
     from kinteach.demo.readers import read_demo
     from kinteach.fileio import check_output_path

@@ -62,7 +62,7 @@ def markers(markers_path, robot_spec, mapping_path, output, force, as_json) -> N
     \b
     Example:
       kinteach retarget demos/dance/markers.csv --robot justin19 -o dance_demo.csv
-      kinteach retarget my_capture.csv --mapping my_map.toml -o dance_run.mcap
+      kinteach retarget my_capture.csv --mapping my_map.toml -o dance_run.mcap  # illustrative
     """
     from kinteach.retarget.job import retarget_file
 

@@ -267,8 +267,10 @@ def run(
     \b
     Example:
       kinteach run --robot lwr4 --primitive primitives/pick.json --controller impedance \\
-          --teach-script teach/ee_push_20N.toml -o runs/r1.mcap --demo-out runs/r1.csv \\
-          --json --fail-if 'frames.ee.error_max_m > 0.05' > runs/r1.json
+          --teach-script teach/ee_push_20N.toml -o r1.mcap --demo-out r1.csv \\
+          --json --fail-if 'frames.ee.error_max_m > 0.2' > r1.json
+    Illustrative (primitives you make; the experiments build such ones):
+      kinteach run --robot panda --primitive my_panda_move.json --controller ttc -o p.mcap
       kinteach run --robot lwr4 --primitive pick.json --nullspace elbow.json --controller ttc \\
           --f-s 15 --teach-script teach/forearm_push.toml -o r1.mcap --demo-out ee.csv \\
           --nullspace-demo-out elbow.csv
