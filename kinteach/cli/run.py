@@ -75,6 +75,9 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
         for n, v in s["obstacles"].items()
     )
     where = "stdout" if output == "-" else output
+    warns = s.get("warnings") or []
+    if warns:
+        obst += f"; {len(warns)} warning(s), first at {warns[0]['t']:.2f} s: {warns[0]['message']}"
     return (
         f"run {s['status']}: {s['duration_s']:.3f} s sim ({s['steps']} steps) at "
         f"{s['realtime_factor']:.1f}x real time; {errs}{inter}{obst}; log {where}"
