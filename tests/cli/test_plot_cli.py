@@ -111,4 +111,4 @@ def test_refuses_overwrite_without_force(tmp_path, lineage):
 def test_help_has_an_example():
     """--help shows worked examples."""
     res = invoke("--help")
-    assert res.exit_code == 0 and "kinteach plot pick.json" in res.output
+    assert res.exit_code == 0 and "kinteach plot primitives/pick.json" in res.output
