@@ -125,3 +125,90 @@ def test_shipped_bag_holds_what_the_test_writes(bag) -> None:  # noqa: ANN001
     a, b = read_ros2_bag(SHIPPED, "/joint_states"), read_ros2_bag(p, "/joint_states")
     assert a.columns == b.columns and np.array_equal(a.t, b.t)
     assert np.abs(a.data - b.data).max() <= 1e-12
+
+
+_SEP = "=" * 80
+_TIME = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
+_HEADER = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id"
+_GEOM = (
+    "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n" + _SEP + "\n"
+    "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+    + _SEP
+    + "\nMSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z"
+)
+TF_MSGDEF = "\n".join(
+    [
+        "geometry_msgs/TransformStamped[] transforms", _SEP,
+        "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
+        "Transform transform", _SEP,
+        "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation", _SEP,
+        _HEADER, _SEP, _TIME, _SEP, _GEOM,
+    ]
+)  # fmt: skip
+POSE_MSGDEF = "\n".join(
+    [
+        "std_msgs/Header header\nPose pose", _SEP,
+        "MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation", _SEP,
+        _HEADER, _SEP, _TIME, _SEP, _GEOM,
+    ]
+)  # fmt: skip
+
+
+def _stamp(ns: int) -> dict:
+    return {"sec": ns // 10**9, "nanosec": ns % 10**9}
+
+
+def _tf(parent: str, child: str, ns: int, xyz, quat=(0.0, 0.0, 0.0, 1.0)) -> dict:  # noqa: ANN001
+    return {
+        "header": {"stamp": _stamp(ns), "frame_id": parent},
+        "child_frame_id": child,
+        "transform": {
+            "translation": dict(zip("xyz", map(float, xyz), strict=True)),
+            "rotation": dict(zip("xyzw", map(float, quat), strict=True)),
+        },
+    }
+
+
+def test_tf_and_pose_topics(tmp_path: Path) -> None:
+    """A /tf topic gives the link's position in the tree's root, through a /tf_static transform
+    and a rotated parent (--frame ee=tool); a PoseStamped topic gives its positions; a TF topic
+    without a link is refused naming --frame."""
+    from mcap_ros2.writer import Writer
+
+    from kinteach.demo.ros2bag import read_ros2_bag
+    from kinteach.errors import InputError
+
+    p = tmp_path / "tf.mcap"
+    t0 = 1_700_000_000_000_000_000
+    yaw90 = (0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4))  # 90 deg about z
+    with open(p, "wb") as f:
+        w = Writer(f)
+        tf_s = w.register_msgdef("tf2_msgs/msg/TFMessage", TF_MSGDEF)
+        pose_s = w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_MSGDEF)
+        w.write_message(
+            "/tf_static", tf_s, {"transforms": [_tf("world", "base", t0, (1, 0, 0), yaw90)]},
+            log_time=t0,
+        )  # fmt: skip
+        for k in range(20):
+            ns = t0 + k * 10_000_000
+            s = 0.01 * k
+            w.write_message(
+                "/tf", tf_s, {"transforms": [_tf("base", "tool", ns, (s, 0, 0.5))]}, log_time=ns
+            )
+            w.write_message(
+                "/pose", pose_s,
+                {"header": {"stamp": _stamp(ns), "frame_id": "world"},
+                 "pose": {"position": {"x": s, "y": 2 * s, "z": 0.3},
+                          "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}},
+                log_time=ns,
+            )  # fmt: skip
+        w.finish()
+    d = read_ros2_bag(p, "/tf", "tool")
+    s = 0.01 * np.arange(20)
+    expect = np.stack([np.ones(20), s, np.full(20, 0.5)], axis=1)  # base turned 90 deg
+    assert d.columns == ("x", "y", "z") and np.allclose(d.data, expect, atol=1e-12)
+    assert np.allclose(d.t, s)
+    pose = read_ros2_bag(p, "/pose")
+    assert np.allclose(pose.data[:, 1], 2 * s)
+    with pytest.raises(InputError, match="--frame ee=LINK"):
+        read_ros2_bag(p, "/tf")
