@@ -158,6 +158,7 @@ def track_joint_trajectory(
     damping: float = IK_DAMPING,
     max_error_m: float | None = TRACK_MAX_ERROR_M,
     frame_name: str | None = None,
+    R_secondary: np.ndarray | None = None,
 ) -> np.ndarray:
     """Joint path ``Q`` (T, nq) [rad] moving frame ``frame_id`` along ``positions`` (T, 3) [m].
 
@@ -171,7 +172,9 @@ def track_joint_trajectory(
 
     Raises ``InputError`` naming the sample and the residual when a sample's position error
     exceeds ``max_error_m`` [m] (the path leaves the reachable workspace or runs into a joint
-    limit or singularity); ``None`` accepts any error.
+    limit or singularity); ``None`` accepts any error. ``R_secondary`` (3, 3), with
+    ``R_const=None``: the orientation as a lower-priority task in the position's null space
+    (``solve_ik``'s successive projection; no posture term then).
     """
     import pinocchio as pin
 
@@ -190,6 +193,12 @@ def track_joint_trajectory(
     k_post = posture_gain * dt
     for k in range(P.shape[0]):
         for it in range(iterations):
+            if R_secondary is not None:
+                J6 = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)
+                e = _task_error(data.oMf[frame_id], P[k], None)  # (3,)
+                e_R = pin.log3(R_secondary @ data.oMf[frame_id].rotation.T)  # (3,)
+                q = np.clip(q + _prioritized_step(J6[:3], e, J6[3:], e_R, damping), q_min, q_max)
+                continue
             J = pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)[:m]
             e = _task_error(data.oMf[frame_id], P[k], R_const)  # (m,)
             Jpinv = J.T @ np.linalg.inv(J @ J.T + lam2I)  # (nv, m) damped pseudo-inverse

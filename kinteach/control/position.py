@@ -16,6 +16,7 @@ import numpy as np
 from kinteach.control.ik import track_joint_trajectory
 from kinteach.control.interface import ControllerContext, MassMatrixView, default_joint_gains
 from kinteach.control.reference import CartesianReference, JointReference
+from kinteach.errors import InputError
 
 
 def _gains(ctx: ControllerContext, kp, kd, q0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -127,7 +128,15 @@ def joint_path_from_cartesian(
     q_min = None if robot is None else robot.q_min
     q_max = None if robot is None else robot.q_max
     P = reference.table[0]  # (K+1, 3)
-    Q = track_joint_trajectory(model, frame_id, P, R_ref, q0, ctx.dt, q_min=q_min, q_max=q_max)
+    kw = {"q_min": q_min, "q_max": q_max}
+    try:
+        Q = track_joint_trajectory(model, frame_id, P, R_ref, q0, ctx.dt, **kw)
+    except InputError:
+        if R_ref is None:
+            raise
+        # the position with the orientation held is out of reach (a 6-DoF arm, or fewer):
+        # position first, the orientation as a lower-priority task
+        Q = track_joint_trajectory(model, frame_id, P, None, q0, ctx.dt, R_secondary=R_ref, **kw)
     return Q, R_ref
 
 

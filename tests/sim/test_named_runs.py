@@ -27,7 +27,11 @@ pytestmark = [
 
 
 @cache
-def _primitive(name: str, move: tuple[float, float, float] = (0.025, 0.025, -0.025)):  # noqa: ANN202
+def _primitive(
+    name: str,
+    move: tuple[float, float, float] = (0.025, 0.025, -0.025),
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+):  # noqa: ANN202
     import pinocchio as pin
 
     from kinteach.demo.types import Demo
@@ -37,7 +41,7 @@ def _primitive(name: str, move: tuple[float, float, float] = (0.025, 0.025, -0.0
     robot = load_robot(name)
     model, data = robot.pinocchio()
     pin.framesForwardKinematics(model, data, robot.home)
-    p0 = data.oMf[robot.frame_id(model, "ee")].translation.copy()
+    p0 = data.oMf[robot.frame_id(model, "ee")].translation + np.array(offset)
     t = np.arange(0.0, 3.0, 0.01)
     s = 0.5 - 0.5 * np.cos(np.pi * t / 3.0)  # (T,) rest to rest
     demos = [
@@ -116,3 +120,51 @@ def test_unreachable_primitive_is_refused_before_the_run() -> None:
     for controller in ("position", "impedance", "ttc"):
         with pytest.raises(InputError, match=r"t = \d+\.\d+ s .* not reachable .*residual"):
             _run("ur5", controller, primitive=prim)
+
+
+def test_position_first_on_a_five_dof_arm(tmp_path) -> None:  # noqa: ANN001
+    """A UR5 with wrist_2 locked (5 DoF) cannot reach a start 5 cm from home's ee with home's
+    orientation: the start IK falls back to position first (orientation below it), and
+    position, impedance and TTC then track the move within 3 mm. The URDF lives outside
+    example-robot-data, so its meshes resolve through package_dirs."""
+    import pinocchio as pin
+
+    from kinteach.control.ik import solve_ik
+    from kinteach.errors import InputError
+    from kinteach.robot import load_robot
+    from kinteach.robot.lock import lock_joints
+    from kinteach.sim.config import RunConfig
+    from kinteach.sim.loop import simulate
+
+    ur5 = load_robot("ur5")
+    k = ur5.joint_names.index("wrist_2_joint")
+    text = lock_joints(ur5.urdf_text, {"wrist_2_joint": float(ur5.home[k])}, ur5.urdf_path)
+    urdf = tmp_path / "ur5_5dof.urdf"
+    urdf.write_text(text)
+    dirs = {"example-robot-data": str(package_root())}
+    home = dict(zip(ur5.joint_names, ur5.home.tolist(), strict=True))
+    del home["wrist_2_joint"]
+    (tmp_path / "robot.toml").write_text(
+        '[frames]\nee = "tool0"\n[home]\n' + "".join(f"{n} = {v!r}\n" for n, v in home.items())
+    )
+    five = load_robot(str(urdf), package_dirs=dirs)
+    assert five.nq == 5
+    prim = _primitive("ur5", offset=(0.05, 0.0, 0.0))
+    model, data = five.pinocchio()
+    fid = five.frame_id(model, "ee")
+    pin.framesForwardKinematics(model, data, five.home)
+    with pytest.raises(InputError, match="not reachable"):  # the 6-D start: out of reach
+        solve_ik(model, fid, _start(prim), data.oMf[fid].rotation.copy(), five.home,
+                 five.q_min, five.q_max)  # fmt: skip
+    for controller in ("position", "impedance", "ttc"):
+        cfg = RunConfig(robot=str(urdf), primitive=prim, controller=controller,
+                        duration=DURATION_S, package_dirs=dirs)  # fmt: skip
+        s = simulate(cfg).summary
+        assert s["status"] == "ok", controller
+        assert s["frames"]["ee"]["error_max_m"] <= TRACK_TOL_M, (controller, s["frames"])
+
+
+def _start(prim) -> np.ndarray:  # noqa: ANN001
+    from kinteach.hmm import generate
+
+    return np.asarray(generate(prim.model, dt=0.01).mean[0], dtype=float)
