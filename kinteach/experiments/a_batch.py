@@ -68,48 +68,20 @@ def run(out_dir: Path, *, short: bool) -> Report:
     drops = int(np.sum(np.diff(objective) < -1e-9 * np.abs(objective[1:]))) if objective.size else 0
 
     claims = (
-        claim(
-            "goal_within_spread",
-            f"the generated goal lies within the demos' goal spread (+{GOAL_MARGIN_M * 1e3:g} mm)",
-            "reaches the demonstrated goal p",
-            goal_err,
-            "m",
-            below=spread + GOAL_MARGIN_M,
-        ),
-        claim(
-            "mean_inside_envelope",
-            "the generated mean stays inside the demos' time-aligned "
-            f"envelope (+{ENVELOPE_MARGIN_M * 1e3:g} mm)",
-            "red line among the demos (Fig. 2)",
-            float(excursion.max()),
-            "m",
-            below=ENVELOPE_MARGIN_M,
-        ),
-        claim(
-            "em_never_fell",
-            "the EM objective never fell (number of falls)",
-            "monotone EM",
-            float(drops + int(fit.fell)),
-            "",
-            below=0.5,
-        ),
-        claim(
-            "states_time_ordered",
-            "left-to-right: the 7 state means are in time order (smallest gap)",
-            "left-to-right HMM, 7 states",
-            float(np.min(np.diff(tmu))),
-            "s",
-            above=0.0,
-        ),
-        claim(
-            "generated_std_max",
-            "the generated maximum conditional std is no larger than "
-            "the demos' own across-demo std (raw time)",
-            "not given (Fig. 2 ellipses)",
-            std_gen,
-            "m",
-            below=std_demo + 1e-12,
-        ),
+        claim("goal_within_spread", "the generated goal lies within the demos' goal spread "
+              f"(+{GOAL_MARGIN_M * 1e3:g} mm)", "reaches the demonstrated goal p", goal_err,
+              "m", below=spread + GOAL_MARGIN_M),
+        claim("mean_inside_envelope", "the generated mean stays inside the demos' time-aligned "
+              f"envelope (+{ENVELOPE_MARGIN_M * 1e3:g} mm)", "red line among the demos (Fig. 2)",
+              float(excursion.max()), "m", below=ENVELOPE_MARGIN_M),
+        claim("em_never_fell", "the EM objective never fell (number of falls)", "monotone EM",
+              float(drops + int(fit.fell)), "", below=0.5),
+        claim("states_time_ordered", "left-to-right: the 7 state means are in time order "
+              "(smallest gap)", "left-to-right HMM, 7 states", float(np.min(np.diff(tmu))), "s",
+              above=0.0),
+        claim("generated_std_max", "the generated maximum conditional std is no larger than "
+              "the demos' own across-demo std (raw time)", "not given (Fig. 2 ellipses)",
+              std_gen, "m", below=std_demo + 1e-12),
     )
     fig = "fig2_batch.png"
     batch_figure(prim, demos, out_dir / fig)
@@ -122,13 +94,5 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"std {std_demo * 1e3:.1f} mm (raw time; demos of 8.5-11.8 s)",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        claims,
-        (fig,),
-        notes,
-        series={"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()},
-    )
+    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+                  series={"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()})

@@ -81,108 +81,52 @@ def run(out_dir: Path, *, short: bool) -> Report:
     for c in CONTROLLERS:
         if c == "ttc" and not have_ttc:
             continue
-        r = run_logged(
-            out_dir, c, primitive=prim_path, controller=c, teach_script=teach, duration=duration
-        )
+        r = run_logged(out_dir, c, primitive=prim_path, controller=c, teach_script=teach,
+                       duration=duration)
         s = read_series(r.log, frames=("ee",))
         m[c] = _measures(s)
         series.append((c, s))
 
     (p_free, p_disp), (i_free, i_disp) = m["position"], m["impedance"]
     claims = [
-        claim(
-            "position_tracks",
-            "position control tracks accurately in free motion (RMS)",
-            "accurate tracking",
-            p_free,
-            "m",
-            below=FREE_ERROR_ACCURATE_M,
-        ),
-        claim(
-            "position_stiff",
-            "position control: the 25 N push barely moves the EE (max deviation)",
-            "makes teaching impossible",
-            p_disp,
-            "m",
-            below=STIFF_DISPLACEMENT_M,
-        ),
-        claim(
-            "impedance_yields",
-            "impedance (S = 200 I): the push moves the EE (max deviation)",
-            "allows physical guidance",
-            i_disp,
-            "m",
-            above=YIELD_DISPLACEMENT_M,
-        ),
+        claim("position_tracks", "position control tracks accurately in free motion (RMS)",
+              "accurate tracking", p_free, "m", below=FREE_ERROR_ACCURATE_M),
+        claim("position_stiff", "position control: the 25 N push barely moves the EE (max "
+              "deviation)", "makes teaching impossible", p_disp, "m", below=STIFF_DISPLACEMENT_M),
+        claim("impedance_yields", "impedance (S = 200 I): the push moves the EE (max deviation)",
+              "allows physical guidance", i_disp, "m", above=YIELD_DISPLACEMENT_M),
     ]
     if have_ttc:
         t_free, t_disp = m["ttc"]
         claims += [
-            claim(
-                "impedance_tracks_worse",
-                f"impedance's free-motion RMS error is > {WORSE_FACTOR:g}x TTC's (ratio)",
-                "penalizes the EE task without contacts",
-                i_free / max(t_free, 1e-12),
-                "",
-                above=WORSE_FACTOR,
-            ),
-            claim(
-                "ttc_tracks",
-                "TTC tracks like position control in free motion (RMS)",
-                "tracking of position control",
-                t_free,
-                "m",
-                below=FREE_ERROR_ACCURATE_M,
-            ),
-            claim(
-                "ttc_like_position",
-                f"TTC's free-motion RMS error is < "
-                f"{LIKE_POSITION_FACTOR:g}x position control's (ratio)",
-                "tracking performances of position controllers",
-                t_free / max(p_free, 1e-12),
-                "",
-                below=LIKE_POSITION_FACTOR,
-            ),
-            claim(
-                "ttc_yields",
-                "TTC yields under the strong push (f > f_s; max deviation)",
-                "increased flexibility",
-                t_disp,
-                "m",
-                above=YIELD_DISPLACEMENT_M,
-            ),
+            claim("impedance_tracks_worse", f"impedance's free-motion RMS error is > "
+                  f"{WORSE_FACTOR:g}x TTC's (ratio)", "penalizes the EE task without contacts",
+                  i_free / max(t_free, 1e-12), "", above=WORSE_FACTOR),
+            claim("ttc_tracks", "TTC tracks like position control in free motion (RMS)",
+                  "tracking of position control", t_free, "m", below=FREE_ERROR_ACCURATE_M),
+            claim("ttc_like_position", f"TTC's free-motion RMS error is < "
+                  f"{LIKE_POSITION_FACTOR:g}x position control's (ratio)",
+                  "tracking performances of position controllers", t_free / max(p_free, 1e-12),
+                  "", below=LIKE_POSITION_FACTOR),
+            claim("ttc_yields", "TTC yields under the strong push (f > f_s; max deviation)",
+                  "increased flexibility", t_disp, "m", above=YIELD_DISPLACEMENT_M),
         ]
     else:
         claims += [
-            _missing(
-                "impedance_tracks_worse",
-                "impedance tracks worse than TTC in free motion",
-                "penalizes the EE task without contacts",
-            ),
-            _missing(
-                "ttc_tracks",
-                "TTC tracks like position control in free motion",
-                "tracking of position control",
-            ),
+            _missing("impedance_tracks_worse", "impedance tracks worse than TTC in free motion",
+                     "penalizes the EE task without contacts"),
+            _missing("ttc_tracks", "TTC tracks like position control in free motion",
+                     "tracking of position control"),
             _missing("ttc_yields", "TTC yields under the strong push", "increased flexibility"),
         ]
     fig = "fig6_controllers.png"
     errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
     notes = [
         f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
-        f"{v[1] * 1e3:.1f} mm"
-        for c, v in m.items()
+        f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
     ]
     if not have_ttc:
         notes.append("the ttc controller (kinteach.control.ttc_controller) is not in this build")
     notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        tuple(claims),
-        (fig,),
-        tuple(notes),
-        series={c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()},
-    )
+    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), tuple(notes),
+                  series={c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()})

@@ -101,13 +101,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
     s_t = runs[-1][1]
     ee_errors = [deviation_from(s_t, s_before, "ee", s_t.mask)]
     for i in (2, 3):
-        r = run_logged(
-            out_dir,
-            f"teach{i}",
-            teach_script=teach,
-            nullspace=out_dir / f"elbow.r{i - 1}.json",
-            **common,
-        )
+        r = run_logged(out_dir, f"teach{i}", teach_script=teach,
+                       nullspace=out_dir / f"elbow.r{i - 1}.json", **common)
         s_i = read_series(r.log)
         runs.append((f"taught run {i}", s_i))
         ee_errors.append(deviation_from(s_i, s_before, "ee", s_i.mask))
@@ -125,79 +120,40 @@ def run(out_dir: Path, *, short: bool) -> Report:
     changed = float(np.max(np.linalg.norm(g1.mean[:n][pre] - g3.mean[:n][pre], axis=1)))
     c0, cN = _clearance(before), _clearance(final)
     claims = (
-        claim(
-            "clearance_gain",
-            "ball clearance: autonomous run minus the run before teaching",
-            "collision-free after three iterations",
-            cN - c0,
-            "m",
-            above=CLEARANCE_GAIN_M,
-        ),
-        claim(
-            "autonomous_clear",
-            "the autonomous run does not touch the ball (min clearance)",
-            "avoids the collision",
-            cN,
-            "m",
-            above=0.0,
-        ),
-        claim(
-            "ee_error_teaching",
-            "EE error caused by teaching: max deviation from the run "
-            "before teaching, during the interaction, over the three taught runs",
-            "EE task kept while the elbow is taught",
-            max(ee_errors),
-            "m",
-            below=EE_ERROR_M,
-        ),
-        claim(
-            "ee_error_autonomous",
-            "EE path of the autonomous run with --nullspace: max "
-            "deviation from the run before teaching",
-            "EE task intact",
-            ee_auto,
-            "m",
-            below=EE_ERROR_M,
-        ),
-        claim(
-            "before_interaction_unchanged",
-            f"elbow primitive before {T_TEACH_S:g} s: largest change elbow.r1 -> elbow.r3",
-            "first 5.4 s left unchanged",
-            changed,
-            "m",
-            below=UNCHANGED_M,
-        ),
+        claim("clearance_gain", "ball clearance: autonomous run minus the run before teaching",
+              "collision-free after three iterations", cN - c0, "m", above=CLEARANCE_GAIN_M),
+        claim("autonomous_clear", "the autonomous run does not touch the ball (min clearance)",
+              "avoids the collision", cN, "m", above=0.0),
+        claim("ee_error_teaching", "EE error caused by teaching: max deviation from the run "
+              "before teaching, during the interaction, over the three taught runs",
+              "EE task kept while the elbow is taught", max(ee_errors), "m", below=EE_ERROR_M),
+        claim("ee_error_autonomous", "EE path of the autonomous run with --nullspace: max "
+              "deviation from the run before teaching", "EE task intact", ee_auto, "m",
+              below=EE_ERROR_M),
+        claim("before_interaction_unchanged", f"elbow primitive before {T_TEACH_S:g} s: largest "
+              "change elbow.r1 -> elbow.r3", "first 5.4 s left unchanged", changed, "m",
+              below=UNCHANGED_M),
     )
     figs = ["fig4_elbow_primitive.png", "fig4_elbow_iterations.png"]
     lineage_figure(prims, demos, out_dir / figs[0])
-    iterations_figure(
-        runs,
-        out_dir / figs[1],
-        frame="elbow",
-        axes_idx=(0, 1, 2),
-        mark_t=T_TEACH_S,
-        title="elbow x, y, z against time per iteration",
-    )
-    notes = [
-        f"ball clearance before {c0 * 1e3:.1f} mm, autonomous {cN * 1e3:.1f} mm",
-        f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, {PUSH_S[0]:g}-{PUSH_S[1]:g} s",
-        "EE tracking error max (against each run's own reference): before "
-        f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm, autonomous "
-        f"{final.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm",
-        "EE deviation from the run before teaching per taught run: "
-        + ", ".join(f"{e * 1e3:.1f} mm" for e in ee_errors),
-    ]
+    iterations_figure(runs, out_dir / figs[1], frame="elbow", axes_idx=(0, 1, 2),
+                      mark_t=T_TEACH_S, title="elbow x, y, z against time per iteration")
+    notes = [f"ball clearance before {c0 * 1e3:.1f} mm, autonomous {cN * 1e3:.1f} mm",
+             f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, "
+             f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
+             "EE tracking error max (against each run's own reference): before "
+             f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm, autonomous "
+             f"{final.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm",
+             "EE deviation from the run before teaching per taught run: "
+             + ", ".join(f"{e * 1e3:.1f} mm" for e in ee_errors)]
     try:
         from kinteach.experiments.figures_a import render_snapshots
         from kinteach.record import RunLog
         from kinteach.sim.scene import load_scene
 
         qs = []
-        for label, log in (
-            ("(a) before", before.log),
-            ("(b) teaching", taught.log),
-            ("(c) autonomous", final.log),
-        ):
+        for label, log in (("(a) before", before.log), ("(b) teaching", taught.log),
+                           ("(c) autonomous", final.log)):
             s = RunLog.open(log).series("/joint_state")
             k = int(np.argmin(np.abs(s["t"] - 9.0)))
             qs.append((label, np.asarray(s["q"][k], dtype=float)))
@@ -208,13 +164,6 @@ def run(out_dir: Path, *, short: bool) -> Report:
     except Exception as e:  # noqa: BLE001 - the snapshot is optional
         notes.append(f"snapshot skipped: {e}")
     notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        claims,
-        tuple(figs),
-        tuple(notes),
-        series={"clearance_before_m": c0, "clearance_final_m": cN, "ee_error_max_m": ee_errors},
-    )
+    return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), tuple(notes),
+                  series={"clearance_before_m": c0, "clearance_final_m": cN,
+                          "ee_error_max_m": ee_errors})

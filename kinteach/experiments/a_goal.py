@@ -100,27 +100,16 @@ def run(out_dir: Path, *, short: bool) -> Report:
         offset = p_bar - generated(prims[-1]).mean[-1]  # (3,)
         script = out_dir / f"teach{i}.toml"
         script.write_text(guide_script(offset, i))
-        r = run_logged(
-            out_dir,
-            f"teach{i}",
-            primitive=out_dir / f"pick.r{i}.json",
-            controller="ttc",
-            teach_script=script,
-        )
+        r = run_logged(out_dir, f"teach{i}", primitive=out_dir / f"pick.r{i}.json",
+                       controller="ttc", teach_script=script)
         runs.append((f"taught run {i} (pick.r{i})", read_series(r.log, frames=("ee",))))
-        new, rep = refine_step(
-            prims[-1],
-            read_run_demo(r.log),
-            eta=ETA,
-            window=WINDOW,
-            out_path=out_dir / f"pick.r{i + 1}.json",
-        )
+        new, rep = refine_step(prims[-1], read_run_demo(r.log), eta=ETA, window=WINDOW,
+                               out_path=out_dir / f"pick.r{i + 1}.json")
         updated.append(rep.updated_states)
         prims.append(new)
         residuals.append(float(np.linalg.norm(generated(new).mean[-1] - p_bar)))
-    final = run_logged(
-        out_dir, "final", primitive=out_dir / f"pick.r{N_ITER + 1}.json", controller="ttc"
-    )
+    final = run_logged(out_dir, "final", primitive=out_dir / f"pick.r{N_ITER + 1}.json",
+                       controller="ttc")
     runs.append((f"autonomous (pick.r{N_ITER + 1})", read_series(final.log, frames=("ee",))))
     final_res = float(np.linalg.norm(np.asarray(final.summary["frames"]["ee"]["final"]) - p_bar))
 
@@ -134,52 +123,23 @@ def run(out_dir: Path, *, short: bool) -> Report:
     s0, sN = runs[0][1], runs[-1][1]
     m = min(len(s0.t), len(sN.t))
     pre = s0.t[:m] < T_TEACH_S
-    run_changed = float(
-        np.max(np.linalg.norm(s0.pos["ee"][:m][pre] - sN.pos["ee"][:m][pre], axis=1))
-    )
+    run_changed = float(np.max(np.linalg.norm(s0.pos["ee"][:m][pre] - sN.pos["ee"][:m][pre],
+                                              axis=1)))
     claims = (
-        claim(
-            "goal_residual_after_3",
-            "generated goal of pick.r4 to p_bar (3 refinements)",
-            "reaches p_bar after three demonstrations",
-            residuals[-1],
-            "m",
-            below=RESIDUAL_M,
-        ),
-        claim(
-            "autonomous_reaches_p_bar",
-            "the autonomous run of pick.r4 ends at p_bar (final EE position to p_bar)",
-            "reaches p_bar",
-            final_res,
-            "m",
-            below=RESIDUAL_M,
-        ),
-        claim(
-            "before_interaction_unchanged",
-            f"generated motion before {T_TEACH_S:g} s: largest change pick.r1 -> pick.r4",
-            "first 3 s left unchanged",
-            changed,
-            "m",
-            below=UNCHANGED_M,
-        ),
-        claim(
-            "before_interaction_run_unchanged",
-            f"executed EE motion before {T_TEACH_S:g} s: taught run 1 vs autonomous run",
-            "first 3 s left unchanged",
-            run_changed,
-            "m",
-            below=UNCHANGED_M,
-        ),
+        claim("goal_residual_after_3", "generated goal of pick.r4 to p_bar (3 refinements)",
+              "reaches p_bar after three demonstrations", residuals[-1], "m", below=RESIDUAL_M),
+        claim("autonomous_reaches_p_bar", "the autonomous run of pick.r4 ends at p_bar "
+              "(final EE position to p_bar)", "reaches p_bar", final_res, "m", below=RESIDUAL_M),
+        claim("before_interaction_unchanged", f"generated motion before {T_TEACH_S:g} s: "
+              "largest change pick.r1 -> pick.r4", "first 3 s left unchanged", changed, "m",
+              below=UNCHANGED_M),
+        claim("before_interaction_run_unchanged", f"executed EE motion before {T_TEACH_S:g} s: "
+              "taught run 1 vs autonomous run", "first 3 s left unchanged", run_changed, "m",
+              below=UNCHANGED_M),
     )
     fig = "fig3_goal.png"
-    iterations_figure(
-        runs,
-        out_dir / fig,
-        frame="ee",
-        target=NEW_GOAL,
-        mark_t=T_TEACH_S,
-        title="EE x, y against time per iteration (dotted: p_bar)",
-    )
+    iterations_figure(runs, out_dir / fig, frame="ee", target=NEW_GOAL, mark_t=T_TEACH_S,
+                      title="EE x, y against time per iteration (dotted: p_bar)")
     notes = (
         f"p = {list(PICK_GOAL)} m, p_bar = {list(NEW_GOAL)} m, eta = {ETA}, window: the "
         "interaction mask; updated states per refinement: "
@@ -193,13 +153,5 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"autonomous run final residual {final_res * 1e3:.1f} mm",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        claims,
-        (fig,),
-        notes,
-        series={"goal_residual_m": residuals, "final_residual_m": final_res},
-    )
+    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+                  series={"goal_residual_m": residuals, "final_residual_m": final_res})

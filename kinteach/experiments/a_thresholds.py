@@ -91,15 +91,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
     out: dict[float, dict] = {}
     series = []
     for fs in F_S:
-        r = run_logged(
-            out_dir,
-            f"fs{fs:g}",
-            primitive=prim_path,
-            controller="ttc",
-            teach_script=script,
-            duration=duration,
-            controller_options={"f_i": F_I, "f_s": fs},
-        )
+        r = run_logged(out_dir, f"fs{fs:g}", primitive=prim_path, controller="ttc",
+                       teach_script=script, duration=duration,
+                       controller_options={"f_i": F_I, "f_s": fs})
         s = read_series(r.log)
         ttc = r.summary["ttc"]
         e = s.error("ee")
@@ -115,92 +109,45 @@ def run(out_dir: Path, *, short: bool) -> Report:
         series.append((f"f_i = {F_I:g} N, f_s = {fs:g} N", s))
     first = out[5.0]["transitions"][0]["to"] if out[5.0]["transitions"] else ""
     claims = [
-        claim(
-            "fs5_direct_first_priority",
-            "f_s = f_i = 5 N: the first transition goes to [T_ic, T_ee] (1 = yes)",
-            "T_ic inserted directly as first priority (Fig. 7a)",
-            float(first == T3),
-            "",
-            above=0.5,
-        ),
-        claim(
-            "fs30_nullspace_only",
-            "f_s = 30 N: time spent in [T_ic, T_ee]",
-            "T_ic always in the null space of T_ee (Fig. 7b)",
-            out[30.0]["time_in"].get(T3, 0.0),
-            "s",
-            below=1e-9,
-        ),
-        claim(
-            "fs15_transitions",
-            "f_s = 15 N: number of transitions",
-            "transitions between T_ic and T_ee (Fig. 7c)",
-            float(len(out[15.0]["transitions"])),
-            "",
-            above=1.5,
-        ),
-        claim(
-            "fs15_swaps",
-            "f_s = 15 N: time spent in [T_ic, T_ee]",
-            "priority swapped",
-            out[15.0]["time_in"].get(T3, 0.0),
-            "s",
-            above=0.0,
-        ),
+        claim("fs5_direct_first_priority", "f_s = f_i = 5 N: the first transition goes to "
+              "[T_ic, T_ee] (1 = yes)", "T_ic inserted directly as first priority (Fig. 7a)",
+              float(first == T3), "", above=0.5),
+        claim("fs30_nullspace_only", "f_s = 30 N: time spent in [T_ic, T_ee]",
+              "T_ic always in the null space of T_ee (Fig. 7b)", out[30.0]["time_in"].get(T3, 0.0),
+              "s", below=1e-9),
+        claim("fs15_transitions", "f_s = 15 N: number of transitions",
+              "transitions between T_ic and T_ee (Fig. 7c)", float(len(out[15.0]["transitions"])),
+              "", above=1.5),
+        claim("fs15_swaps", "f_s = 15 N: time spent in [T_ic, T_ee]", "priority swapped",
+              out[15.0]["time_in"].get(T3, 0.0), "s", above=0.0),
     ]
     for fs in F_S:
         v = out[fs]
         claims += [
-            claim(
-                f"fs{fs:g}_forearm_moved",
-                f"f_s = {fs:g} N: the push moves the elbow (max deviation from the free run)",
-                "physical guidance accomplished",
-                v["elbow_deviation_m"],
-                "m",
-                above=MOVED_M,
-            ),
-            claim(
-                f"fs{fs:g}_ee_error",
-                f"f_s = {fs:g} N: EE error caused by the push (max "
-                "deviation from the free run during the interaction)",
-                "< 3 mm: f_s has no practical effect when the tasks do not conflict",
-                v["ee_deviation_m"],
-                "m",
-                below=EE_ERROR_M,
-            ),
+            claim(f"fs{fs:g}_forearm_moved", f"f_s = {fs:g} N: the push moves the elbow (max "
+                  "deviation from the free run)", "physical guidance accomplished",
+                  v["elbow_deviation_m"], "m", above=MOVED_M),
+            claim(f"fs{fs:g}_ee_error", f"f_s = {fs:g} N: EE error caused by the push (max "
+                  "deviation from the free run during the interaction)",
+                  "< 3 mm: f_s has no practical effect when the tasks do not conflict",
+                  v["ee_deviation_m"], "m", below=EE_ERROR_M),
         ]
     fig = "fig7_thresholds.png"
-    weights_error_figure(
-        series,
-        out_dir / fig,
-        definitions=out[15.0]["definitions"],
-        title="barycentric coordinates and EE error for f_s = 5, 30, 15 N",
-    )
+    weights_error_figure(series, out_dir / fig, definitions=out[15.0]["definitions"],
+                         title="barycentric coordinates and EE error for f_s = 5, 30, 15 N")
     e_free = s_free.error("ee")
     notes = (
-        (
-            f"push direction {np.round(d, 4).tolist()} (world), {PUSH_N:g} N, "
-            f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
-            f"free run: EE tracking error max {np.nanmax(e_free) * 1e3:.1f} mm, RMS "
-            f"{np.sqrt(np.nanmean(e_free**2)) * 1e3:.2f} mm (the same in every run)",
-        )
-        + tuple(
-            f"f_s = {fs:g} N: transitions "
-            + ", ".join(f"{x['t']:.2f} s -> {x['to']}" for x in v["transitions"])
-            + f"; EE deviation from the free run {v['ee_deviation_m'] * 1e3:.2f} mm, elbow "
-            f"{v['elbow_deviation_m'] * 1e3:.0f} mm; EE tracking error during the push "
-            f"{v['ee_error_interaction_m'] * 1e3:.1f} mm"
-            for fs, v in out.items()
-        )
-        + (f"cpu {clock.elapsed:.1f} s",)
-    )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        tuple(claims),
-        (fig,),
-        notes,
-        series={f"{fs:g}": v for fs, v in out.items()},
-    )
+        f"push direction {np.round(d, 4).tolist()} (world), {PUSH_N:g} N, "
+        f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
+        f"free run: EE tracking error max {np.nanmax(e_free) * 1e3:.1f} mm, RMS "
+        f"{np.sqrt(np.nanmean(e_free**2)) * 1e3:.2f} mm (the same in every run)",
+    ) + tuple(
+        f"f_s = {fs:g} N: transitions "
+        + ", ".join(f"{x['t']:.2f} s -> {x['to']}" for x in v["transitions"])
+        + f"; EE deviation from the free run {v['ee_deviation_m'] * 1e3:.2f} mm, elbow "
+        f"{v['elbow_deviation_m'] * 1e3:.0f} mm; EE tracking error during the push "
+        f"{v['ee_error_interaction_m'] * 1e3:.1f} mm"
+        for fs, v in out.items()
+    ) + (f"cpu {clock.elapsed:.1f} s",)
+    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), notes,
+                  series={f"{fs:g}": v for fs, v in out.items()})

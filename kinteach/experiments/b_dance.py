@@ -134,9 +134,8 @@ def guide_script(dz: float, i: int) -> str:
     )
 
 
-def run_tube(
-    out_dir: Path, name: str, primitive: Any, teach_script: Path | None, duration: float
-) -> tuple[Path, dict]:
+def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None,
+             duration: float) -> tuple[Path, dict]:
     """``kinteach run --robot justin19 --controller tube ... -o NAME.mcap --json > NAME.json``."""
     import json
 
@@ -145,23 +144,16 @@ def run_tube(
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
-    config = RunConfig(
-        robot=ROBOT,
-        primitive=primitive,
-        controller="tube",
-        teach_script=teach_script,
-        duration=duration,
-    )
+    config = RunConfig(robot=ROBOT, primitive=primitive, controller="tube",
+                       teach_script=teach_script, duration=duration)
     setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(
-        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
-    ) as log:
+    with RunLogWriter(log_path, force=True, metadata=setup.metadata,
+                      urdf_text=setup.robot.urdf_text) as log:
         result = simulate(setup, log)
     summary = dict(result.summary)
     (out_dir / f"{name}.json").write_text(
-        json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n"
-    )
+        json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n")
     return log_path, summary
 
 
@@ -247,7 +239,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         script = out_dir / f"teach{i}.toml"
         script.write_text(guide_script(dz, i))
         gen_s = float(trajs[-1].t[-1])
-        log, summary = run_tube(out_dir, f"teach{i}", out_dir / f"dance.r{i}.json", script, gen_s)
+        log, summary = run_tube(out_dir, f"teach{i}", out_dir / f"dance.r{i}.json", script,
+                                gen_s)
         inside.append(((summary.get("tube") or {}).get(HAND) or {}).get("inside_share"))
         demo = read_run_demo(log, primitive=prims[-1])
         new, rep = refine_step(prims[-1], demo, eta=ETA, out_path=out_dir / f"dance.r{i + 1}.json")
@@ -270,51 +263,26 @@ def run(out_dir: Path, *, short: bool) -> Report:
     frame_shares = {f: v for f, v in shares.items() if "." not in f}
     worst_share = max(frame_shares.values())
     claims = (
-        claim(
-            "hand_height_residual",
-            f"mean generated right-hand height over {EVAL_SPAN_S} s "
-            f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
-            "moving approximately in the correct height (target < 3 cm)",
-            residuals[-1],
-            "m",
-            below=RESIDUAL_M,
-        ),
-        claim(
-            "untouched_frame_kept",
-            f"largest change of the {UNTOUCHED} generated position r1 -> r5 (nobody touched it)",
-            "other frames not disturbed",
-            changes[UNTOUCHED],
-            "m",
-            below=UNTOUCHED_M,
-        ),
-        claim(
-            "untouched_frames_in_tube",
-            "largest change r1 -> r5 of every frame off the "
-            "taught right arm, as a share of its r1 tube radius",
-            "robot motion not disturbed in an undesired way (stays in the refinement tube)",
-            worst_share,
-            "1",
-            below=UNTOUCHED_TUBE_SHARE,
-        ),
-        claim(
-            "tube_not_shrunk_outside",
-            "largest decrease of any dim's tube radius r1 -> r5 "
-            f"more than {WINDOW_MARGIN_S:g} s outside the correction windows",
-            "tube size not decreased for unnecessary parts (IV-D)",
-            worst_shrink,
-            "m|rad",
-            below=TUBE_TOL,
-        ),
+        claim("hand_height_residual", f"mean generated right-hand height over {EVAL_SPAN_S} s "
+              f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
+              "moving approximately in the correct height (target < 3 cm)", residuals[-1], "m",
+              below=RESIDUAL_M),
+        claim("untouched_frame_kept", f"largest change of the {UNTOUCHED} generated position "
+              "r1 -> r5 (nobody touched it)", "other frames not disturbed",
+              changes[UNTOUCHED], "m", below=UNTOUCHED_M),
+        claim("untouched_frames_in_tube", "largest change r1 -> r5 of every frame off the "
+              "taught right arm, as a share of its r1 tube radius",
+              "robot motion not disturbed in an undesired way (stays in the refinement tube)",
+              worst_share, "1",
+              below=UNTOUCHED_TUBE_SHARE),
+        claim("tube_not_shrunk_outside", "largest decrease of any dim's tube radius r1 -> r5 "
+              f"more than {WINDOW_MARGIN_S:g} s outside the correction windows",
+              "tube size not decreased for unnecessary parts (IV-D)", worst_shrink, "m|rad",
+              below=TUBE_TOL),
     )
     fig = "fig6_hand_height.png"
-    dance_heights_figure(
-        trajs,
-        [p.dims.index(f"{HAND}.z") for p in prims],
-        training,
-        out_dir / fig,
-        intended=z_star,
-        windows=windows,
-    )
+    dance_heights_figure(trajs, [p.dims.index(f"{HAND}.z") for p in prims], training,
+                         out_dir / fig, intended=z_star, windows=windows)
     notes = (
         f"intended height z* = {z_star:.4f} m (robot head centre + the dancer's hand-to-head "
         f"offset, mean over the raised span); eta = {ETA}; guide {GUIDE_STIFFNESS:g} N/m, "
@@ -335,22 +303,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"share of time r_hand in its tube per taught run: {inside}",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        claims,
-        (fig,),
-        notes,
-        series={
-            "hand_height_m": heights,
-            "residual_m": residuals,
-            "intended_height_m": z_star,
-            "pull_m": pulls,
-            "windows_s": [list(w) for w in windows],
-            "frame_change": changes,
-            "tube_share": frame_shares,
-            "cpu_s": clock.elapsed,
-        },
-    )
+    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+                  series={"hand_height_m": heights, "residual_m": residuals,
+                          "intended_height_m": z_star, "pull_m": pulls,
+                          "windows_s": [list(w) for w in windows],
+                          "frame_change": changes, "tube_share": frame_shares,
+                          "cpu_s": clock.elapsed})

@@ -182,12 +182,8 @@ def _native_dtbsv():
     found = None
     try:
         found = _find_native(
-            (
-                ("scipy_dtbsv_64_", ctypes.c_int64),
-                ("dtbsv_64_", ctypes.c_int64),
-                ("scipy_dtbsv_", ctypes.c_int32),
-                ("dtbsv_", ctypes.c_int32),
-            ),  # fmt: skip
+            (("scipy_dtbsv_64_", ctypes.c_int64), ("dtbsv_64_", ctypes.c_int64),
+             ("scipy_dtbsv_", ctypes.c_int32), ("dtbsv_", ctypes.c_int32)),  # fmt: skip
             _tbsv_works,
             [ctypes.c_char_p] * 3 + [ctypes.c_void_p] * 6,
         )
@@ -278,12 +274,8 @@ def _native_dgtts2():
 
 def _find_dgtts2():
     return _find_native(
-        (
-            ("scipy_dgtts2_64_", ctypes.c_int64),
-            ("dgtts2_64_", ctypes.c_int64),
-            ("scipy_dgtts2_", ctypes.c_int32),
-            ("dgtts2_", ctypes.c_int32),
-        ),  # fmt: skip
+        (("scipy_dgtts2_64_", ctypes.c_int64), ("dgtts2_64_", ctypes.c_int64),
+         ("scipy_dgtts2_", ctypes.c_int32), ("dgtts2_", ctypes.c_int32)),  # fmt: skip
         _works,
         [ctypes.c_void_p] * 10,
     )

@@ -234,16 +234,8 @@ def prepare(config: RunConfig) -> RunSetup:
     pin.updateFramePlacements(model, data)
     estimator = build_estimator(robot, model, data, config.dt)
     controller = build_controller(
-        config.controller,
-        robot,
-        model,
-        data,
-        driven,
-        q0,
-        config.dt,
-        config.controller_options,
-        estimator=estimator,
-        multiframe=multiframe,
+        config.controller, robot, model, data, driven, q0, config.dt, config.controller_options,
+        estimator=estimator, multiframe=multiframe,
     )
 
     setup = RunSetup(
