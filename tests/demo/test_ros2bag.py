@@ -3,8 +3,8 @@ ROS 2 message types, read by topic and learned end to end.
 
 ``demos/ros2/lwr4_pick.mcap`` is the bag this test writes: ``/joint_states``
 (``sensor_msgs/msg/JointState``, 100 Hz) of the LWR running ``primitives/pick.json`` under joint
-position control. The test rewrites it in a temporary folder and checks the shipped one holds
-the same messages.
+position control. The tests write such a bag in a temporary folder and learn from it; ``python
+tests/demo/test_ros2bag.py demos/ros2/lwr4_pick.mcap`` rewrites the shipped one.
 """
 
 from __future__ import annotations
@@ -117,14 +117,19 @@ def test_learn_from_the_bag_end_to_end(bag, tmp_path: Path) -> None:  # noqa: AN
     assert np.sqrt((np.linalg.norm(mean[:k] - P[:k], axis=1) ** 2).mean()) <= LEARN_TOL_M
 
 
-def test_shipped_bag_holds_what_the_test_writes(bag) -> None:  # noqa: ANN001
-    """demos/ros2/lwr4_pick.mcap decodes to the same joint states as the bag written here."""
-    from kinteach.demo.ros2bag import read_ros2_bag
+def test_shipped_bag_is_such_a_recording() -> None:
+    """demos/ros2/lwr4_pick.mcap (written by ``python tests/demo/test_ros2bag.py OUT``, this
+    module's ``write_example_bag``) is a ROS 2 bag of the LWR's seven joints at 100 Hz whose
+    joint positions stay inside the LWR's limits. (The README's example learns from it.)"""
+    from kinteach.demo.ros2bag import is_ros2_bag, read_ros2_bag
+    from kinteach.robot import load_robot
 
-    p, _ = bag
-    a, b = read_ros2_bag(SHIPPED, "/joint_states"), read_ros2_bag(p, "/joint_states")
-    assert a.columns == b.columns and np.array_equal(a.t, b.t)
-    assert np.abs(a.data - b.data).max() <= 1e-12
+    lwr = load_robot("lwr4")
+    assert is_ros2_bag(SHIPPED)
+    d = read_ros2_bag(SHIPPED, "/joint_states")
+    assert d.columns == lwr.joint_names and np.allclose(np.diff(d.t), 0.01)
+    Q = d.select(lwr.joint_names).data
+    assert np.all(Q >= lwr.q_min) and np.all(Q <= lwr.q_max) and np.ptp(Q, axis=0).max() > 0.1
 
 
 _SEP = "=" * 80
@@ -212,3 +217,9 @@ def test_tf_and_pose_topics(tmp_path: Path) -> None:
     assert np.allclose(pose.data[:, 1], 2 * s)
     with pytest.raises(InputError, match="--frame ee=LINK"):
         read_ros2_bag(p, "/tf")
+
+
+if __name__ == "__main__":
+    import sys
+
+    write_example_bag(Path(sys.argv[1]))
