@@ -1,7 +1,8 @@
 """Sensible defaults for a robot without robot.toml: ``ee`` and ``elbow`` frames, a home pose.
 
 - ``ee``: the tool or flange link. The main chain is the longest path of actuated joints from
-  the root; below its last actuated joint, the first fixed-joint descendant whose name says tool
+  the root, without the gripper joints at its end (``GRIPPER_WORDS`` in their names: a
+  Panda's finger, TIAGo's hand); below its last actuated joint, the first fixed-joint descendant whose name says tool
   (``TOOL_WORDS``, in that preference: ``tcp`` before ``tool`` before ``flange`` ...), else that
   joint's child link.
 - ``elbow``: the child link of the chain's middle actuated joint (index (n - 1) // 2: the
@@ -25,6 +26,7 @@ import numpy as np
 if TYPE_CHECKING:
     from kinteach.robot.urdf import Urdf
 
+GRIPPER_WORDS = ("finger", "gripper", "jaw", "claw", "thumb", "knuckle", "hand_")
 TOOL_WORDS = ("tcp", "tool", "flange", "end_effector", "ee", "hand", "gripper", "wrist")
 HOME_SAMPLES = 256  # candidate poses scored (about 10 ms of Jacobians for a 7-DoF arm)
 HOME_SPREAD = 0.6  # samples span this fraction of each limit range around its middle
@@ -57,9 +59,17 @@ def _fixed_descendants(urdf: Urdf, link: str) -> list[str]:
     return out
 
 
+def arm_chain(urdf: Urdf, actuated: tuple[str, ...]) -> list[str]:
+    """``main_chain`` without the gripper joints at its end (names with ``GRIPPER_WORDS``)."""
+    chain = main_chain(urdf, actuated)
+    while len(chain) > 1 and any(w in chain[-1].lower() for w in GRIPPER_WORDS):
+        chain.pop()
+    return chain
+
+
 def default_frames(urdf: Urdf, actuated: tuple[str, ...]) -> dict[str, str]:
     """``{"ee": link, "elbow": link}`` by the rules of the module docstring ({} without joints)."""
-    chain = main_chain(urdf, actuated)
+    chain = arm_chain(urdf, actuated)
     if not chain:
         return {}
     last = urdf.joints[chain[-1]].child

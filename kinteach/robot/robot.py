@@ -177,7 +177,7 @@ def load_robot(
     missing or malformed file, an unknown TOML key, an unknown link or joint, a home outside the
     limits, or a mesh that cannot be found or read.
     """
-    from kinteach.robot.defaults import default_frames, main_chain
+    from kinteach.robot.defaults import arm_chain, default_frames
 
     urdf_path, named = _find_urdf(str(spec))
     try:
@@ -213,7 +213,7 @@ def load_robot(
 
         srdf = srdf_home(named)
         arm = named.arm or tuple(
-            _chain_to(urdf, joints, defaults.get("ee", "")) or main_chain(urdf, joints)
+            _chain_to(urdf, joints, defaults.get("ee", "")) or arm_chain(urdf, joints)
         )
         for n in joints:
             if n not in arm:
