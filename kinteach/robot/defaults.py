@@ -2,9 +2,9 @@
 
 - ``ee``: the tool or flange link. The main chain is the longest path of actuated joints from
   the root, without the gripper joints at its end (``GRIPPER_WORDS`` in their names: a
-  Panda's finger, TIAGo's hand); below its last actuated joint, the first fixed-joint descendant whose name says tool
-  (``TOOL_WORDS``, in that preference: ``tcp`` before ``tool`` before ``flange`` ...), else that
-  joint's child link.
+  Panda's finger, TIAGo's hand); below its last actuated joint, the first fixed-joint
+  descendant whose name says tool (``TOOL_WORDS``, in that preference: ``tcp`` before ``tool``
+  before ``flange`` ...), else that joint's child link.
 - ``elbow``: the child link of the chain's middle actuated joint (index (n - 1) // 2: the
   UR's elbow_joint, the Panda's joint4).
 - home: the configuration, within the limits' central part, where the ee's 6-D Jacobian (its
