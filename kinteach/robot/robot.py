@@ -171,11 +171,13 @@ def load_robot(
     A robot.toml beside the URDF is read if present. ``frames`` (semantic name -> link, e.g. from
     ``--frame ee=LINK``) override and extend its [frames]. ``package_dirs`` (NAME -> folder, from
     ``--package-dir``) resolve ``package://`` meshes first (``kinteach.robot.packages``). Without
-    a robot.toml (or without its [frames] / [home]), ``ee``, ``elbow`` and the home pose are
-    ``kinteach.robot.defaults``'. A named robot's joints off its arm are locked at home
-    (``kinteach.robot.lock``). Raises InputError (naming the file) for an unknown robot, a
-    missing or malformed file, an unknown TOML key, an unknown link or joint, a home outside the
-    limits, or a mesh that cannot be found or read.
+    a robot.toml, ``ee``, ``elbow`` and the home pose are ``kinteach.robot.defaults``' and every
+    joint gets ``DEFAULT_ARMATURE`` (a robot.toml without [frames] gets the default frames). A
+    named robot's joints off its arm are locked at home (``kinteach.robot.lock``); moving
+    bodies without mass are completed (``kinteach.robot.inertia``); all of it is in ``notes``.
+    Raises InputError (naming the file) for an unknown robot, a missing or malformed file, an
+    unknown TOML key, an unknown link or joint, a home outside the limits, or a mesh that cannot
+    be found or read.
     """
     from kinteach.robot.defaults import arm_chain, default_frames
 
