@@ -115,6 +115,15 @@ def test_learn_from_the_bag_end_to_end(bag, tmp_path: Path) -> None:  # noqa: AN
     assert np.linalg.norm(mean[-1] - P[-1]) <= LEARN_TOL_M
     k = min(len(mean), len(P))
     assert np.sqrt((np.linalg.norm(mean[:k] - P[:k], axis=1) ** 2).mean()) <= LEARN_TOL_M
+    # refine reads the same bag by topic, through the primitive's frame
+    out2 = tmp_path / "from_bag.r2.json"
+    r = CliRunner().invoke(
+        cli,
+        ["refine", str(out), str(p), "--topic", "/joint_states", "--robot", "lwr4",
+         "--eta", "0.5", "-o", str(out2)],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert load_primitive(out2).revision == 2
 
 
 def test_shipped_bag_is_such_a_recording() -> None:
