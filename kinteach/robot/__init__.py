@@ -1,6 +1,7 @@
 """Robot descriptions: URDF + robot.toml -> Pinocchio model, MuJoCo model, semantic frames.
 
-``load_robot("lwr4")`` (or a path to any URDF built from primitive shapes or STL/OBJ meshes)
+``load_robot("lwr4")`` (a named robot of example-robot-data such as "panda", or a path to any URDF
+built from primitive shapes or STL/OBJ/DAE meshes)
 returns a ``Robot``; ``robot.pinocchio()`` and ``robot.mujoco(obstacles)`` build fresh models
 with the same kinematics, inertias, armature and damping. q, qd and tau are always in
 ``robot.joint_names`` order (Pinocchio's), mapped by name into MuJoCo.
