@@ -117,6 +117,7 @@ def default_joint_gains(
 
     From the robot's ``gains["joint_kp"]``/``["joint_kd"]`` (robot.toml ``[gains]``; ``"kp"``/
     ``"kd"`` are accepted too) when it has them. Otherwise ``Kp = 2500 * tau_max / max(tau_max)``
+    (2500 where a joint's effort limit is unknown)
     (2500 Nm/rad on the big joints, ~540 Nm/rad on a 38 Nm wrist joint; 2500 for all joints
     without a robot) and ``Kd = 2 * 0.7 * sqrt(Kp * M_ii)`` (damping ratio 0.7 on each joint's
     own inertia ``M_ii`` [kg m^2] at the configuration given; 0.5 kg m^2 without ``M``), with
@@ -131,7 +132,9 @@ def default_joint_gains(
     tau_max = getattr(robot, "tau_max", None)
     if tau_max is not None:
         tau_max = np.asarray(tau_max, dtype=float)
-        Kp = 2500.0 * tau_max / float(np.max(tau_max))  # (nv,)
+        known = np.isfinite(tau_max) & (tau_max > 0)  # a URDF may leave efforts out (inf)
+        ref = float(np.max(tau_max[known])) if known.any() else 1.0
+        Kp = 2500.0 * np.where(known, tau_max / ref, 1.0)  # (nv,)
     elif M is not None:
         Kp = np.full(M.shape[0], 2500.0)
     else:

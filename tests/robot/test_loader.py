@@ -207,3 +207,23 @@ def test_import_is_light() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_zero_limits_read_as_none(tmp_path: Path) -> None:
+    """<limit velocity="0" effort="0"> (exporters' "unknown", as Kinova's URDF) on a moving
+    joint is read as no limit and noted; a fixed joint's <limit> is ignored."""
+    text = TWO_LINK.replace('velocity="3.0" effort="10"', 'velocity="0" effort="0"')
+    text = text.replace(
+        "</robot>",
+        '<joint name="tool_j" type="fixed"><parent link="link2"/><child link="tool"/>'
+        '<limit lower="0" upper="0" velocity="0" effort="0"/></joint><link name="tool"/></robot>',
+    )
+    r = load_robot(str(_write(tmp_path, text)), frames={"ee": "tool"})
+    k = r.joint_names.index("j2")
+    assert np.isinf(r.v_max[k]) and np.isinf(r.tau_max[k])
+    assert any("'j2'" in n and "velocity=0" in n for n in r.notes)
+    assert any("'j2'" in n and "effort=0" in n for n in r.notes)
+    from kinteach.control.interface import default_joint_gains
+
+    Kp, Kd = default_joint_gains(r, np.eye(2) * 0.5)
+    assert np.all(np.isfinite(Kp)) and np.all(np.isfinite(Kd)) and np.all(Kp > 0)
