@@ -37,6 +37,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "experiment": ("kinteach.cli.experiment:experiment", "Reproduce the papers' experiments."),
     "sweep": ("kinteach.cli.sweep:sweep", "Run a grid of runs on a local pool or a Dask cluster."),
     "render": ("kinteach.cli.render:render", "Replay a run log as a video or a strip of frames."),
+    "robots": ("kinteach.cli.robots:robots", "List the robots that run by name, with frames."),
 }
 
 
@@ -160,7 +161,7 @@ def cli() -> None:
     Example, the whole loop on the shipped robot and demos:
       kinteach learn demos/pick/*.csv --states 7 -o pick.json
       kinteach generate pick.json -o pick_traj.csv
-      kinteach refine pick.json new_demo.csv --eta 0.6 -o pick.r2.json
+      kinteach refine pick.json demos/pick_new_goal/demo_00.csv --eta 0.6 -o pick.r2.json
 
     Exit codes: 0 ok, 2 bad input, 3 simulation diverged, 4 a --fail-if gate failed, 1 a bug.
     """

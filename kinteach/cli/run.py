@@ -21,6 +21,18 @@ def _frames(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _package_dirs(pairs: tuple[str, ...]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for p in pairs:
+        name, sep, folder = p.partition("=")
+        if not sep or not name or not folder:
+            raise InputError(
+                f"--package-dir expects NAME=DIR (e.g. my_robot=./src/my_robot), got {p!r}"
+            )
+        out[name] = folder
+    return out
+
+
 def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str | None, str]]:  # noqa: ANN001
     """``[(frame or None = the primitive's, path)]`` of the demo CSVs asked for, checked."""
     outs: list[tuple[str | None, str]] = []
@@ -63,6 +75,9 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
         for n, v in s["obstacles"].items()
     )
     where = "stdout" if output == "-" else output
+    warns = s.get("warnings") or []
+    if warns:
+        obst += f"; {len(warns)} warning(s), first at {warns[0]['t']:.2f} s: {warns[0]['message']}"
     return (
         f"run {s['status']}: {s['duration_s']:.3f} s sim ({s['steps']} steps) at "
         f"{s['realtime_factor']:.1f}x real time; {errs}{inter}{obst}; log {where}"
@@ -74,7 +89,16 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     "--robot",
     required=True,
     metavar="NAME|PATH",
-    help="Shipped robot (lwr4, justin19), a robot folder or a URDF file.",
+    help="Shipped robot (lwr4, justin19), a named robot of example-robot-data (panda, ur5, ...: "
+    "kinteach robots list), a robot folder or a URDF file.",
+)
+@click.option(
+    "--package-dir",
+    "package_dir_pairs",
+    multiple=True,
+    metavar="NAME=DIR",
+    help="Folder of ROS package NAME for the URDF's package:// meshes (repeatable; searched "
+    "before the URDF's ancestor folders, ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
 )
 @click.option(
     "--primitive",
@@ -208,6 +232,7 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
 @json_option
 def run(
     robot,
+    package_dir_pairs,
     primitive,
     nullspace,
     controller,
@@ -245,8 +270,10 @@ def run(
     \b
     Example:
       kinteach run --robot lwr4 --primitive primitives/pick.json --controller impedance \\
-          --teach-script teach/ee_push_20N.toml -o runs/r1.mcap --demo-out runs/r1.csv \\
-          --json --fail-if 'frames.ee.error_max_m > 0.05' > runs/r1.json
+          --teach-script teach/ee_push_20N.toml -o r1.mcap --demo-out r1.csv \\
+          --json --fail-if 'frames.ee.error_max_m > 0.2' > r1.json
+    Illustrative (primitives you make; the experiments build such ones):
+      kinteach run --robot panda --primitive my_panda_move.json --controller ttc -o p.mcap
       kinteach run --robot lwr4 --primitive pick.json --nullspace elbow.json --controller ttc \\
           --f-s 15 --teach-script teach/forearm_push.toml -o r1.mcap --demo-out ee.csv \\
           --nullspace-demo-out elbow.csv
@@ -290,6 +317,7 @@ def run(
             primitive=primitive,
             controller=controller,
             frames=_frames(frame_pairs),
+            package_dirs=_package_dirs(package_dir_pairs),
             nullspace=nullspace,
             teach_script=teach_script,
             scene=scene,
@@ -305,6 +333,8 @@ def run(
         if e.path is not None or "primitive" in str(e):
             raise
         raise InputError(f"{e} (primitive {primitive}, robot {robot})") from None
+    for note in setup.robot.notes:  # what loading repaired, completed, locked or defaulted
+        say(f"kinteach: robot {setup.robot.name}: {note}")
     target = sys.stdout.buffer if output == "-" else output
     try:
         with RunLogWriter(
