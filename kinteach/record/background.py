@@ -284,7 +284,6 @@ class BackgroundRunLogWriter(RunLogWriter):
                 f"cannot write: the run log's buffer: {e.strerror or e}", path=self._path
             ) from None
         child_fds: list[int] = [self._fd, backing]
-        self._fd = -1
         try:
             p2c_r, p2c_w = os.pipe()
             child_fds.append(p2c_r)
@@ -294,10 +293,19 @@ class BackgroundRunLogWriter(RunLogWriter):
             self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _cleanup, self._ring, None)
             self._proc = _start(child_fds, self._tmp, self._path, self._force)
+            self._fd = -1  # the log process has the temp file now
             self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _cleanup, self._ring, self._proc)
         finally:
-            for f in child_fds:  # the log process has its copies
+            started = self._proc is not None
+            if not started:  # cut short (a signal): keep the temp file here, close replays it
+                self._finalizer.detach()
+                if self._ring is not None:
+                    with contextlib.suppress(Exception):
+                        self._ring.close()
+                    self._ring = None
+                self._finalizer = weakref.finalize(self, _drop, self._fd, self._tmp)
+            for f in child_fds[0 if started else 1 :]:  # the log process has its copies
                 with contextlib.suppress(OSError):
                     os.close(f)
         self._flush_at = FLUSH_BYTES

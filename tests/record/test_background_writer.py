@@ -298,3 +298,27 @@ def test_flat_fast_paths_equal_the_dict_calls(tmp_path: Path) -> None:
         with pytest.raises(ValueError, match="layout holds"):
             w.frames_flat(0.1, layout, [0.0] * 5)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_a_signal_while_the_log_process_starts_still_leaves_a_readable_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An interrupt that lands inside the log process's start (after the temp file was handed
+    over, before the process exists; seen as 'ValueError: negative file descriptor' from the
+    close of an experiment run under SIGTERM) leaves the writer able to finish here: the log
+    is written with status interrupted, no temp file stays."""
+    import kinteach.record.background as bgmod
+
+    monkeypatch.setattr(bgmod, "START_BYTES", 0)
+
+    def cut(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bgmod, "_start", cut)
+    path = tmp_path / "r.mcap"
+    w = RunLogWriter(path, metadata=META, urdf_text=URDF, background=True)
+    with pytest.raises(KeyboardInterrupt):
+        write_steps(w, 50)
+    w.close("interrupted")
+    assert RunLog.open(path).status == "interrupted"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]
