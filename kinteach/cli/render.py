@@ -43,8 +43,10 @@ def render(log, output, fps, size, camera, snapshots, force, as_json):  # noqa: 
 
     \b
     Example:
-      kinteach render runs/r1.mcap -o runs/r1.mp4 --fps 25 --size 800x600
-      kinteach render runs/r1.mcap -o runs/r1.png --snapshots 0,3,5,7,12
+      kinteach run --robot lwr4 --primitive primitives/pick.json --controller ttc \
+          --teach-script teach/ee_push_20N.toml --duration 3 -o r1.mcap
+      kinteach render r1.mcap -o r1.mp4 --fps 25 --size 800x600
+      kinteach render r1.mcap -o r1.png --snapshots 0,1,2,2.9
     """
     from kinteach.errors import InputError
     from kinteach.render import Camera, parse_size, render_video, write_snapshots

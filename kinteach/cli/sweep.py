@@ -31,7 +31,8 @@ def sweep(spec, output, jobs, scheduler, as_json):  # noqa: ANN001, ANN201
     Example:
       kinteach sweep examples/sweep.toml -o out/sweep --jobs 2 --json
       dask scheduler --port 8786 &  dask worker tcp://127.0.0.1:8786 --nworkers 2 --nthreads 1 &
-      kinteach sweep examples/sweep.toml -o out/sweep --scheduler tcp://127.0.0.1:8786
+      kinteach sweep examples/sweep.toml -o out/sweep --scheduler tcp://127.0.0.1:8786 \
+          # illustrative: needs the scheduler above
     """
     from kinteach.sweep import load_sweep_spec, run_sweep
 

@@ -58,7 +58,7 @@ def _on_axis(prims, trajs, t: np.ndarray, X: np.ndarray):  # noqa: ANN001, ANN20
     recorded for a raw-time primitive or without one."""
     if not prims:
         return t, X
-    mode = str(prims[0].provenance.get("time", {}).get("mode", "raw"))
+    mode = prims[0].time_axis
     if mode not in ("aligned", "scaled") or len(t) < 2:
         return t, X
     from kinteach.hmm.align import align_to

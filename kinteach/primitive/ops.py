@@ -10,7 +10,7 @@ the primitive's period by linear interpolation.
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -277,7 +277,7 @@ def refine_primitive(
         else [d for d, u in zip(prim.dims, _dim_mask(prim, dims), strict=True) if u],
         "updated_states": [int(i) for i in report.updated_states],
         "split_states": [int(i) for i in report.split_states],
-        "time": {**dict(prim.provenance.get("time", {"mode": "raw"})), "warps": [warp]},
+        "time": {**_time_record(prim), "warps": [warp]},
         "blend": prim.model.blend,
         "fit": _fit_summary(report),
         **(
@@ -309,11 +309,19 @@ DURATION_WARN = 0.3
 START_WARN = 0.05
 
 
+def _time_record(prim: Primitive) -> dict:
+    """The parent's time-axis record without its demos' warps (the child's are its own)."""
+    time = prim.provenance.get("time")
+    record = dict(time) if isinstance(time, Mapping) else {}
+    record.pop("warps", None)
+    return {**record, "mode": prim.time_axis}
+
+
 def _on_primitive_axis(prim: Primitive, demo: Demo, t: np.ndarray, X: np.ndarray, warn):
     """(t, X, warp record) of a refinement demo on the primitive's time axis."""
     from kinteach.hmm.align import align_to
 
-    mode = str(prim.provenance.get("time", {}).get("mode", "raw"))
+    mode = prim.time_axis
     gen = generate(prim.model)
     name = Path(demo.source).name
     T, T_demo = float(gen.t[-1]), float(t[-1] - t[0])

@@ -38,7 +38,7 @@ def primitive_summary(prim: Primitive) -> dict[str, Any]:
         "gaussians": m.n_gaussians,
         "sample_period_s": m.dt,
         "duration_s": float(duration(m)),
-        "time_axis": str(prim.provenance.get("time", {}).get("mode", "raw")),
+        "time_axis": prim.time_axis,
         "blend": m.blend,
         "provenance": dict(prim.provenance),
         "state_table": states,

@@ -50,3 +50,12 @@ class Primitive:
         object.__setattr__(self, "dims", dims)
         object.__setattr__(self, "units", units)
         object.__setattr__(self, "provenance", MappingProxyType(dict(self.provenance)))
+
+    @property
+    def time_axis(self) -> str:
+        """The time axis it was learned on (``aligned``, ``scaled`` or ``raw``), from its
+        provenance; ``raw`` for files that record none (written before kinteach 1.1) or an
+        unreadable record."""
+        time = self.provenance.get("time")
+        mode = time.get("mode") if isinstance(time, Mapping) else None
+        return mode if mode in ("aligned", "scaled", "raw") else "raw"
