@@ -35,7 +35,9 @@ SAMPLE_PERIOD_S = (1e-4, 1.0)  # a primitive's sample period, s
 MAX_ABS_MEAN = 1e6  # spatial means, in the dims' units (1000 km)
 MAX_ABS_COVARIANCE = 1e12  # covariance entries, in the squared units
 # teach scripts, scenes and other TOML
-MAX_TOML_BYTES = 1 << 20  # a teach script or scene file
+MAX_TOML_BYTES = 1 << 20  # a teach script, scene or robot.toml file
+MAX_URDF_BYTES = 64 << 20  # a URDF (example-robot-data's largest, talos, is ~0.2 MB)
+MAX_MESH_BYTES = 256 << 20  # one mesh file (STL, OBJ, DAE) a URDF names
 MAX_TEACH_ENTRIES = 1000  # [[force]] + [[guide]] tables of one teach script
 MAX_SYNTH_DEMOS = 1000  # ``demos synth --count``
 EXCERPT_CHARS = 40  # longest quote of an input in a message

@@ -133,3 +133,21 @@ def test_synth_count_bounded(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="--count must be in"):
         write_demo_set(SynthSpec(), tmp_path / "o", count=limits.MAX_SYNTH_DEMOS + 1, seed=0)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kind", ["URDF", "robot.toml", "mesh"])
+def test_robot_description_files_are_bounded(tmp_path: Path, monkeypatch, kind: str) -> None:  # noqa: ANN001
+    """A URDF, a robot.toml or a mesh file over its limit is refused before it is read, with
+    one line naming the file (the limits are lowered here so the test writes little)."""
+    from kinteach.robot import meshes, urdf
+    from kinteach.robot.config import read_config
+
+    big = tmp_path / {"URDF": "r.urdf", "robot.toml": "robot.toml", "mesh": "m.stl"}[kind]
+    big.write_bytes(b" " * 4096)
+    monkeypatch.setattr(limits, {"URDF": "MAX_URDF_BYTES", "robot.toml": "MAX_TOML_BYTES",
+                                 "mesh": "MAX_MESH_BYTES"}[kind], 1024)  # fmt: skip
+    call = {"URDF": lambda: urdf.read_urdf(big), "robot.toml": lambda: read_config(big),
+            "mesh": lambda: meshes.load_mesh(big)}[kind]  # fmt: skip
+    with pytest.raises(InputError, match="at most 1024") as e:
+        call()
+    assert str(e.value).startswith(str(big)) and "\n" not in str(e.value)

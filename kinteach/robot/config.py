@@ -48,6 +48,9 @@ class RobotConfig:
 
 def read_config(path: Path) -> RobotConfig:
     """Read and shape-check a robot.toml; unknown keys are errors naming the key."""
+    from kinteach.limits import MAX_TOML_BYTES, check_size
+
+    check_size(path, MAX_TOML_BYTES, "robot.toml")
     try:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as e:

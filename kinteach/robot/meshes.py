@@ -66,6 +66,9 @@ def load_mesh(
 ) -> MeshData:
     """The mesh at ``path`` with ``scale`` (3,) applied. InputError naming it when unreadable
     or empty (no triangles)."""
+    from kinteach.limits import MAX_MESH_BYTES, check_size
+
+    check_size(path, MAX_MESH_BYTES, "mesh")
     try:
         raw = _load(str(path), path.stat().st_mtime_ns)
     except InputError:

@@ -182,6 +182,9 @@ def load_robot(
     from kinteach.robot.defaults import arm_chain, default_frames
 
     urdf_path, named = _find_urdf(str(spec))
+    from kinteach.limits import MAX_URDF_BYTES, check_size
+
+    check_size(urdf_path, MAX_URDF_BYTES, "URDF")
     try:
         text = urdf_path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:

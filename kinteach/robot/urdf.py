@@ -391,6 +391,9 @@ def read_urdf(path: Path, text: str | None = None, resolver: PackageResolver | N
     """Parse the URDF at ``path`` (or ``text``, with ``path`` used for messages and meshes);
     ``resolver`` finds ``package://`` meshes (default: ROS's search, no --package-dir)."""
     if text is None:
+        from kinteach.limits import MAX_URDF_BYTES, check_size
+
+        check_size(path, MAX_URDF_BYTES, "URDF")
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as e:
