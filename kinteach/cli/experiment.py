@@ -68,16 +68,21 @@ def run_cmd(name, out_dir, short, force, as_json):
     report = exps[name].run(out, short=short)
     md, _ = write_report(report, out)
     if as_json:
-        from dataclasses import asdict
+        from kinteach.experiments.report import report_document
 
-        emit_json({**asdict(report), "passed": report.passed})
+        emit_json(report_document(report))
     for c in report.claims:
+        k = c.control
+        ctrl = "no control" if k is None else (
+            f"control {k.measured:.4g} {c.unit} {'fails' if not k.passed else 'PASSES (!)'}"
+        )
         say(
             f"  {'pass' if c.passed else 'FAIL'}  {c.name}: paper {c.paper}, measured "
-            f"{c.measured:.4g} {c.unit}"
+            f"{c.measured:.4g} {c.unit}; {ctrl}"
         )
     say(f"{name}: {'PASS' if report.passed else 'FAIL'} -> {md}")
     if not report.passed:
         raise GateError(
-            f"experiment {name}: {sum(not c.passed for c in report.claims)} claim(s) failed"
+            f"experiment {name}: {sum(not c.discriminates for c in report.claims)} claim(s) "
+                "failed or their control passed"
         )

@@ -20,7 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach.experiments.common import PAPER_NOTE, CpuClock, generated, learn_pick
+from kinteach.experiments.common import (
+    PAPER_NOTE,
+    PAPER_SETTINGS,
+    CpuClock,
+    generated,
+    learn_pick,
+)
 from kinteach.experiments.report import Report, claim
 
 NAME = "a-batch"
@@ -43,26 +49,38 @@ def _held(demos, t: np.ndarray) -> np.ndarray:  # noqa: ANN001
     )
 
 
+def _measures(prim, tr, demos) -> tuple[float, float, float, float, float]:  # noqa: ANN001
+    """(goal error, envelope excursion, generated max std, demo goal spread, demo std), m."""
+    goals = np.array([d.data[-1] for d in demos])  # (E, 3)
+    centre = goals.mean(axis=0)
+    spread = float(np.max(np.linalg.norm(goals - centre, axis=1)))
+    goal_err = float(np.linalg.norm(tr.mean[-1] - centre))
+    H = _held(demos, tr.t)  # (E, T, 3)
+    lo, hi = H.min(axis=0), H.max(axis=0)
+    excursion = np.maximum(lo - tr.mean, 0.0) + np.maximum(tr.mean - hi, 0.0)  # (T, 3)
+    std_gen = float(np.sqrt(tr.var).max())
+    std_demo = float(H.std(axis=0).max())
+    return goal_err, float(excursion.max()), std_gen, spread, std_demo
+
+
 def run(out_dir: Path, *, short: bool) -> Report:
     """Learn, generate, check and draw (``short`` changes nothing: learning takes ~1 s)."""
     from kinteach.experiments.figures_a import batch_figure
-    from kinteach.primitive.ops import trajectory_csv
+    from kinteach.primitive import save_primitive
+    from kinteach.primitive.ops import learn_primitive, trajectory_csv
 
     clock = CpuClock()
     prim, path, fit, demos = learn_pick(out_dir)
     tr = generated(prim)
     (out_dir / "pick.r1.csv").write_bytes(trajectory_csv(prim, tr))
 
-    goals = np.array([d.data[-1] for d in demos])  # (E, 3)
-    centre = goals.mean(axis=0)
-    spread = float(np.max(np.linalg.norm(goals - centre, axis=1)))
-    goal_err = float(np.linalg.norm(tr.mean[-1] - centre))
-
-    H = _held(demos, tr.t)  # (E, T, 3)
-    lo, hi = H.min(axis=0), H.max(axis=0)
-    excursion = np.maximum(lo - tr.mean, 0.0) + np.maximum(tr.mean - hi, 0.0)  # (T, 3)
-    std_gen = float(np.sqrt(tr.var).max())
-    std_demo = float(H.std(axis=0).max())
+    goal_err, exc, std_gen, spread, std_demo = _measures(prim, tr, demos)
+    # control: the HMM's segmentation switched off -- one state, one regression on time
+    ctrl, _ = learn_primitive(demos, n_states=1, n_gaussians=1, name="pick-1state",
+                              **PAPER_SETTINGS)  # fmt: skip
+    save_primitive(ctrl, out_dir / "control_1state.json", force=True)
+    c_goal, c_exc, c_std, _, _ = _measures(ctrl, generated(ctrl), demos)
+    off = "one state instead of 7 (no segmentation)"
     tmu = prim.model.state_gaussians()[0][:, 0]  # (N,) state mean times
     objective = np.asarray(fit.objectives if fit.objectives else fit.log_likelihoods)
     drops = int(np.sum(np.diff(objective) < -1e-9 * np.abs(objective[1:]))) if objective.size else 0
@@ -70,18 +88,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
     claims = (
         claim("goal_within_spread", "the generated goal lies within the demos' goal spread "
               f"(+{GOAL_MARGIN_M * 1e3:g} mm)", "reaches the demonstrated goal p", goal_err,
-              "m", below=spread + GOAL_MARGIN_M),
+              "m", below=spread + GOAL_MARGIN_M, control=(off, c_goal)),
         claim("mean_inside_envelope", "the generated mean stays inside the demos' time-aligned "
               f"envelope (+{ENVELOPE_MARGIN_M * 1e3:g} mm)", "red line among the demos (Fig. 2)",
-              float(excursion.max()), "m", below=ENVELOPE_MARGIN_M),
-        claim("em_never_fell", "the EM objective never fell (number of falls)", "monotone EM",
-              float(drops + int(fit.fell)), "", below=0.5),
-        claim("states_time_ordered", "left-to-right: the 7 state means are in time order "
-              "(smallest gap)", "left-to-right HMM, 7 states", float(np.min(np.diff(tmu))), "s",
-              above=0.0),
+              exc, "m", below=ENVELOPE_MARGIN_M, control=(off, c_exc)),
         claim("generated_std_max", "the generated maximum conditional std is no larger than "
               "the demos' own across-demo std (raw time)", "not given (Fig. 2 ellipses)",
-              std_gen, "m", below=std_demo + 1e-12),
+              std_gen, "m", below=std_demo + 1e-12, control=(off, c_std)),
     )
     fig = "fig2_batch.png"
     batch_figure(prim, demos, out_dir / fig)
@@ -93,6 +106,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "the demos' mean goal",
         f"generated max conditional std {std_gen * 1e3:.1f} mm against the demos' across-demo "
         f"std {std_demo * 1e3:.1f} mm (raw time; demos of 8.5-11.8 s)",
+        f"invariants, checked here and by tests/hmm but not claims (nothing to switch off): "
+        f"EM objective falls {drops + int(fit.fell)}; smallest gap between state mean times "
+        f"{float(np.min(np.diff(tmu))):.3f} s (left-to-right, time-ordered)",
+        f"control (control_1state.json, one state): goal {c_goal * 1e3:.1f} mm off, "
+        f"{c_exc * 1e3:.1f} mm outside the envelope, std {c_std * 1e3:.1f} mm",
+        "generation: continuous method ([Lee2011] IV-B, eq. 1 as printed) on raw time; seed "
+        "000 does not say how Fig. 2 was generated",
         f"cpu {clock.elapsed:.1f} s",
     )
     return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,

@@ -16,11 +16,28 @@ def run_short(name: str, out: Path):  # noqa: ANN201 - a Report
     doc = json.loads(js.read_text())
     assert md.is_file() and doc["experiment"] == name
     assert doc["passed"] == report.passed
+    for c in doc["claims"]:  # DESIGN 3.7: every claim carries its control
+        assert set(c["control"]) == {"statement", "measured", "passed"}, c["name"]
     for fig in report.figures:
         assert (out / fig).is_file() and (out / fig).stat().st_size > 1000, fig
     return report
 
 
 def failed(report) -> str:  # noqa: ANN001
-    return "; ".join(f"{c.name}: {c.measured:.4g} {c.unit} ({c.criterion})"
-                     for c in report.claims if not c.passed)
+    """The claims that fail or whose control passes, in words (an assertion message)."""
+    out = []
+    for c in report.claims:
+        if c.discriminates:
+            continue
+        k = c.control
+        ctrl = "no control" if k is None else f"control {k.measured:.4g} passed={k.passed}"
+        out.append(f"{c.name}: {c.measured:.4g} {c.unit} ({c.criterion}), {ctrl}")
+    return "; ".join(out)
+
+
+def assert_controls_fail(report) -> None:  # noqa: ANN001
+    """Every claim holds and its control (the mechanism switched off) fails the criterion."""
+    assert report.claims
+    assert all(c.control is not None for c in report.claims), failed(report)
+    assert all(not c.control.passed for c in report.claims), failed(report)
+    assert report.passed, failed(report)

@@ -1,7 +1,7 @@
 """a-batch (seed 000 Fig. 2) in its short setting."""
 
 import pytest
-from exp_helpers_a import failed, run_short
+from exp_helpers_a import assert_controls_fail, failed, run_short
 
 
 @pytest.mark.slow
@@ -11,7 +11,8 @@ def test_a_batch_claims_hold(tmp_path):
     report = run_short("a-batch", tmp_path)
     assert report.passed, failed(report)
     assert (tmp_path / "pick.r1.json").is_file() and (tmp_path / "pick.r1.csv").is_file()
-    assert len(report.claims) == 5
+    assert len(report.claims) == 3
+    assert_controls_fail(report)
 
 
 @pytest.mark.slow
