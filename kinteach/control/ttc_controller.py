@@ -228,6 +228,9 @@ class TTCOptions:
         hysteresis: rule hysteresis band, N, in [0, f_i).
         force_filter: time constant of the force low-pass, s.
         dwell: minimum time between two rule changes, s.
+        release: time the force must stay low before the rule falls, s
+            (:class:`~kinteach.control.transition.TransitionRule`).
+        latch: once ``T_ic`` leads, keep it until the force falls below ``f_i - hysteresis``.
         position_gain, orientation_gain: ``K_p``, ``K_o`` of the task feedback, 1/s.
         interaction: reading of eq. 6 (``--interaction``): ``along_force`` (default, 1-D:
             ``n^T xdot_C = c n^T f_e``, n the push direction) or ``full`` (3-D:
@@ -248,9 +251,11 @@ class TTCOptions:
     admittance: float = 0.005
     ttc_order: int = 1
     ttc_settling: float = 0.3
-    hysteresis: float = 1.0
-    force_filter: float = 0.02
+    hysteresis: float = 3.0
+    force_filter: float = 0.05
     dwell: float = 0.05
+    release: float = 1.0
+    latch: bool = True
     position_gain: float = POSITION_GAIN
     orientation_gain: float = ORIENTATION_GAIN
     interaction: str = "along_force"
@@ -271,7 +276,7 @@ class TTCOptions:
                 )
         vals = dict(options)
         for key in ("f_i", "f_s", "admittance", "ttc_settling", "hysteresis", "force_filter",
-                    "dwell", "position_gain", "orientation_gain"):  # fmt: skip
+                    "dwell", "release", "position_gain", "orientation_gain"):  # fmt: skip
             if key in vals:
                 v = vals[key]
                 if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
@@ -296,6 +301,10 @@ class TTCOptions:
                 f"TTC option interaction = {vals['interaction']!r}: must be one of "
                 + ", ".join(INTERACTIONS),
                 path=path,
+            )
+        if "latch" in vals and not isinstance(vals["latch"], bool):
+            raise InputError(
+                f"TTC option latch = {vals['latch']!r}: must be true or false", path=path
             )
         if "acceleration_feedforward" in vals and not isinstance(
             vals["acceleration_feedforward"], bool
@@ -329,6 +338,7 @@ class TTCOptions:
             ("hysteresis", 0.0 <= opts.hysteresis < opts.f_i, f"in [0, f_i = {opts.f_i}) N"),
             ("force_filter", opts.force_filter >= 0.0, ">= 0 s"),
             ("dwell", opts.dwell >= 0.0, ">= 0 s"),
+            ("release", opts.release >= 0.0, ">= 0 s"),
             ("position_gain", opts.position_gain > 0.0, "> 0 1/s"),
             ("orientation_gain", opts.orientation_gain > 0.0, "> 0 1/s"),
         )
@@ -393,7 +403,7 @@ class TTCController:
         self._extended = {d[:k] for d in self.definitions for k in range(1, len(d))}
         self.rule = TransitionRule(
             options.f_i, options.f_s, options.hysteresis, options.force_filter, options.dwell,
-            ctx.dt,
+            ctx.dt, release=options.release, latch=options.latch,
         )  # fmt: skip
         self.ttc = TaskTransitionController(
             self.definitions, options.ttc_order, options.ttc_settling, ctx.dt

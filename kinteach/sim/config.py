@@ -115,6 +115,8 @@ CONTROLLER_CONFIG_KEYS = {
         "hysteresis",
         "force_filter",
         "dwell",
+        "release",
+        "latch",
         "position_gain",
         "orientation_gain",
         "interaction",
