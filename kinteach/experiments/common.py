@@ -81,8 +81,11 @@ class CpuClock:
         return time.process_time() - self._t0
 
 
-def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick") -> tuple:
-    """Learn the pick-and-place primitive and save it as ``pick.r1.json``.
+def learn_pick(
+    out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick", blend: str | None = None
+) -> tuple:
+    """Learn the pick-and-place primitive and save it as ``pick.r1.json``; ``blend`` overrides
+    :data:`PAPER_SETTINGS`' (``"smooth"``: kinteach's compact blend, ``kinteach.hmm.blend``).
 
     Returns ``(primitive, path, fit_report, demos)``.
     """
@@ -91,9 +94,8 @@ def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick
     from kinteach.primitive.ops import learn_primitive
 
     demos = [read_demo(p) for p in pick_demo_paths(n_demos)]
-    prim, fit = learn_primitive(
-        demos, n_states=N_STATES, n_gaussians=1, name=name, **PAPER_SETTINGS
-    )
+    settings = {**PAPER_SETTINGS, **({"blend": blend} if blend else {})}
+    prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name, **settings)
     path = out_dir / f"{name}.r1.json"
     save_primitive(prim, path, force=True)
     return prim, path, fit, demos
