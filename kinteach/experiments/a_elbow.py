@@ -13,15 +13,20 @@ Pipeline (the files in the folder)::
         kinteach refine elbow.r$((i-1)).json teach$i.mcap --eta 0.9 -o elbow.r$i.json
     kinteach run ... --nullspace elbow.r3.json -o final.mcap   # autonomous
 
-S = ``teach/a_elbow.scene.toml`` (a ball on the +y side of the elbow's late path); the
+S = ``teach/a_elbow.scene.toml`` (a ball in the forearm's late path: the run before teaching
+hits it at ~8 s, Fig. 5a); the
 teacher (``push.toml``, written here from ``before.mcap``) pushes the forearm end with 10 N
 along its self-motion direction away from the ball from 5.4 to 7 s; f_i/f_s = 5/15 N, so
 T_ic runs in the null space of T_ee ([T_ee, T_ic, T_ns] once a null-space primitive runs).
-EE errors are deviations from the run before teaching (what the teaching changed).
+EE errors are tracking errors against the EE primitive's reference (the same in every run).
 The refinements use the run log's elbow motion and its interaction mask (``--window`` auto).
-Claims: the obstacle clearance grows from the first run to the autonomous one; the EE error
-stays < 3 mm in the taught and autonomous runs; the elbow primitive before 5.4 s is unchanged
-by the refinements (< 1 mm). ``short`` changes nothing (five runs of ~12 s).
+Claims, each with its control (which must fail): every refinement changes the elbow primitive
+(control: eta = 0); the autonomous run clears the ball that the run before teaching hits, and
+its clearance grows (control: no null-space primitive, i.e. the run before teaching); the EE
+tracking error stays < 3 mm while teaching and after (control: the same push with T_ic first
+and eq. 6 in 3-D, T_ee's priority off); the elbow primitive before 5.4 s is unchanged by the
+refinements (< 1 mm; control: no correction window). ``short`` changes nothing (seven runs of
+~12 s).
 """
 
 from __future__ import annotations
@@ -32,13 +37,12 @@ import numpy as np
 
 from kinteach.experiments.common import (
     N_STATES,
-    PAPER_NOTE,
     PAPER_SETTINGS,
     CpuClock,
-    deviation_from,
     generated,
     joint_config_at,
     learn_pick,
+    max_distance,
     push_script,
     read_series,
     refine_step,
@@ -61,15 +65,55 @@ PUSH_S = (5.4, 7.0)  # s
 EE_ERROR_M = 0.003
 CLEARANCE_GAIN_M = 0.03  # the autonomous run clears the ball by this much more than before
 UNCHANGED_M = 0.001
+CHANGED_M = 0.005  # m: a refinement "changes the elbow primitive" by at least this much
+COLLISION_TOL_M = 1e-4  # m, kinteach.sim.clearance: closer than this is a collision
+BLEND = "smooth"  # the elbow primitive's blend (GENERATION_NOTE)
+PRIORITY_OFF = {"f_s": 5.0, "interaction": "full"}  # T_ic first at once, eq. 6 in 3-D
+PRIORITY_OFF_TEXT = "T_ee's priority off: f_s = f_i = 5 N (T_ic first), eq. 6 read in 3-D"
+GENERATION_NOTE = (
+    "settings: raw time (the paper's); the pick primitive with eq. 1 as printed, the elbow "
+    "primitive with kinteach's smooth blend (with eq. 1 the split state's Gaussian "
+    "responsibilities reach before the window: elbow.r2 departed from elbow.r1 at 5.17 s, "
+    "before the 5.54 s touch); generation: the continuous method on raw time ([Lee2011] "
+    "IV-B) for the runs and the claims (the simulator generates no other)"
+)
 
 
 def _clearance(r) -> float:  # noqa: ANN001 - RunFiles
     return float(r.summary["obstacles"]["ball"]["min_clearance_m"])
 
 
+def _taught_error(s) -> float:  # noqa: ANN001 - RunSeries
+    """Max EE tracking error ||x - x_d|| [m] while the teacher acts."""
+    e = s.error("ee")
+    return float(np.nanmax(e[s.mask])) if s.mask.any() else 0.0
+
+
+def _changes(prims) -> list[float]:  # noqa: ANN001
+    """max_t ||g_{i+1}(t) - g_i(t)|| [m] of the generated elbow motion, per refinement."""
+    g = [generated(p, dt=0.001) for p in prims]
+    return [max_distance(a.mean, b.mean) for a, b in zip(g, g[1:], strict=False)]
+
+
+def _before(a, b, t_end: float) -> float:  # noqa: ANN001
+    g1, g3 = generated(a, dt=0.001), generated(b, dt=0.001)
+    n = min(len(g1.t), len(g3.t))
+    pre = g1.t[:n] < t_end
+    return float(np.max(np.linalg.norm(g1.mean[:n][pre] - g3.mean[:n][pre], axis=1)))
+
+
+def _executed_before(a, b, t_end: float) -> float:  # noqa: ANN001 - RunSeries
+    """max ||elbow_a(t) - elbow_b(t)|| [m] over the executed samples before ``t_end``."""
+    m = min(len(a.t), len(b.t))
+    pre = a.t[:m] < t_end
+    return float(np.max(np.linalg.norm(a.pos["elbow"][:m][pre] - b.pos["elbow"][:m][pre], axis=1)))
+
+
 def run(out_dir: Path, *, short: bool) -> Report:
-    """Teach the elbow three times, learn and refine its primitive, run it (module docstring)."""
+    """Teach the elbow three times, learn and refine its primitive, run it, and the controls
+    (module docstring)."""
     from kinteach.demo.types import Demo
+    from kinteach.experiments.chatter import RULE_OFF, RULE_OFF_TEXT, switching
     from kinteach.experiments.figures_a import iterations_figure, lineage_figure
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import learn_primitive
@@ -97,59 +141,97 @@ def run(out_dir: Path, *, short: bool) -> Report:
     taught = run_logged(out_dir, "teach1", teach_script=teach, **common)
     runs.append(("taught run 1", read_series(taught.log)))
     demos: list[Demo] = [read_run_demo(taught.log, frame="elbow")]
-    ns, _ = learn_primitive(
-        demos[:1], n_states=N_STATES, name="elbow", frame="elbow", **PAPER_SETTINGS
-    )
+    ns, _ = learn_primitive(demos[:1], n_states=N_STATES, name="elbow", frame="elbow",
+                            **{**PAPER_SETTINGS, "blend": BLEND})  # fmt: skip
     save_primitive(ns, out_dir / "elbow.r1.json", force=True)
     prims = [ns]
-    s_t = runs[-1][1]
-    ee_errors = [deviation_from(s_t, s_before, "ee", s_t.mask)]
+    ee_errors = [_taught_error(runs[-1][1])]
+    sw = [switching(taught.summary, runs[-1][1])]
     for i in (2, 3):
         r = run_logged(out_dir, f"teach{i}", teach_script=teach,
                        nullspace=out_dir / f"elbow.r{i - 1}.json", **common)
         s_i = read_series(r.log)
         runs.append((f"taught run {i}", s_i))
-        ee_errors.append(deviation_from(s_i, s_before, "ee", s_i.mask))
+        ee_errors.append(_taught_error(s_i))
+        sw.append(switching(r.summary, s_i))
         demos.append(read_run_demo(r.log, frame="elbow"))
         new, _ = refine_step(prims[-1], demos[-1], eta=ETA, out_path=out_dir / f"elbow.r{i}.json")
         prims.append(new)
     final = run_logged(out_dir, "final", nullspace=out_dir / "elbow.r3.json", **common)
     s_final = read_series(final.log)
     runs.append(("autonomous (elbow.r3)", s_final))
-    ee_auto = deviation_from(s_final, s_before, "ee", np.ones(len(s_final.t), dtype=bool))
+    ee_auto = float(np.nanmax(s_final.error("ee")))
 
-    g1, g3 = generated(prims[0], dt=0.001), generated(prims[-1], dt=0.001)
-    n = min(len(g1.t), len(g3.t))
-    pre = g1.t[:n] < T_TEACH_S
-    changed = float(np.max(np.linalg.norm(g1.mean[:n][pre] - g3.mean[:n][pre], axis=1)))
+    # controls: eta = 0 and no window on the same taught runs' demos; T_ee's priority off
+    # (T_ic first, eq. 6 read in 3-D) under the same push; the anti-chatter rule off
+    c_eta = [ns]
+    c_win = [ns]
+    for i, demo in enumerate(demos[1:], start=2):
+        c_eta.append(refine_step(c_eta[-1], demo, eta=0.0,
+                                 out_path=out_dir / f"control_eta0.r{i}.json")[0])
+        c_win.append(refine_step(c_win[-1], demo, eta=ETA, window="all",
+                                 out_path=out_dir / f"control_nowindow.r{i}.json")[0])
+    c_prio = run_logged(out_dir, "control_tic_first", teach_script=teach,
+                        controller_options=PRIORITY_OFF, **common)
+    c_ee = _taught_error(read_series(c_prio.log))
+    c_final = run_logged(out_dir, "control_nowindow_final",
+                         nullspace=out_dir / "control_nowindow.r3.json", **common)
+    ran_before = _executed_before(runs[2][1], s_final, T_TEACH_S)
+    c_ran_before = _executed_before(runs[2][1], read_series(c_final.log), T_TEACH_S)
+    c_chat = run_logged(out_dir, "control_chatter_teach1", teach_script=teach,
+                        controller_options=RULE_OFF, **common)
+    c_sw = switching(c_chat.summary, read_series(c_chat.log))
+
+    changes, c_changes = _changes(prims), _changes(c_eta)
+    changed = _before(prims[0], prims[-1], T_TEACH_S)
+    c_changed = _before(c_win[0], c_win[-1], T_TEACH_S)
     c0, cN = _clearance(before), _clearance(final)
+    eta_off = "eta = 0 (no refinement) on the same taught runs"
     claims = (
+        claim("each_iteration_changes_the_elbow", "every refinement changes the generated "
+              "elbow motion: the smallest of max |elbow.r(i+1) - elbow.r(i)| over i = 1, 2",
+              "three taught iterations refine the null-space primitive (Fig. 4)",
+              min(changes), "m", above=CHANGED_M, control=(eta_off, min(c_changes))),
         claim("clearance_gain", "ball clearance: autonomous run minus the run before teaching",
-              "collision-free after three iterations", cN - c0, "m", above=CLEARANCE_GAIN_M),
+              "collision-free after three iterations", cN - c0, "m", above=CLEARANCE_GAIN_M,
+              control=("no null-space primitive: the run before teaching", 0.0)),
         claim("autonomous_clear", "the autonomous run does not touch the ball (min clearance)",
-              "avoids the collision", cN, "m", above=0.0),
-        claim("ee_error_teaching", "EE error caused by teaching: max deviation from the run "
-              "before teaching, during the interaction, over the three taught runs",
-              "EE task kept while the elbow is taught", max(ee_errors), "m", below=EE_ERROR_M),
-        claim("ee_error_autonomous", "EE path of the autonomous run with --nullspace: max "
-              "deviation from the run before teaching", "EE task intact", ee_auto, "m",
-              below=EE_ERROR_M),
+              "avoids the collision (Fig. 5c)", cN, "m", above=COLLISION_TOL_M,
+              control=("no null-space primitive: the run before teaching (Fig. 5a)", c0)),
+        claim("ee_error", "EE tracking error while teaching (max over the three taught runs' "
+              "interaction) and after (the autonomous run with --nullspace)",
+              "EE task kept while the elbow is taught (< 3 mm)", max(*ee_errors, ee_auto), "m",
+              below=EE_ERROR_M, control=(PRIORITY_OFF_TEXT + ", taught run 1", c_ee)),
         claim("before_interaction_unchanged", f"elbow primitive before {T_TEACH_S:g} s: largest "
               "change elbow.r1 -> elbow.r3", "first 5.4 s left unchanged", changed, "m",
-              below=UNCHANGED_M),
+              below=UNCHANGED_M, control=("no correction window (--window all)", c_changed)),
+        claim("executed_before_unchanged", f"executed elbow motion before {T_TEACH_S:g} s: "
+              "taught run 2 (elbow.r1) vs the autonomous run (elbow.r3)",
+              "first 5.4 s left unchanged", ran_before, "m", below=UNCHANGED_M,
+              control=("no correction window: the autonomous run of control_nowindow.r3",
+                       c_ran_before)),
     )
     figs = ["fig4_elbow_primitive.png", "fig4_elbow_iterations.png"]
     lineage_figure(prims, demos, out_dir / figs[0])
     iterations_figure(runs, out_dir / figs[1], frame="elbow", axes_idx=(0, 1, 2),
                       mark_t=T_TEACH_S, title="elbow x, y, z against time per iteration")
-    notes = [PAPER_NOTE, f"ball clearance before {c0 * 1e3:.1f} mm, autonomous {cN * 1e3:.1f} mm",
+    notes = [GENERATION_NOTE,
+             f"ball clearance before {c0 * 1e3:.1f} mm (collided "
+             f"{before.summary['obstacles']['ball']['collided']}), autonomous {cN * 1e3:.1f} mm",
              f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, "
              f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
-             "EE tracking error max (against each run's own reference): before "
-             f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm, autonomous "
-             f"{final.summary['frames']['ee']['error_max_m'] * 1e3:.1f} mm",
-             "EE deviation from the run before teaching per taught run: "
-             + ", ".join(f"{e * 1e3:.1f} mm" for e in ee_errors)]
+             "elbow primitive change per refinement: "
+             + ", ".join(f"{c * 1e3:.1f} mm" for c in changes),
+             "EE tracking error while taught per run: "
+             + ", ".join(f"{e * 1e3:.2f} mm" for e in ee_errors)
+             + f"; autonomous {ee_auto * 1e3:.2f} mm; before teaching "
+             f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.2f} mm (it hits the ball)",
+             "switching per taught run (transitions, weight reversals): "
+             + ", ".join(f"({x.transitions}, {x.reversals})" for x in sw)
+             + f"; with the {RULE_OFF_TEXT}: ({c_sw.transitions}, {c_sw.reversals}). No chatter "
+             "claim here: the 10 N push does not hover near a threshold, so the rule without "
+             "its anti-chatter design switches as few times (a claim whose control passes is "
+             "not a claim; a-goal's holding hand carries it)"]
     try:
         from kinteach.experiments.figures_a import render_snapshots
         from kinteach.record import RunLog
@@ -170,4 +252,5 @@ def run(out_dir: Path, *, short: bool) -> Report:
     notes.append(f"cpu {clock.elapsed:.1f} s")
     return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), tuple(notes),
                   series={"clearance_before_m": c0, "clearance_final_m": cN,
-                          "ee_error_max_m": ee_errors})
+                          "ee_error_max_m": ee_errors, "elbow_change_m": changes,
+                          "switching": [[x.transitions, x.reversals] for x in sw]})
