@@ -1,41 +1,47 @@
-"""a-thresholds: the same forearm push under TTC with f_s = 5, 30 and 15 N, f_i = 5 N
-([Saveriano2015] V-A.2 i-iii, Fig. 7).
+"""a-thresholds: a forearm push in a generic direction under TTC with f_s = 5, 15 and 30 N,
+f_i = 5 N, with both readings of eq. 6 ([Saveriano2015] V-A.2 i-iii, Fig. 7).
 
-Pipeline (the files in the folder), for FS in 5, 30, 15::
+Pipeline (the files in the folder), for FS in 5, 15, 30 and READING in along_force, full::
 
     kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.r1.json
     kinteach run --robot lwr4 --primitive pick.r1.json --controller ttc -o free.mcap
     kinteach run --robot lwr4 --primitive pick.r1.json --controller ttc --f-i 5 --f-s FS \\
-        --teach-script push.toml -o fs$FS.mcap --json > fs$FS.json
+        --interaction READING --teach-script push.toml -o fsFS_READING.mcap
 
-The push (``push.toml``, written here): 20 N from 10.0 s to 10.6 s at the end of link_4 (the
-forearm; where the estimator's contact model puts the touch, so it reads 20 N: see
-``common.FOREARM_POINT``), along the self-motion direction of that point at the push's middle
-time in the free run (``common.selfmotion_direction``: the elbow-point Jacobian times the
-null-space basis of the 6-D EE Jacobian). Such a push is compatible with the EE task ("T_ee and
-T_ic are not in conflict", V-A.2 i): the teacher swings the elbow about the shoulder-wrist axis.
-20 N crosses f_s = 15 N (+ the rule's 1 N hysteresis) but not 30 N.
+The push (``push.toml``, written here): :data:`PUSH_N` N from 10.0 to 10.6 s at the middle of
+the forearm (:data:`CONTACT_POINT`, half-way along link_4: where a hand would take it, not the
+estimator's assumed contact at the link's end), in a *generic* direction:
+:data:`GENERIC_ANGLE_DEG` off the forearm point's self-motion (``common.selfmotion_direction``)
+toward world -z. Only the self-motion component can be followed without moving the EE; the
+rest conflicts with T_ee (Fig. 7's point, which a push along the self-motion never shows: with
+it the three runs were identical).
 
-TTC runs with its default interaction reading, ``along_force`` (``n^T xdot_C = c ||f_e||``,
-``kinteach.control.ttc_controller``): ``[T_ic, T_ee]`` is then 1 + 6 = 7 rows on the 7-DoF LWR
-and both tasks are met, so the three runs move the same (the measured EE and elbow deviations
-agree to 0.01 mm). The 3-D reading (``--interaction full``: the forearm point also held still
-across the push) conflicts with T_ee as soon as the elbow has swung off the push's fixed world
-direction: 13-15 mm EE deviation with T_ic first (f_s = 5 and 15 N), 0.95 mm below T_ee.
+Fig. 7's statements, measured (the EE error is the EE's deviation from the free run while the
+push acts; the *guidance effort* is the push divided by how far the contact point moves, here
+read as its inverse: the elbow's displacement along the push per newton, larger is easier
+guiding):
 
-Claims (each run's TTC summary and log): f_s = f_i = 5 N inserts T_ic directly as the first
-priority (the first transition goes to [T_ic, T_ee]); f_s = 30 N keeps T_ic in the null space
-of T_ee (no time in [T_ic, T_ee]); f_s = 15 N switches (>= 2 transitions, some time in
-[T_ic, T_ee]); for every f_s the push moves the forearm (the elbow's deviation from the free
-run) while the EE error caused by the push stays < 3 mm ("the value of f_s has no practical
-effects on the system if T_ic and T_ee are not in conflict"). The EE error caused by the push
-is the EE's deviation from the free run over the interaction (the free run's own tracking
-error, 0.1 mm at most on the smoothed reference, is reported, not counted). ``short``: runs of
-12 s (the push ends at 10.6 s) instead of the primitive's duration + the settling time.
+- f_s = f_i = 5 N puts T_ic first at once (the first transition goes to [T_ic, T_ee]);
+- f_s = 30 N keeps T_ic in the null space of T_ee (no time in [T_ic, T_ee]);
+- f_s = 15 N switches (time in [T_ic, T_ee] > 0);
+- "the physical guidance is easier" with f_s = 5 N: its displacement per newton is larger than
+  with f_s = 30 N (ratio > :data:`EASIER_FACTOR`);
+- "if the tasks are in conflict, errors in the motion primitive execution are accumulated": with
+  T_ic first (f_s = 5 N) the EE deviates > 3 mm; with f_s = 30 N (T_ee first) it stays < 3 mm.
+
+Both readings of eq. 6 are run (``kinteach.control.ttc_controller``): ``full`` (3-D,
+``J_C qdot = c f_e``) conflicts with T_ee for a generic push, and the claims above are read
+on it; ``along_force`` (1-D along the push) gives 1 + 6 = 7 rows on the 7-DoF LWR, which meet
+both tasks, so there f_s has no practical effect on the EE (the paper's "no practical effects
+... if T_ic and T_ee are not in conflict"; claimed with ``full`` at f_s = 5 N as control).
+Controls: the other thresholds (a threshold that never fires: f_s = 1000 N).
+``short``: runs of 12 s (the push ends at 10.6 s) instead of the primitive's duration +
+settling.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -55,21 +61,44 @@ from kinteach.experiments.common import (
 from kinteach.experiments.report import Report, claim
 
 NAME = "a-thresholds"
-TITLE = "forearm push under TTC with f_s = 5, 30, 15 N (f_i = 5 N)"
+TITLE = "generic forearm push under TTC with f_s = 5, 15, 30 N (f_i = 5 N), both eq. 6 readings"
 PAPER = "seed 000 V-A.2 i-iii, Fig. 7"
 
 F_I = 5.0
-F_S = (5.0, 30.0, 15.0)
-PUSH_N = 20.0  # between f_s = 15 N (+ 1 N hysteresis) and 30 N
+F_S = (5.0, 15.0, 30.0)
+F_NEVER = 1000.0  # N: a switching threshold that never fires (the controls)
+READINGS = ("full", "along_force")
+PUSH_N = 25.0  # N applied; read above f_s = 15 N (+ hysteresis) at the mid-forearm point
 PUSH_S = (10.0, 10.6)  # s
+CONTACT_POINT = (0.0, 0.0, 0.1)  # m in link_4 (elbow): the middle of the forearm
+GENERIC_ANGLE_DEG = 45.0  # push direction: this far off the self-motion, toward world -z
 EE_ERROR_M = 0.003  # "relatively small (less than 3 mm)"
-MOVED_M = 0.02  # the push moves the forearm's elbow frame at least this far from the free run
+EASIER_FACTOR = 1.2  # f_s = 5 N moves the contact point > 1.2x more per newton than 30 N
 SHORT_DURATION_S = 12.0
 T3 = "[T_ic, T_ee]"
 
 
+def generic_direction(d: np.ndarray, angle_deg: float = GENERIC_ANGLE_DEG) -> np.ndarray:
+    """(3,) unit push ``angle_deg`` off the self-motion direction ``d`` toward world -z."""
+    down = np.array([0.0, 0.0, -1.0])
+    u = down - (down @ d) * d
+    u /= np.linalg.norm(u)
+    a = math.radians(angle_deg)
+    return math.cos(a) * d + math.sin(a) * u
+
+
+def _point_displacement(s, s_free, d: np.ndarray) -> float:  # noqa: ANN001 - RunSeries
+    """Max displacement [m] of the elbow frame *along the push* ``d`` (3,) from the free run
+    while the push acts: how far the teacher's push got the arm to go."""
+    n = min(len(s.t), len(s_free.t))
+    m = s.mask[:n]
+    if not m.any():
+        return 0.0
+    return float(np.max((s.pos["elbow"][:n][m] - s_free.pos["elbow"][:n][m]) @ d))
+
+
 def run(out_dir: Path, *, short: bool) -> Report:
-    """A free run, then three runs of the same push, one per f_s (see the module docstring)."""
+    """A free run, then the push per f_s and reading, and the controls (module docstring)."""
     from kinteach.experiments.figures_a import weights_error_figure
 
     require_ttc(NAME)
@@ -79,77 +108,101 @@ def run(out_dir: Path, *, short: bool) -> Report:
     free = run_logged(out_dir, "free", primitive=prim_path, controller="ttc", duration=duration)
     s_free = read_series(free.log)
     t_mid = 0.5 * (PUSH_S[0] + PUSH_S[1])
-    d, _ = selfmotion_direction(joint_config_at(free.log, t_mid))
+    d_self, _ = selfmotion_direction(joint_config_at(free.log, t_mid), point=CONTACT_POINT)
+    d = generic_direction(d_self)
     script = out_dir / "push.toml"
     script.write_text(push_script(
-        "push the forearm along the elbow's self-motion (a-thresholds)",
-        direction=d, magnitude=PUSH_N, start=PUSH_S[0], stop=PUSH_S[1],
-        why=("[Saveriano2015] V-A.2, Fig. 7 (a-thresholds), written by the experiment: 20 N at "
-             "the end of link_4\n(the estimator's contact point, so it reads 20 N) along the "
-             f"forearm point's self-motion direction at {t_mid:g} s\nin free.mcap (compatible "
-             "with the 6-D EE task to first order)."),
+        "push the middle of the forearm in a generic direction (a-thresholds)",
+        direction=d, magnitude=PUSH_N, start=PUSH_S[0], stop=PUSH_S[1], point=CONTACT_POINT,
+        why=("[Saveriano2015] V-A.2, Fig. 7 (a-thresholds), written by the experiment: "
+             f"{PUSH_N:g} N at the middle of link_4,\n{GENERIC_ANGLE_DEG:g} deg off the forearm "
+             f"point's self-motion at {t_mid:g} s in free.mcap, toward -z\n(partly in "
+             "conflict with the 6-D EE task)."),
     ))  # fmt: skip
-    out: dict[float, dict] = {}
+    out: dict[tuple[float, str], dict] = {}
     series = []
-    for fs in F_S:
-        r = run_logged(out_dir, f"fs{fs:g}", primitive=prim_path, controller="ttc",
-                       teach_script=script, duration=duration,
-                       controller_options={"f_i": F_I, "f_s": fs})
-        s = read_series(r.log)
-        ttc = r.summary["ttc"]
-        e = s.error("ee")
-        out[fs] = {
-            "transitions": ttc["transitions"],
-            "time_in": ttc["time_in_definition_s"],
-            "definitions": ttc["definitions"],
-            "ee_error_max_m": float(np.nanmax(e)),
-            "ee_error_interaction_m": float(np.nanmax(e[s.mask])) if s.mask.any() else 0.0,
-            "ee_deviation_m": deviation_from(s, s_free, "ee", s.mask),
-            "elbow_deviation_m": deviation_from(s, s_free, "elbow", s.mask),
-        }
-        series.append((f"f_i = {F_I:g} N, f_s = {fs:g} N", s))
-    first = out[5.0]["transitions"][0]["to"] if out[5.0]["transitions"] else ""
+    for reading in READINGS:
+        for fs in (*F_S, F_NEVER):
+            tag = f"fs{fs:g}_{reading}"
+            r = run_logged(out_dir, tag, primitive=prim_path, controller="ttc",
+                           teach_script=script, duration=duration,
+                           controller_options={"f_i": F_I, "f_s": fs, "interaction": reading})
+            s = read_series(r.log)
+            ttc = r.summary["ttc"]
+            disp = _point_displacement(s, s_free, d)
+            out[fs, reading] = {
+                "transitions": ttc["transitions"],
+                "time_in": ttc["time_in_definition_s"],
+                "definitions": ttc["definitions"],
+                "ee_deviation_m": deviation_from(s, s_free, "ee", s.mask),
+                "displacement_per_n_m": disp / PUSH_N,
+                "force_max_n": max((x.get("force_max_n", 0.0)
+                                    for x in r.summary.get("interaction", [])), default=0.0),
+            }  # fmt: skip
+            if reading == "full" and fs != F_NEVER:
+                series.append((f"f_s = {fs:g} N ({reading})", s))
+    v = {k: out[k, "full"] for k in (*F_S, F_NEVER)}
+    va = {k: out[k, "along_force"] for k in (*F_S, F_NEVER)}
+
+    def first_to(x: dict) -> float:
+        return float(bool(x["transitions"]) and x["transitions"][0]["to"] == T3)
+
+    def t3(x: dict) -> float:
+        return float(x["time_in"].get(T3, 0.0))
+
+    def ease(a: dict, b: dict) -> float:
+        return a["displacement_per_n_m"] / max(b["displacement_per_n_m"], 1e-12)
+
+    never = f"f_s = {F_NEVER:g} N (the switch never fires)"
     claims = [
         claim("fs5_direct_first_priority", "f_s = f_i = 5 N: the first transition goes to "
               "[T_ic, T_ee] (1 = yes)", "T_ic inserted directly as first priority (Fig. 7a)",
-              float(first == T3), "", above=0.5),
+              first_to(v[5.0]), "", above=0.5, control=(never, first_to(v[F_NEVER]))),
         claim("fs30_nullspace_only", "f_s = 30 N: time spent in [T_ic, T_ee]",
-              "T_ic always in the null space of T_ee (Fig. 7b)", out[30.0]["time_in"].get(T3, 0.0),
-              "s", below=1e-9),
-        claim("fs15_transitions", "f_s = 15 N: number of transitions",
-              "transitions between T_ic and T_ee (Fig. 7c)", float(len(out[15.0]["transitions"])),
-              "", above=1.5),
-        claim("fs15_swaps", "f_s = 15 N: time spent in [T_ic, T_ee]", "priority swapped",
-              out[15.0]["time_in"].get(T3, 0.0), "s", above=0.0),
+              "T_ic always in the null space of T_ee (Fig. 7b)", t3(v[30.0]), "s", below=1e-9,
+              control=("f_s = 5 N (T_ic first at once)", t3(v[5.0]))),
+        claim("fs15_swaps", "f_s = 15 N: time spent in [T_ic, T_ee]",
+              "transitions between T_ic and T_ee (Fig. 7c)", t3(v[15.0]), "s", above=0.0,
+              control=(never, t3(v[F_NEVER]))),
+        claim("fs5_guiding_easier", "f_s = 5 N vs 30 N: the contact point's displacement per "
+              "newton, ratio", "physical guidance easier with f_s = f_i (V-A.2 i)",
+              ease(v[5.0], v[30.0]), "", above=EASIER_FACTOR,
+              control=(f"{never} vs 30 N", ease(v[F_NEVER], v[30.0]))),
+        claim("fs5_conflict_ee_error", "f_s = 5 N, push in conflict with T_ee: EE deviation from "
+              "the free run while pushed", "errors in the primitive's execution accumulate "
+              "(V-A.2 i)", v[5.0]["ee_deviation_m"], "m", above=EE_ERROR_M,
+              control=("f_s = 30 N (T_ee keeps the priority)", v[30.0]["ee_deviation_m"])),
+        claim("fs30_ee_kept", "f_s = 30 N: EE deviation from the free run while pushed",
+              "T_ee executed, T_ic in its null space (V-A.2 ii)", v[30.0]["ee_deviation_m"], "m",
+              below=EE_ERROR_M, control=("f_s = 5 N (T_ic first)", v[5.0]["ee_deviation_m"])),
+        claim("along_force_no_conflict", "eq. 6 along the force (1-D): the largest EE deviation "
+              "over f_s = 5, 15, 30 N", "f_s has no practical effect when T_ic and T_ee do not "
+              "conflict (V-A.2 iii)", max(va[k]["ee_deviation_m"] for k in F_S), "m",
+              below=EE_ERROR_M, control=("eq. 6 in 3-D (the conflicting reading), f_s = 5 N",
+                                         v[5.0]["ee_deviation_m"])),
     ]
-    for fs in F_S:
-        v = out[fs]
-        claims += [
-            claim(f"fs{fs:g}_forearm_moved", f"f_s = {fs:g} N: the push moves the elbow (max "
-                  "deviation from the free run)", "physical guidance accomplished",
-                  v["elbow_deviation_m"], "m", above=MOVED_M),
-            claim(f"fs{fs:g}_ee_error", f"f_s = {fs:g} N: EE error caused by the push (max "
-                  "deviation from the free run during the interaction)",
-                  "< 3 mm: f_s has no practical effect when the tasks do not conflict",
-                  v["ee_deviation_m"], "m", below=EE_ERROR_M),
-        ]
     fig = "fig7_thresholds.png"
-    weights_error_figure(series, out_dir / fig, definitions=out[15.0]["definitions"],
-                         title="barycentric coordinates and EE error for f_s = 5, 30, 15 N")
+    weights_error_figure(series, out_dir / fig, definitions=v[15.0]["definitions"],
+                         title="barycentric coordinates and EE error, f_s = 5, 15, 30 N (eq. 6 "
+                         "in 3-D)")  # fmt: skip
     e_free = s_free.error("ee")
-    notes = (
+    notes = [
         PAPER_NOTE,
-        f"push direction {np.round(d, 4).tolist()} (world), {PUSH_N:g} N, "
-        f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
-        f"free run: EE tracking error max {np.nanmax(e_free) * 1e3:.1f} mm, RMS "
-        f"{np.sqrt(np.nanmean(e_free**2)) * 1e3:.2f} mm (the same in every run)",
-    ) + tuple(
-        f"f_s = {fs:g} N: transitions "
-        + ", ".join(f"{x['t']:.2f} s -> {x['to']}" for x in v["transitions"])
-        + f"; EE deviation from the free run {v['ee_deviation_m'] * 1e3:.2f} mm, elbow "
-        f"{v['elbow_deviation_m'] * 1e3:.0f} mm; EE tracking error during the push "
-        f"{v['ee_error_interaction_m'] * 1e3:.1f} mm"
-        for fs, v in out.items()
-    ) + (f"cpu {clock.elapsed:.1f} s",)
-    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), notes,
-                  series={f"{fs:g}": v for fs, v in out.items()})
+        "generation: the continuous method on raw time ([Lee2011] IV-B, eq. 1 as printed) for "
+        "the runs' reference (the simulator generates no other)",
+        f"push {PUSH_N:g} N at {list(CONTACT_POINT)} m in link_4, direction "
+        f"{np.round(d, 4).tolist()} (self-motion {np.round(d_self, 4).tolist()}, "
+        f"{GENERIC_ANGLE_DEG:g} deg off), {PUSH_S[0]:g}-{PUSH_S[1]:g} s",
+        f"free run: EE tracking error max {np.nanmax(e_free) * 1e3:.2f} mm",
+    ]
+    for (fs, reading), x in out.items():
+        notes.append(
+            f"{reading}, f_s = {fs:g} N: transitions "
+            + (", ".join(f"{y['t']:.2f} s -> {y['to']}" for y in x["transitions"]) or "none")
+            + f"; EE deviation {x['ee_deviation_m'] * 1e3:.2f} mm; elbow displacement along the push "
+            f"{x['displacement_per_n_m'] * 1e3:.2f} mm/N; interaction force max "
+            f"{x['force_max_n']:.1f} N"
+        )
+    notes.append(f"cpu {clock.elapsed:.1f} s")
+    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), tuple(notes),
+                  series={f"{fs:g}/{rd}": x for (fs, rd), x in out.items()})
