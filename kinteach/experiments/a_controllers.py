@@ -22,7 +22,9 @@ limits while the position baseline did not, and a 4x allowance was used.)
 
 Measures: *free-motion error* = RMS of ||x - x_d|| over 0.5 s .. 4 s (after the start transient,
 before the push); *displacement* = the largest ||x - x_d|| while the push acts (interaction
-mask). Short setting: the runs stop at 8 s instead of 9 s (the push ends at 7 s either way).
+mask). Controls: each claim about one controller is measured on the other kind (a compliant
+controller where stiffness or accuracy is claimed, a stiff one where compliance is claimed);
+TTC's yielding on TTC with a switching threshold that never fires. Short setting: the runs stop at 8 s instead of 9 s (the push ends at 7 s either way).
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ FREE_WINDOW_S = (0.5, 4.0)  # free motion: after the start transient, before the
 FREE_ERROR_ACCURATE_M = 0.001  # "tracks accurately": RMS error in free motion below 1 mm
 STIFF_DISPLACEMENT_M = 0.010  # "makes teaching impossible": a 25 N push moves it < 10 mm
 YIELD_DISPLACEMENT_M = 0.050  # "allows physical guidance": the push moves it > 50 mm
+F_NEVER = 1000.0  # N: a switching threshold that never fires (ttc_yields' control)
 WORSE_FACTOR = 10.0  # impedance's free-motion error at least this many times TTC's
 LIKE_POSITION_FACTOR = 2.0  # TTC's free-motion error at most this many times position control's
 
@@ -89,28 +92,44 @@ def run(out_dir: Path, *, short: bool) -> Report:
         series.append((c, s))
 
     (p_free, p_disp), (i_free, i_disp) = m["position"], m["impedance"]
+    comp = "a compliant controller instead: Cartesian impedance"
+    stiff = "a stiff controller instead: joint position control"
     claims = [
         claim("position_tracks", "position control tracks accurately in free motion (RMS)",
-              "accurate tracking", p_free, "m", below=FREE_ERROR_ACCURATE_M),
+              "accurate tracking", p_free, "m", below=FREE_ERROR_ACCURATE_M,
+              control=(comp, i_free)),
         claim("position_stiff", "position control: the 25 N push barely moves the EE (max "
-              "deviation)", "makes teaching impossible", p_disp, "m", below=STIFF_DISPLACEMENT_M),
+              "deviation)", "makes teaching impossible", p_disp, "m", below=STIFF_DISPLACEMENT_M,
+              control=(comp, i_disp)),
         claim("impedance_yields", "impedance (S = 200 I): the push moves the EE (max deviation)",
-              "allows physical guidance", i_disp, "m", above=YIELD_DISPLACEMENT_M),
+              "allows physical guidance", i_disp, "m", above=YIELD_DISPLACEMENT_M,
+              control=(stiff, p_disp)),
     ]
     if have_ttc:
         t_free, t_disp = m["ttc"]
+        r = run_logged(out_dir, "control_ttc_never_switches", primitive=prim_path,
+                       controller="ttc", teach_script=teach, duration=duration,
+                       controller_options={"f_s": F_NEVER})
+        n_free, n_disp = _measures(read_series(r.log, frames=("ee",)))
         claims += [
             claim("impedance_tracks_worse", f"impedance's free-motion RMS error is > "
                   f"{WORSE_FACTOR:g}x TTC's (ratio)", "penalizes the EE task without contacts",
-                  i_free / max(t_free, 1e-12), "", above=WORSE_FACTOR),
+                  i_free / max(t_free, 1e-12), "", above=WORSE_FACTOR,
+                  control=(stiff + " in impedance's place (position / TTC)",
+                           p_free / max(t_free, 1e-12))),
             claim("ttc_tracks", "TTC tracks like position control in free motion (RMS)",
-                  "tracking of position control", t_free, "m", below=FREE_ERROR_ACCURATE_M),
+                  "tracking of position control", t_free, "m", below=FREE_ERROR_ACCURATE_M,
+                  control=(comp + " in TTC's place", i_free)),
             claim("ttc_like_position", f"TTC's free-motion RMS error is < "
                   f"{LIKE_POSITION_FACTOR:g}x position control's (ratio)",
                   "tracking performances of position controllers", t_free / max(p_free, 1e-12),
-                  "", below=LIKE_POSITION_FACTOR),
+                  "", below=LIKE_POSITION_FACTOR,
+                  control=(comp + " in TTC's place (impedance / position)",
+                           i_free / max(p_free, 1e-12))),
             claim("ttc_yields", "TTC yields under the strong push (f > f_s; max deviation)",
-                  "increased flexibility", t_disp, "m", above=YIELD_DISPLACEMENT_M),
+                  "increased flexibility", t_disp, "m", above=YIELD_DISPLACEMENT_M,
+                  control=(f"TTC with f_s = {F_NEVER:g} N (T_ic never gets the priority)",
+                           n_disp)),
         ]
     else:
         claims += [
@@ -122,7 +141,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         ]
     fig = "fig6_controllers.png"
     errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
-    notes = [PAPER_NOTE] + [
+    notes = [PAPER_NOTE, "generation: the continuous method on raw time ([Lee2011] IV-B, eq. 1 "
+             "as printed) for every run's reference (the simulator generates no other)"] + [
         f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
         f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
     ]
