@@ -109,19 +109,22 @@ def wall_depth(frame: str, component: str) -> float:
     return WALL_DEPTH_U * F / kl
 
 
-def tube_option(with_torso_tube: bool) -> str:
+def tube_option(with_torso_tube: bool, with_arm_tubes: bool = True) -> str:
     """The ``tube`` controller option (``FRAME=DELTA_T[,DELTA_R]`` entries) of one run."""
     parts = []
     for frame, (dt_, dr_) in RADII.items():
         if frame == "torso" and not with_torso_tube:
             dr_ = math.inf
+        if frame != "torso" and not with_arm_tubes:
+            dt_ = None if dt_ is None else math.inf
+            dr_ = None if dr_ is None else math.inf
         parts.append(f"{frame}={'' if dt_ is None else dt_:}" + ("" if dr_ is None else f",{dr_}"))
     return ";".join(parts)
 
 
-def controller_options(with_torso_tube: bool) -> dict:
+def controller_options(with_torso_tube: bool, with_arm_tubes: bool = True) -> dict:
     """Controller options of one run (the TOML ``--controller-config`` holds the same)."""
-    return {"tube": tube_option(with_torso_tube),
+    return {"tube": tube_option(with_torso_tube, with_arm_tubes),
             "frames": {f: {"kind": "none"} for f in JOINT_PD_FRAMES}}  # fmt: skip
 
 
@@ -151,7 +154,8 @@ def hold_primitive(out_dir: Path):  # noqa: ANN201
     return path
 
 
-def _run(out_dir: Path, name: str, prim_path: Path, duration: float, with_tube: bool) -> dict:
+def _run(out_dir: Path, name: str, prim_path: Path, duration: float, with_tube: bool,
+         with_arm_tubes: bool = True) -> dict:
     """One logged tube run; returns its summary and its ``/tube`` series per frame."""
     from kinteach.record import RunLog, RunLogWriter
     from kinteach.resources import data_dir
@@ -161,7 +165,7 @@ def _run(out_dir: Path, name: str, prim_path: Path, duration: float, with_tube: 
 
     config = RunConfig(ROBOT, str(prim_path), controller="tube", duration=duration,
                        teach_script=str(data_dir("teach") / TEACH),
-                       controller_options=controller_options(with_tube))  # fmt: skip
+                       controller_options=controller_options(with_tube, with_arm_tubes))
     setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
     with RunLogWriter(log_path, force=True, metadata=setup.metadata,
@@ -188,6 +192,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     runs = {
         "with_tube": _run(out_dir, "with_tube", prim_path, duration, True),
         "without_tube": _run(out_dir, "without_tube", prim_path, duration, False),
+        "no_tubes": _run(out_dir, "control_no_tubes", prim_path, duration, False, False),
     }
     dev = {}  # (run, label) -> max deviation
     for rname, r in runs.items():
@@ -208,7 +213,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
             f"{NEAR_BORDER:g} x its {radius:g} {unit} radius and at most one wall depth "
             f"({depth:.3g} {unit}) beyond it",
             "deviations keep close to the tube borders (Fig. 7)", d, unit,
-            above=NEAR_BORDER * radius, below=radius + depth))  # fmt: skip
+            above=NEAR_BORDER * radius, below=radius + depth,
+            control=("no tubes (every delta = inf)", dev["no_tubes", label])))  # fmt: skip
     torso_with = dev["with_tube", "torso orientation"]
     torso_without = dev["without_tube", "torso orientation"]
     claims.append(claim(
@@ -216,7 +222,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"without the torso tube (delta = inf) the torso deviates more: ratio of the largest "
         f"torso deviations without / with (> {MORE_FACTOR:g})",
         "dashed torso curve above the solid one (Fig. 7)", torso_without / torso_with, "",
-        above=MORE_FACTOR))  # fmt: skip
+        above=MORE_FACTOR,
+        control=("the torso tube off in both runs (without / without)", 1.0)))  # fmt: skip
     claims.append(
         claim(
             "torso_without_tube_leaves_the_tube",
@@ -226,6 +233,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
             torso_without - (RADII["torso"][1] + wall_depth("torso", "r")),
             "rad",
             above=0.0,
+            control=("with the torso tube", torso_with - (RADII["torso"][1]
+                                                          + wall_depth("torso", "r"))),
         )
     )
 
