@@ -159,13 +159,20 @@ def run_logged(
 
 
 def refine_step(
-    prim: Any, demo: Any, *, eta: float, out_path: Path, window: Any = "auto"
+    prim: Any,
+    demo: Any,
+    *,
+    eta: float,
+    out_path: Path,
+    window: Any = "auto",
+    dims: Sequence[str] | None = None,
 ) -> tuple[Any, Any]:
-    """``kinteach refine P DEMO --eta ETA -o OUT``; returns ``(new primitive, RefineReport)``."""
+    """``kinteach refine P DEMO --eta ETA [--dims D] -o OUT``; returns ``(new primitive,
+    RefineReport)``."""
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import refine_primitive
 
-    new, rep = refine_primitive(prim, demo, eta=eta, window=window)
+    new, rep = refine_primitive(prim, demo, eta=eta, window=window, dims=dims)
     save_primitive(new, out_path, force=True)
     return new, rep
 

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from exp_helpers_a import failed, run_short
+from exp_helpers_a import assert_controls_fail, run_short
 
 from kinteach.primitive import load_primitive
 from kinteach.primitive.frames import JUSTIN_FRAMES, frame_dims
@@ -16,12 +16,13 @@ HEIGHT_STEP_M = 0.0  # the residual never grows from one refinement to the next
 
 @pytest.mark.slow
 def test_b_dance_claims_hold(tmp_path):
-    """Four taught runs pull the right hand to the intended face height (< 3 cm), the left hand
-    and every other frame keep their motion (in their tube), tubes outside the correction
-    windows do not shrink; the lineage r1..r5 is in the folder, each refined from its run log
-    with every frame's dims, and the residual falls at every step."""
+    """Four taught runs pull the right hand to the intended face height (< 3 cm); refined with
+    --dims r_hand, the other frames keep their motion and tubes, tubes outside the correction
+    windows do not shrink; each claim's control (eta = 0, no --dims, --window all) fails; the
+    lineage r1..r5 is in the folder, each refined from its run log, and the residual falls at
+    every step."""
     report = run_short("b-dance", tmp_path)
-    assert report.passed, failed(report)
+    assert_controls_fail(report)
     prims = [load_primitive(tmp_path / f"dance.r{i}.json") for i in range(1, 6)]
     assert all(p.dims == frame_dims(JUSTIN_FRAMES) for p in prims)
     assert [p.revision for p in prims] == [1, 2, 3, 4, 5]
