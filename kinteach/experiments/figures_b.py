@@ -60,17 +60,19 @@ def dance_heights_figure(
 def tube_errors_figure(
     with_tube: dict[str, tuple[np.ndarray, np.ndarray]],
     without_tube: dict[str, tuple[np.ndarray, np.ndarray]],
-    radii: dict[str, float],
+    radii: dict[str, Any],
     out: Path,
     *,
     units: dict[str, str],
+    without_label: str = "without torso tube",
 ) -> None:
     """Fig. 7: per frame component (torso orientation, elbow position, hand position and
     orientation; the keys of ``with_tube``) the deviation from the reference against time,
     solid with every tube, dashed without the torso tube, the tube radius dotted.
 
     ``with_tube[label] = (t (T,) s, deviation (T,) m or rad)``; ``radii[label]`` in the same
-    unit (the run with the tubes); ``units[label]`` the axis unit.
+    unit (the run with the tubes): a number or a curve ``(t (T,), radius (T,))``;
+    ``units[label]`` the axis unit; ``without_label`` names the dashed run.
     """
     labels = list(with_tube)
     with panel_figure(len(labels), 1, title="Cartesian errors against the tube radii "
@@ -80,8 +82,12 @@ def tube_errors_figure(
             t, e = with_tube[label]
             ax.plot(t, e, "-", color="tab:blue", lw=1.4, label="with tube")
             t2, e2 = without_tube[label]
-            ax.plot(t2, e2, "--", color="tab:red", lw=1.2, label="without torso tube")
-            ax.axhline(radii[label], color="k", ls=":", lw=1.0, label="tube radius")
+            ax.plot(t2, e2, "--", color="tab:red", lw=1.2, label=without_label)
+            rad = radii[label]
+            if isinstance(rad, tuple):
+                ax.plot(rad[0], rad[1], color="k", ls=":", lw=1.0, label="tube radius")
+            else:
+                ax.axhline(rad, color="k", ls=":", lw=1.0, label="tube radius")
             ax.set_ylabel(f"{label}\n[{units[label]}]", fontsize=8)
             ax.set_ylim(bottom=0.0)
             ax.grid(True, lw=0.4, alpha=0.5)
