@@ -194,7 +194,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     s0, sN = runs[0][1], runs[-1][1]
     run_changed = _run_change(s0, sN, T_TEACH_S)
     c_run_changed = _run_change(s0, read_series(c_win_final.log, frames=("ee",)), T_TEACH_S)
-    eta_off = f"eta = 0 (no refinement), the same teacher; control_eta0.r4.json"
+    eta_off = "eta = 0 (no refinement), the same teacher; control_eta0.r4.json"
     win_off = "no correction window (--window all): every state refined; control_nowindow.r4"
     claims = (
         claim("goal_residual_after_3", "generated goal of pick.r4 to p_bar (3 refinements)",

@@ -199,8 +199,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         notes.append(
             f"{reading}, f_s = {fs:g} N: transitions "
             + (", ".join(f"{y['t']:.2f} s -> {y['to']}" for y in x["transitions"]) or "none")
-            + f"; EE deviation {x['ee_deviation_m'] * 1e3:.2f} mm; elbow displacement along the push "
-            f"{x['displacement_per_n_m'] * 1e3:.2f} mm/N; interaction force max "
+            + f"; EE deviation {x['ee_deviation_m'] * 1e3:.2f} mm; elbow displacement along "
+            f"the push {x['displacement_per_n_m'] * 1e3:.2f} mm/N; interaction force max "
             f"{x['force_max_n']:.1f} N"
         )
     notes.append(f"cpu {clock.elapsed:.1f} s")
