@@ -148,7 +148,8 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     default=None,
     help="TOML of controller options (TTC: f_i, f_s, admittance, ttc_order, ttc_settling, "
     "hysteresis, force_filter, dwell, release, latch, position_gain, orientation_gain, "
-    "interaction, wait_for_touch, goal_position; tube: zeta, omega_floor, damping_every, eps_t, eps_r, "
+    "interaction, wait_for_touch, goal_position; tube: zeta, omega_floor, damping_every, eps_t, "
+    "eps_r, "
     "position_frames, tube, [frames.NAME] tables with kind, k0_t, kl_t, Fmax_t, delta_t, "
     "k0_r, kl_r, Fmax_r, delta_r); the flags below win over it.",
 )
