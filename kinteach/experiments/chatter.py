@@ -59,19 +59,22 @@ def reversals(w: np.ndarray, swing: float = SWING) -> int:
     """Number of direction reversals of ``w`` (T,) by at least ``swing`` (hysteretic)."""
     if w.size < 2:
         return 0
-    n, direction, extreme = 0, 0, float(w[0])
-    for x in w[1:]:
-        x = float(x)
-        if direction >= 0 and x > extreme:
-            extreme = x
-        elif direction <= 0 and x < extreme:
-            extreme = x
-        if direction >= 0 and x < extreme - swing:
-            n += direction > 0
-            direction, extreme = -1, x
-        elif direction <= 0 and x > extreme + swing:
-            n += direction < 0
-            direction, extreme = 1, x
+    w0 = float(w[0])
+    n, direction, extreme = 0, 0, w0
+    for x in map(float, w[1:]):
+        if direction == 0:  # not yet moved by a swing from the start
+            if abs(x - w0) >= swing:
+                direction, extreme = (1 if x > w0 else -1), x
+        elif direction > 0:
+            if x > extreme:
+                extreme = x
+            elif x < extreme - swing:
+                n, direction, extreme = n + 1, -1, x
+        else:
+            if x < extreme:
+                extreme = x
+            elif x > extreme + swing:
+                n, direction, extreme = n + 1, 1, x
     return n
 
 
