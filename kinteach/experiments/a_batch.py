@@ -24,7 +24,6 @@ from kinteach.experiments.common import (
     PAPER_NOTE,
     PAPER_SETTINGS,
     CpuClock,
-    generated,
     learn_pick,
 )
 from kinteach.experiments.report import Report, claim
@@ -34,6 +33,7 @@ TITLE = "pick-and-place learned in batch from 5 demonstrations, 7 states"
 PAPER = "seed 000 V-A, Fig. 2"
 
 GOAL_MARGIN_M = 0.005  # goal may lie this far beyond the demos' own goal spread
+METHOD = "duration"  # [Saveriano2015] III-A's generation, as the paper
 ENVELOPE_MARGIN_M = 0.005  # excursion allowed outside the demos' time-aligned envelope
 
 
@@ -66,12 +66,14 @@ def _measures(prim, tr, demos) -> tuple[float, float, float, float, float]:  # n
 def run(out_dir: Path, *, short: bool) -> Report:
     """Learn, generate, check and draw (``short`` changes nothing: learning takes ~1 s)."""
     from kinteach.experiments.figures_a import batch_figure
+    from kinteach.hmm import generate
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import learn_primitive, trajectory_csv
 
     clock = CpuClock()
     prim, path, fit, demos = learn_pick(out_dir)
-    tr = generated(prim)
+    tr = generate(prim.model)  # continuous ([Lee2011] IV-B): the runs' reference
+    tr_d = generate(prim.model, method=METHOD)  # seed 000's own generation (III-A)
     (out_dir / "pick.r1.csv").write_bytes(trajectory_csv(prim, tr))
 
     goal_err, exc, std_gen, spread, std_demo = _measures(prim, tr, demos)
@@ -79,7 +81,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
     ctrl, _ = learn_primitive(demos, n_states=1, n_gaussians=1, name="pick-1state",
                               **PAPER_SETTINGS)  # fmt: skip
     save_primitive(ctrl, out_dir / "control_1state.json", force=True)
-    c_goal, c_exc, c_std, _, _ = _measures(ctrl, generated(ctrl), demos)
+    c_goal, c_exc, c_std, _, _ = _measures(ctrl, generate(ctrl.model), demos)
+    d_goal, d_exc, d_std, _, _ = _measures(prim, tr_d, demos)
+    cd_goal, _, cd_std, _, _ = _measures(ctrl, generate(ctrl.model, method=METHOD), demos)
     off = "one state instead of 7 (no segmentation)"
     tmu = prim.model.state_gaussians()[0][:, 0]  # (N,) state mean times
     objective = np.asarray(fit.objectives if fit.objectives else fit.log_likelihoods)
@@ -95,6 +99,14 @@ def run(out_dir: Path, *, short: bool) -> Report:
         claim("generated_std_max", "the generated maximum conditional std is no larger than "
               "the demos' own across-demo std (raw time)", "not given (Fig. 2 ellipses)",
               std_gen, "m", below=std_demo + 1e-12, control=(off, c_std)),
+        claim("duration_goal_within_spread", "seed 000's duration method: the generated goal "
+              f"lies within the demos' goal spread (+{GOAL_MARGIN_M * 1e3:g} mm)",
+              "reaches the demonstrated goal p", d_goal, "m", below=spread + GOAL_MARGIN_M,
+              control=(off, cd_goal)),
+        claim("duration_std_max", "seed 000's duration method: the generated maximum "
+              "conditional std is no larger than the demos' across-demo std",
+              "not given (Fig. 2 ellipses)", d_std, "m", below=std_demo + 1e-12,
+              control=(off, cd_std)),
     )
     fig = "fig2_batch.png"
     batch_figure(prim, demos, out_dir / fig)
@@ -111,8 +123,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"{float(np.min(np.diff(tmu))):.3f} s (left-to-right, time-ordered)",
         f"control (control_1state.json, one state): goal {c_goal * 1e3:.1f} mm off, "
         f"{c_exc * 1e3:.1f} mm outside the envelope, std {c_std * 1e3:.1f} mm",
-        "generation: continuous method ([Lee2011] IV-B, eq. 1 as printed) on raw time; seed "
-        "000 does not say how Fig. 2 was generated",
+        f"generation: the continuous method ([Lee2011] IV-B, the runs' reference; "
+        f"{tr.t[-1]:.2f} s) for the first three claims, seed 000's duration method "
+        f"([Saveriano2015] III-A: a per-state phase, expected stays 1/(1 - a_ii), GMR within the "
+        f"state; {tr_d.t[-1]:.2f} s) for the duration_* claims; both on raw time, eq. 1's blend",
+        f"not claimed: the duration method's mean leaves the demos' time-aligned envelope by "
+        f"{d_exc * 1e3:.1f} mm (the 5 mm margin fails): its expected stays make the motion "
+        f"{tr_d.t[-1]:.2f} s, longer than every demo (8.5-11.8 s), so on the demos' clock it lags",
         f"cpu {clock.elapsed:.1f} s",
     )
     return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,

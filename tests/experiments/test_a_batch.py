@@ -11,7 +11,7 @@ def test_a_batch_claims_hold(tmp_path):
     report = run_short("a-batch", tmp_path)
     assert report.passed, failed(report)
     assert (tmp_path / "pick.r1.json").is_file() and (tmp_path / "pick.r1.csv").is_file()
-    assert len(report.claims) == 3
+    assert len(report.claims) == 5
     assert_controls_fail(report)
 
 
