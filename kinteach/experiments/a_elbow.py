@@ -65,6 +65,7 @@ PUSH_S = (5.4, 7.0)  # s
 EE_ERROR_M = 0.003
 CLEARANCE_GAIN_M = 0.03  # the autonomous run clears the ball by this much more than before
 UNCHANGED_M = 0.001
+SNAPSHOT_S = 9.0  # s: Fig. 5's snapshots (the ball is hit at ~8 s before teaching)
 CHANGED_M = 0.005  # m: a refinement "changes the elbow primitive" by at least this much
 COLLISION_TOL_M = 1e-4  # m, kinteach.sim.clearance: closer than this is a collision
 BLEND = "smooth"  # the elbow primitive's blend (GENERATION_NOTE)
@@ -232,23 +233,20 @@ def run(out_dir: Path, *, short: bool) -> Report:
              "claim here: the 10 N push does not hover near a threshold, so the rule without "
              "its anti-chatter design switches as few times (a claim whose control passes is "
              "not a claim; a-goal's holding hand carries it)"]
-    try:
-        from kinteach.experiments.figures_a import render_snapshots
-        from kinteach.record import RunLog
-        from kinteach.sim.scene import load_scene
+    try:  # Fig. 5: the robot at 9 s before teaching, while taught, autonomous (kinteach.render)
+        from kinteach.render import render_snapshots
+        from kinteach.render.video import write_png
 
-        qs = []
-        for label, log in (("(a) before", before.log), ("(b) teaching", taught.log),
-                           ("(c) autonomous", final.log)):
-            s = RunLog.open(log).series("/joint_state")
-            k = int(np.argmin(np.abs(s["t"] - 9.0)))
-            qs.append((label, np.asarray(s["q"][k], dtype=float)))
-        if render_snapshots("lwr4", load_scene(scene), qs, out_dir / "fig5_snapshots.png"):
-            figs.append("fig5_snapshots.png")
-        else:
-            notes.append("offscreen rendering not available: no snapshot figure")
-    except Exception as e:  # noqa: BLE001 - the snapshot is optional
-        notes.append(f"snapshot skipped: {e}")
+        strips = [render_snapshots(log, [SNAPSHOT_S]) for log in (before.log, taught.log,
+                                                                   final.log)]  # fmt: skip
+        h = min(x.shape[0] for x in strips)
+        write_png(out_dir / "fig5_snapshots.png", np.hstack([x[:h] for x in strips]), force=True)
+        figs.append("fig5_snapshots.png")
+        notes.append(f"fig5_snapshots.png: (a) before teaching, (b) taught run 1, (c) autonomous, "
+                     f"each at {SNAPSHOT_S:g} s (kinteach.render replays the log without the "
+                     "scene's obstacles: the ball is not drawn)")
+    except Exception as e:  # noqa: BLE001 - the snapshot is optional (offscreen GL may lack)
+        notes.append(f"snapshot skipped: {type(e).__name__}: {e}")
     notes.append(f"cpu {clock.elapsed:.1f} s")
     return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), tuple(notes),
                   series={"clearance_before_m": c0, "clearance_final_m": cN,

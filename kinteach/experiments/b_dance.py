@@ -87,6 +87,7 @@ UNTOUCHED_TUBE_SHARE = 1.0  # untouched frames' change / their r1 tube radius: i
 WINDOW_MARGIN_S = 0.5  # s: "outside the correction windows" keeps this distance from them
 TUBE_TOL = 0.01  # tube radius (m or rad per dim) may fall this much outside the windows
 BLEND = "smooth"  # compact blend (the notes: why)
+SNAPSHOT_TIMES_S = (1.0, 3.0, 5.0, 7.0)  # s, Fig. 5-style frames of the last taught run
 REFINED = (HAND,)  # refine --dims: the frame the teacher corrects ([Lee2011] IV-D)
 UNCHANGED_M = 0.02  # m or rad: frames outside --dims keep their motion within 2 cm (notes)
 TUBE_KEEP_TOL = 0.05  # m or rad: untouched dims' tube radii may fall this much (notes)
@@ -317,6 +318,17 @@ def run(out_dir: Path, *, short: bool) -> Report:
     fig = "fig6_hand_height.png"
     dance_heights_figure(trajs, [p.dims.index(f"{HAND}.z") for p in prims], training,
                          out_dir / fig, intended=z_star, windows=windows)
+    figs = [fig]
+    snap_note = ""
+    try:  # Fig. 5-style: the last taught run at chosen times (kinteach.render, MUJOCO_GL=egl)
+        from kinteach.render import write_snapshots
+
+        write_snapshots(out_dir / f"teach{N_STEPS}.mcap", out_dir / "fig5_snapshots.png",
+                        SNAPSHOT_TIMES_S, force=True)  # fmt: skip
+        figs.append("fig5_snapshots.png")
+        snap_note = f"fig5_snapshots.png: taught run {N_STEPS} at {list(SNAPSHOT_TIMES_S)} s"
+    except Exception as e:  # noqa: BLE001 - the snapshots are optional (offscreen GL may lack)
+        snap_note = f"snapshots skipped: {type(e).__name__}: {e}"
     notes = (
         PAPER_NOTE,
         "settings: raw time (the paper's), kinteach's smooth blend instead of eq. 1; generation: "
@@ -340,11 +352,12 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "the same without --dims (control): "
         + ", ".join(f"{f} {v:.4f}" for f, v in c_changes.items()),
         f"share of time r_hand in its tube per taught run: {inside}",
+        snap_note,
         "not done (issue 14 item 7): the paper's corrections of the torso's rotation and the "
-        "left hand, the teacher moving inside the tube to enlarge it, Fig. 5-style snapshots",
+        "left hand, the teacher moving inside the tube to enlarge it",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+    return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), notes,
                   series={"hand_height_m": heights, "residual_m": residuals,
                           "intended_height_m": z_star, "pull_m": pulls,
                           "windows_s": [list(w) for w in windows],
