@@ -41,3 +41,23 @@ def assert_controls_fail(report) -> None:  # noqa: ANN001
     assert all(c.control is not None for c in report.claims), failed(report)
     assert all(not c.control.passed for c in report.claims), failed(report)
     assert report.passed, failed(report)
+
+
+REFINED_CHANGE_M = 1e-4  # a refinement must move its generated motion by more than this (m)
+
+
+def assert_lineage_changes(folder: Path, stem: str, revisions: int) -> None:
+    """Every refinement ``STEM.r2 .. STEM.rN`` of the experiment's lineage generates a motion
+    that differs from its parent's (no refinement output equals its parent; the eta = 0
+    controls, ``control_eta0.*``, are the ones that must)."""
+    import numpy as np
+
+    from kinteach.hmm import generate
+    from kinteach.primitive import load_primitive
+
+    prims = [load_primitive(folder / f"{stem}.r{i}.json") for i in range(1, revisions + 1)]
+    for a, b in zip(prims, prims[1:], strict=False):
+        assert b.content_sha256 != a.content_sha256
+        ga, gb = generate(a.model), generate(b.model)
+        n = min(len(ga.t), len(gb.t))
+        assert np.abs(gb.mean[:n] - ga.mean[:n]).max() > REFINED_CHANGE_M, (stem, b.revision)

@@ -1,7 +1,7 @@
 """a-elbow (seed 000 Figs. 4-5) in its short setting."""
 
 import pytest
-from exp_helpers_a import assert_controls_fail, run_short
+from exp_helpers_a import assert_controls_fail, assert_lineage_changes, run_short
 
 
 @pytest.mark.slow
@@ -15,4 +15,5 @@ def test_a_elbow_claims_hold(tmp_path):
         assert (tmp_path / f"elbow.r{r}.json").is_file()
     assert (tmp_path / "final.mcap").is_file()
     assert_controls_fail(report)
+    assert_lineage_changes(tmp_path, "elbow", 3)
     assert report.series["clearance_before_m"] < 0.0  # the obstacle is actually hit

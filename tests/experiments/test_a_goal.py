@@ -1,7 +1,7 @@
 """a-goal (seed 000 Fig. 3) in its short setting."""
 
 import pytest
-from exp_helpers_a import assert_controls_fail, run_short
+from exp_helpers_a import assert_controls_fail, assert_lineage_changes, run_short
 
 
 @pytest.mark.slow
@@ -17,5 +17,6 @@ def test_a_goal_claims_hold_and_controls_fail(tmp_path):
         assert (tmp_path / f"teach{i}.mcap").is_file() and (tmp_path / f"teach{i}.toml").is_file()
     assert (tmp_path / "pick.r4.json").is_file() and (tmp_path / "final.mcap").is_file()
     assert_controls_fail(report)
+    assert_lineage_changes(tmp_path, "pick", 4)
     assert {c.name for c in report.claims} >= {"correction_starts_at_touch", "no_chatter"}
     assert report.series["switching"] and all(n <= 6 for n, _ in report.series["switching"])

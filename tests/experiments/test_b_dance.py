@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from exp_helpers_a import assert_controls_fail, run_short
+from exp_helpers_a import assert_controls_fail, assert_lineage_changes, run_short
 
 from kinteach.primitive import load_primitive
 from kinteach.primitive.frames import JUSTIN_FRAMES, frame_dims
@@ -23,6 +23,7 @@ def test_b_dance_claims_hold(tmp_path):
     every step."""
     report = run_short("b-dance", tmp_path)
     assert_controls_fail(report)
+    assert_lineage_changes(tmp_path, "dance", 5)
     prims = [load_primitive(tmp_path / f"dance.r{i}.json") for i in range(1, 6)]
     assert all(p.dims == frame_dims(JUSTIN_FRAMES) for p in prims)
     assert [p.revision for p in prims] == [1, 2, 3, 4, 5]
