@@ -36,7 +36,10 @@ Against chatter (an estimated force is noisy and a teacher's push hovers near a 
    release: 14 (the hand's force decays below ``f_i`` as the reference slows); with the
    defaults (filter 50 ms, hysteresis 3 N, release 1 s, latch): 2 (``T1 -> T2 -> T3``, held
    to the end, final weights ``e_3``). The price: a deliberate release is acted on 1 s late
-   (the robot stays compliant, ``T_ic`` first, for that second).
+   (for that second ``T_ic`` stays first with a fading force, which holds the contact point
+   still along the last push direction while ``T_ee`` acts across it). Grasp and release by
+   touch (``kinteach.control.grasp``) do not wait for it: the controller ends such a touch,
+   and falls back to ``T1``, as soon as :attr:`TransitionRule.releasing`.
 
 ``f_i = f_s`` removes ``T2``: a push above the threshold puts ``T_ic`` first directly.
 """
@@ -105,6 +108,12 @@ class TransitionRule:
     def index(self) -> int:
         """Current definition index (0, 1, 2)."""
         return self._index
+
+    @property
+    def releasing(self) -> bool:
+        """Whether the force asks for a lower index and the release time is running (a touch
+        that has ended, as far as the force says, whose index has not fallen yet)."""
+        return self._low > 0
 
     @property
     def filtered_force(self) -> float:

@@ -617,8 +617,10 @@ class TTCController:
         touch = self.touch
         if self._adapted:
             p_meas = self.ctx.data.oMf[self.fid].translation.tolist()
-            p_ref, v_ref = touch.step(t, p_meas, raw > 0)
-            index = 2 if (raw > 0 and touch.waiting) else raw
+            # by touch, a touch ends as the hand lets go: the rule's release time is not waited
+            touched = raw > 0 and not self.rule.releasing
+            p_ref, v_ref = touch.step(t, p_meas, touched)
+            index = 2 if (touched and touch.waiting) else (0 if self.rule.releasing else raw)
         else:  # the reference is the primitive's: the frame's position is not needed
             p_ref, v_ref = touch.step(t, None, raw > 0)  # type: ignore[arg-type]
             index = raw
@@ -694,8 +696,12 @@ class TTCController:
         self._kin = kin
         M = kin.oMf[self.fid]
         p = M.translation.tolist() if self._commanded else p_meas
-        p_ref, v_ref = self.touch.step(t, p_meas, raw > 0)
-        index = 2 if (raw > 0 and self.touch.waiting) else raw
+        touched = raw > 0 and not self.rule.releasing  # by touch: no release time (above)
+        p_ref, v_ref = self.touch.step(t, p_meas, touched)
+        if self.touch.adapted:
+            index = 2 if (touched and self.touch.waiting) else (0 if self.rule.releasing else raw)
+        else:
+            index = raw
         w, active = self._definition(t, index)
         # T_ee: 6-D, xdot = [v_ref + K_p e_p (clipped); K_o vee(log(R0 R^T))]
         kp = opts.position_gain
