@@ -27,10 +27,13 @@ number: the teacher corrects the height, not the sweep's shape.
 :data:`GUIDE_STIFFNESS` N/m, at most :data:`GUIDE_MAX_N` N) on ``r_hand`` from
 :data:`TEACH_START_S` to :data:`TEACH_STOP_S` s toward the primitive's reference shifted down by
 what is still missing, ``offset = [0, 0, -(h_i - z*)]``, h_i the current primitive's mean
-generated hand height over :data:`EVAL_SPAN_S`. The tube controller yields only past the hand's
-tube (the wall stiffness kl = 1500 N/m, Table II), so each run moves the hand part of the way;
+generated hand height over :data:`EVAL_SPAN_S`. Inside its tube the hand's potential pulls back
+with its saturated ``Fmax`` = 30 N (Table II), so a :data:`GUIDE_MAX_N` N hand moves it within
+the tube (the coaching area; ~2 cm past the border in the first run, inside it afterwards);
 each refinement widens the corrected states' tube (the mix of old and new motion), so the next
-pull goes further: [Lee2011] IV-D's "iteratively enlarge the size of the tube".
+pull goes further: [Lee2011] IV-D's "iteratively enlarge the size of the tube". (An earlier
+teacher pulled with up to :data:`HARD_MAX_N` N, ~7-10 cm past the wall: the control of the
+``teacher_inside_tube`` claim.)
 
 **Refinement**: ``refine`` with the run log (every frame's motion, ``read_run_demo(...,
 primitive=P)``) and its interaction mask (the correction window, the hull of the samples in
@@ -43,7 +46,9 @@ The refinements update the right hand's dims only (``refine --dims r_hand``, :da
 
 Claims, each with a control on the same taught runs (which must fail): (1) the generated hand
 height reaches the intended height (residual of the mean height over :data:`EVAL_SPAN_S` < 3 cm;
-control: eta = 0); (2) frames outside ``--dims`` keep their motion (within
+control: eta = 0); the teacher keeps the hand within :data:`EXCESS_M` of its tube border
+(control: the :data:`HARD_MAX_N` N hand, taught run 1 again); the first refinement widens the
+hand's tube by :data:`ENLARGE_FACTOR` (control: eta = 0); (2) frames outside ``--dims`` keep their motion (within
 :data:`UNCHANGED_M`) and (3) their tubes (no radius falls by more than :data:`TUBE_KEEP_TOL`;
 control of both: no ``--dims``); (4) outside the union of the correction windows (by
 :data:`WINDOW_MARGIN_S`) no dim's tube radius falls by more than :data:`TUBE_TOL` (control:
@@ -78,7 +83,10 @@ TEACH_STOP_S = 7.0  # s, and lets go (the dancer lowers it from 7.37 s)
 EVAL_SPAN_S = (2.5, 6.5)  # s: where the hand height is judged (inside the teacher's span)
 GUIDE_STIFFNESS = 3000.0  # N/m, a firm human hand (DESIGN 3.4: 1000-3000 N/m)
 GUIDE_DAMPING = 100.0  # N s/m
-GUIDE_MAX_N = 250.0  # N: enough to push the hand ~0.1 m past its tube wall (kl = 1500 N/m)
+GUIDE_MAX_N = 60.0  # N: a hand that moves the robot's hand inside its tube (coaching area)
+HARD_MAX_N = 250.0  # N: the control teacher, who pulls ~0.1 m past the tube wall
+EXCESS_M = 0.03  # m: the teacher keeps the hand within 3 cm of its tube border
+ENLARGE_FACTOR = 1.2  # the first refinement widens the hand's tube in the span >= 1.2x
 GUIDE_RAMP_S = 0.3  # s
 RESIDUAL_M = 0.03  # m, the issue's target for the hand-height residual
 UNTOUCHED_M = 0.03  # m: the left hand may follow the torso, which yields inside its tube
@@ -124,7 +132,7 @@ def intended_height(obs_path: Path, markers_path: Path, duration: float) -> floa
     return float(np.mean(z) + np.mean(dancer[up]))
 
 
-def guide_script(dz: float, i: int) -> str:
+def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
     """The i-th teacher: a guide on the right hand toward its reference shifted down by dz."""
     return (
         f'name = "b-dance teacher {i}: pull the right hand down by {dz * 100:.1f} cm"\n\n'
@@ -135,7 +143,7 @@ def guide_script(dz: float, i: int) -> str:
         f"offset = [0.0, 0.0, {-dz!r}]   # m: down by what is still missing\n"
         f"stiffness = {GUIDE_STIFFNESS}        # N/m\n"
         f"damping = {GUIDE_DAMPING}            # N s/m\n"
-        f"max_force = {GUIDE_MAX_N}          # N\n"
+        f"max_force = {max_force}          # N\n"
         f"ramp = {GUIDE_RAMP_S}                # s\n"
     )
 
@@ -165,6 +173,26 @@ def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None
 
 def _column(prim: Any, traj: Any, dim: str) -> np.ndarray:
     return traj.mean[:, prim.dims.index(dim)]
+
+
+def hand_excess(log: Path) -> float:
+    """Largest excess [m] of the right hand's deviation over its tube radius in a run log."""
+    from kinteach.record import RunLog
+
+    s = RunLog.open(log).series("/tube", frame=HAND)
+    return float(np.nanmax(np.asarray(s["deviation_t"]) - np.asarray(s["radius_t"])))
+
+
+def hand_radius(prim: Any, traj: Any) -> float:
+    """Mean r_hand translation tube radius [m] over ``EVAL_SPAN_S`` (kinteach.sim.multiframe's
+    ``3 sqrt(trace var) + eps_t``)."""
+    from kinteach.primitive.frames import split_frames
+    from kinteach.sim.multiframe import DEFAULT_EPS_T
+
+    pos, _ = split_frames(prim)[HAND]
+    r = 3.0 * np.sqrt(traj.var[:, list(pos)].sum(axis=1)) + DEFAULT_EPS_T  # (T,)
+    span = (traj.t >= EVAL_SPAN_S[0]) & (traj.t <= EVAL_SPAN_S[1])
+    return float(np.mean(r[span]))
 
 
 def mean_height(prim: Any, traj: Any) -> float:
@@ -221,7 +249,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     from kinteach.demo.readers import read_demo
     from kinteach.experiments.figures_b import dance_heights_figure
     from kinteach.hmm import generate
-    from kinteach.primitive import save_primitive
+    from kinteach.primitive import load_primitive, save_primitive
     from kinteach.primitive.frames import frame_dims
     from kinteach.primitive.ops import learn_primitive
     from kinteach.record import read_run_demo
@@ -274,6 +302,16 @@ def run(out_dir: Path, *, short: bool) -> Report:
     c_dims, g_dims = chain("control_alldims", eta=ETA)
     c_win, g_win = chain("control_nowindow", eta=ETA, dims=REFINED, window="all")
     c_residual = abs(mean_height(c_eta, g_eta) - z_star)
+    # the teacher inside the tube: run 1 again with a hand that pulls past the wall
+    hard = out_dir / "control_hard_teach1.toml"
+    hard.write_text(guide_script(pulls[0], 1, HARD_MAX_N))
+    hard_log, _ = run_tube(out_dir, "control_hard_teach1", out_dir / "dance.r1.json", hard,
+                           float(trajs[0].t[-1]))
+    excess = max(hand_excess(out_dir / f"teach{i}.mcap") for i in range(1, N_STEPS + 1))
+    c_excess = hand_excess(hard_log)
+    enlarge = hand_radius(prims[1], trajs[1]) / hand_radius(prims[0], trajs[0])
+    c_eta1 = load_primitive(out_dir / "control_eta0.r2.json")
+    c_enlarge = hand_radius(c_eta1, generate(c_eta1.model)) / hand_radius(prims[0], trajs[0])
 
     g0, gN = trajs[0], trajs[-1]
     changes = frame_changes(prims[0], g0, prims[-1], gN)
@@ -300,6 +338,15 @@ def run(out_dir: Path, *, short: bool) -> Report:
               "moving approximately in the correct height (target < 3 cm)", residuals[-1], "m",
               below=RESIDUAL_M,
               control=("eta = 0 (no refinement) on the same taught runs", c_residual)),
+        claim("teacher_inside_tube", "largest excess of the right hand over its tube radius "
+              f"in the taught runs (a {GUIDE_MAX_N:g} N hand)", "the teacher moves the robot "
+              "inside the tube (coaching area, IV-D)", excess, "m", below=EXCESS_M,
+              control=(f"a {HARD_MAX_N:g} N hand pulling past the wall, taught run 1",
+                       c_excess)),
+        claim("tube_enlarged", "the first refinement widens the right hand's tube: mean "
+              f"radius over {EVAL_SPAN_S} s, r2 / r1", "iteratively enlarge the size of the "
+              "tube (IV-D)", enlarge, "", above=ENLARGE_FACTOR,
+              control=("eta = 0 (no refinement)", c_enlarge)),
         claim("untouched_frames_unchanged", "largest change r1 -> r5 of the generated motion of "
               f"any frame other than {', '.join(REFINED)} (m, or rad for orientation-only "
               "frames)", "only newly corrected motion elements are updated (IV-D)",
@@ -353,8 +400,11 @@ def run(out_dir: Path, *, short: bool) -> Report:
         + ", ".join(f"{f} {v:.4f}" for f, v in c_changes.items()),
         f"share of time r_hand in its tube per taught run: {inside}",
         snap_note,
+        "mean r_hand tube radius over the span per revision r1..r5: "
+        + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs,
+                                                                      strict=True)),
         "not done (issue 14 item 7): the paper's corrections of the torso's rotation and the "
-        "left hand, the teacher moving inside the tube to enlarge it",
+        "left hand",
         f"cpu {clock.elapsed:.1f} s",
     )
     return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), notes,

@@ -16,9 +16,11 @@ HEIGHT_STEP_M = 0.0  # the residual never grows from one refinement to the next
 
 @pytest.mark.slow
 def test_b_dance_claims_hold(tmp_path):
-    """Four taught runs pull the right hand to the intended face height (< 3 cm); refined with
+    """Four taught runs by a 60 N hand working inside the tube (which the first refinement
+    widens) pull the right hand to the intended face height (< 3 cm); refined with
     --dims r_hand, the other frames keep their motion and tubes, tubes outside the correction
-    windows do not shrink; each claim's control (eta = 0, no --dims, --window all) fails; the
+    windows do not shrink; each claim's control (eta = 0, a 250 N hand, no --dims, --window all)
+    fails; the
     lineage r1..r5 is in the folder, each refined from its run log, and the residual falls at
     every step."""
     report = run_short("b-dance", tmp_path)
