@@ -20,8 +20,8 @@ def test_b_dance_claims_hold(tmp_path):
     widens) pull the right hand to the intended face height (< 3 cm); refined with
     --dims r_hand, the other frames keep their motion and tubes, tubes outside the correction
     windows do not shrink; each claim's control (eta = 0, a 250 N hand, no --dims, --window all)
-    fails; the lineage r1..r5 is in the folder, each refined from its run log, and the residual falls at
-    every step."""
+    fails; the lineage r1..r5 is in the folder, each refined from its run log, and the residual
+    falls at every step."""
     report = run_short("b-dance", tmp_path)
     assert_controls_fail(report)
     assert_lineage_changes(tmp_path, "dance", 5)
