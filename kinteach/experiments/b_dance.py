@@ -51,9 +51,9 @@ control: eta = 0); the teacher keeps the hand within :data:`EXCESS_M` of its tub
 hand's tube by :data:`ENLARGE_FACTOR` (control: eta = 0); (2) frames outside ``--dims`` keep
 their motion (within :data:`UNCHANGED_M`) and (3) their tubes (no radius falls by more than
 :data:`TUBE_KEEP_TOL`; control of both: no ``--dims``); (4) outside the union of the
-correction windows (by :data:`WINDOW_MARGIN_S`) no dim's tube radius falls by more than :data:`TUBE_TOL` (control:
-``--window all``). ``short`` changes nothing: the shipped dance is 9 s, five runs cost ~5 x
-(IK + 9 s at the tube loop's rate).
+correction windows (by :data:`WINDOW_MARGIN_S`) no dim's tube radius falls by more than
+:data:`TUBE_TOL` (control: ``--window all``). ``short`` changes nothing: the shipped dance is
+9 s, five runs cost ~5 x (IK + 9 s at the tube loop's rate).
 """
 
 from __future__ import annotations
