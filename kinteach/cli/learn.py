@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    force_option,
+    incomplete_logs,
+    json_option,
+    output_option,
+    say,
+)
 
 
 @click.command()
@@ -26,7 +33,26 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
     "(default: every column but t and interaction).",
 )
 @click.option("--name", default=None, help="Primitive name (default: the output file's stem).")
-@click.option("--frame", default="ee", show_default=True, help="Robot frame the columns describe.")
+@click.option(
+    "--frame",
+    default="ee",
+    show_default=True,
+    help="Robot frame the columns describe; NAME=LINK reads LINK's position from a ROS 2 bag's "
+    "/tf topic as frame NAME.",
+)
+@click.option(
+    "--topic",
+    default=None,
+    help="Topic of a ROS 2 bag (MCAP): sensor_msgs/JointState, geometry_msgs/PoseStamped or "
+    "tf2_msgs/TFMessage (with --frame NAME=LINK).",
+)
+@click.option(
+    "--robot",
+    default=None,
+    metavar="NAME|PATH",
+    help="Turn joint-space demos into --frame's Cartesian positions by this robot's forward "
+    "kinematics (without it, joint-space demos give a joint-space primitive).",
+)
 @click.option(
     "--units",
     default=None,
@@ -52,34 +78,26 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
 @force_option
 @json_option
 def learn(
-    demos,
-    output,
-    n_states,
-    n_gaussians,
-    columns,
-    name,
-    frame,
-    units,
-    seed,
-    time_mode,
-    blend,
-    force,
-    as_json,
-):
+    demos, output, n_states, n_gaussians, columns, name, frame, topic, robot, units, seed,
+    time_mode, blend, force, as_json,
+):  # fmt: skip
     """Batch-learn a left-to-right HMM primitive from DEMOS (CSV, NPZ or run logs .mcap).
 
     \b
     Example:
       kinteach learn demos/pick/demo_0[0-4].csv --states 7 -o pick.json
+      kinteach learn demos/ros2/lwr4_pick.mcap --topic /joint_states --robot lwr4 \\
+          --frame ee --states 7 -o pick_from_bag.json
     """
     from pathlib import Path
 
-    from kinteach.demo.readers import read_demos
+    from kinteach.demo.sources import read_sources
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import learn_primitive
 
     cols = [c.strip() for c in columns.split(",")] if columns else None
-    data = read_demos(demos, cols)
+    with incomplete_logs() as incomplete:
+        data, frame = read_sources(demos, cols, frame=frame, topic=topic, robot=robot)
     prim, report = learn_primitive(
         data,
         n_states=n_states,
@@ -106,6 +124,7 @@ def learn(
         "converged": report.converged,
         "likelihood_fell": report.fell,
         "log_likelihood": report.log_likelihoods[-1] if report.log_likelihoods else None,
+        "truncated": incomplete["truncated"],
     }
     if as_json:
         emit_json(summary)

@@ -21,6 +21,18 @@ def _frames(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _package_dirs(pairs: tuple[str, ...]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for p in pairs:
+        name, sep, folder = p.partition("=")
+        if not sep or not name or not folder:
+            raise InputError(
+                f"--package-dir expects NAME=DIR (e.g. my_robot=./src/my_robot), got {p!r}"
+            )
+        out[name] = folder
+    return out
+
+
 def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str | None, str]]:  # noqa: ANN001
     """``[(frame or None = the primitive's, path)]`` of the demo CSVs asked for, checked."""
     outs: list[tuple[str | None, str]] = []
@@ -63,6 +75,9 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
         for n, v in s["obstacles"].items()
     )
     where = "stdout" if output == "-" else output
+    warns = s.get("warnings") or []
+    if warns:
+        obst += f"; {len(warns)} warning(s), first at {warns[0]['t']:.2f} s: {warns[0]['message']}"
     return (
         f"run {s['status']}: {s['duration_s']:.3f} s sim ({s['steps']} steps) at "
         f"{s['realtime_factor']:.1f}x real time; {errs}{inter}{obst}; log {where}"
@@ -74,7 +89,16 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     "--robot",
     required=True,
     metavar="NAME|PATH",
-    help="Shipped robot (lwr4, justin19), a robot folder or a URDF file.",
+    help="Shipped robot (lwr4, justin19), a named robot of example-robot-data (panda, ur5, ...: "
+    "kinteach robots list), a robot folder or a URDF file.",
+)
+@click.option(
+    "--package-dir",
+    "package_dir_pairs",
+    multiple=True,
+    metavar="NAME=DIR",
+    help="Folder of ROS package NAME for the URDF's package:// meshes (repeatable; searched "
+    "before the URDF's ancestor folders, ROS_PACKAGE_PATH and AMENT_PREFIX_PATH).",
 )
 @click.option(
     "--primitive",
@@ -209,6 +233,7 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
 @json_option
 def run(
     robot,
+    package_dir_pairs,
     primitive,
     nullspace,
     controller,
@@ -246,8 +271,10 @@ def run(
     \b
     Example:
       kinteach run --robot lwr4 --primitive primitives/pick.json --controller impedance \\
-          --teach-script teach/ee_push_20N.toml -o runs/r1.mcap --demo-out runs/r1.csv \\
-          --json --fail-if 'frames.ee.error_max_m > 0.05' > runs/r1.json
+          --teach-script teach/ee_push_20N.toml -o r1.mcap --demo-out r1.csv \\
+          --json --fail-if 'frames.ee.error_max_m > 0.2' > r1.json
+    Illustrative (primitives you make; the experiments build such ones):
+      kinteach run --robot panda --primitive my_panda_move.json --controller ttc -o p.mcap
       kinteach run --robot lwr4 --primitive pick.json --nullspace elbow.json --controller ttc \\
           --f-s 15 --teach-script teach/forearm_push.toml -o r1.mcap --demo-out ee.csv \\
           --nullspace-demo-out elbow.csv
@@ -285,19 +312,30 @@ def run(
         check_output_path(output, force=force)
     for _frame, path in demo_outs:
         check_output_path(path, force=force)
-    config = RunConfig(
-        robot=robot,
-        primitive=primitive,
-        controller=controller,
-        frames=_frames(frame_pairs),
-        nullspace=nullspace,
-        teach_script=teach_script,
-        scene=scene,
-        duration=duration,
-        log_rate=log_rate,
-        controller_options=options,
-    )
-    setup = prepare(config)
+    try:
+        config = RunConfig(
+            robot=robot,
+            primitive=primitive,
+            controller=controller,
+            frames=_frames(frame_pairs),
+            package_dirs=_package_dirs(package_dir_pairs),
+            nullspace=nullspace,
+            teach_script=teach_script,
+            scene=scene,
+            duration=duration,
+            log_rate=log_rate,
+            controller_options=options,
+        )
+    except ValueError as e:  # an out-of-range --duration or --log-rate
+        raise InputError(_flag_message(str(e))) from None
+    try:
+        setup = prepare(config)
+    except InputError as e:  # e.g. an unreachable path from IK, which knows no file names
+        if e.path is not None or "primitive" in str(e):
+            raise
+        raise InputError(f"{e} (primitive {primitive}, robot {robot})") from None
+    for note in setup.robot.notes:  # what loading repaired, completed, locked or defaulted
+        say(f"kinteach: robot {setup.robot.name}: {note}")
     target = sys.stdout.buffer if output == "-" else output
     try:
         with RunLogWriter(
@@ -308,9 +346,11 @@ def run(
         if as_json and getattr(e, "result", None) is not None:
             emit_json(e.result.summary)
         raise
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
+        from kinteach.cli.entry import interrupted_code
+
         say(f"kinteach: interrupted; the log ({output}) was closed with status 'interrupted'")
-        raise click.exceptions.Exit(130) from None
+        raise click.exceptions.Exit(interrupted_code(e)) from None
     for frame, path in demo_outs:
         if frame == "<nullspace>":
             frame = setup.driven[1].name
@@ -324,6 +364,13 @@ def run(
     else:
         say(_one_line(result, output))
     check_gates(gates, result.summary)
+
+
+def _flag_message(text: str) -> str:
+    """A RunConfig message in the flags' names (``RunConfig.duration`` -> ``--duration``)."""
+    return text.replace("RunConfig.log_rate", "--log-rate").replace(
+        "RunConfig.duration", "--duration"
+    )
 
 
 def _simulate_with_progress(simulate, setup, log):  # noqa: ANN001, ANN202

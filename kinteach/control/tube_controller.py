@@ -80,8 +80,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
+from kinteach._toml import tomllib
 from kinteach.control.damping import DEFAULT_OMEGA_FLOOR, DEFAULT_ZETA
 from kinteach.control.damping import double_diagonalization_damping as _dd
 from kinteach.control.interface import ControllerContext, MassMatrixView, default_joint_gains
@@ -341,6 +341,9 @@ def load_tube_config(path: str | Path) -> dict[str, Any]:
     """A tube-controller TOML: top-level ``zeta``, ``omega_floor``, ``damping_every``, ``eps_t``,
     ``eps_r``, ``position_frames`` and ``[frames.<name>]`` tables (see :func:`resolve_frames`)."""
     p = Path(path)
+    from kinteach.limits import MAX_TOML_BYTES, check_size
+
+    check_size(p, MAX_TOML_BYTES, "tube config")
     try:
         doc = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:

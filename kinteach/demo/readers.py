@@ -4,7 +4,8 @@ CSV: optional ``#`` comment lines, then a header; column ``t`` (seconds, strictl
 and numeric columns. A column named ``interaction`` (0/1, as ``kinteach run --demo-out``
 writes it) is read as the interaction mask, not as data. NPZ: arrays ``t`` (T,), ``data`` (T, D),
 ``columns`` (D,) strings, optional ``mask`` (T,); loaded with ``allow_pickle=False``. MCAP: the
-trajectory of the run's primitive frame and its interaction mask (``kinteach.record``).
+trajectory of the run's primitive frame and its interaction mask (``kinteach.record``), or a
+ROS 2 bag's topic (``kinteach.demo.ros2bag``).
 Every problem raises ``InputError`` naming the file, and the line or column where it can.
 """
 
@@ -20,20 +21,38 @@ import numpy as np
 
 from kinteach.demo.types import Demo
 from kinteach.errors import InputError
+from kinteach.limits import (
+    MAX_CSV_BYTES,
+    MAX_DEMO_SAMPLES,
+    MAX_DIMS,
+    MAX_LINE_BYTES,
+    check_count,
+    check_npz_members,
+    check_regular,
+    check_text_file,
+    check_time_gaps,
+    excerpt,
+)
 
 MASK_COLUMN = "interaction"
 SUFFIXES = (".csv", ".npz", ".mcap")
 
 
 def read_demo(
-    path: str | os.PathLike[str], columns: Sequence[str] | None = None, *, primitive: Any = None
+    path: str | os.PathLike[str],
+    columns: Sequence[str] | None = None,
+    *,
+    primitive: Any = None,
+    topic: str | None = None,
+    link: str | None = None,
 ) -> Demo:
     """Read one demonstration; ``columns`` selects (and orders) the data columns.
 
     ``primitive``: the primitive the demo is for (``refine``); a run log then yields that
     primitive's dims (a multi-frame primitive: every frame's position and rotation vector with
     the primitive's orientation references, ``kinteach.record.read_run_demo``). CSV and NPZ
-    files ignore it."""
+    files ignore it. ``topic`` (and ``link`` for a TF topic): the topic of a ROS 2 bag
+    (``kinteach.demo.ros2bag``); an MCAP file is read as a bag when it is one."""
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in SUFFIXES:
@@ -45,14 +64,22 @@ def read_demo(
         raise InputError("no such file", path=p)
     if p.is_dir():
         raise InputError("is a folder, expected a demonstration file", path=p)
+    check_regular(p, "demonstration")
     if suffix == ".csv":
         demo = _read_csv(p)
     elif suffix == ".npz":
         demo = _read_npz(p)
     else:
-        from kinteach.record import read_run_demo  # MCAP support is heavy; import on demand
+        from kinteach.demo.ros2bag import is_ros2_bag, read_ros2_bag
 
-        demo = read_run_demo(p, primitive=primitive)
+        if topic is not None or is_ros2_bag(p):
+            if topic is None:
+                raise InputError("is a ROS 2 bag: choose a topic with --topic", path=p)
+            demo = read_ros2_bag(p, topic, link)
+        else:
+            from kinteach.record import read_run_demo  # MCAP support is heavy; import on demand
+
+            demo = read_run_demo(p, primitive=primitive)
     _check_time(demo.t, p)
     if columns is not None:
         missing = [c for c in columns if c not in demo.columns]
@@ -65,10 +92,14 @@ def read_demo(
 
 
 def read_demos(
-    paths: Sequence[str | os.PathLike[str]], columns: Sequence[str] | None = None
+    paths: Sequence[str | os.PathLike[str]],
+    columns: Sequence[str] | None = None,
+    *,
+    topic: str | None = None,
+    link: str | None = None,
 ) -> list[Demo]:
     """Read several demos that must share their column names (else InputError naming both)."""
-    demos = [read_demo(p, columns) for p in paths]
+    demos = [read_demo(p, columns, topic=topic, link=link) for p in paths]
     first = demos[0]
     for d in demos[1:]:
         if d.columns != first.columns:
@@ -98,9 +129,12 @@ def _check_time(t: np.ndarray, p: Path) -> None:
             f"t={float(t[i - 1])!r}",
             path=p,
         )
+    check_time_gaps(t, p)
 
 
 def _read_csv(p: Path) -> Demo:
+    check_text_file(p, "CSV demo", max_bytes=MAX_CSV_BYTES, max_line_bytes=MAX_LINE_BYTES,
+                    max_lines=MAX_DEMO_SAMPLES + 1000)  # fmt: skip
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError:
@@ -114,14 +148,15 @@ def _read_csv(p: Path) -> Demo:
     if n == len(lines):
         raise InputError("has no header line (expected e.g. 't,x,y,z')", path=p)
     header = [h.strip() for h in lines[n].split(",")]
+    check_count(len(header) - 1, MAX_DIMS + 1, "columns besides 't'", p)
     header_line = n + 1
     if "t" not in header:
-        raise InputError(f"has no 't' column; header is {lines[n].strip()!r}", path=p)
+        raise InputError(f"has no 't' column; header is {excerpt(lines[n].strip())}", path=p)
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
-        raise InputError(f"column {dup!r} appears twice in the header", path=p)
+        raise InputError(f"column {excerpt(dup)} appears twice in the header", path=p)
     if any(not h for h in header):
-        raise InputError(f"header has an empty column name: {lines[n].strip()!r}", path=p)
+        raise InputError(f"header has an empty column name: {excerpt(lines[n].strip())}", path=p)
     rows: list[list[str]] = []
     line_no: list[int] = []
     for k in range(n + 1, len(lines)):
@@ -150,7 +185,7 @@ def _read_csv(p: Path) -> Demo:
                     float(cell)
                 except ValueError:
                     raise InputError(
-                        f"line {line_no[r]}, column {header[c]!r}: {cell.strip()!r} "
+                        f"line {line_no[r]}, column {excerpt(header[c])}: {excerpt(cell.strip())} "
                         "is not a number",
                         path=p,
                     ) from None
@@ -159,8 +194,8 @@ def _read_csv(p: Path) -> Demo:
     if bad.any():
         r, c = (int(i) for i in np.argwhere(bad)[0])
         raise InputError(
-            f"line {line_no[r]}, column {header[c]!r}: {rows[r][c].strip()!r} is not finite "
-            "(NaN and inf are not allowed)",
+            f"line {line_no[r]}, column {excerpt(header[c])}: {excerpt(rows[r][c].strip())} "
+            "is not finite (NaN and inf are not allowed)",
             path=p,
         )
     t = values[:, header.index("t")]
@@ -181,6 +216,7 @@ def _read_npz(p: Path) -> Demo:
     with open(p, "rb") as f:
         if f.read(4) != b"PK\x03\x04":
             raise InputError("is not a readable .npz archive (not a zip file)", path=p)
+    check_npz_members(p)
     try:
         with np.load(p, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}

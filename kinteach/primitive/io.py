@@ -35,6 +35,12 @@ from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
 from kinteach.fileio import atomic_write
 from kinteach.hmm.model import HMM
+from kinteach.limits import (
+    MAX_PRIMITIVE_BYTES,
+    check_primitive_counts,
+    check_primitive_values,
+    check_size,
+)
 from kinteach.primitive.types import Primitive
 
 FORMAT = "kinteach.primitive"
@@ -130,6 +136,7 @@ def save_primitive(prim: Primitive, path: str | os.PathLike[str], *, force: bool
 def load_primitive(path: str | os.PathLike[str]) -> Primitive:
     """Read a primitive file; InputError (naming the file) for anything malformed."""
     p = Path(path)
+    check_size(p, MAX_PRIMITIVE_BYTES, "primitive file")
     try:
         raw = p.read_bytes()
     except FileNotFoundError:
@@ -138,6 +145,7 @@ def load_primitive(path: str | os.PathLike[str]) -> Primitive:
         raise InputError("is a folder, expected a primitive .json file", path=p) from None
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror or e}", path=p) from None
+    check_primitive_counts(raw, str(p))
     try:
         doc = json.loads(
             raw.decode("utf-8"), parse_constant=_reject_constant, parse_float=_finite_float
@@ -245,6 +253,7 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
         raise InputError(
             f"model.sample_period_s must be a positive number, got {repr(dt)[:40]}", path=source
         )
+    check_primitive_values(mu, Sigma, float(dt), source)
     # 1.0 files have no blend and were generated with eq. 1 as printed; they keep it
     blend = m.get("blend", "eq1")
     if blend not in ("smooth", "eq1"):

@@ -24,8 +24,11 @@ Guarantees:
   ``os._exit``;
 - the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own
   session): the loop catches them and closes the log with status "interrupted". If this
-  process dies without closing, the log process sees its doorbell pipe close, writes what it
-  received with status "interrupted" and exits; it never outlives this process by more.
+  process dies without closing (SIGKILL), the log process sees its doorbell pipe close, deletes
+  the temp file and exits: nothing is written after this process is gone (a CI clean-up that
+  follows the kill never races a late file). The temp file carries this process's pid, so
+  should both die at once the next write to the same target removes it
+  (``fileio.clean_stale_temps``).
 """
 
 from __future__ import annotations
@@ -38,7 +41,6 @@ import signal
 import struct
 import subprocess
 import sys
-import tempfile
 import time
 import weakref
 from collections.abc import Mapping, Sequence
@@ -48,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from kinteach.errors import InputError
-from kinteach.fileio import check_output_path
+from kinteach.fileio import check_output_path, make_temp
 from kinteach.record import wire
 from kinteach.record.ring import DONE, FAIL_INPUT, FAIL_OS, FAILED, Ring, create_backing
 from kinteach.record.writer import (
@@ -260,12 +262,7 @@ class BackgroundRunLogWriter(RunLogWriter):
         self._kernels = k
         self._pack = None if k is None else k.pack_floats  # None: struct packs lists of floats
         self._path = p = check_output_path(target, force=force)
-        try:
-            fd, self._tmp = tempfile.mkstemp(
-                prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or "."
-            )
-        except OSError as e:  # as fileio.atomic_output
-            raise InputError(f"cannot write: {e.strerror or e}", path=p) from None
+        fd, self._tmp = make_temp(p)
         self._fd = fd  # the temp file, until the log process (or close) takes it
         self._force = force
         self._proc: subprocess.Popen | _Forked | None = None
@@ -279,10 +276,15 @@ class BackgroundRunLogWriter(RunLogWriter):
         """Start the log process on the temp file and a fresh ring (once)."""
         if self._proc is not None:
             return
-        child_fds: list[int] = [self._fd]
-        self._fd = -1
         try:
-            child_fds.append(create_backing())
+            backing = create_backing()
+        except OSError as e:  # ``ulimit -f``, a full /dev/shm: no output, the temp file goes
+            self.abort()
+            raise InputError(
+                f"cannot write: the run log's buffer: {e.strerror or e}", path=self._path
+            ) from None
+        child_fds: list[int] = [self._fd, backing]
+        try:
             p2c_r, p2c_w = os.pipe()
             child_fds.append(p2c_r)
             c2p_r, c2p_w = os.pipe()
@@ -291,10 +293,19 @@ class BackgroundRunLogWriter(RunLogWriter):
             self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _cleanup, self._ring, None)
             self._proc = _start(child_fds, self._tmp, self._path, self._force)
+            self._fd = -1  # the log process has the temp file now
             self._finalizer.detach()
             self._finalizer = weakref.finalize(self, _cleanup, self._ring, self._proc)
         finally:
-            for f in child_fds:  # the log process has its copies
+            started = self._proc is not None
+            if not started:  # cut short (a signal): keep the temp file here, close replays it
+                self._finalizer.detach()
+                if self._ring is not None:
+                    with contextlib.suppress(Exception):
+                        self._ring.close()
+                    self._ring = None
+                self._finalizer = weakref.finalize(self, _drop, self._fd, self._tmp)
+            for f in child_fds[0 if started else 1 :]:  # the log process has its copies
                 with contextlib.suppress(OSError):
                     os.close(f)
         self._flush_at = FLUSH_BYTES

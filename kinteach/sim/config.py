@@ -13,6 +13,8 @@ from kinteach.sim.stats import F_INTERACTION_N
 
 DT_S = 0.001  # control and physics period
 LOG_RATE_HZ = 100.0  # heavy topics: /joint_states, /frames, /tf, /wrench, /interaction
+MAX_DURATION_S = 1e5  # longest run, s
+MAX_LOGGED_SAMPLES = 5e6  # duration x log_rate: ~14 h at 100 Hz, a log of about 1.5 GB
 SETTLE_S = 1.0  # default duration = the primitive's generated duration + this settling time
 
 STATUSES = ("ok", "diverged", "interrupted")
@@ -30,6 +32,7 @@ class RunConfig:
             (``ee`` by default) is the robot frame it drives; dims ``x, y, z`` in m, world frame.
         controller: ``position``, ``impedance``, ``ttc`` or ``tube``.
         frames: semantic frame -> URDF link overrides (``--frame ee=LINK``).
+        package_dirs: ROS package name -> folder for ``package://`` meshes (``--package-dir``).
         nullspace: an optional second primitive for another frame (e.g. the elbow).
         controller_options: keyword options handed to the controller's factory.
         teach_script: a teach-script path or a loaded ``TeachScript``, or None (no teacher).
@@ -46,6 +49,7 @@ class RunConfig:
     controller: str = "impedance"
     frames: Mapping[str, str] = field(default_factory=dict)
     nullspace: PathOrObject | None = None
+    package_dirs: Mapping[str, str] = field(default_factory=dict)
     controller_options: Mapping[str, Any] = field(default_factory=dict)
     teach_script: PathOrObject | None = None
     scene: PathOrObject | None = None
@@ -63,12 +67,20 @@ class RunConfig:
         if not (math.isfinite(self.dt) and 0.0 < self.dt <= 0.01):
             raise ValueError(f"RunConfig.dt must be in (0, 0.01] s, got {self.dt}")
         if self.duration is not None and not (
-            math.isfinite(self.duration) and 0.0 < self.duration <= 1e5
+            math.isfinite(self.duration) and self.dt <= self.duration <= MAX_DURATION_S
         ):
-            raise ValueError(f"RunConfig.duration must be in (0, 1e5] s, got {self.duration}")
+            raise ValueError(
+                f"RunConfig.duration must be a finite time in [{self.dt:g}, {MAX_DURATION_S:g}] s "
+                f"(at least one step), got {self.duration}"
+            )
         if not (math.isfinite(self.log_rate) and 0.0 < self.log_rate <= 1.0 / self.dt):
             raise ValueError(
                 f"RunConfig.log_rate must be in (0, {1.0 / self.dt:g}] Hz, got {self.log_rate}"
+            )
+        if self.duration is not None and self.duration * self.log_rate > MAX_LOGGED_SAMPLES:
+            raise ValueError(
+                f"RunConfig.duration x log_rate = {self.duration * self.log_rate:.3g} logged "
+                f"samples; at most {MAX_LOGGED_SAMPLES:g} (shorten the run or lower the rate)"
             )
         if not (math.isfinite(self.f_interaction) and self.f_interaction >= 0.0):
             raise ValueError(f"RunConfig.f_interaction must be >= 0 N, got {self.f_interaction}")
@@ -150,11 +162,14 @@ def load_controller_config(
     ``overrides`` (the flags given, None values dropped) replace the file's keys. The merged
     options are validated for ``controller`` (InputError naming the key and the file).
     """
-    import tomllib
+    from kinteach._toml import tomllib
 
     opts: dict[str, Any] = {}
     if path is not None:
         p = os.fspath(path)
+        from kinteach.limits import MAX_TOML_BYTES, check_size
+
+        check_size(p, MAX_TOML_BYTES, "controller config")
         try:
             with open(p, "rb") as f:
                 opts = tomllib.load(f)

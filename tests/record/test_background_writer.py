@@ -196,9 +196,10 @@ def test_back_pressure_and_ctrl_c_while_waiting(
     assert len(q0) in (written, written + 1)  # the interrupted call may or may not have landed
 
 
-def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
-    """A producer killed by SIGKILL: the log process writes what it got, status interrupted,
-    moves the file into place and exits (it does not outlive the producer)."""
+def test_parent_killed_log_process_writes_nothing(tmp_path: Path) -> None:
+    """A producer killed by SIGKILL: the log process deletes the temp file and exits without
+    writing the log (nothing appears after its parent is gone, so a clean-up that follows the
+    kill never races a late file), and it does not outlive the producer."""
     path = tmp_path / "killed.mcap"
     code = textwrap.dedent(f"""
         import os, signal, numpy as np
@@ -215,10 +216,6 @@ def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
     assert r.returncode == -signal.SIGKILL, r.stderr
     child = int(r.stdout.split()[0])
     deadline = time.monotonic() + WAIT_S
-    while time.monotonic() < deadline and not path.exists():
-        time.sleep(0.05)
-    log = RunLog.open(path)
-    assert log.status == "interrupted"
     while time.monotonic() < deadline:
         try:
             os.kill(child, 0)
@@ -227,7 +224,8 @@ def test_parent_killed_log_is_finished_as_interrupted(tmp_path: Path) -> None:
         time.sleep(0.05)
     else:
         pytest.fail("the log process outlived its producer")
-    assert [p.name for p in tmp_path.iterdir()] == ["killed.mcap"]
+    time.sleep(0.2)  # a late writer would show up here
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_dead_log_process_is_an_error_and_leaves_nothing(tmp_path: Path) -> None:
@@ -300,3 +298,27 @@ def test_flat_fast_paths_equal_the_dict_calls(tmp_path: Path) -> None:
         with pytest.raises(ValueError, match="layout holds"):
             w.frames_flat(0.1, layout, [0.0] * 5)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_a_signal_while_the_log_process_starts_still_leaves_a_readable_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An interrupt that lands inside the log process's start (after the temp file was handed
+    over, before the process exists; seen as 'ValueError: negative file descriptor' from the
+    close of an experiment run under SIGTERM) leaves the writer able to finish here: the log
+    is written with status interrupted, no temp file stays."""
+    import kinteach.record.background as bgmod
+
+    monkeypatch.setattr(bgmod, "START_BYTES", 0)
+
+    def cut(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bgmod, "_start", cut)
+    path = tmp_path / "r.mcap"
+    w = RunLogWriter(path, metadata=META, urdf_text=URDF, background=True)
+    with pytest.raises(KeyboardInterrupt):
+        write_steps(w, 50)
+    w.close("interrupted")
+    assert RunLog.open(path).status == "interrupted"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]

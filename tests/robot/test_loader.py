@@ -88,7 +88,9 @@ def test_unseen_urdf_with_frame_override(tmp_path: Path) -> None:
     r = load_robot(str(_write(tmp_path, TWO_LINK)), frames={"ee": "link2"})
     assert r.joint_names == ("j1", "j2") and r.frames == {"ee": "link2"}
     assert np.allclose(r.tau_max, [20, 10]) and np.allclose(r.v_max, [2, 3])
-    assert np.allclose(r.home, 0.0) and np.allclose(r.armature, 0.0)
+    assert np.allclose(r.armature, 0.01)  # DEFAULT_ARMATURE without robot.toml
+    # no robot.toml: home is the default well-conditioned pose, not the stretched q = 0
+    assert np.all(r.home >= r.q_min) and np.all(r.home <= r.q_max) and abs(r.home[1]) > 0.5
     model, data = r.pinocchio()
     q = np.array([0.3, -0.7])
     pin.framesForwardKinematics(model, data, q)
@@ -152,7 +154,8 @@ def test_bad_robot_toml(tmp_path: Path, toml: str, needle: str) -> None:
             '<capsule radius="0.03" length="0.5"/>',
             "capsule",
         ),
-        ('<box size="0.4 0.04 0.04"/>', '<mesh filename="../../outside.stl"/>', "escapes"),
+        ('<box size="0.4 0.04 0.04"/>', '<mesh filename="../../outside.stl"/>', "not found"),
+        ('<box size="0.4 0.04 0.04"/>', '<mesh filename="package://arm/../../x.stl"/>', "arm"),
         ('<box size="0.4 0.04 0.04"/>', '<mesh filename="package://arm/none.stl"/>', "not found"),
         (
             'type="revolute">\n    <parent link="link1"/>',
@@ -173,7 +176,8 @@ def test_bad_urdf(tmp_path: Path, old: str, new: str, needle: str) -> None:
 
 
 def test_stl_mesh_inside_folder(tmp_path: Path) -> None:
-    """An STL mesh inside the robot's folder is read into the MuJoCo model (a 0.1 m tetrahedron)."""
+    """An STL mesh named by a path relative to the URDF is read into the MuJoCo model (a 0.1 m
+    tetrahedron)."""
     import struct
 
     tri = [
@@ -188,7 +192,7 @@ def test_stl_mesh_inside_folder(tmp_path: Path) -> None:
         for t in tri:
             f.write(struct.pack("<12fH", 0, 0, 0, *[c for v in t for c in v], 0))
     text = TWO_LINK.replace(
-        '<box size="0.4 0.04 0.04"/>', '<mesh filename="package://arm/meshes/tet.stl"/>'
+        '<box size="0.4 0.04 0.04"/>', '<mesh filename="meshes/tet.stl"/>'
     )
     r = load_robot(str(_write(tmp_path, text)))
     mj = r.mujoco()
@@ -203,3 +207,23 @@ def test_import_is_light() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_zero_limits_read_as_none(tmp_path: Path) -> None:
+    """<limit velocity="0" effort="0"> (exporters' "unknown", as Kinova's URDF) on a moving
+    joint is read as no limit and noted; a fixed joint's <limit> is ignored."""
+    text = TWO_LINK.replace('velocity="3.0" effort="10"', 'velocity="0" effort="0"')
+    text = text.replace(
+        "</robot>",
+        '<joint name="tool_j" type="fixed"><parent link="link2"/><child link="tool"/>'
+        '<limit lower="0" upper="0" velocity="0" effort="0"/></joint><link name="tool"/></robot>',
+    )
+    r = load_robot(str(_write(tmp_path, text)), frames={"ee": "tool"})
+    k = r.joint_names.index("j2")
+    assert np.isinf(r.v_max[k]) and np.isinf(r.tau_max[k])
+    assert any("'j2'" in n and "velocity=0" in n for n in r.notes)
+    assert any("'j2'" in n and "effort=0" in n for n in r.notes)
+    from kinteach.control.interface import default_joint_gains
+
+    Kp, Kd = default_joint_gains(r, np.eye(2) * 0.5)
+    assert np.all(np.isfinite(Kp)) and np.all(np.isfinite(Kd)) and np.all(Kp > 0)
