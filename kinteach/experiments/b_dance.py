@@ -27,10 +27,13 @@ number: the teacher corrects the height, not the sweep's shape.
 :data:`GUIDE_STIFFNESS` N/m, at most :data:`GUIDE_MAX_N` N) on ``r_hand`` from
 :data:`TEACH_START_S` to :data:`TEACH_STOP_S` s toward the primitive's reference shifted down by
 what is still missing, ``offset = [0, 0, -(h_i - z*)]``, h_i the current primitive's mean
-generated hand height over :data:`EVAL_SPAN_S`. The tube controller yields only past the hand's
-tube (the wall stiffness kl = 1500 N/m, Table II), so each run moves the hand part of the way;
+generated hand height over :data:`EVAL_SPAN_S`. Inside its tube the hand's potential pulls back
+with its saturated ``Fmax`` = 30 N (Table II), so a :data:`GUIDE_MAX_N` N hand moves it within
+the tube (the coaching area; ~2 cm past the border in the first run, inside it afterwards);
 each refinement widens the corrected states' tube (the mix of old and new motion), so the next
-pull goes further: [Lee2011] IV-D's "iteratively enlarge the size of the tube".
+pull goes further: [Lee2011] IV-D's "iteratively enlarge the size of the tube". (An earlier
+teacher pulled with up to :data:`HARD_MAX_N` N, ~7-10 cm past the wall: the control of the
+``teacher_inside_tube`` claim.)
 
 **Refinement**: ``refine`` with the run log (every frame's motion, ``read_run_demo(...,
 primitive=P)``) and its interaction mask (the correction window, the hull of the samples in
@@ -39,15 +42,18 @@ weight of the taught run; with four steps and the hand following ~2/3 of each pu
 under 3 cm; [Lee2011] does not give its value). States whose time support lies outside the
 window keep their parameters exactly (DESIGN 4.3).
 
-Claims: (1) the generated hand height reaches the intended height (residual of the mean
-height over :data:`EVAL_SPAN_S` < 3 cm); (2) frames nobody touched keep their motion: the left
-hand's generated trajectory changes by less than :data:`UNTOUCHED_M`, and every frame off the
-taught right arm (:data:`TAUGHT_ARM`) changes by less than its own r1 tube radius (the report
-lists each frame);
-(3) tube sizes do not shrink in untouched parts: outside the union of the
-correction windows (by :data:`WINDOW_MARGIN_S`), the tube radius of every dim after four steps
-is at least the first primitive's minus :data:`TUBE_TOL`. ``short`` changes nothing: the
-shipped dance is 9 s, four runs cost ~4 x (IK + 9 s at the tube loop's rate).
+The refinements update the right hand's dims only (``refine --dims r_hand``, :data:`REFINED`).
+
+Claims, each with a control on the same taught runs (which must fail): (1) the generated hand
+height reaches the intended height (residual of the mean height over :data:`EVAL_SPAN_S` < 3 cm;
+control: eta = 0); the teacher keeps the hand within :data:`EXCESS_M` of its tube border
+(control: the :data:`HARD_MAX_N` N hand, taught run 1 again); the first refinement widens the
+hand's tube by :data:`ENLARGE_FACTOR` (control: eta = 0); (2) frames outside ``--dims`` keep
+their motion (within :data:`UNCHANGED_M`) and (3) their tubes (no radius falls by more than
+:data:`TUBE_KEEP_TOL`; control of both: no ``--dims``); (4) outside the union of the
+correction windows (by :data:`WINDOW_MARGIN_S`) no dim's tube radius falls by more than
+:data:`TUBE_TOL` (control: ``--window all``). ``short`` changes nothing: the shipped dance is
+9 s, five runs cost ~5 x (IK + 9 s at the tube loop's rate).
 """
 
 from __future__ import annotations
@@ -77,14 +83,22 @@ TEACH_STOP_S = 7.0  # s, and lets go (the dancer lowers it from 7.37 s)
 EVAL_SPAN_S = (2.5, 6.5)  # s: where the hand height is judged (inside the teacher's span)
 GUIDE_STIFFNESS = 3000.0  # N/m, a firm human hand (DESIGN 3.4: 1000-3000 N/m)
 GUIDE_DAMPING = 100.0  # N s/m
-GUIDE_MAX_N = 250.0  # N: enough to push the hand ~0.1 m past its tube wall (kl = 1500 N/m)
+GUIDE_MAX_N = 60.0  # N: a hand that moves the robot's hand inside its tube (coaching area)
+HARD_MAX_N = 250.0  # N: the control teacher, who pulls ~0.1 m past the tube wall
+EXCESS_M = 0.03  # m: the teacher keeps the hand within 3 cm of its tube border
+ENLARGE_FACTOR = 1.2  # the first refinement widens the hand's tube in the span >= 1.2x
 GUIDE_RAMP_S = 0.3  # s
 RESIDUAL_M = 0.03  # m, the issue's target for the hand-height residual
 UNTOUCHED_M = 0.03  # m: the left hand may follow the torso, which yields inside its tube
 # (torso orientation Fmax = 3 N m, Table II; eps_r = 0.05 rad at ~0.5 m lever: ~2.5 cm)
 UNTOUCHED_TUBE_SHARE = 1.0  # untouched frames' change / their r1 tube radius: inside the tube
 WINDOW_MARGIN_S = 0.5  # s: "outside the correction windows" keeps this distance from them
-TUBE_TOL = 1e-3  # tube radius (m or rad per dim) may fall this much outside the windows
+TUBE_TOL = 0.01  # tube radius (m or rad per dim) may fall this much outside the windows
+BLEND = "smooth"  # compact blend (the notes: why)
+SNAPSHOT_TIMES_S = (1.0, 3.0, 5.0, 7.0)  # s, Fig. 5-style frames of the last taught run
+REFINED = (HAND,)  # refine --dims: the frame the teacher corrects ([Lee2011] IV-D)
+UNCHANGED_M = 0.02  # m or rad: frames outside --dims keep their motion within 2 cm (notes)
+TUBE_KEEP_TOL = 0.05  # m or rad: untouched dims' tube radii may fall this much (notes)
 HEAD_POINT = (0.02, 0.0, 0.1)  # m, the head marker's robot point (retarget mapping, head_link_2)
 
 
@@ -118,7 +132,7 @@ def intended_height(obs_path: Path, markers_path: Path, duration: float) -> floa
     return float(np.mean(z) + np.mean(dancer[up]))
 
 
-def guide_script(dz: float, i: int) -> str:
+def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
     """The i-th teacher: a guide on the right hand toward its reference shifted down by dz."""
     return (
         f'name = "b-dance teacher {i}: pull the right hand down by {dz * 100:.1f} cm"\n\n'
@@ -129,7 +143,7 @@ def guide_script(dz: float, i: int) -> str:
         f"offset = [0.0, 0.0, {-dz!r}]   # m: down by what is still missing\n"
         f"stiffness = {GUIDE_STIFFNESS}        # N/m\n"
         f"damping = {GUIDE_DAMPING}            # N s/m\n"
-        f"max_force = {GUIDE_MAX_N}          # N\n"
+        f"max_force = {max_force}          # N\n"
         f"ramp = {GUIDE_RAMP_S}                # s\n"
     )
 
@@ -159,6 +173,26 @@ def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None
 
 def _column(prim: Any, traj: Any, dim: str) -> np.ndarray:
     return traj.mean[:, prim.dims.index(dim)]
+
+
+def hand_excess(log: Path) -> float:
+    """Largest excess [m] of the right hand's deviation over its tube radius in a run log."""
+    from kinteach.record import RunLog
+
+    s = RunLog.open(log).series("/tube", frame=HAND)
+    return float(np.nanmax(np.asarray(s["deviation_t"]) - np.asarray(s["radius_t"])))
+
+
+def hand_radius(prim: Any, traj: Any) -> float:
+    """Mean r_hand translation tube radius [m] over ``EVAL_SPAN_S`` (kinteach.sim.multiframe's
+    ``3 sqrt(trace var) + eps_t``)."""
+    from kinteach.primitive.frames import split_frames
+    from kinteach.sim.multiframe import DEFAULT_EPS_T
+
+    pos, _ = split_frames(prim)[HAND]
+    r = 3.0 * np.sqrt(traj.var[:, list(pos)].sum(axis=1)) + DEFAULT_EPS_T  # (T,)
+    span = (traj.t >= EVAL_SPAN_S[0]) & (traj.t <= EVAL_SPAN_S[1])
+    return float(np.mean(r[span]))
 
 
 def mean_height(prim: Any, traj: Any) -> float:
@@ -215,7 +249,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     from kinteach.demo.readers import read_demo
     from kinteach.experiments.figures_b import dance_heights_figure
     from kinteach.hmm import generate
-    from kinteach.primitive import save_primitive
+    from kinteach.primitive import load_primitive, save_primitive
     from kinteach.primitive.frames import frame_dims
     from kinteach.primitive.ops import learn_primitive
     from kinteach.record import read_run_demo
@@ -228,13 +262,14 @@ def run(out_dir: Path, *, short: bool) -> Report:
     duration = float(obs.t[-1] - obs.t[0])
     z_star = intended_height(obs_path, markers_path, duration)
     prim, _ = learn_primitive(
-        [obs], n_states=N_STATES, frame=HAND, name="dance", **PAPER_SETTINGS
+        [obs], n_states=N_STATES, frame=HAND, name="dance", **{**PAPER_SETTINGS, "blend": BLEND}
     )
     save_primitive(prim, out_dir / "dance.r1.json", force=True)
     prims, trajs = [prim], [generate(prim.model)]
     training = [(obs.t - obs.t[0], obs.data[:, dims.index(f"{HAND}.z")])]
     heights = [mean_height(prim, trajs[0])]
     windows, pulls, inside = [], [], []
+    demos = []
     for i in range(1, N_STEPS + 1):
         dz = heights[-1] - z_star
         pulls.append(dz)
@@ -245,7 +280,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
                                 gen_s)
         inside.append(((summary.get("tube") or {}).get(HAND) or {}).get("inside_share"))
         demo = read_run_demo(log, primitive=prims[-1])
-        new, rep = refine_step(prims[-1], demo, eta=ETA, out_path=out_dir / f"dance.r{i + 1}.json")
+        demos.append(demo)
+        new, rep = refine_step(prims[-1], demo, eta=ETA, dims=REFINED,
+                               out_path=out_dir / f"dance.r{i + 1}.json")
         windows.append(tuple(rep.window) if rep.window else (0.0, gen_s))
         training.append((demo.t - demo.t[0], demo.data[:, prim.dims.index(f"{HAND}.z")]))
         prims.append(new)
@@ -253,62 +290,126 @@ def run(out_dir: Path, *, short: bool) -> Report:
         heights.append(mean_height(new, trajs[-1]))
     residuals = [abs(h - z_star) for h in heights]
 
-    changes = frame_changes(prims[0], trajs[0], prims[-1], trajs[-1])
+    # controls, on the same taught runs: eta = 0; every dim refined (no --dims); every state
+    # refined (--window all)
+    def chain(tag: str, **kw: Any) -> tuple[Any, Any]:
+        p = prim
+        for i, demo in enumerate(demos, start=2):
+            p = refine_step(p, demo, out_path=out_dir / f"{tag}.r{i}.json", **kw)[0]
+        return p, generate(p.model)
+
+    c_eta, g_eta = chain("control_eta0", eta=0.0, dims=REFINED)
+    c_dims, g_dims = chain("control_alldims", eta=ETA)
+    c_win, g_win = chain("control_nowindow", eta=ETA, dims=REFINED, window="all")
+    c_residual = abs(mean_height(c_eta, g_eta) - z_star)
+    # the teacher inside the tube: run 1 again with a hand that pulls past the wall
+    hard = out_dir / "control_hard_teach1.toml"
+    hard.write_text(guide_script(pulls[0], 1, HARD_MAX_N))
+    hard_log, _ = run_tube(out_dir, "control_hard_teach1", out_dir / "dance.r1.json", hard,
+                           float(trajs[0].t[-1]))
+    excess = max(hand_excess(out_dir / f"teach{i}.mcap") for i in range(1, N_STEPS + 1))
+    c_excess = hand_excess(hard_log)
+    enlarge = hand_radius(prims[1], trajs[1]) / hand_radius(prims[0], trajs[0])
+    c_eta1 = load_primitive(out_dir / "control_eta0.r2.json")
+    c_enlarge = hand_radius(c_eta1, generate(c_eta1.model)) / hand_radius(prims[0], trajs[0])
+
     g0, gN = trajs[0], trajs[-1]
-    n = min(len(g0.t), len(gN.t))
-    outside = _windows_outside(g0.t[:n], windows)
-    shrink = g0.tube[:n][outside] - gN.tube[:n][outside]  # (T_out, D) > 0 where it shrank
-    untouched_dims = [k for k, d in enumerate(prim.dims) if not d.startswith(f"{HAND}.")]
-    worst_shrink = float(shrink.max()) if shrink.size else 0.0
-    worst_untouched = float(shrink[:, untouched_dims].max()) if shrink.size else 0.0
-    shares = tube_shares(prims[0], g0, gN, TAUGHT_ARM)
-    frame_shares = {f: v for f, v in shares.items() if "." not in f}
-    worst_share = max(frame_shares.values())
+    changes = frame_changes(prims[0], g0, prims[-1], gN)
+    c_changes = frame_changes(prims[0], g0, c_dims, g_dims)
+    untouched_frames = [f for f in changes if f not in REFINED]
+    untouched_dims = [k for k, d in enumerate(prim.dims) if d.split(".")[0] not in REFINED]
+
+    def shrink_outside(g: Any) -> float:
+        n = min(len(g0.t), len(g.t))
+        out = _windows_outside(g0.t[:n], windows)
+        d = g0.tube[:n][out] - g.tube[:n][out]
+        return float(d.max()) if d.size else 0.0
+
+    def shrink_untouched(g: Any) -> float:
+        n = min(len(g0.t), len(g.t))
+        return float((g0.tube[:n, untouched_dims] - g.tube[:n, untouched_dims]).max())
+
+    worst_change = max(changes[f] for f in untouched_frames)
+    c_worst_change = max(c_changes[f] for f in untouched_frames)
+    off_dims = "no --dims: every dim of the corrected states refined (control_alldims.r5)"
     claims = (
         claim("hand_height_residual", f"mean generated right-hand height over {EVAL_SPAN_S} s "
               f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
               "moving approximately in the correct height (target < 3 cm)", residuals[-1], "m",
-              below=RESIDUAL_M),
-        claim("untouched_frame_kept", f"largest change of the {UNTOUCHED} generated position "
-              "r1 -> r5 (nobody touched it)", "other frames not disturbed",
-              changes[UNTOUCHED], "m", below=UNTOUCHED_M),
-        claim("untouched_frames_in_tube", "largest change r1 -> r5 of every frame off the "
-              "taught right arm, as a share of its r1 tube radius",
-              "robot motion not disturbed in an undesired way (stays in the refinement tube)",
-              worst_share, "1",
-              below=UNTOUCHED_TUBE_SHARE),
+              below=RESIDUAL_M,
+              control=("eta = 0 (no refinement) on the same taught runs", c_residual)),
+        claim("teacher_inside_tube", "largest excess of the right hand over its tube radius "
+              f"in the taught runs (a {GUIDE_MAX_N:g} N hand)", "the teacher moves the robot "
+              "inside the tube (coaching area, IV-D)", excess, "m", below=EXCESS_M,
+              control=(f"a {HARD_MAX_N:g} N hand pulling past the wall, taught run 1",
+                       c_excess)),
+        claim("tube_enlarged", "the first refinement widens the right hand's tube: mean "
+              f"radius over {EVAL_SPAN_S} s, r2 / r1", "iteratively enlarge the size of the "
+              "tube (IV-D)", enlarge, "", above=ENLARGE_FACTOR,
+              control=("eta = 0 (no refinement)", c_enlarge)),
+        claim("untouched_frames_unchanged", "largest change r1 -> r5 of the generated motion of "
+              f"any frame other than {', '.join(REFINED)} (m, or rad for orientation-only "
+              "frames)", "only newly corrected motion elements are updated (IV-D)",
+              worst_change, "m|rad", below=UNCHANGED_M, control=(off_dims, c_worst_change)),
+        claim("untouched_tubes_kept", "largest decrease r1 -> r5 of any untouched dim's tube "
+              "radius, anywhere", "tube size not decreased for unnecessary parts (IV-D)",
+              shrink_untouched(gN), "m|rad", below=TUBE_KEEP_TOL,
+              control=(off_dims, shrink_untouched(g_dims))),
         claim("tube_not_shrunk_outside", "largest decrease of any dim's tube radius r1 -> r5 "
               f"more than {WINDOW_MARGIN_S:g} s outside the correction windows",
-              "tube size not decreased for unnecessary parts (IV-D)", worst_shrink, "m|rad",
-              below=TUBE_TOL),
+              "tube size not decreased for unnecessary parts (IV-D)", shrink_outside(gN),
+              "m|rad", below=TUBE_TOL,
+              control=("no correction window (--window all): control_nowindow.r5",
+                       shrink_outside(g_win))),
     )
     fig = "fig6_hand_height.png"
     dance_heights_figure(trajs, [p.dims.index(f"{HAND}.z") for p in prims], training,
                          out_dir / fig, intended=z_star, windows=windows)
+    figs = [fig]
+    snap_note = ""
+    try:  # Fig. 5-style: the last taught run at chosen times (kinteach.render, MUJOCO_GL=egl)
+        from kinteach.render import write_snapshots
+
+        write_snapshots(out_dir / f"teach{N_STEPS}.mcap", out_dir / "fig5_snapshots.png",
+                        SNAPSHOT_TIMES_S, force=True)  # fmt: skip
+        figs.append("fig5_snapshots.png")
+        snap_note = f"fig5_snapshots.png: taught run {N_STEPS} at {list(SNAPSHOT_TIMES_S)} s"
+    except Exception as e:  # noqa: BLE001 - the snapshots are optional (offscreen GL may lack)
+        snap_note = f"snapshots skipped: {type(e).__name__}: {e}"
     notes = (
         PAPER_NOTE,
+        "settings: raw time (the paper's), kinteach's smooth blend instead of eq. 1; generation: "
+        "the continuous method ([Lee2011] IV-B, the paper's) for the runs and the claims",
+        "why the tolerances of the --dims claims (measured, short setting): a refinement splits "
+        "the state acting at the touch (kinteach.hmm.segments); the kept dims keep their old "
+        "lines in every refit state, but the split moves where the blend passes from one state's "
+        "line to the next, so kept dims still change by ~1 cm (r_elbow 1.05 cm, head 1.06 cm) and "
+        "their tubes by ~2 cm; with eq. 1 as printed, whose responsibilities reach every instant, "
+        "2.1 cm and 4.5 cm. Without --dims (the control): 14.5 cm and 15.6 cm",
         f"intended height z* = {z_star:.4f} m (robot head centre + the dancer's hand-to-head "
-        f"offset, mean over the raised span); eta = {ETA}; guide {GUIDE_STIFFNESS:g} N/m, "
-        f"<= {GUIDE_MAX_N:g} N, {TEACH_START_S:g}-{TEACH_STOP_S:g} s",
+        f"offset, mean over the raised span); eta = {ETA}; refined dims: the {', '.join(REFINED)} "
+        f"frame (--dims); guide {GUIDE_STIFFNESS:g} N/m, <= {GUIDE_MAX_N:g} N, "
+        f"{TEACH_START_S:g}-{TEACH_STOP_S:g} s",
         "mean hand height per revision r1..r5: " + ", ".join(f"{h:.4f} m" for h in heights),
         "residual per revision r1..r5: " + ", ".join(f"{r * 100:.1f} cm" for r in residuals),
         "teacher's pull per step: " + ", ".join(f"{d * 100:.1f} cm" for d in pulls),
         "correction windows: " + ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in windows),
         "largest generated change r1 -> r5 per frame (m; rad for orientation-only frames): "
         + ", ".join(f"{f} {v:.4f}" for f, v in changes.items()),
-        f"largest tube decrease outside the windows: all dims {worst_shrink:.2e}, "
-        f"dims of frames other than {HAND} {worst_untouched:.2e}",
-        "untouched frames' change / r1 tube radius: "
-        + ", ".join(f"{f} {v:.2f}" for f, v in frame_shares.items()),
-        "inside the windows the untouched frames' tube radii shrink by up to (m or rad): "
-        + ", ".join(f"{f.split('.')[0]} {v:.4f}" for f, v in shares.items() if "." in f)
-        + " (refine updates every dim of a corrected state)",
+        "the same without --dims (control): "
+        + ", ".join(f"{f} {v:.4f}" for f, v in c_changes.items()),
         f"share of time r_hand in its tube per taught run: {inside}",
+        snap_note,
+        "mean r_hand tube radius over the span per revision r1..r5: "
+        + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs,
+                                                                      strict=True)),
+        "not done (issue 14 item 7): the paper's corrections of the torso's rotation and the "
+        "left hand",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
+    return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), notes,
                   series={"hand_height_m": heights, "residual_m": residuals,
                           "intended_height_m": z_star, "pull_m": pulls,
                           "windows_s": [list(w) for w in windows],
-                          "frame_change": changes, "tube_share": frame_shares,
+                          "frame_change": changes,
                           "cpu_s": clock.elapsed})

@@ -81,8 +81,11 @@ class CpuClock:
         return time.process_time() - self._t0
 
 
-def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick") -> tuple:
-    """Learn the pick-and-place primitive and save it as ``pick.r1.json``.
+def learn_pick(
+    out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick", blend: str | None = None
+) -> tuple:
+    """Learn the pick-and-place primitive and save it as ``pick.r1.json``; ``blend`` overrides
+    :data:`PAPER_SETTINGS`' (``"smooth"``: kinteach's compact blend, ``kinteach.hmm.blend``).
 
     Returns ``(primitive, path, fit_report, demos)``.
     """
@@ -91,9 +94,8 @@ def learn_pick(out_dir: Path, *, n_demos: int = N_BATCH_DEMOS, name: str = "pick
     from kinteach.primitive.ops import learn_primitive
 
     demos = [read_demo(p) for p in pick_demo_paths(n_demos)]
-    prim, fit = learn_primitive(
-        demos, n_states=N_STATES, n_gaussians=1, name=name, **PAPER_SETTINGS
-    )
+    settings = {**PAPER_SETTINGS, **({"blend": blend} if blend else {})}
+    prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name, **settings)
     path = out_dir / f"{name}.r1.json"
     save_primitive(prim, path, force=True)
     return prim, path, fit, demos
@@ -157,13 +159,20 @@ def run_logged(
 
 
 def refine_step(
-    prim: Any, demo: Any, *, eta: float, out_path: Path, window: Any = "auto"
+    prim: Any,
+    demo: Any,
+    *,
+    eta: float,
+    out_path: Path,
+    window: Any = "auto",
+    dims: Sequence[str] | None = None,
 ) -> tuple[Any, Any]:
-    """``kinteach refine P DEMO --eta ETA -o OUT``; returns ``(new primitive, RefineReport)``."""
+    """``kinteach refine P DEMO --eta ETA [--dims D] -o OUT``; returns ``(new primitive,
+    RefineReport)``."""
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import refine_primitive
 
-    new, rep = refine_primitive(prim, demo, eta=eta, window=window)
+    new, rep = refine_primitive(prim, demo, eta=eta, window=window, dims=dims)
     save_primitive(new, out_path, force=True)
     return new, rep
 

@@ -127,6 +127,8 @@ CONTROLLER_CONFIG_KEYS = {
         "hysteresis",
         "force_filter",
         "dwell",
+        "release",
+        "latch",
         "position_gain",
         "orientation_gain",
         "interaction",
