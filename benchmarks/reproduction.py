@@ -33,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from kinteach.demo.readers import read_demos  # noqa: E402
+from kinteach.demo.warped import warped_s_demos  # noqa: E402
 from kinteach.hmm import generate, learn  # noqa: E402
 from kinteach.hmm.align import align_demos  # noqa: E402
 from kinteach.primitive.ops import ALIGNED_TOL  # noqa: E402
@@ -47,23 +48,9 @@ def pick_demos():
 
 
 def synthetic_demos(count: int = 5, seed: int = 0, dt: float = 0.01):
-    """One S-shaped planar-plus-height motion; durations 8 s +-20 %, speed warped by a random
-    monotone phase, 1 mm noise."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for k in range(count):
-        T = 8.0 * (1.0 + 0.2 * (2.0 * k / (count - 1) - 1.0))
-        t = np.arange(0.0, T + 1e-9, dt)
-        s = t / T
-        a = rng.uniform(-0.25, 0.25)
-        w = s + a * np.sin(np.pi * s) * s * (1 - s) * 4 / np.pi  # monotone for |a| < 0.3
-        p = 10 * w**3 - 15 * w**4 + 6 * w**5  # minimum-jerk progress
-        x = 0.4 * p
-        y = 0.12 * np.sin(2.0 * np.pi * p)
-        z = 0.1 + 0.15 * np.sin(np.pi * p)
-        X = np.column_stack([x, y, z]) + rng.normal(0.0, 0.001, (len(t), 3))
-        out.append((t, X))
-    return out
+    """One S-shaped motion; durations 8 s +-20 %, speed warped, 1 mm noise
+    (``kinteach.demo.warped``)."""
+    return warped_s_demos(count, seed=seed, dt=dt)
 
 
 def on_phase(t: np.ndarray, X: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kinteach.demo.warped import warped_s_demos
 from kinteach.hmm import generate, learn
 from kinteach.hmm.align import align_demos
 
@@ -16,22 +17,6 @@ PHASE = np.linspace(0.0, 1.0, 301)
 RMS_7 = 6e-3
 #: The generated mean's peak speed over the demos' (issue 12's target).
 PEAK_SPEED = 1.2
-
-
-def demos(count: int = 5, seed: int = 0, dt: float = 0.01):
-    """One S-shaped motion, durations 8 s +-20 %, a random monotone warp of its speed."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for k in range(count):
-        T = 8.0 * (1.0 + 0.2 * (2.0 * k / (count - 1) - 1.0))
-        t = np.arange(0.0, T + 1e-9, dt)
-        s = t / T
-        a = rng.uniform(-0.25, 0.25)
-        w = s + a * np.sin(np.pi * s) * s * (1 - s) * 4 / np.pi
-        p = 10 * w**3 - 15 * w**4 + 6 * w**5
-        X = np.column_stack([0.4 * p, 0.12 * np.sin(2 * np.pi * p), 0.1 + 0.15 * np.sin(np.pi * p)])
-        out.append((t, X + rng.normal(0.0, 0.001, X.shape)))
-    return out
 
 
 def on_phase(t, X):
@@ -48,7 +33,7 @@ def peak_speed(t, X, k: int = 5):
 
 @pytest.fixture(scope="module")
 def data():
-    seqs = demos()
+    seqs = warped_s_demos()
     aligned = align_demos(seqs, "aligned")
     ref = np.mean([on_phase(u, X) for u, X in aligned.sequences], axis=0)
     v_demo = np.mean([peak_speed(t, X) for t, X in seqs])
