@@ -1,4 +1,4 @@
-"""The error hierarchy. The CLI maps each kind to its exit code (DESIGN.md 3.1).
+"""The error hierarchy. The CLI maps each kind to its exit code (docs/design.md 3.1).
 
 - ``InputError`` (exit 2): bad usage or bad input: a missing, malformed or inconsistent file, an
   out-of-range value. The message names the file (when there is one) and the problem, in one line.

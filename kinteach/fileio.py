@@ -11,7 +11,7 @@ Outputs go to a temporary file in the destination folder, are fsynced and then c
   anything is written, so ``--force`` never replaces a special file. ``-`` is stdout.
 
 A reader never sees a half-written file and an interrupted command leaves nothing behind
-(DESIGN.md 3.3). Temporary files are named ``.<name>.kt<pid>-<random>.tmp`` after the process
+(docs/design.md 3.3). Temporary files are named ``.<name>.kt<pid>-<random>.tmp`` after the process
 that made them; one left by a process killed with SIGKILL (which no code of its own can clean)
 is removed by the next write to the same target once that process is gone.
 """

@@ -185,7 +185,7 @@ def _ignore_signals() -> None:
 
 
 def run_cli(argv: list[str] | None = None) -> int:
-    """Run the command line; the exit code (DESIGN.md 3.1): KinteachErrors their own, usage
+    """Run the command line; the exit code (docs/design.md 3.1): KinteachErrors their own, usage
     errors and an unwritable stdout (closed, full, a broken pipe) 2, SIGINT 130, SIGTERM 143
     at any moment, anything else a bug (1, with its traceback)."""
     _guard_closed_stdout()

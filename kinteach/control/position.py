@@ -3,7 +3,7 @@
 ``tau = g(q) + Kp (q_d - q) + Kd (qd_d - qd) [+ M(q) qdd_d]`` ([Saveriano2015] V, Fig. 6:
 "tracks well, makes teaching impossible"). Gains default to the robot's ``[gains] joint_kp`` /
 ``joint_kd`` (see ``default_joint_gains``). The simulated LWR tracks TTC's integrated ``q_d``
-with this same law, as the real one does through FRI (DESIGN.md 4.4): ``JointVelocityServo``.
+with this same law, as the real one does through FRI (docs/design.md 4.4): ``JointVelocityServo``.
 """
 
 from __future__ import annotations

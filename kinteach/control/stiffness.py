@@ -8,8 +8,8 @@ Scalar force law (eq. 8), with ``chi = (k0, kl, Fmax, delta)``::
 
 **Which reading.** The extracted text prints ``f_l = sign(x) ln(cosh(kl (delta - |x|)))`` (and
 ``tau_max`` for ``Fmax`` inside the tanh). ``ln cosh`` of a quantity with units is meaningless and
-would make the wall force independent of ``Fmax``; scaling by ``Fmax`` (DESIGN.md 4.6) fixes the
-units (N or Nm) and keeps the wall *soft*: ``ln cosh`` is even, so ``delta - |x|`` and
+would make the wall force independent of ``Fmax``; scaling by ``Fmax`` (docs/design.md 4.6)
+fixes the units (N or Nm) and keeps the wall *soft*: ``ln cosh`` is even, so ``delta - |x|`` and
 ``|x| - delta`` agree, ``f_l`` and ``f_l'`` vanish at ``|x| = delta`` (f is C^1 there), and since
 ``ln cosh u = |u| - ln 2 + ln(1 + e^{-2|u|})`` the wall force grows with slope ``kl`` far out:
 ``f'(x) -> kl`` as ``|x| -> inf``. Inside, ``f'(0) = k0`` (stiff at the reference) and the tanh

@@ -15,7 +15,7 @@ Each 1 ms step:
    uniformly if a joint would exceed its speed limit;
 5. ``qdot`` is integrated into ``q_d`` and tracked by the stiff joint servo
    (:class:`~kinteach.control.position.JointVelocityServo`, + gravity), as the LWR does through
-   FRI (DESIGN.md 4.4).
+   FRI (docs/design.md 4.4).
 
 With the C kernels (``kinteach.native``) steps 3-5 are one call of ``TTCCore``, which reads the
 Jacobian and the poses from views into the loop's Pinocchio Data (``_make_core``); steps 1-2
@@ -893,7 +893,7 @@ class TTCController:
     def summary(self) -> dict[str, Any]:
         """``{"ttc": {...}}`` (definitions, transitions, time per definition, thresholds, the
         touch-set positions) and, when the reference was adapted by touch, ``frames`` errors
-        against the reference actually commanded (DESIGN.md 3.6)."""
+        against the reference actually commanded (docs/design.md 3.6)."""
         dt = self.ctx.dt
         out: dict[str, Any] = {
             "ttc": {

@@ -20,7 +20,7 @@ Control law ([Lee2011] eq. 7), with ``e = q - q_d``::
   joints) replace ``computeCoriolisMatrix`` (which hangs on Pinocchio 4.1 mimic models) and both
   matrix products; ``tests/control/test_tube_controller.py`` checks it against
   ``Robot.dynamics().coriolis`` and ``mass_matrix``. ``nle`` at ``qd_d`` alone is not the same
-  (DESIGN.md 4.6).
+  (docs/design.md 4.6).
 - ``M``, ``g``: the loop's ``data.M`` and ``data.g`` (``Robot.dynamics().compute_all_terms`` on
   a robot with mimic joints: Pinocchio's ``crba`` is wrong there).
 - ``s = d/dq sum_i V_c,i = J^T w`` (eqs. 9-10) with one stacked Jacobian ``J`` (6m, nv) of the

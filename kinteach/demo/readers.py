@@ -1,4 +1,4 @@
-"""Demonstration readers: CSV, NPZ and kinteach run logs (MCAP), per DESIGN.md 3.2.
+"""Demonstration readers: CSV, NPZ and kinteach run logs (MCAP), per docs/design.md 3.2.
 
 CSV: optional ``#`` comment lines, then a header; column ``t`` (seconds, strictly increasing)
 and numeric columns. A column named ``interaction`` (0/1, as ``kinteach run --demo-out``

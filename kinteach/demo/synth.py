@@ -210,7 +210,7 @@ def synthesize_demos(spec: SynthSpec, count: int, rng: np.random.Generator) -> l
 
 
 def format_demo_csv(demo: Demo, comments: Sequence[str] = ()) -> str:
-    """The CSV text of ``demo`` (DESIGN.md 3.2): ``# comment`` lines, a header, fixed floats.
+    """The CSV text of ``demo`` (docs/design.md 3.2): ``# comment`` lines, a header, fixed floats.
 
     t is written with ``%.6f`` (s), every other column with ``%.6f`` (1 um for metres), so
     the same demo always gives the same bytes.

@@ -11,7 +11,7 @@ noise and Pinocchio's model equals MuJoCo's: at rest it reads ~1e-14 Nm, and a 2
 the moving lwr4 is tracked within 0.4 % (its 10 ms lag; tests/estimation), so 0.1 Nm sits far
 above the error and below the smallest torque of interest: 5 N (the TTC insertion threshold
 f_i) on the 0.078 m flange lever gives 0.39 Nm. With sensor noise use ``noise_thresholds`` on
-a contact-free window. Too high a threshold picks a link too close to the base (DESIGN.md 6).
+a contact-free window. Too high a threshold picks a link too close to the base (docs/design.md 6).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ Euler step (``M_k (qd_k+1 - qd_k) = dt (tau_k + tau_e,k - nle_k)``) and ``Mdot q
     r_k+1 = (1 - K_O dt) r_k + K_O (M_k (qd_k+1 - qd_k) - dt (tau_k - nle_k))     (*)
 
 i.e. ``r_k+1 = (1 - K_O dt) r_k + K_O dt tau_e,k`` on the simulated robot: stable for
-``K_O dt < 2``, without overshoot (monotone) for ``K_O dt < 1`` (DESIGN.md 6). (*) needs no
+``K_O dt < 2``, without overshoot (monotone) for ``K_O dt < 1`` (docs/design.md 6). (*) needs no
 Coriolis matrix; ``tests/estimation`` checks it against the textbook form with
 ``pin.computeCoriolisMatrix``.
 

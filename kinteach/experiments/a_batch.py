@@ -7,7 +7,7 @@ Pipeline (the files in the folder)::
     kinteach generate pick.r1.json -o pick.r1.csv
     kinteach plot pick.r1.json demos/pick/demo_0[0-4].csv -o fig2_batch.png
 
-Claims. The demos run at different speeds (8.5-11.8 s) and the HMM uses raw time (DESIGN.md
+Claims. The demos run at different speeds (8.5-11.8 s) and the HMM uses raw time (docs/design.md
 §6), so "inside the envelope" is judged against the time-aligned envelope of the demos, each
 held at its last sample after it ends: the per-axis [min, max] over the demos at each time.
 The conditional std of the generated motion is reported against the demos' own across-demo

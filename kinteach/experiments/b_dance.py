@@ -40,7 +40,7 @@ primitive=P)``) and its interaction mask (the correction window, the hull of the
 which the teacher's force exceeded f_i = 5 N); forgetting factor ``eta`` = :data:`ETA` (the
 weight of the taught run; with four steps and the hand following ~2/3 of each pull this leaves
 under 3 cm; [Lee2011] does not give its value). States whose time support lies outside the
-window keep their parameters exactly (DESIGN 4.3).
+window keep their parameters exactly (docs/design.md 4.3).
 
 The refinements update the right hand's dims only (``refine --dims r_hand``, :data:`REFINED`).
 
@@ -81,7 +81,7 @@ UNTOUCHED = "l_hand"
 TEACH_START_S = 2.0  # s, the teacher takes the hand (the dancer's hand is up from 1.63 s)
 TEACH_STOP_S = 7.0  # s, and lets go (the dancer lowers it from 7.37 s)
 EVAL_SPAN_S = (2.5, 6.5)  # s: where the hand height is judged (inside the teacher's span)
-GUIDE_STIFFNESS = 3000.0  # N/m, a firm human hand (DESIGN 3.4: 1000-3000 N/m)
+GUIDE_STIFFNESS = 3000.0  # N/m, a firm human hand (docs/design.md 3.4: 1000-3000 N/m)
 GUIDE_DAMPING = 100.0  # N s/m
 GUIDE_MAX_N = 60.0  # N: a hand that moves the robot's hand inside its tube (coaching area)
 HARD_MAX_N = 250.0  # N: the control teacher, who pulls ~0.1 m past the tube wall

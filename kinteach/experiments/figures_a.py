@@ -141,7 +141,7 @@ def render_snapshots(
 ) -> bool:
     """Fig. 5: the robot at configurations ``configs`` (label, q (nq,)) beside each other.
 
-    Renders MuJoCo offscreen through EGL (DESIGN.md 6: works on these CPU machines). MuJoCo
+    Renders MuJoCo offscreen through EGL (docs/design.md 6: works on these CPU machines). MuJoCo
     picks its GL backend when it is first imported (the simulation did that long before, with
     ``MUJOCO_GL`` unset: GLFW, which has no display here), so an EGL context is created and made
     current explicitly before the renderer (whose own GLFW attempt then only warns; silenced).

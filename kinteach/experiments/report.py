@@ -1,6 +1,6 @@
 """Experiment reports: claims with the paper's value, the measured value, pass/fail and a control.
 
-Every claim carries a **control** (DESIGN.md 3.7): the same criterion measured on a run (or a
+Every claim carries a **control** (docs/design.md 3.7): the same criterion measured on a run (or a
 refinement) with the claim's mechanism switched off -- no refinement (eta = 0), no correction
 window, no tube, a threshold that never fires, another controller. The control must *fail*
 the criterion; a claim whose control also passes does not test its mechanism, and the report
@@ -148,7 +148,7 @@ def report_markdown(r: Report) -> str:
 
 
 def report_document(r: Report) -> dict:
-    """The report as the JSON document of DESIGN.md 3.7 (``report.json``, ``--json``)."""
+    """The report as the JSON document of docs/design.md 3.7 (``report.json``, ``--json``)."""
     doc = asdict(r)
     doc["passed"] = r.passed
     for c, d in zip(r.claims, doc["claims"], strict=True):

@@ -3,7 +3,7 @@
 A ``Primitive`` is an ``kinteach.hmm.HMM`` with the names and units of its spatial dims, the
 robot frame they belong to, and its lineage (``revision``, ``parent_sha256``) and provenance
 (sources and their hashes, states, gaussians, eta, window, seed). Files are versioned JSON
-(DESIGN.md 3.3); see ``kinteach.primitive.io``.
+(docs/design.md 3.3); see ``kinteach.primitive.io``.
 """
 
 from kinteach.primitive.io import (

@@ -1,4 +1,4 @@
-"""Versioned JSON primitive files (DESIGN.md 3.3).
+"""Versioned JSON primitive files (docs/design.md 3.3).
 
 Layout (required keys; more are written and tolerated)::
 

@@ -385,7 +385,7 @@ def generate_primitive(
 
 
 def trajectory_csv(prim: Primitive, traj: Trajectory) -> bytes:
-    """A generated trajectory as CSV: t, the dims, var_<dim>, tube_<dim> (DESIGN 3.1)."""
+    """A generated trajectory as CSV: t, the dims, var_<dim>, tube_<dim> (docs/design.md 3.1)."""
     header = ["t", *prim.dims, *(f"var_{d}" for d in prim.dims), *(f"tube_{d}" for d in prim.dims)]
     table = np.column_stack([traj.t, traj.mean, traj.var, traj.tube])  # (T, 1+3D)
     buf = io.StringIO()

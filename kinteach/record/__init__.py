@@ -4,7 +4,7 @@ Written by ``RunLogWriter`` while the simulation runs (streamed: memory stays fl
 ``RunLog`` (numpy series) and ``read_run_demo`` (a frame's motion + interaction mask as a Demo,
 for ``learn`` and ``refine``). Foxglove opens them directly: the URDF is attached and link poses
 are ``foxglove.FrameTransforms``. Log time = sim time in ns from 0, so the same inputs give the
-same bytes (DESIGN.md 3.6).
+same bytes (docs/design.md 3.6).
 
 Topics
 ------
@@ -39,7 +39,7 @@ Records
   primitive's frame, ``primitive_sha256``, ``config`` = the resolved configuration as JSON).
 - metadata ``kinteach.status`` (at close): ``status`` ok|interrupted|diverged|failed,
   ``end_time_ns``. A log without it (a killed writer) reads as status "truncated".
-- attachments ``robot.urdf`` and ``summary.json`` (the run summary, DESIGN.md 3.6).
+- attachments ``robot.urdf`` and ``summary.json`` (the run summary, docs/design.md 3.6).
 """
 
 from kinteach.record.reader import RunLog, read_run_demo

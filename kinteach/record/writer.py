@@ -215,7 +215,7 @@ class RunLogWriter:
 
     An exception inside ``with`` still finishes the file, with status ``"diverged"`` for a
     DivergenceError and ``"interrupted"`` otherwise (KeyboardInterrupt included), and re-raises;
-    an InputError instead drops the file (bad input leaves no output, DESIGN.md 3.1).
+    an InputError instead drops the file (bad input leaves no output, docs/design.md 3.1).
     """
 
     def __new__(cls, target: Any, *args: Any, background: bool | None = None, **kw: Any):  # noqa: ANN204
@@ -272,7 +272,7 @@ class RunLogWriter:
     ) -> None:
         if exc is None:
             self.close("ok")
-        elif isinstance(exc, InputError):  # bad input: exit 2 leaves no output (DESIGN 3.1)
+        elif isinstance(exc, InputError):  # bad input: exit 2 leaves no output (docs/design.md 3.1)
             self.abort(exc)
         else:
             self.close("diverged" if isinstance(exc, DivergenceError) else "interrupted")

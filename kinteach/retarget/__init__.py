@@ -1,4 +1,4 @@
-"""Observational learning by marker control ([Lee2011] Sec. III, DESIGN.md 4.6).
+"""Observational learning by marker control ([Lee2011] Sec. III, docs/design.md 4.6).
 
 Virtual springs between motion-capture markers and corresponding robot points act on a
 simplified simulation of the robot's upper body with a free-floating base (``model``); the

@@ -2,7 +2,7 @@
 
 The joint order of q, qd and tau everywhere in kinteach is Pinocchio's order of the actuated
 joints (``Robot.joint_names``); MuJoCo and yourdfpy order a tree differently, so everything is
-mapped by joint name (DESIGN.md 6).
+mapped by joint name (docs/design.md 6).
 """
 
 from __future__ import annotations

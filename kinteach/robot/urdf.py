@@ -2,8 +2,8 @@
 
 kinteach reads URDF itself (with the standard library's XML parser) for three reasons: every
 problem becomes an ``InputError`` naming the file and the element, the MuJoCo model is built from
-exactly what the file says (no importer that fuses links or drops visuals, DESIGN.md 6), and the
-result is an implementation independent of Pinocchio's and yourdfpy's parsers, which the tests
+exactly what the file says (no importer that fuses links or drops visuals, docs/design.md 6), and
+the result is an implementation independent of Pinocchio's and yourdfpy's parsers, which the tests
 compare it against.
 
 Supported: joint types revolute, continuous, prismatic, fixed; ``<mimic>``; shapes box, cylinder,

@@ -1,4 +1,4 @@
-"""Run warnings for the summary's ``warnings[]`` (DESIGN.md 3.7): ``{kind, t, message}``.
+"""Run warnings for the summary's ``warnings[]`` (docs/design.md 3.7): ``{kind, t, message}``.
 
 Checked at every logged sample (``--log-rate``, 100 Hz by default):
 

@@ -97,7 +97,7 @@ class RunResult:
 
     Attributes:
         status: ``ok``, ``diverged`` or ``interrupted``.
-        summary: the DESIGN.md §3.6 summary (with ``realtime_factor``, which the log omits).
+        summary: the docs/design.md §3.6 summary (with ``realtime_factor``, which the log omits).
         steps: control steps taken.
         wall_s: wall-clock time of the loop [s].
         cause: a one-line reason when the status is not ``ok``.

@@ -2,7 +2,7 @@
 
 MuJoCo applies ``xfrc_applied[b] = [F; m]`` at body b's center of mass ``xipos[b]``. A force F
 at another point p of the body is the same wrench as F at the CoM plus the moment of the offset,
-``m = r x F`` with ``r = p - xipos[b]`` (DESIGN.md §6). The point is computed from the MuJoCo
+``m = r x F`` with ``r = p - xipos[b]`` (docs/design.md §6). The point is computed from the MuJoCo
 site at the link origin, ``p = site_xpos + site_xmat @ offset``, so after ``mj_step1`` point and
 CoM belong to the same configuration (after a full ``mj_step`` both are one step behind qpos).
 

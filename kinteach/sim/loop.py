@@ -4,7 +4,7 @@ Each 1 ms step k at sim time ``t = k dt``:
 
 1. ``mj_step1``: MuJoCo's position and velocity stages for the current ``qpos``/``qvel``, so its
    kinematics (``xipos``, ``site_xpos``) belong to the state being controlled (after a full
-   ``mj_step`` they lag ``qpos`` by one step, DESIGN.md §6);
+   ``mj_step`` they lag ``qpos`` by one step, docs/design.md §6);
 2. read ``q, qd`` in Pinocchio order; ``pin.computeAllTerms`` (``Robot.dynamics()``'s on a robot
    with passive mimic joints) + ``pin.updateFramePlacements`` once;
 3. ``tau = controller.step(t, q, qd)``, clamped to ``robot.tau_max``;

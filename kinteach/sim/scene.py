@@ -1,4 +1,4 @@
-"""Scenes (DESIGN.md 3.5): static obstacles around the robot, read from TOML.
+"""Scenes (docs/design.md 3.5): static obstacles around the robot, read from TOML.
 
 ```toml
 name = "a post beside the robot"

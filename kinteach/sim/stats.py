@@ -1,4 +1,4 @@
-"""Run statistics for the summary (DESIGN.md §3.6): tracking errors and interaction windows.
+"""Run statistics for the summary (docs/design.md §3.6): tracking errors and interaction windows.
 
 - ``frames.<name>.error_max_m`` / ``error_rms_m``: the Euclidean distance between the frame's
   position and the reference its primitive commands at the same sim time, every step.

@@ -1,6 +1,6 @@
 """Teach scripts: scripted forces and guiding hands that act on the simulated robot.
 
-A teach script (TOML, DESIGN.md 3.4) lists ``[[force]]`` entries (a force profile along a fixed
+A teach script (TOML, docs/design.md 3.4) lists ``[[force]]`` entries (a force profile along a fixed
 direction, optionally low-passed) and ``[[guide]]`` entries (a teacher's hand: a spring-damper
 toward a target). ``load_teach_script`` validates it; ``Teacher(script, dt).forces(t, points)``
 gives the forces of one control step.

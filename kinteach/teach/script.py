@@ -1,4 +1,4 @@
-"""Teach scripts (DESIGN.md 3.4): parse and validate the TOML into frozen values.
+"""Teach scripts (docs/design.md 3.4): parse and validate the TOML into frozen values.
 
 ```toml
 name = "55 N step at the right elbow"

@@ -71,7 +71,7 @@ def _base(files, out, *extra):  # noqa: ANN001, ANN202
 
 
 def test_json_summary_log_and_demo_csv(files) -> None:  # noqa: ANN001
-    """--json prints the DESIGN 3.6 keys; the log opens with status ok; --demo-out is a demo
+    """--json prints the docs/design.md 3.6 keys; the log opens with status ok; --demo-out is a demo
     whose interaction mask matches the push window (12 N from 0.1 s > f_i = 5 N)."""
     from kinteach.demo.readers import read_demo
     from kinteach.record import RunLog

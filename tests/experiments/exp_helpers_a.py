@@ -16,7 +16,7 @@ def run_short(name: str, out: Path):  # noqa: ANN201 - a Report
     doc = json.loads(js.read_text())
     assert md.is_file() and doc["experiment"] == name
     assert doc["passed"] == report.passed
-    for c in doc["claims"]:  # DESIGN 3.7: every claim carries its control
+    for c in doc["claims"]:  # docs/design.md 3.7: every claim carries its control
         assert set(c["control"]) == {"statement", "measured", "passed"}, c["name"]
     for fig in report.figures:
         assert (out / fig).is_file() and (out / fig).stat().st_size > 1000, fig

@@ -1,4 +1,4 @@
-"""Tests of kinteach.experiments.report: claims with controls (DESIGN.md 3.7)."""
+"""Tests of kinteach.experiments.report: claims with controls (docs/design.md 3.7)."""
 
 from __future__ import annotations
 

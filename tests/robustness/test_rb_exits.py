@@ -84,19 +84,7 @@ def test_unwritable_stdout_is_exit_2_one_line(
     args = {
         "show --json": ["show", prim, "--json"],
         "generate -o -": ["generate", prim, "--dt", "0.0001", "-o", "-"],
-        "run -o -": [
-            "run",
-            "--robot",
-            "lwr4",
-            "--primitive",
-            prim,
-            "--controller",
-            "position",
-            "--duration",
-            "3",
-            "-o",
-            "-",
-        ],
+        "run -o -": rb.position_run(prim, "3", "-"),
     }[command]
     code, err = _stdout_case(args, how, tmp_path)
     lines = err.strip().splitlines()
@@ -112,20 +100,7 @@ def test_bad_duration_is_exit_2(seeds, tmp_path: Path, value: str) -> None:  # n
     steps and said ok)."""
     out = tmp_path / "r.mcap"
     p = subprocess.run(
-        KINTEACH
-        + [
-            "run",
-            "--robot",
-            "lwr4",
-            "--primitive",
-            str(seeds["primitive"]),
-            "--controller",
-            "position",
-            "--duration",
-            value,
-            "-o",
-            str(out),
-        ],
+        KINTEACH + rb.position_run(seeds["primitive"], value, out),
         env=ENV,
         capture_output=True,
         text=True,
@@ -195,21 +170,7 @@ def test_signal_at_close(seeds, tmp_path: Path, sig: int) -> None:  # noqa: ANN0
 
     out = tmp_path / "r.mcap"
     proc = subprocess.Popen(
-        KINTEACH
-        + [
-            "run",
-            "--robot",
-            "lwr4",
-            "--primitive",
-            str(seeds["primitive"]),
-            "--controller",
-            "position",
-            "--duration",
-            "1",
-            "-o",
-            str(out),
-            "--json",
-        ],
+        KINTEACH + [*rb.position_run(seeds["primitive"], "1", out), "--json"],
         env=ENV,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

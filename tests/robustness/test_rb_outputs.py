@@ -86,19 +86,7 @@ def test_file_size_limit_during_run(seeds, tmp_path: Path) -> None:  # noqa: ANN
     temp file stayed)."""
     out = tmp_path / "r.mcap"
     r = _kinteach(
-        [
-            "run",
-            "--robot",
-            "lwr4",
-            "--primitive",
-            str(seeds["primitive"]),
-            "--controller",
-            "position",
-            "--duration",
-            "5",
-            "-o",
-            str(out),
-        ],
+        rb.position_run(seeds["primitive"], "5", out),
         preexec_fn=_fsize(600 << 10),
         cwd=tmp_path,
     )
@@ -123,19 +111,7 @@ def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(
     appears afterwards (the log process writes nothing once its parent is gone); the
     pid-named temp file that remains is removed by the next run to the same target."""
     out = tmp_path / "r.mcap"
-    args = [
-        "run",
-        "--robot",
-        "lwr4",
-        "--primitive",
-        str(seeds["primitive"]),
-        "--controller",
-        "position",
-        "--duration",
-        "600",
-        "-o",
-        str(out),
-    ]
+    args = rb.position_run(seeds["primitive"], "600", out)
     proc = subprocess.Popen(KINTEACH + args, env=ENV, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(tmp_path.glob(".r.mcap.kt*.tmp")):
