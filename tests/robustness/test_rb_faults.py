@@ -65,6 +65,35 @@ def work(tmp_path_factory, seeds):  # noqa: ANN001, ANN201
     return {"root": root, "demo": demo, "prim": seeds["primitive"]}
 
 
+WIDE = 40  # dims of the refine case: its primitive is big enough to keep refine busy
+
+
+def _wide_columns() -> np.ndarray:
+    return np.array([f"c{k}" for k in range(WIDE)])
+
+
+def _wide_demo(root: Path) -> Path:
+    """30k samples over ``WIDE`` dims (made once per module)."""
+    path = root / "wide.npz"
+    if not path.exists():
+        s = np.linspace(0.0, 1.0, BIG_T)
+        X = np.stack([np.sin((k + 1) * s) for k in range(WIDE)], axis=1)
+        np.savez(path, t=np.arange(BIG_T) * 0.01, data=X, columns=_wide_columns())
+    return path
+
+
+def _wide_primitive(root: Path) -> Path:
+    """200 states over ``WIDE`` dims, learned from a 400-sample random walk (made once)."""
+    prim = root / "wide.json"
+    if not prim.exists():
+        small = root / "wide_small.npz"
+        walk = np.random.default_rng(0).normal(size=(400, WIDE)).cumsum(0) * 0.01
+        np.savez(small, t=np.arange(400) * 0.01, data=walk, columns=_wide_columns())
+        subprocess.run([sys.executable, "-m", "kinteach", "learn", str(small), "--states", "200",
+                        "-o", str(prim)], env=ENV, check=True, capture_output=True)
+    return prim
+
+
 def _sig_name(sig: int) -> str:
     return signal.Signals(sig).name
 
@@ -73,24 +102,19 @@ def _sig_name(sig: int) -> str:
 @pytest.mark.parametrize("sig", SIGNALS, ids=_sig_name)
 @pytest.mark.parametrize("command", ["learn", "refine"])
 def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig: int) -> None:  # noqa: ANN001
-    """SIGINT/SIGTERM during learn or refine: 130/143, no output file, no temp file. refine on
-    the primitive's clock has no EM left and finishes within ~0.5 s, so its signal comes 0.25 s
-    in (imports, reading the 30k-sample demo, the DTW); learn's after 1.5 s of EM."""
+    """SIGINT/SIGTERM during learn or refine: 130/143, no output file, no temp file. learn's
+    signal comes after 1.5 s of ~6 s of EM; refine's after 1 s of ~3.5 s (on the primitive's
+    clock refine has no EM left: its work is reading, updating and writing a 40-D primitive of
+    200 states, ~20 MB of JSON; a 4-D one finished within 0.3 s and raced the signal in CI)."""
     out = tmp_path / "p.json"
     if command == "learn":
         # 120 states on 30k samples: ~6 s of EM (40 states finished within 1.5 s once the
         # EM got faster)
         args = ["learn", str(work["demo"]), "--states", "120", "-o", str(out)]
-    else:  # the big demo does not share the seed's dims: learn a 4-D primitive first
-        prim = tmp_path.parent / f"prim4_{_sig_name(sig)}.json"
-        if not prim.exists():
-            small = tmp_path.parent / f"small_{_sig_name(sig)}.npz"
-            np.savez(small, t=np.arange(200) * 0.01, data=np.random.default_rng(0).normal(
-                size=(200, 4)).cumsum(0) * 0.01, columns=np.array(["a", "b", "c", "d"]))
-            subprocess.run([sys.executable, "-m", "kinteach", "learn", str(small), "--states",
-                            "90", "-o", str(prim)], env=ENV, check=True, capture_output=True)
-        args = ["refine", str(prim), str(work["demo"]), "--eta", "0.5", "-o", str(out)]
-    delay = 1.5 if command == "learn" else 0.25
+    else:
+        args = ["refine", str(_wide_primitive(work["root"])), str(_wide_demo(work["root"])),
+                "--eta", "0.5", "-o", str(out)]
+    delay = 1.5 if command == "learn" else 1.0
     code, err = _interrupt(args, delay, sig, tmp_path)
     assert code == EXIT[sig], err
     assert "Traceback" not in err, err
