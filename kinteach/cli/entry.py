@@ -46,6 +46,20 @@ def interrupted_code(e: BaseException | None = None) -> int:
     return EXIT_SIGTERM if isinstance(cause, Terminated) else EXIT_SIGINT
 
 
+def caused_by_interrupt(e: BaseException) -> bool:
+    """Whether ``e`` is, or was raised while handling, a Ctrl-C or SIGTERM: a signal that lands
+    inside a C extension's module initialisation (mujoco's, pinocchio's) surfaces as
+    ``ImportError: initialization failed`` caused by the KeyboardInterrupt."""
+    seen: set[int] = set()
+    cur: BaseException | None = e
+    while cur is not None and id(cur) not in seen:
+        if isinstance(cur, KeyboardInterrupt):
+            return True
+        seen.add(id(cur))
+        cur = cur.__cause__ or cur.__context__
+    return False
+
+
 def install_handlers() -> None:
     """SIGTERM -> ``Terminated``, SIGINT -> KeyboardInterrupt, unless someone set their own."""
     for sig, handler in ((signal.SIGTERM, terminate), (signal.SIGINT, interrupt)):
@@ -58,6 +72,11 @@ def main(argv: list[str] | None = None) -> None:
     install_handlers()
     try:
         from kinteach.cli.main import main as cli_main
+    except Exception as e:
+        if not caused_by_interrupt(e):
+            raise
+        sys.stderr.write("kinteach: interrupted\n")
+        sys.exit(interrupted_code(e))
     except KeyboardInterrupt as e:
         sys.stderr.write("kinteach: interrupted\n")
         sys.exit(interrupted_code(e))

@@ -20,7 +20,7 @@ if not os.environ.get("DISPLAY"):
 import click
 
 from kinteach import __version__
-from kinteach.cli.entry import install_handlers, interrupted_code
+from kinteach.cli.entry import caused_by_interrupt, install_handlers, interrupted_code
 from kinteach.errors import KinteachError
 
 # command name -> "module:attribute"; modules are imported only when the command is used.
@@ -208,6 +208,12 @@ def run_cli(argv: list[str] | None = None) -> int:
             _ignore_signals()
             e.show()
             return e.exit_code
+        except Exception as e:
+            if not caused_by_interrupt(e):
+                raise
+            _ignore_signals()
+            click.echo("kinteach: interrupted", err=True)
+            return interrupted_code(e)
         _ignore_signals()
         return rv if isinstance(rv, int) else 0
     except KeyboardInterrupt as e:  # a signal while the outcome was being reported
