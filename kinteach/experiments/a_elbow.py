@@ -20,13 +20,17 @@ along its self-motion direction away from the ball from 5.4 to 7 s; f_i/f_s = 5/
 T_ic runs in the null space of T_ee ([T_ee, T_ic, T_ns] once a null-space primitive runs).
 EE errors are tracking errors against the EE primitive's reference (the same in every run).
 The refinements use the run log's elbow motion and its interaction mask (``--window`` auto).
-Claims, each with its control (which must fail): every refinement changes the elbow primitive
-(control: eta = 0); the autonomous run clears the ball that the run before teaching hits, and
-its clearance grows (control: no null-space primitive, i.e. the run before teaching); the EE
+A person's push is not a clean step: it fluctuates by +-4 N at 6 Hz (:data:`TREMOR`), from the
+touch to 0.4 s after the step ends, so the force crosses f_i several times as the hand presses
+and lets go. Claims, each with its control (which must fail): every refinement changes the
+elbow primitive (control: eta = 0); the autonomous run clears the ball that the run before
+teaching hits, and its clearance grows by > 3 cm (controls: the run before teaching; no
+teacher, a null-space primitive learned the same way from the run without the push); the EE
 tracking error stays < 3 mm while teaching and after (control: the same push with T_ic first
 and eq. 6 in 3-D, T_ee's priority off); the elbow primitive before 5.4 s is unchanged by the
-refinements (< 1 mm; control: no correction window). ``short`` changes nothing (seven runs of
-~12 s).
+refinements (< 1 mm; control: no correction window); no chatter in the taught runs (control:
+taught run 1 with the anti-chatter rule off).
+``short`` changes nothing (nine runs of ~12 s).
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ from kinteach.experiments.common import (
     joint_config_at,
     learn_pick,
     max_distance,
+    no_chatter_claim,
     push_script,
     read_series,
     refine_step,
@@ -50,6 +55,7 @@ from kinteach.experiments.common import (
     run_logged,
     selfmotion_direction,
     shipped,
+    switching_note,
 )
 from kinteach.experiments.report import Report, claim
 
@@ -69,6 +75,7 @@ SNAPSHOT_S = 9.0  # s: Fig. 5's snapshots (the ball is hit at ~8 s before teachi
 CHANGED_M = 0.005  # m: a refinement "changes the elbow primitive" by at least this much
 COLLISION_TOL_M = 1e-4  # m, kinteach.sim.clearance: closer than this is a collision
 BLEND = "smooth"  # the elbow primitive's blend (GENERATION_NOTE)
+TREMOR = (4.0, 6.0)  # N, Hz: the fluctuation of the teacher's push (common.push_script)
 PRIORITY_OFF = {"f_s": 5.0, "interaction": "full"}  # T_ic first at once, eq. 6 in 3-D
 PRIORITY_OFF_TEXT = "T_ee's priority off: f_s = f_i = 5 N (T_ic first), eq. 6 read in 3-D"
 GENERATION_NOTE = (
@@ -114,7 +121,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     """Teach the elbow three times, learn and refine its primitive, run it, and the controls
     (module docstring)."""
     from kinteach.demo.types import Demo
-    from kinteach.experiments.chatter import RULE_OFF, RULE_OFF_TEXT, switching
+    from kinteach.experiments.chatter import RULE_OFF, switching
     from kinteach.experiments.figures_a import iterations_figure, lineage_figure
     from kinteach.primitive import save_primitive
     from kinteach.primitive.ops import learn_primitive
@@ -133,11 +140,12 @@ def run(out_dir: Path, *, short: bool) -> Report:
     teach = out_dir / "push.toml"
     teach.write_text(push_script(
         "push the forearm away from the ball along the elbow's self-motion (a-elbow)",
-        direction=d, magnitude=PUSH_N, start=PUSH_S[0], stop=PUSH_S[1],
+        direction=d, magnitude=PUSH_N, start=PUSH_S[0], stop=PUSH_S[1], tremor=TREMOR,
         why=("[Saveriano2015] V-A.2 (a-elbow), written by the experiment: 10 N at the end of "
              "link_4 (where the\nestimator puts the contact, so it reads 10 N), along the "
              f"forearm point's self-motion at {t_mid:g} s in\nbefore.mcap, toward -y (away "
-             "from the ball): compatible with the EE task, below f_s."),
+             "from the ball): compatible with the EE task, below f_s;\na person's push "
+             f"fluctuates: +-{TREMOR[0]:g} N at {TREMOR[1]:g} Hz (the tremor pulses below)."),
     ))  # fmt: skip
     taught = run_logged(out_dir, "teach1", teach_script=teach, **common)
     runs.append(("taught run 1", read_series(taught.log)))
@@ -182,11 +190,18 @@ def run(out_dir: Path, *, short: bool) -> Report:
     c_chat = run_logged(out_dir, "control_chatter_teach1", teach_script=teach,
                         controller_options=RULE_OFF, **common)
     c_sw = switching(c_chat.summary, read_series(c_chat.log))
+    # no teacher: a null-space primitive learned (the same way) from the run without the push
+    ns0, _ = learn_primitive([read_run_demo(before.log, frame="elbow")], n_states=N_STATES,
+                             name="elbow", frame="elbow", **{**PAPER_SETTINGS, "blend": BLEND})
+    save_primitive(ns0, out_dir / "control_untaught.r1.json", force=True)
+    c_untaught = run_logged(out_dir, "control_untaught_final",
+                            nullspace=out_dir / "control_untaught.r1.json", **common)
 
     changes, c_changes = _changes(prims), _changes(c_eta)
     changed = _before(prims[0], prims[-1], T_TEACH_S)
     c_changed = _before(c_win[0], c_win[-1], T_TEACH_S)
-    c0, cN = _clearance(before), _clearance(final)
+    c0, cN, cU = _clearance(before), _clearance(final), _clearance(c_untaught)
+    untaught = "no teacher: the null-space primitive learned from the run without the push"
     eta_off = "eta = 0 (no refinement) on the same taught runs"
     claims = (
         claim("each_iteration_changes_the_elbow", "every refinement changes the generated "
@@ -195,7 +210,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
               min(changes), "m", above=CHANGED_M, control=(eta_off, min(c_changes))),
         claim("clearance_gain", "ball clearance: autonomous run minus the run before teaching",
               "collision-free after three iterations", cN - c0, "m", above=CLEARANCE_GAIN_M,
-              control=("no null-space primitive: the run before teaching", 0.0)),
+              control=(untaught, cU - c0)),
         claim("autonomous_clear", "the autonomous run does not touch the ball (min clearance)",
               "avoids the collision (Fig. 5c)", cN, "m", above=COLLISION_TOL_M,
               control=("no null-space primitive: the run before teaching (Fig. 5a)", c0)),
@@ -211,6 +226,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
               "first 5.4 s left unchanged", ran_before, "m", below=UNCHANGED_M,
               control=("no correction window: the autonomous run of control_nowindow.r3",
                        c_ran_before)),
+        no_chatter_claim("the three taught runs", sw, c_sw, "taught run 1"),
     )
     figs = ["fig4_elbow_primitive.png", "fig4_elbow_iterations.png"]
     lineage_figure(prims, demos, out_dir / figs[0])
@@ -227,12 +243,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
              + ", ".join(f"{e * 1e3:.2f} mm" for e in ee_errors)
              + f"; autonomous {ee_auto * 1e3:.2f} mm; before teaching "
              f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.2f} mm (it hits the ball)",
-             "switching per taught run (transitions, weight reversals): "
-             + ", ".join(f"({x.transitions}, {x.reversals})" for x in sw)
-             + f"; with the {RULE_OFF_TEXT}: ({c_sw.transitions}, {c_sw.reversals}). No chatter "
-             "claim here: the 10 N push does not hover near a threshold, so the rule without "
-             "its anti-chatter design switches as few times (a claim whose control passes is "
-             "not a claim; a-goal's holding hand carries it)"]
+             switching_note(sw, c_sw)
+             + f"; the push fluctuates +-{TREMOR[0]:g} N at {TREMOR[1]:g} Hz (a person's hand: "
+             "without it the push never hovers near a threshold and the rule without its "
+             "anti-chatter design switched as few times, so the claim could not fail)",
+             f"control without a teacher: ball clearance {cU * 1e3:.1f} mm (the contact in the "
+             "run it learned from deflected the elbow, so it clears the ball by a little; the "
+             "gain over the untaught run is the claim)"]
     try:  # Fig. 5: the robot at 9 s before teaching, while taught, autonomous (kinteach.render)
         from kinteach.render import render_snapshots
         from kinteach.render.video import write_png

@@ -46,10 +46,12 @@ from kinteach.experiments.common import (
     CpuClock,
     generated,
     learn_pick,
+    no_chatter_claim,
     read_series,
     refine_step,
     require_ttc,
     run_logged,
+    switching_note,
 )
 from kinteach.experiments.report import Report, claim
 
@@ -131,7 +133,7 @@ def _run_change(a, b, t_end: float) -> float:  # noqa: ANN001 - RunSeries
 def run(out_dir: Path, *, short: bool) -> Report:
     """Three teach-refine iterations and an autonomous run, and their controls (module
     docstring)."""
-    from kinteach.experiments.chatter import RULE_OFF, RULE_OFF_TEXT, statement, switching
+    from kinteach.experiments.chatter import RULE_OFF, switching
     from kinteach.experiments.figures_a import iterations_figure
     from kinteach.record import read_run_demo
 
@@ -213,9 +215,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
               f"{ONSET_M * 1e3:g} mm) at the touch: onset minus the window's start "
               f"({t_touch:.2f} s)", "correction from the touch on (III-B)", onset, "s",
               above=-ONSET_EARLY_S, below=ONSET_LATE_S, control=(win_off, c_onset)),
-        claim("no_chatter", statement("the three taught runs"), "smooth switching (Table I; "
-              "a person feels no stiff/yielding alternation)", max(x.score for x in sw), "",
-              below=1.0, control=(RULE_OFF_TEXT + ", taught run 1", c_sw.score)),
+        no_chatter_claim("the three taught runs", sw, c_sw, "taught run 1"),
     )
     fig = "fig3_goal.png"
     iterations_figure(runs, out_dir / fig, frame="ee", target=NEW_GOAL, mark_t=T_TEACH_S,
@@ -232,9 +232,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "generated goal residual per revision r1..r4: "
         + ", ".join(f"{v * 1e3:.1f} mm" for v in residuals),
         f"autonomous run final residual {final_res * 1e3:.1f} mm",
-        "switching per taught run (transitions, weight reversals): "
-        + ", ".join(f"({x.transitions}, {x.reversals})" for x in sw)
-        + f"; control ({RULE_OFF_TEXT}): ({c_sw.transitions}, {c_sw.reversals})",
+        switching_note(sw, c_sw),
         f"controls: eta = 0 leaves the goal {c_res * 1e3:.0f} mm off (autonomous "
         f"{c_final_res * 1e3:.0f} mm); without the window the motion before {T_TEACH_S:g} s "
         f"moves {_before(g0, g_win, T_TEACH_S) * 1e3:.1f} mm (executed "

@@ -31,14 +31,14 @@ MAX_TRANSITIONS = 6
 MAX_REVERSALS = 4
 """At most this many reversals of the teacher-first weight per taught run."""
 RULE_OFF: Mapping[str, Any] = {
-    "hysteresis": 1.0,
-    "force_filter": 0.02,
-    "dwell": 0.05,
+    "hysteresis": 0.0,
+    "force_filter": 0.0,
+    "dwell": 0.0,
     "release": 0.0,
     "latch": False,
 }
-"""TTC options that switch the anti-chatter design off (the rule before issue 14)."""
-RULE_OFF_TEXT = "anti-chatter off (1 N hysteresis, 20 ms filter, no release time, no latch)"
+"""TTC options that switch the whole anti-chatter design off (Table I on the raw estimate)."""
+RULE_OFF_TEXT = "anti-chatter off (no filter, hysteresis, dwell, release time or latch)"
 T3 = "[T_ic, T_ee"  # the teacher-first definition's name starts so (with or without T_ns)
 
 

@@ -297,12 +297,18 @@ def push_script(
     why: str,
     frame: str = "elbow",
     point: Sequence[float] = FOREARM_POINT,
+    tremor: tuple[float, float] | None = None,
 ) -> str:
     """A teach script (TOML text) with one low-passed step force (``teach/forearm_push.toml``'s
-    form); ``why`` becomes its comment header."""
+    form); ``why`` becomes its comment header.
+
+    ``tremor = (A, f)`` adds the fluctuation of a person's push: A [N] at f [Hz] along the same
+    direction from ``start`` to ``stop`` + :data:`TREMOR_TAIL_S` (the hand lets go), written
+    as alternating Hann pulses of half a period each (``profile = "pulse"``, unfiltered).
+    """
     fmt = ", ".join
     comment = "".join(f"# {line}\n" for line in why.splitlines())
-    return (
+    text = (
         f"{comment}"
         f'name = "{name}"\n\n'
         "[[force]]\n"
@@ -315,6 +321,42 @@ def push_script(
         'profile = "step"\n'
         "filter = { order = 2, cutoff_hz = 2.0 }\n"
     )
+    if tremor is None:
+        return text
+    return text + _tremor_entries(frame, point, direction, tremor, start, stop + TREMOR_TAIL_S)
+
+
+TREMOR_TAIL_S = 0.4
+"""s: a person's push fluctuates on for this long after the step ends (the hand letting go)."""
+
+
+def _tremor_entries(
+    frame: str,
+    point: Sequence[float],
+    direction: Sequence[float],
+    tremor: tuple[float, float],
+    t0: float,
+    t1: float,
+) -> str:
+    """``[[force]]`` pulses of alternating sign, A [N], half a period 1 / (2 f) [s] each."""
+    A, f = tremor
+    half = 0.5 / f  # s
+    fmt = ", ".join
+    out, k = [], 0
+    while t0 + (k + 1) * half <= t1 + 1e-9:
+        sign = 1.0 if k % 2 == 0 else -1.0
+        out.append(
+            "\n[[force]]   # tremor\n"
+            f'frame = "{frame}"\n'
+            f"point = [{fmt(repr(float(v)) for v in point)}]\n"
+            f"start = {round(t0 + k * half, 6)!r}\n"
+            f"stop = {round(t0 + (k + 1) * half, 6)!r}\n"
+            f"direction = [{fmt(repr(round(sign * float(v), 6)) for v in direction)}]\n"
+            f"magnitude = {float(A)!r}\n"
+            'profile = "pulse"\n'
+        )
+        k += 1
+    return "".join(out)
 
 
 def deviation_from(a: RunSeries, b: RunSeries, frame: str, mask: np.ndarray) -> float:
@@ -325,3 +367,26 @@ def deviation_from(a: RunSeries, b: RunSeries, frame: str, mask: np.ndarray) -> 
     if not m.any():
         return 0.0
     return float(np.max(np.linalg.norm(a.pos[frame][:n][m] - b.pos[frame][:n][m], axis=1)))
+
+
+def no_chatter_claim(runs: str, switchings: Sequence[Any], control: Any, control_run: str) -> Any:
+    """The claim of issue 14 item 5 for ``switchings`` (``chatter.Switching`` per taught run,
+    described by ``runs``), with ``control`` the switching of ``control_run`` repeated with
+    :data:`kinteach.experiments.chatter.RULE_OFF` (which must chatter)."""
+    from kinteach.experiments.chatter import RULE_OFF_TEXT, statement
+    from kinteach.experiments.report import claim
+
+    return claim("no_chatter", statement(runs), "smooth switching (Table I; a person feels no "
+                 "stiff/yielding alternation)", max(x.score for x in switchings), "", below=1.0,
+                 control=(f"{RULE_OFF_TEXT}, {control_run}", control.score))  # fmt: skip
+
+
+def switching_note(switchings: Sequence[Any], control: Any) -> str:
+    """The notes' line on the switching of the taught runs and of the control."""
+    from kinteach.experiments.chatter import RULE_OFF_TEXT
+
+    return (
+        "switching per taught run (transitions, weight reversals): "
+        + ", ".join(f"({x.transitions}, {x.reversals})" for x in switchings)
+        + f"; control ({RULE_OFF_TEXT}): ({control.transitions}, {control.reversals})"
+    )
