@@ -34,7 +34,10 @@ Both readings of eq. 6 are run (``kinteach.control.ttc_controller``): ``full`` (
 on it; ``along_force`` (1-D along the push) gives 1 + 6 = 7 rows on the 7-DoF LWR, which meet
 both tasks, so there f_s has no practical effect on the EE (the paper's "no practical effects
 ... if T_ic and T_ee are not in conflict"; claimed with ``full`` at f_s = 5 N as control).
-Controls: the other thresholds (a threshold that never fires: f_s = 1000 N).
+Controls: the other thresholds (a threshold that never fires: f_s = 1000 N); for the guidance
+ratio, the same ratio where the tasks do not conflict (eq. 6 along the force), so swapping the
+priorities cannot make guiding easier. No chatter claim here: no run teaches (no refinement
+reads them) and the 25 N step crosses each threshold once.
 ``short``: runs of 12 s (the push ends at 10.6 s) instead of the primitive's duration +
 settling.
 """
@@ -167,7 +170,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         claim("fs5_guiding_easier", "f_s = 5 N vs 30 N: the contact point's displacement per "
               "newton, ratio", "physical guidance easier with f_s = f_i (V-A.2 i)",
               ease(v[5.0], v[30.0]), "", above=EASIER_FACTOR,
-              control=(f"{never} vs 30 N", ease(v[F_NEVER], v[30.0]))),
+              control=("no conflict: eq. 6 along the force (1-D), 5 vs 30 N",
+                       ease(va[5.0], va[30.0]))),
         claim("fs5_conflict_ee_error", "f_s = 5 N, push in conflict with T_ee: EE deviation from "
               "the free run while pushed", "errors in the primitive's execution accumulate "
               "(V-A.2 i)", v[5.0]["ee_deviation_m"], "m", above=EE_ERROR_M,
