@@ -36,9 +36,11 @@ not give; it is reported, not claimed.
 Claims, each with its control (which must fail): the elbow is held by its tube (its largest
 excess over its radius is below one wall depth, the depth at which the wall alone adds
 :data:`WALL_FMAX` Fmax: ``acosh(e^2) Fmax / kl``, :func:`wall_depth`); the torso stays inside
-its tube; the tubes cut the elbow's deviation (ratio with / without tubes); control of each:
-the run with no tubes. The hand is not pushed; its deviations against its radii are reported.
-Setting: full 5 s per run, short 4 s. Same claims.
+its tube (control of both: the run with no tubes); the tubes cut the elbow's deviation (ratio
+without / with tubes; control: the same ratio with the elbow's tube widened to 1 m, its wall
+out of the push's reach, the other tubes kept). The hand is not pushed; its deviations
+against its radii are reported.
+Setting: full 5 s per run, short 4 s (four runs). Same claims.
 """
 
 from __future__ import annotations
@@ -68,6 +70,7 @@ ARM_SPREAD_RAD = 0.03  # per-demo posture offset (std) of the arm and head joint
 TORSO_SPREAD_RAD = 0.005  # ... and of the torso joints
 HOLD_NOISE_RAD = 1e-3  # joint noise within a demo
 TEACH = "b_tube_elbow_push.toml"
+WIDE_M = 1.0  # m: an elbow tube whose wall the push never reaches (the cut ratio's control)
 COMPONENTS = (  # (label, frame, "t" | "r", unit)
     ("torso orientation", "torso", "r", "rad"),
     ("elbow position", "r_elbow", "t", "m"),
@@ -78,6 +81,7 @@ RUNS = {  # run name -> tube radius overrides (None: eq. 4's radii)
     "with_tube": None,
     "without_torso_tube": "torso=,inf",
     "control_no_tubes": "torso=,inf;r_elbow=inf;r_hand=inf,inf",
+    "control_wide_elbow_tube": f"r_elbow={WIDE_M!r}",
 }
 PAPER_SCALE = {"torso orientation": "~0.05-0.1 rad", "hand position": "~0.2 m"}
 
@@ -156,7 +160,8 @@ def _curve(series: dict, frame: str, comp: str, what: str = "deviation") -> tupl
 
 
 def run(out_dir: Path, *, short: bool) -> Report:
-    """Three runs (eq. 4's tubes, without the torso tube, without tubes), claims and Fig. 7."""
+    """Four runs (eq. 4's tubes, without the torso tube, without tubes, the elbow's tube out of
+    reach), claims and Fig. 7."""
     from kinteach.experiments.figures_b import tube_errors_figure
 
     clock = CpuClock()
@@ -177,6 +182,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     depth_e = wall_depth("r_elbow", "t")
     off = "no tubes (every delta = inf): control_no_tubes"
     e_on, e_off = stats["with_tube", "elbow position"], stats["control_no_tubes", "elbow position"]
+    e_wide = stats["control_wide_elbow_tube", "elbow position"]
     t_on, t_off = stats["with_tube", "torso orientation"], stats[
         "control_no_tubes", "torso orientation"]  # fmt: skip
     claims = (
@@ -189,7 +195,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
         claim("tubes_cut_elbow_deviation", "the elbow's largest deviation without tubes / "
               f"with them (> {CUT_FACTOR:g})", "tube size as a tool to enable/disable "
               "refinement (VI)", e_off[0] / max(e_on[0], 1e-12), "", above=CUT_FACTOR,
-              control=("the tubes on in both runs (with / with)", 1.0)),
+              control=(f"the elbow's wall out of reach (its radius {WIDE_M:g} m, the other "
+                       "tubes eq. 4's): no tubes / control_wide_elbow_tube",
+                       e_off[0] / max(e_wide[0], 1e-12))),
     )
     fig = "fig7_tube_errors.png"
     curves = {rname: {label: _curve(r["series"], frame, comp)
