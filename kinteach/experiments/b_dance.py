@@ -8,7 +8,8 @@ Pipeline (the files in the folder; ``DIMS`` = :data:`DANCE_FRAMES`' dims)::
     for i in 1 2 3 4:
       kinteach run --robot justin19 --primitive dance.r$i.json --controller tube \\
           --teach-script teach$i.toml --duration D -o teach$i.mcap --json > teach$i.json
-      kinteach refine dance.r$i.json teach$i.mcap --eta 0.8 -o dance.r$((i+1)).json
+      kinteach refine dance.r$i.json teach$i.mcap --eta 0.8 --dims DIMS_i -o dance.r$((i+1)).json
+    kinteach run ... --primitive dance.r1.json -o untaught.mcap     # Fig. 5(a); r5: final.mcap
 
 The observational demonstration is ``kinteach retarget``'s marker control of the synthetic
 dancer (``demos/dance``): the dancer sweeps the right hand in front of the face, the retargeted
@@ -33,7 +34,11 @@ the tube (the coaching area; ~2 cm past the border in the first run, inside it a
 each refinement widens the corrected states' tube (the mix of old and new motion), so the next
 pull goes further: [Lee2011] IV-D's "iteratively enlarge the size of the tube". (An earlier
 teacher pulled with up to :data:`HARD_MAX_N` N, ~7-10 cm past the wall: the control of the
-``teacher_inside_tube`` claim.)
+``teacher_inside_tube`` claim.) [Lee2011] VI's teacher also "rotat[ed] the torso, and
+position[ed] the left hand away from its mobile base": in taught run :data:`TORSO_STEP` the
+other hand pushes the torso's left side back (:data:`TORSO_PUSH_N` N at :data:`TORSO_POINT`,
+7.5 N m about the yaw axis, above the torso's Fmax = 3 N m, so it turns to its tube's wall),
+in taught run :data:`LEFT_STEP` it guides the left hand by :data:`LEFT_OFFSET`.
 
 **Refinement**: ``refine`` with the run log (every frame's motion, ``read_run_demo(...,
 primitive=P)``) and its interaction mask (the correction window, the hull of the samples in
@@ -42,18 +47,23 @@ weight of the taught run; with four steps and the hand following ~2/3 of each pu
 under 3 cm; [Lee2011] does not give its value). States whose time support lies outside the
 window keep their parameters exactly (docs/design.md 4.3).
 
-The refinements update the right hand's dims only (``refine --dims r_hand``, :data:`REFINED`).
+Each refinement updates the dims of the frames corrected in its run only (``refine --dims``,
+:func:`refined_dims`: ``r_hand``; ``r_hand,torso`` after run 2; ``r_hand,l_hand`` after run 3).
 
 Claims, each with a control on the same taught runs (which must fail): (1) the generated hand
 height reaches the intended height (residual of the mean height over :data:`EVAL_SPAN_S` < 3 cm;
 control: eta = 0); the teacher keeps the hand within :data:`EXCESS_M` of its tube border
 (control: the :data:`HARD_MAX_N` N hand, taught run 1 again); the first refinement widens the
-hand's tube by :data:`ENLARGE_FACTOR` (control: eta = 0); (2) frames outside ``--dims`` keep
+hand's tube by :data:`ENLARGE_FACTOR` (control: the same refinement from a run without the
+teacher); the torso turns by > :data:`TORSO_MIN_RAD` and the left hand moves by
+> :data:`LEFT_SHARE` of the teacher's offset (control of both: ``--dims r_hand`` in every step,
+the correction not selected); (2) frames outside ``--dims`` keep
 their motion (within :data:`UNCHANGED_M`) and (3) their tubes (no radius falls by more than
 :data:`TUBE_KEEP_TOL`; control of both: no ``--dims``); (4) outside the union of the
 correction windows (by :data:`WINDOW_MARGIN_S`) no dim's tube radius falls by more than
-:data:`TUBE_TOL` (control: ``--window all``). ``short`` changes nothing: the shipped dance is
-9 s, five runs cost ~5 x (IK + 9 s at the tube loop's rate).
+:data:`TUBE_TOL` (control: ``--window all``). Fig. 6: the hand height per revision; Fig. 5:
+snapshots (rows: r1 without a teacher, taught run 1, r5 without a teacher). ``short`` changes
+nothing: the shipped dance is 9 s, seven runs cost ~7 x (IK + 9 s at the tube loop's rate).
 """
 
 from __future__ import annotations
@@ -68,7 +78,8 @@ from kinteach.experiments.common import PAPER_NOTE, PAPER_SETTINGS, CpuClock, re
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-dance"
-TITLE = "retargeted dance: right hand pulled down to face height in four taught runs (tube)"
+TITLE = ("retargeted dance refined in four taught runs: right hand down to face height, torso "
+         "turned, left hand moved (tube)")
 PAPER = "seed 001 VI, Figs. 5-6"
 
 ROBOT = "justin19"
@@ -95,8 +106,20 @@ UNTOUCHED_TUBE_SHARE = 1.0  # untouched frames' change / their r1 tube radius: i
 WINDOW_MARGIN_S = 0.5  # s: "outside the correction windows" keeps this distance from them
 TUBE_TOL = 0.01  # tube radius (m or rad per dim) may fall this much outside the windows
 BLEND = "smooth"  # compact blend (the notes: why)
-SNAPSHOT_TIMES_S = (1.0, 3.0, 5.0, 7.0)  # s, Fig. 5-style frames of the last taught run
-REFINED = (HAND,)  # refine --dims: the frame the teacher corrects ([Lee2011] IV-D)
+REFINED = (HAND,)  # refine --dims in every step: the right hand, corrected in every run
+TORSO_STEP, LEFT_STEP = 2, 3  # the taught runs in which the teacher also turns the torso / ...
+# ... positions the left hand ([Lee2011] VI: "pulling the right hand down, rotating the torso,
+# and positioning the left hand away from its mobile base")
+TORSO_POINT = (0.0, 0.3, 0.0)  # m in torso_link_3 (its y is world y): the left shoulder's side
+TORSO_PUSH = (-1.0, 0.0, 0.0)  # world: push the left side back -> the torso turns about +z
+TORSO_STOP_S = 6.5  # s: the push's 2 Hz filtered step falls below f_i before TEACH_STOP_S
+TORSO_PUSH_N = 25.0  # N: 7.5 N m about the yaw axis, above the torso's Fmax = 3 N m (Table II)
+LEFT_OFFSET = (0.0, 0.08, 0.08)  # m: the left hand out and up, away from the base
+TORSO_MIN_RAD = 0.02  # rad: the refined torso turns at least this much over the span
+LEFT_SHARE = 0.25  # the refined left hand moves at least this share of the teacher's offset
+SNAPSHOT_CAMERA = {"azimuth": 200.0, "elevation": -15.0, "distance": 2.8,
+                   "lookat": (0.5, 0.0, 1.25)}  # deg, deg, m, m: the whole upper body
+SNAPSHOT_ROWS_S = (2.0, 5.0)  # s, Fig. 5's times: (a) r1 untaught, (b) taught run 1, (c) r5
 UNCHANGED_M = 0.02  # m or rad: frames outside --dims keep their motion within 2 cm (notes)
 TUBE_KEEP_TOL = 0.05  # m or rad: untouched dims' tube radii may fall this much (notes)
 HEAD_POINT = (0.02, 0.0, 0.1)  # m, the head marker's robot point (retarget mapping, head_link_2)
@@ -132,9 +155,18 @@ def intended_height(obs_path: Path, markers_path: Path, duration: float) -> floa
     return float(np.mean(z) + np.mean(dancer[up]))
 
 
+def refined_dims(i: int) -> tuple[str, ...]:
+    """``refine --dims`` of step i: the frames the teacher corrected in taught run i."""
+    return REFINED + (("torso",) if i == TORSO_STEP else ()) + (
+        ("l_hand",) if i == LEFT_STEP else ())
+
+
 def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
-    """The i-th teacher: a guide on the right hand toward its reference shifted down by dz."""
-    return (
+    """The i-th teacher: a guide on the right hand toward its reference shifted down by dz; in
+    run :data:`TORSO_STEP` a push that turns the torso, in run :data:`LEFT_STEP` a guide that
+    moves the left hand by :data:`LEFT_OFFSET`."""
+    fmt = ", ".join
+    text = (
         f'name = "b-dance teacher {i}: pull the right hand down by {dz * 100:.1f} cm"\n\n'
         "[[guide]]\n"
         f'frame = "{HAND}"\n'
@@ -146,6 +178,49 @@ def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
         f"max_force = {max_force}          # N\n"
         f"ramp = {GUIDE_RAMP_S}                # s\n"
     )
+    if i == TORSO_STEP:
+        text += (
+            "\n# the other hand turns the torso: the left side pushed back\n"
+            "[[force]]\n"
+            'frame = "torso"\n'
+            f"point = [{fmt(repr(v) for v in TORSO_POINT)}]   # m, in the frame\n"
+            f"start = {TEACH_START_S}\n"
+            f"stop = {TORSO_STOP_S}   # s: the filtered push has faded by the hand's stop\n"
+            f"direction = [{fmt(repr(v) for v in TORSO_PUSH)}]   # world\n"
+            f"magnitude = {TORSO_PUSH_N}   # N\n"
+            'profile = "step"\n'
+            "filter = { order = 2, cutoff_hz = 2.0 }\n"
+        )
+    if i == LEFT_STEP:
+        text += (
+            "\n# the other hand moves the left hand away from the mobile base\n"
+            "[[guide]]\n"
+            'frame = "l_hand"\n'
+            f"start = {TEACH_START_S}\n"
+            f"stop = {TEACH_STOP_S}\n"
+            f"offset = [{fmt(repr(v) for v in LEFT_OFFSET)}]   # m\n"
+            f"stiffness = {GUIDE_STIFFNESS}\n"
+            f"damping = {GUIDE_DAMPING}\n"
+            f"max_force = {max_force}\n"
+            f"ramp = {GUIDE_RAMP_S}\n"
+        )
+    return text
+
+
+def span_shift(prim: Any, g0: Any, g1: Any, frame: str, comp: str, u: Any = None) -> float:
+    """Mean over ``EVAL_SPAN_S`` of the generated change g0 -> g1 of ``frame``'s position
+    (``comp = "t"``, m) or rotation vector (``"r"``, rad): its norm, or its component along the
+    unit vector ``u`` (3,)."""
+    from kinteach.primitive.frames import split_frames
+
+    pos, rot = split_frames(prim)[frame]
+    idx = list(pos if comp == "t" else rot)
+    n = min(len(g0.t), len(g1.t))
+    span = (g0.t[:n] >= EVAL_SPAN_S[0]) & (g0.t[:n] <= EVAL_SPAN_S[1])
+    d = g1.mean[:n, idx][span] - g0.mean[:n, idx][span]  # (S, 3)
+    if u is None:
+        return float(np.mean(np.linalg.norm(d, axis=1)))
+    return float(np.mean(d @ (np.asarray(u, dtype=float) / np.linalg.norm(u))))
 
 
 def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None,
@@ -249,7 +324,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     from kinteach.demo.readers import read_demo
     from kinteach.experiments.figures_b import dance_heights_figure
     from kinteach.hmm import generate
-    from kinteach.primitive import load_primitive, save_primitive
+    from kinteach.primitive import save_primitive
     from kinteach.primitive.frames import frame_dims
     from kinteach.primitive.ops import learn_primitive
     from kinteach.record import read_run_demo
@@ -281,7 +356,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         inside.append(((summary.get("tube") or {}).get(HAND) or {}).get("inside_share"))
         demo = read_run_demo(log, primitive=prims[-1])
         demos.append(demo)
-        new, rep = refine_step(prims[-1], demo, eta=ETA, dims=REFINED,
+        new, rep = refine_step(prims[-1], demo, eta=ETA, dims=refined_dims(i),
                                out_path=out_dir / f"dance.r{i + 1}.json")
         windows.append(tuple(rep.window) if rep.window else (0.0, gen_s))
         training.append((demo.t - demo.t[0], demo.data[:, prim.dims.index(f"{HAND}.z")]))
@@ -291,16 +366,19 @@ def run(out_dir: Path, *, short: bool) -> Report:
     residuals = [abs(h - z_star) for h in heights]
 
     # controls, on the same taught runs: eta = 0; every dim refined (no --dims); every state
-    # refined (--window all)
-    def chain(tag: str, **kw: Any) -> tuple[Any, Any]:
+    # refined (--window all); the right hand's dims only (the torso and left-hand corrections
+    # not selected)
+    def chain(tag: str, dims: Any = refined_dims, **kw: Any) -> tuple[Any, Any]:
         p = prim
-        for i, demo in enumerate(demos, start=2):
-            p = refine_step(p, demo, out_path=out_dir / f"{tag}.r{i}.json", **kw)[0]
+        for i, demo in enumerate(demos, start=1):
+            p = refine_step(p, demo, out_path=out_dir / f"{tag}.r{i + 1}.json",
+                            dims=dims(i) if dims else None, **kw)[0]  # fmt: skip
         return p, generate(p.model)
 
-    c_eta, g_eta = chain("control_eta0", eta=0.0, dims=REFINED)
-    c_dims, g_dims = chain("control_alldims", eta=ETA)
-    c_win, g_win = chain("control_nowindow", eta=ETA, dims=REFINED, window="all")
+    c_eta, g_eta = chain("control_eta0", eta=0.0)
+    c_dims, g_dims = chain("control_alldims", dims=None, eta=ETA)
+    c_win, g_win = chain("control_nowindow", eta=ETA, window="all")
+    c_hand, g_hand = chain("control_handonly", dims=lambda i: REFINED, eta=ETA)
     c_residual = abs(mean_height(c_eta, g_eta) - z_star)
     # the teacher inside the tube: run 1 again with a hand that pulls past the wall
     hard = out_dir / "control_hard_teach1.toml"
@@ -309,15 +387,29 @@ def run(out_dir: Path, *, short: bool) -> Report:
                            float(trajs[0].t[-1]))
     excess = max(hand_excess(out_dir / f"teach{i}.mcap") for i in range(1, N_STEPS + 1))
     c_excess = hand_excess(hard_log)
-    enlarge = hand_radius(prims[1], trajs[1]) / hand_radius(prims[0], trajs[0])
-    c_eta1 = load_primitive(out_dir / "control_eta0.r2.json")
-    c_enlarge = hand_radius(c_eta1, generate(c_eta1.model)) / hand_radius(prims[0], trajs[0])
-
+    # the tube widens because the teacher moved the hand: the same first refinement (window,
+    # eta, dims) from a run of r1 without the teacher (Fig. 5(a)'s run)
+    untaught_log, _ = run_tube(out_dir, "untaught", out_dir / "dance.r1.json", None,
+                               float(trajs[0].t[-1]))
+    c_new1, _ = refine_step(prim, read_run_demo(untaught_log, primitive=prim), eta=ETA,
+                            dims=REFINED, window=windows[0],
+                            out_path=out_dir / "control_untaught.r2.json")  # fmt: skip
+    r1_radius = hand_radius(prims[0], trajs[0])
+    enlarge = hand_radius(prims[1], trajs[1]) / r1_radius
+    c_enlarge = hand_radius(c_new1, generate(c_new1.model)) / r1_radius
+    final_log, _ = run_tube(out_dir, "final", out_dir / f"dance.r{N_STEPS + 1}.json", None,
+                            float(trajs[-1].t[-1]))
     g0, gN = trajs[0], trajs[-1]
     changes = frame_changes(prims[0], g0, prims[-1], gN)
     c_changes = frame_changes(prims[0], g0, c_dims, g_dims)
-    untouched_frames = [f for f in changes if f not in REFINED]
-    untouched_dims = [k for k, d in enumerate(prim.dims) if d.split(".")[0] not in REFINED]
+    corrected = sorted({f for i in range(1, N_STEPS + 1) for f in refined_dims(i)})
+    untouched_frames = [f for f in changes if f not in corrected]
+    untouched_dims = [k for k, d in enumerate(prim.dims) if d.split(".")[0] not in corrected]
+    torso_turn = span_shift(prim, g0, gN, "torso", "r")
+    c_torso_turn = span_shift(prim, g0, g_hand, "torso", "r")
+    off_norm = float(np.linalg.norm(LEFT_OFFSET))
+    left_share = span_shift(prim, g0, gN, "l_hand", "t", LEFT_OFFSET) / off_norm
+    c_left_share = span_shift(prim, g0, g_hand, "l_hand", "t", LEFT_OFFSET) / off_norm
 
     def shrink_outside(g: Any) -> float:
         n = min(len(g0.t), len(g.t))
@@ -332,6 +424,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     worst_change = max(changes[f] for f in untouched_frames)
     c_worst_change = max(c_changes[f] for f in untouched_frames)
     off_dims = "no --dims: every dim of the corrected states refined (control_alldims.r5)"
+    hand_only = "--dims r_hand in every step: the correction not selected (control_handonly.r5)"
     claims = (
         claim("hand_height_residual", f"mean generated right-hand height over {EVAL_SPAN_S} s "
               f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
@@ -346,9 +439,19 @@ def run(out_dir: Path, *, short: bool) -> Report:
         claim("tube_enlarged", "the first refinement widens the right hand's tube: mean "
               f"radius over {EVAL_SPAN_S} s, r2 / r1", "iteratively enlarge the size of the "
               "tube (IV-D)", enlarge, "", above=ENLARGE_FACTOR,
-              control=("eta = 0 (no refinement)", c_enlarge)),
+              control=("no teacher: the same refinement from a run of r1 without the hand",
+                       c_enlarge)),
+        claim("torso_turned", f"the torso turned by the teacher in taught run {TORSO_STEP}: "
+              f"mean generated torso rotation change r1 -> r5 over {EVAL_SPAN_S} s",
+              "the teacher refined the torso's rotation (VI)", torso_turn, "rad",
+              above=TORSO_MIN_RAD, control=(hand_only, c_torso_turn)),
+        claim("left_hand_moved", f"the left hand moved by the teacher in taught run "
+              f"{LEFT_STEP}: mean generated change r1 -> r5 over {EVAL_SPAN_S} s along the "
+              f"teacher's offset, share of its {off_norm * 100:.1f} cm",
+              "the left hand positioned away from the mobile base (VI)", left_share, "",
+              above=LEFT_SHARE, control=(hand_only, c_left_share)),
         claim("untouched_frames_unchanged", "largest change r1 -> r5 of the generated motion of "
-              f"any frame other than {', '.join(REFINED)} (m, or rad for orientation-only "
+              f"any frame other than {', '.join(corrected)} (m, or rad for orientation-only "
               "frames)", "only newly corrected motion elements are updated (IV-D)",
               worst_change, "m|rad", below=UNCHANGED_M, control=(off_dims, c_worst_change)),
         claim("untouched_tubes_kept", "largest decrease r1 -> r5 of any untouched dim's tube "
@@ -367,13 +470,21 @@ def run(out_dir: Path, *, short: bool) -> Report:
                          out_dir / fig, intended=z_star, windows=windows)
     figs = [fig]
     snap_note = ""
-    try:  # Fig. 5-style: the last taught run at chosen times (kinteach.render, MUJOCO_GL=egl)
-        from kinteach.render import write_snapshots
+    try:  # Fig. 5: (a) r1 without a teacher, (b) taught run 1, (c) r5 (kinteach.render)
+        from kinteach.render import render_snapshots
+        from kinteach.render.camera import Camera
+        from kinteach.render.video import write_png
 
-        write_snapshots(out_dir / f"teach{N_STEPS}.mcap", out_dir / "fig5_snapshots.png",
-                        SNAPSHOT_TIMES_S, force=True)  # fmt: skip
+        cam = Camera(**SNAPSHOT_CAMERA)  # one view for the three rows
+        rows = [render_snapshots(log, SNAPSHOT_ROWS_S, camera=cam)
+                for log in (untaught_log, out_dir / "teach1.mcap", final_log)]  # fmt: skip
+        w = min(x.shape[1] for x in rows)
+        write_png(out_dir / "fig5_snapshots.png", np.vstack([x[:, :w] for x in rows]),
+                  force=True)  # fmt: skip
         figs.append("fig5_snapshots.png")
-        snap_note = f"fig5_snapshots.png: taught run {N_STEPS} at {list(SNAPSHOT_TIMES_S)} s"
+        snap_note = ("fig5_snapshots.png, rows as Fig. 5: (a) dance.r1 without a teacher, (b) "
+                     "taught run 1, (c) dance.r5 without a teacher, each at "
+                     f"{list(SNAPSHOT_ROWS_S)} s")
     except Exception as e:  # noqa: BLE001 - the snapshots are optional (offscreen GL may lack)
         snap_note = f"snapshots skipped: {type(e).__name__}: {e}"
     notes = (
@@ -387,9 +498,16 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "their tubes by ~2 cm; with eq. 1 as printed, whose responsibilities reach every instant, "
         "2.1 cm and 4.5 cm. Without --dims (the control): 14.5 cm and 15.6 cm",
         f"intended height z* = {z_star:.4f} m (robot head centre + the dancer's hand-to-head "
-        f"offset, mean over the raised span); eta = {ETA}; refined dims: the {', '.join(REFINED)} "
-        f"frame (--dims); guide {GUIDE_STIFFNESS:g} N/m, <= {GUIDE_MAX_N:g} N, "
-        f"{TEACH_START_S:g}-{TEACH_STOP_S:g} s",
+        f"offset, mean over the raised span); eta = {ETA}; refined dims (--dims) per step: "
+        + "; ".join(",".join(refined_dims(i)) for i in range(1, N_STEPS + 1))
+        + f"; guide {GUIDE_STIFFNESS:g} N/m, <= {GUIDE_MAX_N:g} N, "
+        f"{TEACH_START_S:g}-{TEACH_STOP_S:g} s; torso: {TORSO_PUSH_N:g} N at "
+        f"{list(TORSO_POINT)} m of torso_link_3 along {list(TORSO_PUSH)} in run {TORSO_STEP}; "
+        f"left hand: a guide by {list(LEFT_OFFSET)} m in run {LEFT_STEP}",
+        f"torso rotation change r1 -> r5 over the span {torso_turn:.4f} rad (control "
+        f"{c_torso_turn:.4f}); left hand along the offset {left_share * off_norm * 100:.1f} cm "
+        f"(control {c_left_share * off_norm * 100:.1f} cm); the first refinement's hand tube "
+        f"ratio {enlarge:.3f}, from the untaught run {c_enlarge:.3f}",
         "mean hand height per revision r1..r5: " + ", ".join(f"{h:.4f} m" for h in heights),
         "residual per revision r1..r5: " + ", ".join(f"{r * 100:.1f} cm" for r in residuals),
         "teacher's pull per step: " + ", ".join(f"{d * 100:.1f} cm" for d in pulls),
@@ -403,8 +521,6 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "mean r_hand tube radius over the span per revision r1..r5: "
         + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs,
                                                                       strict=True)),
-        "not done (issue 14 item 7): the paper's corrections of the torso's rotation and the "
-        "left hand",
         f"cpu {clock.elapsed:.1f} s",
     )
     return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), notes,
