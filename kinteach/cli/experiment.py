@@ -61,7 +61,7 @@ def run_cmd(name, out_dir, short, force, as_json):
     from pathlib import Path
 
     from kinteach.errors import GateError, InputError
-    from kinteach.experiments import available
+    from kinteach.experiments import available, run_experiment
     from kinteach.experiments.report import write_report
 
     exps = available()
@@ -71,7 +71,7 @@ def run_cmd(name, out_dir, short, force, as_json):
     if out.exists() and any(out.iterdir()) and not force:
         raise InputError("folder exists and is not empty; pass --force to write into it", path=out)
     out.mkdir(parents=True, exist_ok=True)
-    report = exps[name].run(out, short=short)
+    report = run_experiment(name, out, short=short)
     md, _ = write_report(report, out)
     if as_json:
         from kinteach.experiments.report import report_document

@@ -215,6 +215,14 @@ def _one_line(result, output: str) -> str:  # noqa: ANN001
     "compliant, until the teacher has moved the end effector there and let go.",
 )
 @click.option(
+    "--method",
+    type=click.Choice(["continuous", "duration"]),
+    default="continuous",
+    show_default=True,
+    help="Generation of the reference, as `kinteach generate --method`: continuous ([Lee2011] "
+    "IV-B) or duration ([Saveriano2015] III-A; single-frame primitives).",
+)
+@click.option(
     "--nullspace-demo-out",
     type=click.Path(dir_okay=False),
     default=None,
@@ -254,6 +262,7 @@ def run(
     ttc_settling,
     interaction,
     wait_for_touch,
+    method,
     nullspace_demo_out,
     frame_demo_pairs,
     force,
@@ -325,6 +334,7 @@ def run(
             duration=duration,
             log_rate=log_rate,
             controller_options=options,
+            method=method,
         )
     except ValueError as e:  # an out-of-range --duration or --log-rate
         raise InputError(_flag_message(str(e))) from None

@@ -11,7 +11,9 @@ Experiments use the same library calls and files as the CLI.
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 # name -> module; imported only when listed or run.
 EXPERIMENTS: dict[str, str] = {
@@ -35,3 +37,14 @@ def available() -> dict[str, ModuleType]:
             if e.name != module:
                 raise
     return out
+
+
+def run_experiment(name: str, out_dir: Path, *, short: bool) -> Any:
+    """Run experiment ``name`` into ``out_dir``; its ``Report`` with ``runs``: the generation
+    method and time axes of every run it logged (``common.run_generation``)."""
+    from dataclasses import replace
+
+    from kinteach.experiments.common import run_generation
+
+    report = available()[name].run(out_dir, short=short)
+    return replace(report, runs=run_generation(out_dir))

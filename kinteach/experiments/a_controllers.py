@@ -142,8 +142,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
         ]
     fig = "fig6_controllers.png"
     errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
-    notes = [PAPER_NOTE, "generation: the continuous method on raw time ([Lee2011] IV-B, eq. 1 "
-             "as printed) for every run's reference (the simulator generates no other)"] + [
+    notes = [PAPER_NOTE, "generation: seed 000's duration method on raw time ([Saveriano2015] "
+             "III-A, eq. 1 as printed; kinteach run --method duration) for every run's "
+             "reference"] + [
         f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
         f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
     ]

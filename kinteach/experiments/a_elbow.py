@@ -75,6 +75,7 @@ SNAPSHOT_S = 9.0  # s: Fig. 5's snapshots (the ball is hit at ~8 s before teachi
 CHANGED_M = 0.005  # m: a refinement "changes the elbow primitive" by at least this much
 COLLISION_TOL_M = 1e-4  # m, kinteach.sim.clearance: closer than this is a collision
 BLEND = "smooth"  # the elbow primitive's blend (GENERATION_NOTE)
+METHOD = "continuous"  # the runs' generation (GENERATION_NOTE: why not seed 000's duration)
 TREMOR = (4.0, 6.0)  # N, Hz: the fluctuation of the teacher's push (common.push_script)
 PRIORITY_OFF = {"f_s": 5.0, "interaction": "full"}  # T_ic first at once, eq. 6 in 3-D
 PRIORITY_OFF_TEXT = "T_ee's priority off: f_s = f_i = 5 N (T_ic first), eq. 6 read in 3-D"
@@ -83,7 +84,11 @@ GENERATION_NOTE = (
     "primitive with kinteach's smooth blend (with eq. 1 the split state's Gaussian "
     "responsibilities reach before the window: elbow.r2 departed from elbow.r1 at 5.17 s, "
     "before the 5.54 s touch); generation: the continuous method on raw time ([Lee2011] "
-    "IV-B) for the runs and the claims (the simulator generates no other)"
+    "IV-B) for the runs and the claims, not seed 000's duration method: its expected stays "
+    "1 / (1 - a_ii) make the elbow primitive (learned from one 13.4 s taught run) 15.4 s long "
+    "against the pick primitive's 12.4 s, and with it the autonomous run's EE error reached "
+    "2.7 mm (against 0.3 mm) and the ball clearance 58 mm (against 134 mm; measured, short "
+    "setting)"
 )
 
 
@@ -99,12 +104,12 @@ def _taught_error(s) -> float:  # noqa: ANN001 - RunSeries
 
 def _changes(prims) -> list[float]:  # noqa: ANN001
     """max_t ||g_{i+1}(t) - g_i(t)|| [m] of the generated elbow motion, per refinement."""
-    g = [generated(p, dt=0.001) for p in prims]
+    g = [generated(p, dt=0.001, method=METHOD) for p in prims]
     return [max_distance(a.mean, b.mean) for a, b in zip(g, g[1:], strict=False)]
 
 
 def _before(a, b, t_end: float) -> float:  # noqa: ANN001
-    g1, g3 = generated(a, dt=0.001), generated(b, dt=0.001)
+    g1, g3 = generated(a, dt=0.001, method=METHOD), generated(b, dt=0.001, method=METHOD)
     n = min(len(g1.t), len(g3.t))
     pre = g1.t[:n] < t_end
     return float(np.max(np.linalg.norm(g1.mean[:n][pre] - g3.mean[:n][pre], axis=1)))
@@ -131,7 +136,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     clock = CpuClock()
     _, prim_path, _, _ = learn_pick(out_dir)
     scene = shipped("teach", SCENE)
-    common = {"primitive": prim_path, "controller": "ttc", "scene": scene}
+    common = {"primitive": prim_path, "controller": "ttc", "scene": scene, "method": METHOD}
     before = run_logged(out_dir, "before", **common)
     s_before = read_series(before.log)
     runs = [("before teaching", s_before)]

@@ -72,9 +72,10 @@ ONSET_EARLY_S = 0.05  # s: the correction may not start earlier than this before
 ONSET_LATE_S = 0.5  # s: ... nor later than this after it (not at the next state boundary)
 GENERATION_NOTE = (
     "settings: raw time (the paper's) and kinteach's smooth blend instead of eq. 1 as printed; "
-    "generation: the continuous method (forward-backward responsibilities on raw time, "
-    "[Lee2011] IV-B) for the runs' reference and the claims (the simulator generates no other; "
-    "seed 000's duration method is not run here). Why the smooth blend: the refinement splits "
+    "generation: seed 000's duration method ([Saveriano2015] III-A, kinteach run --method "
+    "duration) for the runs' reference and the claims; refine generates the old motion it "
+    "mixes with the taught run by the continuous method (refine has no --method). Why the "
+    "smooth blend: the refinement splits "
     "the state acting at the touch (kinteach.hmm.segments); with eq. 1's Gaussian "
     "responsibilities the new state's weight is never zero and is centred near the old one's "
     "mean, so the first refinement left the motion unchanged until 0.63 s after the touch and "

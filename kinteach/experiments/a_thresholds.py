@@ -192,8 +192,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
     e_free = s_free.error("ee")
     notes = [
         PAPER_NOTE,
-        "generation: the continuous method on raw time ([Lee2011] IV-B, eq. 1 as printed) for "
-        "the runs' reference (the simulator generates no other)",
+        "generation: seed 000's duration method on raw time ([Saveriano2015] III-A, eq. 1 as "
+        "printed; kinteach run --method duration) for the runs' reference",
         f"push {PUSH_N:g} N at {list(CONTACT_POINT)} m in link_4, direction "
         f"{np.round(d, 4).tolist()} (self-motion {np.round(d_self, 4).tolist()}, "
         f"{GENERIC_ANGLE_DEG:g} deg off), {PUSH_S[0]:g}-{PUSH_S[1]:g} s",

@@ -44,6 +44,9 @@ PAPER_NOTE = (
     "settings; kinteach's defaults are aligned time and the smooth blend)"
 )
 TTC_MODULE = "kinteach.control.ttc_controller"
+#: [Saveriano2015] III-A: seed 000 generates its references with the duration-based method
+#: (docs/design.md 4.2); the a-* runs do too (``kinteach run --method duration``).
+PAPER_METHOD = "duration"
 
 
 def shipped(folder: str, name: str) -> Path:
@@ -127,8 +130,10 @@ def run_logged(
     nullspace: Any = None,
     duration: float | None = None,
     controller_options: Mapping[str, Any] | None = None,
+    method: str = PAPER_METHOD,
 ) -> RunFiles:
-    """``kinteach run ... -o NAME.mcap --demo-out NAME.csv --json > NAME.json`` in ``out_dir``."""
+    """``kinteach run ... --method METHOD -o NAME.mcap --demo-out NAME.csv --json > NAME.json``
+    in ``out_dir`` (``method``: the reference's generation, seed 000's by default)."""
     from kinteach.record import RunLogWriter
     from kinteach.sim.config import RunConfig
     from kinteach.sim.loop import simulate
@@ -144,6 +149,7 @@ def run_logged(
         scene=scene,
         duration=duration,
         controller_options=dict(controller_options or {}),
+        method=method,
     )
     setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
@@ -177,11 +183,27 @@ def refine_step(
     return new, rep
 
 
-def generated(prim: Any, dt: float | None = None) -> Any:
-    """The primitive's generated trajectory (continuous method)."""
+def generated(prim: Any, dt: float | None = None, method: str = PAPER_METHOD) -> Any:
+    """The primitive's generated trajectory (seed 000's duration method by default, as the
+    runs' references)."""
     from kinteach.hmm import generate
 
-    return generate(prim.model, dt=dt)
+    return generate(prim.model, dt=dt, method=method)
+
+
+def run_generation(out_dir: Path) -> dict[str, dict[str, Any]]:
+    """Per run log in ``out_dir`` (by name): the generation method of its references and the
+    time axis of each primitive it ran (``{frame: axis}``), read from the log's metadata."""
+    from kinteach.record import RunLog
+
+    out = {}
+    for log in sorted(Path(out_dir).glob("*.mcap")):
+        cfg = json.loads(RunLog.open(log).metadata.get("config", "{}"))
+        out[log.stem] = {
+            "method": cfg.get("method", "continuous"),
+            "time_axis": {p["frame"]: p.get("time_axis", "raw") for p in cfg.get("primitives", [])},
+        }
+    return out
 
 
 @dataclass(frozen=True, slots=True)

@@ -24,6 +24,15 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
+def runs_summary(runs: dict) -> str:
+    """``method, axis: run, run; ...``: the report's runs grouped by generation and time axis."""
+    groups: dict[str, list[str]] = {}
+    for name, g in runs.items():
+        axes = "/".join(sorted(set(g["time_axis"].values()))) or "-"
+        groups.setdefault(f"{g['method']}, {axes} time", []).append(name)
+    return "; ".join(f"{k}: {', '.join(v)}" for k, v in groups.items())
+
+
 def experiment_section(r: Report, figure_dir: str) -> list[str]:
     """The page's section of one report (``figure_dir``: the figures' folder, relative)."""
     lines = [
@@ -47,6 +56,8 @@ def experiment_section(r: Report, figure_dir: str) -> list[str]:
             f"| {_cell(c.statement)} ({'holds' if c.passed else 'FAILS'}) | {_cell(c.paper)} | "
             f"{c.measured:.4g} {c.unit} | {_cell(c.criterion)} | {ctrl} |"
         )
+    if r.runs:
+        lines += ["", "Runs (generation of the reference; time axis): " + runs_summary(r.runs)]
     if r.figures:
         lines += [""] + [f"![{f}]({figure_dir}/{f})" for f in r.figures]
     if r.notes:
@@ -81,17 +92,17 @@ def experiments_page(reports: Sequence[Report], figure_root: str = "experiments"
 
 def build(out_dir: Path, page: Path, names: Sequence[str] | None = None) -> list[Report]:
     """Run the experiments (full setting) into ``out_dir``, write ``page`` and its figures."""
-    from kinteach.experiments import available
+    from kinteach.experiments import available, run_experiment
     from kinteach.experiments.report import write_report
     from kinteach.fileio import atomic_write
 
     reports = []
-    for name, module in available().items():
+    for name in available():
         if names and name not in names:
             continue
         d = out_dir / name
         d.mkdir(parents=True, exist_ok=True)
-        r = module.run(d, short=False)
+        r = run_experiment(name, d, short=False)
         write_report(r, d)
         fig_dir = page.parent / page.stem / name
         fig_dir.mkdir(parents=True, exist_ok=True)

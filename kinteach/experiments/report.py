@@ -75,6 +75,9 @@ class Report:
     figures: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     series: dict = field(default_factory=dict)
+    runs: dict = field(default_factory=dict)
+    """Per run log of the folder: ``{"method": generation, "time_axis": {frame: axis}}``
+    (:func:`kinteach.experiments.common.run_generation`)."""
 
     @property
     def passed(self) -> bool:
@@ -140,6 +143,11 @@ def report_markdown(r: Report) -> str:
             f"| {c.statement} | {c.paper} | {c.measured:.4g} {c.unit} | {c.criterion} | "
             f"{'yes' if c.passed else 'NO'} | {ctrl} |"
         )
+    if r.runs:
+        lines += ["", "## Runs", "", "| run | generation | time axis |", "| --- | --- | --- |"]
+        lines += [f"| {n} | {g['method']} | "
+                  + ", ".join(f"{f}: {a}" for f, a in g["time_axis"].items()) + " |"
+                  for n, g in r.runs.items()]  # fmt: skip
     if r.figures:
         lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in r.figures]
     if r.notes:

@@ -18,6 +18,7 @@ MAX_LOGGED_SAMPLES = 5e6  # duration x log_rate: ~14 h at 100 Hz, a log of about
 SETTLE_S = 1.0  # default duration = the primitive's generated duration + this settling time
 
 STATUSES = ("ok", "diverged", "interrupted")
+METHODS = ("continuous", "duration")  # generation of the reference (docs/design.md 4.2)
 
 PathOrObject = Any  # a path (str | PathLike) or an already loaded object (Primitive, ...)
 
@@ -42,6 +43,9 @@ class RunConfig:
         log_rate: rate of the logged topics [Hz]; must divide 1/dt.
         f_interaction: interaction threshold f_i [N] on the applied force norm at a frame.
         seed: seed of any randomness (none of the current components draw random numbers).
+        method: how a primitive becomes its frame's reference (docs/design.md 4.2), as
+            ``kinteach generate --method``: ``continuous`` ([Lee2011] IV-B) or ``duration``
+            ([Saveriano2015] III-A; single-frame primitives).
     """
 
     robot: str | os.PathLike[str]
@@ -58,12 +62,15 @@ class RunConfig:
     log_rate: float = LOG_RATE_HZ
     f_interaction: float = F_INTERACTION_N
     seed: int = 0
+    method: str = "continuous"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "frames", MappingProxyType(dict(self.frames)))
         object.__setattr__(
             self, "controller_options", MappingProxyType(dict(self.controller_options))
         )
+        if self.method not in METHODS:
+            raise ValueError(f"RunConfig.method must be one of {METHODS}, got {self.method!r}")
         if not (math.isfinite(self.dt) and 0.0 < self.dt <= 0.01):
             raise ValueError(f"RunConfig.dt must be in (0, 0.01] s, got {self.dt}")
         if self.duration is not None and not (

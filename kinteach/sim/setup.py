@@ -111,13 +111,13 @@ def smooth_reference(
     return gaussian_filter1d(X, sigma_s / dt, axis=0, mode="nearest")
 
 
-def _reference(prim: Any, dt: float) -> tuple[Any, float]:
-    """The primitive's generated mean (continuous method), smoothed (``REFERENCE_SMOOTHING_S``),
-    as a reference on the dt grid."""
+def _reference(prim: Any, dt: float, method: str = "continuous") -> tuple[Any, float]:
+    """The primitive's generated mean (``method``: continuous or duration, docs/design.md 4.2),
+    smoothed (``REFERENCE_SMOOTHING_S``), as a reference on the dt grid."""
     from kinteach.control.reference import CartesianReference
     from kinteach.hmm import generate
 
-    traj = generate(prim.model, dt=dt)
+    traj = generate(prim.model, dt=dt, method=method)
     t = np.asarray(traj.t, dtype=float)  # (T,)
     X = np.asarray(traj.mean, dtype=float)  # (T, 3)
     if prim.model.blend == "eq1":  # only eq. 1's sharp switches need it (see above)
@@ -161,6 +161,12 @@ def prepare(config: RunConfig) -> RunSetup:
 
     multiframe = None  # multi-frame / joint-space primitives and tube runs: kinteach.sim.multiframe
     if needs_multiframe(prim, robot, config.controller):
+        if config.method != "continuous":
+            raise InputError(
+                f"--method {config.method} applies to single-frame primitives; multi-frame "
+                "primitives and the tube controller generate with the continuous method",
+                path=_path_or_none(config.primitive),
+            )
         if config.nullspace is not None:
             raise InputError(
                 "a null-space primitive is not supported with a multi-frame "
@@ -189,7 +195,7 @@ def prepare(config: RunConfig) -> RunSetup:
             driven.append(main_frame)
             continue
         fid = _frame_id(robot, model, p.frame, path)
-        ref, T = _reference(p, config.dt)
+        ref, T = _reference(p, config.dt, config.method)
         driven.append(DrivenFrame(p.frame, fid, p, ref, role, T))
 
     script = None
@@ -353,6 +359,7 @@ def run_metadata(setup: RunSetup) -> dict[str, str]:
         "duration_s": setup.duration,
         "steps": setup.steps,
         "seed": c.seed,
+        "method": c.method,
         "f_interaction_n": c.f_interaction,
         "frames": dict(setup.robot.frames),
         "joint_names": list(setup.robot.joint_names),
@@ -367,6 +374,7 @@ def run_metadata(setup: RunSetup) -> dict[str, str]:
                 "revision": int(d.primitive.revision),
                 "content_sha256": d.primitive.content_sha256,
                 "dims": list(d.primitive.dims),
+                "time_axis": d.primitive.time_axis,
                 "generated_duration_s": d.duration_s,
             }
             for d in setup.driven

@@ -5,17 +5,19 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from kinteach.experiments import available
+from kinteach.experiments import run_experiment
 from kinteach.experiments.report import write_report
 
 
 def run_short(name: str, out: Path):  # noqa: ANN201 - a Report
     """Run experiment ``name`` with ``short=True`` into ``out``; write and reread its report."""
-    report = available()[name].run(out, short=True)
+    report = run_experiment(name, out, short=True)
     md, js = write_report(report, out)
     doc = json.loads(js.read_text())
     assert md.is_file() and doc["experiment"] == name
     assert doc["passed"] == report.passed
+    for run in doc["runs"].values():  # docs/design.md 3.7: each run's generation and time axis
+        assert run["method"] in ("continuous", "duration") and run["time_axis"], run
     for c in doc["claims"]:  # docs/design.md 3.7: every claim carries its control
         assert set(c["control"]) == {"statement", "measured", "passed"}, c["name"]
     for fig in report.figures:
