@@ -380,6 +380,7 @@ class FrameView:
     name: str
     revision: int
     content_sha256: str | None
+    time_axis: str = "raw"  # the primitive's (``Primitive.time_axis``)
 
 
 def needs_multiframe(prim: Any, robot: Any, controller: str) -> bool:
@@ -428,6 +429,6 @@ def prepare_multiframe(
     idx = np.unique(np.r_[np.arange(0, grid.size, step), grid.size - 1])
     reference = CartesianReference(grid[idx], P[idx], dt=dt)
     view = FrameView(tuple(f"{name}.{a}" for a in ("x", "y", "z")), str(prim.name),
-                     int(prim.revision), prim.content_sha256)  # fmt: skip
+                     int(prim.revision), prim.content_sha256, prim.time_axis)  # fmt: skip
     driven = DrivenFrame(name, fid, view, reference, "ee", refs.duration_s)
     return refs, driven
