@@ -35,9 +35,9 @@ on it; ``along_force`` (1-D along the push) gives 1 + 6 = 7 rows on the 7-DoF LW
 both tasks, so there f_s has no practical effect on the EE (the paper's "no practical effects
 ... if T_ic and T_ee are not in conflict"; claimed with ``full`` at f_s = 5 N as control).
 Controls: the other thresholds (a threshold that never fires: f_s = 1000 N); for the guidance
-ratio, the same ratio where the tasks do not conflict (eq. 6 along the force), so swapping the
-priorities cannot make guiding easier. No chatter claim here: no run teaches (no refinement
-reads them) and the 25 N step crosses each threshold once.
+ratio, the same ratio for the same push along the self-motion (the tasks do not conflict, so
+swapping the priorities should not make guiding easier). No chatter claim here: no run
+teaches (no refinement reads them) and the 25 N step crosses each threshold once.
 ``short``: runs of 12 s (the push ends at 10.6 s) instead of the primitive's duration +
 settling.
 """
@@ -144,6 +144,18 @@ def run(out_dir: Path, *, short: bool) -> Report:
             }  # fmt: skip
             if reading == "full" and fs != F_NEVER:
                 series.append((f"f_s = {fs:g} N ({reading})", s))
+    # the guidance ratio's control: the same push along the self-motion (no conflict with T_ee)
+    along = out_dir / "control_selfmotion_push.toml"
+    along.write_text(push_script(
+        "the same push along the forearm point's self-motion (a-thresholds control)",
+        direction=d_self, magnitude=PUSH_N, start=PUSH_S[0], stop=PUSH_S[1],
+        point=CONTACT_POINT, why="a-thresholds: the guidance ratio's control (no conflict)"))
+    c_ease = {}
+    for fs in (5.0, 30.0):
+        r = run_logged(out_dir, f"control_selfmotion_fs{fs:g}", primitive=prim_path,
+                       controller="ttc", teach_script=along, duration=duration,
+                       controller_options={"f_i": F_I, "f_s": fs, "interaction": "full"})
+        c_ease[fs] = _point_displacement(read_series(r.log), s_free, d_self) / PUSH_N
     v = {k: out[k, "full"] for k in (*F_S, F_NEVER)}
     va = {k: out[k, "along_force"] for k in (*F_S, F_NEVER)}
 
@@ -170,8 +182,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         claim("fs5_guiding_easier", "f_s = 5 N vs 30 N: the contact point's displacement per "
               "newton, ratio", "physical guidance easier with f_s = f_i (V-A.2 i)",
               ease(v[5.0], v[30.0]), "", above=EASIER_FACTOR,
-              control=("no conflict: eq. 6 along the force (1-D), 5 vs 30 N",
-                       ease(va[5.0], va[30.0]))),
+              control=("no conflict: the same push along the self-motion, 5 vs 30 N",
+                       c_ease[5.0] / max(c_ease[30.0], 1e-12))),
         claim("fs5_conflict_ee_error", "f_s = 5 N, push in conflict with T_ee: EE deviation from "
               "the free run while pushed", "errors in the primitive's execution accumulate "
               "(V-A.2 i)", v[5.0]["ee_deviation_m"], "m", above=EE_ERROR_M,
