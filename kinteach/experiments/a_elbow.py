@@ -23,14 +23,14 @@ The refinements use the run log's elbow motion and its interaction mask (``--win
 A person's push is not a clean step: it fluctuates by +-4 N at 6 Hz (:data:`TREMOR`), from the
 touch to 0.4 s after the step ends, so the force crosses f_i several times as the hand presses
 and lets go. Claims, each with its control (which must fail): every refinement changes the
-elbow primitive (control: eta = 0); the autonomous run clears the ball that the run before
-teaching hits, and its clearance grows by > 3 cm (controls: the run before teaching; no
-teacher, a null-space primitive learned the same way from the run without the push); the EE
-tracking error stays < 3 mm while teaching and after (control: the same push with T_ic first
-and eq. 6 in 3-D, T_ee's priority off); the elbow primitive before 5.4 s is unchanged by the
-refinements (< 1 mm; control: no correction window); no chatter in the taught runs (control:
-taught run 1 with the anti-chatter rule off).
-``short`` changes nothing (nine runs of ~12 s).
+elbow primitive (control: no teacher, the same refinements from a run of elbow.r1 without the
+push); the autonomous run clears the ball that the run before teaching hits, and its clearance
+grows by > 3 cm (controls: the run before teaching; no teacher, a null-space primitive learned
+the same way from the run without the push); the EE tracking error stays < 3 mm while teaching
+and after (control: the same push with T_ic first and eq. 6 in 3-D, T_ee's priority off); the
+elbow primitive before 5.4 s is unchanged by the refinements (< 1 mm; control: no correction
+window); no chatter in the taught runs (control: taught run 1 with the anti-chatter rule off).
+``short`` changes nothing (ten runs of ~12 s).
 """
 
 from __future__ import annotations
@@ -161,6 +161,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     prims = [ns]
     ee_errors = [_taught_error(runs[-1][1])]
     sw = [switching(taught.summary, runs[-1][1])]
+    windows = []
     for i in (2, 3):
         r = run_logged(out_dir, f"teach{i}", teach_script=teach,
                        nullspace=out_dir / f"elbow.r{i - 1}.json", **common)
@@ -169,15 +170,25 @@ def run(out_dir: Path, *, short: bool) -> Report:
         ee_errors.append(_taught_error(s_i))
         sw.append(switching(r.summary, s_i))
         demos.append(read_run_demo(r.log, frame="elbow"))
-        new, _ = refine_step(prims[-1], demos[-1], eta=ETA, out_path=out_dir / f"elbow.r{i}.json")
+        new, rep = refine_step(prims[-1], demos[-1], eta=ETA,
+                               out_path=out_dir / f"elbow.r{i}.json")
+        windows.append(rep.window)
         prims.append(new)
     final = run_logged(out_dir, "final", nullspace=out_dir / "elbow.r3.json", **common)
     s_final = read_series(final.log)
     runs.append(("autonomous (elbow.r3)", s_final))
     ee_auto = float(np.nanmax(s_final.error("ee")))
 
-    # controls: eta = 0 and no window on the same taught runs' demos; T_ee's priority off
+    # controls: no window on the same taught runs' demos; T_ee's priority off
     # (T_ic first, eq. 6 read in 3-D) under the same push; the anti-chatter rule off
+    # no teacher: elbow.r1 run without the push, refined with it in the same windows
+    c_free = run_logged(out_dir, "control_untaught_ns1", nullspace=out_dir / "elbow.r1.json",
+                        **common)
+    free_demo = read_run_demo(c_free.log, frame="elbow")
+    c_un = [ns]
+    for i, w in enumerate(windows, start=2):
+        c_un.append(refine_step(c_un[-1], free_demo, eta=ETA, window=w or "auto",
+                                out_path=out_dir / f"control_untaught.r{i}.json")[0])
     c_eta = [ns]
     c_win = [ns]
     for i, demo in enumerate(demos[1:], start=2):
@@ -202,17 +213,17 @@ def run(out_dir: Path, *, short: bool) -> Report:
     c_untaught = run_logged(out_dir, "control_untaught_final",
                             nullspace=out_dir / "control_untaught.r1.json", **common)
 
-    changes, c_changes = _changes(prims), _changes(c_eta)
+    changes, c_changes, un_changes = _changes(prims), _changes(c_eta), _changes(c_un)
     changed = _before(prims[0], prims[-1], T_TEACH_S)
     c_changed = _before(c_win[0], c_win[-1], T_TEACH_S)
     c0, cN, cU = _clearance(before), _clearance(final), _clearance(c_untaught)
     untaught = "no teacher: the null-space primitive learned from the run without the push"
-    eta_off = "eta = 0 (no refinement) on the same taught runs"
     claims = (
         claim("each_iteration_changes_the_elbow", "every refinement changes the generated "
               "elbow motion: the smallest of max |elbow.r(i+1) - elbow.r(i)| over i = 1, 2",
               "three taught iterations refine the null-space primitive (Fig. 4)",
-              min(changes), "m", above=CHANGED_M, control=(eta_off, min(c_changes))),
+              min(changes), "m", above=CHANGED_M,
+              control=("eta = 0 (no refinement) on the same taught runs", min(c_changes))),
         claim("clearance_gain", "ball clearance: autonomous run minus the run before teaching",
               "collision-free after three iterations", cN - c0, "m", above=CLEARANCE_GAIN_M,
               control=(untaught, cU - c0)),
@@ -252,6 +263,11 @@ def run(out_dir: Path, *, short: bool) -> Report:
              + f"; the push fluctuates +-{TREMOR[0]:g} N at {TREMOR[1]:g} Hz (a person's hand: "
              "without it the push never hovers near a threshold and the rule without its "
              "anti-chatter design switched as few times, so the claim could not fail)",
+             "not claimed, measured: the same refinements (eta, windows) from a run of elbow.r1 "
+             "without the push change the elbow primitive by "
+             + ", ".join(f"{c * 1e3:.1f} mm" for c in un_changes)
+             + " (the executed elbow differs from elbow.r1's generation), as much as the taught "
+             "ones: the size of a change does not show the teacher's part; clearance_gain does",
              f"control without a teacher: ball clearance {cU * 1e3:.1f} mm (the contact in the "
              "run it learned from deflected the elbow, so it clears the ball by a little; the "
              "gain over the untaught run is the claim)"]
