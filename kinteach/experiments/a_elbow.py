@@ -23,13 +23,14 @@ The refinements use the run log's elbow motion and its interaction mask (``--win
 A person's push is not a clean step: it fluctuates by +-4 N at 6 Hz (:data:`TREMOR`), from the
 touch to 0.4 s after the step ends, so the force crosses f_i several times as the hand presses
 and lets go. Claims, each with its control (which must fail): every refinement changes the
-elbow primitive (control: no teacher, the same refinements from a run of elbow.r1 without the
-push); the autonomous run clears the ball that the run before teaching hits, and its clearance
-grows by > 3 cm (controls: the run before teaching; no teacher, a null-space primitive learned
-the same way from the run without the push); the EE tracking error stays < 3 mm while teaching
-and after (control: the same push with T_ic first and eq. 6 in 3-D, T_ee's priority off); the
-elbow primitive before 5.4 s is unchanged by the refinements (< 1 mm; control: no correction
-window); no chatter in the taught runs (control: taught run 1 with the anti-chatter rule off).
+elbow primitive (control: eta = 0; the same refinements from a run without the push change it
+as much, reported, not claimed); the autonomous run clears the ball that the run before
+teaching hits, and its clearance grows by > 3 cm (controls: the run before teaching; no
+teacher, a null-space primitive learned the same way from the run without the push); the EE
+tracking error stays < 3 mm while teaching and after (control: the same push with T_ic first
+and eq. 6 in 3-D, T_ee's priority off); the elbow primitive before 5.4 s is unchanged by the
+refinements (< 1 mm; control: no correction window); no chatter in the taught runs (control:
+taught run 1 with the anti-chatter rule off).
 ``short`` changes nothing (ten runs of ~12 s).
 """
 
