@@ -46,3 +46,16 @@ def test_report_json_and_markdown_carry_the_control(tmp_path) -> None:
 def test_nan_never_passes() -> None:
     """A NaN measurement meets no criterion (a claim cannot pass on a missing number)."""
     assert not claim("a", "s", "p", float("nan"), "m", below=1.0).passed
+
+
+def test_runs_generation_in_json_and_markdown(tmp_path) -> None:
+    """report.json's ``runs`` gives each run's generation method and time axes; report.md
+    lists them in a table."""
+    from dataclasses import replace
+
+    runs = {"teach1": {"method": "duration", "time_axis": {"ee": "raw"}}}
+    r = replace(_report(claim("a", "s", "p", 0.0, "m", below=1.0, control=("off", 2.0))),
+                runs=runs)  # fmt: skip
+    _, js = write_report(r, tmp_path)
+    assert json.loads(js.read_text())["runs"] == runs
+    assert "| teach1 | duration | ee: raw |" in report_markdown(r)
