@@ -24,8 +24,10 @@ Measures: *free-motion error* = RMS of ||x - x_d|| over 0.5 s .. 4 s (after the 
 before the push); *displacement* = the largest ||x - x_d|| while the push acts (interaction
 mask). Controls: each claim about one controller is measured on the other kind (a compliant
 controller where stiffness or accuracy is claimed, a stiff one where compliance is claimed);
-TTC's yielding on TTC with a switching threshold that never fires. Short setting: the runs
-stop at 8 s instead of 9 s (the push ends at 7 s either way).
+TTC's yielding on TTC with a switching threshold that never fires. No chatter claim: no run
+teaches (no refinement reads them) and the 25 N step crosses each threshold once. References:
+seed 000's duration method (``kinteach run --method duration``). Short setting: the runs stop
+at 8 s instead of 9 s (the push ends at 7 s either way).
 """
 
 from __future__ import annotations
