@@ -24,8 +24,10 @@ Measures: *free-motion error* = RMS of ||x - x_d|| over 0.5 s .. 4 s (after the 
 before the push); *displacement* = the largest ||x - x_d|| while the push acts (interaction
 mask). Controls: each claim about one controller is measured on the other kind (a compliant
 controller where stiffness or accuracy is claimed, a stiff one where compliance is claimed);
-TTC's yielding on TTC with a switching threshold that never fires. Short setting: the runs
-stop at 8 s instead of 9 s (the push ends at 7 s either way).
+TTC's yielding on TTC with a switching threshold that never fires. No chatter claim: no run
+teaches (no refinement reads them) and the 25 N step crosses each threshold once. References:
+seed 000's duration method (``kinteach run --method duration``). Short setting: the runs stop
+at 8 s instead of 9 s (the push ends at 7 s either way).
 """
 
 from __future__ import annotations
@@ -142,8 +144,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
         ]
     fig = "fig6_controllers.png"
     errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
-    notes = [PAPER_NOTE, "generation: the continuous method on raw time ([Lee2011] IV-B, eq. 1 "
-             "as printed) for every run's reference (the simulator generates no other)"] + [
+    notes = [PAPER_NOTE, "generation: seed 000's duration method on raw time ([Saveriano2015] "
+             "III-A, eq. 1 as printed; kinteach run --method duration) for every run's "
+             "reference"] + [
         f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
         f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
     ]

@@ -46,10 +46,12 @@ from kinteach.experiments.common import (
     CpuClock,
     generated,
     learn_pick,
+    no_chatter_claim,
     read_series,
     refine_step,
     require_ttc,
     run_logged,
+    switching_note,
 )
 from kinteach.experiments.report import Report, claim
 
@@ -70,9 +72,10 @@ ONSET_EARLY_S = 0.05  # s: the correction may not start earlier than this before
 ONSET_LATE_S = 0.5  # s: ... nor later than this after it (not at the next state boundary)
 GENERATION_NOTE = (
     "settings: raw time (the paper's) and kinteach's smooth blend instead of eq. 1 as printed; "
-    "generation: the continuous method (forward-backward responsibilities on raw time, "
-    "[Lee2011] IV-B) for the runs' reference and the claims (the simulator generates no other; "
-    "seed 000's duration method is not run here). Why the smooth blend: the refinement splits "
+    "generation: seed 000's duration method ([Saveriano2015] III-A, kinteach run --method "
+    "duration) for the runs' reference and the claims; refine generates the old motion it "
+    "mixes with the taught run by the continuous method (refine has no --method). Why the "
+    "smooth blend: the refinement splits "
     "the state acting at the touch (kinteach.hmm.segments); with eq. 1's Gaussian "
     "responsibilities the new state's weight is never zero and is centred near the old one's "
     "mean, so the first refinement left the motion unchanged until 0.63 s after the touch and "
@@ -131,7 +134,7 @@ def _run_change(a, b, t_end: float) -> float:  # noqa: ANN001 - RunSeries
 def run(out_dir: Path, *, short: bool) -> Report:
     """Three teach-refine iterations and an autonomous run, and their controls (module
     docstring)."""
-    from kinteach.experiments.chatter import RULE_OFF, RULE_OFF_TEXT, statement, switching
+    from kinteach.experiments.chatter import RULE_OFF, switching
     from kinteach.experiments.figures_a import iterations_figure
     from kinteach.record import read_run_demo
 
@@ -213,9 +216,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
               f"{ONSET_M * 1e3:g} mm) at the touch: onset minus the window's start "
               f"({t_touch:.2f} s)", "correction from the touch on (III-B)", onset, "s",
               above=-ONSET_EARLY_S, below=ONSET_LATE_S, control=(win_off, c_onset)),
-        claim("no_chatter", statement("the three taught runs"), "smooth switching (Table I; "
-              "a person feels no stiff/yielding alternation)", max(x.score for x in sw), "",
-              below=1.0, control=(RULE_OFF_TEXT + ", taught run 1", c_sw.score)),
+        no_chatter_claim("the three taught runs", sw, c_sw, "taught run 1"),
     )
     fig = "fig3_goal.png"
     iterations_figure(runs, out_dir / fig, frame="ee", target=NEW_GOAL, mark_t=T_TEACH_S,
@@ -232,9 +233,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "generated goal residual per revision r1..r4: "
         + ", ".join(f"{v * 1e3:.1f} mm" for v in residuals),
         f"autonomous run final residual {final_res * 1e3:.1f} mm",
-        "switching per taught run (transitions, weight reversals): "
-        + ", ".join(f"({x.transitions}, {x.reversals})" for x in sw)
-        + f"; control ({RULE_OFF_TEXT}): ({c_sw.transitions}, {c_sw.reversals})",
+        switching_note(sw, c_sw),
         f"controls: eta = 0 leaves the goal {c_res * 1e3:.0f} mm off (autonomous "
         f"{c_final_res * 1e3:.0f} mm); without the window the motion before {T_TEACH_S:g} s "
         f"moves {_before(g0, g_win, T_TEACH_S) * 1e3:.1f} mm (executed "

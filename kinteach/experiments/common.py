@@ -44,6 +44,9 @@ PAPER_NOTE = (
     "settings; kinteach's defaults are aligned time and the smooth blend)"
 )
 TTC_MODULE = "kinteach.control.ttc_controller"
+#: [Saveriano2015] III-A: seed 000 generates its references with the duration-based method
+#: (docs/design.md 4.2); the a-* runs do too (``kinteach run --method duration``).
+PAPER_METHOD = "duration"
 
 
 def shipped(folder: str, name: str) -> Path:
@@ -127,8 +130,10 @@ def run_logged(
     nullspace: Any = None,
     duration: float | None = None,
     controller_options: Mapping[str, Any] | None = None,
+    method: str = PAPER_METHOD,
 ) -> RunFiles:
-    """``kinteach run ... -o NAME.mcap --demo-out NAME.csv --json > NAME.json`` in ``out_dir``."""
+    """``kinteach run ... --method METHOD -o NAME.mcap --demo-out NAME.csv --json > NAME.json``
+    in ``out_dir`` (``method``: the reference's generation, seed 000's by default)."""
     from kinteach.record import RunLogWriter
     from kinteach.sim.config import RunConfig
     from kinteach.sim.loop import simulate
@@ -144,6 +149,7 @@ def run_logged(
         scene=scene,
         duration=duration,
         controller_options=dict(controller_options or {}),
+        method=method,
     )
     setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
@@ -177,11 +183,27 @@ def refine_step(
     return new, rep
 
 
-def generated(prim: Any, dt: float | None = None) -> Any:
-    """The primitive's generated trajectory (continuous method)."""
+def generated(prim: Any, dt: float | None = None, method: str = PAPER_METHOD) -> Any:
+    """The primitive's generated trajectory (seed 000's duration method by default, as the
+    runs' references)."""
     from kinteach.hmm import generate
 
-    return generate(prim.model, dt=dt)
+    return generate(prim.model, dt=dt, method=method)
+
+
+def run_generation(out_dir: Path) -> dict[str, dict[str, Any]]:
+    """Per run log in ``out_dir`` (by name): the generation method of its references and the
+    time axis of each primitive it ran (``{frame: axis}``), read from the log's metadata."""
+    from kinteach.record import RunLog
+
+    out = {}
+    for log in sorted(Path(out_dir).glob("*.mcap")):
+        cfg = json.loads(RunLog.open(log).metadata.get("config", "{}"))
+        out[log.stem] = {
+            "method": cfg.get("method", "continuous"),
+            "time_axis": {p["frame"]: p.get("time_axis", "raw") for p in cfg.get("primitives", [])},
+        }
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -297,12 +319,18 @@ def push_script(
     why: str,
     frame: str = "elbow",
     point: Sequence[float] = FOREARM_POINT,
+    tremor: tuple[float, float] | None = None,
 ) -> str:
     """A teach script (TOML text) with one low-passed step force (``teach/forearm_push.toml``'s
-    form); ``why`` becomes its comment header."""
+    form); ``why`` becomes its comment header.
+
+    ``tremor = (A, f)`` adds the fluctuation of a person's push: A [N] at f [Hz] along the same
+    direction from ``start`` to ``stop`` + :data:`TREMOR_TAIL_S` (the hand lets go), written
+    as alternating Hann pulses of half a period each (``profile = "pulse"``, unfiltered).
+    """
     fmt = ", ".join
     comment = "".join(f"# {line}\n" for line in why.splitlines())
-    return (
+    text = (
         f"{comment}"
         f'name = "{name}"\n\n'
         "[[force]]\n"
@@ -315,6 +343,42 @@ def push_script(
         'profile = "step"\n'
         "filter = { order = 2, cutoff_hz = 2.0 }\n"
     )
+    if tremor is None:
+        return text
+    return text + _tremor_entries(frame, point, direction, tremor, start, stop + TREMOR_TAIL_S)
+
+
+TREMOR_TAIL_S = 0.4
+"""s: a person's push fluctuates on for this long after the step ends (the hand letting go)."""
+
+
+def _tremor_entries(
+    frame: str,
+    point: Sequence[float],
+    direction: Sequence[float],
+    tremor: tuple[float, float],
+    t0: float,
+    t1: float,
+) -> str:
+    """``[[force]]`` pulses of alternating sign, A [N], half a period 1 / (2 f) [s] each."""
+    A, f = tremor
+    half = 0.5 / f  # s
+    fmt = ", ".join
+    out, k = [], 0
+    while t0 + (k + 1) * half <= t1 + 1e-9:
+        sign = 1.0 if k % 2 == 0 else -1.0
+        out.append(
+            "\n[[force]]   # tremor\n"
+            f'frame = "{frame}"\n'
+            f"point = [{fmt(repr(float(v)) for v in point)}]\n"
+            f"start = {round(t0 + k * half, 6)!r}\n"
+            f"stop = {round(t0 + (k + 1) * half, 6)!r}\n"
+            f"direction = [{fmt(repr(round(sign * float(v), 6)) for v in direction)}]\n"
+            f"magnitude = {float(A)!r}\n"
+            'profile = "pulse"\n'
+        )
+        k += 1
+    return "".join(out)
 
 
 def deviation_from(a: RunSeries, b: RunSeries, frame: str, mask: np.ndarray) -> float:
@@ -325,3 +389,26 @@ def deviation_from(a: RunSeries, b: RunSeries, frame: str, mask: np.ndarray) -> 
     if not m.any():
         return 0.0
     return float(np.max(np.linalg.norm(a.pos[frame][:n][m] - b.pos[frame][:n][m], axis=1)))
+
+
+def no_chatter_claim(runs: str, switchings: Sequence[Any], control: Any, control_run: str) -> Any:
+    """The claim of issue 14 item 5 for ``switchings`` (``chatter.Switching`` per taught run,
+    described by ``runs``), with ``control`` the switching of ``control_run`` repeated with
+    :data:`kinteach.experiments.chatter.RULE_OFF` (which must chatter)."""
+    from kinteach.experiments.chatter import RULE_OFF_TEXT, statement
+    from kinteach.experiments.report import claim
+
+    return claim("no_chatter", statement(runs), "smooth switching (Table I; a person feels no "
+                 "stiff/yielding alternation)", max(x.score for x in switchings), "", below=1.0,
+                 control=(f"{RULE_OFF_TEXT}, {control_run}", control.score))  # fmt: skip
+
+
+def switching_note(switchings: Sequence[Any], control: Any) -> str:
+    """The notes' line on the switching of the taught runs and of the control."""
+    from kinteach.experiments.chatter import RULE_OFF_TEXT
+
+    return (
+        "switching per taught run (transitions, weight reversals): "
+        + ", ".join(f"({x.transitions}, {x.reversals})" for x in switchings)
+        + f"; control ({RULE_OFF_TEXT}): ({control.transitions}, {control.reversals})"
+    )
