@@ -3,14 +3,27 @@
 Eq. 2 of [Lee2011] reads a state's Gaussian over ``[t, s]`` as the line
 ``s = smu + stS ttS^-1 (t - tmu)`` with the conditional covariance ``ssS - stS ttS^-1 tsS``
 (eq. 3). Where kinteach sets a state's extent in time itself (learning on an aligned axis,
-refining on the primitive's clock), it fits the lines by weighted least squares through the
-blend and writes the Gaussian whose regression is that line: ``tsS = beta ttS`` and
-``ssS = C + beta beta^T ttS``.
+refining on the primitive's clock), it fits the line by weighted least squares and writes the
+Gaussian whose regression is that line: ``tsS = beta ttS`` and ``ssS = C + beta beta^T ttS``.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+
+def line_fit(
+    x: np.ndarray, S: np.ndarray, w: np.ndarray, x_at: float, ridge: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Weighted least-squares line ``s = y + beta (t - x_at)``: beta (D,), y (D,) and the
+    weighted residual covariance (D, D) plus the ridge."""
+    W = w.sum()
+    xm = w @ x / W
+    Sm = w @ S / W  # (D,)
+    d = x - xm
+    beta = (w * d) @ (S - Sm) / max(float(w @ d**2), 1e-300)  # (D,)
+    R = S - Sm - np.outer(d, beta)  # (n, D)
+    return beta, Sm + beta * (x_at - xm), (R * w[:, None]).T @ R / W + np.diag(ridge)
 
 
 def keep_block(C_new: np.ndarray, C_old: np.ndarray, keep: np.ndarray) -> np.ndarray:
@@ -44,6 +57,17 @@ def line_gaussian(
     C[0, 1:] = C[1:, 0] = beta * ttS
     C[1:, 1:] = C_res + np.outer(beta, beta) * ttS
     return np.r_[tmu, y_mid], C
+
+
+def anchored_fit(
+    x: np.ndarray, S: np.ndarray, w: np.ndarray, x0: float, y0: np.ndarray, ridge: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Slope beta (D,) of the weighted least-squares line through ``(x0, y0)``,
+    ``s = y0 + beta (t - x0)``, and its weighted residual covariance (D, D) plus the ridge."""
+    d = x - x0  # (n,)
+    beta = (w * d) @ (S - y0) / max(float(w @ d**2), 1e-300)  # (D,)
+    R = S - y0 - np.outer(d, beta)  # (n, D)
+    return beta, (R * w[:, None]).T @ R / w.sum() + np.diag(ridge)
 
 
 def blended_lines(

@@ -6,11 +6,9 @@ of IV-C, the new demo with weight ``eta`` and the motion generated from the curr
 weight ``1 - eta``, are on one clock, so the instants a state explains are known from the
 current model itself: its segment ``[b_i, b_{i+1})`` of the smooth blend
 (``kinteach.hmm.blend.segment_bounds``). IV-C's M-step is then, for the spatial part, the
-weighted least-squares fit of the refit states' lines (the regressions of eq. 2) to the samples
-of both sequences in their segments, through the refined model's blend with the other states'
-lines held, as learning fits them (``kinteach.hmm.lines.blended_lines``), with the residual
-covariance of eq. 3 and a ridge; a state keeps its temporal Gaussian, because both sequences are
-on the primitive's own clock. The phase Gaussians
+weighted least-squares line of the samples of both sequences in the segment (the regression of
+eq. 2, with the residual covariance of eq. 3 and a ridge); the state keeps its temporal
+Gaussian, because both sequences are on the primitive's own clock. The phase Gaussians
 (``kinteach.hmm.phase``) carry the same line over the state's phase.
 
 The generated motion stands for the old model's distribution, not for one trajectory: its
@@ -31,9 +29,9 @@ transitions' half-widths (``HMM.transition_widths``): every other border keeps i
 width, and the inserted one is short whatever the states' lengths (the rule from the lengths
 would make it as long as the rest of k). The smooth blend's weights have compact support and the
 weight of "k' or later" is capped by k's own (``kinteach.hmm.blend.smooth_weights``), so nothing
-after k acts before ``t_e``: the motion before the touch is the old motion, to round-off. k''s
-line is fit with the others (it has no weight at ``t_e``, so no offset to blend in). With k's own
-segment cut short, its expected stay (its A row) is
+after k acts before ``t_e``: the motion before the touch is the old motion, to round-off. k'
+regresses on the samples from ``t_e`` to k's border with the line through the old motion at
+``t_e`` (no offset to blend in). With k's own segment cut short, its expected stay (its A row) is
 that of the part before the transition's middle. A segment that ends less than ``MIN_SPLIT_S``
 after ``t_e`` is kept, and the correction starts with the next one.
 
@@ -48,8 +46,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinteach.hmm.blend import segment_bounds, smooth_weights
-from kinteach.hmm.lines import blended_lines, keep_block, line_gaussian
+from kinteach.hmm.blend import segment_bounds
+from kinteach.hmm.lines import anchored_fit, keep_block, line_fit, line_gaussian
 from kinteach.hmm.model import HMM
 from kinteach.hmm.phase import derived_phase
 
@@ -111,7 +109,7 @@ def refit_segments(
         pmu, pS = model.phase_means[:, 0], model.phase_covariances[:, 0]
     else:
         pmu, pS = derived_phase(mu, Sigma)
-    N = model.n_states
+    N, D = model.n_states, model.n_dims
     states: list[tuple] = []  # (kind, source state, ...)
     widths_at: tuple[int, float] | None = None  # where a split inserts a border, and its r
     if window is None:
@@ -136,39 +134,58 @@ def refit_segments(
                 states.append(("cut", i, t_e + r_split))
                 states.append(("anchored", i, t_e, bounds[i + 1], t_e + r_split))
                 widths_at = (i, r_split)  # the inserted border: after r[:i]
+    n_new = len(states)
+    means = np.empty((n_new, 1 + D))
+    covs = np.empty((n_new, 1 + D, 1 + D))
+    pmeans, pcovs = np.empty_like(means), np.empty_like(covs)
+    stay = np.empty(n_new)
+    refit, pair = [], []
+    for k, (kind, i, *rest) in enumerate(states):
+        means[k], covs[k], pmeans[k], pcovs[k] = mu[i], Sigma[i], pmu[i], pS[i]
+        stay[k] = model.transition[i, i]
+        if kind == "keep":
+            continue
+        if kind == "cut":  # the state before the touch: bitwise, its stay shortened
+            L = max(rest[0] - bounds[i], dt)
+            stay[k] = 1.0 - min(dt / L, 1.0)
+            pair.append(k)
+            continue
+        lo, hi = rest[0], rest[1]
+        sel_g = (gen_t >= lo) & (gen_t < hi)
+        sel_d = (t >= lo) & (t < hi)
+        x = np.r_[t[sel_d], gen_t[sel_g]]
+        S = np.vstack([X[sel_d], gen_X[sel_g]])
+        w = np.r_[np.full(sel_d.sum(), eta), np.full(sel_g.sum(), 1.0 - eta)]
+        if w.sum() <= 0 or len(x) < 2:
+            continue
+        # the old distribution's spread, carried by the generated motion (module docstring)
+        w_gen = (1.0 - eta) * sel_g.sum() / w.sum()
+        slope_old = Sigma[i, 1:, 0] / Sigma[i, 0, 0]  # (D,)
+        C_old = Sigma[i, 1:, 1:] - np.outer(slope_old, Sigma[i, 0, 1:])  # (D, D), eq. 3
+        if kind == "anchored":  # k': from the touch, through the old motion there
+            c = rest[2]
+            L = 2.0 * (mu[i, 0] + half[i] - c)  # k' spans [c - L/2, k's end]
+            tmu, ttS = c, L**2 / 12.0
+            y0 = np.array([np.interp(lo, gen_t, g) for g in gen_X.T])
+            beta, C_res = anchored_fit(x, S, w, lo, y0, ridge)
+            y_mid = y0 + beta * (c - lo)
+            pair.append(k)
+        else:  # the state keeps its timing (the clock is the primitive's), refits its line
+            tmu, ttS = mu[i, 0], Sigma[i, 0, 0]
+            L = 2.0 * half[i]
+            beta, y_mid, C_res = line_fit(x, S, w, tmu, ridge)
+        C_new = C_res + w_gen * C_old
+        if keep is not None and keep.any():  # kept dims: the old line and spread, bitwise
+            y_old = mu[i, 1:] + slope_old * (tmu - mu[i, 0])
+            beta[keep], y_mid[keep] = slope_old[keep], y_old[keep]
+            C_new = keep_block(C_new, C_old, keep)
+        means[k], covs[k] = line_gaussian(tmu, ttS, y_mid, beta, C_new)
+        pmeans[k], pcovs[k] = line_gaussian(0.5, 1.0 / 12.0, y_mid, beta * L, C_new)
+        stay[k] = 1.0 - min(dt / max(L, dt), 1.0)
+        refit.append(k)
+    stay[-1] = 1.0
     if widths_at is not None:  # every other border keeps its place and its width
         r = np.insert(r, widths_at[0], widths_at[1])
-    n_new = len(states)
-    means = np.array([mu[i] for _, i, *_ in states])  # (n_new, 1+D)
-    covs = np.array([Sigma[i] for _, i, *_ in states])
-    pmeans = np.array([pmu[i] for _, i, *_ in states])
-    pcovs = np.array([pS[i] for _, i, *_ in states])
-    stay = np.array([model.transition[i, i] for _, i, *_ in states])
-    tmu, L = means[:, 0].copy(), 2.0 * half[[i for _, i, *_ in states]]  # (n_new,)
-    pair: list[int] = []
-    for k, (kind, i, *rest) in enumerate(states):
-        if kind == "cut":  # the state before the touch: bitwise, its stay shortened
-            stay[k] = 1.0 - min(dt / max(rest[0] - bounds[i], dt), 1.0)
-            pair.append(k)
-        elif kind == "anchored":  # k' spans [c - L/2, k's end], its border with k at c
-            tmu[k] = rest[2]
-            L[k] = 2.0 * (mu[i, 0] + half[i] - rest[2])
-            pair.append(k)
-    refit = [k for k, (kind, *_) in enumerate(states) if kind in ("fit", "anchored")]
-    if refit:
-        lines = refit_lines(states, refit, tmu, L, r, means, covs, (t, X, gen_t, gen_X, eta), ridge)
-        for k, (y_mid, beta, C_new) in zip(refit, lines, strict=True):
-            i = states[k][1]
-            if keep is not None and keep.any():  # kept dims: the old line and spread, bitwise
-                slope_old = Sigma[i, 1:, 0] / Sigma[i, 0, 0]
-                C_old = Sigma[i, 1:, 1:] - np.outer(slope_old, Sigma[i, 0, 1:])
-                beta[keep] = slope_old[keep]
-                y_mid[keep] = (mu[i, 1:] + slope_old * (tmu[k] - mu[i, 0]))[keep]
-                C_new = keep_block(C_new, C_old, keep)
-            means[k], covs[k] = line_gaussian(tmu[k], L[k] ** 2 / 12.0, y_mid, beta, C_new)
-            pmeans[k], pcovs[k] = line_gaussian(0.5, 1.0 / 12.0, y_mid, beta * L[k], C_new)
-            stay[k] = 1.0 - min(dt / max(L[k], dt), 1.0)
-    stay[-1] = 1.0
     A = np.diag(stay) + np.diag(1.0 - stay[:-1], 1)
     pi = np.zeros(n_new)
     pi[0] = 1.0
@@ -185,49 +202,3 @@ def refit_segments(
         r,
     )
     return Refit(new, tuple(refit), tuple(pair))
-
-
-def refit_lines(states, refit, tmu, L, r, means, covs, data, ridge) -> list[tuple]:
-    """The refit states' lines, fit through the new model's blend (as learning fits them,
-    ``kinteach.hmm.lines.blended_lines``) with every other state's line held: weighted least
-    squares of the new demo (weight eta) and the generated motion (1 - eta) over the refit
-    states' segments.
-
-    Args:
-        states: the new model's states (``refit_segments``). refit: indices of the refit ones.
-        tmu, L: (n_new,) each new state's temporal mean and length [s]. r: (n_new - 1,) the
-            transitions' half-widths [s]. means, covs: (n_new, 1+D), (n_new, 1+D, 1+D) the
-            source states' Gaussians (for the held lines and the old spread).
-        data: (t, X, gen_t, gen_X, eta). ridge: (D,).
-    Returns:
-        Per refit state ``(y_mid (D,), beta (D,), C (D, D))``: the line through y_mid at its
-        tmu and its covariance, the residuals' plus the old spread carried by the generated
-        samples (module docstring).
-    """
-    t, X, gen_t, gen_X, eta = data
-    bounds = segment_bounds(tmu, L**2 / 12.0, r)[0]
-    lo = min(states[k][2] for k in refit)
-    hi = max(states[k][3] for k in refit)
-    if refit[0] == 0:  # the first and last states act before and after their segments
-        lo = -np.inf
-    if refit[-1] == len(states) - 1:
-        hi = np.inf
-    sel_d, sel_g = (t >= lo) & (t < hi), (gen_t >= lo) & (gen_t < hi)
-    x = np.r_[t[sel_d], gen_t[sel_g]]
-    S = np.vstack([X[sel_d], gen_X[sel_g]])
-    w = np.r_[np.full(sel_d.sum(), eta), np.full(sel_g.sum(), 1.0 - eta)]
-    from_gen = np.r_[np.zeros(sel_d.sum()), np.ones(sel_g.sum())]
-    zeta = smooth_weights(x, bounds, r)  # (n, n_new)
-    slope = covs[:, 1:, 0] / covs[:, :1, 0]  # (n_new, D): each source state's old line
-    held = [k for k in range(len(states)) if k not in refit]
-    fixed = np.zeros_like(S)
-    for k in held:
-        fixed += zeta[:, k : k + 1] * (means[k, 1:] + slope[k] * (x[:, None] - means[k, 0]))
-    y, beta, C = blended_lines(x, S - fixed, w, zeta[:, refit], tmu[refit], ridge)
-    wz = w[:, None] * zeta[:, refit]  # (n, R)
-    w_gen = (wz * from_gen[:, None]).sum(axis=0) / np.maximum(wz.sum(axis=0), 1e-300)
-    out = []
-    for j, k in enumerate(refit):
-        C_old = covs[k, 1:, 1:] - np.outer(slope[k], covs[k, 0, 1:])  # (D, D), eq. 3
-        out.append((y[j], beta[j], C[j] + w_gen[j] * C_old))
-    return out
