@@ -63,9 +63,7 @@ def eq1_weights(
     return zeta, h
 
 
-def segment_bounds(
-    xmu: np.ndarray, xxS: np.ndarray, widths: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def segment_bounds(xmu: np.ndarray, xxS: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states' segments on the time variable, and the half-widths of the transitions.
 
     State i spans ``[xmu_i - sqrt(3 xxS_i), xmu_i + sqrt(3 xxS_i)]`` (the uniform run with its
@@ -75,7 +73,6 @@ def segment_bounds(
 
     Args:
         xmu, xxS: (N,) each state's (moment-matched) mean and variance of the time variable.
-        widths: (N - 1,) the half-widths, when the model stores them (``HMM.transition_widths``).
     Returns:
         bounds (N + 1,): the first state's start, the N - 1 borders, the last state's end;
         r (N - 1,): the transitions' half-widths. A border may precede the one before it (a
@@ -85,8 +82,6 @@ def segment_bounds(
     lo, hi = xmu - half, xmu + half
     inner = 0.5 * (hi[:-1] + lo[1:])  # (N-1,); smooth_weights caps any disorder
     bounds = np.concatenate([[lo[0]], inner, [max(hi[-1], inner[-1] if len(inner) else hi[-1])]])
-    if widths is not None:
-        return bounds, np.asarray(widths, dtype=float)
     r = TRANSITION * np.minimum(2.0 * half[:-1], 2.0 * half[1:])
     return bounds, r
 

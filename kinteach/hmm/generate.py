@@ -129,8 +129,7 @@ def responsibilities(model: HMM, t: np.ndarray, A: np.ndarray, blend: str) -> tu
     if blend == "eq1":
         return eq1_weights(t, tmu, ttS, model.weights, model.initial, A)
     mu, Sigma = model.state_gaussians()
-    bounds, r = segment_bounds(mu[:, 0], Sigma[:, 0, 0], model.transition_widths)
-    zeta = smooth_weights(t, bounds, r)
+    zeta = smooth_weights(t, *segment_bounds(mu[:, 0], Sigma[:, 0, 0]))
     return zeta, within_state(zeta, t, tmu, ttS, model.weights)
 
 

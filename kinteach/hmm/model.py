@@ -60,11 +60,6 @@ class HMM:
         blend: how generation weighs the states over time: ``"smooth"`` (overlapping Gaussian
             responsibilities, ``kinteach.hmm.blend``) or ``"eq1"`` ([Lee2011] eq. 1 as printed:
             forward-backward on the temporal sequence, sharp switches).
-        transition_widths: (N-1,) the smooth blend's transition half-widths [s] at the N-1
-            borders between states; None: ``kinteach.hmm.blend.segment_bounds``' rule from the
-            states' lengths (a learned model). A refinement that splits a state at a touch
-            stores them, so that the transition into the inserted state is short whatever the
-            states' lengths (``kinteach.hmm.segments``).
 
     Invalid values raise ``ValueError`` naming the field. Arrays are stored as read-only
     float64 copies, so a model can be shared freely.
@@ -79,7 +74,6 @@ class HMM:
     phase_means: np.ndarray | None = None
     phase_covariances: np.ndarray | None = None
     blend: str = "smooth"
-    transition_widths: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pi = _frozen("initial", self.initial, 1)
@@ -152,15 +146,6 @@ class HMM:
             for name, a in (("phase_means", pmu), ("phase_covariances", pS)):
                 a.setflags(write=False)
                 object.__setattr__(self, name, a)
-        if self.transition_widths is not None:
-            r = _frozen("transition_widths", self.transition_widths, 1)
-            if r.shape != (N - 1,) or np.any(r <= 0.0):
-                raise ValueError(
-                    f"HMM.transition_widths must be {N - 1} positive numbers of seconds, got "
-                    f"shape {r.shape}" + (f", min {r.min():.3g}" if r.size else "")
-                )
-            r.setflags(write=False)
-            object.__setattr__(self, "transition_widths", r)
 
     @property
     def n_states(self) -> int:

@@ -21,19 +21,15 @@ A correction window ``[t0, t1]`` (the teacher's touch) selects the segments it o
 that act before ``t0`` keep their parameters bitwise, and so do those that start after ``t1``. The
 last state k that acts before the touch (whose incoming transition starts before ``t0``) is split:
 it stays as it was (bitwise, so the blend before the touch is unchanged), and a new state k' is
-inserted after it whose transition from k starts exactly at the touch ``t_e = t0`` and lasts
-``ONSET_S`` (less where k ends sooner), and whose end is k's (if the touch falls inside k's own
-incoming transition, the two overlap and the cap below keeps the weights a partition of unity, so
-the correction then grows as k's incoming transition completes). The refined model stores its
-transitions' half-widths (``HMM.transition_widths``): every other border keeps its place and its
-width, and the inserted one is short whatever the states' lengths (the rule from the lengths
-would make it as long as the rest of k). The smooth blend's weights have compact support and the
-weight of "k' or later" is capped by k's own (``kinteach.hmm.blend.smooth_weights``), so nothing
-after k acts before ``t_e``: the motion before the touch is the old motion, to round-off. k'
-regresses on the samples from ``t_e`` to k's border with the line through the old motion at
-``t_e`` (no offset to blend in). With k's own segment cut short, its expected stay (its A row) is
-that of the part before the transition's middle. A segment that ends less than ``MIN_SPLIT_S``
-after ``t_e`` is kept, and the correction starts with the next one.
+inserted after it whose transition from k starts exactly at the touch ``t_e = t0`` and whose end is
+k's (if the touch falls inside k's own incoming transition, the two overlap and the cap below keeps
+the weights a partition of unity). The smooth blend's weights have compact support and the weight of
+"k' or later" is capped by k''s own (``kinteach.hmm.blend.smooth_weights``), so nothing after k acts
+before ``t_e``: the motion before the touch is the old motion, to round-off. k' regresses on the
+samples from ``t_e`` to k's border with the line through the old motion at ``t_e`` (no offset to
+blend in), and the correction grows over k's transition into k'. With k's own segment cut short, its
+expected stay (its A row) is that of the part before the transition's middle. A segment that ends
+less than ``MIN_SPLIT_S`` after ``t_e`` is kept, and the correction starts with the next one.
 
 ``keep`` (a refinement of some dims only): the kept dims keep their old line and conditional
 covariance bitwise in every refit state (their cross terms with the refit dims halved until PD),
@@ -46,18 +42,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinteach.hmm.blend import segment_bounds
+from kinteach.hmm.blend import TRANSITION, segment_bounds
 from kinteach.hmm.lines import anchored_fit, keep_block, line_fit, line_gaussian
 from kinteach.hmm.model import HMM
 from kinteach.hmm.phase import derived_phase
 
 #: A segment is split at the touch only if it lasts at least this long after it [s].
 MIN_SPLIT_S = 0.15
-
-#: The length of the transition from the state that holds the touch into the inserted one [s]:
-#: the correction's onset. Half a second, about as long as a teacher's push takes to build up,
-#: so the correction neither waits for the next state nor steps in.
-ONSET_S = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,11 +61,14 @@ class Refit:
     split: tuple[int, ...]
 
 
-def split_onset(t_e: float, end: float) -> float:
-    """The half-width r of the transition from the kept state k into the inserted state k',
-    which starts at the touch t_e and ends no later than k's own end: ``ONSET_S / 2``, or less
-    where k ends sooner; the border is ``t_e + r``."""
-    return min(0.5 * ONSET_S, 0.5 * (end - t_e))
+def split_border(t_e: float, hi: float, L_k: float) -> float:
+    """The border c between the kept state k (length L_k, end hi) and the inserted state k'
+    (end hi) whose transition ``[c - r, c + r]`` starts at t_e, with
+    ``r = TRANSITION min(L_k, L_k')`` and ``L_k' = 2 (hi - c)``."""
+    c = (t_e + 2.0 * TRANSITION * hi) / (1.0 + 2.0 * TRANSITION)  # when L_k' <= L_k
+    if 2.0 * (hi - c) > L_k:
+        c = t_e + TRANSITION * L_k
+    return c
 
 
 def refit_segments(
@@ -103,7 +97,7 @@ def refit_segments(
     """
     dt = model.dt
     mu, Sigma = model.state_gaussians()  # (N, 1+D), (N, 1+D, 1+D)
-    bounds, r = segment_bounds(mu[:, 0], Sigma[:, 0, 0], model.transition_widths)
+    bounds, r = segment_bounds(mu[:, 0], Sigma[:, 0, 0])  # (N + 1,), (N - 1,)
     half = np.sqrt(3.0 * Sigma[:, 0, 0])  # (N,)
     if model.phase_means is not None:
         pmu, pS = model.phase_means[:, 0], model.phase_covariances[:, 0]
@@ -111,7 +105,6 @@ def refit_segments(
         pmu, pS = derived_phase(mu, Sigma)
     N, D = model.n_states, model.n_dims
     states: list[tuple] = []  # (kind, source state, ...)
-    widths_at: tuple[int, float] | None = None  # where a split inserts a border, and its r
     if window is None:
         states = [("fit", i, bounds[i], bounds[i + 1]) for i in range(N)]
     else:
@@ -130,10 +123,9 @@ def refit_segments(
                 if not split or min(end, bounds[i + 1]) - t_e < MIN_SPLIT_S:
                     states.append(("keep", i))
                     continue
-                r_split = split_onset(t_e, min(end, bounds[i + 1]))
-                states.append(("cut", i, t_e + r_split))
-                states.append(("anchored", i, t_e, bounds[i + 1], t_e + r_split))
-                widths_at = (i, r_split)  # the inserted border: after r[:i]
+                c = split_border(t_e, end, 2.0 * half[i])
+                states.append(("cut", i, c))
+                states.append(("anchored", i, t_e, bounds[i + 1], c))
     n_new = len(states)
     means = np.empty((n_new, 1 + D))
     covs = np.empty((n_new, 1 + D, 1 + D))
@@ -184,8 +176,6 @@ def refit_segments(
         stay[k] = 1.0 - min(dt / max(L, dt), 1.0)
         refit.append(k)
     stay[-1] = 1.0
-    if widths_at is not None:  # every other border keeps its place and its width
-        r = np.insert(r, widths_at[0], widths_at[1])
     A = np.diag(stay) + np.diag(1.0 - stay[:-1], 1)
     pi = np.zeros(n_new)
     pi[0] = 1.0
@@ -199,6 +189,5 @@ def refit_segments(
         pmeans[:, None],
         pcovs[:, None],
         model.blend,
-        r,
     )
     return Refit(new, tuple(refit), tuple(pair))

@@ -84,8 +84,6 @@ def primitive_to_doc(prim: Primitive) -> dict[str, Any]:
             "means": _tolist(m.phase_means),
             "covariances": _tolist(m.phase_covariances),
         }
-    if m.transition_widths is not None:
-        model["transition_widths_s"] = _tolist(m.transition_widths)
     if m.n_gaussians > 1:
         model["mixture"] = {
             "weights": _tolist(m.weights),
@@ -269,9 +267,6 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
             raise InputError("model.phase must be a JSON object", path=source)
         phase_mu = _array(ph, "means", 3, source)
         phase_S = _array(ph, "covariances", 4, source)
-    widths = None
-    if "transition_widths_s" in m:
-        widths = _array(m, "transition_widths_s", 1, source)
     try:
         hmm = HMM(
             initial=pi,
@@ -283,7 +278,6 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
             phase_means=phase_mu,
             phase_covariances=phase_S,
             blend=blend,
-            transition_widths=widths,
         )
     except ValueError as e:
         raise InputError(f"invalid model: {e}", path=source) from None

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from hmm_demos import make_demos
@@ -12,7 +10,7 @@ from kinteach.hmm import generate, learn, refine
 from kinteach.hmm.blend import segment_bounds
 from kinteach.hmm.em import ridge
 from kinteach.hmm.incremental import _refit
-from kinteach.hmm.segments import ONSET_S, refit_segments
+from kinteach.hmm.segments import refit_segments
 
 
 def model_bounds(model):
@@ -102,10 +100,10 @@ def test_states_before_the_window_keep_their_parameters_bitwise(primitive):
 def test_correction_starts_at_the_touch_not_at_the_next_state(primitive, start):
     """A window starting in the middle of a state (issue 12 item 4): the motion before t0
     moves by less than BEFORE_TOUCH (measured: 0, to round-off); 0.3 s after t0 it has moved
-    toward the demo by more than 5 % of the gap (measured 12-92 %, the slowest when the touch
-    falls in the transition into the state that holds it); the goal moves by about eta of the
+    toward the demo by more than 5 % of the gap (measured 6-61 %, the slowest when the touch
+    falls in a transition between two long states); the goal moves by about eta of the
     correction; it gains no steps (its largest sample-to-sample change stays within 1.2x the
-    old motion's and the demo's; measured 0.62-1.03x)."""
+    old motion's and the demo's; measured 0.64-1.05x)."""
     g = generate(primitive)
     t0 = start * g.t[-1]
     s = np.clip((g.t - t0) / 0.6, 0.0, 1.0)[:, None]  # the teacher's push builds up in 0.6 s
@@ -228,46 +226,3 @@ def test_kept_dims_keep_their_motion_and_tube(primitive):
     assert (g2.mean[-1, 1] - g.mean[-1, 1]) / 0.10 == pytest.approx(0.8, abs=PROPORTION)
     with pytest.raises(ValueError, match="dims must be 3 booleans"):
         refine(primitive, g.t, X, eta=0.8, dims=[True, False])
-
-
-def test_stored_widths_are_what_keep_the_motion_before_a_short_onset(primitive):
-    """The split stores the transitions' half-widths: the inserted one is ONSET_S / 2, every
-    other border keeps its own. The control: the same refined states with the widths left to
-    the rule from the states' lengths start the inserted transition before the touch, and the
-    motion before it moves (measured 0.2 mm; with the stored widths 0, to round-off)."""
-    g, t0, X = mid_state_touch(primitive)
-    r = ridge(np.vstack([X, g.mean]), np.ones(2 * len(X)))
-    fit = refit_segments(primitive, g.t, X, g.t, g.mean, 0.9, (t0, g.t[-1]), r)
-    k = fit.split[0]
-    mu, Sigma = primitive.state_gaussians()
-    _, r_old = segment_bounds(mu[:, 0], Sigma[:, 0, 0])
-    widths = fit.model.transition_widths
-    assert widths[k] == pytest.approx(0.5 * ONSET_S)
-    np.testing.assert_array_equal(np.delete(widths, k), r_old)
-    before = g.t < t0
-    rule = dataclasses.replace(fit.model, transition_widths=None)
-    for model, moves in ((fit.model, False), (rule, True)):
-        gm = generate(model)
-        n = min(len(gm.t), len(g.t))
-        change = np.abs(gm.mean[:n][before[:n]] - g.mean[:n][before[:n]]).max()
-        assert (change > UNCHANGED) if moves else (change < 1e-9), change
-
-
-def test_stored_widths_survive_the_primitive_file(primitive, tmp_path):
-    """transition_widths_s round-trips through a primitive file, bitwise."""
-    from kinteach.primitive import Primitive, load_primitive, save_primitive
-
-    g, t0, X = mid_state_touch(primitive)
-    m, _ = refine(primitive, g.t, X, eta=0.9, window=(t0, g.t[-1]))
-    prim = Primitive(model=m, dims=("x", "y", "z"), frame="ee", units=("m",) * 3, name="p")
-    path = tmp_path / "p.json"
-    save_primitive(prim, path)
-    back = load_primitive(path).model.transition_widths
-    np.testing.assert_array_equal(back, m.transition_widths)
-
-
-@pytest.mark.parametrize("widths", [[0.1], [0.1] * 6, [-0.1] * 5, [float("nan")] * 5])
-def test_transition_widths_must_be_one_positive_number_per_border(primitive, widths):
-    """N - 1 positive seconds, else a ValueError naming the field."""
-    with pytest.raises(ValueError, match="transition_widths"):
-        dataclasses.replace(primitive, transition_widths=np.array(widths))
