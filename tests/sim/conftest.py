@@ -53,3 +53,12 @@ def moving_primitive(ee_home):  # noqa: ANN001, ANN201
 def still_primitive(ee_home):  # noqa: ANN001, ANN201
     """The EE holds its home position (a degenerate line of length 0.1 mm)."""
     return line_primitive(ee_home, ee_home + np.array([0.0, 0.0, 1e-4]))
+
+
+@pytest.fixture(scope="session")
+def recipes():  # noqa: ANN201
+    """This module, for tests that call its recipes with their own arguments (a conftest
+    cannot be imported by name: another folder's conftest may hold the name)."""
+    import sys
+
+    return sys.modules[__name__]

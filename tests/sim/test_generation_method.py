@@ -7,7 +7,6 @@ import json
 
 import numpy as np
 import pytest
-from conftest import home_ee_position, line_primitive
 
 from kinteach.errors import InputError
 from kinteach.sim.config import RunConfig
@@ -20,13 +19,13 @@ def _setup(prim, method: str):  # noqa: ANN001, ANN202
     return prepare(RunConfig(robot="lwr4", primitive=prim, controller="position", method=method))
 
 
-def test_duration_method_gives_another_reference_and_is_recorded() -> None:
+def test_duration_method_gives_another_reference_and_is_recorded(recipes) -> None:  # noqa: ANN001
     """The same primitive generates a different reference with ``method = "duration"``
     ([Saveriano2015] III-A) than with the default continuous method ([Lee2011] IV-B); both
     start at the primitive's start, and the log's configuration names the method and the
     primitive's time axis."""
-    p0 = home_ee_position()
-    prim = line_primitive(p0, p0 + np.array([0.0, 0.1, 0.05]))
+    p0 = recipes.home_ee_position()
+    prim = recipes.line_primitive(p0, p0 + np.array([0.0, 0.1, 0.05]))
     a, b = _setup(prim, "continuous"), _setup(prim, "duration")
     ra, rb = a.driven[0].reference, b.driven[0].reference
     n = min(len(ra.grid()), len(rb.grid()))
@@ -39,12 +38,12 @@ def test_duration_method_gives_another_reference_and_is_recorded() -> None:
         assert cfg["primitives"][0]["time_axis"] == prim.time_axis
 
 
-def test_unknown_method_and_multiframe_duration_are_refused() -> None:
+def test_unknown_method_and_multiframe_duration_are_refused(recipes) -> None:  # noqa: ANN001
     """An unknown method is a ValueError naming the allowed ones; the duration method with the
     tube controller (multi-frame references) is an InputError saying what applies."""
     with pytest.raises(ValueError, match="continuous"):
         RunConfig(robot="lwr4", primitive="p.json", method="phase")
-    p0 = home_ee_position("justin19", "r_hand")
-    prim = line_primitive(p0, p0 + 0.05, frame="r_hand")
+    p0 = recipes.home_ee_position("justin19", "r_hand")
+    prim = recipes.line_primitive(p0, p0 + 0.05, frame="r_hand")
     with pytest.raises(InputError, match="single-frame"):
         prepare(RunConfig(robot="justin19", primitive=prim, controller="tube", method="duration"))
