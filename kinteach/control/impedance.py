@@ -4,9 +4,11 @@
 
     F   = S (x_d - x) + D (xd_d - xd)                 translation, S = 200 I, D = 2 d sqrt(200) I
     m   = K_r e_R - D_r w                             rotation, e_R = log3(R_d R^T) (world)
-    tau = g(q) + B qd + Jv^T F + Jw^T m + N^T tau_0   B: the model's viscous joint damping
+    tau = g(q) + B qd + Jv^T F + N_p^T Jw^T m + N^T tau_0      orientation "lower" (default)
+    tau = g(q) + B qd + Jv^T F + Jw^T m + N^T tau_0            orientation "pose"
     tau_0 = K_n (q_rest - q) - D_n qd                 posture / null-space damping
-    N^T = I - J^T (J J^T + lambda^2 I)^-1 J           J = [Jv; Jw] (6, nv)
+    N^T   = I - J^T (J J^T + lambda^2 I)^-1 J         J = [Jv; Jw] (6, nv)
+    N_p^T = I - Jv^T (Jv Jv^T + lambda^2 I)^-1 Jv     the position task's null space
 
 ``B qd`` compensates the joint damping the robot's model declares (URDF ``<dynamics damping>``
 or robot.toml), as ``g`` compensates gravity: uncompensated, 1 N m s/rad per joint (TIAGo, Talos)
@@ -20,6 +22,16 @@ with armature) hold the orientation at its value at ``reset``; ``K_n = 5`` Nm/ra
 null space (projector of the damped pseudo-inverse, ``lambda = 1e-3`` m). In static equilibrium
 ``J^+T N^T = 0``, so a steady force ``f`` at the frame displaces it by ``f / S`` exactly (up to
 the damping lambda): the null-space term does not stiffen the task.
+
+Orientation below the position (``orientation = "lower"``, for a primitive that gives the
+frame's position only): the rotational spring and damper act through ``N_p^T``, the torque-level
+null-space projector of the position task (the same damped form as ``N``). ``Jv^+T N_p^T = 0``,
+so in static equilibrium the orientation term exerts no force along the position task: a 6-DoF
+arm whose path cannot keep ``R_d`` settles on the path (the position error goes to 0) and turns
+as little as that allows, instead of splitting the difference between the two springs; where
+both can be met (a 7-DoF arm, a reachable pose) the equilibrium is the same as with ``"pose"``
+(``F = 0`` and then ``m = 0``). ``"pose"`` keeps the two in one 6-D task (a primitive that
+carries the orientation).
 """
 
 from __future__ import annotations
@@ -38,13 +50,16 @@ ROT_STIFFNESS = 20.0  # K_r [Nm/rad]
 ROT_DAMPING = 2.0  # D_r [Nm s/rad]
 NULL_STIFFNESS = 5.0  # K_n [Nm/rad]
 NULL_DAMPING = 2.0  # D_n [Nm s/rad]
-NULL_LAMBDA = 1e-3  # lambda [m] of the null-space projector's damped inverse
+NULL_LAMBDA = 1e-3  # lambda [m] of the null-space projectors' damped inverse
+ORIENTATIONS = ("lower", "pose", "auto")  # ``orientation``; "auto" (a run's choice) = "lower"
 
 
 class CartesianImpedanceController:
     """Cartesian impedance on frame ``frame_id`` following ``reference`` (positions), with the
     orientation held at its value at ``reset`` (or ``R_ref`` (3, 3) if given) and the posture at
-    ``q_rest`` (default: ``q0`` of ``reset``). Gains: see the module docstring; ``stiffness`` and
+    ``q_rest`` (default: ``q0`` of ``reset``); ``orientation``: ``"lower"`` (the orientation in
+    the position task's null space) or ``"pose"`` (one 6-D task). Gains: see the module
+    docstring; ``stiffness`` and
     ``damping_ratio`` default to the robot's ``[gains] cartesian_stiffness`` /
     ``cartesian_damping_ratio`` or to footnote 3's 200 N/m and 0.7."""
 
@@ -65,6 +80,7 @@ class CartesianImpedanceController:
         null_damping: float = NULL_DAMPING,
         R_ref: np.ndarray | None = None,
         q_rest: np.ndarray | None = None,
+        orientation: str = "lower",
     ) -> None:
         gains = getattr(ctx.robot, "gains", None) or {}
         S = float(gains.get("cartesian_stiffness", STIFFNESS) if stiffness is None else stiffness)
@@ -83,6 +99,11 @@ class CartesianImpedanceController:
         ):
             if not (np.isfinite(value) and value >= 0.0):
                 raise ValueError(f"impedance {name} must be finite and >= 0, got {value}")
+        if orientation not in ORIENTATIONS:
+            raise ValueError(
+                f"impedance orientation {orientation!r}: must be one of {', '.join(ORIENTATIONS)}"
+            )
+        self.orientation_lower = orientation != "pose"
         self.ctx = ctx
         self.frame = frame
         self.frame_id = frame_id
@@ -96,6 +117,7 @@ class CartesianImpedanceController:
         self._q_rest_given = None if q_rest is None else np.asarray(q_rest, dtype=float)
         self._q_rest = self._q_rest_given
         self._lam2I = NULL_LAMBDA**2 * np.eye(6)
+        self._lam2I3 = NULL_LAMBDA**2 * np.eye(3)
         self._p_d = reference.at(reference.t_start)[0]
         self._err = np.zeros(3)
         import pinocchio as pin
@@ -165,6 +187,7 @@ class CartesianImpedanceController:
             NULL_LAMBDA**2,
             tau,
             e_p,
+            self.orientation_lower,
         )
         self._p_d, self._err = p_d, e_p
         return tau
@@ -193,6 +216,16 @@ class CartesianImpedanceController:
         r0, r1, r2 = e_R.tolist()
         y0, y1, y2, y3, y4, y5 = y.tolist()
         S, D, K_r, D_r = self.S, self.D, self.K_r, self.D_r
+        if self.orientation_lower:
+            # N_p^T Jw^T m = Jw^T m - Jv^T y_p, y_p = (Jv Jv^T + lambda^2 I)^-1 Jv Jw^T m (3,)
+            m = np.array((K_r * r0 - D_r * w0, K_r * r1 - D_r * w1, K_r * r2 - D_r * w2))  # (3,)
+            Jv = J[:3]  # (3, nv)
+            A3 = Jv @ Jv.T + self._lam2I3  # (3, 3) SPD
+            _c, yp, info3 = self._dposv(A3, Jv @ (J[3:].T @ m), overwrite_a=1, overwrite_b=1)
+            if info3 != 0:
+                yp = np.full(3, np.nan)
+            p0, p1, p2 = yp.tolist()
+            y0, y1, y2 = y0 + p0, y1 + p1, y2 + p2
         z = np.array(
             (
                 S * e0 + D * (d0 - v0) - y0,

@@ -7,9 +7,11 @@ Each 1 ms step:
 2. the Table I rule (:class:`~kinteach.control.transition.TransitionRule`: filter, hysteresis,
    dwell) picks the target definition; the barycentric weights ``w`` move toward it by eq. 2
    (:class:`~kinteach.control.ttc.TaskTransitionController`, order ``s``, no overshoot);
-3. the tasks: ``T_ee`` (6-D, position from the primitive, orientation ``R0`` held, feedback on the
-   tracking error), ``T_ic`` (the admittance of eq. 6 at the contact point, 1-D or 3-D: see
-   below) and, with a null-space primitive, ``T_ns`` (its frame's position, 3-D);
+3. the tasks: ``T_ee`` (position from the primitive, orientation ``R0`` held, feedback on the
+   tracking error; two levels, position first and the orientation below it, unless the
+   primitive carries the frame's orientation: see below), ``T_ic`` (the admittance of eq. 6
+   at the contact point, 1-D or 3-D: see below) and, with a null-space primitive, ``T_ns``
+   (its frame's position, 3-D);
 4. ``qdot^j`` by prioritized IK for the definitions whose weight exceeds ``ACTIVE_WEIGHT`` only
    (a shared prefix is solved once), blended ``qdot = sum_j w_j qdot^j`` (eq. 1), scaled down
    uniformly if a joint would exceed its speed limit;
@@ -74,6 +76,17 @@ Task feedback is saturated: the position error fed back is clipped to ``MAX_TASK
 so returning to the reference after the teacher let go (the EE may be centimetres away after a
 strong push) runs at most at ``MAX_TASK_SPEED`` (plus the reference's own velocity).
 
+Orientation below the position (``TTCOptions.orientation``, default ``auto``: the run's
+``RunReferences.orientation``): for a primitive that gives the frame's position only, ``T_ee``
+is solved as two levels, ``T_ee.p`` (3-D position) and right below it ``T_ee.R`` (3-D, ``R0``
+held), in every definition where ``T_ee`` stands (``[T_ee]`` is ``[T_ee.p, T_ee.R]``,
+``[T_ic, T_ee]`` is ``[T_ic, T_ee.p, T_ee.R]``; the definitions keep Table I's names). Where the
+6-D task is feasible (the 7-DoF LWR away from singularities) the two levels give the same
+``qdot`` as the 6-D task; where it is not (a 6-DoF arm whose path cannot keep ``R0``, a
+singular wrist) the position is met and the orientation takes what is left, instead of the
+damped least-squares compromise of one 6-D task that leaves a position error. ``pose`` keeps
+the 6-D task (a primitive that carries the orientation).
+
 Grasp/release by touch (``wait_for_touch``): :mod:`kinteach.control.grasp`; while waiting any
 touch above ``f_i`` goes straight to ``[T_ic, T_ee]`` (compliant, ``T_ic`` first).
 """
@@ -105,6 +118,11 @@ from kinteach.errors import InputError
 _symv = blas.dsymv  # y = alpha A x from A's upper (lower=0) triangle only
 
 T_NS = "T_ns"
+T_EE_P = "T_ee.p"
+T_EE_R = "T_ee.R"
+ORIENTATIONS = ("auto", "lower", "pose")
+"""``TTCOptions.orientation``: ``lower``, ``T_ee`` as position then orientation (two levels);
+``pose``, one 6-D task; ``auto``, the run's choice (``lower`` for a position-only primitive)."""
 DEFINITIONS_PLAIN: tuple[tuple[str, ...], ...] = ((T_EE,), (T_EE, T_IC), (T_IC, T_EE))
 DEFINITIONS_TEACH: tuple[tuple[str, ...], ...] = (
     (T_EE, T_NS),
@@ -241,6 +259,8 @@ class TTCOptions:
             the servo is commanded, as a kinematic controller over FRI does).
         acceleration_feedforward: add ``M(q) qddot_d`` (the finite difference of the
             commanded ``qdot``) to the servo's torque, as the position controller does.
+        orientation: ``auto`` (default), ``lower`` or ``pose`` (:data:`ORIENTATIONS`; the
+            module docstring).
         wait_for_touch: ``none``, ``start``, ``goal``, ``both`` (``--wait-for-touch``).
         goal_position: a release position stored earlier, (3,) m, or None.
         record: keep a per-step trace (weights, ||qdot||, max_j ||qdot^j||, qdot) for tests.
@@ -261,6 +281,7 @@ class TTCOptions:
     interaction: str = "along_force"
     feedback: str = "measured"
     acceleration_feedforward: bool = True
+    orientation: str = "auto"
     wait_for_touch: str = "none"
     goal_position: tuple[float, float, float] | None = None
     record: bool = False
@@ -300,6 +321,12 @@ class TTCOptions:
             raise InputError(
                 f"TTC option interaction = {vals['interaction']!r}: must be one of "
                 + ", ".join(INTERACTIONS),
+                path=path,
+            )
+        if "orientation" in vals and vals["orientation"] not in ORIENTATIONS:
+            raise InputError(
+                f"TTC option orientation = {vals['orientation']!r}: must be one of "
+                + ", ".join(ORIENTATIONS),
                 path=path,
             )
         if "latch" in vals and not isinstance(vals["latch"], bool):
@@ -400,7 +427,17 @@ class TTCController:
         self.definitions = DEFINITIONS_TEACH if self.ns is not None else DEFINITIONS_PLAIN
         self.names = [definition_name(d) for d in self.definitions]
         self._uses_ic = [T_IC in d for d in self.definitions]
-        self._extended = {d[:k] for d in self.definitions for k in range(1, len(d))}
+        mode = options.orientation
+        if mode == "auto":
+            mode = getattr(refs, "orientation", "lower")
+        self.orientation_lower = mode == "lower"
+        # the stacks solved: T_ee as two levels (position, then orientation) when lower
+        self.stacks = tuple(
+            tuple(x for n in d for x in ((T_EE_P, T_EE_R) if n == T_EE and mode == "lower"
+                                         else (n,)))
+            for d in self.definitions
+        )  # fmt: skip
+        self._extended = {d[:k] for d in self.stacks for k in range(1, len(d))}
         self.rule = TransitionRule(
             options.f_i, options.f_s, options.hysteresis, options.force_filter, options.dwell,
             ctx.dt, release=options.release, latch=options.latch,
@@ -551,7 +588,7 @@ class TTCController:
         joints = (None,) + tuple(
             (oMi[j].translation, oMi[j].rotation, mask(j)) for j in range(1, model.njoints)
         )
-        code = {T_EE: 0, T_IC: 1, T_NS: 2}
+        code = {T_EE: 0, T_IC: 1, T_NS: 2, T_EE_P: 3, T_EE_R: 4}
         opts = self.opts
         gains = (
             opts.position_gain,
@@ -569,7 +606,7 @@ class TTCController:
             mask(ee_joint),
             ns,
             joints,
-            tuple(tuple(code[n] for n in d) for d in self.definitions),
+            tuple(tuple(code[n] for n in d) for d in self.stacks),
             self._along,
             gains,
             self.v_max,
@@ -719,7 +756,12 @@ class TTCController:
         ko = opts.orientation_gain
         xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
                             ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
-        terms = {T_EE: TaskTerm(pin.getFrameJacobian(model, kin, self.fid, self._LWA), xdot_ee)}
+        J_ee = pin.getFrameJacobian(model, kin, self.fid, self._LWA)  # (6, nv)
+        if self.orientation_lower:  # two levels: position (3,), then orientation (3,)
+            terms = {T_EE_P: TaskTerm(J_ee[:3], xdot_ee[:3]),
+                     T_EE_R: TaskTerm(J_ee[3:], xdot_ee[3:])}  # fmt: skip
+        else:
+            terms = {T_EE: TaskTerm(J_ee, xdot_ee)}
         self._p_ref = p_ref
         if self.touch.adapted:
             self._add_error(self.frame, p_meas, p_ref)
@@ -730,7 +772,7 @@ class TTCController:
             terms[T_IC] = self._ic_term(self._zero3 if f_e is None else f_e)
         if len(active) == 1:
             j = active[0]
-            qdot_j = self._solve_one(self.definitions[j], terms)
+            qdot_j = self._solve_one(self.stacks[j], terms)
             wj = w[j]
             qdot = qdot_j if wj == 1.0 else wj * qdot_j  # (nv,) eq. 1 (others < ACTIVE_WEIGHT)
             bound = qdot_j
@@ -780,7 +822,7 @@ class TTCController:
         elif qdot_one is not None and len(active) == 1 and active[0] == 0:
             q0 = qdot_one
         else:
-            q0 = self._solve_one(self.definitions[0], terms)
+            q0 = self._solve_one(self.stacks[0], terms)
         v = self.v_max  # (nv,)
         delta = qdot - q0  # (nv,)
         alpha = 1.0
@@ -842,12 +884,12 @@ class TTCController:
         solve = self._stack_solve
         if solve is not None:  # each stack in C (sharing a prefix saves less than a call)
             for j in active:
-                solve(tuple(terms[n] for n in self.definitions[j]), DEFAULT_DAMPING,
+                solve(tuple(terms[n] for n in self.stacks[j]), DEFAULT_DAMPING,
                       DEFAULT_RANK_TOL, qdots[j])  # fmt: skip
             return qdots
         solved: dict[tuple[str, ...], tuple[Any, Any]] = {(): (None, None)}
         for j in active:
-            names = self.definitions[j]
+            names = self.stacks[j]
             known = len(names)
             while names[:known] not in solved:
                 known -= 1
@@ -906,6 +948,7 @@ class TTCController:
                 "f_s": self.opts.f_s,
                 "c": self.opts.admittance,
                 "interaction": self.opts.interaction,
+                "orientation": "lower" if self.orientation_lower else "pose",
                 "order_s": self.opts.ttc_order,
                 "settling_time_s": self.opts.ttc_settling,
                 "nullspace_frame": None if self.ns is None else self.ns[0],

@@ -14,8 +14,11 @@
  *   push_row(J, r0, r1, r2, n0, n1, n2, out)                   n^T J_C of a contact point
  *   symv_add(y, alpha, M, x, x_prev)                           y += alpha M (x - x_prev)
  *   impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g,
- *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p)   -> 0, or 1 if J J^T + lam2 I
+ *                 S, D, K_r, D_r, K_n, D_n, lam2, tau, e_p[, lower])
+ *                                                           -> 0, or 1 if J J^T + lam2 I
  *                                                               is not positive definite
+ *                                                               (lower: the rotation through
+ *                                                               the position's null space)
  *   prioritized_solve(terms, damping, rank_tol, qdot)          prioritized IK stack
  *   contact_force(J, o, R, offset, tau_e, damping, p, f, J_C)  contact point and force
  *   tube_errors(frames, k, w, state)                           the tube frames' wrenches
@@ -305,12 +308,14 @@ static PyObject *py_impedance_tau(PyObject *self, PyObject *const *args, Py_ssiz
     (void)self;
     static const char *names[I_NBUF] = {"J",   "q",   "qd",     "p", "R",   "p_d",
                                         "v_d", "R_d", "q_rest", "g", "tau", "e_p"};
-    if (nargs != 19) {
+    if (nargs != 19 && nargs != 20) {
         PyErr_SetString(PyExc_TypeError,
                         "impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, "
-                        "K_n, D_n, lam2, tau, e_p) takes 19 arguments");
+                        "K_n, D_n, lam2, tau, e_p[, lower]) takes 19 or 20 arguments");
         return NULL;
     }
+    const int lower = nargs == 20 ? PyObject_IsTrue(args[19]) : 0;
+    if (lower < 0) return NULL;
     Py_buffer b[I_NBUF];
     view v[I_NBUF];
     int got = 0, rc = -1;
@@ -360,6 +365,9 @@ static PyObject *py_impedance_tau(PyObject *self, PyObject *const *args, Py_ssiz
             }
             A[k][k] += lam2;
         }
+        double A3[6][6], B3[3][3]; /* Jv Jv^T + lam2 I and Jv Jw^T: blocks of A, kept for lower */
+        for (int i = 0; i < 3; i++)
+            for (int k = 0; k < 3; k++) A3[i][k] = A[i][k], B3[i][k] = A[i][3 + k];
         const int info = chol_solve6(A, y, 6); /* y = (J J^T + lam2 I)^-1 J tau0 */
         for (int i = 0; i < 3; i++) /* Re = R_d R^T (3, 3), row-major */
             for (int j = 0; j < 3; j++)
@@ -367,10 +375,18 @@ static PyObject *py_impedance_tau(PyObject *self, PyObject *const *args, Py_ssiz
                                 V2(R_d, i, 2) * V2(R, j, 2);
         const view Rv = {Re, 3, 1, 3, 3};
         log3_c(Rv, e_R);
+        double yp[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        int info3 = 0;
+        if (lower) { /* N_p^T Jw^T m = Jw^T m - Jv^T yp, yp = (Jv Jv^T + lam2 I)^-1 Jv Jw^T m */
+            double m[3];
+            for (int k = 0; k < 3; k++) m[k] = K_r * e_R[k] - D_r * xd[3 + k];
+            for (int i = 0; i < 3; i++) yp[i] = B3[i][0] * m[0] + B3[i][1] * m[1] + B3[i][2] * m[2];
+            info3 = chol_solve6(A3, yp, 3);
+        }
         for (int k = 0; k < 3; k++) {
             const double e = V1(p_d, k) - V1(p, k); /* e_p (3,) [m] */
             V1(e_p, k) = e;
-            z[k] = S * e + D * (V1(v_d, k) - xd[k]) - (info ? NAN : y[k]);
+            z[k] = S * e + D * (V1(v_d, k) - xd[k]) - (info ? NAN : y[k]) - (info3 ? NAN : yp[k]);
             z[3 + k] = K_r * e_R[k] - D_r * xd[3 + k] - (info ? NAN : y[3 + k]);
         }
         for (Py_ssize_t i = 0; i < nv; i++) { /* tau = g + J^T z + tau0 (nv,) [Nm] */
@@ -1605,8 +1621,8 @@ static PyMethodDef methods[] = {
      "symv_add(y, alpha, M, x, x_prev): y += alpha M (x - x_prev), M's upper triangle."},
     {"impedance_tau", (PyCFunction)(void (*)(void))py_impedance_tau, METH_FASTCALL,
      "impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2, "
-     "tau, e_p) -> info: the Cartesian impedance law of kinteach.control.impedance into tau "
-     "(nv,) [Nm] and e_p (3,) [m]; info 1: J J^T + lam2 I not positive definite (tau NaN)."},
+     "tau, e_p[, lower]) -> info: the Cartesian impedance law of kinteach.control.impedance "
+     "into tau (nv,) [Nm] and e_p (3,) [m]; info 1: J J^T + lam2 I not positive definite (tau NaN)."},
     {"prioritized_solve", (PyCFunction)(void (*)(void))py_prioritized_solve, METH_FASTCALL,
      "prioritized_solve(terms, damping, rank_tol, qdot): qdot (nv,) <- the joint velocity of "
      "the prioritized stack ((J, xdot), ...) (kinteach.control.prioritized)."},

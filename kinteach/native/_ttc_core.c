@@ -15,7 +15,9 @@
  *                P (K+1, 3), V (K+1, 3)): T_ns's frame and its reference table
  *     joints     tuple indexed by joint id: None or (translation (3,), rotation (3, 3), mask
  *                (nv,)) views of data.oMi[j] (the joints a contact may be on)
- *     definitions  tuple of stacks, each a tuple of task codes (0 T_ee, 1 T_ic, 2 T_ns)
+ *     definitions  tuple of stacks, each a tuple of task codes (0 T_ee, 1 T_ic, 2 T_ns,
+ *                3 T_ee.p: T_ee's position rows, 4 T_ee.R: its orientation rows; the
+ *                orientation below the position)
  *     along      True: eq. 6 along the push (1 row), False: full (3 rows)
  *     gains      (K_p [1/s], K_o [1/s], e_max^2 [m^2], c [m/(N s)], damping, rank_tol,
  *                 direction_min [N])
@@ -39,7 +41,8 @@
 
 #define TC_JMAX 64 /* joint ids */
 #define TC_LMAX 8  /* definitions */
-#define TC_TMAX 4  /* tasks per definition */
+#define TC_TMAX 5  /* tasks per definition */
+#define TC_CODES 5 /* task codes */
 
 typedef struct {
     PyObject_HEAD
@@ -205,10 +208,10 @@ static PyObject *TTCCore_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
         for (int k = 0; k < self->deflen[j]; k++) {
             const long code = PyLong_AsLong(PyTuple_GET_ITEM(d, k));
             if (code == -1 && PyErr_Occurred()) goto fail;
-            if (code < 0 || code > 2 || (code == 2 && !self->have_ns)) {
+            if (code < 0 || code >= TC_CODES || (code == 2 && !self->have_ns)) {
                 PyErr_Format(PyExc_ValueError,
-                             "definitions: task code %ld; 0 (T_ee), 1 (T_ic), 2 (T_ns, with ns) "
-                             "are allowed",
+                             "definitions: task code %ld; 0 (T_ee), 1 (T_ic), 2 (T_ns, with ns), "
+                             "3 (T_ee.p), 4 (T_ee.R) are allowed",
                              code);
                 goto fail;
             }
@@ -464,12 +467,12 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
     view qv;
     if (get_view(args[5], &bq, &qv, 1, nv, -1, 1, "qdot") < 0) return NULL;
 
-    tc_task tasks[3]; /* by code: T_ee, T_ic, T_ns */
-    int uses[3] = {0, 0, 0};
+    tc_task tasks[TC_CODES]; /* by code: T_ee, T_ic, T_ns, T_ee.p, T_ee.R */
+    int uses[TC_CODES] = {0, 0, 0, 0, 0};
     for (int i = 0; i < na; i++)
         for (int k = 0; k < self->deflen[act[i]]; k++) uses[self->defs[act[i]][k]] = 1;
     /* T_ee: xdot = [v_ref + K_p e (clipped); K_o vee(log(R0 R^T))] on the frame's Jacobian */
-    if (uses[0]) {
+    if (uses[0] || uses[3] || uses[4]) {
         double P[3], e[3], E[9], wr[3];
         for (int i = 0; i < 3; i++) P[i] = V1(self->p_ee, i), e[i] = pr[i] - P[i];
         const double n2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
@@ -491,6 +494,14 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
             t->xdot[3 + i] = self->ko * wr[i];
         }
         tc_point_jacobian(self, self->ee_mask, P, 0, 6, t->J);
+        for (int h = 0; h < 2; h++) { /* T_ee.p, T_ee.R: rows 0-2 and 3-5 */
+            tc_task *u = &tasks[3 + h];
+            u->m = 3;
+            for (int i = 0; i < 3; i++) {
+                u->xdot[i] = t->xdot[3 * h + i];
+                for (Py_ssize_t c = 0; c < nv; c++) u->J[i * nv + c] = t->J[(3 * h + i) * nv + c];
+            }
+        }
     }
     /* T_ns: the null-space frame's position, v_ref + K_p e (clipped), 3 rows */
     if (uses[2]) {

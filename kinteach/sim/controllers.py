@@ -37,6 +37,10 @@ class RunReferences:
         nullspace: ``(frame, fid, reference)`` of the null-space primitive, or None.
         multiframe: ``kinteach.sim.multiframe.MultiFrameReferences`` (q_d and the frames of a
             multi-frame or joint-space primitive; tube runs), or None.
+        orientation: how TTC and impedance hold ``R0`` (``ORIENTATIONS``): ``"lower"`` (the
+            primitive gives the frame's position only: position first, ``R0`` a lower-priority
+            task in its null space, so a 6-DoF arm reaches every position it can) or
+            ``"pose"`` (the primitive carries the frame's orientation: one 6-D task).
     """
 
     frame: str
@@ -46,6 +50,22 @@ class RunReferences:
     q0: np.ndarray
     nullspace: tuple[str, int, Any] | None = None
     multiframe: Any = None
+    orientation: str = "lower"
+
+
+ORIENTATIONS = ("lower", "pose")
+"""``RunReferences.orientation``; the controllers' ``orientation`` option adds ``"auto"`` (the
+run's choice, the default)."""
+
+
+def orientation_priority(main_frame: str, multiframe: Any) -> str:
+    """``"pose"`` when the primitive carries ``main_frame``'s orientation (a multi-frame
+    primitive with rotations for it), else ``"lower"`` (positions only, joint-space too)."""
+    tracks = () if multiframe is None else getattr(multiframe, "tracks", ())
+    for tr in tracks:
+        if tr.name == main_frame and tr.rotations is not None:
+            return "pose"
+    return "lower"
 
 
 Factory = Callable[[Any, RunReferences, Mapping[str, Any]], Any]
@@ -61,10 +81,13 @@ def _position(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> Any:
 
 
 def _impedance(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> Any:
-    """Cartesian impedance (S = 200 I, d = 0.7), orientation held at R0, posture at q0."""
+    """Cartesian impedance (S = 200 I, d = 0.7), orientation held at R0 (below the position
+    for a position-only primitive: ``refs.orientation``), posture at q0."""
     from kinteach.control.impedance import CartesianImpedanceController
 
     opts = {"R_ref": refs.R0, "q_rest": refs.q0, **dict(options)}
+    if opts.get("orientation", "auto") == "auto":
+        opts["orientation"] = refs.orientation
     return CartesianImpedanceController(ctx, refs.frame, refs.fid, refs.reference, **opts)
 
 
@@ -126,6 +149,7 @@ def build_controller(
         q0=np.asarray(q0, dtype=float).copy(),
         nullspace=ns,
         multiframe=multiframe,
+        orientation=orientation_priority(main.name, multiframe),
     )
     ctx = ControllerContext(model=model, data=data, robot=robot, dt=dt, estimator=estimator)
     try:

@@ -72,3 +72,34 @@ def test_steady_push_displaces_the_frame_by_f_over_s(sim) -> None:
     X = _run(sim, ctrl, 6500, f, 500)
     d = X[-200:].mean(axis=0) - p0
     assert np.linalg.norm(d - f / STIFFNESS) <= DISPLACEMENT_REL_TOL * np.linalg.norm(f / STIFFNESS)
+
+
+@pytest.mark.parametrize("orientation", ["lower", "pose"])
+def test_orientation_below_the_position_leaves_no_position_error(tmp_path, orientation) -> None:  # noqa: ANN001
+    """A 5-DoF arm (the LWR with A3 and A7 locked) holding its position with an orientation
+    0.1 rad out of its reach: with the rotation in the position task's null space (``lower``)
+    the frame settles on its reference (< 0.3 mm after 2 s; measured 0.07 mm, still settling
+    in the slow posture mode); as one 6-D task (``pose``) the two springs split the difference
+    and the frame ends millimetres off (> 3 mm; measured 7.8 mm)."""
+    import mujoco
+    import pinocchio as pin
+    from test_ttc_controller import _five_dof_lwr
+
+    robot = _five_dof_lwr(tmp_path)
+    model, data = robot.pinocchio()
+    mj = robot.mujoco(timestep=DT)
+    md = mujoco.MjData(mj.model)
+    fid = robot.frame_id(model, "ee")
+    d0 = model.createData()
+    pin.framesForwardKinematics(model, d0, robot.home)
+    p0, R = d0.oMf[fid].translation.copy(), d0.oMf[fid].rotation.copy()
+    ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0]))
+    R_ref = pin.exp3(np.array([0.1, 0.0, 0.0])) @ R
+    ctrl = CartesianImpedanceController(ControllerContext(model, data, robot, DT), "ee", fid, ref,
+                                        R_ref=R_ref, orientation=orientation)  # fmt: skip
+    X = _run((robot, model, data, mj, md), ctrl, 2000, np.zeros(3), push_from=10**9)
+    err = float(np.linalg.norm(X[-1] - p0))
+    if orientation == "lower":
+        assert err < 3e-4, err
+    else:
+        assert err > 3e-3, err

@@ -282,3 +282,72 @@ def test_touch_reference_without_touch_is_the_primitives_table() -> None:
         assert list(p) == P[k].tolist() and list(v) == V[k].tolist()
     p, v = ref.step(1.5, [0.0, 0.0, 0.0], False)
     assert list(p) == P[-1].tolist() and tuple(v) == (0.0, 0.0, 0.0)
+
+
+def _five_dof_lwr(tmp_path):  # noqa: ANN001, ANN202
+    """The LWR with A3 and A7 locked at home: a 5-DoF arm, where holding the flange's
+    orientation while its position moves is not possible (3 + 3 task rows on 5 joints)."""
+    from pathlib import Path
+
+    from kinteach.robot import load_robot
+    from kinteach.robot.lock import lock_joints
+
+    lwr = load_robot("lwr4")
+    text = lock_joints(lwr.urdf_text, {"joint_a3": 0.0, "joint_a7": 0.0}, Path(lwr.urdf_path))
+    (tmp_path / "robot.urdf").write_text(text)
+    home = dict(zip(lwr.joint_names, np.degrees(lwr.home).tolist(), strict=True))
+    del home["joint_a3"], home["joint_a7"]
+    (tmp_path / "robot.toml").write_text(
+        '[frames]\nee = "flange"\n[home_deg]\n' + "".join(f"{n} = {v!r}\n" for n, v in home.items())
+    )
+    return load_robot(str(tmp_path / "robot.urdf"))
+
+
+@pytest.mark.parametrize("orientation", ["lower", "pose"])
+def test_position_first_meets_the_position_task_where_the_pose_is_infeasible(
+    tmp_path,  # noqa: ANN001
+    orientation: str,
+) -> None:
+    """On a 5-DoF arm at its reference position with the orientation to hold 0.05 rad away,
+    TTC's ``[T_ee]`` with the orientation below the position (``lower``) commands exactly the
+    position task's velocity (``J_p qdot = v_ref``, here 0: the EE stays put while it turns
+    as far as it can); as one 6-D task (``pose``) it trades position for orientation (the
+    damped least-squares compromise) and moves the EE at over 0.1 m/s."""
+    import pinocchio as pin
+
+    from kinteach.control.interface import ControllerContext
+    from kinteach.control.reference import CartesianReference
+    from kinteach.control.ttc_controller import TTCController
+    from kinteach.sim.controllers import RunReferences
+
+    robot = _five_dof_lwr(tmp_path)
+    model, data = robot.pinocchio()
+    assert model.nv == 5
+    fid = robot.frame_id(model, "ee")
+    q = np.asarray(robot.home, dtype=float)
+    pin.computeAllTerms(model, data, q, np.zeros(5))
+    pin.updateFramePlacements(model, data)
+    p0, R = data.oMf[fid].translation.copy(), data.oMf[fid].rotation.copy()
+    ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0 + [0.05, 0.0, 0.0]]))
+    R0 = pin.exp3(np.array([0.05, 0.0, 0.0])) @ R  # out of reach of the wrist's 5 joints
+    refs = RunReferences("ee", fid, ref, R0, q, orientation=orientation)
+    ctrl = TTCController(ControllerContext(model, data, robot, DT), refs, TTCOptions())
+    assert ctrl.stacks[0] == (("T_ee.p", "T_ee.R") if orientation == "lower" else ("T_ee",))
+    ctrl.step(0.0, q, np.zeros(5))  # at p_ref: T_ee.p's velocity is v_ref, the table's first
+    qdot = ctrl.telemetry()["qdot_cmd"]
+    J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    assert np.all(np.abs(qdot) < robot.v_max)  # within the joint speed limits (not scaled)
+    miss = float(np.linalg.norm(J[:3] @ qdot - ref.table[1][0]))  # m/s
+    if orientation == "lower":
+        assert miss < 1e-9, miss
+    else:
+        assert miss > 0.1, miss
+    w = J[3:] @ qdot  # the orientation turns toward R0 either way
+    assert float(w @ pin.log3(R0 @ R.T)) > 0.0
+
+
+def test_orientation_option_is_validated() -> None:
+    """``orientation`` takes auto, lower or pose."""
+    with pytest.raises(InputError, match="orientation"):
+        TTCOptions.from_mapping({"orientation": "first"})
+    assert TTCOptions.from_mapping({"orientation": "pose"}).orientation == "pose"

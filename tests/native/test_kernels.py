@@ -49,8 +49,10 @@ def test_log3_matches_pinocchio(theta: float) -> None:
             np.testing.assert_allclose(out, pin.log3(R), rtol=0, atol=LOG3_TOL)
 
 
-def _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2):
-    """kinteach.control.impedance's law written out term by term (the module docstring)."""
+def _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K_n, D_n, lam2,
+                     lower=False):  # fmt: skip
+    """kinteach.control.impedance's law written out term by term (the module docstring); with
+    ``lower`` the rotation acts through the position task's null-space projector N_p^T."""
     import pinocchio as pin
 
     xd = J @ qd
@@ -58,14 +60,19 @@ def _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, S, D, K_r, D_r, K
     m = K_r * pin.log3(R_d @ R.T) - D_r * xd[3:]
     tau0 = K_n * (q_rest - q) - D_n * qd
     NT = np.eye(q.size) - J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), J)
-    return g + J[:3].T @ F + J[3:].T @ m + NT @ tau0
+    Jv = J[:3]
+    NpT = np.eye(q.size) - Jv.T @ np.linalg.solve(Jv @ Jv.T + lam2 * np.eye(3), Jv)
+    rot = (NpT if lower else np.eye(q.size)) @ (J[3:].T @ m)
+    return g + Jv.T @ F + rot + NT @ tau0
 
 
 @needs_kernels
-@pytest.mark.parametrize("nv", [6, 7, 19])
-def test_impedance_kernel_matches_the_law(nv: int) -> None:
+@pytest.mark.parametrize("lower", [False, True])
+@pytest.mark.parametrize("nv", [5, 6, 7, 19])
+def test_impedance_kernel_matches_the_law(nv: int, lower: bool) -> None:
     """impedance_tau equals the impedance law term by term on random states, Jacobians (any
-    memory order) and gains; e_p is p_d - p."""
+    memory order) and gains, with the orientation in one 6-D task or below the position
+    (``lower``); e_p is p_d - p."""
     import pinocchio as pin
 
     rng = np.random.default_rng(nv)
@@ -80,8 +87,9 @@ def test_impedance_kernel_matches_the_law(nv: int) -> None:
         gains = tuple(float(x) for x in rng.uniform(0.1, 300.0, 6))
         lam2 = NULL_LAMBDA**2
         tau, e_p = np.empty(nv), np.empty(3)
-        info = K.impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, *gains, lam2, tau, e_p)
-        ref = _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, *gains, lam2)
+        info = K.impedance_tau(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, *gains, lam2, tau, e_p,
+                               lower)  # fmt: skip
+        ref = _impedance_numpy(J, q, qd, p, R, p_d, v_d, R_d, q_rest, g, *gains, lam2, lower)
         assert info == 0
         np.testing.assert_allclose(tau, ref, rtol=0, atol=LAW_REL_TOL * np.abs(ref).max() * 10)
         np.testing.assert_array_equal(e_p, p_d - p)
@@ -126,9 +134,10 @@ def test_impedance_kernel_refuses_wrong_shapes() -> None:
 
 
 @needs_kernels
-def test_impedance_controller_same_torque_with_and_without_kernels(sim) -> None:
+@pytest.mark.parametrize("orientation", ["lower", "pose"])
+def test_impedance_controller_same_torque_with_and_without_kernels(sim, orientation) -> None:  # noqa: ANN001
     """The controller's C path and its numpy path give the same torque on random lwr4 states
-    (Pinocchio's real Jacobians, gravity and frame views)."""
+    (Pinocchio's real Jacobians, gravity and frame views), in both orientation modes."""
     import pinocchio as pin
 
     robot, model, data, _mj, _md = sim
@@ -137,7 +146,8 @@ def test_impedance_controller_same_torque_with_and_without_kernels(sim) -> None:
     pin.framesForwardKinematics(model, d0, robot.home)
     p0 = d0.oMf[fid].translation.copy()
     ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0 + 0.05]))
-    ctrl = CartesianImpedanceController(ControllerContext(model, data, robot, 1e-3), "ee", fid, ref)
+    ctrl = CartesianImpedanceController(ControllerContext(model, data, robot, 1e-3), "ee", fid, ref,
+                                        orientation=orientation)  # fmt: skip
     ctrl.reset(0.0, robot.home, np.zeros(model.nv))
     rng = np.random.default_rng(7)
     for i in range(30):

@@ -63,6 +63,8 @@ def _links(model) -> list[str]:  # noqa: ANN001
         ({"interaction": "full", "ttc_order": 2, "f_s": 8.0}, True),
         ({"wait_for_touch": "both"}, False),
         ({"acceleration_feedforward": False}, True),
+        ({"orientation": "pose"}, False),
+        ({"orientation": "pose", "interaction": "full"}, True),
     ],
 )
 def test_core_steps_equal_the_python_laws(options: dict, nullspace: bool) -> None:
