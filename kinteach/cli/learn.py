@@ -35,10 +35,9 @@ from kinteach.cli.options import (
 @click.option("--name", default=None, help="Primitive name (default: the output file's stem).")
 @click.option(
     "--frame",
-    default="ee",
-    show_default=True,
-    help="Robot frame the columns describe; NAME=LINK reads LINK's position from a ROS 2 bag's "
-    "/tf topic as frame NAME.",
+    default=None,
+    help="Robot frame the columns describe (default: F for columns F.x,F.y,F.z, else ee); "
+    "NAME=LINK reads LINK's position from a ROS 2 bag's /tf topic as frame NAME.",
 )
 @click.option(
     "--topic",

@@ -24,21 +24,37 @@ def split_frame(frame: str) -> tuple[str, str | None]:
     return name, (link or None)
 
 
+def columns_frame(columns: Sequence[str]) -> str | None:
+    """``F`` when ``columns`` are exactly ``F.x, F.y, F.z`` (in that order), else None."""
+    cols = tuple(columns)
+    if len(cols) != 3 or not all("." in c for c in cols):
+        return None
+    frame = cols[0].rsplit(".", 1)[0]
+    return frame if cols == tuple(f"{frame}.{a}" for a in ("x", "y", "z")) else None
+
+
 def read_sources(
     paths: Sequence[str | os.PathLike[str]],
     columns: Sequence[str] | None = None,
     *,
-    frame: str = "ee",
+    frame: str | None = None,
     topic: str | None = None,
     robot: str | None = None,
     package_dirs: dict[str, str] | None = None,
 ) -> tuple[list[Demo], str]:
-    """The demos of ``paths`` and the frame name they describe (see the module docstring)."""
+    """The demos of ``paths`` and the frame name they describe (see the module docstring).
+
+    ``frame`` None: the frame the columns name when they are one frame's ``F.x, F.y, F.z``
+    (a multi-frame CSV's ``--columns r_hand.x,r_hand.y,r_hand.z`` describe ``r_hand``), else
+    ``ee``."""
     from kinteach.demo.readers import read_demos
 
-    name, link = split_frame(frame)
+    name, link = split_frame("ee" if frame is None else frame)
     if robot is None:
-        return read_demos(paths, columns, topic=topic, link=link), name
+        demos = read_demos(paths, columns, topic=topic, link=link)
+        if frame is None and demos:
+            name = columns_frame(demos[0].columns) or name
+        return demos, name
     from kinteach.demo.fk import frame_demo
     from kinteach.robot import load_robot
 

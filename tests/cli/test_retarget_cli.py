@@ -67,7 +67,8 @@ def test_millimetre_file_exits_2_in_a_subprocess(tmp_path: Path) -> None:
 
 def test_shipped_dance_demo_is_reproduced_and_learnable(tmp_path: Path) -> None:
     """Re-running the shipped command writes demos/dance/observational.csv byte for byte, and
-    ``learn --states 10 --columns r_hand.x,r_hand.y,r_hand.z`` reads it."""
+    ``learn --states 10 --columns r_hand.x,r_hand.y,r_hand.z`` reads it into a primitive of
+    frame ``r_hand`` (the columns' frame: with ``ee``, ``run`` refused its dims)."""
     out = tmp_path / "obs.csv"
     args = ["retarget", str(DANCE / "markers.csv"), "--robot", "justin19", "-o", str(out)]
     res = CliRunner().invoke(cli, args)
@@ -79,7 +80,10 @@ def test_shipped_dance_demo_is_reproduced_and_learnable(tmp_path: Path) -> None:
         cli, ["learn", str(out), "--states", "10", "--columns", cols, "-o", str(prim)]
     )
     assert res.exit_code == 0, res.output
-    assert prim.exists()
+    from kinteach.primitive import load_primitive
+
+    p = load_primitive(prim)
+    assert p.frame == "r_hand" and tuple(p.dims) == tuple(cols.split(","))
 
 
 def test_mcap_output_is_a_run_log_of_the_right_hand(tmp_path: Path) -> None:
