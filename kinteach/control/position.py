@@ -136,7 +136,14 @@ def joint_path_from_cartesian(
             raise
         # the position with the orientation held is out of reach (a 6-DoF arm, or fewer):
         # position first, the orientation as a lower-priority task
-        Q = track_joint_trajectory(model, frame_id, P, None, q0, ctx.dt, R_secondary=R_ref, **kw)
+        try:
+            Q = track_joint_trajectory(
+                model, frame_id, P, None, q0, ctx.dt, R_secondary=R_ref, **kw
+            )
+        except InputError:
+            # the orientation's steps, clipped at joint limits, left the position behind (a
+            # path that turns the frame far from R_ref): the position alone, as the start IK
+            Q = track_joint_trajectory(model, frame_id, P, None, q0, ctx.dt, **kw)
     return Q, R_ref
 
 

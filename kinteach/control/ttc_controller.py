@@ -814,8 +814,16 @@ class TTCController:
         by the largest ``alpha`` in [0, 1] that keeps every joint within ``v_max``; only if
         ``qdot^0`` alone exceeds them is the result scaled uniformly. ``qdot^0 + alpha delta``
         is again a convex combination of the ``qdot^j`` (weights ``1 - alpha + alpha w_0`` and
-        ``alpha w_j``), so Theorem 1's bound holds with ``qdot^0`` among them. Returns
-        ``(qdot, ||qdot^0||)``.
+        ``alpha w_j``), so Theorem 1's bound holds with ``qdot^0`` among them.
+
+        With the orientation below the position, ``qdot^0`` beyond the limits yields its
+        orientation first: from the position level's solution ``qdot^p`` (``[T_ee.p]``), the
+        orientation's part ``qdot^0 - qdot^p`` is scaled by the largest ``beta`` in [0, 1]
+        that keeps every joint within ``v_max`` (a fast path that the wrist cannot also keep
+        level is followed, turning the frame); only if ``qdot^p`` alone exceeds them is it
+        scaled uniformly. ``qdot^p + beta (qdot^0 - qdot^p)`` is a convex combination of the
+        two, so the bound holds with ``qdot^p`` among them. Returns ``(qdot, max(||qdot^0||,
+        ||qdot^p||))``.
         """
         if qdots is not None and 0 in active:
             q0 = qdots[0]
@@ -826,7 +834,8 @@ class TTCController:
         v = self.v_max  # (nv,)
         delta = qdot - q0  # (nv,)
         alpha = 1.0
-        if np.all(np.abs(q0) <= v):
+        inside = bool(np.all(np.abs(q0) <= v))
+        if inside:
             nz = np.abs(delta) > 1e-12
             if nz.any():
                 hi = (np.copysign(v[nz], delta[nz]) - q0[nz]) / delta[nz]  # >= 0
@@ -834,10 +843,21 @@ class TTCController:
         else:
             alpha = 0.0
         out = q0 + alpha * delta
+        bound = float(np.linalg.norm(q0))
+        if not inside and self.orientation_lower:  # the orientation yields first
+            qp = self._solve_one(self.stacks[0][:1], terms)  # [T_ee.p]
+            out = qp
+            if np.all(np.abs(qp) <= v):
+                d = q0 - qp  # (nv,) the orientation's part
+                nz = np.abs(d) > 1e-12
+                if nz.any():
+                    hi = (np.copysign(v[nz], d[nz]) - qp[nz]) / d[nz]  # >= 0
+                    out = qp + min(1.0, float(hi.min())) * d
+            bound = max(bound, float(np.linalg.norm(qp)))
         ratio = max(map(abs, (out * self._inv_vmax).tolist()))
         if ratio > 1.0:
             out = out / ratio
-        return out, float(np.linalg.norm(q0))
+        return out, bound
 
     def _ns_term(self, t: float) -> TaskTerm:
         """``T_ns``: the null-space frame's position, ``v_ref + K_p e`` (clipped), 3-D."""

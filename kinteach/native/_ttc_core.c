@@ -357,20 +357,25 @@ typedef struct {
 
 /* qdot^j of definition j: the prioritized stack of its tasks (prio_level, as
  * prioritized_solve). Returns 0, or -1 if an SVD did not converge. */
-static int tc_solve(const TTCCore *s, int j, const tc_task *tasks, double *qdot) {
+static int tc_solve_levels(const TTCCore *s, int j, int nlev, const tc_task *tasks,
+                           double *qdot) {
     const Py_ssize_t nv = s->nv;
     double N[NV_MAX * NV_MAX];
     int have_N = 0;
     for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = 0.0;
-    for (int k = 0; k < s->deflen[j]; k++) {
+    for (int k = 0; k < nlev; k++) {
         const tc_task *t = &tasks[s->defs[j][k]];
         const view Jv = {(double *)t->J, nv, 1, t->m, nv};
         const view xv = {(double *)t->xdot, 1, 0, t->m, 1};
         if (prio_level(t->m, nv, Jv, xv, qdot, N, &have_N, s->damping, s->rank_tol,
-                       k < s->deflen[j] - 1) != 0)
+                       k < nlev - 1) != 0)
             return -1;
     }
     return 0;
+}
+
+static int tc_solve(const TTCCore *s, int j, const tc_task *tasks, double *qdot) {
+    return tc_solve_levels(s, j, s->deflen[j], tasks, qdot);
 }
 
 static double tc_norm(const double *x, Py_ssize_t n) {
@@ -610,16 +615,43 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
                 } else {
                     alpha = 0.0;
                 }
+                for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = q0[c] + alpha * (qdot[c] - q0[c]);
+                const double n0 = tc_norm(q0, nv);
+                if (n0 > bound) bound = n0;
+                /* the orientation below the position yields first (_speed_limit): from the
+                 * position level's qdot^p, the orientation's part scaled by beta */
+                if (!inside && self->defs[0][0] == 3) {
+                    double qp[NV_MAX];
+                    err = tc_solve_levels(self, 0, 1, tasks, qp);
+                    if (!err) {
+                        int inside_p = 1;
+                        for (Py_ssize_t c = 0; c < nv; c++) inside_p = inside_p && fabs(qp[c]) <= v[c];
+                        double beta = 0.0;
+                        if (inside_p) {
+                            int any = 0;
+                            beta = 1.0;
+                            for (Py_ssize_t c = 0; c < nv; c++) {
+                                const double dc = q0[c] - qp[c];
+                                if (fabs(dc) > 1e-12) {
+                                    const double hi = (copysign(v[c], dc) - qp[c]) / dc;
+                                    if (!any || hi < beta) beta = hi < 1.0 ? hi : 1.0;
+                                    any = 1;
+                                }
+                            }
+                            if (!any) beta = 0.0;
+                        }
+                        for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = qp[c] + beta * (q0[c] - qp[c]);
+                        const double np_ = tc_norm(qp, nv);
+                        if (np_ > bound) bound = np_;
+                    }
+                }
                 double r2 = 0.0;
                 for (Py_ssize_t c = 0; c < nv; c++) {
-                    qdot[c] = q0[c] + alpha * (qdot[c] - q0[c]);
                     const double x = fabs(qdot[c] * self->inv_vmax[c]);
                     if (x > r2) r2 = x;
                 }
                 if (r2 > 1.0)
                     for (Py_ssize_t c = 0; c < nv; c++) qdot[c] /= r2;
-                const double n0 = tc_norm(q0, nv);
-                if (n0 > bound) bound = n0;
             }
         }
     }

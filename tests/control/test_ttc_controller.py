@@ -351,3 +351,48 @@ def test_orientation_option_is_validated() -> None:
     with pytest.raises(InputError, match="orientation"):
         TTCOptions.from_mapping({"orientation": "first"})
     assert TTCOptions.from_mapping({"orientation": "pose"}).orientation == "pose"
+
+
+@pytest.mark.parametrize("orientation", ["lower", "pose"])
+def test_the_orientation_yields_first_to_the_joint_speed_limits(orientation: str) -> None:
+    """The LWR on a 5 cm/s reference with the orientation to hold 1 rad away (K_o e = 20 rad/s,
+    beyond every wrist joint's limit): with the orientation below the position the speed-limited
+    ``qdot`` still meets the position task exactly (the orientation's part is scaled, ``lower``);
+    as one 6-D task the whole ``qdot`` is scaled down uniformly and the position task is missed
+    (``pose``). Both stay within the joint speed limits."""
+    import pinocchio as pin
+
+    from kinteach.control.interface import ControllerContext
+    from kinteach.control.reference import CartesianReference
+    from kinteach.control.tasks import POSITION_GAIN
+    from kinteach.control.ttc_controller import MAX_TASK_SPEED, TTCController
+    from kinteach.robot import load_robot
+    from kinteach.sim.controllers import RunReferences
+
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    fid = robot.frame_id(model, "ee")
+    q = np.asarray(robot.home, dtype=float)
+    pin.computeAllTerms(model, data, q, np.zeros(7))
+    pin.updateFramePlacements(model, data)
+    p0, R = data.oMf[fid].translation.copy(), data.oMf[fid].rotation.copy()
+    ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0 + [0.05, 0.0, 0.0]]))
+    R0 = pin.exp3(np.array([0.0, 1.0, 0.0])) @ R
+    refs = RunReferences("ee", fid, ref, R0, q, orientation=orientation)
+    ctrl = TTCController(ControllerContext(model, data, robot, DT), refs, TTCOptions())
+    k = 200  # t = 0.2 s: the reference moves and leads the frame
+    ctrl.step(k * DT, q, np.zeros(7))
+    qdot = ctrl.telemetry()["qdot_cmd"]
+    assert np.all(np.abs(qdot) <= robot.v_max * (1 + 1e-12))
+    assert np.abs(qdot / robot.v_max).max() > 0.999  # the limit is reached
+    J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    P, V, _ = ref.table
+    e = P[k] - p0
+    e *= min(1.0, MAX_TASK_SPEED / POSITION_GAIN / float(np.linalg.norm(e)))  # the clip
+    xdot_p = V[k] + POSITION_GAIN * e  # T_ee.p's velocity, m/s
+    assert float(np.linalg.norm(xdot_p)) > 0.05
+    miss = float(np.linalg.norm(J[:3] @ qdot - xdot_p))  # m/s
+    if orientation == "lower":
+        assert miss < 1e-9, miss
+    else:
+        assert miss > 1e-3, miss
