@@ -1,8 +1,9 @@
 """Every documented command runs as written (kinteach.cli.examples): each ``kinteach`` line of
-the commands' ``--help`` texts, the README and ``docs/*.md``, run in order per source in a
-temporary folder holding copies of the shipped files (demos/, primitives/, teach/, robots/,
-examples/), must exit 0, unless its text marks it illustrative. An output that names a shipped
-file is removed first (the command regenerates it; kinteach refuses to overwrite)."""
+the commands' ``--help`` texts, the README, ``docs/*.md`` and ``demos/dance/README.md``, run in
+order per source in a temporary folder holding copies of the shipped files (demos/, primitives/,
+teach/, robots/, examples/), must exit 0, unless its text marks it illustrative. An output that
+names a shipped file is removed first (the command regenerates it; kinteach refuses to
+overwrite)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,8 @@ def _sources() -> dict[str, list[Example]]:
     for name, text in command_helps():
         for e in help_examples(name, text):
             by[e.source].append(e)
-    for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+    for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
+              ROOT / "demos" / "dance" / "README.md"]:  # fmt: skip
         for e in markdown_examples(p):
             by[str(p.relative_to(ROOT))].append(e)
     return dict(by)
