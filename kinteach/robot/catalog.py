@@ -2,7 +2,9 @@
 
 ``--robot panda`` loads example-robot-data's Franka Panda URDF with kinteach's defaults
 (``kinteach.robot.defaults``): the arm's joints actuated, every other joint (gripper fingers,
-a mobile base's torso, head and wheels) locked at its home position (``kinteach.robot.lock``),
+a mobile base's torso, head and wheels) locked at its home position (``kinteach.robot.lock``)
+in the controllers' model, those below the arm (fingers, a hand) held there by a joint servo
+in the simulation (``Robot.held``),
 ``ee`` at the tool link, ``elbow`` mid-chain, home from the description's SRDF
 ``group_state`` where it has one, else a well-conditioned pose. example-robot-data is found as
 an installed Python distribution (its ``cmeel.prefix/share/example-robot-data``) or in

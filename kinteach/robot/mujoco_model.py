@@ -11,6 +11,14 @@ offset``. The constraint is soft, as every MuJoCo constraint: its time constant 
 ``EQ_SOLREF_STEPS`` timesteps, critically damped, so a load on the coupled links moves the passive
 joint off the coupling by a small, measured amount (tests/robot/test_coupling.py).
 
+Joints a named robot holds (``Robot.held``: gripper fingers, a hand, below the arm's last
+joint) are simulated from ``Robot.sim_urdf``, each driven by a MuJoCo position actuator (a
+joint-space PD servo, ``force = kp (q_home - q) - kv qd`` within the URDF effort) holding its
+home value; kinteach's state, torques and controllers see only the arm's joints. The gains give
+each held joint a ``HELD_HZ`` natural frequency at damping ratio 1 on its own inertia at home
+(``M_ii`` of MuJoCo's mass matrix, armature ``HELD_ARMATURE`` included), so a light finger and a
+hand's base joint are held alike; the controllers' Pinocchio model has them locked.
+
 Self-collision: link pairs in the same rigid group (joined by fixed joints) or at most two
 moving joints apart are excluded (they overlap by construction at shared joints); everything
 else collides, with each other and with the obstacles.
@@ -39,6 +47,8 @@ OBSTACLE_SIZE_LEN = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2}
 VISUAL_GROUP, COLLISION_GROUP, SITE_GROUP = 2, 3, 4
 EQ_SOLREF_STEPS = 2.0  # coupling time constant in timesteps (MuJoCo's stable minimum), ratio 1
 EQ_SOLIMP = (0.999, 0.9999, 0.001, 0.5, 2.0)  # near MuJoCo's rigid limit (default 0.9 .. 0.95)
+HELD_HZ = 40.0  # natural frequency of a held joint's servo, Hz: sags g / w^2 = 0.16 mm, w dt = 0.25
+HELD_ARMATURE = 1e-3  # rotor inertia of a held joint, kg m^2 (kg on a slide): a stable servo
 
 
 class Obstacle(Protocol):
@@ -65,6 +75,8 @@ class MujocoRobot:
         link_body: URDF link -> body id.   link_site: URDF link -> site id at the link origin.
         obstacle_geom: obstacle name -> geom id.
         mimic: (qpos address, dof address, leader index in q, multiplier, offset) per mimic joint.
+        held: (qpos address, dof address, actuator id or -1, value) per held joint and per
+            mimic follower of one (``Robot.held``): ``set_state`` puts them at their value.
     """
 
     model: mujoco.MjModel
@@ -75,13 +87,19 @@ class MujocoRobot:
     link_site: Mapping[str, int]
     obstacle_geom: Mapping[str, int]
     mimic: tuple[tuple[int, int, int, float, float], ...] = ()
+    held: tuple[tuple[int, int, int, float], ...] = ()
 
     def set_state(self, data: mujoco.MjData, q: np.ndarray, qd: np.ndarray) -> None:
-        """Write q (rad) and qd (rad/s), in kinteach's order, into ``data``; then mj_forward."""
+        """Write q (rad) and qd (rad/s), in kinteach's order, into ``data`` (held joints at
+        rest at their value, their servos' setpoints too); then mj_forward."""
         import mujoco
 
         data.qpos[self.qpos_index] = q
         data.qvel[self.dof_index] = qd
+        for qa, da, act, value in self.held:
+            data.qpos[qa], data.qvel[da] = value, 0.0
+            if act >= 0:
+                data.ctrl[act] = value
         for qa, da, i, mult, off in self.mimic:
             data.qpos[qa] = mult * q[i] + off
             data.qvel[da] = mult * qd[i]
@@ -209,7 +227,8 @@ def build_mujoco(
 
     if not timestep > 0:
         raise ValueError(f"timestep must be > 0, got {timestep}")
-    urdf = robot.urdf
+    urdf = robot.sim_urdf if robot.sim_urdf is not None else robot.urdf
+    held = dict(robot.held)
     spec = mujoco.MjSpec()
     spec.modelname = robot.name
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
@@ -240,7 +259,7 @@ def build_mujoco(
                 jt.range = [joint.lower, joint.upper]
             else:
                 jt.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-            jt.armature = float(arm.get(joint.name, 0.0))  # 0 on a mimic joint
+            jt.armature = float(arm.get(joint.name, HELD_ARMATURE if joint.name in held else 0.0))
             jt.damping = [float(damp.get(joint.name, 0.0)), 0.0, 0.0]
         for i, s in enumerate(link.visuals):
             _add_shape(spec, body, s, f"{name}/visual{i}", visual=True)
@@ -264,6 +283,15 @@ def build_mujoco(
             a.ctrlrange = [-e, e]
         else:
             a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    for name in held:  # position servos, after the motors: ctrl[:nq] stays the arm's
+        a = spec.add_actuator()
+        a.name, a.target = f"hold_{name}", name
+        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        a.set_to_position(kp=1.0, kv=0.0)  # gains set from M_ii after compiling
+        e = float(urdf.joints[name].effort)
+        if np.isfinite(e):
+            a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            a.forcerange = [-e, e]
     for j in urdf.moving_joints():
         if j.mimic is not None:
             eq = spec.add_equality()
@@ -290,7 +318,29 @@ def build_mujoco(
         model = spec.compile()
     except ValueError as e:
         raise InputError(f"MuJoCo cannot compile it: {e}", path=robot.urdf_path) from None
-    return _index(robot, model, [o.name for o in obstacles])
+    mj = _index(robot, model, [o.name for o in obstacles])
+    if held:
+        _tune_held(mj, robot)
+    return mj
+
+
+def _tune_held(mj: MujocoRobot, robot: Robot) -> None:
+    """Each held joint's servo: ``kp = M_ii w^2``, ``kv = 2 M_ii w`` (w = 2 pi HELD_HZ), with
+    ``M_ii`` MuJoCo's joint-space inertia at home (held joints at their values)."""
+    import mujoco
+
+    model = mj.model
+    data = mujoco.MjData(model)
+    mj.set_state(data, robot.home, np.zeros(len(robot.home)))
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    w = 2.0 * np.pi * HELD_HZ
+    for _qa, da, act, _value in mj.held:
+        if act < 0:
+            continue
+        kp, kv = M[da, da] * w * w, 2.0 * M[da, da] * w
+        model.actuator_gainprm[act, 0] = kp
+        model.actuator_biasprm[act, 1:3] = (-kp, -kv)
 
 
 def _add_obstacles(spec, obstacles: Sequence[Obstacle], robot: Robot) -> None:  # noqa: ANN001
@@ -333,9 +383,19 @@ def _index(robot: Robot, model: mujoco.MjModel, obstacle_names: list[str]) -> Mu
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
 
     q_index = {n: i for i, n in enumerate(robot.joint_names)}
+    urdf = robot.sim_urdf if robot.sim_urdf is not None else robot.urdf
+    held = []
+    for name, value in robot.held.items():
+        k = jid(name)
+        act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"hold_{name}")
+        held.append((int(model.jnt_qposadr[k]), int(model.jnt_dofadr[k]), int(act), float(value)))
     mimic = []
-    for j in robot.urdf.moving_joints():
-        if j.mimic is not None:
+    for j in urdf.moving_joints():
+        if j.mimic is not None and j.mimic.joint in robot.held:  # follows a held joint
+            k = jid(j.name)
+            value = j.mimic.multiplier * robot.held[j.mimic.joint] + j.mimic.offset
+            held.append((int(model.jnt_qposadr[k]), int(model.jnt_dofadr[k]), -1, value))
+        elif j.mimic is not None:
             k = jid(j.name)
             mimic.append(
                 (
@@ -365,4 +425,5 @@ def _index(robot: Robot, model: mujoco.MjModel, obstacle_names: list[str]) -> Mu
             n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in obstacle_names
         },
         mimic=tuple(mimic),
+        held=tuple(held),
     )

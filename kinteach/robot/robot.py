@@ -54,6 +54,12 @@ class Robot:
         armature: rotor inertia added on each joint, kg m^2; damping: viscous, N m s/rad.
         gains: robot.toml [gains]; joint-keyed tables become (nq,) arrays.
         urdf: the parsed URDF.
+        locked: joints fixed out of the controllers' model, at these values (rad or m).
+        held: those of ``locked`` below the arm's last joint (gripper fingers, a hand): the
+            simulation keeps them as joints held at these values by a joint-space PD servo
+            (MuJoCo position actuators, ``kinteach.robot.mujoco_model``), so they stay put
+            under gravity and contact; the controllers' Pinocchio model has them locked.
+        sim_urdf: the URDF MuJoCo builds (``held`` joints moving), or None: ``urdf``.
     """
 
     name: str
@@ -73,6 +79,8 @@ class Robot:
     description: str = ""
     notes: tuple[str, ...] = ()  # what loading repaired, completed, locked or defaulted
     locked: Mapping[str, float] = field(default_factory=dict)  # joints fixed at these values
+    held: Mapping[str, float] = field(default_factory=dict)  # of locked: servoed in MuJoCo
+    sim_urdf: Urdf | None = None  # the URDF MuJoCo simulates (held joints moving), or urdf
 
     @property
     def nq(self) -> int:
@@ -211,6 +219,7 @@ def load_robot(
         if defaults:
             notes.append("default frames " + ", ".join(f"{k}={v}" for k, v in defaults.items()))
     locked: dict[str, float] = {}
+    held: dict[str, float] = {}
     srdf: dict[str, float] = {}
     if named is not None:
         from kinteach.robot.catalog import srdf_home
@@ -224,6 +233,13 @@ def load_robot(
             if n not in arm:
                 j = urdf.joints[n]
                 locked[n] = float(np.clip(srdf.get(n, 0.0), j.lower, j.upper))
+        below = _below(urdf, arm)
+        held = {n: v for n, v in locked.items() if urdf.joints[n].parent in below}
+        if held:  # the simulated model keeps them, servoed; the others stay locked there too
+            sim_text = text
+            rest = {n: v for n, v in locked.items() if n not in held}
+            if rest:
+                sim_text = lock_joints(text, rest, urdf_path)
         if locked:
             text = lock_joints(text, locked, urdf_path)
             urdf = read_urdf(urdf_path, text, resolver)
@@ -235,6 +251,15 @@ def load_robot(
     if completed:
         urdf = read_urdf(urdf_path, text, resolver)
         notes.extend(completed)
+    sim_urdf = None
+    if held:
+        sim_urdf = read_urdf(urdf_path, sim_text, resolver)
+        sim_text, _ = complete_inertias(sim_text, sim_urdf)
+        sim_urdf = read_urdf(urdf_path, sim_text, resolver)
+        notes.append(
+            f"held {len(held)} joints below the arm by a joint servo in the simulation: "
+            + ", ".join(held)
+        )
     all_frames = {**defaults, **cfg.frames, **dict(frames or {})}
     for sem, link in all_frames.items():
         if link not in urdf.links:
@@ -290,7 +315,31 @@ def load_robot(
         description=cfg.description or (named.description if named is not None else ""),
         notes=tuple(notes),
         locked=locked,
+        held=held,
+        sim_urdf=sim_urdf,
     )
+
+
+def _below(urdf: Urdf, arm: Sequence[str]) -> set[str]:
+    """Links below the arm's last joint (the deepest of ``arm``): its child and descendants."""
+    parent_of = {j.child: j.parent for j in urdf.joints.values()}
+
+    def depth(link: str) -> int:
+        n = 0
+        while link in parent_of:
+            link, n = parent_of[link], n + 1
+        return n
+
+    last = max((urdf.joints[n] for n in arm if n in urdf.joints), key=lambda j: depth(j.child),
+               default=None)  # fmt: skip
+    if last is None:
+        return set()
+    out, todo = set(), [last.child]
+    while todo:
+        link = todo.pop()
+        out.add(link)
+        todo.extend(j.child for j in urdf.child_joints(link))
+    return out
 
 
 def _fields(cfg: RobotConfig) -> dict[str, Any]:
