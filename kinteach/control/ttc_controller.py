@@ -79,13 +79,17 @@ strong push) runs at most at ``MAX_TASK_SPEED`` (plus the reference's own veloci
 Orientation below the position (``TTCOptions.orientation``, default ``auto``: the run's
 ``RunReferences.orientation``): for a primitive that gives the frame's position only, ``T_ee``
 is solved as two levels, ``T_ee.p`` (3-D position) and right below it ``T_ee.R`` (3-D, ``R0``
-held), in every definition where ``T_ee`` stands (``[T_ee]`` is ``[T_ee.p, T_ee.R]``,
-``[T_ic, T_ee]`` is ``[T_ic, T_ee.p, T_ee.R]``; the definitions keep Table I's names). Where the
-6-D task is feasible (the 7-DoF LWR away from singularities) the two levels give the same
+held), in every definition where ``T_ee`` leads (``[T_ee]`` is ``[T_ee.p, T_ee.R]``,
+``[T_ee, T_ic]`` is ``[T_ee.p, T_ee.R, T_ic]``; the definitions keep Table I's names). Where
+the 6-D task is feasible (the 7-DoF LWR away from singularities) the two levels give the same
 ``qdot`` as the 6-D task; where it is not (a 6-DoF arm whose path cannot keep ``R0``, a
 singular wrist) the position is met and the orientation takes what is left, instead of the
-damped least-squares compromise of one 6-D task that leaves a position error. ``pose`` keeps
-the 6-D task (a primitive that carries the orientation).
+damped least-squares compromise of one 6-D task that leaves a position error. Below a strong
+push (``[T_ic, T_ee]``) the EE task stays one 6-D task and gives way to the teacher as a whole:
+split there, the position held the EE against the 3-D push in the 4 joint directions it leaves,
+and a-thresholds' guidance with f_s = 5 N (contact displacement per newton) fell from above
+1.2x to 0.13x that of f_s = 30 N.
+``pose`` keeps the 6-D task everywhere (a primitive that carries the orientation).
 
 Grasp/release by touch (``wait_for_touch``): :mod:`kinteach.control.grasp`; while waiting any
 touch above ``f_i`` goes straight to ``[T_ic, T_ee]`` (compliant, ``T_ic`` first).
@@ -431,12 +435,11 @@ class TTCController:
         if mode == "auto":
             mode = getattr(refs, "orientation", "lower")
         self.orientation_lower = mode == "lower"
-        # the stacks solved: T_ee as two levels (position, then orientation) when lower
+        # the stacks solved: T_ee as two levels (position, then orientation) where it leads
         self.stacks = tuple(
-            tuple(x for n in d for x in ((T_EE_P, T_EE_R) if n == T_EE and mode == "lower"
-                                         else (n,)))
+            (T_EE_P, T_EE_R, *d[1:]) if mode == "lower" and d[0] == T_EE else d
             for d in self.definitions
-        )  # fmt: skip
+        )
         self._extended = {d[:k] for d in self.stacks for k in range(1, len(d))}
         self.rule = TransitionRule(
             options.f_i, options.f_s, options.hysteresis, options.force_filter, options.dwell,
@@ -757,11 +760,10 @@ class TTCController:
         xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
                             ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
         J_ee = pin.getFrameJacobian(model, kin, self.fid, self._LWA)  # (6, nv)
-        if self.orientation_lower:  # two levels: position (3,), then orientation (3,)
-            terms = {T_EE_P: TaskTerm(J_ee[:3], xdot_ee[:3]),
-                     T_EE_R: TaskTerm(J_ee[3:], xdot_ee[3:])}  # fmt: skip
-        else:
-            terms = {T_EE: TaskTerm(J_ee, xdot_ee)}
+        terms = {T_EE: TaskTerm(J_ee, xdot_ee)}  # [T_ic, T_ee] solves it as one 6-D task
+        if self.orientation_lower:  # where it leads: position (3,), then orientation (3,)
+            terms[T_EE_P] = TaskTerm(J_ee[:3], xdot_ee[:3])
+            terms[T_EE_R] = TaskTerm(J_ee[3:], xdot_ee[3:])
         self._p_ref = p_ref
         if self.touch.adapted:
             self._add_error(self.frame, p_meas, p_ref)
