@@ -81,3 +81,47 @@ def test_joint_velocity_servo_tracks_an_integrated_velocity(sim) -> None:
     _run(sim, servo, robot.home, 500, on_step)  # reset: qdot = 0 at step 0, commanded after
     np.testing.assert_allclose(servo.q_d, robot.home + qdot * 499 * DT, atol=1e-9)
     assert np.abs(last["q"] - (robot.home + qdot * 498 * DT)).max() < SERVO_TOL_RAD
+
+
+def test_position_control_drops_the_orientation_where_keeping_it_leaves_the_path() -> None:
+    """justin19's right hand rising along the recorded dance (0-1.2 s of demos/dance): holding
+    the start orientation below the position makes the differential IK's clipped steps leave
+    the path at 0.77 s (the control: that IK raises); position control then follows the
+    position alone, within 1 mm of every sample."""
+    from pathlib import Path
+
+    import pinocchio as pin
+
+    from kinteach.control.ik import solve_ik, track_joint_trajectory
+    from kinteach.control.interface import ControllerContext
+    from kinteach.control.position import joint_path_from_cartesian
+    from kinteach.control.reference import CartesianReference
+    from kinteach.demo.readers import read_demos
+    from kinteach.errors import InputError
+    from kinteach.robot import load_robot
+
+    root = Path(__file__).resolve().parents[2]
+    cols = ["r_hand.x", "r_hand.y", "r_hand.z"]
+    demo = read_demos([root / "demos" / "dance" / "observational.csv"], cols)[0]
+    keep = demo.t <= 1.2
+    ref = CartesianReference(demo.t[keep], demo.data[keep], dt=1e-3)
+    robot = load_robot("justin19")
+    model, data = robot.pinocchio()
+    fid = robot.frame_id(model, "r_hand")
+    pin.framesForwardKinematics(model, data, robot.home)
+    P = ref.table[0]
+    q0 = solve_ik(model, fid, P[0], None, robot.home, robot.q_min, robot.q_max,
+                  R_secondary=data.oMf[fid].rotation.copy())  # fmt: skip
+    pin.framesForwardKinematics(model, data, q0)
+    R0 = data.oMf[fid].rotation.copy()
+    with pytest.raises(InputError, match="not reachable"):
+        track_joint_trajectory(model, fid, P, None, q0, 1e-3, q_min=robot.q_min,
+                               q_max=robot.q_max, R_secondary=R0)  # fmt: skip
+    ctx = ControllerContext(model, model.createData(), robot, 1e-3)
+    Q, R_ref = joint_path_from_cartesian(ctx, fid, ref, q0)
+    assert np.allclose(R_ref, R0)
+    err = []
+    for q, p in zip(Q, P, strict=True):
+        pin.framesForwardKinematics(model, data, q)
+        err.append(float(np.linalg.norm(data.oMf[fid].translation - p)))
+    assert max(err) < 1e-3, max(err)
