@@ -154,6 +154,14 @@ DIRECTION_MIN_N = 1.0
 this strong and holds it below (a fading or noisy estimate keeps the last direction; the task
 velocity ``c n^T f_e`` then falls continuously to 0 with the force)."""
 
+LIMIT_BRAKE_S = 0.05
+"""s: the commanded speed of a joint toward its limit is at most its distance to the limit over
+this time (``q_d`` then nears the limit exponentially instead of reaching it at full speed).
+Without it a joint driven into its limit by the tasks ran its servo's reference into the clip at
+up to 2 rad/s, overshot into the simulated end stop and pressed there (justin19's elbow under
+the dance's rising hand: -58 N m read by the observer as a contact, then T_ic took over). Acts
+only within ``v_max * LIMIT_BRAKE_S`` (0.1-0.18 rad) of a limit."""
+
 MAX_TASK_SPEED = 0.25
 """m/s: largest feedback velocity of a position task (the error is clipped to this / K_p)."""
 
@@ -615,7 +623,7 @@ class TTCController:
             self.v_max,
         )
         core.servo(data.g, data.M, servo.Kp, servo.Kd, servo.q_min, servo.q_max, self.ctx.dt,
-                   self._ff)  # fmt: skip
+                   self._ff, LIMIT_BRAKE_S)  # fmt: skip
         return core
 
     def _joint_of_link(self, link: str) -> int:
@@ -793,6 +801,7 @@ class TTCController:
                     qdots if bound is None else None,
                     qdot_j if bound is not None else None,
                 )
+        qdot = self._brake(qdot)
         if opts.record:
             if bound is None:
                 b = max(float(np.linalg.norm(qdots[j])) for j in active)
@@ -800,6 +809,17 @@ class TTCController:
                 b = float(np.linalg.norm(bound))
             self._record(t, w, qdot, max(b, q0_norm))
         return self._servo_torque(t, q, qd, qdot)
+
+    def _brake(self, qdot: np.ndarray) -> np.ndarray:
+        """``qdot`` (nv,) [rad/s] with each joint's speed toward its limit at most the distance
+        of ``q_d`` to it over ``LIMIT_BRAKE_S`` (:data:`LIMIT_BRAKE_S`)."""
+        servo = self.servo
+        q_d, k = servo.q_d, 1.0 / LIMIT_BRAKE_S
+        lo = (servo.q_min - q_d) * k  # (nv,) <= 0 inside the limits, rad/s
+        hi = (servo.q_max - q_d) * k  # (nv,) >= 0
+        if np.any(qdot < lo) or np.any(qdot > hi):
+            return np.minimum(np.maximum(qdot, lo), hi)
+        return qdot
 
     def _speed_limit(
         self,

@@ -29,8 +29,12 @@
  *     w (l,) weights, active: indices of the definitions to solve (ascending), p_ref / v_ref
  *     (3 numbers each, m and m/s), k_ns the null-space table row, qdot (nv,) out; returns
  *     max(max_j ||qdot^j||, ||qdot^0||) over what was solved (Theorem 1's bound).
- *   core.servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward)   holds data.g, data.M views and
- *                                                   copies the servo's gains and limits; then
+ *   core.servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward[, brake])   holds data.g, data.M
+ *                                                   views and copies the servo's gains and
+ *                                                   limits (brake > 0 [s]: a joint's speed toward
+ *                                                   its limit at most (limit - q_d) / brake,
+ *                                                   TTCController._brake, on the 12-argument
+ *                                                   step); then
  *   core.step(w, active, p_ref, v_ref, k_ns, qdot, q, qd, q_d, qdot_prev, tau, q_d_next)
  *     also runs JointVelocityServo.step on this qdot (servo_step) and the acceleration
  *     feed-forward (symv_add): tau = g + Kp (q_d - q) + Kd (qdot - qd)
@@ -74,7 +78,7 @@ typedef struct {
     /* the joint servo (servo()): gains and limits copied, data.g and data.M held */
     int have_servo, ff;
     view g, M;
-    double Kp[NV_MAX], Kd[NV_MAX], q_min[NV_MAX], q_max[NV_MAX], dt, inv_dt;
+    double Kp[NV_MAX], Kd[NV_MAX], q_min[NV_MAX], q_max[NV_MAX], dt, inv_dt, brake;
 } TTCCore;
 
 static int tc_hold(TTCCore *self, PyObject *o, view *v, int ndim, Py_ssize_t n0, Py_ssize_t n1,
@@ -307,9 +311,10 @@ static PyObject *TTCCore_contact(TTCCore *self, PyObject *const *args, Py_ssize_
 
 /* servo(g (nv,), M (nv, nv), Kp, Kd, q_min, q_max (nv,), dt, feedforward): see the header. */
 static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t nargs) {
-    if (nargs != 8) {
+    if (nargs != 8 && nargs != 9) {
         PyErr_SetString(PyExc_TypeError,
-                        "servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward) takes 8 arguments");
+                        "servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward[, brake]) takes 8 or 9 "
+                        "arguments");
         return NULL;
     }
     if (self->have_servo) {
@@ -320,7 +325,12 @@ static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t 
     int bad = 0;
     const double dt = as_double(args[6], &bad);
     const int ff = PyObject_IsTrue(args[7]);
+    const double brake = nargs == 9 ? as_double(args[8], &bad) : 0.0;
     if (bad || ff < 0) return NULL;
+    if (!(brake >= 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "servo: brake must be >= 0 s");
+        return NULL;
+    }
     if (!(dt > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "servo: dt must be > 0");
         return NULL;
@@ -344,7 +354,7 @@ static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t 
     PyObject *refs = PyTuple_Pack(3, self->refs, args[0], args[1]);
     if (refs == NULL) return NULL;
     Py_SETREF(self->refs, refs);
-    self->dt = dt, self->inv_dt = 1.0 / dt, self->ff = ff;
+    self->dt = dt, self->inv_dt = 1.0 / dt, self->ff = ff, self->brake = brake;
     self->have_servo = 1;
     Py_RETURN_NONE;
 }
@@ -654,6 +664,22 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
                     for (Py_ssize_t c = 0; c < nv; c++) qdot[c] /= r2;
             }
         }
+    }
+    if (!err && nargs == 12 && self->brake > 0.0) { /* TTCController._brake on q_d */
+        Py_buffer bd;
+        view qd_ref;
+        if (get_view(args[8], &bd, &qd_ref, 1, nv, -1, 0, "q_d") < 0) {
+            PyBuffer_Release(&bq);
+            return NULL;
+        }
+        const double k = 1.0 / self->brake;
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            const double lo = (self->q_min[c] - V1(qd_ref, c)) * k;
+            const double hi = (self->q_max[c] - V1(qd_ref, c)) * k;
+            if (qdot[c] < lo) qdot[c] = lo;
+            if (qdot[c] > hi) qdot[c] = hi;
+        }
+        PyBuffer_Release(&bd);
     }
     if (!err)
         for (Py_ssize_t c = 0; c < nv; c++) V1(qv, c) = qdot[c];

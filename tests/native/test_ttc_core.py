@@ -182,3 +182,37 @@ def test_bad_arguments_raise_instead_of_crashing() -> None:
     with pytest.raises(ValueError, match="task code"):
         K.TTCCore(a.pin_data.J, (np.zeros(3), np.eye(3)), np.eye(3), np.ones(7), None, (),
                   ((0, 2),), True, (1, 1, 1, 1, 0.1, 1e-9, 1), None)  # fmt: skip
+
+
+def test_core_brakes_at_the_joint_limits_as_the_python_laws() -> None:
+    """With the servo's reference 0.01-0.05 rad inside the upper limits, the core's commanded
+    qdot equals the Python path's, and no joint moves toward its limit faster than its distance
+    over LIMIT_BRAKE_S (the brake acts: some joint is slowed)."""
+    from kinteach.control.ttc_controller import LIMIT_BRAKE_S
+
+    a, b = _pair({"record": True}, False)
+    robot = a.robot
+    q0 = np.array(robot.home, dtype=float)
+    q0[[1, 3, 5]] = robot.q_max[[1, 3, 5]] - np.array([0.01, 0.03, 0.05])
+    rng = np.random.default_rng(3)
+    braked = 0
+    for s in (a, b):
+        s.controller.reset(0.0, q0, np.zeros(7))
+    import pinocchio as pin
+
+    for k in range(50):
+        q = q0 + 0.005 * rng.standard_normal(7)
+        qd = 0.1 * rng.standard_normal(7)
+        for s in (a, b):
+            s.controller.ctx.estimator.last = None
+            pin.computeAllTerms(s.pin_model, s.pin_data, q, qd)
+            pin.updateFramePlacements(s.pin_model, s.pin_data)
+        q_d = a.controller.servo.q_d.copy()
+        ta, tb = a.controller.step(k * 1e-3, q, qd), b.controller.step(k * 1e-3, q, qd)
+        np.testing.assert_allclose(ta, tb, rtol=0, atol=STEP_TOL)
+        qdot = a.controller._qdot
+        np.testing.assert_allclose(qdot, b.controller._qdot, rtol=0, atol=STEP_TOL)
+        hi = (a.controller.servo.q_max - q_d) / LIMIT_BRAKE_S
+        assert np.all(qdot <= hi + 1e-12)
+        braked += int(np.any(np.isclose(qdot, hi, rtol=0, atol=1e-12)))
+    assert braked > 0, "the brake never acted"
