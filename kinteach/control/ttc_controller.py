@@ -7,9 +7,11 @@ Each 1 ms step:
 2. the Table I rule (:class:`~kinteach.control.transition.TransitionRule`: filter, hysteresis,
    dwell) picks the target definition; the barycentric weights ``w`` move toward it by eq. 2
    (:class:`~kinteach.control.ttc.TaskTransitionController`, order ``s``, no overshoot);
-3. the tasks: ``T_ee`` (6-D, position from the primitive, orientation ``R0`` held, feedback on the
-   tracking error), ``T_ic`` (the admittance of eq. 6 at the contact point, 1-D or 3-D: see
-   below) and, with a null-space primitive, ``T_ns`` (its frame's position, 3-D);
+3. the tasks: ``T_ee`` (position from the primitive, orientation ``R0`` held, feedback on the
+   tracking error; two levels, position first and the orientation below it, unless the
+   primitive carries the frame's orientation: see below), ``T_ic`` (the admittance of eq. 6
+   at the contact point, 1-D or 3-D: see below) and, with a null-space primitive, ``T_ns``
+   (its frame's position, 3-D);
 4. ``qdot^j`` by prioritized IK for the definitions whose weight exceeds ``ACTIVE_WEIGHT`` only
    (a shared prefix is solved once), blended ``qdot = sum_j w_j qdot^j`` (eq. 1), scaled down
    uniformly if a joint would exceed its speed limit;
@@ -74,6 +76,21 @@ Task feedback is saturated: the position error fed back is clipped to ``MAX_TASK
 so returning to the reference after the teacher let go (the EE may be centimetres away after a
 strong push) runs at most at ``MAX_TASK_SPEED`` (plus the reference's own velocity).
 
+Orientation below the position (``TTCOptions.orientation``, default ``auto``: the run's
+``RunReferences.orientation``): for a primitive that gives the frame's position only, ``T_ee``
+is solved as two levels, ``T_ee.p`` (3-D position) and right below it ``T_ee.R`` (3-D, ``R0``
+held), in every definition where ``T_ee`` leads (``[T_ee]`` is ``[T_ee.p, T_ee.R]``,
+``[T_ee, T_ic]`` is ``[T_ee.p, T_ee.R, T_ic]``; the definitions keep Table I's names). Where
+the 6-D task is feasible (the 7-DoF LWR away from singularities) the two levels give the same
+``qdot`` as the 6-D task; where it is not (a 6-DoF arm whose path cannot keep ``R0``, a
+singular wrist) the position is met and the orientation takes what is left, instead of the
+damped least-squares compromise of one 6-D task that leaves a position error. Below a strong
+push (``[T_ic, T_ee]``) the EE task stays one 6-D task and gives way to the teacher as a whole:
+split there, the position held the EE against the 3-D push in the 4 joint directions it leaves,
+and a-thresholds' guidance with f_s = 5 N (contact displacement per newton) fell from above
+1.2x to 0.13x that of f_s = 30 N.
+``pose`` keeps the 6-D task everywhere (a primitive that carries the orientation).
+
 Grasp/release by touch (``wait_for_touch``): :mod:`kinteach.control.grasp`; while waiting any
 touch above ``f_i`` goes straight to ``[T_ic, T_ee]`` (compliant, ``T_ic`` first).
 """
@@ -105,6 +122,11 @@ from kinteach.errors import InputError
 _symv = blas.dsymv  # y = alpha A x from A's upper (lower=0) triangle only
 
 T_NS = "T_ns"
+T_EE_P = "T_ee.p"
+T_EE_R = "T_ee.R"
+ORIENTATIONS = ("auto", "lower", "pose")
+"""``TTCOptions.orientation``: ``lower``, ``T_ee`` as position then orientation (two levels);
+``pose``, one 6-D task; ``auto``, the run's choice (``lower`` for a position-only primitive)."""
 DEFINITIONS_PLAIN: tuple[tuple[str, ...], ...] = ((T_EE,), (T_EE, T_IC), (T_IC, T_EE))
 DEFINITIONS_TEACH: tuple[tuple[str, ...], ...] = (
     (T_EE, T_NS),
@@ -131,6 +153,14 @@ DIRECTION_MIN_N = 1.0
 """N: ``along_force`` takes the push direction ``n = f_e / ||f_e||`` from estimates at least
 this strong and holds it below (a fading or noisy estimate keeps the last direction; the task
 velocity ``c n^T f_e`` then falls continuously to 0 with the force)."""
+
+LIMIT_BRAKE_S = 0.05
+"""s: the commanded speed of a joint toward its limit is at most its distance to the limit over
+this time (``q_d`` then nears the limit exponentially instead of reaching it at full speed).
+Without it a joint driven into its limit by the tasks ran its servo's reference into the clip at
+up to 2 rad/s, overshot into the simulated end stop and pressed there (justin19's elbow under
+the dance's rising hand: -58 N m read by the observer as a contact, then T_ic took over). Acts
+only within ``v_max * LIMIT_BRAKE_S`` (0.1-0.18 rad) of a limit."""
 
 MAX_TASK_SPEED = 0.25
 """m/s: largest feedback velocity of a position task (the error is clipped to this / K_p)."""
@@ -241,6 +271,8 @@ class TTCOptions:
             the servo is commanded, as a kinematic controller over FRI does).
         acceleration_feedforward: add ``M(q) qddot_d`` (the finite difference of the
             commanded ``qdot``) to the servo's torque, as the position controller does.
+        orientation: ``auto`` (default), ``lower`` or ``pose`` (:data:`ORIENTATIONS`; the
+            module docstring).
         wait_for_touch: ``none``, ``start``, ``goal``, ``both`` (``--wait-for-touch``).
         goal_position: a release position stored earlier, (3,) m, or None.
         record: keep a per-step trace (weights, ||qdot||, max_j ||qdot^j||, qdot) for tests.
@@ -261,6 +293,7 @@ class TTCOptions:
     interaction: str = "along_force"
     feedback: str = "measured"
     acceleration_feedforward: bool = True
+    orientation: str = "auto"
     wait_for_touch: str = "none"
     goal_position: tuple[float, float, float] | None = None
     record: bool = False
@@ -300,6 +333,12 @@ class TTCOptions:
             raise InputError(
                 f"TTC option interaction = {vals['interaction']!r}: must be one of "
                 + ", ".join(INTERACTIONS),
+                path=path,
+            )
+        if "orientation" in vals and vals["orientation"] not in ORIENTATIONS:
+            raise InputError(
+                f"TTC option orientation = {vals['orientation']!r}: must be one of "
+                + ", ".join(ORIENTATIONS),
                 path=path,
             )
         if "latch" in vals and not isinstance(vals["latch"], bool):
@@ -400,7 +439,16 @@ class TTCController:
         self.definitions = DEFINITIONS_TEACH if self.ns is not None else DEFINITIONS_PLAIN
         self.names = [definition_name(d) for d in self.definitions]
         self._uses_ic = [T_IC in d for d in self.definitions]
-        self._extended = {d[:k] for d in self.definitions for k in range(1, len(d))}
+        mode = options.orientation
+        if mode == "auto":
+            mode = getattr(refs, "orientation", "lower")
+        self.orientation_lower = mode == "lower"
+        # the stacks solved: T_ee as two levels (position, then orientation) where it leads
+        self.stacks = tuple(
+            (T_EE_P, T_EE_R, *d[1:]) if mode == "lower" and d[0] == T_EE else d
+            for d in self.definitions
+        )
+        self._extended = {d[:k] for d in self.stacks for k in range(1, len(d))}
         self.rule = TransitionRule(
             options.f_i, options.f_s, options.hysteresis, options.force_filter, options.dwell,
             ctx.dt, release=options.release, latch=options.latch,
@@ -551,7 +599,7 @@ class TTCController:
         joints = (None,) + tuple(
             (oMi[j].translation, oMi[j].rotation, mask(j)) for j in range(1, model.njoints)
         )
-        code = {T_EE: 0, T_IC: 1, T_NS: 2}
+        code = {T_EE: 0, T_IC: 1, T_NS: 2, T_EE_P: 3, T_EE_R: 4}
         opts = self.opts
         gains = (
             opts.position_gain,
@@ -569,13 +617,13 @@ class TTCController:
             mask(ee_joint),
             ns,
             joints,
-            tuple(tuple(code[n] for n in d) for d in self.definitions),
+            tuple(tuple(code[n] for n in d) for d in self.stacks),
             self._along,
             gains,
             self.v_max,
         )
         core.servo(data.g, data.M, servo.Kp, servo.Kd, servo.q_min, servo.q_max, self.ctx.dt,
-                   self._ff)  # fmt: skip
+                   self._ff, LIMIT_BRAKE_S)  # fmt: skip
         return core
 
     def _joint_of_link(self, link: str) -> int:
@@ -719,7 +767,11 @@ class TTCController:
         ko = opts.orientation_gain
         xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
                             ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
-        terms = {T_EE: TaskTerm(pin.getFrameJacobian(model, kin, self.fid, self._LWA), xdot_ee)}
+        J_ee = pin.getFrameJacobian(model, kin, self.fid, self._LWA)  # (6, nv)
+        terms = {T_EE: TaskTerm(J_ee, xdot_ee)}  # [T_ic, T_ee] solves it as one 6-D task
+        if self.orientation_lower:  # where it leads: position (3,), then orientation (3,)
+            terms[T_EE_P] = TaskTerm(J_ee[:3], xdot_ee[:3])
+            terms[T_EE_R] = TaskTerm(J_ee[3:], xdot_ee[3:])
         self._p_ref = p_ref
         if self.touch.adapted:
             self._add_error(self.frame, p_meas, p_ref)
@@ -730,7 +782,7 @@ class TTCController:
             terms[T_IC] = self._ic_term(self._zero3 if f_e is None else f_e)
         if len(active) == 1:
             j = active[0]
-            qdot_j = self._solve_one(self.definitions[j], terms)
+            qdot_j = self._solve_one(self.stacks[j], terms)
             wj = w[j]
             qdot = qdot_j if wj == 1.0 else wj * qdot_j  # (nv,) eq. 1 (others < ACTIVE_WEIGHT)
             bound = qdot_j
@@ -749,6 +801,7 @@ class TTCController:
                     qdots if bound is None else None,
                     qdot_j if bound is not None else None,
                 )
+        qdot = self._brake(qdot)
         if opts.record:
             if bound is None:
                 b = max(float(np.linalg.norm(qdots[j])) for j in active)
@@ -756,6 +809,17 @@ class TTCController:
                 b = float(np.linalg.norm(bound))
             self._record(t, w, qdot, max(b, q0_norm))
         return self._servo_torque(t, q, qd, qdot)
+
+    def _brake(self, qdot: np.ndarray) -> np.ndarray:
+        """``qdot`` (nv,) [rad/s] with each joint's speed toward its limit at most the distance
+        of ``q_d`` to it over ``LIMIT_BRAKE_S`` (:data:`LIMIT_BRAKE_S`)."""
+        servo = self.servo
+        q_d, k = servo.q_d, 1.0 / LIMIT_BRAKE_S
+        lo = (servo.q_min - q_d) * k  # (nv,) <= 0 inside the limits, rad/s
+        hi = (servo.q_max - q_d) * k  # (nv,) >= 0
+        if np.any(qdot < lo) or np.any(qdot > hi):
+            return np.minimum(np.maximum(qdot, lo), hi)
+        return qdot
 
     def _speed_limit(
         self,
@@ -772,19 +836,28 @@ class TTCController:
         by the largest ``alpha`` in [0, 1] that keeps every joint within ``v_max``; only if
         ``qdot^0`` alone exceeds them is the result scaled uniformly. ``qdot^0 + alpha delta``
         is again a convex combination of the ``qdot^j`` (weights ``1 - alpha + alpha w_0`` and
-        ``alpha w_j``), so Theorem 1's bound holds with ``qdot^0`` among them. Returns
-        ``(qdot, ||qdot^0||)``.
+        ``alpha w_j``), so Theorem 1's bound holds with ``qdot^0`` among them.
+
+        With the orientation below the position, ``qdot^0`` beyond the limits yields its
+        orientation first: from the position level's solution ``qdot^p`` (``[T_ee.p]``), the
+        orientation's part ``qdot^0 - qdot^p`` is scaled by the largest ``beta`` in [0, 1]
+        that keeps every joint within ``v_max`` (a fast path that the wrist cannot also keep
+        level is followed, turning the frame); only if ``qdot^p`` alone exceeds them is it
+        scaled uniformly. ``qdot^p + beta (qdot^0 - qdot^p)`` is a convex combination of the
+        two, so the bound holds with ``qdot^p`` among them. Returns ``(qdot, max(||qdot^0||,
+        ||qdot^p||))``.
         """
         if qdots is not None and 0 in active:
             q0 = qdots[0]
         elif qdot_one is not None and len(active) == 1 and active[0] == 0:
             q0 = qdot_one
         else:
-            q0 = self._solve_one(self.definitions[0], terms)
+            q0 = self._solve_one(self.stacks[0], terms)
         v = self.v_max  # (nv,)
         delta = qdot - q0  # (nv,)
         alpha = 1.0
-        if np.all(np.abs(q0) <= v):
+        inside = bool(np.all(np.abs(q0) <= v))
+        if inside:
             nz = np.abs(delta) > 1e-12
             if nz.any():
                 hi = (np.copysign(v[nz], delta[nz]) - q0[nz]) / delta[nz]  # >= 0
@@ -792,10 +865,21 @@ class TTCController:
         else:
             alpha = 0.0
         out = q0 + alpha * delta
+        bound = float(np.linalg.norm(q0))
+        if not inside and self.orientation_lower:  # the orientation yields first
+            qp = self._solve_one(self.stacks[0][:1], terms)  # [T_ee.p]
+            out = qp
+            if np.all(np.abs(qp) <= v):
+                d = q0 - qp  # (nv,) the orientation's part
+                nz = np.abs(d) > 1e-12
+                if nz.any():
+                    hi = (np.copysign(v[nz], d[nz]) - qp[nz]) / d[nz]  # >= 0
+                    out = qp + min(1.0, float(hi.min())) * d
+            bound = max(bound, float(np.linalg.norm(qp)))
         ratio = max(map(abs, (out * self._inv_vmax).tolist()))
         if ratio > 1.0:
             out = out / ratio
-        return out, float(np.linalg.norm(q0))
+        return out, bound
 
     def _ns_term(self, t: float) -> TaskTerm:
         """``T_ns``: the null-space frame's position, ``v_ref + K_p e`` (clipped), 3-D."""
@@ -842,12 +926,12 @@ class TTCController:
         solve = self._stack_solve
         if solve is not None:  # each stack in C (sharing a prefix saves less than a call)
             for j in active:
-                solve(tuple(terms[n] for n in self.definitions[j]), DEFAULT_DAMPING,
+                solve(tuple(terms[n] for n in self.stacks[j]), DEFAULT_DAMPING,
                       DEFAULT_RANK_TOL, qdots[j])  # fmt: skip
             return qdots
         solved: dict[tuple[str, ...], tuple[Any, Any]] = {(): (None, None)}
         for j in active:
-            names = self.definitions[j]
+            names = self.stacks[j]
             known = len(names)
             while names[:known] not in solved:
                 known -= 1
@@ -906,6 +990,7 @@ class TTCController:
                 "f_s": self.opts.f_s,
                 "c": self.opts.admittance,
                 "interaction": self.opts.interaction,
+                "orientation": "lower" if self.orientation_lower else "pose",
                 "order_s": self.opts.ttc_order,
                 "settling_time_s": self.opts.ttc_settling,
                 "nullspace_frame": None if self.ns is None else self.ns[0],

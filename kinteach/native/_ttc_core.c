@@ -15,7 +15,9 @@
  *                P (K+1, 3), V (K+1, 3)): T_ns's frame and its reference table
  *     joints     tuple indexed by joint id: None or (translation (3,), rotation (3, 3), mask
  *                (nv,)) views of data.oMi[j] (the joints a contact may be on)
- *     definitions  tuple of stacks, each a tuple of task codes (0 T_ee, 1 T_ic, 2 T_ns)
+ *     definitions  tuple of stacks, each a tuple of task codes (0 T_ee, 1 T_ic, 2 T_ns,
+ *                3 T_ee.p: T_ee's position rows, 4 T_ee.R: its orientation rows; the
+ *                orientation below the position)
  *     along      True: eq. 6 along the push (1 row), False: full (3 rows)
  *     gains      (K_p [1/s], K_o [1/s], e_max^2 [m^2], c [m/(N s)], damping, rank_tol,
  *                 direction_min [N])
@@ -27,8 +29,12 @@
  *     w (l,) weights, active: indices of the definitions to solve (ascending), p_ref / v_ref
  *     (3 numbers each, m and m/s), k_ns the null-space table row, qdot (nv,) out; returns
  *     max(max_j ||qdot^j||, ||qdot^0||) over what was solved (Theorem 1's bound).
- *   core.servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward)   holds data.g, data.M views and
- *                                                   copies the servo's gains and limits; then
+ *   core.servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward[, brake])   holds data.g, data.M
+ *                                                   views and copies the servo's gains and
+ *                                                   limits (brake > 0 [s]: a joint's speed toward
+ *                                                   its limit at most (limit - q_d) / brake,
+ *                                                   TTCController._brake, on the 12-argument
+ *                                                   step); then
  *   core.step(w, active, p_ref, v_ref, k_ns, qdot, q, qd, q_d, qdot_prev, tau, q_d_next)
  *     also runs JointVelocityServo.step on this qdot (servo_step) and the acceleration
  *     feed-forward (symv_add): tau = g + Kp (q_d - q) + Kd (qdot - qd)
@@ -39,7 +45,8 @@
 
 #define TC_JMAX 64 /* joint ids */
 #define TC_LMAX 8  /* definitions */
-#define TC_TMAX 4  /* tasks per definition */
+#define TC_TMAX 5  /* tasks per definition */
+#define TC_CODES 5 /* task codes */
 
 typedef struct {
     PyObject_HEAD
@@ -71,7 +78,7 @@ typedef struct {
     /* the joint servo (servo()): gains and limits copied, data.g and data.M held */
     int have_servo, ff;
     view g, M;
-    double Kp[NV_MAX], Kd[NV_MAX], q_min[NV_MAX], q_max[NV_MAX], dt, inv_dt;
+    double Kp[NV_MAX], Kd[NV_MAX], q_min[NV_MAX], q_max[NV_MAX], dt, inv_dt, brake;
 } TTCCore;
 
 static int tc_hold(TTCCore *self, PyObject *o, view *v, int ndim, Py_ssize_t n0, Py_ssize_t n1,
@@ -205,10 +212,10 @@ static PyObject *TTCCore_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
         for (int k = 0; k < self->deflen[j]; k++) {
             const long code = PyLong_AsLong(PyTuple_GET_ITEM(d, k));
             if (code == -1 && PyErr_Occurred()) goto fail;
-            if (code < 0 || code > 2 || (code == 2 && !self->have_ns)) {
+            if (code < 0 || code >= TC_CODES || (code == 2 && !self->have_ns)) {
                 PyErr_Format(PyExc_ValueError,
-                             "definitions: task code %ld; 0 (T_ee), 1 (T_ic), 2 (T_ns, with ns) "
-                             "are allowed",
+                             "definitions: task code %ld; 0 (T_ee), 1 (T_ic), 2 (T_ns, with ns), "
+                             "3 (T_ee.p), 4 (T_ee.R) are allowed",
                              code);
                 goto fail;
             }
@@ -304,9 +311,10 @@ static PyObject *TTCCore_contact(TTCCore *self, PyObject *const *args, Py_ssize_
 
 /* servo(g (nv,), M (nv, nv), Kp, Kd, q_min, q_max (nv,), dt, feedforward): see the header. */
 static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t nargs) {
-    if (nargs != 8) {
+    if (nargs != 8 && nargs != 9) {
         PyErr_SetString(PyExc_TypeError,
-                        "servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward) takes 8 arguments");
+                        "servo(g, M, Kp, Kd, q_min, q_max, dt, feedforward[, brake]) takes 8 or 9 "
+                        "arguments");
         return NULL;
     }
     if (self->have_servo) {
@@ -317,7 +325,12 @@ static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t 
     int bad = 0;
     const double dt = as_double(args[6], &bad);
     const int ff = PyObject_IsTrue(args[7]);
+    const double brake = nargs == 9 ? as_double(args[8], &bad) : 0.0;
     if (bad || ff < 0) return NULL;
+    if (!(brake >= 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "servo: brake must be >= 0 s");
+        return NULL;
+    }
     if (!(dt > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "servo: dt must be > 0");
         return NULL;
@@ -341,7 +354,7 @@ static PyObject *TTCCore_servo(TTCCore *self, PyObject *const *args, Py_ssize_t 
     PyObject *refs = PyTuple_Pack(3, self->refs, args[0], args[1]);
     if (refs == NULL) return NULL;
     Py_SETREF(self->refs, refs);
-    self->dt = dt, self->inv_dt = 1.0 / dt, self->ff = ff;
+    self->dt = dt, self->inv_dt = 1.0 / dt, self->ff = ff, self->brake = brake;
     self->have_servo = 1;
     Py_RETURN_NONE;
 }
@@ -354,20 +367,25 @@ typedef struct {
 
 /* qdot^j of definition j: the prioritized stack of its tasks (prio_level, as
  * prioritized_solve). Returns 0, or -1 if an SVD did not converge. */
-static int tc_solve(const TTCCore *s, int j, const tc_task *tasks, double *qdot) {
+static int tc_solve_levels(const TTCCore *s, int j, int nlev, const tc_task *tasks,
+                           double *qdot) {
     const Py_ssize_t nv = s->nv;
     double N[NV_MAX * NV_MAX];
     int have_N = 0;
     for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = 0.0;
-    for (int k = 0; k < s->deflen[j]; k++) {
+    for (int k = 0; k < nlev; k++) {
         const tc_task *t = &tasks[s->defs[j][k]];
         const view Jv = {(double *)t->J, nv, 1, t->m, nv};
         const view xv = {(double *)t->xdot, 1, 0, t->m, 1};
         if (prio_level(t->m, nv, Jv, xv, qdot, N, &have_N, s->damping, s->rank_tol,
-                       k < s->deflen[j] - 1) != 0)
+                       k < nlev - 1) != 0)
             return -1;
     }
     return 0;
+}
+
+static int tc_solve(const TTCCore *s, int j, const tc_task *tasks, double *qdot) {
+    return tc_solve_levels(s, j, s->deflen[j], tasks, qdot);
 }
 
 static double tc_norm(const double *x, Py_ssize_t n) {
@@ -464,12 +482,12 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
     view qv;
     if (get_view(args[5], &bq, &qv, 1, nv, -1, 1, "qdot") < 0) return NULL;
 
-    tc_task tasks[3]; /* by code: T_ee, T_ic, T_ns */
-    int uses[3] = {0, 0, 0};
+    tc_task tasks[TC_CODES]; /* by code: T_ee, T_ic, T_ns, T_ee.p, T_ee.R */
+    int uses[TC_CODES] = {0, 0, 0, 0, 0};
     for (int i = 0; i < na; i++)
         for (int k = 0; k < self->deflen[act[i]]; k++) uses[self->defs[act[i]][k]] = 1;
     /* T_ee: xdot = [v_ref + K_p e (clipped); K_o vee(log(R0 R^T))] on the frame's Jacobian */
-    if (uses[0]) {
+    if (uses[0] || uses[3] || uses[4]) {
         double P[3], e[3], E[9], wr[3];
         for (int i = 0; i < 3; i++) P[i] = V1(self->p_ee, i), e[i] = pr[i] - P[i];
         const double n2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
@@ -491,6 +509,14 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
             t->xdot[3 + i] = self->ko * wr[i];
         }
         tc_point_jacobian(self, self->ee_mask, P, 0, 6, t->J);
+        for (int h = 0; h < 2; h++) { /* T_ee.p, T_ee.R: rows 0-2 and 3-5 */
+            tc_task *u = &tasks[3 + h];
+            u->m = 3;
+            for (int i = 0; i < 3; i++) {
+                u->xdot[i] = t->xdot[3 * h + i];
+                for (Py_ssize_t c = 0; c < nv; c++) u->J[i * nv + c] = t->J[(3 * h + i) * nv + c];
+            }
+        }
     }
     /* T_ns: the null-space frame's position, v_ref + K_p e (clipped), 3 rows */
     if (uses[2]) {
@@ -599,18 +625,61 @@ static PyObject *TTCCore_step(TTCCore *self, PyObject *const *args, Py_ssize_t n
                 } else {
                     alpha = 0.0;
                 }
+                for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = q0[c] + alpha * (qdot[c] - q0[c]);
+                const double n0 = tc_norm(q0, nv);
+                if (n0 > bound) bound = n0;
+                /* the orientation below the position yields first (_speed_limit): from the
+                 * position level's qdot^p, the orientation's part scaled by beta */
+                if (!inside && self->defs[0][0] == 3) {
+                    double qp[NV_MAX];
+                    err = tc_solve_levels(self, 0, 1, tasks, qp);
+                    if (!err) {
+                        int inside_p = 1;
+                        for (Py_ssize_t c = 0; c < nv; c++) inside_p = inside_p && fabs(qp[c]) <= v[c];
+                        double beta = 0.0;
+                        if (inside_p) {
+                            int any = 0;
+                            beta = 1.0;
+                            for (Py_ssize_t c = 0; c < nv; c++) {
+                                const double dc = q0[c] - qp[c];
+                                if (fabs(dc) > 1e-12) {
+                                    const double hi = (copysign(v[c], dc) - qp[c]) / dc;
+                                    if (!any || hi < beta) beta = hi < 1.0 ? hi : 1.0;
+                                    any = 1;
+                                }
+                            }
+                            if (!any) beta = 0.0;
+                        }
+                        for (Py_ssize_t c = 0; c < nv; c++) qdot[c] = qp[c] + beta * (q0[c] - qp[c]);
+                        const double np_ = tc_norm(qp, nv);
+                        if (np_ > bound) bound = np_;
+                    }
+                }
                 double r2 = 0.0;
                 for (Py_ssize_t c = 0; c < nv; c++) {
-                    qdot[c] = q0[c] + alpha * (qdot[c] - q0[c]);
                     const double x = fabs(qdot[c] * self->inv_vmax[c]);
                     if (x > r2) r2 = x;
                 }
                 if (r2 > 1.0)
                     for (Py_ssize_t c = 0; c < nv; c++) qdot[c] /= r2;
-                const double n0 = tc_norm(q0, nv);
-                if (n0 > bound) bound = n0;
             }
         }
+    }
+    if (!err && nargs == 12 && self->brake > 0.0) { /* TTCController._brake on q_d */
+        Py_buffer bd;
+        view qd_ref;
+        if (get_view(args[8], &bd, &qd_ref, 1, nv, -1, 0, "q_d") < 0) {
+            PyBuffer_Release(&bq);
+            return NULL;
+        }
+        const double k = 1.0 / self->brake;
+        for (Py_ssize_t c = 0; c < nv; c++) {
+            const double lo = (self->q_min[c] - V1(qd_ref, c)) * k;
+            const double hi = (self->q_max[c] - V1(qd_ref, c)) * k;
+            if (qdot[c] < lo) qdot[c] = lo;
+            if (qdot[c] > hi) qdot[c] = hi;
+        }
+        PyBuffer_Release(&bd);
     }
     if (!err)
         for (Py_ssize_t c = 0; c < nv; c++) V1(qv, c) = qdot[c];
