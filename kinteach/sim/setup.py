@@ -111,6 +111,35 @@ def smooth_reference(
     return gaussian_filter1d(X, sigma_s / dt, axis=0, mode="nearest")
 
 
+#: A generated motion that ends faster than this [m/s] (a demonstration cut mid-motion, like the
+#: dance's) is brought to rest before it becomes a reference: the reference's spline is clamped
+#: (zero velocity at its ends), so it would otherwise stop within one sample interval, a jolt a
+#: controller and the contact observer cannot tell from a push.
+STOP_SPEED = 0.1
+
+#: The deceleration [m/s^2] at most of that stop (its velocity falls by the quintic smoothstep,
+#: so the acceleration starts and ends at zero); it carries the motion on by v T / 2.
+STOP_DECEL = 2.0
+
+
+def come_to_rest(t: np.ndarray, X: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, X)`` extended by a smooth stop when the motion ends faster than ``STOP_SPEED``:
+    velocity ``v_end (1 - s(u))`` over ``T = 1.875 |v_end| / STOP_DECEL``, ``s`` the quintic
+    smoothstep (peak slope 1.875). Motions that end at rest are returned as they are."""
+    if len(t) < 3:
+        return t, X
+    v = (X[-1] - X[-2]) / (t[-1] - t[-2])  # (D,) [units/s]
+    speed = float(np.linalg.norm(v))
+    if speed <= STOP_SPEED:
+        return t, X
+    T = 1.875 * speed / STOP_DECEL
+    u = np.arange(1, int(np.ceil(T / dt)) + 1) * dt / T  # (K,) in (0, 1]
+    u = np.minimum(u, 1.0)
+    # position: integral of v (1 - s(u)) over tau = u T; int_0^u s = u^6 - 3u^5 + 2.5u^4
+    travelled = T * (u - (u**6 - 3.0 * u**5 + 2.5 * u**4))  # (K,) [s]
+    return np.r_[t, t[-1] + u * T], np.vstack([X, X[-1] + travelled[:, None] * v])
+
+
 def _reference(prim: Any, dt: float, method: str = "continuous") -> tuple[Any, float]:
     """The primitive's generated mean (``method``: continuous or duration, docs/design.md 4.2),
     smoothed (``REFERENCE_SMOOTHING_S``), as a reference on the dt grid."""
@@ -122,7 +151,7 @@ def _reference(prim: Any, dt: float, method: str = "continuous") -> tuple[Any, f
     X = np.asarray(traj.mean, dtype=float)  # (T, 3)
     if prim.model.blend == "eq1":  # only eq. 1's sharp switches need it (see above)
         X = smooth_reference(X, dt)
-    t = t - t[0]
+    t, X = come_to_rest(t - t[0], X, dt)
     return CartesianReference(t, X, dt=dt), float(t[-1])
 
 
