@@ -28,7 +28,7 @@ import numpy as np
 
 from kinteach.hmm.emission import mixture_logpdf
 from kinteach.hmm.inference import forward_backward
-from kinteach.hmm.recursions import release_scratch
+from kinteach.hmm.scratch import release_scratch
 
 #: Ridge relative to each dim's (weighted) data variance, added in every M-step. 1e-4 (the
 #: usual choice) is a 2 mm std on 0.5 m reaches, above their sensor noise; 1e-5 is 0.6 mm.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinteach.hmm.recursions import scratch
+from kinteach.hmm.scratch import scratch
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 

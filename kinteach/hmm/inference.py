@@ -4,7 +4,7 @@ All sequences are concatenated into one time axis of L samples; at the first sam
 sequence the transition matrix is replaced by the "reset" ``1 pi^T`` (every state restarts
 from pi), which makes the concatenated chain's posteriors exactly those of the independent
 sequences ([Rabiner1989] multiple observations). The recursions are in
-``kinteach.hmm.recursions``.
+``kinteach.hmm.sweeps`` (tried first) and ``kinteach.hmm.recursions``.
 """
 
 from __future__ import annotations
@@ -14,8 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinteach.hmm import recursions as rec
+from kinteach.hmm import sweeps
 from kinteach.hmm.emission import mixture_logpdf
 from kinteach.hmm.recursions import sequence_starts
+from kinteach.hmm.scratch import scratch
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,14 +149,14 @@ def forward_backward(
 
 
 def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
-    """forward_backward by ``recursions.state_sweeps`` (left-to-right A), state-major.
+    """forward_backward by ``sweeps.state_sweeps`` (left-to-right A), state-major.
 
     ``gamma_t = alpha_t beta_t / g_t`` with ``g_t = sum_j alpha_t(j) beta_t(j)`` (the same for
     every t of a sequence: its scaled likelihood ``P = sum_j alpha_T(j)``), ``xi`` summed per
     sequence from ``alpha_t(i) a_ij b_j(o_{t+1}) beta_{t+1}(j) / g_{t+1}`` ([Rabiner1989]
     eqs. 27, 37).
     gamma is returned as the (L, N) view of an (N, L) array. None where a sequence's scaled
-    likelihood is below ``recursions.SWEEP_FLOOR`` (the caller then renormalises per block).
+    likelihood is below ``sweeps.SWEEP_FLOOR`` (the caller then renormalises per block).
     """
     L, N = logB.shape
     starts = sequence_starts(lengths)
@@ -169,17 +171,17 @@ def _by_state_sweeps(logB, lengths, pi, A, end_state: bool) -> Posterior | None:
     if end_state:
         BsT[:-1, ends] = -np.inf  # end_in_last_state
     _exp_scaled(BsT)
-    S = rec.scratch  # arrays reused across EM iterations (none of them leaves this function)
-    nPd, Po = rec.transition_weights(
+    S = scratch  # arrays reused across EM iterations (none of them leaves this function)
+    nPd, Po = sweeps.transition_weights(
         BsT, A, starts, out=(S("nPd", (N, L - 1)), S("Po", (N - 1, L - 1)))
     )
     with np.errstate(all="ignore"):
-        alpha, beta = rec.state_sweeps(
+        alpha, beta = sweeps.state_sweeps(
             BsT, nPd, Po, starts, ends, pi, out=(S("alpha", (N, L)), S("beta", (N, L)))
         )
         g = np.multiply(alpha, beta, out=BsT)  # (N, L), BsT is not needed any more
         gs = g.sum(axis=0)  # (L,) = P(O^e) scaled, at every t of sequence e
-    if not np.all((gs >= rec.SWEEP_FLOOR) & (gs <= 2.0)):  # False for NaN and inf too
+    if not np.all((gs >= sweeps.SWEEP_FLOOR) & (gs <= 2.0)):  # False for NaN and inf too
         return None
     W = beta
     W /= gs  # (N, L) beta_t / g_t; per-t normalisation: the rows of gamma sum to 1 exactly

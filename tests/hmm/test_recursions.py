@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinteach.hmm import recursions as rec
+from kinteach.hmm import sweeps
 from kinteach.hmm.emission import gaussian_logpdf
 
 AGREE = 1e-10  # two exact float64 evaluations of the same posteriors
@@ -63,8 +64,8 @@ def test_state_sweeps_equal_the_step_by_step_recursion():
     starts = rec.sequence_starts(lengths)
     ends = starts + lengths - 1
     BsT = np.ascontiguousarray(Bs.T)
-    Pd, Po = rec.transition_weights(BsT, A, starts)
-    alpha, beta = rec.state_sweeps(BsT, Pd, Po, starts, ends, pi)
+    Pd, Po = sweeps.transition_weights(BsT, A, starts)
+    alpha, beta = sweeps.state_sweeps(BsT, Pd, Po, starts, ends, pi)
     a_ref, b_ref = np.empty((L, N)), np.empty((L, N))
     for s, n in zip(starts, lengths, strict=True):
         a_ref[s] = pi * Bs[s]
@@ -77,41 +78,14 @@ def test_state_sweeps_equal_the_step_by_step_recursion():
     np.testing.assert_allclose(beta.T, b_ref, rtol=AGREE, atol=1e-300)
 
 
-def test_bidiagonal_solver_native_and_scipy_paths_agree(monkeypatch):
-    """The ctypes LAPACK path (numpy's bundled OpenBLAS) and scipy's dgttrs solve the same
-    forward and backward recurrences bit for bit, and both equal the plain loop."""
-    rng = np.random.default_rng(2)
-    L = 50
-    e = -rng.uniform(0, 1, L - 1)
-    b = rng.uniform(0, 1, L)
-    fwd, bwd = b.copy(), b.copy()
-    for t in range(1, L):
-        fwd[t] = b[t] - e[t - 1] * fwd[t - 1]
-    for t in range(L - 2, -1, -1):
-        bwd[t] = b[t] - e[t] * bwd[t + 1]
-    results = []
-    for native in (rec._native_dgtts2(), None):
-        monkeypatch.setattr(rec, "_NATIVE", [native])
-        solve = rec._BidiagonalSolver(L)
-        x, y = b.copy(), b.copy()
-        solve(e, x, forward=True)
-        solve(e, y, forward=False)
-        np.testing.assert_allclose(x, fwd, rtol=AGREE)
-        np.testing.assert_allclose(y, bwd, rtol=AGREE)
-        results.append((x, y))
-    np.testing.assert_array_equal(results[0][0], results[1][0])
-    np.testing.assert_array_equal(results[0][1], results[1][1])
-
-
 def test_band_solver_equals_the_plain_loop_for_every_state():
-    """The BLAS dtbsv path solves each state's forward and backward recurrence like the plain
-    loop (to round-off), picking the state's band from the row of nPd it is given."""
-    assert rec._native_dtbsv() is not None  # the bundled OpenBLAS has dtbsv on this stack
+    """The BLAS dtbsv solve runs each state's forward and backward recurrence like the plain
+    loop (to round-off), on the band of the state it is given."""
     rng = np.random.default_rng(3)
     N, L = 3, 40
     nPd = -rng.uniform(0, 1, (N, L - 1))
     b = rng.uniform(0, 1, L)
-    solve = rec._BandSolver(nPd)
+    solve = sweeps.BandSolver(nPd)
     for j in range(N):
         e = nPd[j]
         fwd, bwd = b.copy(), b.copy()
@@ -120,10 +94,19 @@ def test_band_solver_equals_the_plain_loop_for_every_state():
         for t in range(L - 2, -1, -1):
             bwd[t] = b[t] - e[t] * bwd[t + 1]
         x, y = b.copy(), b.copy()
-        solve(e, x, forward=True)
-        solve(e, y, forward=False)
+        solve(j, x, forward=True)
+        solve(j, y, forward=False)
         np.testing.assert_allclose(x, fwd, rtol=AGREE)
         np.testing.assert_allclose(y, bwd, rtol=AGREE)
+
+
+def test_band_solver_writes_back_into_a_strided_x():
+    """A non-contiguous x (which the BLAS wrapper copies) still receives the solution."""
+    nPd = np.array([[-0.5, -0.25, -2.0]])
+    x = np.zeros(8)
+    x[::2] = [1.0, 2.0, 3.0, 4.0]
+    sweeps.BandSolver(nPd)(0, x[::2], forward=True)
+    np.testing.assert_array_equal(x[::2], [1.0, 2.5, 3.625, 11.25])
 
 
 def test_importing_the_hmm_package_does_not_import_scipy_linalg():
