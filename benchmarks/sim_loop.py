@@ -167,14 +167,14 @@ def full(setup, log_path: Path | None, background: bool | None = None) -> tuple[
     """(wall s, cpu s) of ``simulate``, writing the log as ``kinteach run`` does (a log process,
     ``BackgroundRunLogWriter``; ``background=False``: the synchronous writer). Wall time runs
     until the log is closed and in place; CPU time is this process's only."""
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
 
     w0, c0 = time.perf_counter(), time.process_time()
     if log_path is None:
         simulate(setup, None)
     else:
-        with RunLogWriter(
+        with open_run_log(
             log_path,
             force=True,
             metadata=setup.metadata,
@@ -194,7 +194,7 @@ def peak_memory(
     rest with this one), NaN if unknown)."""
     import threading
 
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
@@ -203,7 +203,7 @@ def peak_memory(
     tracemalloc.start()
     tracemalloc.reset_peak()
     base = tracemalloc.get_traced_memory()[0]
-    with RunLogWriter(
+    with open_run_log(
         tmp / "mem.mcap", force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
     ) as log:
         done = threading.Event()
@@ -242,14 +242,14 @@ def parts(setup) -> dict[str, float]:  # noqa: ANN001
     import mujoco
     import pinocchio as pin
 
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import _Loop
 
     pm, pd = setup.pin_model, setup.pin_data
     mj = setup.mj
-    loop = _Loop(setup, RunLogWriter(io.BytesIO()), None)  # the synchronous writer
+    loop = _Loop(setup, open_run_log(io.BytesIO()), None)  # the synchronous writer
     bg_dir = tempfile.TemporaryDirectory()
-    bg_log = RunLogWriter(Path(bg_dir.name) / "parts.mcap")  # a BackgroundRunLogWriter
+    bg_log = open_run_log(Path(bg_dir.name) / "parts.mcap")  # a BackgroundRunLogWriter
     bg_loop = _Loop(setup, bg_log, None)
     d = loop.d
     mujoco.mj_step1(mj.model, d)

@@ -70,7 +70,7 @@ def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
 
 def tube_run(cfg, log_path: Path | None) -> tuple[float, float, object]:  # noqa: ANN001
     """(wall s, cpu s, setup) of ``simulate`` (prepare excluded)."""
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
@@ -79,7 +79,7 @@ def tube_run(cfg, log_path: Path | None) -> tuple[float, float, object]:  # noqa
     if log_path is None:
         simulate(setup)
     else:
-        with RunLogWriter(log_path, force=True, metadata=setup.metadata,
+        with open_run_log(log_path, force=True, metadata=setup.metadata,
                           urdf_text=setup.robot.urdf_text) as log:  # fmt: skip
             simulate(setup, log=log)
     return time.perf_counter() - w0, time.process_time() - c0, setup

@@ -46,7 +46,7 @@ def incomplete_logs() -> Iterator[dict[str, bool]]:
     """Collect the ``RunLogWarning``s of the block (a truncated or interrupted run log read
     as a demo): each becomes a "kinteach: warning:" line on stderr, and the yielded dict's
     ``truncated`` is True when one of the logs had no end (the JSON summary's field)."""
-    from kinteach.record.reader import RunLogWarning
+    from kinteach.record.rundemo import RunLogWarning
 
     flags = {"truncated": False}
     with warnings.catch_warnings(record=True) as caught:

@@ -287,7 +287,7 @@ def run(
     from kinteach.errors import DivergenceError
     from kinteach.fileio import check_output_path
     from kinteach.gates import check_gates, parse_gate
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.config import RunConfig, load_controller_config
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
@@ -338,7 +338,7 @@ def run(
         say(f"kinteach: robot {setup.robot.name}: {note}")
     target = sys.stdout.buffer if output == "-" else output
     try:
-        with RunLogWriter(
+        with open_run_log(
             target, force=force, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
         ) as log:
             result = _simulate_with_progress(simulate, setup, log)

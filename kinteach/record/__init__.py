@@ -1,10 +1,10 @@
 """Run logs: MCAP files (zstd chunks, JSON messages with JSON Schemas) of a simulated run.
 
-Written by ``RunLogWriter`` while the simulation runs (streamed: memory stays flat), read by
-``RunLog`` (numpy series) and ``read_run_demo`` (a frame's motion + interaction mask as a Demo,
-for ``learn`` and ``refine``). Foxglove opens them directly: the URDF is attached and link poses
-are ``foxglove.FrameTransforms``. Log time = sim time in ns from 0, so the same inputs give the
-same bytes (docs/design.md 3.6).
+Written by a ``RunLogWriter`` (from ``open_run_log``) while the simulation runs (streamed:
+memory stays flat), read by ``RunLog`` (numpy series) and ``read_run_demo`` (a frame's motion
++ interaction mask as a Demo, for ``learn`` and ``refine``). Foxglove opens them directly: the
+URDF is attached and link poses are ``foxglove.FrameTransforms``. Log time = sim time in ns
+from 0, so the same inputs give the same bytes (docs/design.md 3.6).
 
 Topics
 ------
@@ -42,7 +42,9 @@ Records
 - attachments ``robot.urdf`` and ``summary.json`` (the run summary, docs/design.md 3.6).
 """
 
-from kinteach.record.reader import RunLog, read_run_demo
+from kinteach.record.factory import open_run_log
+from kinteach.record.reader import RunLog
+from kinteach.record.rundemo import read_run_demo
 from kinteach.record.writer import RunLogWriter
 
-__all__ = ["RunLog", "RunLogWriter", "read_run_demo"]
+__all__ = ["RunLog", "RunLogWriter", "open_run_log", "read_run_demo"]

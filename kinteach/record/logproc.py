@@ -21,17 +21,21 @@ import os
 import signal
 import sys
 import time
+from typing import TYPE_CHECKING, BinaryIO
 
 from kinteach.errors import InputError
 from kinteach.fileio import commit_temp
 from kinteach.record.ring import DONE, FAIL_BUG, FAIL_INPUT, FAIL_OS, FAILED, Ring
 from kinteach.record.wire import Replayer
 
+if TYPE_CHECKING:
+    from kinteach.record.writer import RunLogWriter
+
 TERM_GRACE_S = 0.5  # after SIGTERM, how long a CLOSE from the producer is waited for
 IDLE_WAIT_S = 0.2  # longest sleep between two looks at the ring
 
 
-def make_writer(out, init: dict):  # noqa: ANN001, ANN201
+def make_writer(out: BinaryIO, init: dict) -> RunLogWriter:
     """The synchronous ``RunLogWriter`` of an INIT record, writing to the stream ``out``."""
     from kinteach.record.writer import RunLogWriter
 
@@ -40,7 +44,6 @@ def make_writer(out, init: dict):  # noqa: ANN001, ANN201
         metadata=init["metadata"],
         urdf_text=init["urdf_text"],
         urdf_name=init["urdf_name"],
-        background=False,
     )
 
 

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from kinteach.record.jsontext import finite
 from kinteach.record.reader import RunLog
-from kinteach.record.writer import finite
 
 
 def interaction_windows(

@@ -28,6 +28,7 @@ import mmap
 import os
 import platform
 import select
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +38,14 @@ CAPACITY = 4 << 20  # ring bytes: ~0.5 s of a justin19 log at 100 Hz (absorbs th
 RUNNING, DONE, FAILED = 0, 1, 2
 FAIL_OS, FAIL_INPUT, FAIL_BUG = 1, 2, 3
 _TSO_MACHINES = ("x86_64", "amd64", "i386", "i686", "x86")
+
+
+class RingState(NamedTuple):
+    """The consumer's state as the status area holds it."""
+
+    state: int  # RUNNING, DONE or FAILED
+    kind: int  # FAIL_OS, FAIL_INPUT or FAIL_BUG when FAILED, else 0
+    message: str  # the failure's message (UTF-8), "" when none
 
 
 def usable() -> bool:
@@ -134,10 +143,11 @@ class Ring:
         self._st[1], self._st[2] = kind, len(raw)
         self._st[0] = state
 
-    def state(self) -> tuple[int, int, str]:
-        """(state, failure kind, message)."""
+    def state(self) -> RingState:
+        """The consumer's state, failure kind and message."""
         n = int(self._st[2])
-        return int(self._st[0]), int(self._st[1]), self._mm[MESSAGE_AT : MESSAGE_AT + n].decode()
+        message = self._mm[MESSAGE_AT : MESSAGE_AT + n].decode()
+        return RingState(int(self._st[0]), int(self._st[1]), message)
 
     # ---- doorbells ----------------------------------------------------------------------------
     def ring(self) -> None:

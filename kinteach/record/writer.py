@@ -19,7 +19,6 @@ is compressed and written out when full; only the small per-chunk indexes stay i
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import struct
@@ -34,141 +33,30 @@ import numpy as np
 from kinteach import __version__
 from kinteach.errors import DivergenceError, InputError
 from kinteach.fileio import atomic_output
+from kinteach.record.format import (
+    META_RUN,
+    META_STATUS,
+    STATUSES,
+    SUMMARY_NAME,
+    run_metadata,
+    time_ns,
+)
+from kinteach.record.jsontext import (
+    all_finite,
+    dumps,
+    float_slots,
+    floats,
+    json_array,
+    json_number,
+    json_opt_array,
+    json_opt_string,
+    json_string,
+    template_literal,
+)
 from kinteach.record.schemas import GENERIC, TOPIC_SCHEMAS, schema_bytes
 
-FORMAT = "kinteach.runlog"
-FORMAT_VERSION = "1.0"
 CHUNK_SIZE = 256 << 10  # bytes of uncompressed messages per chunk (fixed: part of determinism;
 # small enough that closing a log compresses and indexes little: ~4 ms at close, not ~15)
-STATUSES = ("ok", "interrupted", "diverged", "failed")
-META_RUN = "kinteach"  # metadata record written at the start: format, version, user metadata
-META_STATUS = "kinteach.status"  # metadata record written at close: status, end time
-SUMMARY_NAME = "summary.json"
-
-_encode = json.JSONEncoder(
-    sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=False
-).encode
-
-
-def finite(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [finite(v) for v in value]
-    return value
-
-
-def dumps(payload: Mapping[str, Any]) -> bytes:
-    """Deterministic compact JSON bytes (sorted keys, repr floats, NaN/inf -> null)."""
-    try:
-        return _encode(payload).encode("utf-8")
-    except ValueError:  # a NaN or inf somewhere: the slow path
-        return _encode(finite(payload)).encode("utf-8")
-
-
-def _floats(x: Any) -> list[float]:
-    """A flat list of Python floats from an array-like."""
-    tx = type(x)
-    if tx is np.ndarray and x.dtype == _F64:
-        return x.ravel().tolist()
-    if tx is list or tx is tuple:
-        try:  # noqa: SIM105 - contextlib.suppress costs 3x this
-            return list(map(float, x))
-        except TypeError:  # nested: numpy flattens it below
-            pass
-    return np.asarray(x, dtype=float).ravel().tolist()
-
-
-_F64 = np.dtype(np.float64)
-
-
-_frepr = float.__repr__  # what json writes for a float (np.float64 included)
-_jstr = json.encoder.encode_basestring  # a JSON string literal (ensure_ascii=False, as _encode)
-
-
-def _jarr(values: list[float]) -> str:
-    """JSON array of Python floats, non-finite ones as null (as ``dumps``)."""
-    s = ",".join(map(_frepr, values))
-    if "n" in s:  # nan, inf, -inf: their repr is the only float repr with an "n"
-        s = ",".join(_frepr(v) if math.isfinite(v) else "null" for v in values)
-    return "[" + s + "]"
-
-
-def _jnum(value: float) -> str:
-    """JSON number of a Python float, null if non-finite."""
-    r = _frepr(value)
-    return "null" if "n" in r else r
-
-
-def _slots(n: int) -> str:
-    """``n`` comma-separated ``%r`` slots (a JSON array body of n floats, once formatted)."""
-    return ",".join(["%r"] * n)
-
-
-def _finite_sum(values: list[float]) -> bool:
-    """Whether every value is finite (their sum is; a finite sum that overflows says no)."""
-    s = sum(values)
-    return s - s == 0.0
-
-
-def _tlit(literal: str) -> str:
-    """A JSON literal safe inside a %-template."""
-    return literal.replace("%", "%%")
-
-
-def _jopt_arr(x: Any) -> str:
-    return "null" if x is None else _jarr(_floats(x))
-
-
-def _jopt_num(x: Any) -> str:
-    return "null" if x is None else _jnum(float(x))
-
-
-def _jopt_str(x: str | None) -> str:
-    return "null" if x is None else _jstr(x)
-
-
-def _opt_floats(x: Any) -> list[float] | None:
-    return None if x is None else _floats(x)
-
-
-LOG_WRITER_ENV = "KINTEACH_LOG_WRITER"  # "sync": write run logs in the calling process
-
-
-def background_wanted(target: Any, background: bool | None = None) -> bool:
-    """Whether ``RunLogWriter(target, background=...)`` writes from a log process: only for a
-    path target (not ``"-"``), ``background`` not False, ``KINTEACH_LOG_WRITER`` not ``sync``,
-    on a POSIX x86 machine (the shared ring's memory-ordering assumption, ``record.ring``)."""
-    if background is False or not isinstance(target, str | os.PathLike) or str(target) == "-":
-        return False
-    if background is None and os.environ.get(LOG_WRITER_ENV, "").strip().lower() == "sync":
-        return False
-    from kinteach.record.ring import usable
-
-    return usable() and bool(sys.executable)
-
-
-def run_metadata(metadata: Mapping[str, str]) -> dict[str, str]:
-    """The ``kinteach`` metadata record: format fields, then the user's keys sorted.
-
-    Raises ValueError for a key or value that is not a string and for a reserved key."""
-    meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "kinteach_version": __version__}
-    for k, v in metadata.items():
-        if not isinstance(k, str) or not isinstance(v, str):
-            raise ValueError(f"run-log metadata must map str to str; {k!r}: {v!r}")
-        if k in meta:
-            raise ValueError(f"run-log metadata key {k!r} is reserved")
-    return {**meta, **dict(sorted(metadata.items()))}
-
-
-def time_ns(t: float) -> int:
-    """Sim time t (s, finite, >= 0) as integer nanoseconds."""
-    if not (t >= 0.0 and math.isfinite(t)):
-        raise ValueError(f"log time must be a finite number of seconds >= 0, got {t}")
-    return round(t * 1e9)
 
 
 class _CountingWriter:
@@ -204,26 +92,13 @@ class RunLogWriter:
         urdf_text: the robot's URDF, attached as ``urdf_name`` and sent on
             ``/robot_description``.
 
-        background: write a path target from a log process (``BackgroundRunLogWriter``):
-            None (default) = yes unless ``KINTEACH_LOG_WRITER=sync`` is set or the machine
-            cannot (see ``background_wanted``); False = in this process. Streams (``"-"``, a
-            pipe) are always written in this process.
-
-    ``RunLogWriter(path)`` returns a ``BackgroundRunLogWriter`` (a subclass with the same API
-    and the same bytes) when ``background_wanted``: the JSON formatting, zstd compression and
-    file writes then run on another core, and the loop only packs floats.
+    Always writes in this process; ``record.open_run_log`` gives a writer that hands the work
+    to a log process where it can (``BackgroundRunLogWriter``, same API and bytes).
 
     An exception inside ``with`` still finishes the file, with status ``"diverged"`` for a
     DivergenceError and ``"interrupted"`` otherwise (KeyboardInterrupt included), and re-raises;
     an InputError instead drops the file (bad input leaves no output, docs/design.md 3.1).
     """
-
-    def __new__(cls, target: Any, *args: Any, background: bool | None = None, **kw: Any):  # noqa: ANN204
-        if cls is RunLogWriter and background_wanted(target, background):
-            from kinteach.record.background import BackgroundRunLogWriter
-
-            return super().__new__(BackgroundRunLogWriter)
-        return super().__new__(cls)
 
     def __init__(
         self,
@@ -233,7 +108,6 @@ class RunLogWriter:
         metadata: Mapping[str, str] = {},  # noqa: B006 - read only
         urdf_text: str | None = None,
         urdf_name: str = "robot.urdf",
-        background: bool | None = None,
     ) -> None:
         from mcap.writer import CompressionType, Writer
 
@@ -310,7 +184,7 @@ class RunLogWriter:
         if lit is None:
             if not isinstance(name, str):
                 raise TypeError(f"names are strings, got {name!r}")
-            lit = self._names[name] = _jstr(name)
+            lit = self._names[name] = json_string(name)
         return lit
 
     # ---- topics ------------------------------------------------------------------------------
@@ -321,25 +195,25 @@ class RunLogWriter:
         if cached is None or cached[0] is not names and cached[0] != tuple(names):
             cached = (tuple(names), "[" + ",".join(map(self._str, names)) + "]")
             self._joint_names = cached
-        qv, qdv, tv = _floats(q), _floats(qd), _floats(tau)
+        qv, qdv, tv = floats(q), floats(qd), floats(tau)
         vals = qv + qdv + tv
-        if _finite_sum(vals):  # one %-template per structure: ~0.3 us per float
+        if all_finite(vals):  # one %-template per structure: ~0.3 us per float
             key = ("/joint_state", cached[1], len(qv), len(qdv), len(tv))
             tmpl = self._templates.get(key)
             if tmpl is None:
                 tmpl = self._templates[key] = '{"names":%s,"q":[%s],"qd":[%s],"tau":[%s]}' % (
-                    _tlit(cached[1]),
-                    _slots(len(qv)),
-                    _slots(len(qdv)),
-                    _slots(len(tv)),
+                    template_literal(cached[1]),
+                    float_slots(len(qv)),
+                    float_slots(len(qdv)),
+                    float_slots(len(tv)),
                 )
             body = tmpl % tuple(vals)
         else:
             body = '{"names":%s,"q":%s,"qd":%s,"tau":%s}' % (
                 cached[1],
-                _jarr(qv),
-                _jarr(qdv),
-                _jarr(tv),
+                json_array(qv),
+                json_array(qdv),
+                json_array(tv),
             )
         self._write_json("/joint_state", ns, body.encode())
 
@@ -351,24 +225,24 @@ class RunLogWriter:
         vals: list[float] = []
         for name in sorted(poses):
             pos, quat, ref_pos, ref_quat = poses[name]
-            p, qu = _floats(pos), _floats(quat)
+            p, qu = floats(pos), floats(quat)
             if ref_pos is None:
                 r = None
                 vals += p
                 vals += qu
             else:
-                r = _floats(ref_pos)
+                r = floats(ref_pos)
                 vals.append(math.dist(p, r))
                 vals += p
                 vals += qu
                 vals += r
-            rq = None if ref_quat is None else _floats(ref_quat)
+            rq = None if ref_quat is None else floats(ref_quat)
             if rq is not None:
                 vals += rq
             key.append(
                 (name, len(p), len(qu), -1 if r is None else len(r), -1 if rq is None else len(rq))
             )
-        if not _finite_sum(vals):
+        if not all_finite(vals):
             self._frames_general(ns, poses)
             return
         k = tuple(key)
@@ -379,12 +253,12 @@ class RunLogWriter:
                 parts.append(
                     '%s:{"error_m":%s,"pos":[%s],"quat":[%s],"ref_pos":%s,"ref_quat":%s}'
                     % (
-                        _tlit(self._str(name)),
+                        template_literal(self._str(name)),
                         "null" if n_r < 0 else "%r",
-                        _slots(n_p),
-                        _slots(n_q),
-                        "null" if n_r < 0 else "[" + _slots(n_r) + "]",
-                        "null" if n_rq < 0 else "[" + _slots(n_rq) + "]",
+                        float_slots(n_p),
+                        float_slots(n_q),
+                        "null" if n_r < 0 else "[" + float_slots(n_r) + "]",
+                        "null" if n_rq < 0 else "[" + float_slots(n_rq) + "]",
                     )
                 )
             tmpl = self._templates[k] = '{"frames":{' + ",".join(parts) + "}}"
@@ -395,15 +269,22 @@ class RunLogWriter:
         parts = []
         for name in sorted(poses):
             pos, quat, ref_pos, ref_quat = poses[name]
-            p = _floats(pos)
+            p = floats(pos)
             if ref_pos is None:
                 rp = err = "null"
             else:
-                r = _floats(ref_pos)
-                rp, err = _jarr(r), _jnum(math.dist(p, r))
+                r = floats(ref_pos)
+                rp, err = json_array(r), json_number(math.dist(p, r))
             parts.append(
                 '%s:{"error_m":%s,"pos":%s,"quat":%s,"ref_pos":%s,"ref_quat":%s}'
-                % (self._str(name), err, _jarr(p), _jarr(_floats(quat)), rp, _jopt_arr(ref_quat))
+                % (
+                    self._str(name),
+                    err,
+                    json_array(p),
+                    json_array(floats(quat)),
+                    rp,
+                    json_opt_array(ref_quat),
+                )  # fmt: skip
             )
         self._write_json("/frames", ns, ('{"frames":{' + ",".join(parts) + "}}").encode())
 
@@ -419,12 +300,12 @@ class RunLogWriter:
         tmpl = '{"child_frame_id":%s' + tail
         parts = []
         for child, (pos, quat) in links.items():
-            p = _floats(pos)
-            q = _floats(quat)
+            p = floats(pos)
+            q = floats(quat)
             if len(p) != 3 or len(q) != 4:
                 raise ValueError(f"/tf {child!r}: pos (3,) and quat (4,) expected")
-            w, x, y, z = map(_jnum, q)
-            parts.append(tmpl % (self._str(child), w, x, y, z, *map(_jnum, p)))
+            w, x, y, z = map(json_number, q)
+            parts.append(tmpl % (self._str(child), w, x, y, z, *map(json_number, p)))
         self._write_json("/tf", ns, ('{"transforms":[' + ",".join(parts) + "]}").encode())
 
     def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
@@ -535,25 +416,25 @@ class RunLogWriter:
             else:
                 frame, point, force = a.frame, a.point_offset, a.force
                 label = getattr(a, "label", None)
-            f = _floats(force)
-            lab = ',"label":%s' % _jstr(label) if label else ""
+            f = floats(force)
+            lab = ',"label":%s' % json_string(label) if label else ""
             items.append(
                 '{"force":%s,"frame":%s%s,"point":%s}'
-                % (_jarr(f), self._str(frame), lab, _jarr(_floats(point)))
+                % (json_array(f), self._str(frame), lab, json_array(floats(point)))
             )
             t0, t1, t2 = t0 + f[0], t1 + f[1], t2 + f[2]
-        fe = None if f_est is None else _floats(f_est)
+        fe = None if f_est is None else floats(f_est)
         body = (
             '{"applied":[%s],"applied_norm":%s,"applied_total":%s,"contact_link":%s,'
             '"f_est":%s,"f_est_norm":%s,"tau_ext_est":%s}'
         ) % (
             ",".join(items),
-            _jnum(math.hypot(t0, t1, t2)),
-            _jarr([t0, t1, t2]),
-            _jopt_str(contact_link),
-            "null" if fe is None else _jarr(fe),
-            "null" if fe is None else _jnum(math.hypot(*fe)),
-            _jopt_arr(tau_ext_est),
+            json_number(math.hypot(t0, t1, t2)),
+            json_array([t0, t1, t2]),
+            json_opt_string(contact_link),
+            "null" if fe is None else json_array(fe),
+            "null" if fe is None else json_number(math.hypot(*fe)),
+            json_opt_array(tau_ext_est),
         )
         self._write_json("/wrench", ns, body.encode())
 
@@ -561,14 +442,14 @@ class RunLogWriter:
         """``/interaction``: the interaction mask of the frame a teacher acts on, and |f| N."""
         body = '{"active":%s,"force_norm":%s,"frame":%s}' % (
             "true" if active else "false",
-            _jnum(float(force_norm)),
+            json_number(float(force_norm)),
             self._str(frame),
         )
         self._write_json("/interaction", time_ns(t), body.encode())
 
     def ttc(self, t: float, definition: str, weights: Sequence[float]) -> None:
         """``/ttc``: the desired task definition (e.g. "T2") and the barycentric weights w."""
-        self._write("/ttc", t, {"definition": definition, "weights": _floats(weights)})
+        self._write("/ttc", t, {"definition": definition, "weights": floats(weights)})
 
     def tube(
         self,
@@ -585,11 +466,11 @@ class RunLogWriter:
         floats, null for None and non-finite; tests/record checks it): six /tube messages a
         sample on justin19 made ``json.dumps`` the log process's largest single cost."""
         body = '{"deviation_r":%s,"deviation_t":%s,"frame":%s,"radius_r":%s,"radius_t":%s}' % (
-            "null" if deviation_r is None else _jnum(float(deviation_r)),
-            _jnum(float(deviation_t)),
+            "null" if deviation_r is None else json_number(float(deviation_r)),
+            json_number(float(deviation_t)),
             self._str(frame),
-            "null" if radius_r is None else _jnum(float(radius_r)),
-            _jnum(float(radius_t)),
+            "null" if radius_r is None else json_number(float(radius_r)),
+            json_number(float(radius_t)),
         )
         self._write_json("/tube", time_ns(t), body.encode())
 

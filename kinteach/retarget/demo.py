@@ -106,7 +106,7 @@ def write_run_log(
     """Write the retargeted motion as a kinteach run log (module docstring)."""
     import mujoco
 
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.retarget.model import build_floating_model
 
     fm = build_floating_model(robot, {}, 0.0)
@@ -125,7 +125,7 @@ def write_run_log(
         return data.site_xpos[sid].copy(), quat.copy()
 
     zeros = np.zeros(len(res.joint_names))
-    with RunLogWriter(path, force=force, metadata=meta, urdf_text=robot.urdf_text) as log:
+    with open_run_log(path, force=force, metadata=meta, urdf_text=robot.urdf_text) as log:
         for k, tk in enumerate(res.t):
             fm.set_joints(data, res.q[k], np.zeros(3), ident)
             log.joint_state(tk, res.joint_names, res.q[k], res.qd[k], zeros)

@@ -71,7 +71,7 @@ class _Diverged(Exception):  # noqa: N818 - a control-flow carrier, not an error
 def _run(payload: dict[str, Any], out: Path) -> tuple[dict[str, Any], float]:
     from kinteach.errors import DivergenceError
     from kinteach.fileio import atomic_write
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
     from kinteach.sweep.options import run_config
@@ -88,7 +88,7 @@ def _run(payload: dict[str, Any], out: Path) -> tuple[dict[str, Any], float]:
     t = time.perf_counter()
     try:
         # one process per task already: the log is written here, not from a log process
-        with RunLogWriter(
+        with open_run_log(
             out / LOG_FILE, force=True, metadata=setup.metadata,
             urdf_text=setup.robot.urdf_text, background=False,
         ) as log:  # fmt: skip

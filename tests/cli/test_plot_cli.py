@@ -57,10 +57,10 @@ def test_demos_only(tmp_path):
 
 def test_run_log(tmp_path):
     """A .mcap run log (here 1 s of an ee frame written by RunLogWriter) is drawn as a run."""
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
 
     log, out = tmp_path / "r.mcap", tmp_path / "r.png"
-    with RunLogWriter(str(log), metadata={"robot": "lwr4", "frame": "ee"}) as w:
+    with open_run_log(str(log), metadata={"robot": "lwr4", "frame": "ee"}) as w:
         for i in range(51):
             t = i * 0.02
             ref = [-0.4, 0.1 * t, 0.2]

@@ -19,10 +19,10 @@ CONTACT = (2.0, 4.0)  # s: the teacher pushes the end effector in this interval
 def write_log(path, *, full: bool = True) -> None:
     """A synthetic run: ee follows a reference with a lag; a push in CONTACT deflects it; TTC
     moves from T1 to T3 and back; the tube radius shrinks over time."""
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
 
     meta = {"robot": "lwr4", "frame": "ee", "controller": "ttc"}
-    with RunLogWriter(str(path), metadata=meta) as w:
+    with open_run_log(str(path), metadata=meta) as w:
         for i in range(int(DURATION_S * RATE_HZ) + 1):
             t = i / RATE_HZ
             ref = np.array([-0.4 - 0.03 * t, 0.1 * np.sin(t), 0.2])

@@ -8,7 +8,7 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from kinteach.record import RunLogWriter
+from kinteach.record import RunLogWriter, open_run_log
 
 NAMES = [f"a{i}" for i in range(1, 8)]
 URDF = "<robot name='tiny'><link name='base'/></robot>"
@@ -20,7 +20,7 @@ PUSH = (1.0, 2.0)  # s, interaction window of the elbow push
 
 def write_run(target: str | Path | BinaryIO, steps: int = STEPS, **kw: Any) -> None:
     """Write the reference run: every topic each step, interaction at the elbow in PUSH."""
-    with RunLogWriter(target, metadata=META, urdf_text=URDF, **kw) as w:
+    with open_run_log(target, metadata=META, urdf_text=URDF, **kw) as w:
         write_steps(w, steps)
         w.summary({"status": "ok", "steps": steps, "frames": {"ee": {"error_max_m": 0.01}}})
 

@@ -16,7 +16,7 @@ import pytest
 from runlog_fixture import META, URDF, write_run, write_steps
 
 from kinteach import native
-from kinteach.record import RunLog, RunLogWriter
+from kinteach.record import RunLog, RunLogWriter, open_run_log
 from kinteach.record.background import BackgroundRunLogWriter
 
 NAMES = [f"a{i}" for i in range(1, 8)]
@@ -67,7 +67,7 @@ def _odd_calls(w: RunLogWriter) -> None:
 
 
 def _write(path: Path, *, background: bool) -> None:
-    with RunLogWriter(path, metadata=META, urdf_text=URDF, background=background) as w:
+    with open_run_log(path, metadata=META, urdf_text=URDF, background=background) as w:
         assert isinstance(w, BackgroundRunLogWriter) == background
         write_steps(w, 120)
         _odd_calls(w)
@@ -79,7 +79,7 @@ def where(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> st
     """Every way a BackgroundRunLogWriter writes: from its log process (started at once; a fork
     of this one, or a new interpreter with KINTEACH_LOG_PROCESS=spawn) and, for a log that
     closes below START_BYTES, by replaying the records in this process."""
-    import kinteach.record.background as bgmod
+    import kinteach.record.producer as bgmod
 
     if request.param != "in-process":
         monkeypatch.setattr(bgmod, "START_BYTES", 0)
@@ -133,7 +133,7 @@ def test_a_real_run_gives_the_same_bytes(tmp_path: Path, where: str) -> None:
             RunConfig("lwr4", prim, controller="impedance", teach_script=script, duration=0.6)
         )
         files[bg] = tmp_path / f"run_{bg}.mcap"
-        with RunLogWriter(
+        with open_run_log(
             files[bg], metadata=setup.metadata, urdf_text=setup.robot.urdf_text, background=bg
         ) as log:
             simulate(setup, log)
@@ -146,14 +146,14 @@ def test_switches(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     ('-' and binary streams) stay synchronous."""
     import io
 
-    with RunLogWriter(tmp_path / "a.mcap") as w:
+    with open_run_log(tmp_path / "a.mcap") as w:
         assert type(w) is BackgroundRunLogWriter
-    with RunLogWriter(io.BytesIO()) as w:
+    with open_run_log(io.BytesIO()) as w:
         assert type(w) is RunLogWriter
-    with RunLogWriter(tmp_path / "b.mcap", background=False) as w:
+    with open_run_log(tmp_path / "b.mcap", background=False) as w:
         assert type(w) is RunLogWriter
     monkeypatch.setenv("KINTEACH_LOG_WRITER", "sync")
-    with RunLogWriter(tmp_path / "c.mcap") as w:
+    with open_run_log(tmp_path / "c.mcap") as w:
         assert type(w) is RunLogWriter
     assert all(RunLog.open(tmp_path / n).status == "ok" for n in ("a.mcap", "b.mcap", "c.mcap"))
 
@@ -163,14 +163,14 @@ def test_back_pressure_and_ctrl_c_while_waiting(
 ) -> None:
     """With a small ring and the log process stopped, the writer waits for space; a Ctrl-C
     while it waits loses nothing: after SIGCONT the log holds every message, in order."""
-    import kinteach.record.background as bgmod
+    import kinteach.record.producer as bgmod
     import kinteach.record.ring as ringmod
 
     monkeypatch.setattr(ringmod, "CAPACITY", 64 << 10)
     monkeypatch.setattr(bgmod, "create_backing", lambda: ringmod.create_backing(64 << 10))
     monkeypatch.setattr(bgmod, "FLUSH_BYTES", 4096)
     path = tmp_path / "bp.mcap"
-    w = RunLogWriter(path, metadata=META)
+    w = open_run_log(path, metadata=META)
     w._start_process()
     os.kill(w._proc.pid, signal.SIGSTOP)
     calls = {"n": 0}
@@ -203,8 +203,8 @@ def test_parent_killed_log_process_writes_nothing(tmp_path: Path) -> None:
     path = tmp_path / "killed.mcap"
     code = textwrap.dedent(f"""
         import os, signal, numpy as np
-        from kinteach.record import RunLogWriter
-        w = RunLogWriter({str(path)!r}, metadata={{"robot": "x"}})
+        from kinteach.record import open_run_log
+        w = open_run_log({str(path)!r}, metadata={{"robot": "x"}})
         for k in range(2000):
             w.joint_state(k * 1e-2, ["a"], [1.0], [0.0], [0.0])
         w._start_process()
@@ -231,7 +231,7 @@ def test_parent_killed_log_process_writes_nothing(tmp_path: Path) -> None:
 def test_a_dead_log_process_is_an_error_and_leaves_nothing(tmp_path: Path) -> None:
     """The log process killed mid-run: close raises and neither the file nor a temp remains."""
     path = tmp_path / "dead.mcap"
-    w = RunLogWriter(path, metadata=META)
+    w = open_run_log(path, metadata=META)
     w.joint_state(0.0, NAMES, np.zeros(7), np.zeros(7), np.zeros(7))
     w._start_process()
     w._flush()
@@ -244,11 +244,11 @@ def test_a_dead_log_process_is_an_error_and_leaves_nothing(tmp_path: Path) -> No
 
 def test_short_logs_need_no_process(tmp_path: Path) -> None:
     """A log closed below START_BYTES never starts a log process; an abort leaves nothing."""
-    with RunLogWriter(tmp_path / "s.mcap", metadata=META) as w:
+    with open_run_log(tmp_path / "s.mcap", metadata=META) as w:
         write_steps(w, 5)
         assert w._proc is None
     assert RunLog.open(tmp_path / "s.mcap").status == "ok"
-    w = RunLogWriter(tmp_path / "gone.mcap", metadata=META)
+    w = open_run_log(tmp_path / "gone.mcap", metadata=META)
     w.abort()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.mcap"]
 
@@ -274,7 +274,7 @@ def test_names_changed_in_place_are_seen(tmp_path: Path, where: str) -> None:
             links[0] = f"l{k}"
 
     for bg in (False, True):
-        with RunLogWriter(tmp_path / f"{bg}.mcap", background=bg) as w:
+        with open_run_log(tmp_path / f"{bg}.mcap", background=bg) as w:
             calls(w)
     assert (tmp_path / "False.mcap").read_bytes() == (tmp_path / "True.mcap").read_bytes()
 
@@ -285,12 +285,12 @@ def test_flat_fast_paths_equal_the_dict_calls(tmp_path: Path) -> None:
     a, b = tmp_path / "dict.mcap", tmp_path / "flat.mcap"
     pos, quat, ref, rq = [0.1, 0.2, 0.3], [1.0, 0.0, 0.0, 0.0], [0.1, 0.2, 0.25], (0.0, 1.0, 0, 0)
     tau, f = [0.5] * 7, [1.0, -2.0, 3.0]
-    with RunLogWriter(a, metadata=META, urdf_text=URDF, background=False) as w:
+    with open_run_log(a, metadata=META, urdf_text=URDF, background=False) as w:
         for k in range(3):
             w.frames(k * 0.01, {"ee": (pos, quat, ref, rq), "base": (pos, quat, None, None)})
             w.wrench(k * 0.01, applied=[{"frame": "ee", "point": pos, "force": f}],
                      tau_ext_est=tau, f_est=f, contact_link="link_7")  # fmt: skip
-    with RunLogWriter(b, metadata=META, urdf_text=URDF, background=True) as w:
+    with open_run_log(b, metadata=META, urdf_text=URDF, background=True) as w:
         layout = (("base", 3, 4, -1, -1), ("ee", 3, 4, 3, 4))
         for k in range(3):
             w.frames_flat(k * 0.01, layout, [*pos, *quat, *pos, *quat, *ref, *rq])
@@ -307,16 +307,16 @@ def test_a_signal_while_the_log_process_starts_still_leaves_a_readable_log(
     over, before the process exists; seen as 'ValueError: negative file descriptor' from the
     close of an experiment run under SIGTERM) leaves the writer able to finish here: the log
     is written with status interrupted, no temp file stays."""
-    import kinteach.record.background as bgmod
+    import kinteach.record.producer as bgmod
 
     monkeypatch.setattr(bgmod, "START_BYTES", 0)
 
     def cut(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(bgmod, "_start", cut)
+    monkeypatch.setattr(bgmod, "start_log_process", cut)
     path = tmp_path / "r.mcap"
-    w = RunLogWriter(path, metadata=META, urdf_text=URDF, background=True)
+    w = open_run_log(path, metadata=META, urdf_text=URDF, background=True)
     with pytest.raises(KeyboardInterrupt):
         write_steps(w, 50)
     w.close("interrupted")

@@ -11,7 +11,7 @@ import pytest
 from runlog_fixture import DT, META, NAMES, PUSH, STEPS, URDF, write_run, write_steps
 
 from kinteach.errors import InputError
-from kinteach.record import RunLog, RunLogWriter, read_run_demo
+from kinteach.record import RunLog, open_run_log, read_run_demo
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +112,7 @@ def test_read_run_demo_with_mask(run: Path) -> None:
 def test_nan_is_stored_as_null_and_read_as_nan(tmp_path: Path) -> None:
     """A NaN in a message is stored as JSON null and read back as NaN."""
     p = tmp_path / "n.mcap"
-    with RunLogWriter(p) as w:
+    with open_run_log(p) as w:
         w.joint_state(0.0, ["a", "b"], [math.nan, 1.0], [0.0, math.inf], [0.0, 0.0])
     s = RunLog.open(p).series("/joint_state")
     assert np.isnan(s["q"][0, 0]) and s["q"][0, 1] == 1.0 and np.isnan(s["qd"][0, 1])
@@ -137,7 +137,7 @@ def test_bad_files_are_input_errors(tmp_path: Path) -> None:
         RunLog.open(other)
     with pytest.raises(InputError, match="has no topic '/ttc'"):
         p = tmp_path / "empty.mcap"
-        RunLogWriter(p).close()
+        open_run_log(p).close()
         RunLog.open(p).series("/ttc")
 
 
@@ -145,7 +145,7 @@ def test_killed_writer_reads_as_truncated(tmp_path: Path) -> None:
     """A writer that never closed (killed while streaming to a pipe) leaves a file that still
     opens, with status "truncated", its metadata, and the messages of its complete chunks."""
     buf = io.BytesIO()
-    w = RunLogWriter(buf, metadata=META)
+    w = open_run_log(buf, metadata=META)
     write_steps(w, 1500)  # ~2 MB of messages: at least one complete 1 MiB chunk
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(buf.getvalue())
@@ -212,7 +212,7 @@ def mf_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     elbow moves on a line; the teacher touches ee in [0.5, 0.8) s and elbow in [1.2, 1.5) s."""
     p = tmp_path_factory.mktemp("mf") / "mf.mcap"
     axis = np.array([1.0, 2.0, 2.0]) / 3.0
-    with RunLogWriter(p, metadata=META, urdf_text=URDF) as w:
+    with open_run_log(p, metadata=META, urdf_text=URDF) as w:
         for k in range(MF_STEPS):
             t = k * DT
             R = _rot(axis, 4.0 * k / (MF_STEPS - 1))

@@ -15,7 +15,7 @@ import pytest
 from runlog_fixture import META, write_run, write_steps
 
 from kinteach.errors import DivergenceError, InputError
-from kinteach.record import RunLog, RunLogWriter
+from kinteach.record import RunLog, open_run_log
 from kinteach.record.schemas import FRAME_TRANSFORMS
 
 MEMORY_MESSAGES = 200_000
@@ -95,7 +95,7 @@ def test_exception_leaves_readable_log(tmp_path: Path, exc: BaseException, statu
     """An exception inside ``with`` finishes the file with its status and re-raises."""
     p = tmp_path / "r.mcap"
     with pytest.raises(type(exc)):
-        with RunLogWriter(p, metadata=META) as w:
+        with open_run_log(p, metadata=META) as w:
             write_steps(w, 20)
             raise exc
     log = RunLog.open(p)
@@ -108,7 +108,7 @@ def test_input_error_leaves_nothing(tmp_path: Path) -> None:
     """Bad input inside ``with`` (exit 2) leaves no output file and no temp file."""
     p = tmp_path / "r.mcap"
     with pytest.raises(InputError):
-        with RunLogWriter(p) as w:
+        with open_run_log(p) as w:
             write_steps(w, 5)
             raise InputError("bad teach script", path="x.toml")
     assert list(tmp_path.iterdir()) == []
@@ -117,7 +117,7 @@ def test_input_error_leaves_nothing(tmp_path: Path) -> None:
 def test_closed_log_reopens_and_writes_are_refused(tmp_path: Path) -> None:
     """After close, RunLog.open reads it; close is idempotent; further writes fail."""
     p = tmp_path / "r.mcap"
-    w = RunLogWriter(p, metadata=META)
+    w = open_run_log(p, metadata=META)
     write_steps(w, 3)
     w.close()
     w.close()
@@ -157,10 +157,10 @@ def test_every_message_validates_against_its_schema(tmp_path: Path) -> None:
 def test_bad_times_and_metadata_are_errors(tmp_path: Path) -> None:
     """Negative or NaN times and non-string or reserved metadata raise ValueError."""
     with pytest.raises(ValueError, match="reserved"):
-        RunLogWriter(io.BytesIO(), metadata={"format": "x"})
+        open_run_log(io.BytesIO(), metadata={"format": "x"})
     with pytest.raises(ValueError, match="str"):
-        RunLogWriter(io.BytesIO(), metadata={"steps": 3})  # type: ignore[dict-item]
-    w = RunLogWriter(io.BytesIO())
+        open_run_log(io.BytesIO(), metadata={"steps": 3})  # type: ignore[dict-item]
+    w = open_run_log(io.BytesIO())
     for t in (-1.0, float("nan")):
         with pytest.raises(ValueError, match="log time"):
             w.interaction(t, "ee", False, 0.0)
@@ -173,7 +173,7 @@ def test_memory_stays_flat(tmp_path: Path) -> None:
     p = tmp_path / "big.mcap"
     tracemalloc.start()
     try:
-        with RunLogWriter(p) as w:
+        with open_run_log(p) as w:
             for k in range(MEMORY_MESSAGES):
                 w.interaction(k * 1e-3, "ee", k % 7 == 0, 1.5)
         _, peak = tracemalloc.get_traced_memory()
@@ -195,12 +195,12 @@ def test_templates_give_the_bytes_of_json_dumps() -> None:
     quotes, non-ASCII and %, and the xyzquat /tf path equals the mapping one."""
     import numpy as np
 
-    from kinteach.record.writer import dumps
+    from kinteach.record.jsontext import dumps
 
     nan, inf = float("nan"), float("inf")
     q = np.array([0.1, -2.5e-7, 3.0])
     buf = io.BytesIO()
-    with RunLogWriter(buf) as w:
+    with open_run_log(buf) as w:
         w.joint_state(0.0, ("j%1", 'j"2', "j\u00e93"), q, [1, 2, 3], (np.float64(0.5), nan, -inf))
         w.joint_state(0.01, ("a",), [1e300], [-0.0], [2])
         w.frames(
@@ -321,9 +321,9 @@ def test_tube_template_gives_the_dumps_bytes() -> None:
     repr floats, null for None, NaN and inf), for numpy and Python numbers."""
     import io
 
-    from kinteach.record.writer import dumps
+    from kinteach.record.jsontext import dumps
 
-    w = RunLogWriter(io.BytesIO())
+    w = open_run_log(io.BytesIO())
     bodies: list[bytes] = []
     w._write_json = lambda topic, ns, data: bodies.append(data)  # type: ignore[method-assign]
     cases = [

@@ -22,7 +22,7 @@ from mcap.data_stream import RecordBuilder
 from mcap.records import Chunk
 
 from kinteach.errors import InputError
-from kinteach.record import RunLog, RunLogWriter
+from kinteach.record import RunLog, open_run_log
 from kinteach.record.scan import MAX_CHUNK_BYTES
 
 REFUSE_S = 1.0  # the bound on a refusal's wall time
@@ -32,7 +32,7 @@ CHUNK = 0x06
 
 def _log(path: Path, n: int = 600) -> Path:
     t = np.arange(n) * 0.01
-    with RunLogWriter(path, metadata={"robot": "lwr4", "frame": "ee"}) as w:
+    with open_run_log(path, metadata={"robot": "lwr4", "frame": "ee"}) as w:
         for ti in t:
             x = (0.4 + 0.1 * ti, 0.0, 0.5)
             w.frames(float(ti), {"ee": (x, (1.0, 0.0, 0.0, 0.0), x, (1.0, 0.0, 0.0, 0.0))})

@@ -28,11 +28,11 @@ def demo_csv_text(t: np.ndarray, X: np.ndarray, cols=("x", "y", "z")) -> str:
 
 def write_runlog(path: Path, t: np.ndarray, X: np.ndarray) -> None:
     """A tiny kinteach run log with the ee frame and an interaction window."""
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
 
     urdf = "<robot name='tiny'><link name='base'/></robot>"
     meta = {"robot": "lwr4", "frame": "ee", "primitive_sha256": "ab" * 32}
-    with RunLogWriter(path, metadata=meta, urdf_text=urdf) as w:
+    with open_run_log(path, metadata=meta, urdf_text=urdf) as w:
         for ti, x in zip(t, X, strict=True):
             w.frames(float(ti), {"ee": (x, (1.0, 0.0, 0.0, 0.0), x, (1.0, 0.0, 0.0, 0.0))})
             w.interaction(float(ti), "ee", bool(0.5 <= ti < 1.0), 0.0)

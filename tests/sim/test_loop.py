@@ -26,7 +26,7 @@ def _push_script(tmp_path, magnitude=PUSH_N, frame="ee", start=0.0):  # noqa: AN
 
 
 def _run(config, log=True, progress=None):  # noqa: ANN001, ANN202
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
 
     buf = io.BytesIO()
@@ -35,7 +35,7 @@ def _run(config, log=True, progress=None):  # noqa: ANN001, ANN202
     from kinteach.sim.setup import prepare
 
     setup = prepare(config)
-    with RunLogWriter(buf, metadata=setup.metadata, urdf_text=setup.robot.urdf_text) as w:
+    with open_run_log(buf, metadata=setup.metadata, urdf_text=setup.robot.urdf_text) as w:
         result = simulate(setup, w, progress)
     return result, buf.getvalue()
 
@@ -94,7 +94,7 @@ def _open(data: bytes, tmp_path):  # noqa: ANN001, ANN202
 
 def test_absurd_gains_diverge_with_a_readable_log(still_primitive, tmp_path) -> None:  # noqa: ANN001
     """Kp = 1e7 Nm/rad is unstable at 1 ms: DivergenceError, log status 'diverged' + summary."""
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
@@ -108,11 +108,11 @@ def test_absurd_gains_diverge_with_a_readable_log(still_primitive, tmp_path) -> 
     setup = prepare(cfg)
     path = tmp_path / "div.mcap"
     with pytest.raises(DivergenceError, match="diverged") as info:
-        with RunLogWriter(path, metadata=setup.metadata) as w:
+        with open_run_log(path, metadata=setup.metadata) as w:
             simulate(setup, w)
     assert info.value.exit_code == 3
     assert "\n" not in str(info.value)
-    from kinteach.record import RunLog
+    from kinteach.record import RunLog, open_run_log
 
     log = RunLog.open(path)
     assert log.status == "diverged"
@@ -161,7 +161,7 @@ def test_a_numeric_breakdown_on_a_nan_state_is_a_divergence(still_primitive, nan
 
 def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> None:  # noqa: ANN001
     """Ctrl-C (raised from the progress callback at 0.3 s) closes the log as 'interrupted'."""
-    from kinteach.record import RunLog, RunLogWriter
+    from kinteach.record import RunLog, open_run_log
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
@@ -172,7 +172,7 @@ def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> 
     setup = prepare(RunConfig("lwr4", still_primitive, controller="impedance", duration=2.0))
     path = tmp_path / "int.mcap"
     with pytest.raises(KeyboardInterrupt):
-        with RunLogWriter(path, metadata=setup.metadata) as w:
+        with open_run_log(path, metadata=setup.metadata) as w:
             simulate(setup, w, progress)
     log = RunLog.open(path)
     assert log.status == "interrupted"

@@ -168,7 +168,7 @@ def test_summary_and_log_carry_definitions_weights_transitions(
 ) -> None:  # noqa: ANN001
     """The summary lists the definitions, every transition (t, from, to, force) and the time per
     definition (summing to the run); the log's /ttc topic has the definition names and weights."""
-    from kinteach.record import RunLog, RunLogWriter
+    from kinteach.record import RunLog, open_run_log
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
@@ -185,7 +185,7 @@ def test_summary_and_log_carry_definitions_weights_transitions(
                     teach_script=_push_script(tmp_path, 10.0), duration=0.6)  # fmt: skip
     setup = prepare(cfg)
     out = tmp_path / "r.mcap"
-    with RunLogWriter(out, metadata=setup.metadata) as log:
+    with open_run_log(out, metadata=setup.metadata) as log:
         simulate(setup, log)
     run = RunLog.open(out)
     s = run.series("/ttc")

@@ -73,10 +73,10 @@ def _run(prim, duration, **kw):  # noqa: ANN001, ANN003, ANN202
 def test_free_motion_tracks_q_d(wave, tmp_path) -> None:  # noqa: ANN001
     """Without force the hands stay within 2 mm of FK(q_d) over a 2 s whole-body motion, every
     frame stays inside its tube, and the log carries /tube for every tube frame."""
-    from kinteach.record import RunLog, RunLogWriter
+    from kinteach.record import RunLog, open_run_log
 
     path = tmp_path / "wave.mcap"
-    with RunLogWriter(path) as log:
+    with open_run_log(path) as log:
         res = _run_logged(wave, 2.0, log)
     tube = res.summary["tube"]
     assert set(tube) >= {"torso", "r_elbow", "r_hand", "l_elbow", "l_hand", "chest"}
