@@ -21,8 +21,17 @@ from types import ModuleType
 _DISABLED = os.environ.get("KINTEACH_NATIVE", "1").strip() in ("0", "off", "false", "no")
 
 
+_STALE = False  # an extension was found but built from other C sources (kinteach.extension)
+
+
 def _load() -> ModuleType | None:
+    global _STALE
     if _DISABLED:
+        return None
+    from kinteach.extension import refuse_stale
+
+    if refuse_stale(__name__ + "._kernels"):
+        _STALE = True
         return None
     try:
         from kinteach.native import _kernels
@@ -40,7 +49,8 @@ def kernels() -> ModuleType | None:
 
 
 def status() -> str:
-    """One word for run metadata and ``--version``: ``native``, ``off`` or ``missing``."""
+    """One word for run metadata and ``--version``: ``native``, ``off``, ``stale`` or
+    ``missing``."""
     if _KERNELS is not None:
         return "native"
-    return "off" if _DISABLED else "missing"
+    return "off" if _DISABLED else "stale" if _STALE else "missing"

@@ -26,7 +26,8 @@ def test_kernels_are_built_in_ci() -> None:
     if os.environ.get("CI") and os.environ.get("KINTEACH_NATIVE", "1") != "0":
         assert native.status() == "native"
     else:
-        assert native.status() in ("native", "off", "missing")
+        assert native.status() in ("native", "off", "stale", "missing")
+    assert (native.status() == "native") == (K is not None)
 
 
 @needs_kernels

@@ -127,7 +127,6 @@ def test_core_is_not_used_where_it_does_not_apply() -> None:
 def test_a_ttc_run_gives_the_same_numbers_with_and_without_the_core(tmp_path: Path) -> None:
     """A 1 s elbow-teaching run (null-space primitive) under a 20 N push on the forearm: the
     summary (errors, transitions, time per definition) and the taught motion agree to 1e-9 m."""
-    from kinteach.control import ttc_controller
     from kinteach.sim import simulate
     from kinteach.sim.setup import prepare
 
@@ -136,11 +135,12 @@ def test_a_ttc_run_gives_the_same_numbers_with_and_without_the_core(tmp_path: Pa
         '[[force]]\nframe = "elbow"\nstart = 0.2\nstop = 0.8\ndirection = [0.0, 1.0, 0.0]\n'
         "magnitude = 20.0\nfilter = { order = 2, cutoff_hz = 5.0 }\n"
     )
-    results = {}
+    results, used_core = {}, {}
     for mode in ("core", "python"):
         s = prepare(_config({}, True, script=script))
         if mode == "python":
             s.controller._core = None
+        used_core[mode] = s.controller._core is not None
         results[mode] = simulate(s)
     a, b = results["core"].summary, results["python"].summary
     assert a["ttc"]["transitions"] == b["ttc"]["transitions"]
@@ -150,7 +150,7 @@ def test_a_ttc_run_gives_the_same_numbers_with_and_without_the_core(tmp_path: Pa
         assert e["error_max_m"] == pytest.approx(b["frames"][name]["error_max_m"], abs=RUN_TOL)
     np.testing.assert_allclose(results["core"].taught["positions"],
                                results["python"].taught["positions"], atol=RUN_TOL)  # fmt: skip
-    assert ttc_controller.TTCController._make_core is not None
+    assert used_core == {"core": True, "python": False}  # the two runs took different paths
 
 
 def test_bad_arguments_raise_instead_of_crashing() -> None:
