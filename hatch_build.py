@@ -37,7 +37,7 @@ UNIX_FLAGS = ["-std=c99", "-ffp-contract=off", "-fno-strict-aliasing"]
 STRICT_ENV = "KINTEACH_STRICT_BUILD"
 
 
-def _extension_module(root: Path):  # noqa: ANN202 - a module loaded by path
+def _extension_module(root: Path):
     spec = importlib.util.spec_from_file_location("_kinteach_ext", root / "kinteach/extension.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -78,7 +78,7 @@ def compile_kernels(root: Path, dest: Path) -> Path | None:
         cmd.ensure_finalized()
         try:
             cmd.run()
-        except Exception as e:  # noqa: BLE001 - setuptools' compile/link errors have no one base
+        except Exception as e:
             if strict():
                 raise RuntimeError(f"kinteach: compiling {SOURCE} failed ({STRICT_ENV}=1)") from e
             print(f"kinteach: no C kernels ({e}); the numpy laws will be used", file=sys.stderr)

@@ -45,7 +45,7 @@ RACE_WRITERS = 16  # concurrent writers per round
 RACE_ROUNDS = 20  # the old check-then-rename lost about 1 round in 8
 
 
-def _race_writer(path: str, k: int, start, results) -> None:  # noqa: ANN001
+def _race_writer(path: str, k: int, start, results) -> None:
     start.wait()
     try:
         atomic_write(path, f"writer {k}\n" * 1000, force=False)

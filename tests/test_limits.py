@@ -56,7 +56,7 @@ def test_time_gap_is_refused_naming_the_file(tmp_path: Path) -> None:
     read_demo(_csv(tmp_path / "ok.csv", t))
 
 
-def _rehashed(seed: Path, out: Path, edit) -> Path:  # noqa: ANN001
+def _rehashed(seed: Path, out: Path, edit) -> Path:
     from kinteach.primitive.io import content_hash
 
     doc = json.loads(seed.read_text())
@@ -89,7 +89,7 @@ PICK = Path(__file__).resolve().parents[1] / "primitives" / "pick.json"
         ),
     ],
 )
-def test_primitive_value_ranges(tmp_path: Path, what: str, edit, words: str) -> None:  # noqa: ANN001
+def test_primitive_value_ranges(tmp_path: Path, what: str, edit, words: str) -> None:
     """A re-hashed primitive with a value out of range is refused at load, naming the file
     (1e308 means were accepted by generate and refused by run without naming the file)."""
     from kinteach.primitive import load_primitive
@@ -136,7 +136,7 @@ def test_synth_count_bounded(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("kind", ["URDF", "robot.toml", "mesh"])
-def test_robot_description_files_are_bounded(tmp_path: Path, monkeypatch, kind: str) -> None:  # noqa: ANN001
+def test_robot_description_files_are_bounded(tmp_path: Path, monkeypatch, kind: str) -> None:
     """A URDF, a robot.toml or a mesh file over its limit is refused before it is read, with
     one line naming the file (the limits are lowered here so the test writes little)."""
     from kinteach.robot import meshes, urdf

@@ -7,7 +7,7 @@ import click
 from kinteach.errors import InputError
 
 
-def _point(ctx: click.Context, param: click.Parameter, value: str | None):  # noqa: ANN202
+def _point(ctx: click.Context, param: click.Parameter, value: str | None):
     """Parse ``X,Y,Z`` (metres) into a tuple of 3 floats."""
     if value is None:
         return None
@@ -47,7 +47,7 @@ def demos() -> None:
     help="Folder for demo_00.csv, demo_01.csv, ... (created if missing).",
 )
 @click.option("--force", is_flag=True, help="Overwrite existing demo files.")
-def synth(kind, count, seed, start, goal, rate, out_dir, force) -> None:  # noqa: ANN001
+def synth(kind, count, seed, start, goal, rate, out_dir, force) -> None:
     """Write COUNT synthetic human demonstrations of a point-to-point motion.
 
     Each demo lasts 8-12 s at --rate Hz, with a minimum-jerk speed profile (random asymmetry,

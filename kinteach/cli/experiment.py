@@ -79,8 +79,10 @@ def run_cmd(name, out_dir, short, force, as_json):
         emit_json(report_document(report))
     for c in report.claims:
         k = c.control
-        ctrl = "no control" if k is None else (
-            f"control {k.measured:.4g} {c.unit} {'fails' if not k.passed else 'PASSES (!)'}"
+        ctrl = (
+            "no control"
+            if k is None
+            else (f"control {k.measured:.4g} {c.unit} {'fails' if not k.passed else 'PASSES (!)'}")
         )
         say(
             f"  {'pass' if c.passed else 'FAIL'}  {c.name}: paper {c.paper}, measured "
@@ -90,5 +92,5 @@ def run_cmd(name, out_dir, short, force, as_json):
     if not report.passed:
         raise GateError(
             f"experiment {name}: {sum(not c.discriminates for c in report.claims)} claim(s) "
-                "failed or their control passed"
+            "failed or their control passed"
         )

@@ -48,7 +48,7 @@ class KinteachClickError(click.ClickException):
         super().__init__(str(error).splitlines()[0] if str(error) else type(error).__name__)
         self.exit_code = error.exit_code
 
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+    def show(self, file=None) -> None:
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
 
 
@@ -60,7 +60,7 @@ class OneLineUsageError(click.UsageError):
         message = " ".join(error.format_message().split())  # click's messages may wrap
         super().__init__(f"{message} (see {command} --help)", ctx=error.ctx)
 
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+    def show(self, file=None) -> None:
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
 
 
@@ -72,7 +72,7 @@ class StdoutError(click.ClickException):
     def __init__(self, error: OSError) -> None:
         super().__init__(f"cannot write to stdout: {error.strerror or error}")
 
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+    def show(self, file=None) -> None:
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
         _silence_stdout()
 
@@ -136,7 +136,7 @@ class LazyGroup(click.Group):
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 
-    def invoke(self, ctx: click.Context):  # noqa: ANN201 - click's signature
+    def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except KinteachError as e:

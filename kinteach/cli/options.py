@@ -19,7 +19,7 @@ json_option = click.option(
 )
 
 
-def output_option(help_text: str, required: bool = True):  # noqa: ANN201 - click decorator
+def output_option(help_text: str, required: bool = True):
     return click.option(
         "-o",
         "--output",

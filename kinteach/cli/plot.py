@@ -32,7 +32,7 @@ from kinteach.cli.options import force_option, say
     help="How the drawn mean and tube are generated (seed 001 IV-B / seed 000 III-A).",
 )
 @force_option
-def plot(inputs, output, demos, method, force) -> None:  # noqa: ANN001
+def plot(inputs, output, demos, method, force) -> None:
     """Draw INPUTs to a PNG: primitives (.json) with demonstrations (.csv/.npz), or a run (.mcap).
 
     A primitive picture has one panel per dim against time (demonstrations black dashed, each

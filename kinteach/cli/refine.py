@@ -14,7 +14,7 @@ from kinteach.cli.options import (
 )
 
 
-def _parse_window(text: str | None):  # noqa: ANN202
+def _parse_window(text: str | None):
     if text is None:
         return "auto"
     if text == "all":

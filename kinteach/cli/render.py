@@ -35,7 +35,7 @@ from kinteach.cli.options import emit_json, force_option, json_option, output_op
 )
 @force_option
 @json_option
-def render(log, output, fps, size, camera, snapshots, force, as_json):  # noqa: ANN001, ANN201
+def render(log, output, fps, size, camera, snapshots, force, as_json):
     """Replay the run in LOG (a kinteach run log) with MuJoCo's offscreen renderer: the robot,
     its reference path, the tube (if any), the teacher's force as a red arrow at its point and
     the estimated contact point (yellow). Without a display it needs MUJOCO_GL=egl (set by

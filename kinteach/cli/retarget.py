@@ -53,7 +53,7 @@ def retarget() -> None:
 @output_option("Demonstration to write: .csv (columns) or .mcap (kinteach run log).")
 @force_option
 @json_option
-def markers(markers_path, robot_spec, mapping_path, output, force, as_json) -> None:  # noqa: ANN001
+def markers(markers_path, robot_spec, mapping_path, output, force, as_json) -> None:
     """Retarget MARKERS to the robot: virtual springs from the markers to the robot's points
     act on its floating-base upper body; the joint motion and the frames it gives on the fixed
     base are written as a demonstration (columns t, joints [rad], <frame>.x/y/z [m],
@@ -82,7 +82,7 @@ def markers(markers_path, robot_spec, mapping_path, output, force, as_json) -> N
 @click.option("--duration", type=float, default=9.0, show_default=True, help="Length [s].")
 @click.option("--rate", type=float, default=100.0, show_default=True, help="Sample rate [Hz].")
 @force_option
-def dancer(output, seed, duration, rate, force) -> None:  # noqa: ANN001
+def dancer(output, seed, duration, rate, force) -> None:
     """Write the synthetic dancer's markers: seed 001's dance (right hand sweeping in front of
     the face, left hand circling, trunk turning) by a human of other proportions than justin19
     (short trunk and arms, long neck; see kinteach.demo.dance).

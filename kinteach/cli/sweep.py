@@ -19,7 +19,7 @@ from kinteach.cli.options import emit_json, json_option, say
 @click.option("--scheduler", metavar="tcp://HOST:PORT", default=None,
               help="Run the tasks on this Dask scheduler (needs kinteach[cluster]).")  # fmt: skip
 @json_option
-def sweep(spec, output, jobs, scheduler, as_json):  # noqa: ANN001, ANN201
+def sweep(spec, output, jobs, scheduler, as_json):
     """Run every task of SPEC (a TOML grid over `kinteach run` options and teach-script
     fields) into OUTPUT: results.csv, results.jsonl, summary.png and runs/<id>/ per task.
 
@@ -53,7 +53,7 @@ class _progress:  # noqa: N801 - used as a context manager function
     def __init__(self, total: int) -> None:
         self.total, self.bar = total, None
 
-    def __enter__(self):  # noqa: ANN204
+    def __enter__(self):
         if not sys.stderr.isatty() or os.environ.get("CI"):
             return None
         from rich.console import Console

@@ -40,7 +40,7 @@ def is_ros2_bag(path: str | os.PathLike[str]) -> bool:
             summary = r.get_summary()
             chans = [] if summary is None else summary.channels.values()
             return any(c.message_encoding == "cdr" for c in chans)
-    except Exception:  # noqa: BLE001 - not readable as MCAP: not a bag (the caller says why)
+    except Exception:
         return False
 
 
@@ -57,7 +57,7 @@ def _topics(path: Path) -> dict[str, str]:
     }
 
 
-def _stamp(msg, log_time_ns: int) -> int:  # noqa: ANN001
+def _stamp(msg, log_time_ns: int) -> int:
     """The header stamp (else the log time) in integer ns (float seconds of an epoch time would
     keep only ~0.1 us)."""
     h = getattr(msg, "header", None)
@@ -121,7 +121,7 @@ def read_ros2_bag(path: str | os.PathLike[str], topic: str, link: str | None = N
                     t.append(_stamp(msg.transforms[0], m.log_time_ns))
     except InputError:
         raise
-    except Exception as e:  # noqa: BLE001 - the decoder's many failure kinds
+    except Exception as e:
         raise InputError(
             f"cannot decode topic {topic!r}: {type(e).__name__}: {e}", path=p
         ) from None
@@ -146,7 +146,7 @@ def _demo(t: np.ndarray, X: np.ndarray, columns: tuple[str, ...], p: Path) -> De
     return Demo(t=t - t[0], data=X, columns=columns, source=str(p))
 
 
-def _matrix(tr) -> np.ndarray:  # noqa: ANN001 - geometry_msgs/Transform
+def _matrix(tr) -> np.ndarray:
     x, y, z, w = tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w
     n = (x * x + y * y + z * z + w * w) ** 0.5 or 1.0
     x, y, z, w = x / n, y / n, z / n, w / n

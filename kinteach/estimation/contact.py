@@ -135,7 +135,7 @@ def point_jacobian(model, data, joint: int, point: np.ndarray) -> np.ndarray:
 _PIN = []
 
 
-def _pin():  # noqa: ANN202
+def _pin():
     """pinocchio, imported on first use (kept out of this module's import)."""
     if not _PIN:
         import pinocchio
@@ -285,7 +285,7 @@ def _on_axes(J_C: np.ndarray, chain: ContactChain, positions: range) -> bool:
     return True
 
 
-def contact_resolver(  # noqa: ANN201
+def contact_resolver(
     model,
     data,
     chains: Sequence[ContactChain],

@@ -293,7 +293,7 @@ def temporal_anchor(model: HMM, t: np.ndarray) -> np.ndarray:
 
 def _refit(
     model, t, X, eta, update, window, max_iter, tol, anchor=True
-) -> tuple[HMM, RefineReport]:  # noqa: E501
+) -> tuple[HMM, RefineReport]:
     """The weighted-EM refinement proper (also run with eta = 0 by the tests, to measure the
     drift that ``refine`` avoids)."""
     gen = generate(model, method="continuous", dt=model.dt)

@@ -42,7 +42,7 @@ def _demo_columns(demo: Demo, dims: Sequence[str]) -> np.ndarray:
     return demo.select(tuple(dims)).data
 
 
-def _trajectory(prim, method: str):  # noqa: ANN001, ANN202 - Primitive -> hmm Trajectory
+def _trajectory(prim, method: str):
     from kinteach.hmm import generate
 
     return generate(prim.model, method=method)
@@ -52,7 +52,7 @@ ELLIPSE_COLOUR = "tab:blue"
 MEAN_COLOUR = "tab:red"
 
 
-def _on_axis(prims, trajs, t: np.ndarray, X: np.ndarray):  # noqa: ANN001, ANN202
+def _on_axis(prims, trajs, t: np.ndarray, X: np.ndarray):
     """A demo on the first primitive's time axis: warped by DTW onto its generated mean when
     the primitive was learned on aligned (or scaled) time, so demos and states line up; as
     recorded for a raw-time primitive or without one."""
@@ -174,7 +174,7 @@ def plot_primitive(
 _ELLIPSE_STYLE = {"facecolor": (0.12, 0.47, 0.71, 0.2), "edgecolor": ELLIPSE_COLOUR, "lw": 1.0}
 
 
-def _projection(ax, prims, trajs, demo_data, dims, units, colours, labels) -> None:  # noqa: ANN001
+def _projection(ax, prims, trajs, demo_data, dims, units, colours, labels) -> None:
     """The first two dims against each other: demos, spatial ellipses, generated paths."""
     for j, (_, X) in enumerate(demo_data):
         ax.plot(X[:, 0], X[:, 1], "k--", lw=0.9, label="demonstrations" if j == 0 else None)

@@ -26,7 +26,7 @@ AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")  # x, y, z
 MM_PER_M = 1000.0
 
 
-def _open(runlog: Any):  # noqa: ANN202 - a RunLog
+def _open(runlog: Any):
     from kinteach.record import RunLog
 
     return runlog if isinstance(runlog, RunLog) else RunLog.open(runlog)

@@ -154,13 +154,12 @@ def learn_primitive(
 
 def _fit_summary(report: FitReport | RefineReport) -> dict:
     ll = report.log_likelihoods
-    out = {
+    return {
         "iterations": int(report.iterations),
         "converged": bool(report.converged),
         "likelihood_fell": bool(report.fell),
         "log_likelihood": float(ll[-1]) if ll else None,
     }
-    return out
 
 
 def correction_window(demo: Demo) -> tuple[float, float] | None:

@@ -92,7 +92,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         target: str | os.PathLike,
         *,
         force: bool = False,
-        metadata: Mapping[str, str] = {},  # noqa: B006 - read only
+        metadata: Mapping[str, str] = {},
         urdf_text: str | None = None,
         urdf_name: str = "robot.urdf",
     ) -> None:
@@ -115,9 +115,9 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         if self._pack is not None:
             lens = (_n1(q), _n1(qd), _n1(tau))
             js = self._js
-            if js is not None and js[1] == lens and (js[0] is names or js[0] == tuple(names)):
-                if self._put_parts(js[2], (float(t), q, qd, tau)):
-                    return
+            same = js is not None and js[1] == lens and (js[0] is names or js[0] == tuple(names))
+            if same and self._put_parts(js[2], (float(t), q, qd, tau)):
+                return
         vals = [float(t)]
         lens = (_extend(vals, q), _extend(vals, qd), _extend(vals, tau))
         js = self._js  # (names as a tuple, lengths, id): a list may change between calls
@@ -288,7 +288,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         if not self._put(key, vals):
             self._wrench_sync(t, applied, tau_ext_est, f_est, contact_link)
 
-    def _wrench_sync(self, t, applied, tau_ext_est, f_est, contact_link) -> None:  # noqa: ANN001
+    def _wrench_sync(self, t, applied, tau_ext_est, f_est, contact_link) -> None:
         super().wrench(
             t, applied=applied, tau_ext_est=tau_ext_est, f_est=f_est, contact_link=contact_link
         )

@@ -45,7 +45,7 @@ def floats(x: Any) -> list[float]:
     if tx is np.ndarray and x.dtype == F64:
         return x.ravel().tolist()
     if tx is list or tx is tuple:
-        try:  # noqa: SIM105 - contextlib.suppress costs 3x this
+        try:
             return list(map(float, x))
         except TypeError:  # nested: numpy flattens it below
             pass

@@ -47,7 +47,7 @@ def make_writer(out: BinaryIO, init: dict) -> RunLogWriter:
     )
 
 
-def finish_file(out, tmp: str, path: str, force: bool) -> None:  # noqa: ANN001
+def finish_file(out, tmp: str, path: str, force: bool) -> None:
     """Flush, fsync and close ``out`` (the temp file ``tmp``), then move it to ``path``."""
     out.flush()
     os.fsync(out.fileno())
@@ -97,7 +97,7 @@ def run(
         ring.set_state(DONE)
         ring.ring()
         return 0
-    except BaseException as e:  # noqa: BLE001 - reported to the producer through the ring
+    except BaseException as e:
         with contextlib.suppress(OSError):
             out.close()
         with contextlib.suppress(OSError):

@@ -113,7 +113,7 @@ def fork_log_process(fds: list[int], tmp: str, path: Path, force: bool) -> Forke
         os.closerange(lo, 1 << 20)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         code = logproc.run(*fds, tmp, str(path), force)
-    except BaseException:  # noqa: BLE001 - the ring's status tells the producer
+    except BaseException:
         code = 1
     finally:
         os._exit(code)

@@ -239,7 +239,7 @@ class RecordProducer:
         try:
             if self._proc is not None:
                 self._finish(timeout=JOIN_TIMEOUT_S)
-        except Exception:  # noqa: BLE001 - aborting: the output goes whatever happened
+        except Exception:
             pass
         finally:
             self._finalizer.detach()

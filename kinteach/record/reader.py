@@ -100,7 +100,7 @@ class RunLog:
     def _stream(self) -> io.BufferedIOBase:
         if self._data is not None:
             return io.BytesIO(self._data)
-        return open(self.path, "rb")  # noqa: SIM115 - used as a context manager by callers
+        return open(self.path, "rb")
 
     def _load(self) -> None:
         """One validated pass: metadata, attachments, status and the message counts."""

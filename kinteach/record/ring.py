@@ -61,9 +61,8 @@ def create_backing(capacity: int = CAPACITY) -> int:
     else:  # pragma: no cover - macOS & co: an unlinked temporary file
         import tempfile
 
-        f = tempfile.TemporaryFile()
-        fd = os.dup(f.fileno())
-        f.close()
+        with tempfile.TemporaryFile() as f:
+            fd = os.dup(f.fileno())
     os.ftruncate(fd, size)
     return fd
 
@@ -96,7 +95,7 @@ class Ring:
         return int(self._ctr[1])
 
     # ---- producer --------------------------------------------------------------------------
-    def publish(self, data: bytes | bytearray, alive=None) -> None:  # noqa: ANN001
+    def publish(self, data: bytes | bytearray, alive=None) -> None:
         """Append ``data`` (committed in pieces of at most half the ring), waiting for space
         while the consumer lags (back-pressure). ``alive()`` is called while waiting and may
         raise (a dead consumer)."""
@@ -160,9 +159,8 @@ class Ring:
         if self.peer_gone:
             return
         r, _, _ = select.select([self.bell_in], [], [], timeout)
-        if r:
-            if not os.read(self.bell_in, 65536):
-                self.peer_gone = True
+        if r and not os.read(self.bell_in, 65536):
+            self.peer_gone = True
 
     def close(self) -> None:
         """Unmap and close the doorbells (idempotent)."""

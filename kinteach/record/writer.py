@@ -105,7 +105,7 @@ class RunLogWriter:
         target: str | Path | BinaryIO,
         *,
         force: bool = False,
-        metadata: Mapping[str, str] = {},  # noqa: B006 - read only
+        metadata: Mapping[str, str] = {},
         urdf_text: str | None = None,
         urdf_name: str = "robot.urdf",
     ) -> None:

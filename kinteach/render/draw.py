@@ -50,7 +50,7 @@ def _sphere(scene: Any, p: np.ndarray, r: float, rgba: tuple[float, ...]) -> Non
                             np.eye(3).ravel(), np.array(rgba, dtype=np.float32))  # fmt: skip
 
 
-def _connector(scene: Any, kind: int, width: float, a: np.ndarray, b: np.ndarray, rgba) -> None:  # noqa: ANN001
+def _connector(scene: Any, kind: int, width: float, a: np.ndarray, b: np.ndarray, rgba) -> None:
     import mujoco
 
     g = _add(scene)

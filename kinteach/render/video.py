@@ -23,7 +23,7 @@ LABEL_PX = 28  # height of a snapshot's time label band [px]
 
 
 @contextlib.contextmanager
-def _atomic_path(path: Path, force: bool):  # noqa: ANN202
+def _atomic_path(path: Path, force: bool):
     from kinteach.fileio import check_output_path
 
     check_output_path(path, force=force)

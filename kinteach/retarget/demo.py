@@ -46,7 +46,7 @@ def default_frames(robot: Robot, res: Retargeted) -> dict[str, str]:
 
     if all(f in robot.frames for f in JUSTIN_FRAMES):
         return dict(JUSTIN_FRAMES)
-    return {f: "pose" for f in res.mapping.frames}
+    return dict.fromkeys(res.mapping.frames, "pose")
 
 
 def _base_rotvec(quat: np.ndarray) -> np.ndarray:
@@ -100,7 +100,7 @@ def write_run_log(
     frames: Sequence[str],
     *,
     force: bool,
-    metadata: Mapping[str, str] = {},  # noqa: B006 - read only
+    metadata: Mapping[str, str] = {},
     summary: Mapping[str, object] | None = None,
 ) -> None:
     """Write the retargeted motion as a kinteach run log (module docstring)."""

@@ -108,7 +108,7 @@ def build_floating_model(
     for name, (link, offset) in points.items():
         by_link.setdefault(link, []).append((name, offset))
 
-    def add_link(parent_body, name: str, T_parent_link: np.ndarray, joint) -> None:  # noqa: ANN001
+    def add_link(parent_body, name: str, T_parent_link: np.ndarray, joint) -> None:
         body = parent_body.add_body()
         body.name = name
         body.pos = T_parent_link[:3, 3]
@@ -158,7 +158,7 @@ def build_floating_model(
     return _index(robot, model, points, urdf.root)
 
 
-def _index(robot: Robot, model, points, root: str) -> FloatingModel:  # noqa: ANN001
+def _index(robot: Robot, model, points, root: str) -> FloatingModel:
     import mujoco
 
     def jid(name: str) -> int:

@@ -87,7 +87,7 @@ class MarkerSprings:
         self.J = np.zeros((len(self.sites), 3, fm.model.nv))  # (M, 3, nv)
         self._r = np.zeros(3)
 
-    def generalized_force(self, data, m: np.ndarray, mdot: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    def generalized_force(self, data, m: np.ndarray, mdot: np.ndarray) -> np.ndarray:
         """tau (nv,) for markers m, mdot (M, 3) at the state in ``data``
         (``mj_fwdPosition`` current, as after ``mj_step1``)."""
         import mujoco
@@ -104,7 +104,7 @@ class MarkerSprings:
         tau[3:6] -= self.k_b * self._r
         return tau
 
-    def step(self, data, m: np.ndarray, mdot: np.ndarray) -> None:  # noqa: ANN001
+    def step(self, data, m: np.ndarray, mdot: np.ndarray) -> None:
         """One integration step of the model under the springs."""
         import mujoco
 
@@ -113,7 +113,7 @@ class MarkerSprings:
         mujoco.mj_step2(self.fm.model, data)
 
 
-def initial_base(fm: FloatingModel, data, springs: MarkerSprings, m0: np.ndarray) -> np.ndarray:  # noqa: ANN001
+def initial_base(fm: FloatingModel, data, springs: MarkerSprings, m0: np.ndarray) -> np.ndarray:
     """Base position (3,) that zeroes the K-weighted mean spring displacement at home."""
     p = data.site_xpos[springs.sites]  # (M, 3)
     w = springs.K[:, 0] / springs.K.sum()  # (M,)

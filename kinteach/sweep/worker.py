@@ -39,7 +39,7 @@ def execute(payload: dict[str, Any]) -> dict[str, Any]:
         status = str(summary.get("status", "ok"))
     except _Diverged as e:
         status, cause, summary, run_s = "diverged", e.cause, e.summary, e.run_s
-    except Exception as e:  # noqa: BLE001 - a task's failure is its row, not the sweep's end
+    except Exception as e:
         from kinteach.errors import KinteachError
 
         status = "error" if isinstance(e, KinteachError) else "failed"
@@ -127,7 +127,7 @@ def _refine(payload: dict[str, Any], out: Path) -> dict[str, Any]:
         key = f"eta_{eta:g}"
         try:
             new, report = refine_primitive(prim, demo, eta=eta, window="auto")
-        except Exception as e:  # noqa: BLE001 - a refinement's failure is a value in its row
+        except Exception as e:
             rows[key] = {"status": f"{type(e).__name__}: {str(e).splitlines()[0][:120]}"}
             continue
         save_primitive(new, out / f"refined_{key}.json", force=True)

@@ -14,7 +14,7 @@ from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
-from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
+from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
 from kinteach.limits import EXCERPT_CHARS, MAX_TOML_BYTES, check_size
 

@@ -51,6 +51,7 @@ def _floats3(v: Sequence[float]) -> tuple[float, float, float]:
         return (float(a), float(b), float(c))
     return (float(v[0]), float(v[1]), float(v[2]))
 
+
 PointState = tuple[Sequence[float], Sequence[float], Sequence[float] | None]
 
 

@@ -10,12 +10,12 @@ from click.testing import CliRunner
 from kinteach.cli.main import cli
 
 
-def invoke(*args: object):  # noqa: ANN201
+def invoke(*args: object):
     return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
 
 
 @pytest.fixture(scope="module")
-def run_log(tmp_path_factory):  # noqa: ANN001, ANN201
+def run_log(tmp_path_factory):
     """A 0.3 s impedance run of the shipped pick primitive (no teacher)."""
     from kinteach.resources import data_dir
 
@@ -37,7 +37,7 @@ def run_log(tmp_path_factory):  # noqa: ANN001, ANN201
     return d / "run.mcap"
 
 
-def test_snapshots_write_a_png_strip(run_log, tmp_path) -> None:  # noqa: ANN001
+def test_snapshots_write_a_png_strip(run_log, tmp_path) -> None:
     """--snapshots 0,0.2 with -o .png writes one strip of 2 frames; --json says so."""
     from PIL import Image
 
@@ -58,7 +58,7 @@ def test_snapshots_write_a_png_strip(run_log, tmp_path) -> None:  # noqa: ANN001
         (("-o", "x.mp4", "--fps", "0"), "--fps"),
     ],
 )
-def test_bad_options_exit_2_with_one_line(run_log, tmp_path, extra, word) -> None:  # noqa: ANN001
+def test_bad_options_exit_2_with_one_line(run_log, tmp_path, extra, word) -> None:
     """Each bad option exits 2 with one line naming it, and writes nothing."""
     extra = tuple(str(tmp_path / e) if e.startswith("x.") else e for e in extra)
     res = invoke("render", run_log, *extra)

@@ -32,7 +32,7 @@ def _markers(tmp_path: Path) -> Path:
         (lambda s: s.replace("\n0.0500,", "\n,", 1), "empty cell"),
     ],
 )
-def test_bad_marker_files_exit_2_with_one_line(tmp_path: Path, edit, needle: str) -> None:  # noqa: ANN001
+def test_bad_marker_files_exit_2_with_one_line(tmp_path: Path, edit, needle: str) -> None:
     """Missing markers, non-increasing t and gaps: exit 2, one line naming the file, no output."""
     p = _markers(tmp_path)
     p.write_text(edit(p.read_text()))

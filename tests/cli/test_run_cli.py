@@ -19,12 +19,12 @@ PUSH = (
 HUGE = 'name = "huge"\n[[force]]\nframe = "ee"\ndirection = [0.0, 1.0, 0.0]\nmagnitude = 500.0\n'
 
 
-def invoke(*args: object):  # noqa: ANN201
+def invoke(*args: object):
     return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory) -> dict[str, Path]:  # noqa: ANN001
+def files(tmp_path_factory) -> dict[str, Path]:
     """A primitive learned by ``kinteach learn`` from 3 min-jerk CSV lines at the LWR's home
     EE position, and two teach scripts."""
     import pinocchio as pin
@@ -53,7 +53,7 @@ def files(tmp_path_factory) -> dict[str, Path]:  # noqa: ANN001
     return {"dir": d, "prim": prim, "push": d / "push.toml", "huge": d / "huge.toml"}
 
 
-def _base(files, out, *extra):  # noqa: ANN001, ANN202
+def _base(files, out, *extra):
     return (
         "run",
         "--robot",
@@ -70,7 +70,7 @@ def _base(files, out, *extra):  # noqa: ANN001, ANN202
     )
 
 
-def test_json_summary_log_and_demo_csv(files) -> None:  # noqa: ANN001
+def test_json_summary_log_and_demo_csv(files) -> None:
     """--json prints the docs/design.md 3.6 keys; the log opens with status ok; --demo-out is a demo
     whose interaction mask matches the push window (12 N from 0.1 s > f_i = 5 N)."""
     from kinteach.demo.readers import read_demo
@@ -105,7 +105,7 @@ def test_json_summary_log_and_demo_csv(files) -> None:  # noqa: ANN001
     np.testing.assert_allclose(demo.data, pos, atol=1e-12)
 
 
-def test_same_inputs_same_bytes_and_json_but_rtf(files) -> None:  # noqa: ANN001
+def test_same_inputs_same_bytes_and_json_but_rtf(files) -> None:
     """Two identical runs: byte-identical MCAP, JSON equal apart from realtime_factor."""
     a, b = files["dir"] / "a.mcap", files["dir"] / "b.mcap"
     ra = invoke(*_base(files, a, "--teach-script", files["push"], "--json"))
@@ -116,7 +116,7 @@ def test_same_inputs_same_bytes_and_json_but_rtf(files) -> None:  # noqa: ANN001
     assert ja == jb
 
 
-def test_fail_if_gates_exit_4_and_keep_the_log(files) -> None:  # noqa: ANN001
+def test_fail_if_gates_exit_4_and_keep_the_log(files) -> None:
     """A gate that holds exits 4 naming it; one that does not passes (exit 0)."""
     out = files["dir"] / "gate.mcap"
     res = invoke(
@@ -130,7 +130,7 @@ def test_fail_if_gates_exit_4_and_keep_the_log(files) -> None:  # noqa: ANN001
     assert res.exit_code == 0, res.output
 
 
-def test_divergence_exits_3_with_a_diverged_log(files) -> None:  # noqa: ANN001
+def test_divergence_exits_3_with_a_diverged_log(files) -> None:
     """A 500 N shove makes the arm run away: exit 3, one line, log status 'diverged'."""
     from kinteach.record import RunLog
 
@@ -141,7 +141,7 @@ def test_divergence_exits_3_with_a_diverged_log(files) -> None:  # noqa: ANN001
     assert RunLog.open(out).status == "diverged"
 
 
-def test_stdout_stream_is_a_readable_log(files) -> None:  # noqa: ANN001
+def test_stdout_stream_is_a_readable_log(files) -> None:
     """-o - writes the MCAP to stdout; --json with -o - is refused (exit 2)."""
     from kinteach.record import RunLog
 
@@ -162,7 +162,7 @@ def test_stdout_stream_is_a_readable_log(files) -> None:  # noqa: ANN001
         ("--fail-if", "frames.ee.error_max_m >"),
     ],
 )
-def test_bad_input_exits_2_without_output(files, extra) -> None:  # noqa: ANN001
+def test_bad_input_exits_2_without_output(files, extra) -> None:
     """Bad inputs: exit 2, one line on stderr, no log file."""
     out = files["dir"] / "bad.mcap"
     res = invoke(*_base(files, out, *extra))
@@ -171,7 +171,7 @@ def test_bad_input_exits_2_without_output(files, extra) -> None:  # noqa: ANN001
     assert not out.exists()
 
 
-def test_bad_teach_script_and_missing_primitive_exit_2(files) -> None:  # noqa: ANN001
+def test_bad_teach_script_and_missing_primitive_exit_2(files) -> None:
     """A malformed teach script and a missing primitive: exit 2, no file."""
     bad = files["dir"] / "bad.toml"
     bad.write_text('name = "x"\n[[force]]\nframe = "ee"\nmagnitude = -3\n')
@@ -192,12 +192,12 @@ def test_bad_teach_script_and_missing_primitive_exit_2(files) -> None:  # noqa: 
     assert not out.exists()
 
 
-def test_ctrl_c_exits_130_with_an_interrupted_log(files, monkeypatch) -> None:  # noqa: ANN001
+def test_ctrl_c_exits_130_with_an_interrupted_log(files, monkeypatch) -> None:
     """KeyboardInterrupt during the loop: exit 130 and a readable log with status interrupted."""
     import kinteach.cli.run as run_cli
     from kinteach.record import RunLog
 
-    def interrupting(simulate, setup, log):  # noqa: ANN001, ANN202
+    def interrupting(simulate, setup, log):
         def progress(t: float, duration: float) -> None:
             if t >= 0.2:
                 raise KeyboardInterrupt
@@ -220,7 +220,7 @@ FOREARM_PUSH = (
 
 
 @pytest.fixture(scope="module")
-def ns_files(files, tmp_path_factory):  # noqa: ANN001, ANN201
+def ns_files(files, tmp_path_factory):
     """An elbow primitive (``learn --frame elbow``) holding the elbow's home position."""
     import pinocchio as pin
 
@@ -246,13 +246,13 @@ def ns_files(files, tmp_path_factory):  # noqa: ANN001, ANN201
     return {"dir": d, "elbow": prim, "push": d / "forearm.toml"}
 
 
-def _ttc(files, out, *extra):  # noqa: ANN001, ANN202
+def _ttc(files, out, *extra):
     args = list(_base(files, out, *extra))
     args[args.index("impedance")] = "ttc"
     return args
 
 
-def test_ttc_flags_reach_the_controller_and_the_summary(files, ns_files) -> None:  # noqa: ANN001
+def test_ttc_flags_reach_the_controller_and_the_summary(files, ns_files) -> None:
     """--f-i/--f-s/--admittance/--ttc-order/--ttc-settling override the config file's keys;
     the summary's ttc block reports them and the definitions."""
     cfg = ns_files["dir"] / "ttc.toml"
@@ -274,7 +274,7 @@ def test_ttc_flags_reach_the_controller_and_the_summary(files, ns_files) -> None
         ("", ("--ttc-order", "9"), "ttc_order"),
     ],
 )
-def test_bad_ttc_options_exit_2_naming_the_key(files, ns_files, text, flag, needle) -> None:  # noqa: ANN001
+def test_bad_ttc_options_exit_2_naming_the_key(files, ns_files, text, flag, needle) -> None:
     """An unknown key or an out-of-range value is exit 2 with a message naming it; no log."""
     cfg = ns_files["dir"] / "bad.toml"
     cfg.write_text(text)
@@ -287,7 +287,7 @@ def test_bad_ttc_options_exit_2_naming_the_key(files, ns_files, text, flag, need
     assert not out.exists()
 
 
-def test_ttc_flag_with_another_controller_is_exit_2(files) -> None:  # noqa: ANN001
+def test_ttc_flag_with_another_controller_is_exit_2(files) -> None:
     """--f-s means nothing to the impedance controller: exit 2 naming the flag."""
     res = CliRunner().invoke(
         cli, [str(a) for a in _base(files, files["dir"] / "x.mcap", "--f-s", "9")]
@@ -295,7 +295,7 @@ def test_ttc_flag_with_another_controller_is_exit_2(files) -> None:  # noqa: ANN
     assert res.exit_code == 2 and "--f-s" in res.output
 
 
-def test_nullspace_run_writes_both_demos_with_their_masks(files, ns_files) -> None:  # noqa: ANN001
+def test_nullspace_run_writes_both_demos_with_their_masks(files, ns_files) -> None:
     """With --nullspace the summary has errors for ee and elbow; --demo-out and
     --nullspace-demo-out are demos (read_demo) of each frame, each with the mask of the touch
     on that frame: the forearm push (on link_4) marks neither ee nor elbow, a --frame-demo-out
@@ -322,7 +322,7 @@ def test_nullspace_run_writes_both_demos_with_their_masks(files, ns_files) -> No
     np.testing.assert_allclose(run_el.data, dl.data, atol=1e-12)
 
 
-def test_frame_demo_needs_a_log_file(files, ns_files) -> None:  # noqa: ANN001
+def test_frame_demo_needs_a_log_file(files, ns_files) -> None:
     """A frame's demo is read back from the log: with -o - it is exit 2."""
     res = CliRunner().invoke(
         cli,

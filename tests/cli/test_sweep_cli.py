@@ -12,14 +12,14 @@ from click.testing import CliRunner
 from kinteach.cli.main import cli
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "sweep"))
-from sweep_helpers import write_spec  # noqa: E402
+from sweep_helpers import write_spec
 
 
-def invoke(*args: object):  # noqa: ANN201
+def invoke(*args: object):
     return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
 
 
-def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path) -> None:  # noqa: ANN001
+def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path) -> None:
     """An unknown run option in [grid] exits 2 with one line naming the file and the key, and
     creates no output folder."""
     spec = write_spec(tmp_path, "stiffness = [1.0, 2.0]")
@@ -31,7 +31,7 @@ def test_bad_spec_exits_2_with_one_line_naming_the_key(tmp_path) -> None:  # noq
 
 
 @pytest.mark.slow
-def test_json_summary_counts_ran_and_skipped(tmp_path) -> None:  # noqa: ANN001
+def test_json_summary_counts_ran_and_skipped(tmp_path) -> None:
     """--json prints the counts; the same command again runs nothing and skips every task."""
     spec = write_spec(tmp_path, "f-s = [10.0, 15.0]")
     first = json.loads(
@@ -64,7 +64,7 @@ def test_help_and_spec_loading_import_no_engine() -> None:
 
 
 @pytest.mark.slow
-def test_progress_bar_on_a_terminal_only(tmp_path) -> None:  # noqa: ANN001
+def test_progress_bar_on_a_terminal_only(tmp_path) -> None:
     """On a terminal the sweep draws a progress bar (terminal control sequences on stderr);
     with CI set, or stderr not a terminal, it draws none."""
     import os

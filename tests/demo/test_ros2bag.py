@@ -27,14 +27,14 @@ class _JointStates:
     def __init__(self) -> None:
         self.t, self.q, self.qd, self.tau, self.names = [], [], [], [], ()
 
-    def joint_state(self, t, names, q, qd, tau) -> None:  # noqa: ANN001
+    def joint_state(self, t, names, q, qd, tau) -> None:
         self.names = tuple(names)
         self.t.append(t)
         self.q.append(np.array(q, dtype=float))
         self.qd.append(np.array(qd, dtype=float))
         self.tau.append(np.array(tau, dtype=float))
 
-    def __getattr__(self, name: str):  # noqa: ANN204
+    def __getattr__(self, name: str):
         if name.endswith(("_flat", "_views")):
             raise AttributeError(name)
         return lambda *a, **k: None
@@ -57,12 +57,12 @@ def write_example_bag(path: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def bag(tmp_path_factory) -> tuple[Path, dict]:  # noqa: ANN001
+def bag(tmp_path_factory) -> tuple[Path, dict]:
     p = tmp_path_factory.mktemp("bag") / "lwr4_pick.mcap"
     return p, write_example_bag(p)
 
 
-def test_bag_is_a_ros2_bag_read_by_topic(bag) -> None:  # noqa: ANN001
+def test_bag_is_a_ros2_bag_read_by_topic(bag) -> None:
     """The written file is a ROS 2 bag (profile ros2, CDR); its /joint_states topic reads as a
     joint-space demo with the LWR's joints, and an unknown topic names the available ones."""
     from kinteach.demo.ros2bag import is_ros2_bag, read_ros2_bag
@@ -77,7 +77,7 @@ def test_bag_is_a_ros2_bag_read_by_topic(bag) -> None:  # noqa: ANN001
         read_ros2_bag(p, "/nope")
 
 
-def test_joint_states_become_the_ee_demo_by_fk(bag) -> None:  # noqa: ANN001
+def test_joint_states_become_the_ee_demo_by_fk(bag) -> None:
     """With --robot lwr4 --frame ee the bag's joint states become the ee positions the run
     itself logged (same model: <= 1e-9 m)."""
     from kinteach.demo.sources import read_sources
@@ -89,7 +89,7 @@ def test_joint_states_become_the_ee_demo_by_fk(bag) -> None:  # noqa: ANN001
     assert np.abs(d.data - P[: len(d.data)]).max() <= FK_TOL_M
 
 
-def test_learn_from_the_bag_end_to_end(bag, tmp_path: Path) -> None:  # noqa: ANN001
+def test_learn_from_the_bag_end_to_end(bag, tmp_path: Path) -> None:
     """``kinteach learn BAG --topic /joint_states --robot lwr4 --frame ee`` writes a Cartesian
     primitive for frame ee whose generated start and goal are within 10 mm of the run's, and
     whose mean stays within 10 mm RMS of the run's path."""
@@ -138,7 +138,7 @@ def test_shipped_bag_is_such_a_recording() -> None:
     d = read_ros2_bag(SHIPPED, "/joint_states")
     assert d.columns == lwr.joint_names and np.allclose(np.diff(d.t), 0.01)
     Q = d.select(lwr.joint_names).data
-    assert np.all(Q >= lwr.q_min) and np.all(Q <= lwr.q_max) and np.ptp(Q, axis=0).max() > 0.1
+    assert np.all(lwr.q_min <= Q) and np.all(lwr.q_max >= Q) and np.ptp(Q, axis=0).max() > 0.1
 
 
 _SEP = "=" * 80
@@ -172,7 +172,7 @@ def _stamp(ns: int) -> dict:
     return {"sec": ns // 10**9, "nanosec": ns % 10**9}
 
 
-def _tf(parent: str, child: str, ns: int, xyz, quat=(0.0, 0.0, 0.0, 1.0)) -> dict:  # noqa: ANN001
+def _tf(parent: str, child: str, ns: int, xyz, quat=(0.0, 0.0, 0.0, 1.0)) -> dict:
     return {
         "header": {"stamp": _stamp(ns), "frame_id": parent},
         "child_frame_id": child,

@@ -172,7 +172,7 @@ def test_p2p_follows_the_line_with_a_bounded_bow():
 
 
 @pytest.mark.parametrize(
-    "kwargs, match",
+    ("kwargs", "match"),
     [
         ({"kind": "circle"}, "kind"),
         ({"start": (0.0, 1.0)}, "start"),

@@ -9,4 +9,5 @@ from lwr_sim import Lwr, make_lwr
 @pytest.fixture(scope="module")
 def lwr() -> Lwr:
     import mujoco  # noqa: F401
+
     return make_lwr()

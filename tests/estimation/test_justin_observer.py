@@ -18,7 +18,7 @@ def test_observer_recovers_a_hand_force_held_within_1_percent() -> None:
     later the observer's tau_e is within 1 % of J^T f (J the reduced (3, nv) frame Jacobian of
     the coupled model) and the contact force within 1 % of f; the contact is on the right arm.
     M and nle come from Robot.dynamics() (Pinocchio 4.1's crba is wrong on the mimic joint)."""
-    import mujoco  # noqa: F401
+    import mujoco
     import pinocchio as pin
 
     from kinteach.robot import load_robot

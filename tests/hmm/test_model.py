@@ -29,7 +29,7 @@ def test_valid_model_properties_and_read_only():
     m = HMM(**src)
     assert (m.n_states, m.n_gaussians, m.n_dims) == (2, 1, 1)
     assert m.means.dtype == np.float64 and not m.means.flags.writeable
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         m.transition[0, 0] = 0.5
 
 

@@ -17,11 +17,23 @@ def small_model() -> HMM:
         ]
     )
     A = np.array([[0.99, 0.01], [0.0, 1.0]])
-    return HMM(initial=[1.0, 0.0], transition=A, weights=np.ones((2, 1)), means=means,
-               covariances=cov, dt=0.01)
+    return HMM(
+        initial=[1.0, 0.0],
+        transition=A,
+        weights=np.ones((2, 1)),
+        means=means,
+        covariances=cov,
+        dt=0.01,
+    )
 
 
 @pytest.fixture
 def prim() -> Primitive:
-    return Primitive(model=small_model(), dims=("x", "y"), frame="ee", units=("m", "m"),
-                     name="small", provenance={"command": "test", "seed": 3})
+    return Primitive(
+        model=small_model(),
+        dims=("x", "y"),
+        frame="ee",
+        units=("m", "m"),
+        name="small",
+        provenance={"command": "test", "seed": 3},
+    )

@@ -120,6 +120,7 @@ def test_not_json(tmp_path):
 def test_shipped_schema_validates_written_files(tmp_path, prim):
     """Written files validate against the shipped JSON Schema (and a broken one does not)."""
     import jsonschema
+
     schema = json.loads(SCHEMA_PATH.read_text())
     doc = json.loads(dump_primitive(prim))
     jsonschema.validate(doc, schema)

@@ -311,7 +311,7 @@ def test_a_signal_while_the_log_process_starts_still_leaves_a_readable_log(
 
     monkeypatch.setattr(bgmod, "START_BYTES", 0)
 
-    def cut(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+    def cut(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(bgmod, "start_log_process", cut)

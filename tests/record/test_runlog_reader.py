@@ -271,10 +271,10 @@ def test_frames_demo_mask_is_the_union_of_the_frames_interactions(mf_run: Path) 
     prim = _mf_primitive(None)
     t = np.arange(MF_STEPS) * DT + 1e-9
     d = read_run_demo(mf_run, primitive=prim)
-    want = ((0.5 <= t) & (t < 0.8)) | ((1.2 <= t) & (t < 1.5))
+    want = ((t >= 0.5) & (t < 0.8)) | ((t >= 1.2) & (t < 1.5))
     np.testing.assert_array_equal(d.mask, want)
     e = read_run_demo(mf_run, primitive=prim, interaction_frame="elbow")
-    np.testing.assert_array_equal(e.mask, (1.2 <= t) & (t < 1.5))
+    np.testing.assert_array_equal(e.mask, (t >= 1.2) & (t < 1.5))
 
 
 def test_frames_demo_refuses_a_frame_the_log_lacks(mf_run: Path) -> None:

@@ -52,7 +52,7 @@ class NonSeekable(io.RawIOBase):
     def writable(self) -> bool:
         return True
 
-    def write(self, b) -> int:  # noqa: ANN001
+    def write(self, b) -> int:
         self.chunks.append(bytes(b))
         return len(b)
 
@@ -94,10 +94,9 @@ def test_pipe_and_non_seekable_stream(tmp_path: Path) -> None:
 def test_exception_leaves_readable_log(tmp_path: Path, exc: BaseException, status: str) -> None:
     """An exception inside ``with`` finishes the file with its status and re-raises."""
     p = tmp_path / "r.mcap"
-    with pytest.raises(type(exc)):
-        with open_run_log(p, metadata=META) as w:
-            write_steps(w, 20)
-            raise exc
+    with pytest.raises(type(exc)), open_run_log(p, metadata=META) as w:
+        write_steps(w, 20)
+        raise exc
     log = RunLog.open(p)
     assert log.status == status
     assert log.topic_counts()["/joint_state"] == 20
@@ -107,10 +106,9 @@ def test_exception_leaves_readable_log(tmp_path: Path, exc: BaseException, statu
 def test_input_error_leaves_nothing(tmp_path: Path) -> None:
     """Bad input inside ``with`` (exit 2) leaves no output file and no temp file."""
     p = tmp_path / "r.mcap"
-    with pytest.raises(InputError):
-        with open_run_log(p) as w:
-            write_steps(w, 5)
-            raise InputError("bad teach script", path="x.toml")
+    with pytest.raises(InputError), open_run_log(p) as w:
+        write_steps(w, 5)
+        raise InputError("bad teach script", path="x.toml")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -232,7 +230,7 @@ def test_templates_give_the_bytes_of_json_dumps() -> None:
         )
     got = _raw_messages(buf.getvalue())
 
-    def pose(p, quat, rp, rq):  # noqa: ANN001, ANN202
+    def pose(p, quat, rp, rq):
         p = [float(v) for v in p]
         rp = None if rp is None else [float(v) for v in rp]
         return {

@@ -55,7 +55,7 @@ def _chunks(raw: bytes) -> list[tuple[int, int]]:
     return [(pos, n) for op, pos, n in _records(raw) if op == CHUNK]
 
 
-@pytest.fixture()
+@pytest.fixture
 def log(tmp_path: Path) -> Path:
     return _log(tmp_path / "run.mcap")
 
@@ -127,7 +127,7 @@ def _bomb(size: int, claim: int | None = None) -> Chunk:
         ("inflating past its claim", lambda: _bomb(4 << 20, claim=1000), "claims 1000"),
     ],
 )
-def test_decompression_bombs_are_refused(log: Path, what: str, chunk, words: str) -> None:  # noqa: ANN001
+def test_decompression_bombs_are_refused(log: Path, what: str, chunk, words: str) -> None:
     """A chunk that claims or yields more than the caps allow is refused before it is
     inflated (or as soon as it passes its claim), with a CRC that matches its bytes."""
     log.write_bytes(_with_chunk(log.read_bytes(), chunk()))

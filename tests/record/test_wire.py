@@ -20,25 +20,25 @@ class Recorder:
         self.init = init
         self.calls: list[tuple] = []
 
-    def joint_state(self, t, names, q, qd, tau) -> None:  # noqa: ANN001
+    def joint_state(self, t, names, q, qd, tau) -> None:
         self.calls.append(("joint_state", t, names, q, qd, tau))
 
-    def frames(self, t, poses) -> None:  # noqa: ANN001
+    def frames(self, t, poses) -> None:
         self.calls.append(("frames", t, poses))
 
-    def ttc(self, t, definition, w) -> None:  # noqa: ANN001
+    def ttc(self, t, definition, w) -> None:
         self.calls.append(("ttc", t, definition, w))
 
-    def tube(self, t, frame, dev_t, rad_t, dev_r, rad_r) -> None:  # noqa: ANN001
+    def tube(self, t, frame, dev_t, rad_t, dev_r, rad_r) -> None:
         self.calls.append(("tube", t, frame, dev_t, rad_t, dev_r, rad_r))
 
-    def _write_json(self, topic, ns, data) -> None:  # noqa: ANN001
+    def _write_json(self, topic, ns, data) -> None:
         self.calls.append(("raw", topic, ns, data))
 
-    def _set_summary_json(self, data) -> None:  # noqa: ANN001
+    def _set_summary_json(self, data) -> None:
         self.calls.append(("summary", data))
 
-    def close(self, status) -> None:  # noqa: ANN001
+    def close(self, status) -> None:
         self.calls.append(("close", status))
 
 

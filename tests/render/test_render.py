@@ -26,7 +26,7 @@ PUSH = (
 
 
 @pytest.fixture(scope="module")
-def run_log(tmp_path_factory):  # noqa: ANN001, ANN201
+def run_log(tmp_path_factory):
     """A 0.6 s TTC run of the shipped pick primitive with a 25 N sideways push at the EE."""
     from click.testing import CliRunner
 
@@ -48,7 +48,7 @@ def _mean_diff(a: np.ndarray, b: np.ndarray) -> float:
 
 
 @pytest.mark.slow
-def test_video_has_one_frame_per_1_over_fps_of_sim_time(run_log, tmp_path) -> None:  # noqa: ANN001
+def test_video_has_one_frame_per_1_over_fps_of_sim_time(run_log, tmp_path) -> None:
     """The .mp4 holds floor(duration * fps) + 1 frames (as ffmpeg reads it back) of the size
     asked for, and its frames change from the first to the last."""
     import imageio.v3 as iio
@@ -64,7 +64,7 @@ def test_video_has_one_frame_per_1_over_fps_of_sim_time(run_log, tmp_path) -> No
 
 
 @pytest.mark.slow
-def test_frames_change_because_the_arm_moves(run_log) -> None:  # noqa: ANN001
+def test_frames_change_because_the_arm_moves(run_log) -> None:
     """Rendering is repeatable (the same time twice gives the same pixels), the frames of the
     run differ over time, and a replay with the arm held at its first state (and no overlays
     that grow) gives the same frame at every time: the change is the arm's motion."""
@@ -88,7 +88,7 @@ def test_frames_change_because_the_arm_moves(run_log) -> None:  # noqa: ANN001
 
 
 @pytest.mark.slow
-def test_gif_and_snapshot_strip(run_log, tmp_path) -> None:  # noqa: ANN001
+def test_gif_and_snapshot_strip(run_log, tmp_path) -> None:
     """A .gif holds the same frame count rule; a snapshot strip of 3 times is 3 frames wide
     plus the gaps, with a label band on top, and is what write_snapshots saves."""
     import imageio.v3 as iio
@@ -102,7 +102,7 @@ def test_gif_and_snapshot_strip(run_log, tmp_path) -> None:  # noqa: ANN001
     assert np.array_equal(iio.imread(tmp_path / "s.png")[..., :3], strip)
 
 
-def test_snapshot_times_outside_the_run_are_bad_input(run_log) -> None:  # noqa: ANN001
+def test_snapshot_times_outside_the_run_are_bad_input(run_log) -> None:
     """A snapshot time beyond the run's end is an InputError naming the log."""
     from kinteach.errors import InputError
 
@@ -110,7 +110,7 @@ def test_snapshot_times_outside_the_run_are_bad_input(run_log) -> None:  # noqa:
         render_snapshots(run_log, [0.0, 99.0], size=SIZE)
 
 
-def _overlay_geoms(replay, t: float) -> list[tuple[int, tuple[float, ...]]]:  # noqa: ANN001
+def _overlay_geoms(replay, t: float) -> list[tuple[int, tuple[float, ...]]]:
     """(geom type, rgba) of the overlay geoms drawn at ``t`` (after the model's own)."""
     from kinteach.render.draw import draw_overlays
 
@@ -125,7 +125,7 @@ def _overlay_geoms(replay, t: float) -> list[tuple[int, tuple[float, ...]]]:  # 
                 for g in scene.geoms[n0 : scene.ngeom]]  # fmt: skip
 
 
-def test_overlays_draw_what_the_log_holds(run_log) -> None:  # noqa: ANN001
+def test_overlays_draw_what_the_log_holds(run_log) -> None:
     """At a time the teacher pushes, one red arrow (the push) and the reference path as lines
     are drawn; the tube's spheres appear when the log has tube radii and not otherwise."""
     import mujoco
@@ -169,7 +169,7 @@ def test_arrow_head_reaches_the_point() -> None:
     assert abs(rows.max() - 120) <= 4  # the head's tip is at the origin's row (image centre)
 
 
-def test_default_camera_looks_across_the_teachers_force(run_log) -> None:  # noqa: ANN001
+def test_default_camera_looks_across_the_teachers_force(run_log) -> None:
     """The run's push is along +x: the default azimuth is 90 deg (the view across it nearer
     the no-teacher default), and a run without forces gets DEFAULT_AZIMUTH_DEG."""
     from kinteach.render.draw import DEFAULT_AZIMUTH_DEG, default_azimuth

@@ -9,10 +9,10 @@ from kinteach.robot import load_robot
 
 
 @pytest.fixture(scope="session")
-def justin():  # noqa: ANN201
+def justin():
     return load_robot("justin19")
 
 
 @pytest.fixture(scope="session")
-def mapping(justin):  # noqa: ANN001, ANN201
+def mapping(justin):
     return load_mapping(None, justin)

@@ -10,7 +10,7 @@ from kinteach.retarget.model import build_floating_model
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
-def fk_markers(robot, mapping, t: np.ndarray, Q: np.ndarray) -> MarkerTrajectory:  # noqa: ANN001
+def fk_markers(robot, mapping, t: np.ndarray, Q: np.ndarray) -> MarkerTrajectory:
     """Markers at the mapped robot points by forward kinematics of Q (T, nq), fixed base."""
     import mujoco
 
@@ -24,7 +24,7 @@ def fk_markers(robot, mapping, t: np.ndarray, Q: np.ndarray) -> MarkerTrajectory
     return MarkerTrajectory(t, mapping.markers, P, source="<fk>")
 
 
-def smooth_joint_path(robot, t: np.ndarray, seed: int = 0) -> np.ndarray:  # noqa: ANN001
+def smooth_joint_path(robot, t: np.ndarray, seed: int = 0) -> np.ndarray:
     """A smooth joint path (T, nq) from home: +-0.3 rad sines at 0.12-0.3 Hz, faded in."""
     rng = np.random.default_rng(seed)
     A = rng.uniform(-0.3, 0.3, robot.nq)  # (nq,) rad

@@ -26,7 +26,7 @@ def test_dancer_moves_the_right_hand_horizontally_in_front_of_the_face() -> None
     assert up.sum() > 0.5 * a.t.size
     assert np.abs(hand[up, 2] - head[up, 2]).max() < FACE_TOL_M
     dx = hand[up, 0] - head[up, 0]
-    assert 0.2 < dx.min() and dx.max() < 0.4
+    assert dx.min() > 0.2 and dx.max() < 0.4
     assert np.ptp(hand[up, 1]) > 0.3
     assert head[0, 2] - hand[0, 2] > 0.3 and head[-1, 2] - hand[-1, 2] > 0.3
     assert a.t.size == round(spec.duration * spec.rate) + 1

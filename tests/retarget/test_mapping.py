@@ -34,7 +34,7 @@ def test_default_mapping_covers_the_marker_set(justin, mapping) -> None:
         ("[marker", "cannot read"),
     ],
 )
-def test_bad_mappings(tmp_path: Path, justin, text: str, needle: str) -> None:  # noqa: ANN001
+def test_bad_mappings(tmp_path: Path, justin, text: str, needle: str) -> None:
     """Unknown keys and frames, negative or missing gains, the wrong robot and bad TOML are
     InputErrors naming the file."""
     p = tmp_path / "map.toml"

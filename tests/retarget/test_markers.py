@@ -62,7 +62,7 @@ def test_write_read_round_trip(tmp_path: Path) -> None:
         (lambda s: s.replace("\n0.19,", "\n0.5,", 1), "time gap"),
     ],
 )
-def test_bad_files_name_the_problem(tmp_path: Path, edit, needle: str) -> None:  # noqa: ANN001
+def test_bad_files_name_the_problem(tmp_path: Path, edit, needle: str) -> None:
     """Missing markers, a ragged row, non-increasing t and time gaps are InputErrors naming the
     file."""
     text = edit(_csv(_traj()))

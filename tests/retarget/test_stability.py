@@ -14,7 +14,7 @@ SETTLED_FRACTION = 1e-3  # kinetic energy left after the settling time, of the i
 SETTLE_S = 3.0  # s
 
 
-def _setup(justin, mapping):  # noqa: ANN001, ANN202
+def _setup(justin, mapping):
     import mujoco
 
     from kinteach.retarget.model import build_floating_model

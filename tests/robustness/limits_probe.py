@@ -15,8 +15,15 @@ from kinteach.errors import InputError
 from kinteach.primitive.ops import generate_primitive, learn_primitive, refine_primitive
 
 
-def demo(case: str, T: int = 500, D: int = 3, scale: float = 1.0, const: bool = False,
-         dup: bool = False, seed: int = 0) -> Demo:
+def demo(
+    case: str,
+    T: int = 500,
+    D: int = 3,
+    scale: float = 1.0,
+    const: bool = False,
+    dup: bool = False,
+    seed: int = 0,
+) -> Demo:
     """(T, D) smooth demo with 1e-3 relative noise; dim 0 constant or dim 1 = dim 0 on request."""
     t = np.arange(T) * 0.01
     s = t / t[-1]
@@ -54,8 +61,10 @@ def run(case: str) -> str:
         extra = f"; refine eta={eta}: max |mean change| {change:.3g}"
     span = max(float(np.abs(ds[0].data).max()), 1e-30)
     err = float(np.abs(traj.mean[-1] - ds[0].data[-1]).max()) / span
-    return (f"ok: {rep.iterations} EM iterations, converged {rep.converged}, relative goal error "
-            f"{err:.3g}, max std {np.sqrt(traj.var.max()):.3g}{extra}")
+    return (
+        f"ok: {rep.iterations} EM iterations, converged {rep.converged}, relative goal error "
+        f"{err:.3g}, max std {np.sqrt(traj.var.max()):.3g}{extra}"
+    )
 
 
 if __name__ == "__main__":
@@ -67,5 +76,8 @@ if __name__ == "__main__":
         out = f"InputError: {e}"
     cpu = time.process_time() - t0
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"case": name, "cpu_s": round(cpu, 2), "peak_rss_mb": round(rss),
-                      "result": out[:300]}))
+    print(
+        json.dumps(
+            {"case": name, "cpu_s": round(cpu, 2), "peak_rss_mb": round(rss), "result": out[:300]}
+        )
+    )

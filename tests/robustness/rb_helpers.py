@@ -52,7 +52,7 @@ def record(area: str, reader: str, kind: str, outcome: str, n: int = 1) -> None:
     RESULTS[(area, reader, kind, outcome)] += n
 
 
-def ci_and_full(strategy: st.SearchStrategy, n_ci: int = N_CI, n_full: int = N_FULL):  # noqa: ANN201
+def ci_and_full(strategy: st.SearchStrategy, n_ci: int = N_CI, n_full: int = N_FULL):
     """Decorator: turn ``body(case)`` into two tests, the CI one and a ``fuzz_full`` one.
 
     Usage: ``test_x, test_x_full = ci_and_full(strategy)(body)``.
@@ -60,7 +60,7 @@ def ci_and_full(strategy: st.SearchStrategy, n_ci: int = N_CI, n_full: int = N_F
     import pytest
     from hypothesis import given
 
-    def deco(body: Callable[[Any], None]):  # noqa: ANN202
+    def deco(body: Callable[[Any], None]):
         ci = settings(max_examples=n_ci, **SETTINGS)(given(strategy)(body))
         full = settings(max_examples=n_full, **SETTINGS)(given(strategy)(body))
         full = pytest.mark.fuzz_full(full)
@@ -82,17 +82,47 @@ def sha(path: Path) -> str:
 
 
 # ---- byte-level mutations --------------------------------------------------------------------
-JUNK = [b"\x00", b"\xff\xfe", b"\x89PNG\r\n\x1a\n", b"\xc3\x28", b"\r", b"\n\n", b",", b'"', b"[",
-        b"]", b"{", b"=", b"#", b"nan", b"1e999", b"-", b"\t", "é".encode(), b"\x1b[31m"]
+JUNK = [
+    b"\x00",
+    b"\xff\xfe",
+    b"\x89PNG\r\n\x1a\n",
+    b"\xc3\x28",
+    b"\r",
+    b"\n\n",
+    b",",
+    b'"',
+    b"[",
+    b"]",
+    b"{",
+    b"=",
+    b"#",
+    b"nan",
+    b"1e999",
+    b"-",
+    b"\t",
+    "é".encode(),
+    b"\x1b[31m",
+]
 
 
 @st.composite
 def byte_mutation(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
     """One byte-level change of ``seed``: (kind, new bytes)."""
-    kind = draw(st.sampled_from(
-        ["truncate", "byte flip", "insert junk", "delete span", "empty file", "binary junk",
-         "utf-16 encoding", "latin-1 bytes", "duplicate span"]
-    ))
+    kind = draw(
+        st.sampled_from(
+            [
+                "truncate",
+                "byte flip",
+                "insert junk",
+                "delete span",
+                "empty file",
+                "binary junk",
+                "utf-16 encoding",
+                "latin-1 bytes",
+                "duplicate span",
+            ]
+        )
+    )
     n = len(seed)
     if kind == "truncate":
         return kind, seed[: draw(st.integers(0, max(n - 1, 0)))]
@@ -125,11 +155,22 @@ def byte_mutation(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
 # ---- structural mutations of JSON/TOML-like documents ----------------------------------------
 HUGE_INT = 10**400
 BAD_VALUES: list[tuple[str, Any]] = [
-    ("wrong type", "text"), ("wrong type", True), ("wrong type", []), ("wrong type", {}),
-    ("wrong type", [["nested"]]), ("wrong type", {"a": 1}), ("nan/inf", float("nan")),
-    ("nan/inf", float("inf")), ("nan/inf", -float("inf")), ("huge number", 1e308),
-    ("huge number", -1e308), ("huge number", HUGE_INT), ("huge number", 1e-320),
-    ("wrong type", 0), ("wrong type", -1), ("wrong type", [1.0, "x", None]),
+    ("wrong type", "text"),
+    ("wrong type", True),
+    ("wrong type", []),
+    ("wrong type", {}),
+    ("wrong type", [["nested"]]),
+    ("wrong type", {"a": 1}),
+    ("nan/inf", float("nan")),
+    ("nan/inf", float("inf")),
+    ("nan/inf", -float("inf")),
+    ("huge number", 1e308),
+    ("huge number", -1e308),
+    ("huge number", HUGE_INT),
+    ("huge number", 1e-320),
+    ("wrong type", 0),
+    ("wrong type", -1),
+    ("wrong type", [1.0, "x", None]),
 ]
 
 
@@ -200,8 +241,13 @@ KNOWN_BUGS: dict[tuple[type, str], str] = {
 
 
 def check_library(
-    area: str, kind: str, fn: Callable[[Path], Any], path: Path, watch: Sequence[Path] = (),
-    *, tolerate_known: bool = False,
+    area: str,
+    kind: str,
+    fn: Callable[[Path], Any],
+    path: Path,
+    watch: Sequence[Path] = (),
+    *,
+    tolerate_known: bool = False,
 ) -> str:
     """Call ``fn(path)``; return ACCEPTED or REJECTED, failing on any other outcome.
 
@@ -216,7 +262,9 @@ def check_library(
     except InputError as e:
         msg = str(e)
         assert "\n" not in msg and "\r" not in msg, f"{kind}: message is not one line: {msg!r}"
-        assert e.path is not None or names_file(msg, path), f"{kind}: names no file: {msg!r}"
+        assert e.path is not None or names_file(msg, path), (  # noqa: PT017 - classifies an outcome
+            f"{kind}: names no file: {msg!r}"
+        )
         outcome = REJECTED
     except Exception as e:
         test = known_bug(e) if tolerate_known else None
@@ -256,8 +304,11 @@ def check_cli(
         import sys
 
         proc = subprocess.run(
-            [sys.executable, "-m", "kinteach", *args], capture_output=True, text=True,
-            timeout=timeout, env={**os.environ, "CI": "1", **(env or {})},
+            [sys.executable, "-m", "kinteach", *args],
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            env={**os.environ, "CI": "1", **(env or {})},
         )
         code, err = proc.returncode, proc.stderr
     else:

@@ -17,8 +17,12 @@ CASES = {
     "no data columns": {"t": T, "data": X[:, :0], "columns": np.array([], dtype=str)},
     "column named t": {"t": T, "data": X, "columns": np.array(["t", "y"])},
     "column named interaction": {"t": T, "data": X, "columns": np.array(["x", "interaction"])},
-    "mask of strings": {"t": T, "data": X, "columns": np.array(["x", "y"]),
-                        "mask": np.array(["no", "yes", "no", "no", "no"])},
+    "mask of strings": {
+        "t": T,
+        "data": X,
+        "columns": np.array(["x", "y"]),
+        "mask": np.array(["no", "yes", "no", "no", "no"]),
+    },
     "mask of 2s": {"t": T, "data": X, "columns": np.array(["x", "y"]), "mask": np.full(5, 2)},
 }
 

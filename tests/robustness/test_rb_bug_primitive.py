@@ -24,7 +24,8 @@ CASES = {
     "1e400 literal": lambda text, doc: text.replace('"revision": 1', '"revision": 1e400'),
     "nested 100000 deep": lambda text, doc: "[" * 100000 + "]" * 100000,
     "huge integer in a model array": lambda text, doc: _rehashed(
-        {**doc, "model": {**doc["model"], "initial": [10**400, 0]}}),
+        {**doc, "model": {**doc["model"], "initial": [10**400, 0]}}
+    ),
     "provenance a list": lambda text, doc: _rehashed({**doc, "provenance": [1, 2]}),
     "name null": lambda text, doc: _rehashed({**doc, "name": None}),
     "frame an object": lambda text, doc: _rehashed({**doc, "frame": {"a": 1}}),
@@ -33,7 +34,7 @@ CASES = {
 
 
 @pytest.mark.parametrize("kind", sorted(CASES))
-def test_bad_primitive_is_input_error(seeds, tmp_path: Path, kind: str) -> None:  # noqa: ANN001
+def test_bad_primitive_is_input_error(seeds, tmp_path: Path, kind: str) -> None:
     """Each malformed primitive is refused with one InputError line naming the file."""
     text = seeds["primitive"].read_text()
     p = tmp_path / "bad.json"

@@ -29,7 +29,7 @@ def test_bad_marker_csv_is_input_error(tmp_path: Path, kind: str) -> None:
 
 
 @pytest.mark.parametrize("value", ["9" * 400, "1" + "0" * 5000])
-def test_mapping_huge_integer_is_input_error(seeds, tmp_path: Path, value: str) -> None:  # noqa: ANN001
+def test_mapping_huge_integer_is_input_error(seeds, tmp_path: Path, value: str) -> None:
     """A stiffness beyond the float range (or beyond 4300 digits) is an InputError."""
     from kinteach.retarget.mapping import load_mapping
     from kinteach.robot import load_robot

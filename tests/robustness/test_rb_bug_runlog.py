@@ -22,7 +22,7 @@ def _corrupt(seed: bytes, kind: str) -> bytes:
 
 
 @pytest.mark.parametrize("kind", ["truncated length", "flipped chunk byte"])
-def test_corrupt_run_log_is_input_error(seeds, tmp_path: Path, kind: str) -> None:  # noqa: ANN001
+def test_corrupt_run_log_is_input_error(seeds, tmp_path: Path, kind: str) -> None:
     """A truncated record length or a corrupted zstd chunk gives one InputError line naming
     the file."""
     p = tmp_path / "bad.mcap"
@@ -58,7 +58,7 @@ def _kinteach(args: list[str]) -> tuple[int, str, str]:
     return r.returncode, r.stdout, r.stderr
 
 
-def test_a_truncated_log_is_used_only_with_a_warning(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+def test_a_truncated_log_is_used_only_with_a_warning(seeds, tmp_path: Path) -> None:
     """A log cut in half (a killed writer): ``inspect --json`` says truncated; ``refine`` and
     ``learn`` use its complete samples with exit 0, one warning line on stderr naming it, and
     ``"truncated": true`` in their JSON (refine gave exit 0 and no warning before)."""
@@ -90,7 +90,7 @@ def test_a_truncated_log_is_used_only_with_a_warning(seeds, tmp_path: Path) -> N
     )
 
 
-def test_an_intact_log_gives_no_warning(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+def test_an_intact_log_gives_no_warning(seeds, tmp_path: Path) -> None:
     """The same log uncut: refine says nothing of truncation on stderr (only that the log
     lasts longer than the primitive) and its summary has truncated false."""
     import json

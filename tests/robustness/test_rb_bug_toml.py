@@ -16,12 +16,18 @@ HUGE = "9" * 400  # an integer TOML reads exactly and float() cannot hold
 FORCE = '[[force]]\nframe = "ee"\ndirection = {d}\nmagnitude = {m}\n'
 CASES = {
     "huge magnitude": (load_teach_script, FORCE.format(d="[0, 0, 1]", m=HUGE), "magnitude"),
-    "huge direction entry": (load_teach_script, FORCE.format(d=f"[0, 0, {HUGE}]", m="1"),
-                             "direction[2]"),
+    "huge direction entry": (
+        load_teach_script,
+        FORCE.format(d=f"[0, 0, {HUGE}]", m="1"),
+        "direction[2]",
+    ),
     "5000-digit integer": (load_teach_script, "name = 1" + "0" * 5000 + "\n", "malformed"),
     "nested 3000 deep": (load_scene, "a = " + "[" * 3000 + "]" * 3000 + "\n", "malformed"),
-    "huge obstacle size": (load_scene, '[[obstacle]]\nname = "b"\nshape = "sphere"\n'
-                           f"pos = [0, 0, 0]\nsize = [{HUGE}]\n", "size[0]"),
+    "huge obstacle size": (
+        load_scene,
+        f'[[obstacle]]\nname = "b"\nshape = "sphere"\npos = [0, 0, 0]\nsize = [{HUGE}]\n',
+        "size[0]",
+    ),
 }
 
 

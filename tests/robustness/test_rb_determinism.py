@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import rb_helpers as rb
 
-DRIVER = r'''
+DRIVER = r"""
 import hashlib, json, sys
 from pathlib import Path
 from click.testing import CliRunner
@@ -48,20 +48,25 @@ k("retarget", markers, "-o", root / "retarget.csv")
 out = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
        for p in sorted(root.rglob("*")) if p.is_file()}
 print(json.dumps(out))
-'''
+"""
 
 
 def _chain(tmp: Path, hashseed: str, markers: Path) -> dict[str, str]:
     tmp.mkdir()
     env = {**os.environ, "PYTHONHASHSEED": hashseed, "CI": "1", "MPLBACKEND": "Agg"}
-    res = subprocess.run([sys.executable, "-c", DRIVER, str(tmp), str(markers)], env=env,
-                         capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        [sys.executable, "-c", DRIVER, str(tmp), str(markers)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 @pytest.mark.slow
-def test_outputs_byte_identical_across_runs_and_hash_seeds(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+def test_outputs_byte_identical_across_runs_and_hash_seeds(seeds, tmp_path: Path) -> None:
     """The same commands give the same bytes: twice with PYTHONHASHSEED=0, then 1 and random."""
     results = []
     for i, s in enumerate(["0", "0", "1", "random"]):

@@ -77,7 +77,7 @@ STDOUT_CASES = [
 @pytest.mark.parametrize(("command", "how"), STDOUT_CASES)
 def test_unwritable_stdout_is_exit_2_one_line(
     seeds, tmp_path: Path, command: str, how: str
-) -> None:  # noqa: ANN001, E501
+) -> None:
     """stdout closed, full or a pipe closed early: exit 2 and one stderr line saying stdout
     cannot be written (it was a traceback, exit 1)."""
     prim = str(seeds["primitive"])
@@ -94,7 +94,7 @@ def test_unwritable_stdout_is_exit_2_one_line(
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-1", "0", "1e-9", "0.0005", "1e300"])
-def test_bad_duration_is_exit_2(seeds, tmp_path: Path, value: str) -> None:  # noqa: ANN001
+def test_bad_duration_is_exit_2(seeds, tmp_path: Path, value: str) -> None:
     """``--duration`` must be finite and at least one step (1 ms): NaN, inf, <= 0 and less
     than a step are exit 2 with one line naming --duration (NaN was a traceback, 1e-9 ran 0
     steps and said ok)."""
@@ -115,7 +115,7 @@ def test_bad_duration_is_exit_2(seeds, tmp_path: Path, value: str) -> None:  # n
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
 @pytest.mark.parametrize("delay", START_DELAYS_S)
-def test_signal_at_start_up(seeds, tmp_path: Path, sig: int, delay: float) -> None:  # noqa: ANN001
+def test_signal_at_start_up(seeds, tmp_path: Path, sig: int, delay: float) -> None:
     """A signal while the interpreter and kinteach import: exit 130 (SIGINT) or 143 (SIGTERM),
     no traceback, no output. Before kinteach's first line runs the signal's default action
     applies (killed by SIGTERM, which shells report as 143, -15 here); a SIGINT inside
@@ -162,7 +162,7 @@ def test_signal_at_start_up(seeds, tmp_path: Path, sig: int, delay: float) -> No
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
-def test_signal_at_close(seeds, tmp_path: Path, sig: int) -> None:  # noqa: ANN001
+def test_signal_at_close(seeds, tmp_path: Path, sig: int) -> None:
     """A signal the moment the run log appears (the command is closing): exit 0 (the outcome
     was decided) or 130/143; never a traceback or a temp file, and the log, when there, is
     complete and readable."""

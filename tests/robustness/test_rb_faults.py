@@ -39,8 +39,14 @@ def _interrupt(
     """Run kinteach, send ``sig`` after ``delay`` s (counted from when a temp file appears in
     ``ready``, when given: the command is then past its imports and input checks, which take
     a few seconds on a loaded machine)."""
-    proc = subprocess.Popen([sys.executable, "-m", "kinteach", *args], cwd=cwd, env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kinteach", *args],
+        cwd=cwd,
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     if ready is not None:
         deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline and proc.poll() is None and not _leftovers(ready):
@@ -58,7 +64,7 @@ def _leftovers(folder: Path) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def work(tmp_path_factory, seeds):  # noqa: ANN001, ANN201
+def work(tmp_path_factory, seeds):
     """A big demo and a primitive learned on it (for refine)."""
     root = tmp_path_factory.mktemp("faults")
     demo = _big_demo(root / "big.npz")
@@ -89,8 +95,22 @@ def _wide_primitive(root: Path) -> Path:
         small = root / "wide_small.npz"
         walk = np.random.default_rng(0).normal(size=(400, WIDE)).cumsum(0) * 0.01
         np.savez(small, t=np.arange(400) * 0.01, data=walk, columns=_wide_columns())
-        subprocess.run([sys.executable, "-m", "kinteach", "learn", str(small), "--states", "200",
-                        "-o", str(prim)], env=ENV, check=True, capture_output=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "kinteach",
+                "learn",
+                str(small),
+                "--states",
+                "200",
+                "-o",
+                str(prim),
+            ],
+            env=ENV,
+            check=True,
+            capture_output=True,
+        )
     return prim
 
 
@@ -101,7 +121,7 @@ def _sig_name(sig: int) -> str:
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", SIGNALS, ids=_sig_name)
 @pytest.mark.parametrize("command", ["learn", "refine"])
-def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig: int) -> None:  # noqa: ANN001
+def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig: int) -> None:
     """SIGINT/SIGTERM during learn or refine: 130/143, no output file, no temp file. learn's
     signal comes after 1.5 s of ~6 s of EM; refine's after 1 s of ~3.5 s (on the primitive's
     clock refine has no EM left: its work is reading, updating and writing a 40-D primitive of
@@ -112,35 +132,63 @@ def test_signal_leaves_no_partial_output(work, tmp_path: Path, command: str, sig
         # EM got faster)
         args = ["learn", str(work["demo"]), "--states", "120", "-o", str(out)]
     else:
-        args = ["refine", str(_wide_primitive(work["root"])), str(_wide_demo(work["root"])),
-                "--eta", "0.5", "-o", str(out)]
+        args = [
+            "refine",
+            str(_wide_primitive(work["root"])),
+            str(_wide_demo(work["root"])),
+            "--eta",
+            "0.5",
+            "-o",
+            str(out),
+        ]
     delay = 1.5 if command == "learn" else 1.0
     code, err = _interrupt(args, delay, sig, tmp_path)
     assert code == EXIT[sig], err
     assert "Traceback" not in err, err
     assert not out.exists()
     assert _leftovers(tmp_path) == []
-    rb.record("faults", f"{_sig_name(sig)} during {command}", f"signal after {delay} s",
-              f"exit {code}, no output, no temp file")
+    rb.record(
+        "faults",
+        f"{_sig_name(sig)} during {command}",
+        f"signal after {delay} s",
+        f"exit {code}, no output, no temp file",
+    )
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", SIGNALS, ids=_sig_name)
-def test_signal_during_run_leaves_readable_log(seeds, tmp_path: Path, sig: int) -> None:  # noqa: ANN001
+def test_signal_during_run_leaves_readable_log(seeds, tmp_path: Path, sig: int) -> None:
     """SIGINT/SIGTERM during run: the log is readable with status "interrupted", no temp file,
     no --demo-out (written only for completed runs)."""
     from kinteach.record import RunLog
 
     log, demo = tmp_path / "r.mcap", tmp_path / "d.csv"
-    args = ["run", "--robot", "lwr4", "--primitive", str(seeds["primitive"]), "--controller",
-            "position", "--duration", "600", "-o", str(log), "--demo-out", str(demo)]
+    args = [
+        "run",
+        "--robot",
+        "lwr4",
+        "--primitive",
+        str(seeds["primitive"]),
+        "--controller",
+        "position",
+        "--duration",
+        "600",
+        "-o",
+        str(log),
+        "--demo-out",
+        str(demo),
+    ]
     code, err = _interrupt(args, 1.0, sig, tmp_path, ready=tmp_path)
     assert code == EXIT[sig] and "Traceback" not in err, err
     assert _leftovers(tmp_path) == []
     assert not demo.exists()
     assert RunLog.open(log).status == "interrupted"
-    rb.record("faults", f"{_sig_name(sig)} during run", "signal after 2 s",
-              f"exit {code}, log readable, status interrupted, no temp file")
+    rb.record(
+        "faults",
+        f"{_sig_name(sig)} during run",
+        "signal after 2 s",
+        f"exit {code}, log readable, status interrupted, no temp file",
+    )
 
 
 @pytest.mark.slow
@@ -148,17 +196,22 @@ def test_signal_during_run_leaves_readable_log(seeds, tmp_path: Path, sig: int) 
 def test_signal_during_experiment(tmp_path: Path, sig: int) -> None:
     """SIGINT/SIGTERM during ``experiment run``: non-zero exit, no report and no temp file."""
     out = tmp_path / "exp"
-    code, err = _interrupt(["experiment", "run", "a-goal", "--short", "-o", str(out)], 2.0, sig,
-                           tmp_path)
+    code, err = _interrupt(
+        ["experiment", "run", "a-goal", "--short", "-o", str(out)], 2.0, sig, tmp_path
+    )
     assert code == EXIT[sig] and "Traceback" not in err, err
     assert not (out / "report.md").exists() and not (out / "report.json").exists()
     if out.exists():
         assert _leftovers(out) == []
-    rb.record("faults", f"{_sig_name(sig)} during experiment run", "signal after 2 s",
-              f"exit {code}, no report, no temp file")
+    rb.record(
+        "faults",
+        f"{_sig_name(sig)} during experiment run",
+        "signal after 2 s",
+        f"exit {code}, no report, no temp file",
+    )
 
 
-def test_read_only_output_folder(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+def test_read_only_output_folder(seeds, tmp_path: Path) -> None:
     """Writing into a read-only folder: exit 2, one line naming the output, nothing written.
     (As root, permission bits do not stop writes, so the folder is also made immutable-like by
     pointing the output into a read-only bind: /proc is used as the always read-only folder.)"""
@@ -169,12 +222,18 @@ def test_read_only_output_folder(seeds, tmp_path: Path) -> None:  # noqa: ANN001
     if os.geteuid() == 0:
         targets.append(Path("/sys/kinteach_test.json"))
     for target in targets:
-        for args in (["learn", str(seeds["csv"]), "--states", "2", "-o", str(target)],
-                     ["generate", str(seeds["primitive"]), "-o", str(target)]):
-            code, err = rb.check_cli("read-only output", f"{args[0]} into {target.parent}",
-                                     args, [seeds["csv"]],
-                                     target.parent if target.parent == ro else tmp_path,
-                                     names=[target])
+        for args in (
+            ["learn", str(seeds["csv"]), "--states", "2", "-o", str(target)],
+            ["generate", str(seeds["primitive"]), "-o", str(target)],
+        ):
+            code, err = rb.check_cli(
+                "read-only output",
+                f"{args[0]} into {target.parent}",
+                args,
+                [seeds["csv"]],
+                target.parent if target.parent == ro else tmp_path,
+                names=[target],
+            )
             assert code == 2 and str(target) in err, err
             assert not target.exists()
     ro.chmod(0o755)
@@ -183,12 +242,13 @@ def test_read_only_output_folder(seeds, tmp_path: Path) -> None:  # noqa: ANN001
 def _full_disk(tmp_path: Path) -> Path | None:
     d = tmp_path / "tiny"
     d.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(d)],
-                       capture_output=True)
+    r = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(d)], capture_output=True
+    )
     return d if r.returncode == 0 else None
 
 
-def test_full_disk(seeds, tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
+def test_full_disk(seeds, tmp_path: Path, monkeypatch) -> None:
     """A full disk (a 64 kB tmpfs, or ENOSPC from os.fsync when mounting is not allowed):
     exit 2 with one line naming the output; no partial file and no temp file remain."""
     d = _full_disk(tmp_path)
@@ -198,21 +258,28 @@ def test_full_disk(seeds, tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
             (d / "filler").write_bytes(b"\0" * 60_000)  # leave less than the output needs
             out = d / "traj.csv"
             args = ["generate", str(seeds["primitive"]), "--dt", "0.0005", "-o", str(out)]
-            code, err = rb.check_cli("full disk", "generate into a full tmpfs", args,
-                                     [seeds["primitive"]], d, names=[out])
+            code, err = rb.check_cli(
+                "full disk",
+                "generate into a full tmpfs",
+                args,
+                [seeds["primitive"]],
+                d,
+                names=[out],
+            )
             assert code == 2 and "No space left" in err, err
             assert not out.exists() and _leftovers(d) == []
         else:
             how = "ENOSPC from os.fsync (monkeypatched; mount not permitted)"
 
-            def no_space(fd):  # noqa: ANN001, ANN202
+            def no_space(fd):
                 raise OSError(28, "No space left on device")
 
             monkeypatch.setattr(os, "fsync", no_space)
             out = tmp_path / "p.json"
             args = ["learn", str(seeds["csv"]), "--states", "2", "-o", str(out)]
-            code, err = rb.check_cli("full disk", "fsync ENOSPC", args, [seeds["csv"]], tmp_path,
-                                     names=[out])
+            code, err = rb.check_cli(
+                "full disk", "fsync ENOSPC", args, [seeds["csv"]], tmp_path, names=[out]
+            )
             assert code == 2 and "No space left" in err
             assert not out.exists() and _leftovers(tmp_path) == []
     finally:
@@ -226,21 +293,36 @@ RACERS = 6  # concurrent refine processes per round
 
 @pytest.mark.slow
 @pytest.mark.parametrize("force", [False, True], ids=["no-force", "force"])
-def test_racing_refines(seeds, tmp_path: Path, force: bool) -> None:  # noqa: ANN001
+def test_racing_refines(seeds, tmp_path: Path, force: bool) -> None:
     """Six refines writing the same output at once: the result is one complete, valid file;
     without --force exactly one exits 0 and its printed sha is the file's (the others exit 2
     'exists', one line); with --force all succeed."""
     from kinteach.primitive import load_primitive
 
     out = tmp_path / "r.json"
-    args = [sys.executable, "-m", "kinteach", "refine", str(seeds["primitive"]),
-            str(seeds["csv"]), "--eta", "0.5", "-o", str(out), "--json"]
+    args = [
+        sys.executable,
+        "-m",
+        "kinteach",
+        "refine",
+        str(seeds["primitive"]),
+        str(seeds["csv"]),
+        "--eta",
+        "0.5",
+        "-o",
+        str(out),
+        "--json",
+    ]
     args += ["--force"] if force else []
     codes = []
     for _ in range(3):
         out.unlink(missing_ok=True)
-        procs = [subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  text=True) for _ in range(RACERS)]
+        procs = [
+            subprocess.Popen(
+                args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            )
+            for _ in range(RACERS)
+        ]
         res = [(p.wait(timeout=120), *p.communicate()) for p in procs]
         codes.append(sorted(c for c, _, _ in res))
         load_primitive(out)  # complete and valid (hash checked)
@@ -256,5 +338,10 @@ def test_racing_refines(seeds, tmp_path: Path, force: bool) -> None:  # noqa: AN
             for c, _, e in res:
                 if c == 2:
                     assert "exists" in e and len(e.strip().splitlines()) == 1, e
-    rb.record("faults", f"{RACERS} refines racing", "--force" if force else "no --force",
-              f"one valid file; exit codes {codes}", 3)
+    rb.record(
+        "faults",
+        f"{RACERS} refines racing",
+        "--force" if force else "no --force",
+        f"one valid file; exit codes {codes}",
+        3,
+    )

@@ -18,8 +18,25 @@ from hypothesis import strategies as st
 
 from kinteach.demo.readers import read_demo
 
-CELLS = ["nan", "NaN", "inf", "-inf", "1e999", "", " ", "abc", "0x10", "1,2", "1e-400",
-         "99999999999999999999999999", "--1", "1.0.0", "\x00", "１", "true"]
+CELLS = [
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e999",
+    "",
+    " ",
+    "abc",
+    "0x10",
+    "1,2",
+    "1e-400",
+    "99999999999999999999999999",
+    "--1",
+    "1.0.0",
+    "\x00",
+    "１",
+    "true",
+]
 
 
 @st.composite
@@ -37,8 +54,20 @@ def csv_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
         lines[r] = ",".join(cells)
         return kind, ("\n".join(lines) + "\n").encode("utf-8", "surrogatepass")
     if op == "bad header":
-        header = draw(st.sampled_from(["x,y,z", "t,x,x,z", "t,,y,z", "T,x,y,z", "t;x;y;z",
-                                       "t,x,y,z,extra", "t,interaction,y,z", "t"]))
+        header = draw(
+            st.sampled_from(
+                [
+                    "x,y,z",
+                    "t,x,x,z",
+                    "t,,y,z",
+                    "T,x,y,z",
+                    "t;x;y;z",
+                    "t,x,y,z,extra",
+                    "t,interaction,y,z",
+                    "t",
+                ]
+            )
+        )
         lines[1] = header
         return "bad header", ("\n".join(lines) + "\n").encode()
     if op == "row order":
@@ -53,7 +82,7 @@ def csv_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
     return draw(rb.byte_mutation(seed))
 
 
-def _npz_bytes(**arrays) -> bytes:  # noqa: ANN003
+def _npz_bytes(**arrays) -> bytes:
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return buf.getvalue()
@@ -61,16 +90,29 @@ def _npz_bytes(**arrays) -> bytes:  # noqa: ANN003
 
 NPZ_VARIANTS = {
     "missing key": lambda t, X: {"t": t, "data": X},
-    "wrong type": lambda t, X: {"t": t.astype(str), "data": X,
-                                "columns": np.array(["x", "y", "z"])},
+    "wrong type": lambda t, X: {
+        "t": t.astype(str),
+        "data": X,
+        "columns": np.array(["x", "y", "z"]),
+    },
     "wrong shape": lambda t, X: {"t": t, "data": X.T, "columns": np.array(["x", "y", "z"])},
-    "nan/inf": lambda t, X: {"t": t, "data": np.where(X > 0.45, np.nan, X),
-                             "columns": np.array(["x", "y", "z"])},
+    "nan/inf": lambda t, X: {
+        "t": t,
+        "data": np.where(X > 0.45, np.nan, X),
+        "columns": np.array(["x", "y", "z"]),
+    },
     "huge number": lambda t, X: {"t": t * 1e308, "data": X, "columns": np.array(["x", "y", "z"])},
-    "object array (pickle)": lambda t, X: {"t": t, "data": X,
-                                           "columns": np.array(["x", 1, None], dtype=object)},
-    "extra key": lambda t, X: {"t": t, "data": X, "columns": np.array(["x", "y", "z"]),
-                               "mask": np.array(["yes"] * t.size)},
+    "object array (pickle)": lambda t, X: {
+        "t": t,
+        "data": X,
+        "columns": np.array(["x", 1, None], dtype=object),
+    },
+    "extra key": lambda t, X: {
+        "t": t,
+        "data": X,
+        "columns": np.array(["x", "y", "z"]),
+        "mask": np.array(["yes"] * t.size),
+    },
     "duplicate column": lambda t, X: {"t": t, "data": X, "columns": np.array(["x", "x", "z"])},
     "no data columns": lambda t, X: {"t": t, "data": X[:, :0], "columns": np.array([], dtype=str)},
     "column named t": lambda t, X: {"t": t, "data": X, "columns": np.array(["t", "y", "z"])},
@@ -110,39 +152,56 @@ def _run_case(seeds: dict[str, Path], case: tuple[str, str, bytes]) -> None:
         out = root / "out"
         out.mkdir()
         rb.check_library(f"demo {fmt.upper()}", kind, read_demo, src)
-        rb.check_cli(f"demo {fmt.upper()} (learn)", kind,
-                     ["learn", str(src), "--states", "2", "-o", str(out / "p.json")], [src], out)
-        rb.check_cli(f"demo {fmt.upper()} (refine)", kind,
-                     ["refine", str(seeds["primitive"]), str(src), "--eta", "0.5",
-                      "-o", str(out / "r.json")], [src, seeds["primitive"]], out)
+        rb.check_cli(
+            f"demo {fmt.upper()} (learn)",
+            kind,
+            ["learn", str(src), "--states", "2", "-o", str(out / "p.json")],
+            [src],
+            out,
+        )
+        rb.check_cli(
+            f"demo {fmt.upper()} (refine)",
+            kind,
+            [
+                "refine",
+                str(seeds["primitive"]),
+                str(src),
+                "--eta",
+                "0.5",
+                "-o",
+                str(out / "r.json"),
+            ],
+            [src, seeds["primitive"]],
+            out,
+        )
 
 
 @pytest.fixture(scope="module")
-def demo_strategy(seeds):  # noqa: ANN001, ANN201
+def demo_strategy(seeds):
     return _case_strategy(seeds)
 
 
-def test_fuzz_demo_readers(seeds) -> None:  # noqa: ANN001
+def test_fuzz_demo_readers(seeds) -> None:
     """Every mutated CSV/NPZ/MCAP demo is read or refused with one line naming the file, and
     learn/refine on it exit 0 or 2 with no output left on refusal."""
     from hypothesis import given, settings
 
     @settings(max_examples=rb.N_CI * 3, **rb.SETTINGS)
     @given(case=_case_strategy(seeds))
-    def inner(case):  # noqa: ANN001, ANN202
+    def inner(case):
         _run_case(seeds, case)
 
     inner()
 
 
 @pytest.mark.fuzz_full
-def test_fuzz_demo_readers_full(seeds) -> None:  # noqa: ANN001
+def test_fuzz_demo_readers_full(seeds) -> None:
     """The long run of ``test_fuzz_demo_readers`` (thousands of cases)."""
     from hypothesis import given, settings
 
     @settings(max_examples=rb.N_FULL * 3, **rb.SETTINGS)
     @given(case=_case_strategy(seeds))
-    def inner(case):  # noqa: ANN001, ANN202
+    def inner(case):
         _run_case(seeds, case)
 
     inner()
@@ -159,14 +218,20 @@ def _special_paths(root: Path, seeds: dict[str, Path]) -> list[tuple[str, Path]]
     link.symlink_to(seeds["csv"])
     loop = root / "loop.csv"
     loop.symlink_to(loop)
-    return [("folder instead of file", folder), ("dangling symlink", dangling),
-            ("symlink to a folder", to_folder), ("symlink to a valid file", link),
-            ("symlink loop", loop), ("missing file", root / "missing.mcap"),
-            ("no suffix", root / "demo"), ("unknown suffix", root / "demo.xlsx")]
+    return [
+        ("folder instead of file", folder),
+        ("dangling symlink", dangling),
+        ("symlink to a folder", to_folder),
+        ("symlink to a valid file", link),
+        ("symlink loop", loop),
+        ("missing file", root / "missing.mcap"),
+        ("no suffix", root / "demo"),
+        ("unknown suffix", root / "demo.xlsx"),
+    ]
 
 
 @pytest.mark.parametrize("via", ["library", "CliRunner", "subprocess"])
-def test_demo_special_paths(seeds, tmp_path: Path, via: str) -> None:  # noqa: ANN001
+def test_demo_special_paths(seeds, tmp_path: Path, via: str) -> None:
     """Folders, symlinks (dangling, looping, to folders), missing files and unknown suffixes:
     read through a symlink to a valid file, refused with one line naming the path otherwise."""
     out = tmp_path / "out"
@@ -176,9 +241,14 @@ def test_demo_special_paths(seeds, tmp_path: Path, via: str) -> None:  # noqa: A
             res = rb.check_library("demo paths", kind, read_demo, p, watch=[seeds["csv"]])
             assert (res == rb.ACCEPTED) == (kind == "symlink to a valid file"), kind
         else:
-            code, _ = rb.check_cli("demo paths (learn)", kind,
-                                   ["learn", str(p), "--states", "2", "-o", str(out / "p.json")],
-                                   [p], out, subprocess_run=via == "subprocess")
+            code, _ = rb.check_cli(
+                "demo paths (learn)",
+                kind,
+                ["learn", str(p), "--states", "2", "-o", str(out / "p.json")],
+                [p],
+                out,
+                subprocess_run=via == "subprocess",
+            )
             assert (code == 0) == (kind == "symlink to a valid file"), kind
             (out / "p.json").unlink(missing_ok=True)
 
@@ -199,7 +269,12 @@ def test_demo_subprocess_sample(tmp_path: Path, kind: str, data: bytes) -> None:
     src.write_bytes(data)
     out = tmp_path / "out"
     out.mkdir()
-    code, _ = rb.check_cli("demo CSV (learn)", kind,
-                           ["learn", str(src), "-o", str(out / "p.json")], [src], out,
-                           subprocess_run=True)
+    code, _ = rb.check_cli(
+        "demo CSV (learn)",
+        kind,
+        ["learn", str(src), "-o", str(out / "p.json")],
+        [src],
+        out,
+        subprocess_run=True,
+    )
     assert code == 2

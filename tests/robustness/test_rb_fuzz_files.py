@@ -8,6 +8,7 @@ CLI: ``show``/``generate`` for every primitive case; ``run`` (teach script, scen
 
 from __future__ import annotations
 
+import contextlib
 import json
 import shutil
 import tempfile
@@ -31,7 +32,7 @@ from kinteach.teach import load_teach_script
 
 
 @cache
-def _robot(name: str):  # noqa: ANN202
+def _robot(name: str):
     from kinteach.robot import load_robot
 
     return load_robot(name)
@@ -48,31 +49,40 @@ def json_case(seed: bytes) -> st.SearchStrategy:
     doc = json.loads(seed)
 
     def structural(rehash: bool) -> st.SearchStrategy:
-        def enc(kd):  # noqa: ANN001, ANN202
+        def enc(kd):
             kind, new = kd
             if rehash and isinstance(new, dict):
-                try:
+                with contextlib.suppress(ValueError):  # NaN/inf cannot be hashed: write it anyway
                     new["content_sha256"] = content_hash(new)
-                except ValueError:  # NaN/inf cannot be hashed: write it anyway
-                    pass
                 kind += " (re-hashed)"
             return kind, json.dumps(new, indent=1).encode()  # NaN/inf as JSON literals
 
         return rb.structural_mutation(doc).map(enc)
 
-    return st.one_of(rb.byte_mutation(seed), structural(False), structural(True),
-                     structural(True))
+    return st.one_of(rb.byte_mutation(seed), structural(False), structural(True), structural(True))
 
 
 def toml_case(seed: bytes) -> st.SearchStrategy:
     doc = tomllib.loads(seed.decode())
     structural = rb.structural_mutation(doc).map(
-        lambda kd: (kd[0], toml_dump.dumps(kd[1]).encode()))
+        lambda kd: (kd[0], toml_dump.dumps(kd[1]).encode())
+    )
     return st.one_of(rb.byte_mutation(seed), structural, structural)
 
 
-XML_VALUES = ["nan", "inf", "-1", "0", "1e999", "abc", "", "1 2", "../../etc/passwd.stl",
-              "/etc/hostname.stl", "package://x/../../outside.stl"]
+XML_VALUES = [
+    "nan",
+    "inf",
+    "-1",
+    "0",
+    "1e999",
+    "abc",
+    "",
+    "1 2",
+    "../../etc/passwd.stl",
+    "/etc/hostname.stl",
+    "package://x/../../outside.stl",
+]
 
 
 @st.composite
@@ -82,8 +92,11 @@ def urdf_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
     root = ET.fromstring(seed)
     elements = list(root.iter())
     el = draw(st.sampled_from(elements))
-    op = draw(st.sampled_from(["attribute value", "missing attribute", "missing element",
-                               "duplicate element"]))
+    op = draw(
+        st.sampled_from(
+            ["attribute value", "missing attribute", "missing element", "duplicate element"]
+        )
+    )
     if op in ("attribute value", "missing attribute") and el.attrib:
         attr = draw(st.sampled_from(sorted(el.attrib)))
         if op == "missing attribute":
@@ -136,13 +149,13 @@ def marker_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
 
 
 # ---- readers: (seed key, file name, strategy, library call) ----------------------------------
-def _robot_from(folder: Path):  # noqa: ANN202
+def _robot_from(folder: Path):
     from kinteach.robot import load_robot
 
     return load_robot(str(folder / "robot.urdf"))
 
 
-def _mapping(p: Path):  # noqa: ANN202
+def _mapping(p: Path):
     from kinteach.retarget.mapping import load_mapping
 
     return load_mapping(p, _robot("justin19"))
@@ -150,15 +163,27 @@ def _mapping(p: Path):  # noqa: ANN202
 
 READERS: dict[str, tuple[str, str, Callable[[bytes], st.SearchStrategy], Callable]] = {
     "primitive JSON": ("primitive", "p.json", json_case, load_primitive),
-    "teach script (guide)": ("teach", "s.toml", toml_case,
-                             lambda p: load_teach_script(p, _lwr_frames())),
-    "teach script (force)": ("teach_force", "s.toml", toml_case,
-                             lambda p: load_teach_script(p, _lwr_frames())),
+    "teach script (guide)": (
+        "teach",
+        "s.toml",
+        toml_case,
+        lambda p: load_teach_script(p, _lwr_frames()),
+    ),
+    "teach script (force)": (
+        "teach_force",
+        "s.toml",
+        toml_case,
+        lambda p: load_teach_script(p, _lwr_frames()),
+    ),
     "scene": ("scene", "scene.toml", toml_case, load_scene),
     "robot.toml": ("robot_dir", "robot.toml", toml_case, None),
     "URDF": ("robot_dir", "robot.urdf", urdf_case, None),
-    "marker CSV": ("markers", "markers.csv", marker_case,
-                   lambda p: read_markers(p, required=MARKER_SET)),
+    "marker CSV": (
+        "markers",
+        "markers.csv",
+        marker_case,
+        lambda p: read_markers(p, required=MARKER_SET),
+    ),
     "marker mapping": ("mapping", "map.toml", toml_case, _mapping),
 }
 
@@ -192,8 +217,17 @@ def _library(seeds: dict[str, Path], reader: str, case: tuple[str, bytes]) -> No
 
 
 def _cli_args(seeds: dict[str, Path], reader: str, p: Path, out: Path) -> list[str]:
-    run = ["run", "--primitive", str(seeds["primitive"]), "--controller", "position",
-           "--duration", "0.02", "-o", str(out / "run.mcap")]
+    run = [
+        "run",
+        "--primitive",
+        str(seeds["primitive"]),
+        "--controller",
+        "position",
+        "--duration",
+        "0.02",
+        "-o",
+        str(out / "run.mcap"),
+    ]
     if reader.startswith("teach"):
         return [*run, "--robot", "lwr4", "--teach-script", str(p)]
     if reader == "scene":
@@ -207,7 +241,7 @@ def _cli_args(seeds: dict[str, Path], reader: str, p: Path, out: Path) -> list[s
     raise AssertionError(reader)
 
 
-def _cli(seeds: dict[str, Path], reader: str, case: tuple[str, bytes], subprocess_run=False) -> int:  # noqa: ANN001
+def _cli(seeds: dict[str, Path], reader: str, case: tuple[str, bytes], subprocess_run=False) -> int:
     kind, data = case
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
@@ -216,34 +250,45 @@ def _cli(seeds: dict[str, Path], reader: str, case: tuple[str, bytes], subproces
         out.mkdir()
         if reader == "primitive JSON":
             rb.check_cli(reader + " (show)", kind, ["show", str(p), "--json"], [p], out)
-            code, _ = rb.check_cli(reader + " (generate)", kind,
-                                   ["generate", str(p), "-o", str(out / "g.csv")], [p], out,
-                                   subprocess_run=subprocess_run)
+            code, _ = rb.check_cli(
+                reader + " (generate)",
+                kind,
+                ["generate", str(p), "-o", str(out / "g.csv")],
+                [p],
+                out,
+                subprocess_run=subprocess_run,
+            )
             return code
         inputs = [p, seeds["primitive"]] if reader != "marker CSV" else [p]
         robot = reader in ("robot.toml", "URDF")
         sim = reader == "marker mapping"  # marker control is a simulation: it may diverge (3)
-        code, _ = rb.check_cli(reader + f" ({_cli_args(seeds, reader, p, out)[0]})", kind,
-                               _cli_args(seeds, reader, p, out), inputs, out,
-                               subprocess_run=subprocess_run, tolerate_known=robot,
-                               allowed=(0, 2, 3) if robot or sim else (0, 2))
+        code, _ = rb.check_cli(
+            reader + f" ({_cli_args(seeds, reader, p, out)[0]})",
+            kind,
+            _cli_args(seeds, reader, p, out),
+            inputs,
+            out,
+            subprocess_run=subprocess_run,
+            tolerate_known=robot,
+            allowed=(0, 2, 3) if robot or sim else (0, 2),
+        )
         return code
 
 
 # ---- the tests -------------------------------------------------------------------------------
-def _fuzz(seeds, reader: str, n: int, body) -> None:  # noqa: ANN001
+def _fuzz(seeds, reader: str, n: int, body) -> None:
     strategy = READERS[reader][2](_seed_bytes(seeds, reader))
 
     @settings(max_examples=n, **rb.SETTINGS)
     @given(case=strategy)
-    def inner(case):  # noqa: ANN001, ANN202
+    def inner(case):
         body(seeds, reader, case)
 
     inner()
 
 
 @pytest.mark.parametrize("reader", sorted(READERS))
-def test_fuzz_reader_library(seeds, reader: str) -> None:  # noqa: ANN001
+def test_fuzz_reader_library(seeds, reader: str) -> None:
     """Every mutation is read, or refused with one InputError line naming the file; the input
     is never modified."""
     _fuzz(seeds, reader, rb.N_CI, _library)
@@ -251,7 +296,7 @@ def test_fuzz_reader_library(seeds, reader: str) -> None:  # noqa: ANN001
 
 @pytest.mark.fuzz_full
 @pytest.mark.parametrize("reader", sorted(READERS))
-def test_fuzz_reader_library_full(seeds, reader: str) -> None:  # noqa: ANN001
+def test_fuzz_reader_library_full(seeds, reader: str) -> None:
     """The long run of ``test_fuzz_reader_library``."""
     _fuzz(seeds, reader, rb.N_FULL, _library)
 
@@ -261,7 +306,7 @@ CLI_SAMPLE_DEFAULT = 4  # cases per reader whose valid variants run a simulation
 
 
 @pytest.mark.parametrize("reader", sorted(READERS))
-def test_fuzz_reader_cli(seeds, reader: str) -> None:  # noqa: ANN001
+def test_fuzz_reader_cli(seeds, reader: str) -> None:
     """Through the CLI (CliRunner): exit 0 or 2; on 2 one stderr line naming the file, no
     traceback, no output file; inputs unchanged."""
     _fuzz(seeds, reader, CLI_SAMPLE.get(reader, CLI_SAMPLE_DEFAULT), _cli)
@@ -269,13 +314,13 @@ def test_fuzz_reader_cli(seeds, reader: str) -> None:  # noqa: ANN001
 
 @pytest.mark.fuzz_full
 @pytest.mark.parametrize("reader", sorted(READERS))
-def test_fuzz_reader_cli_full(seeds, reader: str) -> None:  # noqa: ANN001
+def test_fuzz_reader_cli_full(seeds, reader: str) -> None:
     """The long run of ``test_fuzz_reader_cli``."""
     _fuzz(seeds, reader, 10 * CLI_SAMPLE.get(reader, 10), _cli)
 
 
 @pytest.mark.parametrize("reader", sorted(READERS))
-def test_reader_subprocess_sample(seeds, reader: str) -> None:  # noqa: ANN001
+def test_reader_subprocess_sample(seeds, reader: str) -> None:
     """One file per reader with a junk line appended, through a real ``python -m kinteach``
     process: exit 2, one stderr line naming the file, no traceback, no output."""
     seed = _seed_bytes(seeds, reader)

@@ -124,7 +124,7 @@ def runlog_case(draw: st.DrawFn, seed: bytes) -> tuple[str, bytes]:
 MUST_REFUSE = {"chunk CRC", "attachment CRC", "bomb chunk"}
 
 
-def _check_runlog(seed_raw: bytes, seed_messages, case: tuple[str, bytes]) -> None:  # noqa: ANN001
+def _check_runlog(seed_raw: bytes, seed_messages, case: tuple[str, bytes]) -> None:
     kind, data = case
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "fuzzed.mcap"
@@ -162,30 +162,30 @@ def _check_runlog(seed_raw: bytes, seed_messages, case: tuple[str, bytes]) -> No
 
 
 @pytest.fixture(scope="module")
-def seed_log(seeds):  # noqa: ANN001, ANN201
+def seed_log(seeds):
     raw = seeds["mcap"].read_bytes()
     return raw, _messages(RunLog.open(seeds["mcap"]))
 
 
-def _fuzz_runlog(seed_log, n: int) -> None:  # noqa: ANN001
+def _fuzz_runlog(seed_log, n: int) -> None:
     raw, msgs = seed_log
 
     @settings(max_examples=n, **rb.SETTINGS)
     @given(case=runlog_case(raw))
-    def inner(case):  # noqa: ANN001, ANN202
+    def inner(case):
         _check_runlog(raw, msgs, case)
 
     inner()
 
 
-def test_fuzz_runlog(seed_log) -> None:  # noqa: ANN001
+def test_fuzz_runlog(seed_log) -> None:
     """A damaged run log is refused (one line naming the file), or reads the original
     messages, or (truncated) a prefix of them; never changed messages."""
     _fuzz_runlog(seed_log, rb.N_CI * 2)
 
 
 @pytest.mark.fuzz_full
-def test_fuzz_runlog_full(seed_log) -> None:  # noqa: ANN001
+def test_fuzz_runlog_full(seed_log) -> None:
     """The long run of ``test_fuzz_runlog``."""
     _fuzz_runlog(seed_log, rb.N_FULL * 2)
 
@@ -255,7 +255,7 @@ def test_fuzz_teach_hostile() -> None:
 
     @settings(max_examples=rb.N_CI, **rb.SETTINGS)
     @given(case=teach_case())
-    def inner(case):  # noqa: ANN001, ANN202
+    def inner(case):
         _check_teach(case)
 
     inner()
@@ -267,7 +267,7 @@ def test_fuzz_teach_hostile_full() -> None:
 
     @settings(max_examples=rb.N_FULL, **rb.SETTINGS)
     @given(case=teach_case())
-    def inner(case):  # noqa: ANN001, ANN202
+    def inner(case):
         _check_teach(case)
 
     inner()

@@ -18,8 +18,9 @@ FAST = ["const", "dup", "tiny", "huge", "eta0", "eta1", "20dims"]
 
 
 def _probe(case: str) -> dict:
-    res = subprocess.run([sys.executable, str(PROBE), case], capture_output=True, text=True,
-                         timeout=600)
+    res = subprocess.run(
+        [sys.executable, str(PROBE), case], capture_output=True, text=True, timeout=600
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -27,8 +28,9 @@ def _probe(case: str) -> dict:
 def _check(case: str) -> dict:
     r = _probe(case)
     assert r["result"].startswith(("ok", "InputError")), r
-    rb.record("limits", case, f"{r['cpu_s']} s CPU, {r['peak_rss_mb']} MB peak RSS",
-              r["result"][:120])
+    rb.record(
+        "limits", case, f"{r['cpu_s']} s CPU, {r['peak_rss_mb']} MB peak RSS", r["result"][:120]
+    )
     return r
 
 

@@ -21,7 +21,7 @@ KINTEACH = [sys.executable, "-m", "kinteach"]
 LATE_WRITE_S = 0.5  # how long after a kill the folder is watched for a late file
 
 
-def _kinteach(args: list[str], **kw) -> subprocess.CompletedProcess:  # noqa: ANN003
+def _kinteach(args: list[str], **kw) -> subprocess.CompletedProcess:
     return subprocess.run(
         KINTEACH + args, env=ENV, capture_output=True, text=True, timeout=300, **kw
     )
@@ -49,7 +49,7 @@ def _special(tmp_path: Path, kind: str) -> Path:
 
 @pytest.mark.parametrize("kind", ["FIFO", "device node", "symlink to a device"])
 @pytest.mark.parametrize("force", [False, True], ids=["no-force", "force"])
-def test_special_file_target_is_refused(seeds, tmp_path: Path, kind: str, force: bool) -> None:  # noqa: ANN001
+def test_special_file_target_is_refused(seeds, tmp_path: Path, kind: str, force: bool) -> None:
     """``learn -o`` onto a FIFO, a character device (mknod in a temp folder) or a symlink to
     one: exit 2, one line naming it, the special file untouched and no temp file, with and
     without --force (the FIFO needs no reader: nothing blocks)."""
@@ -75,12 +75,12 @@ def test_special_file_target_is_refused(seeds, tmp_path: Path, kind: str, force:
     )
 
 
-def _fsize(limit: int):  # noqa: ANN202
+def _fsize(limit: int):
     return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
 
 @pytest.mark.slow
-def test_file_size_limit_during_run(seeds, tmp_path: Path) -> None:  # noqa: ANN001
+def test_file_size_limit_during_run(seeds, tmp_path: Path) -> None:
     """``ulimit -f`` (600 kB) below the log process's shared-memory buffer: exit 2 with one
     line, no log and no temp file (it was a traceback, 'negative file descriptor', and a
     temp file stayed)."""
@@ -105,7 +105,7 @@ def test_file_size_limit_during_run(seeds, tmp_path: Path) -> None:  # noqa: ANN
 @pytest.mark.parametrize("after_s", [0.0, 3.0], ids=["before the log process", "during it"])
 def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(
     seeds, tmp_path: Path, after_s: float
-) -> None:  # noqa: ANN001
+) -> None:
     """SIGKILL of a ``run`` as soon as its temp file appears (before the log process starts:
     the hidden 0-byte file that used to stay) or once its log process works: no ``r.mcap``
     appears afterwards (the log process writes nothing once its parent is gone); the
@@ -137,7 +137,7 @@ def test_sigkill_leaves_no_late_file_and_its_temp_is_cleaned(
 
 
 @pytest.mark.parametrize("command", ["inspect", "learn", "show", "refine"])
-def test_a_fifo_input_does_not_hang(seeds, tmp_path: Path, command: str) -> None:  # noqa: ANN001
+def test_a_fifo_input_does_not_hang(seeds, tmp_path: Path, command: str) -> None:
     """An input that is a FIFO with no writer (opening it would block forever): exit 2 with
     one line naming it, promptly."""
     suffix = {"inspect": ".mcap", "learn": ".csv", "show": ".json", "refine": ".mcap"}[command]

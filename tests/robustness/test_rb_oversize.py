@@ -126,8 +126,11 @@ CASES = {
     "teach script of 1001 [[force]]": ("teach", "some.toml", lambda p: _teach(p, 1001)),
     "marker CSV of 10^7 rows": ("markers", "markers.csv", _csv_rows),
     "tube config of 2 MB": ("tube", "tube.toml", lambda p: p.write_text("x = 1\n" * 400_000)),
-    "controller config of 2 MB": ("controller", "ttc.toml",
-                                  lambda p: p.write_text("x = 1\n" * 400_000)),
+    "controller config of 2 MB": (
+        "controller",
+        "ttc.toml",
+        lambda p: p.write_text("x = 1\n" * 400_000),
+    ),
     "primitive of 1500 states": ("primitive", "p1500.json", None),
     "primitive with time means x 1e6": ("primitive", "slow.json", None),
     "primitive with means 1e308": ("primitive", "far.json", None),
@@ -136,7 +139,7 @@ CASES = {
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
-def test_oversize_input_is_refused_fast_and_small(seeds, tmp_path: Path, case: str) -> None:  # noqa: ANN001
+def test_oversize_input_is_refused_fast_and_small(seeds, tmp_path: Path, case: str) -> None:
     """The oversize input gives one InputError line naming the file (quoting at most a short
     excerpt), within a second and under 200 MB of peak memory."""
     kind, name, make = CASES[case]

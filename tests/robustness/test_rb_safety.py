@@ -15,9 +15,16 @@ from kinteach.errors import InputError
 
 PACKAGE = Path(__file__).resolve().parents[2] / "kinteach"
 # patterns over the code tokens joined by single spaces
-FORBIDDEN = [r"\bpickle\b", r"(?<!\. )\beval \(", r"(?<!\. )\bexec \(",
-             r"\ballow_pickle = True\b", r"\byaml \. load \(", r"\bmarshal\b", r"\bshelve\b",
-             r"\b__import__ \("]
+FORBIDDEN = [
+    r"\bpickle\b",
+    r"(?<!\. )\beval \(",
+    r"(?<!\. )\bexec \(",
+    r"\ballow_pickle = True\b",
+    r"\byaml \. load \(",
+    r"\bmarshal\b",
+    r"\bshelve\b",
+    r"\b__import__ \(",
+]
 
 
 def _code_tokens(path: Path) -> list[tuple[int, str]]:
@@ -43,8 +50,13 @@ def test_no_unsafe_deserialization_or_eval_in_source() -> None:
             for pat in FORBIDDEN:
                 if re.search(pat, text):
                     hits.append(f"{f.relative_to(PACKAGE.parent)}:{ln}: {pat}")
-    rb.record("safety", "package source", "grep for pickle/eval/exec/allow_pickle=True/yaml.load",
-              "none found" if not hits else "FOUND", len(files))
+    rb.record(
+        "safety",
+        "package source",
+        "grep for pickle/eval/exec/allow_pickle=True/yaml.load",
+        "none found" if not hits else "FOUND",
+        len(files),
+    )
     assert not hits, hits
 
 
@@ -60,7 +72,7 @@ FORCE = '[[force]]\nframe = "ee"\ndirection = [0, 0, 1]\nmagnitude = {F}\npoint 
 SCENE = '[[obstacle]]\nname = "b"\nshape = "box"\npos = [{P}, 0, 0]\nsize = [{S}, 0.1, 0.1]\n'
 
 
-def _bound_cases():  # noqa: ANN202
+def _bound_cases():
     from kinteach.sim.scene import COORD_BOUND
     from kinteach.teach.script import FORCE_BOUND, POSITION_BOUND, STIFFNESS_BOUND
 
@@ -68,14 +80,18 @@ def _bound_cases():  # noqa: ANN202
         return x * (1 + 1e-9)
 
     ok = {"K": 300.0, "F": 40.0, "P": 0.0, "S": 0.1}
-    return [
-        ("teach force magnitude", FORCE, "F", FORCE_BOUND, "magnitude"),
-        ("teach force point", FORCE, "P", POSITION_BOUND, "point[0]"),
-        ("teach guide stiffness", GUIDE, "K", STIFFNESS_BOUND, "stiffness"),
-        ("teach guide max_force", GUIDE, "F", FORCE_BOUND, "max_force"),
-        ("scene obstacle pos", SCENE, "P", COORD_BOUND, "pos[0]"),
-        ("scene obstacle size", SCENE, "S", COORD_BOUND, "size[0]"),
-    ], ok, over
+    return (
+        [
+            ("teach force magnitude", FORCE, "F", FORCE_BOUND, "magnitude"),
+            ("teach force point", FORCE, "P", POSITION_BOUND, "point[0]"),
+            ("teach guide stiffness", GUIDE, "K", STIFFNESS_BOUND, "stiffness"),
+            ("teach guide max_force", GUIDE, "F", FORCE_BOUND, "max_force"),
+            ("scene obstacle pos", SCENE, "P", COORD_BOUND, "pos[0]"),
+            ("scene obstacle size", SCENE, "S", COORD_BOUND, "size[0]"),
+        ],
+        ok,
+        over,
+    )
 
 
 @pytest.mark.parametrize("case", range(6))

@@ -11,14 +11,14 @@ from kinteach.sweep.results import read_results_csv
 from kinteach.sweep.tasks import iter_tasks
 
 
-def _payloads(tmp_path, n: int) -> list[dict]:  # noqa: ANN001
+def _payloads(tmp_path, n: int) -> list[dict]:
     grid = "f-s = [" + ", ".join(f"{10.0 + i}" for i in range(n)) + "]"
     spec = load_sweep_spec(write_spec(tmp_path, grid))
     return [t.payload(str(tmp_path / "runs")) for t in iter_tasks(spec)]
 
 
 @pytest.mark.slow
-def test_task_of_a_lost_worker_is_run_again(tmp_path) -> None:  # noqa: ANN001
+def test_task_of_a_lost_worker_is_run_again(tmp_path) -> None:
     """A worker process dying mid-task breaks the pool; its task runs again on a new pool and
     every task comes back ok."""
     rows = [row for _, row in run_local(_payloads(tmp_path, 3), 1, execute=die_once)]
@@ -27,7 +27,7 @@ def test_task_of_a_lost_worker_is_run_again(tmp_path) -> None:  # noqa: ANN001
     assert all(r["status"] == "ok" for r in rows)
 
 
-def test_task_that_always_kills_its_worker_is_a_lost_row(tmp_path) -> None:  # noqa: ANN001
+def test_task_that_always_kills_its_worker_is_a_lost_row(tmp_path) -> None:
     """A task whose worker dies every time becomes a ``lost`` row after ATTEMPTS tries."""
     rows = [row for _, row in run_local(_payloads(tmp_path, 1), 1, execute=always_die)]
     assert [r["status"] for r in rows] == ["lost"]
@@ -39,7 +39,7 @@ def test_pool_draws_a_bounded_window_of_tasks() -> None:
     the task iterator beyond those it has returned (memory bounded by the window)."""
     drawn = []
 
-    def source():  # noqa: ANN202
+    def source():
         for i in range(40):
             drawn.append(i)
             yield {"index": i, "id": f"t{i}", "dir": "/nonexistent"}
@@ -52,7 +52,7 @@ def test_pool_draws_a_bounded_window_of_tasks() -> None:
 
 
 @pytest.fixture(scope="module")
-def cluster():  # noqa: ANN201
+def cluster():
     """A Dask LocalCluster of two worker processes (one thread each), started here."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
@@ -62,7 +62,7 @@ def cluster():  # noqa: ANN201
 
 
 @pytest.mark.slow
-def test_dask_task_of_a_lost_worker_is_run_again(tmp_path, cluster) -> None:  # noqa: ANN001
+def test_dask_task_of_a_lost_worker_is_run_again(tmp_path, cluster) -> None:
     """A Dask worker process dying mid-task: the scheduler reruns the task elsewhere and every
     task comes back ok."""
     payloads = _payloads(tmp_path, 3)
@@ -73,7 +73,7 @@ def test_dask_task_of_a_lost_worker_is_run_again(tmp_path, cluster) -> None:  # 
 
 
 @pytest.mark.slow
-def test_dask_local_cluster_gives_the_pools_results(tmp_path, cluster) -> None:  # noqa: ANN001
+def test_dask_local_cluster_gives_the_pools_results(tmp_path, cluster) -> None:
     """The same spec on a Dask LocalCluster (two worker processes, started by the test) and on
     the local pool gives the same results.csv but for its timing columns, the same summary
     figure and byte-identical run logs."""

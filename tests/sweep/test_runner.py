@@ -19,7 +19,7 @@ KILL_TIMEOUT_S = 120.0  # s to wait for the first finished tasks of the killed s
 
 
 @pytest.mark.slow
-def test_local_sweep_table_has_a_row_per_task_with_its_status(tmp_path) -> None:  # noqa: ANN001
+def test_local_sweep_table_has_a_row_per_task_with_its_status(tmp_path) -> None:
     """Four tasks give four rows in task order with their parameters; the 500 N tasks diverged
     and are rows, not the sweep's end; numbers are flattened; timing columns come last; a
     second sweep into another folder gives the same table but for the timing columns."""
@@ -45,7 +45,7 @@ def test_local_sweep_table_has_a_row_per_task_with_its_status(tmp_path) -> None:
     )
 
 
-def _rows(out) -> dict[str, tuple[int, int]]:  # noqa: ANN001
+def _rows(out) -> dict[str, tuple[int, int]]:
     """Finished tasks' row files: id -> (inode, mtime in ns)."""
     found = {}
     for p in (out / "runs").glob("*/row.json"):
@@ -55,7 +55,7 @@ def _rows(out) -> dict[str, tuple[int, int]]:  # noqa: ANN001
 
 
 @pytest.mark.slow
-def test_killed_sweep_resumes_without_redoing_finished_tasks(tmp_path) -> None:  # noqa: ANN001
+def test_killed_sweep_resumes_without_redoing_finished_tasks(tmp_path) -> None:
     """A sweep killed (SIGKILL to it and its workers) after some tasks finished, run again,
     skips exactly those (their row files untouched), runs the rest, and gives the table of an
     uninterrupted sweep."""

@@ -10,7 +10,7 @@ from kinteach.sweep.spec import load_sweep_spec
 from kinteach.sweep.tasks import iter_tasks
 
 
-def test_grid_is_the_product_in_order(tmp_path) -> None:  # noqa: ANN001
+def test_grid_is_the_product_in_order(tmp_path) -> None:
     """A 2 x 3 grid makes 6 tasks, first key slowest, each with its values and a distinct id."""
     spec = load_sweep_spec(
         write_spec(tmp_path, '"teach.force.0.magnitude" = [5.0, 10.0]\nf-s = [10.0, 15.0, 20.0]')
@@ -27,7 +27,7 @@ def test_grid_is_the_product_in_order(tmp_path) -> None:  # noqa: ANN001
     assert tasks[3].options["f-s"] == 10.0 and tasks[3].teach == {"teach.force.0.magnitude": 10.0}
 
 
-def test_ids_depend_on_inputs_not_on_paths(tmp_path) -> None:  # noqa: ANN001
+def test_ids_depend_on_inputs_not_on_paths(tmp_path) -> None:
     """The same spec in two folders names its tasks the same; changing a file's content (the
     teach script) renames them."""
     (tmp_path / "a").mkdir()
@@ -45,7 +45,7 @@ def test_ids_depend_on_inputs_not_on_paths(tmp_path) -> None:  # noqa: ANN001
     assert set(changed).isdisjoint(ids[0])
 
 
-def test_random_draws_are_seeded_and_in_range(tmp_path) -> None:  # noqa: ANN001
+def test_random_draws_are_seeded_and_in_range(tmp_path) -> None:
     """[random] adds n draws per grid point, inside their bounds, the same for the same seed and
     different for another seed."""
     extra = ""
@@ -80,7 +80,7 @@ def test_random_draws_are_seeded_and_in_range(tmp_path) -> None:  # noqa: ANN001
         ("f-s = [10.0]", "", 'controller-config = "none.toml"', "base.controller-config"),
     ],
 )
-def test_bad_specs_name_the_key(tmp_path, grid, extra, base, key) -> None:  # noqa: ANN001
+def test_bad_specs_name_the_key(tmp_path, grid, extra, base, key) -> None:
     """Each mistake is an InputError that names the spec file and the offending key."""
     with pytest.raises(InputError) as e:
         load_sweep_spec(write_spec(tmp_path, grid, extra, base))

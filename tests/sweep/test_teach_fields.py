@@ -14,7 +14,7 @@ from kinteach.sweep.teach_fields import (
 )
 
 
-def test_teach_toml_round_trips(tmp_path) -> None:  # noqa: ANN001
+def test_teach_toml_round_trips(tmp_path) -> None:
     """The teach-script writer gives back the same document (strings, lists, inline tables)."""
     import tomllib
 

@@ -12,12 +12,12 @@ from kinteach.sweep.tasks import iter_tasks
 from kinteach.sweep.worker import execute
 
 
-def _payloads(tmp_path, grid: str, extra: str = "") -> list[dict]:  # noqa: ANN001
+def _payloads(tmp_path, grid: str, extra: str = "") -> list[dict]:
     spec = load_sweep_spec(write_spec(tmp_path, grid, extra))
     return [t.payload(str(tmp_path / "runs")) for t in iter_tasks(spec)]
 
 
-def test_ok_task_writes_its_log_summary_and_teach_script(tmp_path) -> None:  # noqa: ANN001
+def test_ok_task_writes_its_log_summary_and_teach_script(tmp_path) -> None:
     """An ok task leaves its run log (status ok), its summary and the teach script with the
     swept field set; the row's timing holds the wall-clock numbers and the summary none."""
     (payload,) = _payloads(tmp_path, '"teach.force.0.magnitude" = [7.5]', "refine = {eta = [0.5]}")
@@ -32,7 +32,7 @@ def test_ok_task_writes_its_log_summary_and_teach_script(tmp_path) -> None:  # n
     assert (d / "refined_eta_0.5.json").is_file()
 
 
-def test_diverging_and_bad_tasks_are_rows(tmp_path) -> None:  # noqa: ANN001
+def test_diverging_and_bad_tasks_are_rows(tmp_path) -> None:
     """A 500 N push diverges and a negative drawn magnitude is bad input: both come back as
     rows (``diverged`` with the run's summary, ``error`` with a cause naming the key), no
     exception."""

@@ -89,9 +89,9 @@ def test_profiles_by_hand() -> None:
 
 def test_profile_rejects_inconsistent_values() -> None:
     """A pulse without stop, stop before start, and a ramp longer than half the window fail."""
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="needs a stop time"):
         ForceProfile("pulse", 1.0, 0.0, None)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="must be after start"):
         ForceProfile("step", 1.0, 2.0, 1.0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="at most half"):
         ForceProfile("ramp", 1.0, 0.0, 1.0, ramp=0.6)
