@@ -28,41 +28,44 @@ References: [Saveriano2015] seed 000 (TTC, Sec. IV); [Lee2011] seed 001 (tube, S
 [Siciliano1991] recursive prioritized IK; [AlbuSchaeffer2003] double diagonalization.
 """
 
-from kinteach.control.damping import CachedDamping, double_diagonalization_damping
-from kinteach.control.orientation import (
-    orientation_error,
-    rotation_angle_axis,
-    rotation_exp,
-    rotation_log,
-)
-from kinteach.control.prioritized import (
-    TaskTerm,
-    nullspace_projector,
-    prioritized_step,
-    prioritized_velocity,
-)
-from kinteach.control.stiffness import (
-    FrameError,
-    TubeStiffness,
-    tube_potential,
-    tube_stiffness_matrix,
-    tube_terms,
-    tube_torque,
-)
-from kinteach.control.tasks import (
-    DEFINITIONS,
-    DEFINITIONS_NULLSPACE,
-    T_EE,
-    T_ELBOW,
-    T_IC,
-    definition_velocities,
-    definitions_for,
-    ee_task,
-    interaction_task,
-    position_task,
-)
-from kinteach.control.transition import TransitionRule
-from kinteach.control.ttc import TaskTransitionController, transition_gains
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from kinteach.control.damping import CachedDamping, double_diagonalization_damping
+    from kinteach.control.orientation import (
+        orientation_error,
+        rotation_angle_axis,
+        rotation_exp,
+        rotation_log,
+    )
+    from kinteach.control.prioritized import (
+        TaskTerm,
+        nullspace_projector,
+        prioritized_step,
+        prioritized_velocity,
+    )
+    from kinteach.control.stiffness import (
+        FrameError,
+        TubeStiffness,
+        tube_potential,
+        tube_stiffness_matrix,
+        tube_terms,
+        tube_torque,
+    )
+    from kinteach.control.tasks import (
+        DEFINITIONS,
+        DEFINITIONS_NULLSPACE,
+        T_EE,
+        T_ELBOW,
+        T_IC,
+        definition_velocities,
+        definitions_for,
+        ee_task,
+        interaction_task,
+        position_task,
+    )
+    from kinteach.control.transition import TransitionRule
+    from kinteach.control.ttc import TaskTransitionController, transition_gains
 
 __all__ = [
     "DEFINITIONS",
@@ -95,3 +98,49 @@ __all__ = [
     "tube_terms",
     "tube_torque",
 ]
+
+
+_MODULE_OF = {
+    "CachedDamping": "damping",
+    "DEFINITIONS": "tasks",
+    "DEFINITIONS_NULLSPACE": "tasks",
+    "FrameError": "stiffness",
+    "T_EE": "tasks",
+    "T_ELBOW": "tasks",
+    "T_IC": "tasks",
+    "TaskTerm": "prioritized",
+    "TaskTransitionController": "ttc",
+    "TransitionRule": "transition",
+    "TubeStiffness": "stiffness",
+    "definition_velocities": "tasks",
+    "definitions_for": "tasks",
+    "double_diagonalization_damping": "damping",
+    "ee_task": "tasks",
+    "interaction_task": "tasks",
+    "nullspace_projector": "prioritized",
+    "orientation_error": "orientation",
+    "position_task": "tasks",
+    "prioritized_step": "prioritized",
+    "prioritized_velocity": "prioritized",
+    "rotation_angle_axis": "orientation",
+    "rotation_exp": "orientation",
+    "rotation_log": "orientation",
+    "transition_gains": "ttc",
+    "tube_potential": "stiffness",
+    "tube_stiffness_matrix": "stiffness",
+    "tube_terms": "stiffness",
+    "tube_torque": "stiffness",
+}
+
+
+def __getattr__(name: str) -> object:
+    """The package's names, imported from their modules on first use: importing one module
+    of the package (``kinteach.control.reference`` for an impedance run) does not import the
+    others and the scipy parts they need (scipy.linalg, scipy.special: ~0.3 s;
+    docs/DEVELOPING.md, start-up)."""
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

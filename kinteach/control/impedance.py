@@ -99,12 +99,11 @@ class CartesianImpedanceController:
         self._p_d = reference.at(reference.t_start)[0]
         self._err = np.zeros(3)
         import pinocchio as pin
-        from scipy.linalg.lapack import dposv
 
         self._jacobian = pin.getFrameJacobian
         self._log3 = pin.log3
         self._LWA = pin.LOCAL_WORLD_ALIGNED
-        self._dposv = dposv
+        self._dposv = None  # scipy's LAPACK dposv, imported by the first numpy step
         self._kernel = None  # kinteach.native's impedance_tau, bound at reset when built
         self._pose_views = None  # (p (3,), R (3, 3)): views into data.oMf[frame_id]
         B = np.array(ctx.model.damping, dtype=float)  # (nv,) viscous joint damping [N m s/rad]
@@ -173,6 +172,10 @@ class CartesianImpedanceController:
         """The law in numpy (the reference for the C kernel; ~13 us for 7 DoF): the 6x6 SPD
         solve by LAPACK ``dposv``, the 6-vector wrench in Python floats, numpy only for the
         (6, nv) products."""
+        if self._dposv is None:  # scipy.linalg costs ~0.2 s of import: only this path needs it
+            from scipy.linalg.lapack import dposv
+
+            self._dposv = dposv
         data = self.ctx.data
         p_d, v_d, _a_d = self.reference.at(t)  # (3,) each
         oMf = data.oMf[self.frame_id]

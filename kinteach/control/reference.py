@@ -1,7 +1,8 @@
 """Twice-differentiable references from sampled trajectories, read at 1 kHz in O(1).
 
 A generated primitive trajectory (``t`` (T,), values (T, D)) becomes a cubic spline
-(``scipy.interpolate.CubicSpline``, C2: position, velocity and acceleration continuous inside),
+(``kinteach.spline.CubicSpline``: scipy's ``CubicSpline`` in numpy; C2: position, velocity and
+acceleration continuous inside),
 evaluated once on the control grid ``t[0] + k dt``; ``at(t)`` then indexes that table (~1 us)
 and falls back to the spline for a time off the grid. Before ``t[0]`` the reference holds the
 first sample, after ``t[-1]`` the last one, with zero velocity and acceleration.
@@ -17,9 +18,9 @@ Arrays returned by ``at`` are read-only views into the table: copy before modify
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from kinteach.errors import InputError
+from kinteach.spline import CubicSpline
 
 
 class SampledReference:

@@ -70,13 +70,11 @@ class MomentumObserver:
         self._M = np.zeros((nv, nv), order="F")  # M_k (nv, nv) of the previous step, upper valid
         self._qd_prev = None  # qd_k (nv,); None: no previous step
         self._c = None  # K_O dt (tau_k - nle_k) (nv,)
-        from scipy.linalg.blas import dsymv
-
         from kinteach import native
 
-        self._symv = dsymv  # y <- alpha A x + beta y from A's upper triangle (BLAS symv)
         k = native.kernels()  # the whole step in C (in place), or None: the numpy step
         self._kernel = None if k is None else k.observer_step
+        self._symv = None  # the numpy step's BLAS symv, imported by its first call
 
     def reset(self) -> None:
         """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
@@ -104,6 +102,10 @@ class MomentumObserver:
                    self.gain, self._a, self._Kdt, have)  # fmt: skip
             self._r = r
             return r
+        if self._symv is None:  # scipy.linalg costs ~0.2 s of import: only this path needs it
+            from scipy.linalg.blas import dsymv
+
+            self._symv = dsymv  # y <- alpha A x + beta y from A's upper triangle
         if self._qd_prev is not None:
             # (*): r <- (1 - K_O dt) r + K_O M_k (qd_k+1 - qd_k) - K_O dt (tau_k - nle_k)
             r = self._symv(self.gain, self._M, qd - self._qd_prev, self._a, self._r)  # (nv,)
