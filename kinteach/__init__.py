@@ -11,7 +11,43 @@ References
 [Lee2011] Lee, Ott: "Incremental kinesthetic teaching of motion primitives using the motion
     refinement tube" (seed 001).
 
-This module imports nothing heavy, so ``kinteach --help`` starts fast.
+The library's entry points (``kinteach.api``, the CLI's twin) are importable from here:
+``load_primitive``, ``save_primitive``, ``learn``, ``generate``, ``refine``, ``simulate_run``,
+``read_run_log``. This module imports nothing heavy (each name is imported on first use), so
+``import kinteach`` and ``kinteach --help`` start fast.
 """
 
+from typing import TYPE_CHECKING
+
 __version__ = "0.1.0"
+
+if TYPE_CHECKING:
+    from kinteach.api import (
+        generate,
+        learn,
+        load_primitive,
+        read_run_log,
+        refine,
+        save_primitive,
+        simulate_run,
+    )
+
+__all__ = [
+    "__version__",
+    "generate",
+    "learn",
+    "load_primitive",
+    "read_run_log",
+    "refine",
+    "save_primitive",
+    "simulate_run",
+]
+
+
+def __getattr__(name: str) -> object:
+    """The API's names, imported from ``kinteach.api`` on first use."""
+    if name in __all__:
+        from kinteach import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'kinteach' has no attribute {name!r}")

@@ -41,12 +41,12 @@ def generate(primitive, output, method, dt, epsilon, blend, force):
     Example:
       kinteach generate primitives/pick.json -o pick_traj.csv --method continuous
     """
+    from kinteach import api
     from kinteach.fileio import atomic_write
-    from kinteach.primitive import load_primitive
-    from kinteach.primitive.ops import generate_primitive, trajectory_csv
+    from kinteach.primitive.ops import trajectory_csv
 
-    prim = load_primitive(primitive)
-    traj = generate_primitive(prim, method=method, dt=dt, epsilon=epsilon, blend=blend)
+    prim = api.load_primitive(primitive)
+    traj = api.generate(prim, method=method, dt=dt, epsilon=epsilon, blend=blend)
     atomic_write(output, trajectory_csv(prim, traj), force=force)
     if output != "-":
         std = float((traj.var.max()) ** 0.5)

@@ -91,17 +91,16 @@ def learn(
     """
     from pathlib import Path
 
+    from kinteach import api
     from kinteach.demo.sources import read_sources
-    from kinteach.primitive import save_primitive
-    from kinteach.primitive.ops import learn_primitive
 
     cols = [c.strip() for c in columns.split(",")] if columns else None
     with incomplete_logs() as incomplete:
         data, frame = read_sources(demos, cols, frame=frame, topic=topic, robot=robot)
-    prim, report = learn_primitive(
+    prim, report = api.learn_with_report(
         data,
-        n_states=n_states,
-        n_gaussians=n_gaussians,
+        states=n_states,
+        gaussians=n_gaussians,
         seed=seed,
         name=name or (Path(output).stem if output != "-" else "primitive"),
         frame=frame,
@@ -109,7 +108,7 @@ def learn(
         time=time_mode,
         blend=blend,
     )
-    sha = save_primitive(prim, output, force=force)
+    sha = api.save_primitive(prim, output, force=force)
     fell = f", likelihood fell at iteration {report.fall_iteration}" if report.fell else ""
     summary = {
         "output": output,

@@ -80,15 +80,14 @@ def refine(primitive, demo, eta, output, window, dims, topic, link, robot, force
       kinteach refine primitives/pick.json demos/pick_new_goal/demo_00.csv --eta 0.5 \\
           --window 3:12 -o pick.r2b.json
     """
+    from kinteach import api
     from kinteach.demo.readers import read_demo
     from kinteach.fileio import check_output_path
-    from kinteach.primitive import load_primitive, save_primitive
-    from kinteach.primitive.ops import refine_primitive
 
     win = _parse_window(window)
     if output != "-":
         check_output_path(output, force=force)
-    prim = load_primitive(primitive)
+    prim = api.load_primitive(primitive)
     names = [d.strip() for d in dims.split(",") if d.strip()] if dims else None
     with incomplete_logs() as incomplete:
         if topic is None and robot is None:
@@ -98,7 +97,7 @@ def refine(primitive, demo, eta, output, window, dims, topic, link, robot, force
 
             frame = prim.frame if link is None else f"{prim.frame}={link}"
             (d,), _ = read_sources([demo], None, frame=frame, topic=topic, robot=robot)
-    new, report = refine_primitive(
+    new, report = api.refine_with_report(
         prim,
         d,
         eta=eta,
@@ -106,7 +105,7 @@ def refine(primitive, demo, eta, output, window, dims, topic, link, robot, force
         dims=names,
         on_warning=lambda message: say(f"warning: {message}"),
     )
-    sha = save_primitive(new, output, force=force)
+    sha = api.save_primitive(new, output, force=force)
     summary = {
         "output": output,
         "content_sha256": sha,
