@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -79,7 +80,17 @@ def test_shipped_dance_demo_is_reproduced_and_learnable(tmp_path: Path) -> None:
         cli, ["learn", str(out), "--states", "10", "--columns", cols, "-o", str(prim)]
     )
     assert res.exit_code == 0, res.output
-    assert prim.exists()
+    from kinteach.demo.readers import read_demo
+    from kinteach.primitive import load_primitive
+
+    learned = load_primitive(prim)
+    assert learned.model.n_states == 10 and learned.dims == tuple(cols.split(","))
+    X = read_demo(out, cols.split(",")).data  # (T, 3) the right hand's path, m
+    mu = learned.model.means[:, 0, 1:]  # (N, 3) the states' spatial means (M = 1; time first)
+    assert np.all((mu >= X.min(axis=0) - 1e-9) & (mu <= X.max(axis=0) + 1e-9))
+    # the states follow the hand along the motion: each mean is near the path it was learned from
+    dist = np.linalg.norm(X[None, :, :] - mu[:, None, :], axis=2).min(axis=1)  # (N,) m
+    assert dist.max() < 0.05
 
 
 def test_mcap_output_is_a_run_log_of_the_right_hand(tmp_path: Path) -> None:

@@ -69,6 +69,62 @@ def test_run_png_size_and_determinism(tmp_path, full_log):
     assert data == b.read_bytes()
 
 
+def _drawn(monkeypatch, log, out):
+    """The figure plot_run saves (captured on its way to the PNG file)."""
+    import kinteach.plot.run as plot_module
+
+    figs = []
+    save = plot_module.save_png
+
+    def keep(fig, path, *, force):
+        figs.append(fig)
+        save(fig, path, force=force)
+
+    monkeypatch.setattr(plot_module, "save_png", keep)
+    plot_run(log, out)
+    (fig,) = figs
+    return fig
+
+
+def _line(ax, label):
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    return np.asarray(line.get_xdata(), dtype=float), np.asarray(line.get_ydata(), dtype=float)
+
+
+def test_each_strip_draws_the_logged_series(tmp_path, full_log, monkeypatch):
+    """The strips' lines are the log's numbers: ee positions and references, the error norm
+    in mm, the applied force (20 N during the push, 0 outside), TTC's weight of T3 (1 during
+    the push) and the tube's deviation and radius in mm; the push is shaded in every strip."""
+    from kinteach.record import RunLog
+
+    fig = _drawn(monkeypatch, full_log, tmp_path / "p.png")
+    tracking, error, force, ttc, tube = fig.axes[:5]
+    t, pos, ref = RunLog.open(full_log).frame_trajectory("ee")
+    for k, axis in enumerate("xyz"):
+        np.testing.assert_array_equal(_line(tracking, axis)[1], pos[:, k])
+        np.testing.assert_array_equal(_line(tracking, f"{axis} ref")[1], ref[:, k])
+    np.testing.assert_allclose(
+        _line(error, "ee |error|")[1], 1e3 * np.linalg.norm(pos - ref, axis=1), rtol=1e-12
+    )
+    push = (t >= CONTACT[0]) & (t < CONTACT[1])
+    tf, fa = _line(force, "applied (ground truth)")
+    np.testing.assert_array_equal(tf, t)
+    np.testing.assert_allclose(fa, np.where(push, 20.0, 0.0), atol=1e-12)
+    np.testing.assert_array_equal(_line(ttc, "w3 (T3)")[1], push.astype(float))
+    np.testing.assert_allclose(_line(tube, "ee radius")[1], 1e3 * (0.03 - 0.003 * t), rtol=1e-9)
+    assert all(ax.patches or ax.collections for ax in (tracking, error, force, ttc, tube))
+
+
+def test_different_runs_give_different_pictures(tmp_path, full_log):
+    """The picture depends on the data (a blank or constant figure would not)."""
+    other = tmp_path / "o.mcap"
+    write_log(other, full=False)
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    plot_run(full_log, a)
+    plot_run(other, b)
+    assert a.read_bytes() != b.read_bytes()
+
+
 def test_frames_only_log_has_two_strips(tmp_path):
     """Without /wrench, /ttc and /tube only tracking and error are drawn."""
     log, out = tmp_path / "f.mcap", tmp_path / "f.png"

@@ -84,8 +84,15 @@ def test_free_motion_tracks_q_d(wave, tmp_path) -> None:  # noqa: ANN001
     for hand in ("r_hand", "l_hand"):
         assert tube[hand]["deviation_max_m"] < TRACK_TOL_M
     assert all(v["inside_share"] == 1.0 for v in tube.values())
-    series = RunLog.open(path).series("/tube")
-    assert len(series) > 0
+    log = RunLog.open(path)
+    for name, v in tube.items():  # /tube at the log rate (100 Hz), the summary over 1 kHz steps
+        s = log.series("/tube", frame=name)
+        assert s["t"].size >= 0.9 * 2.0 * 100, name  # the whole 2 s run
+        if "deviation_max_m" in v:
+            assert np.all(s["deviation_t"] <= s["radius_t"]), name  # inside, sample by sample
+            assert s["deviation_t"].max() <= v["deviation_max_m"] + 1e-12, name
+            assert s["deviation_t"].max() >= 0.5 * v["deviation_max_m"], name
+            assert s["radius_t"].min() >= v["radius_min_m"] - 1e-12, name
 
 
 def _run_logged(prim, duration, log):  # noqa: ANN001, ANN202
