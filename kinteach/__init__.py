@@ -19,7 +19,7 @@ The library's entry points (``kinteach.api``, the CLI's twin) are importable fro
 
 from typing import TYPE_CHECKING
 
-__version__ = "0.1.0"
+from kinteach.version import __version__
 
 if TYPE_CHECKING:
     from kinteach.api import (

@@ -19,9 +19,9 @@ if not os.environ.get("DISPLAY"):
 
 import click
 
-from kinteach import __version__
-from kinteach.cli.entry import caused_by_interrupt, install_handlers, interrupted_code
+from kinteach.cli.signals import caused_by_interrupt, install_handlers, interrupted_code
 from kinteach.errors import KinteachError
+from kinteach.version import __version__
 
 # command name -> "module:attribute"; modules are imported only when the command is used.
 COMMANDS: dict[str, tuple[str, str]] = {

@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach import __version__
 from kinteach.demo.types import Demo
 from kinteach.errors import InputError
 from kinteach.fileio import atomic_write, check_output_path
+from kinteach.version import __version__
 
 KINDS = ("pick", "p2p")
 COLUMNS = ("x", "y", "z")

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach import __version__
 from kinteach.demo.types import Demo
 from kinteach.errors import InputError
 from kinteach.fileio import sha256_file
@@ -25,6 +24,7 @@ from kinteach.hmm.incremental import RefineReport
 from kinteach.hmm.learn import FitReport
 from kinteach.primitive.io import primitive_to_doc
 from kinteach.primitive.types import Primitive
+from kinteach.version import __version__
 
 #: EM's relative tolerance on an aligned axis: there the model's parameters come from the
 #: segmentation EM finds (``kinteach.hmm.learn.joint_model``), which settles long before the

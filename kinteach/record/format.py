@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from kinteach import __version__
+from kinteach.version import __version__
 
 FORMAT = "kinteach.runlog"
 FORMAT_VERSION = "1.0"

@@ -30,7 +30,6 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from kinteach import __version__
 from kinteach.errors import DivergenceError, InputError
 from kinteach.fileio import atomic_output
 from kinteach.record.format import (
@@ -54,6 +53,7 @@ from kinteach.record.jsontext import (
     template_literal,
 )
 from kinteach.record.schemas import GENERIC, TOPIC_SCHEMAS, schema_bytes
+from kinteach.version import __version__
 
 CHUNK_SIZE = 256 << 10  # bytes of uncompressed messages per chunk (fixed: part of determinism;
 # small enough that closing a log compresses and indexes little: ~4 ms at close, not ~15)

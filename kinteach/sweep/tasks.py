@@ -71,7 +71,7 @@ def draw(axis: RandomAxis, seed: int, r: int, k: int) -> Any:
 
 def iter_tasks(spec: SweepSpec) -> Iterator[Task]:
     """The sweep's tasks in order (lazily; see the module docstring)."""
-    from kinteach import __version__
+    from kinteach.version import __version__
 
     keys = [k for k, _ in spec.grid]
     draws = range(max(1, spec.n_random))
