@@ -39,6 +39,8 @@ STRICT_ENV = "KINTEACH_STRICT_BUILD"
 
 def _extension_module(root: Path):
     spec = importlib.util.spec_from_file_location("_kinteach_ext", root / "kinteach/extension.py")
+    if spec is None or spec.loader is None:
+        raise RuntimeError(f"cannot load {root / 'kinteach/extension.py'}")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -93,7 +95,9 @@ def compile_kernels(root: Path, dest: Path) -> Path | None:
 
 
 try:
-    from hatchling.builders.hooks.plugin.interface import BuildHookInterface
+    from hatchling.builders.hooks.plugin.interface import (  # pyright: ignore[reportMissingImports]
+        BuildHookInterface,
+    )
 except ImportError:  # run by hand outside a build
     BuildHookInterface = object  # type: ignore[misc,assignment]
 

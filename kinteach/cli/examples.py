@@ -126,6 +126,8 @@ def command_helps() -> Iterator[tuple[str, str]]:
         yield name, cmd.help or ""
         if isinstance(cmd, click.Group):
             for sub in cmd.list_commands(ctx):
-                yield from walk(cmd.get_command(ctx, sub), f"{name} {sub}".strip())
+                sub_cmd = cmd.get_command(ctx, sub)
+                if sub_cmd is not None:
+                    yield from walk(sub_cmd, f"{name} {sub}".strip())
 
     yield from walk(cli, "")

@@ -44,6 +44,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
 class KinteachClickError(click.ClickException):
     """A KinteachError shown as one line with its exit code."""
 
+    exit_code: int  # the error's (click's class attribute is 1)
+
     def __init__(self, error: KinteachError) -> None:
         super().__init__(str(error).splitlines()[0] if str(error) else type(error).__name__)
         self.exit_code = error.exit_code

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Any
 
 import click
 
@@ -51,7 +52,8 @@ class _progress:  # noqa: N801 - used as a context manager function
     """A rich progress bar on a terminal (none when stderr is not one, or CI is set)."""
 
     def __init__(self, total: int) -> None:
-        self.total, self.bar = total, None
+        self.total = total
+        self.bar: Any = None  # a rich Progress while entered
 
     def __enter__(self):
         if not sys.stderr.isatty() or os.environ.get("CI"):
@@ -59,12 +61,12 @@ class _progress:  # noqa: N801 - used as a context manager function
         from rich.console import Console
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
-        self.bar = Progress(BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                            console=Console(stderr=True), transient=True)  # fmt: skip
-        self.bar.__enter__()
-        task = self.bar.add_task("sweep", total=self.total)
-        return lambda done, total: self.bar.update(task, completed=done)
+        bar = self.bar = Progress(BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                                  console=Console(stderr=True), transient=True)  # fmt: skip
+        bar.__enter__()
+        task = bar.add_task("sweep", total=self.total)
+        return lambda done, total: bar.update(task, completed=done)
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, *exc: Any) -> None:
         if self.bar is not None:
             self.bar.__exit__(*exc)

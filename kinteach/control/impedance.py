@@ -173,7 +173,7 @@ class CartesianImpedanceController:
         solve by LAPACK ``dposv``, the 6-vector wrench in Python floats, numpy only for the
         (6, nv) products."""
         if self._dposv is None:  # scipy.linalg costs ~0.2 s of import: only this path needs it
-            from scipy.linalg.lapack import dposv
+            from scipy.linalg.lapack import dposv  # pyright: ignore[reportAttributeAccessIssue]
 
             self._dposv = dposv
         data = self.ctx.data

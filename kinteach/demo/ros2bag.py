@@ -111,7 +111,7 @@ def read_ros2_bag(path: str | os.PathLike[str], topic: str, link: str | None = N
             else:
                 columns = ("x", "y", "z")
                 moved = False
-                chain = set(_chain(tf, link))
+                chain = set(_chain(tf, link or ""))  # link is set for TF topics (checked)
                 for ts in msg.transforms:
                     tf[ts.child_frame_id] = (ts.header.frame_id, _matrix(ts.transform))
                     moved |= ts.child_frame_id in chain or ts.child_frame_id == link

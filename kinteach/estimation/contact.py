@@ -201,7 +201,7 @@ def external_force(
     or a link/frame name whose parent joint is used) from ``tau_e = J_C^T f_e``, damped LS."""
     if isinstance(joint, str):
         joint = model.frames[model.getFrameId(joint)].parentJoint
-    J_C = point_jacobian(model, data, joint, np.asarray(point, dtype=float))
+    J_C = point_jacobian(model, data, int(joint), np.asarray(point, dtype=float))
     return force_from_torque(J_C, tau_e, damping)[0]
 
 
@@ -235,7 +235,7 @@ def resolve_contact(
     margin = TIE_REL * tol
     for c in range(i + 1, len(chain.joints)):
         pc, fc, rc, J_c = _candidate(model, data, chain, c, tau_e, damping, True)
-        if not _on_axes(J_c, chain, range(i + 1, c + 1)):
+        if J_c is None or not _on_axes(J_c, chain, range(i + 1, c + 1)):
             continue  # a force at pc would load the joints between: not a hidden contact
         if rc < best[0] - margin:  # ties (coinciding link ends) keep the proximal link
             best = (rc, c, pc, fc)

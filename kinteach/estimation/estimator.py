@@ -134,7 +134,9 @@ class ForceEstimator:
         """``step``'s contact resolution by the native resolver (fresh p, f: estimates are kept)."""
         p, f = np.empty(3), np.empty(3)  # (3,) [m], (3,) [N] world
         hc, hi = (-1, -1) if self._hint is None else self._hint
-        found = self._resolver.resolve(tau_e, hc, hi, p, f)  # (chain, index) or None
+        resolver = self._resolver
+        assert resolver is not None  # step calls this only once the resolver is built
+        found = resolver.resolve(tau_e, hc, hi, p, f)  # (chain, index) or None
         self._hint = found
         if found is None:
             return ForceEstimate(tau_e, None, None, _ZERO3, None)

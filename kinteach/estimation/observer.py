@@ -103,7 +103,7 @@ class MomentumObserver:
             self._r = r
             return r
         if self._symv is None:  # scipy.linalg costs ~0.2 s of import: only this path needs it
-            from scipy.linalg.blas import dsymv
+            from scipy.linalg.blas import dsymv  # pyright: ignore[reportAttributeAccessIssue]
 
             self._symv = dsymv  # y <- alpha A x + beta y from A's upper triangle
         if self._qd_prev is not None:

@@ -156,7 +156,7 @@ def state_sequence(model: HMM, dt: float) -> np.ndarray:
 
 def phase_model(model: HMM) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """tau_mu (N, M), tau_tau S (N, M), tau_s S (N, M, D): learned, or derived for old files."""
-    if model.phase_means is not None:
+    if model.phase_means is not None and model.phase_covariances is not None:
         mu, S = model.phase_means, model.phase_covariances
     else:
         mu, S = derived_phase(model.means, model.covariances)

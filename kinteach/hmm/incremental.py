@@ -347,7 +347,7 @@ def _phase_assembled(model: HMM, new: HMM, frozen: np.ndarray):
     if new.phase_means is None:
         return None, None
     pmu, pS = np.array(new.phase_means), np.array(new.phase_covariances)
-    if model.phase_means is not None:
+    if model.phase_means is not None and model.phase_covariances is not None:
         pmu[frozen], pS[frozen] = model.phase_means[frozen], model.phase_covariances[frozen]
     return pmu, pS
 

@@ -99,7 +99,7 @@ def refit_segments(
     mu, Sigma = model.state_gaussians()  # (N, 1+D), (N, 1+D, 1+D)
     bounds, r = segment_bounds(mu[:, 0], Sigma[:, 0, 0])  # (N + 1,), (N - 1,)
     half = np.sqrt(3.0 * Sigma[:, 0, 0])  # (N,)
-    if model.phase_means is not None:
+    if model.phase_means is not None and model.phase_covariances is not None:
         pmu, pS = model.phase_means[:, 0], model.phase_covariances[:, 0]
     else:
         pmu, pS = derived_phase(mu, Sigma)

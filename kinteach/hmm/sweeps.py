@@ -106,7 +106,9 @@ class BandSolver:
 
     def __init__(self, nPd: np.ndarray) -> None:
         """nPd: (N, L-1) the sub-diagonals, one row per state."""
-        from scipy.linalg.blas import dtbsv  # imported on first use: scipy.linalg is slow
+        # imported on first use (scipy.linalg is slow); scipy builds its BLAS wrappers at import,
+        # so the type checker cannot see them
+        from scipy.linalg.blas import dtbsv  # pyright: ignore[reportAttributeAccessIssue]
 
         N, Lm1 = nPd.shape
         band = np.empty((N, Lm1 + 1, 2))  # state j: the (2, L) band in column-major order

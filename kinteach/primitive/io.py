@@ -79,7 +79,7 @@ def primitive_to_doc(prim: Primitive) -> dict[str, Any]:
         "n_gaussians": int(m.n_gaussians),
         "blend": m.blend,
     }
-    if m.phase_means is not None:
+    if m.phase_means is not None and m.phase_covariances is not None:  # set together
         model["phase"] = {
             "means": _tolist(m.phase_means),
             "covariances": _tolist(m.phase_covariances),

@@ -241,7 +241,7 @@ def refine_primitive(
     elif window == "all" or window is None:
         win = None
     else:
-        t0, t1 = window  # type: ignore[misc]
+        t0, t1 = (float(v) for v in window)  # a (T0, T1) pair in s
         if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 < t1):
             raise InputError(f"--window must be T0:T1 with 0 <= T0 < T1, got {t0}:{t1}")
         win = (float(t0), float(t1))
@@ -253,10 +253,9 @@ def refine_primitive(
             f"{2 * prim.model.n_states}",
             path=demo.source,
         )
+    dim_mask = _dim_mask(prim, dims)
     try:
-        model, report = refine(
-            prim.model, t, X, eta=float(eta), window=win, dims=_dim_mask(prim, dims)
-        )
+        model, report = refine(prim.model, t, X, eta=float(eta), window=win, dims=dim_mask)
     except ValueError as e:
         raise InputError(f"cannot refine with this demonstration: {e}", path=demo.source) from None
     # a primitive made in memory has no hash yet: the one its file would have
@@ -271,9 +270,9 @@ def refine_primitive(
         "gaussians": prim.model.n_gaussians,
         "eta": float(eta),
         "window": list(win) if win is not None else None,
-        "updated_dims": list(prim.dims)
-        if dims is None
-        else [d for d, u in zip(prim.dims, _dim_mask(prim, dims), strict=True) if u],
+        "updated_dims": [
+            d for d, u in zip(prim.dims, dim_mask or [True] * len(prim.dims), strict=True) if u
+        ],  # fmt: skip
         "updated_states": [int(i) for i in report.updated_states],
         "split_states": [int(i) for i in report.split_states],
         "time": {**_time_record(prim), "warps": [warp]},

@@ -103,7 +103,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         self._tube_sids: dict[tuple, int] = {}  # (frame, has dev_r, has radius_r) -> id
         self._flat: dict[str, tuple] = {}  # topic -> (key, structure id, value count) of the last
         self._js: tuple[Any, tuple, int] | None = None  # (names object, lengths, id)
-        self._tf: tuple[Any, str, Any, tuple] | None = None  # (links object, parent, key)
+        self._tf: tuple[tuple[str, ...], str, tuple] | None = None  # (links, parent, key)
         init = {"metadata": dict(metadata), "urdf_text": urdf_text, "urdf_name": urdf_name}
         self._init_producer(target, force, json.dumps(init).encode("utf-8"))
 
@@ -115,8 +115,12 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         if self._pack is not None:
             lens = (_n1(q), _n1(qd), _n1(tau))
             js = self._js
-            same = js is not None and js[1] == lens and (js[0] is names or js[0] == tuple(names))
-            if same and self._put_parts(js[2], (float(t), q, qd, tau)):
+            if (
+                js is not None
+                and js[1] == lens
+                and (js[0] is names or js[0] == tuple(names))
+                and self._put_parts(js[2], (float(t), q, qd, tau))
+            ):
                 return
         vals = [float(t)]
         lens = (_extend(vals, q), _extend(vals, qd), _extend(vals, tau))

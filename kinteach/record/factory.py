@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Mapping
-from pathlib import Path
 from typing import BinaryIO
 
 from kinteach.record.writer import RunLogWriter
@@ -33,7 +32,7 @@ def background_wanted(target: object, background: bool | None = None) -> bool:
 
 
 def open_run_log(
-    target: str | Path | BinaryIO,
+    target: str | os.PathLike[str] | BinaryIO,
     *,
     force: bool = False,
     metadata: Mapping[str, str] | None = None,

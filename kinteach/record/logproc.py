@@ -91,7 +91,7 @@ def run(
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
         else:
-            if outcome == "<gone>":
+            if outcome == "<gone>" and replay.writer is not None:  # not None: see `gone`
                 replay.writer.close("interrupted")
             finish_file(out, tmp, path, force)
         ring.set_state(DONE)

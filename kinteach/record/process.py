@@ -30,7 +30,7 @@ def drop_temp(fd: int, tmp: str) -> None:
         os.unlink(tmp)
 
 
-def cleanup(ring: Ring, proc: subprocess.Popen | None) -> None:
+def cleanup(ring: Ring, proc: subprocess.Popen | ForkedProcess | None) -> None:
     """Finalizer: closing the doorbell tells the log process to finish (status interrupted)."""
     ring.close()
     if proc is not None and proc.poll() is None:
@@ -66,7 +66,7 @@ class ForkedProcess:
             pidfd = os.pidfd_open(self.pid)  # readable once the child has exited (Linux 5.3+)
         try:
             delay = 1e-4
-            while self.poll() is None:
+            while (code := self.poll()) is None:
                 left = end - time.monotonic()
                 if left <= 0:
                     raise subprocess.TimeoutExpired(f"log process {self.pid}", timeout)
@@ -78,7 +78,7 @@ class ForkedProcess:
         finally:
             if pidfd >= 0:
                 os.close(pidfd)
-        return self.returncode
+        return code
 
     def kill(self) -> None:
         if self.returncode is None:
@@ -112,7 +112,8 @@ def fork_log_process(fds: list[int], tmp: str, path: Path, force: bool) -> Forke
             lo = fd + 1
         os.closerange(lo, 1 << 20)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        code = logproc.run(*fds, tmp, str(path), force)
+        file_fd, ring_fd, bell_in, bell_out = fds
+        code = logproc.run(file_fd, ring_fd, bell_in, bell_out, tmp, str(path), force)
     except BaseException:
         code = 1
     finally:

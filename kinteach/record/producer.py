@@ -147,11 +147,13 @@ class RecordProducer:
                 return  # a short log may never need the log process (see close)
             self._start_process()
         self._buf = bytearray()
-        head0 = self._ring.head
+        ring = self._ring
+        assert ring is not None  # the log process runs: its ring exists
+        head0 = ring.head
         try:
-            self._ring.publish(data, self._alive)
+            ring.publish(data, self._alive)
         except BaseException:  # keep what was not committed, in order (Ctrl-C while waiting)
-            self._buf = data[self._ring.head - head0 :] + self._buf
+            self._buf = data[ring.head - head0 :] + self._buf
             raise
 
     def _sid(self, key: tuple) -> int | None:
@@ -235,7 +237,7 @@ class RecordProducer:
         if self.closed:
             return
         self.closed = True
-        self._buf = bytearray(wire.record(wire.ABORT, b"")) if self._proc is not None else b""
+        self._buf = bytearray(wire.record(wire.ABORT, b"") if self._proc is not None else b"")
         try:
             if self._proc is not None:
                 self._finish(timeout=JOIN_TIMEOUT_S)
@@ -264,8 +266,10 @@ class RecordProducer:
                 proc.wait()
         finally:
             self._finalizer.detach()
-            state = self._ring.state()
-            self._ring.close()
+            ring = self._ring
+            assert ring is not None  # the log process ran: its ring exists
+            state = ring.state()
+            ring.close()
         if state.state != DONE:
             with contextlib.suppress(OSError):
                 os.unlink(self._tmp)
@@ -293,7 +297,11 @@ class RecordProducer:
                 os.unlink(self._tmp)  # gone already after a successful replace
 
     def _raise_failure(self, state: RingState | None = None) -> None:
-        code, kind, message = self._ring.state() if state is None else state
+        if state is None:
+            if self._ring is None:
+                return
+            state = self._ring.state()
+        code, kind, message = state
         if code != FAILED:
             return
         if kind == FAIL_OS:

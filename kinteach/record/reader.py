@@ -8,8 +8,7 @@ import math
 import os
 import sys
 from collections.abc import Iterator
-from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -57,7 +56,7 @@ class RunLog:
 
     # ---- opening -----------------------------------------------------------------------------
     @classmethod
-    def open(cls, path: str | Path) -> RunLog:
+    def open(cls, path: str | os.PathLike[str]) -> RunLog:
         """Open ``path`` (``"-"``: stdin, at most ``MAX_STDIN_BYTES``), reading every record
         once with its CRCs checked and its sizes bounded (:mod:`kinteach.record.scan`).
 
@@ -97,7 +96,7 @@ class RunLog:
             )
         return log
 
-    def _stream(self) -> io.BufferedIOBase:
+    def _stream(self) -> BinaryIO:
         if self._data is not None:
             return io.BytesIO(self._data)
         return open(self.path, "rb")

@@ -24,9 +24,8 @@ import os
 import struct
 import sys
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from types import TracebackType
-from typing import Any, BinaryIO
+from typing import IO, Any, BinaryIO, cast
 
 import numpy as np
 
@@ -62,7 +61,7 @@ CHUNK_SIZE = 256 << 10  # bytes of uncompressed messages per chunk (fixed: part 
 class _CountingWriter:
     """Forwards writes and counts bytes, so ``tell()`` works on pipes (mcap's writer calls it)."""
 
-    def __init__(self, raw: BinaryIO) -> None:
+    def __init__(self, raw: IO[bytes]) -> None:
         self._raw = raw
         self._n = 0
 
@@ -102,7 +101,7 @@ class RunLogWriter:
 
     def __init__(
         self,
-        target: str | Path | BinaryIO,
+        target: str | os.PathLike[str] | BinaryIO,
         *,
         force: bool = False,
         metadata: Mapping[str, str] = {},
@@ -117,7 +116,8 @@ class RunLogWriter:
         else:
             stream = target
         self._out = _CountingWriter(stream)
-        self._mcap = Writer(self._out, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        out = cast(IO[bytes], self._out)  # duck-typed: mcap calls write, tell and flush
+        self._mcap = Writer(out, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
         self._mcap.start(profile="", library=f"kinteach {__version__}")
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
@@ -503,7 +503,7 @@ class RunLogWriter:
         self.closed = True
         try:
             if self._summary is not None or self._summary_json is not None:
-                data = self._summary_json or dumps(self._summary)
+                data = self._summary_json or dumps(self._summary or {})
                 self._mcap.add_attachment(0, self._end_ns, SUMMARY_NAME, "application/json", data)
             self._mcap.add_metadata(
                 META_STATUS, {"status": status, "end_time_ns": str(self._end_ns)}

@@ -82,7 +82,9 @@ def check_value(name: str, value: Any, where: str, path: Any) -> Any:
         if opt.choices:
             allowed = "one of " + ", ".join(opt.choices)
         raise InputError(f"{where}: must be {allowed}, got {value!r}", path=path)
-    return float(value) if opt.kind == "float" else value
+    if opt.kind == "float" and isinstance(value, int | float):  # checked above
+        return float(value)
+    return value
 
 
 def resolve_path(value: str, base_dir: Path) -> str:

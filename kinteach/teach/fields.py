@@ -12,7 +12,7 @@ import math
 import sys
 from collections.abc import Collection, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, NoReturn, overload
 
 from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
@@ -65,7 +65,7 @@ class Table:
         """The full key path of ``name`` (``force[0].magnitude``)."""
         return f"{self.where}.{name}" if self.where else name
 
-    def fail(self, key: str, message: str) -> None:
+    def fail(self, key: str, message: str) -> NoReturn:
         """Raise InputError for ``key`` (a key path longer than ``limits.EXCERPT_CHARS`` is
         cut, so a hostile key is never echoed whole)."""
         if len(key) > EXCERPT_CHARS:
@@ -95,6 +95,42 @@ class Table:
             self.fail(self.key(name), f"unknown value {_show(v)}; allowed: {allowed}")
         return v
 
+    @overload
+    def number(
+        self,
+        name: str,
+        default: float,
+        *,
+        lo: float = ...,
+        hi: float = ...,
+        unit: str = ...,
+        lo_open: bool = ...,
+        required: bool = ...,
+    ) -> float: ...
+    @overload
+    def number(
+        self,
+        name: str,
+        default: None = None,
+        *,
+        lo: float = ...,
+        hi: float = ...,
+        unit: str = ...,
+        lo_open: bool = ...,
+        required: Literal[True] = True,
+    ) -> float: ...
+    @overload
+    def number(
+        self,
+        name: str,
+        default: None = None,
+        *,
+        lo: float = ...,
+        hi: float = ...,
+        unit: str = ...,
+        lo_open: bool = ...,
+        required: bool,
+    ) -> float | None: ...
     def number(
         self,
         name: str,

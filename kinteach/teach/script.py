@@ -20,6 +20,7 @@ import math
 from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 from kinteach.limits import MAX_TEACH_ENTRIES, check_count
 from kinteach.teach.fields import Table, read_toml
@@ -245,7 +246,7 @@ def _guide(t: Table, frames: Collection[str] | None) -> GuideSpec:
         frame=frame,
         start=start,
         stop=stop,
-        target=target,
+        target=cast("tuple[float, float, float] | None", target),  # length 3, checked above
         offset=offset,  # type: ignore[arg-type]
         stiffness=K,
         damping=D,

@@ -155,6 +155,8 @@ class Teacher:
             if ref is None:
                 raise ValueError(f"guide[{i}] has an offset but frame {g.frame!r} has no ref_pos")
             o = g.offset  # (3,)
+            if o is None:  # the script reader makes each guide give a target or an offset
+                raise ValueError(f"guide[{i}] has neither a target nor an offset")
             x_d = (float(ref[0]) + o[0], float(ref[1]) + o[1], float(ref[2]) + o[2])
         E = self._firmness[i]
         s = 1.0 + E / g.max_force if g.max_force > 0 else 1.0
