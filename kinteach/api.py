@@ -113,17 +113,36 @@ def learn_with_report(
     )
 
 
-def learn(demos: Sequence[DemoLike], **options: Any) -> Primitive:
+def learn(
+    demos: Sequence[DemoLike],
+    *,
+    states: int = 7,
+    gaussians: int = 1,
+    columns: Sequence[str] | None = None,
+    frame: str = "ee",
+    name: str = "primitive",
+    units: Sequence[str] | None = None,
+    seed: int = 0,
+    time: str = "aligned",
+    blend: str = "smooth",
+) -> Primitive:
     """Batch-learn a left-to-right HMM primitive from ``demos`` (which share their columns).
 
     Args:
         demos: the demonstrations (module docstring).
-        **options: ``states`` N (7), ``gaussians`` M (1), ``columns`` (names of the array
-            columns), ``frame`` ("ee"), ``name``, ``units`` (m for x/y/z, rad otherwise),
-            ``seed`` (0), ``time`` ("aligned" by DTW, "scaled", "raw") and ``blend``
-            ("smooth" or "eq1"), as ``kinteach learn``'s options.
+        states, gaussians: HMM states N and Gaussians per state M.
+        columns: names of the array columns (files name their own).
+        frame: the robot frame the columns describe; name: the primitive's name.
+        units: one per column (default m for x/y/z, rad otherwise).
+        seed: seed of the initialisation.
+        time: "aligned" (demos aligned by DTW), "scaled" (to their median duration) or "raw".
+        blend: "smooth" (GMR weights) or "eq1" ([Lee2011] eq. 1 as printed).
     """
-    return learn_with_report(demos, **options)[0]
+    primitive, _report = learn_with_report(
+        demos, states=states, gaussians=gaussians, columns=columns, frame=frame, name=name,
+        units=units, seed=seed, time=time, blend=blend,
+    )  # fmt: skip
+    return primitive
 
 
 def generate(
@@ -165,17 +184,25 @@ def refine_with_report(
     return refine_primitive(primitive, d, eta=eta, window=window, dims=dims, on_warning=on_warning)
 
 
-def refine(primitive: Primitive, demo: DemoLike, *, eta: float, **options: Any) -> Primitive:
+def refine(
+    primitive: Primitive,
+    demo: DemoLike,
+    *,
+    eta: float,
+    window: tuple[float, float] | str | None = "auto",
+    dims: Sequence[str] | None = None,
+) -> Primitive:
     """One incremental refinement of ``primitive`` with ``demo`` ([Lee2011] Sec. IV): a new
     primitive (revision + 1), the input unchanged.
 
     Args:
         demo: a demonstration (module docstring); array columns are the primitive's dims.
         eta: forgetting factor in (0, 1) (weight of the new demo in the refined states).
-        **options: ``window`` ("auto": the touched span of the mask, (start, stop) in s, or
-            None: the whole demo) and ``dims`` (names of the dims to refine).
+        window: "auto" (the span where the mask says the teacher touched), (start, stop) in s,
+            or None (the whole demo).
+        dims: names of the dims (or frames) to refine; None: all.
     """
-    return refine_with_report(primitive, demo, eta=eta, **options)[0]
+    return refine_with_report(primitive, demo, eta=eta, window=window, dims=dims)[0]
 
 
 def simulate_run(

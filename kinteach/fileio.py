@@ -205,3 +205,22 @@ def sha256_file(path: str | os.PathLike[str]) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+class CountingWriter:
+    """Forwards writes and counts bytes, so ``tell()`` works on pipes (the MCAP writer calls it)."""
+
+    def __init__(self, raw: IO[bytes]) -> None:
+        self._raw = raw
+        self._n = 0
+
+    def write(self, data: bytes) -> int:
+        self._raw.write(data)
+        self._n += len(data)
+        return len(data)
+
+    def tell(self) -> int:
+        return self._n
+
+    def flush(self) -> None:
+        self._raw.flush()

@@ -6,9 +6,9 @@ the chunk size is fixed; attachments and metadata carry no wall-clock time. The 
 the same bytes. Non-finite numbers are written as ``null`` (JSON has no NaN) and read back as NaN.
 
 Speed: the topic methods build their JSON from string templates (the bytes ``dumps`` would give
-for the same payload, sorted keys and ``float.__repr__`` included; tests/record checks this), so
-a 100 Hz log of a 7-DoF run costs ~10 us per sample and topic instead of ~40 us through
-``json``; anything unusual (a key that is not a string, an odd type) takes the ``dumps`` path.
+for the same payload, sorted keys and ``float.__repr__`` included; tests/record checks this),
+several times cheaper than ``json``; anything unusual (a key that is not a string, an odd type)
+takes the ``dumps`` path.
 
 Memory stays flat: messages go into one chunk buffer (``CHUNK_SIZE`` bytes, uncompressed) that
 is compressed and written out when full; only the small per-chunk indexes stay in memory.
@@ -30,7 +30,7 @@ from typing import IO, Any, BinaryIO, cast
 import numpy as np
 
 from kinteach.errors import DivergenceError, InputError
-from kinteach.fileio import atomic_output
+from kinteach.fileio import CountingWriter, atomic_output
 from kinteach.record.format import (
     META_RUN,
     META_STATUS,
@@ -56,25 +56,6 @@ from kinteach.version import __version__
 
 CHUNK_SIZE = 256 << 10  # bytes of uncompressed messages per chunk (fixed: part of determinism;
 # small enough that closing a log compresses and indexes little: ~4 ms at close, not ~15)
-
-
-class _CountingWriter:
-    """Forwards writes and counts bytes, so ``tell()`` works on pipes (mcap's writer calls it)."""
-
-    def __init__(self, raw: IO[bytes]) -> None:
-        self._raw = raw
-        self._n = 0
-
-    def write(self, data: bytes) -> int:
-        self._raw.write(data)
-        self._n += len(data)
-        return len(data)
-
-    def tell(self) -> int:
-        return self._n
-
-    def flush(self) -> None:
-        self._raw.flush()
 
 
 class RunLogWriter:
@@ -115,7 +96,7 @@ class RunLogWriter:
             stream = self._stack.enter_context(atomic_output(target, force=force, mode="wb"))
         else:
             stream = target
-        self._out = _CountingWriter(stream)
+        self._out = CountingWriter(stream)
         out = cast(IO[bytes], self._out)  # duck-typed: mcap calls write, tell and flush
         self._mcap = Writer(out, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
         self._mcap.start(profile="", library=f"kinteach {__version__}")
