@@ -15,9 +15,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from kinteach.record.reader import RunLog
 
 from kinteach.errors import InputError
 from kinteach.plot.figure import STRIP, panel_figure, save_png, shade_intervals
@@ -26,20 +31,20 @@ AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")  # x, y, z
 MM_PER_M = 1000.0
 
 
-def _open(runlog: Any):
+def _open(runlog: RunLog | str | os.PathLike[str]) -> RunLog:
     from kinteach.record import RunLog
 
     return runlog if isinstance(runlog, RunLog) else RunLog.open(runlog)
 
 
-def _primary_frame(log: Any, names: list[str]) -> str:
+def _primary_frame(log: RunLog, names: list[str]) -> str:
     meta = log.metadata.get("frame")
     if meta in names:
         return meta
     return "ee" if "ee" in names else names[0]
 
 
-def _title(log: Any, frame: str) -> str:
+def _title(log: RunLog, frame: str) -> str:
     name = Path(log.path).name
     robot = log.metadata.get("robot", "?")
     ctrl = log.metadata.get("controller")
@@ -50,7 +55,9 @@ def _title(log: Any, frame: str) -> str:
     return ", ".join(parts)
 
 
-def plot_run(runlog: Any, out: str | os.PathLike[str], *, force: bool = False) -> None:
+def plot_run(
+    runlog: RunLog | str | os.PathLike[str], out: str | os.PathLike[str], *, force: bool = False
+) -> None:
     """Draw the run log ``runlog`` (a path or an open ``kinteach.record.RunLog``) to ``out``.
 
     Raises InputError if it is not a readable run log or logged no ``/frames``.
@@ -81,7 +88,7 @@ def plot_run(runlog: Any, out: str | os.PathLike[str], *, force: bool = False) -
         save_png(fig, out, force=force)
 
 
-def _tracking(ax: Any, log: Any, frame: str, names: list[str]) -> None:
+def _tracking(ax: Axes, log: RunLog, frame: str, names: list[str]) -> None:
     t, pos, ref = log.frame_trajectory(frame)  # (T,), (T, 3), (T, 3)
     for k, (axis, c) in enumerate(zip("xyz", AXIS_COLOURS, strict=True)):
         ax.plot(t, pos[:, k], "-", color=c, lw=1.3, label=f"{axis}")
@@ -91,7 +98,7 @@ def _tracking(ax: Any, log: Any, frame: str, names: list[str]) -> None:
     ax.set_title(f"{frame}: actual (solid) and reference (dashed)", fontsize=10)
 
 
-def _error(ax: Any, log: Any, frame: str, names: list[str]) -> None:
+def _error(ax: Axes, log: RunLog, frame: str, names: list[str]) -> None:
     drawn = False
     for name in [frame, *(n for n in names if n != frame)]:
         t, pos, ref = log.frame_trajectory(name)
@@ -115,7 +122,7 @@ def _error(ax: Any, log: Any, frame: str, names: list[str]) -> None:
     ax.set_title("tracking error pos - ref: per axis and norm", fontsize=10)
 
 
-def _force(ax: Any, log: Any, frame: str, names: list[str]) -> None:
+def _force(ax: Axes, log: RunLog, frame: str, names: list[str]) -> None:
     s = log.series("/wrench")
     if "applied_norm" in s:
         ax.plot(s["t"], s["applied_norm"], "k-", lw=1.3, label="applied (ground truth)")
@@ -125,7 +132,7 @@ def _force(ax: Any, log: Any, frame: str, names: list[str]) -> None:
     ax.set_title("external force: applied vs estimated", fontsize=10)
 
 
-def _ttc(ax: Any, log: Any, frame: str, names: list[str]) -> None:
+def _ttc(ax: Axes, log: RunLog, frame: str, names: list[str]) -> None:
     s = log.series("/ttc")
     W = np.atleast_2d(np.asarray(s["weights"], dtype=float))  # (T, l)
     if W.shape[0] != s["t"].shape[0]:
@@ -137,7 +144,7 @@ def _ttc(ax: Any, log: Any, frame: str, names: list[str]) -> None:
     ax.set_title("Task Transition Control: barycentric weights", fontsize=10)
 
 
-def _tube(ax: Any, log: Any, frame: str, names: list[str]) -> None:
+def _tube(ax: Axes, log: RunLog, frame: str, names: list[str]) -> None:
     _, msgs = log.messages("/tube")
     for i, name in enumerate(sorted({m["frame"] for m in msgs})):
         s = log.series("/tube", frame=name)

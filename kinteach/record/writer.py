@@ -25,9 +25,12 @@ import struct
 import sys
 from collections.abc import Mapping, Sequence
 from types import TracebackType
-from typing import IO, Any, BinaryIO, cast
+from typing import IO, TYPE_CHECKING, Any, BinaryIO, cast
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 from kinteach.errors import DivergenceError, InputError
 from kinteach.fileio import CountingWriter, atomic_output
@@ -169,7 +172,9 @@ class RunLogWriter:
         return lit
 
     # ---- topics ------------------------------------------------------------------------------
-    def joint_state(self, t: float, names: Sequence[str], q: Any, qd: Any, tau: Any) -> None:
+    def joint_state(
+        self, t: float, names: Sequence[str], q: ArrayLike, qd: ArrayLike, tau: ArrayLike
+    ) -> None:
         """``/joint_state``: q (nq,) rad|m, qd (nv,) per s, tau (nv,) commanded N m|N."""
         ns = time_ns(t)
         cached = self._joint_names
@@ -289,7 +294,9 @@ class RunLogWriter:
             parts.append(tmpl % (self._str(child), w, x, y, z, *map(json_number, p)))
         self._write_json("/tf", ns, ('{"transforms":[' + ",".join(parts) + "]}").encode())
 
-    def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
+    def transforms_xyzquat(
+        self, t: float, parent: str, links: Sequence[str], poses: ArrayLike
+    ) -> None:
         """``/tf`` as ``transforms``, from ``poses`` (n, 7) = ``x, y, z, qx, qy, qz, qw`` per link
         (Pinocchio's ``SE3ToXYZQUAT`` layout; m, unit quaternion) for the ``links`` (n,) names.
         The same message as ``transforms`` with the same values, in one array (the loop's path:
@@ -381,8 +388,8 @@ class RunLogWriter:
         t: float,
         *,
         applied: Sequence[Any],
-        tau_ext_est: Any,
-        f_est: Any,
+        tau_ext_est: ArrayLike | None,
+        f_est: ArrayLike | None,
         contact_link: str | None,
     ) -> None:
         """``/wrench``: applied forces (ground truth; dicts with frame, point (3,) m, force (3,)
