@@ -36,7 +36,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -47,6 +47,30 @@ from kinteach.record.producer import RecordProducer
 from kinteach.record.writer import RunLogWriter
 
 _D = wire.doubles(1)
+
+
+class JointStateShape(NamedTuple):
+    """The shape of the last ``/joint_state`` call: its names, value counts and structure."""
+
+    names: Sequence[str]  # the caller's object (a tuple of the names once they change)
+    lengths: tuple[int, int, int]  # values of q, qd, tau
+    sid: int  # structure id
+
+
+class FlatShape(NamedTuple):
+    """The shape of the last ``frames_flat``/``wrench_flat`` call of a topic."""
+
+    key: tuple  # its layout (frames) or structure key (wrench)
+    sid: int | None  # structure id, None: the synchronous path
+    n_values: int  # float values per call after t
+
+
+class TfShape(NamedTuple):
+    """The shape of the last ``/tf`` call."""
+
+    links: Sequence[str]
+    parent: str
+    key: tuple  # structure key
 
 
 def _extend(vals: list, x: Any) -> int:
@@ -101,9 +125,9 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         self._joint_names = None
         self._templates: dict[tuple, str] = {}
         self._tube_sids: dict[tuple, int] = {}  # (frame, has dev_r, has radius_r) -> id
-        self._flat: dict[str, tuple] = {}  # topic -> (key, structure id, value count) of the last
-        self._js: tuple[Any, tuple, int] | None = None  # (names object, lengths, id)
-        self._tf: tuple[tuple[str, ...], str, tuple] | None = None  # (links, parent, key)
+        self._flat: dict[str, FlatShape] = {}  # topic -> the shape of its last flat call
+        self._js: JointStateShape | None = None
+        self._tf: TfShape | None = None
         init = {"metadata": dict(metadata), "urdf_text": urdf_text, "urdf_name": urdf_name}
         self._init_producer(target, force, json.dumps(init).encode("utf-8"))
 
@@ -117,21 +141,21 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
             js = self._js
             if (
                 js is not None
-                and js[1] == lens
-                and (js[0] is names or js[0] == tuple(names))
-                and self._put_parts(js[2], (float(t), q, qd, tau))
+                and js.lengths == lens
+                and (js.names is names or js.names == tuple(names))
+                and self._put_parts(js.sid, (float(t), q, qd, tau))
             ):
                 return
         vals = [float(t)]
         lens = (_extend(vals, q), _extend(vals, qd), _extend(vals, tau))
-        js = self._js  # (names as a tuple, lengths, id): a list may change between calls
-        if js is None or js[1] != lens or (js[0] is not names and js[0] != tuple(names)):
+        js = self._js  # names kept as a tuple: a list may change between calls
+        if js is None or js.lengths != lens or (js.names is not names and js.names != tuple(names)):
             nt = tuple(names)
             sid = self._sid(("joint_state", nt, *lens)) if _strs(*nt) else None
             if sid is None:
                 return super().joint_state(t, names, q, qd, tau)
-            js = self._js = (nt, lens, sid)
-        if not self._put_sid(js[2], vals):
+            js = self._js = JointStateShape(nt, lens, sid)
+        if not self._put_sid(js.sid, vals):
             super().joint_state(t, names, q, qd, tau)
 
     def frames(self, t: float, poses: Mapping[str, tuple[Any, Any, Any, Any]]) -> None:
@@ -179,14 +203,14 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         sid = self._sid(("frames", tuple(layout)))
         return sid is not None and self._put_parts(sid, tuple(parts))
 
-    def _frames_structure(self, layout: tuple) -> tuple:
-        """(layout, structure id or None, value count) of a flat /frames layout, kept for the
-        next sample (the layout rarely changes)."""
+    def _frames_structure(self, layout: tuple) -> FlatShape:
+        """The shape of a flat /frames layout, kept for the next sample (the layout rarely
+        changes)."""
         last = self._flat.get("frames")
-        if last is None or last[0] != layout:
+        if last is None or last.key != layout:
             n = sum(e[1] + e[2] + max(e[3], 0) + max(e[4], 0) for e in layout)
             sid = self._sid(("frames", layout)) if _strs(*(e[0] for e in layout)) else None
-            last = self._flat["frames"] = (layout, sid, n)
+            last = self._flat["frames"] = FlatShape(layout, sid, n)
         return last
 
     def frames_flat(self, t: float, layout: tuple, vals: list[float]) -> None:
@@ -194,7 +218,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         if self.closed:
             raise ValueError("run log is closed")
         last = self._frames_structure(layout)
-        if last[1] is None or len(vals) != last[2] or not self._put_flat(last[1], t, vals):
+        if last.sid is None or len(vals) != last.n_values or not self._put_flat(last.sid, t, vals):
             super().frames_flat(t, layout, vals)
 
     def frames_views(
@@ -205,12 +229,12 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
             raise ValueError("run log is closed")
         last = self._frames_structure(layout)
         k = self._kernels
-        if last[1] is None or k is None:
+        if last.sid is None or k is None:
             return super().frames_views(t, layout, views, refs, ref_Rs)
-        n = k.pack_frames(self._buf, last[1], float(t), views, refs, ref_Rs)
-        if n != last[2] + 1:  # a layout that does not match the values: undo, say so
+        n = k.pack_frames(self._buf, last.sid, float(t), views, refs, ref_Rs)
+        if n != last.n_values + 1:  # a layout that does not match the values: undo, say so
             del self._buf[len(self._buf) - 8 * (n + 1) :]
-            raise ValueError(f"/frames layout holds {last[2]} values, got {n - 1}")
+            raise ValueError(f"/frames layout holds {last.n_values} values, got {n - 1}")
         if len(self._buf) >= self._flush_at:
             self._flush()
 
@@ -222,12 +246,12 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
             raise ValueError("run log is closed")
         key = ("wrench", items, n_tau, n_f, link)
         last = self._flat.get("wrench")
-        if last is None or last[0] != key:
+        if last is None or last.key != key:
             n = sum(e[2] + e[3] for e in items) + max(n_tau, 0) + max(n_f, 0)
             ok = _strs(*(e[0] for e in items)) and all(e[1] is None or _strs(e[1]) for e in items)
             ok = ok and all(e[2] >= 3 for e in items) and (link is None or _strs(link))
-            last = self._flat["wrench"] = (key, self._sid(key) if ok else None, n)
-        if last[1] is None or len(vals) != last[2] or not self._put_flat(last[1], t, vals):
+            last = self._flat["wrench"] = FlatShape(key, self._sid(key) if ok else None, n)
+        if last.sid is None or len(vals) != last.n_values or not self._put_flat(last.sid, t, vals):
             super().wrench_flat(t, items, vals, n_tau, n_f, link)
 
     def transforms_xyzquat(self, t: float, parent: str, links: Sequence[str], poses: Any) -> None:
@@ -236,14 +260,18 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
             raise ValueError(f"/tf poses must be ({len(links)}, 7), got {X.shape}")
         time_ns(t)
         tf = self._tf
-        if tf is None or tf[1] != parent or (tf[0] is not links and tf[0] != tuple(links)):
+        if (
+            tf is None
+            or tf.parent != parent
+            or (tf.links is not links and tf.links != tuple(links))
+        ):
             names = tuple(links)
             if not _strs(parent, *names):
                 return super().transforms_xyzquat(t, parent, links, poses)
-            tf = self._tf = (names, parent, ("tf", parent, names))
+            tf = self._tf = TfShape(names, parent, ("tf", parent, names))
         if self.closed:
             raise ValueError("run log is closed")
-        sid = self._sid(tf[2])
+        sid = self._sid(tf.key)
         if sid is None:
             return super().transforms_xyzquat(t, parent, links, poses)
         body = X.tobytes()
