@@ -60,7 +60,16 @@ HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK = 0x01, 0x02, 0x03, 0x04, 0x05, 
 ATTACHMENT, METADATA, DATA_END = 0x09, 0x0C, 0x0F
 _IN_CHUNK = (SCHEMA, CHANNEL, MESSAGE)
 _U32, _U64 = struct.Struct("<I"), struct.Struct("<Q")
-_PARSE_ERRORS = (struct.error, EOFError, ValueError, UnicodeDecodeError, IndexError, McapError)
+# OverflowError: a length field beyond the address space (a flipped high byte)
+_PARSE_ERRORS = (
+    struct.error,
+    EOFError,
+    ValueError,
+    OverflowError,
+    UnicodeDecodeError,
+    IndexError,
+    McapError,
+)
 
 
 @dataclass(slots=True)

@@ -80,6 +80,19 @@ def test_a_flipped_byte_inside_a_chunk_is_refused(log: Path) -> None:
     _refused(log, "corrupt run log", f"at byte {pos}")
 
 
+def test_a_chunk_length_beyond_the_address_space_is_refused(log: Path) -> None:
+    """A chunk whose records length reads as ~1.3e19 bytes (a flipped high byte; found by the
+    fuzz_full run as an OverflowError from mcap's reader): refused as an unreadable chunk."""
+    raw = bytearray(log.read_bytes())
+    pos, _n = _chunks(bytes(raw))[0]
+    head = pos + 9 + 8 + 8 + 8 + 4  # opcode, length, start/end time, size, CRC
+    (name_len,) = struct.unpack_from("<I", raw, head)
+    at = head + 4 + name_len  # the records' length field (uint64)
+    raw[at : at + 8] = struct.pack("<Q", 12733083521459948025)
+    log.write_bytes(bytes(raw))
+    _refused(log, "corrupt run log", "unreadable chunk")
+
+
 def test_garbled_chunk_crcs_are_refused(log: Path) -> None:
     """Every chunk CRC set to garbage: refused with 'chunk CRC mismatch'."""
     raw = bytearray(log.read_bytes())
