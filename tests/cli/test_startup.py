@@ -8,7 +8,10 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-SLOW = ("scipy.linalg", "scipy.interpolate", "scipy.optimize", "scipy.special")
+SLOW = ("scipy.interpolate", "scipy.optimize", "scipy.special")
+# the numpy laws (KINTEACH_NATIVE=0, no compiler) solve with scipy.linalg's LAPACK: the C
+# kernels do not need it
+SLOW_WITH_KERNELS = ("scipy.linalg",)
 
 
 def test_an_impedance_run_imports_no_slow_scipy_module(tmp_path: Path) -> None:
@@ -19,4 +22,7 @@ def test_an_impedance_run_imports_no_slow_scipy_module(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr[-2000:]
     imported = {line.rsplit("|", 1)[-1].strip() for line in res.stderr.splitlines() if "|" in line}
     assert "kinteach.control.impedance" in imported  # the run did import its controller
-    assert not imported & set(SLOW), sorted(imported & set(SLOW))
+    from kinteach import native
+
+    slow = set(SLOW) | (set(SLOW_WITH_KERNELS) if native.status() == "native" else set())
+    assert not imported & slow, sorted(imported & slow)
