@@ -19,9 +19,9 @@ if not os.environ.get("DISPLAY"):
 
 import click
 
-from kinteach import __version__
-from kinteach.cli.entry import caused_by_interrupt, install_handlers, interrupted_code
+from kinteach.cli.signals import caused_by_interrupt, install_handlers, interrupted_code
 from kinteach.errors import KinteachError
+from kinteach.version import __version__
 
 # command name -> "module:attribute"; modules are imported only when the command is used.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -44,11 +44,13 @@ COMMANDS: dict[str, tuple[str, str]] = {
 class KinteachClickError(click.ClickException):
     """A KinteachError shown as one line with its exit code."""
 
+    exit_code: int  # the error's (click's class attribute is 1)
+
     def __init__(self, error: KinteachError) -> None:
         super().__init__(str(error).splitlines()[0] if str(error) else type(error).__name__)
         self.exit_code = error.exit_code
 
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+    def show(self, file=None) -> None:
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
 
 
@@ -60,7 +62,7 @@ class OneLineUsageError(click.UsageError):
         message = " ".join(error.format_message().split())  # click's messages may wrap
         super().__init__(f"{message} (see {command} --help)", ctx=error.ctx)
 
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+    def show(self, file=None) -> None:
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
 
 
@@ -72,7 +74,7 @@ class StdoutError(click.ClickException):
     def __init__(self, error: OSError) -> None:
         super().__init__(f"cannot write to stdout: {error.strerror or error}")
 
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+    def show(self, file=None) -> None:
         click.echo(f"kinteach: error: {self.format_message()}", err=True)
         _silence_stdout()
 
@@ -136,7 +138,7 @@ class LazyGroup(click.Group):
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 
-    def invoke(self, ctx: click.Context):  # noqa: ANN201 - click's signature
+    def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except KinteachError as e:

@@ -293,7 +293,7 @@ def temporal_anchor(model: HMM, t: np.ndarray) -> np.ndarray:
 
 def _refit(
     model, t, X, eta, update, window, max_iter, tol, anchor=True
-) -> tuple[HMM, RefineReport]:  # noqa: E501
+) -> tuple[HMM, RefineReport]:
     """The weighted-EM refinement proper (also run with eta = 0 by the tests, to measure the
     drift that ``refine`` avoids)."""
     gen = generate(model, method="continuous", dt=model.dt)
@@ -347,7 +347,7 @@ def _phase_assembled(model: HMM, new: HMM, frozen: np.ndarray):
     if new.phase_means is None:
         return None, None
     pmu, pS = np.array(new.phase_means), np.array(new.phase_covariances)
-    if model.phase_means is not None:
+    if model.phase_means is not None and model.phase_covariances is not None:
         pmu[frozen], pS[frozen] = model.phase_means[frozen], model.phase_covariances[frozen]
     return pmu, pS
 

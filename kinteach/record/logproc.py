@@ -21,17 +21,21 @@ import os
 import signal
 import sys
 import time
+from typing import TYPE_CHECKING, BinaryIO
 
 from kinteach.errors import InputError
 from kinteach.fileio import commit_temp
 from kinteach.record.ring import DONE, FAIL_BUG, FAIL_INPUT, FAIL_OS, FAILED, Ring
 from kinteach.record.wire import Replayer
 
+if TYPE_CHECKING:
+    from kinteach.record.writer import RunLogWriter
+
 TERM_GRACE_S = 0.5  # after SIGTERM, how long a CLOSE from the producer is waited for
 IDLE_WAIT_S = 0.2  # longest sleep between two looks at the ring
 
 
-def make_writer(out, init: dict):  # noqa: ANN001, ANN201
+def make_writer(out: BinaryIO, init: dict) -> RunLogWriter:
     """The synchronous ``RunLogWriter`` of an INIT record, writing to the stream ``out``."""
     from kinteach.record.writer import RunLogWriter
 
@@ -40,11 +44,10 @@ def make_writer(out, init: dict):  # noqa: ANN001, ANN201
         metadata=init["metadata"],
         urdf_text=init["urdf_text"],
         urdf_name=init["urdf_name"],
-        background=False,
     )
 
 
-def finish_file(out, tmp: str, path: str, force: bool) -> None:  # noqa: ANN001
+def finish_file(out, tmp: str, path: str, force: bool) -> None:
     """Flush, fsync and close ``out`` (the temp file ``tmp``), then move it to ``path``."""
     out.flush()
     os.fsync(out.fileno())
@@ -88,13 +91,13 @@ def run(
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
         else:
-            if outcome == "<gone>":
+            if outcome == "<gone>" and replay.writer is not None:  # not None: see `gone`
                 replay.writer.close("interrupted")
             finish_file(out, tmp, path, force)
         ring.set_state(DONE)
         ring.ring()
         return 0
-    except BaseException as e:  # noqa: BLE001 - reported to the producer through the ring
+    except BaseException as e:
         with contextlib.suppress(OSError):
             out.close()
         with contextlib.suppress(OSError):

@@ -28,6 +28,7 @@ import mmap
 import os
 import platform
 import select
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +38,14 @@ CAPACITY = 4 << 20  # ring bytes: ~0.5 s of a justin19 log at 100 Hz (absorbs th
 RUNNING, DONE, FAILED = 0, 1, 2
 FAIL_OS, FAIL_INPUT, FAIL_BUG = 1, 2, 3
 _TSO_MACHINES = ("x86_64", "amd64", "i386", "i686", "x86")
+
+
+class RingState(NamedTuple):
+    """The consumer's state as the status area holds it."""
+
+    state: int  # RUNNING, DONE or FAILED
+    kind: int  # FAIL_OS, FAIL_INPUT or FAIL_BUG when FAILED, else 0
+    message: str  # the failure's message (UTF-8), "" when none
 
 
 def usable() -> bool:
@@ -52,9 +61,8 @@ def create_backing(capacity: int = CAPACITY) -> int:
     else:  # pragma: no cover - macOS & co: an unlinked temporary file
         import tempfile
 
-        f = tempfile.TemporaryFile()
-        fd = os.dup(f.fileno())
-        f.close()
+        with tempfile.TemporaryFile() as f:
+            fd = os.dup(f.fileno())
     os.ftruncate(fd, size)
     return fd
 
@@ -87,7 +95,7 @@ class Ring:
         return int(self._ctr[1])
 
     # ---- producer --------------------------------------------------------------------------
-    def publish(self, data: bytes | bytearray, alive=None) -> None:  # noqa: ANN001
+    def publish(self, data: bytes | bytearray, alive=None) -> None:
         """Append ``data`` (committed in pieces of at most half the ring), waiting for space
         while the consumer lags (back-pressure). ``alive()`` is called while waiting and may
         raise (a dead consumer)."""
@@ -134,10 +142,11 @@ class Ring:
         self._st[1], self._st[2] = kind, len(raw)
         self._st[0] = state
 
-    def state(self) -> tuple[int, int, str]:
-        """(state, failure kind, message)."""
+    def state(self) -> RingState:
+        """The consumer's state, failure kind and message."""
         n = int(self._st[2])
-        return int(self._st[0]), int(self._st[1]), self._mm[MESSAGE_AT : MESSAGE_AT + n].decode()
+        message = self._mm[MESSAGE_AT : MESSAGE_AT + n].decode()
+        return RingState(int(self._st[0]), int(self._st[1]), message)
 
     # ---- doorbells ----------------------------------------------------------------------------
     def ring(self) -> None:
@@ -150,9 +159,8 @@ class Ring:
         if self.peer_gone:
             return
         r, _, _ = select.select([self.bell_in], [], [], timeout)
-        if r:
-            if not os.read(self.bell_in, 65536):
-                self.peer_gone = True
+        if r and not os.read(self.bell_in, 65536):
+            self.peer_gone = True
 
     def close(self) -> None:
         """Unmap and close the doorbells (idempotent)."""

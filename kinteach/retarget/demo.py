@@ -46,7 +46,7 @@ def default_frames(robot: Robot, res: Retargeted) -> dict[str, str]:
 
     if all(f in robot.frames for f in JUSTIN_FRAMES):
         return dict(JUSTIN_FRAMES)
-    return {f: "pose" for f in res.mapping.frames}
+    return dict.fromkeys(res.mapping.frames, "pose")
 
 
 def _base_rotvec(quat: np.ndarray) -> np.ndarray:
@@ -100,13 +100,13 @@ def write_run_log(
     frames: Sequence[str],
     *,
     force: bool,
-    metadata: Mapping[str, str] = {},  # noqa: B006 - read only
+    metadata: Mapping[str, str] = {},
     summary: Mapping[str, object] | None = None,
 ) -> None:
     """Write the retargeted motion as a kinteach run log (module docstring)."""
     import mujoco
 
-    from kinteach.record import RunLogWriter
+    from kinteach.record import open_run_log
     from kinteach.retarget.model import build_floating_model
 
     fm = build_floating_model(robot, {}, 0.0)
@@ -125,7 +125,7 @@ def write_run_log(
         return data.site_xpos[sid].copy(), quat.copy()
 
     zeros = np.zeros(len(res.joint_names))
-    with RunLogWriter(path, force=force, metadata=meta, urdf_text=robot.urdf_text) as log:
+    with open_run_log(path, force=force, metadata=meta, urdf_text=robot.urdf_text) as log:
         for k, tk in enumerate(res.t):
             fm.set_joints(data, res.q[k], np.zeros(3), ident)
             log.joint_state(tk, res.joint_names, res.q[k], res.qd[k], zeros)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -32,7 +33,7 @@ def _markers(tmp_path: Path) -> Path:
         (lambda s: s.replace("\n0.0500,", "\n,", 1), "empty cell"),
     ],
 )
-def test_bad_marker_files_exit_2_with_one_line(tmp_path: Path, edit, needle: str) -> None:  # noqa: ANN001
+def test_bad_marker_files_exit_2_with_one_line(tmp_path: Path, edit, needle: str) -> None:
     """Missing markers, non-increasing t and gaps: exit 2, one line naming the file, no output."""
     p = _markers(tmp_path)
     p.write_text(edit(p.read_text()))
@@ -80,10 +81,18 @@ def test_shipped_dance_demo_is_reproduced_and_learnable(tmp_path: Path) -> None:
         cli, ["learn", str(out), "--states", "10", "--columns", cols, "-o", str(prim)]
     )
     assert res.exit_code == 0, res.output
+    from kinteach.demo.readers import read_demo
     from kinteach.primitive import load_primitive
 
-    p = load_primitive(prim)
-    assert p.frame == "r_hand" and tuple(p.dims) == tuple(cols.split(","))
+    learned = load_primitive(prim)
+    assert learned.frame == "r_hand"
+    assert learned.model.n_states == 10 and learned.dims == tuple(cols.split(","))
+    X = read_demo(out, cols.split(",")).data  # (T, 3) the right hand's path, m
+    mu = learned.model.means[:, 0, 1:]  # (N, 3) the states' spatial means (M = 1; time first)
+    assert np.all((mu >= X.min(axis=0) - 1e-9) & (mu <= X.max(axis=0) + 1e-9))
+    # the states follow the hand along the motion: each mean is near the path it was learned from
+    dist = np.linalg.norm(X[None, :, :] - mu[:, None, :], axis=2).min(axis=1)  # (N,) m
+    assert dist.max() < 0.05
 
 
 def test_mcap_output_is_a_run_log_of_the_right_hand(tmp_path: Path) -> None:

@@ -22,7 +22,7 @@ from mcap.data_stream import RecordBuilder
 from mcap.records import Chunk
 
 from kinteach.errors import InputError
-from kinteach.record import RunLog, RunLogWriter
+from kinteach.record import RunLog, open_run_log
 from kinteach.record.scan import MAX_CHUNK_BYTES
 
 REFUSE_S = 1.0  # the issue's bound on a refusal's wall time
@@ -32,7 +32,7 @@ CHUNK = 0x06
 
 def _log(path: Path, n: int = 600) -> Path:
     t = np.arange(n) * 0.01
-    with RunLogWriter(path, metadata={"robot": "lwr4", "frame": "ee"}) as w:
+    with open_run_log(path, metadata={"robot": "lwr4", "frame": "ee"}) as w:
         for ti in t:
             x = (0.4 + 0.1 * ti, 0.0, 0.5)
             w.frames(float(ti), {"ee": (x, (1.0, 0.0, 0.0, 0.0), x, (1.0, 0.0, 0.0, 0.0))})
@@ -55,7 +55,7 @@ def _chunks(raw: bytes) -> list[tuple[int, int]]:
     return [(pos, n) for op, pos, n in _records(raw) if op == CHUNK]
 
 
-@pytest.fixture()
+@pytest.fixture
 def log(tmp_path: Path) -> Path:
     return _log(tmp_path / "run.mcap")
 
@@ -78,6 +78,19 @@ def test_a_flipped_byte_inside_a_chunk_is_refused(log: Path) -> None:
     raw[pos + n - 100] ^= 0x04
     log.write_bytes(bytes(raw))
     _refused(log, "corrupt run log", f"at byte {pos}")
+
+
+def test_a_chunk_length_beyond_the_address_space_is_refused(log: Path) -> None:
+    """A chunk whose records length reads as ~1.3e19 bytes (a flipped high byte; found by the
+    fuzz_full run as an OverflowError from mcap's reader): refused as an unreadable chunk."""
+    raw = bytearray(log.read_bytes())
+    pos, _n = _chunks(bytes(raw))[0]
+    head = pos + 9 + 8 + 8 + 8 + 4  # opcode, length, start/end time, size, CRC
+    (name_len,) = struct.unpack_from("<I", raw, head)
+    at = head + 4 + name_len  # the records' length field (uint64)
+    raw[at : at + 8] = struct.pack("<Q", 12733083521459948025)
+    log.write_bytes(bytes(raw))
+    _refused(log, "corrupt run log", "unreadable chunk")
 
 
 def test_garbled_chunk_crcs_are_refused(log: Path) -> None:
@@ -127,7 +140,7 @@ def _bomb(size: int, claim: int | None = None) -> Chunk:
         ("inflating past its claim", lambda: _bomb(4 << 20, claim=1000), "claims 1000"),
     ],
 )
-def test_decompression_bombs_are_refused(log: Path, what: str, chunk, words: str) -> None:  # noqa: ANN001
+def test_decompression_bombs_are_refused(log: Path, what: str, chunk, words: str) -> None:
     """A chunk that claims or yields more than the caps allow is refused before it is
     inflated (or as soon as it passes its claim), with a CRC that matches its bytes."""
     log.write_bytes(_with_chunk(log.read_bytes(), chunk()))
