@@ -18,9 +18,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sim"))
 
-import test_named_runs as T  # noqa: E402
+import test_named_runs as T
 
-from kinteach.robot import load_robot  # noqa: E402
+from kinteach.robot import load_robot
 
 
 def row(name: str, push: Path) -> str:

@@ -66,7 +66,7 @@ ROOT = Path(__file__).resolve().parent.parent
 FRAME = {"lwr4": "ee", "justin19": "r_hand"}
 
 
-def line_primitive(robot_name: str):  # noqa: ANN201
+def line_primitive(robot_name: str):
     """A 4-state primitive learned from 3 min-jerk lines (1 s, 8 cm) at the frame's home."""
     import pinocchio as pin
 
@@ -104,7 +104,7 @@ def push_script(frame: str, tmp: Path) -> Path:
     return p
 
 
-def guide_script(frame: str, tmp: Path, seconds: float, target) -> Path:  # noqa: ANN001
+def guide_script(frame: str, tmp: Path, seconds: float, target) -> Path:
     """A guiding hand (a spring, as ``teach/new_goal.toml``) pulling the frame 6 cm aside
     from 0.5 s to 80 % of the run: forces that change every step and hover around TTC's
     thresholds (transitions, two or three definitions active)."""
@@ -119,7 +119,7 @@ def guide_script(frame: str, tmp: Path, seconds: float, target) -> Path:  # noqa
     return p
 
 
-def config(robot: str, prim, script: Path, seconds: float, controller: str = "impedance"):  # noqa: ANN001, ANN201
+def config(robot: str, prim, script: Path, seconds: float, controller: str = "impedance"):
     from kinteach.sim.config import RunConfig
 
     return RunConfig(robot, prim, controller=controller, teach_script=script, duration=seconds)
@@ -138,7 +138,7 @@ def cases(robots: str, controllers: str) -> list[tuple[str, str]]:
     return out
 
 
-def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
+def bare_loop(setup) -> tuple[float, float]:
     """(wall s, cpu s) of the stripped loop over the setup's steps."""
     import mujoco
     import pinocchio as pin
@@ -163,7 +163,7 @@ def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
     return time.perf_counter() - w0, time.process_time() - c0
 
 
-def full(setup, log_path: Path | None, background: bool | None = None) -> tuple[float, float]:  # noqa: ANN001
+def full(setup, log_path: Path | None, background: bool | None = None) -> tuple[float, float]:
     """(wall s, cpu s) of ``simulate``, writing the log as ``kinteach run`` does (a log process,
     ``BackgroundRunLogWriter``; ``background=False``: the synchronous writer). Wall time runs
     until the log is closed and in place; CPU time is this process's only."""
@@ -187,7 +187,7 @@ def full(setup, log_path: Path | None, background: bool | None = None) -> tuple[
 
 def peak_memory(
     robot: str, prim, script: Path, seconds: float, tmp: Path, controller: str
-) -> tuple[float, float]:  # noqa: ANN001
+) -> tuple[float, float]:
     """(tracemalloc peak [MiB] of a logged run in this process, setup excluded; the log
     process's largest private memory [MiB] (Private_Clean + Private_Dirty of
     /proc/PID/smaps_rollup, sampled every 50 ms while it runs; a forked log process shares the
@@ -236,7 +236,7 @@ def peak_memory(
     return peak / 2**20, hwm[0]
 
 
-def parts(setup) -> dict[str, float]:  # noqa: ANN001
+def parts(setup) -> dict[str, float]:
     """Per-call CPU cost [us] of each component, in isolation, at the setup's current state
     (call after a run: ``pin_data`` then holds its last step)."""
     import mujoco

@@ -27,19 +27,19 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-import timeit  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def hold_primitive():  # noqa: ANN201
+def hold_primitive():
     """The hold primitive of the tube tests (all of [Lee2011] VI's frames)."""
     sys.path.insert(0, str(ROOT / "tests" / "sim"))
     from test_tube_run import motion_primitive
@@ -47,7 +47,7 @@ def hold_primitive():  # noqa: ANN201
     return motion_primitive(duration=1.0, amplitude=1e-3, states=2)
 
 
-def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
+def bare_loop(setup) -> tuple[float, float]:
     """(wall s, cpu s) of the stripped loop over the setup's steps."""
     import mujoco
     import pinocchio as pin
@@ -68,7 +68,7 @@ def bare_loop(setup) -> tuple[float, float]:  # noqa: ANN001
     return time.perf_counter() - w0, time.process_time() - c0
 
 
-def tube_run(cfg, log_path: Path | None) -> tuple[float, float, object]:  # noqa: ANN001
+def tube_run(cfg, log_path: Path | None) -> tuple[float, float, object]:
     """(wall s, cpu s, setup) of ``simulate`` (prepare excluded)."""
     from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
@@ -85,7 +85,7 @@ def tube_run(cfg, log_path: Path | None) -> tuple[float, float, object]:  # noqa
     return time.perf_counter() - w0, time.process_time() - c0, setup
 
 
-def per_call_us(f, number: int = 1000, batches: int = 7) -> float:  # noqa: ANN001
+def per_call_us(f, number: int = 1000, batches: int = 7) -> float:
     """Best-of-``batches`` process-CPU microseconds per call of ``f()``."""
     f()
     best = np.inf
@@ -97,7 +97,7 @@ def per_call_us(f, number: int = 1000, batches: int = 7) -> float:  # noqa: ANN0
     return best / number * 1e6
 
 
-def parts(setup) -> None:  # noqa: ANN001
+def parts(setup) -> None:
     """Print the per-call costs of ``--parts`` (module docstring)."""
     import pinocchio as pin
 

@@ -33,7 +33,7 @@ def _package_dirs(pairs: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
-def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str | None, str]]:  # noqa: ANN001
+def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str | None, str]]:
     """``[(frame or None = the primitive's, path)]`` of the demo CSVs asked for, checked."""
     outs: list[tuple[str | None, str]] = []
     if demo_out is not None:
@@ -63,7 +63,7 @@ def _progress_wanted() -> bool:
     return sys.stderr.isatty() and not os.environ.get("CI")
 
 
-def _one_line(result, output: str) -> str:  # noqa: ANN001
+def _one_line(result, output: str) -> str:
     s = result.summary
     errs = "; ".join(
         f"{n} error max {v['error_max_m'] * 1e3:.2f} mm rms {v['error_rms_m'] * 1e3:.2f} mm"
@@ -267,7 +267,7 @@ def run(
     frame_demo_pairs,
     force,
     as_json,
-):  # noqa: ANN001, ANN201
+):
     """Run PRIMITIVE on a simulated robot (MuJoCo + Pinocchio, 1 kHz) and log it to MCAP.
 
     The robot starts at rest at the primitive's start (IK from its home configuration, frame
@@ -383,7 +383,7 @@ def _flag_message(text: str) -> str:
     )
 
 
-def _simulate_with_progress(simulate, setup, log):  # noqa: ANN001, ANN202
+def _simulate_with_progress(simulate, setup, log):
     if not _progress_wanted() or setup.duration < 2.0:
         return simulate(setup, log)
     from rich.console import Console

@@ -22,7 +22,7 @@ workspace border; 1 mm separates the two with room."""
 
 
 def check_reachable(
-    model,  # noqa: ANN001 - pin.Model
+    model,
     frame_id: int,
     t: np.ndarray,
     positions: np.ndarray,

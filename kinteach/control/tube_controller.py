@@ -389,7 +389,7 @@ class _Frame:
                  "over", "p_d", "R_d", "R_d9", "R_view", "radius_r", "radius_t", "row", "t_view",
                  "theta")  # fmt: skip
 
-    def __init__(self, name, fid, row, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:  # noqa: ANN001
+    def __init__(self, name, fid, row, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:
         self.name, self.fid, self.row = name, fid, row
         self.gains_t, self.gains_r = gains_t, gains_r  # (k0, kl, Fmax) or None
         self.p_d, self.R_d = p_d, R_d  # (K+1, 3) lists, (K+1, 3, 3) array

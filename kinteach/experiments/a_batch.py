@@ -37,7 +37,7 @@ METHOD = "duration"  # [Saveriano2015] III-A's generation, as the paper
 ENVELOPE_MARGIN_M = 0.005  # excursion allowed outside the demos' time-aligned envelope
 
 
-def _held(demos, t: np.ndarray) -> np.ndarray:  # noqa: ANN001
+def _held(demos, t: np.ndarray) -> np.ndarray:
     """(E, T, D) demos on the grid ``t``, each held at its last sample after it ends."""
     return np.stack(
         [
@@ -49,7 +49,7 @@ def _held(demos, t: np.ndarray) -> np.ndarray:  # noqa: ANN001
     )
 
 
-def _measures(prim, tr, demos) -> tuple[float, float, float, float, float]:  # noqa: ANN001
+def _measures(prim, tr, demos) -> tuple[float, float, float, float, float]:
     """(goal error, envelope excursion, generated max std, demo goal spread, demo std), m."""
     goals = np.array([d.data[-1] for d in demos])  # (E, 3)
     centre = goals.mean(axis=0)
@@ -90,23 +90,55 @@ def run(out_dir: Path, *, short: bool) -> Report:
     drops = int(np.sum(np.diff(objective) < -1e-9 * np.abs(objective[1:]))) if objective.size else 0
 
     claims = (
-        claim("goal_within_spread", "the generated goal lies within the demos' goal spread "
-              f"(+{GOAL_MARGIN_M * 1e3:g} mm)", "reaches the demonstrated goal p", goal_err,
-              "m", below=spread + GOAL_MARGIN_M, control=(off, c_goal)),
-        claim("mean_inside_envelope", "the generated mean stays inside the demos' time-aligned "
-              f"envelope (+{ENVELOPE_MARGIN_M * 1e3:g} mm)", "red line among the demos (Fig. 2)",
-              exc, "m", below=ENVELOPE_MARGIN_M, control=(off, c_exc)),
-        claim("generated_std_max", "the generated maximum conditional std is no larger than "
-              "the demos' own across-demo std (raw time)", "not given (Fig. 2 ellipses)",
-              std_gen, "m", below=std_demo + 1e-12, control=(off, c_std)),
-        claim("duration_goal_within_spread", "seed 000's duration method: the generated goal "
-              f"lies within the demos' goal spread (+{GOAL_MARGIN_M * 1e3:g} mm)",
-              "reaches the demonstrated goal p", d_goal, "m", below=spread + GOAL_MARGIN_M,
-              control=(off, cd_goal)),
-        claim("duration_std_max", "seed 000's duration method: the generated maximum "
-              "conditional std is no larger than the demos' across-demo std",
-              "not given (Fig. 2 ellipses)", d_std, "m", below=std_demo + 1e-12,
-              control=(off, cd_std)),
+        claim(
+            "goal_within_spread",
+            f"the generated goal lies within the demos' goal spread (+{GOAL_MARGIN_M * 1e3:g} mm)",
+            "reaches the demonstrated goal p",
+            goal_err,
+            "m",
+            below=spread + GOAL_MARGIN_M,
+            control=(off, c_goal),
+        ),
+        claim(
+            "mean_inside_envelope",
+            "the generated mean stays inside the demos' time-aligned "
+            f"envelope (+{ENVELOPE_MARGIN_M * 1e3:g} mm)",
+            "red line among the demos (Fig. 2)",
+            exc,
+            "m",
+            below=ENVELOPE_MARGIN_M,
+            control=(off, c_exc),
+        ),
+        claim(
+            "generated_std_max",
+            "the generated maximum conditional std is no larger than "
+            "the demos' own across-demo std (raw time)",
+            "not given (Fig. 2 ellipses)",
+            std_gen,
+            "m",
+            below=std_demo + 1e-12,
+            control=(off, c_std),
+        ),
+        claim(
+            "duration_goal_within_spread",
+            "seed 000's duration method: the generated goal "
+            f"lies within the demos' goal spread (+{GOAL_MARGIN_M * 1e3:g} mm)",
+            "reaches the demonstrated goal p",
+            d_goal,
+            "m",
+            below=spread + GOAL_MARGIN_M,
+            control=(off, cd_goal),
+        ),
+        claim(
+            "duration_std_max",
+            "seed 000's duration method: the generated maximum "
+            "conditional std is no larger than the demos' across-demo std",
+            "not given (Fig. 2 ellipses)",
+            d_std,
+            "m",
+            below=std_demo + 1e-12,
+            control=(off, cd_std),
+        ),
     )
     fig = "fig2_batch.png"
     batch_figure(prim, demos, out_dir / fig)
@@ -132,5 +164,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"{tr_d.t[-1]:.2f} s, longer than every demo (8.5-11.8 s), so on the demos' clock it lags",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
-                  series={"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()})
+    return Report(
+        NAME,
+        TITLE,
+        PAPER,
+        short,
+        claims,
+        (fig,),
+        notes,
+        series={"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()},
+    )

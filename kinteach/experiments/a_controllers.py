@@ -62,7 +62,7 @@ WORSE_FACTOR = 10.0  # impedance's free-motion error at least this many times TT
 LIKE_POSITION_FACTOR = 2.0  # TTC's free-motion error at most this many times position control's
 
 
-def _measures(s) -> tuple[float, float]:  # noqa: ANN001 - RunSeries
+def _measures(s) -> tuple[float, float]:
     e = s.error("ee")  # (T,)
     free = (s.t >= FREE_WINDOW_S[0]) & (s.t < FREE_WINDOW_S[1])
     rms = float(np.sqrt(np.mean(e[free] ** 2)))
@@ -88,8 +88,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
     for c in CONTROLLERS:
         if c == "ttc" and not have_ttc:
             continue
-        r = run_logged(out_dir, c, primitive=prim_path, controller=c, teach_script=teach,
-                       duration=duration)
+        r = run_logged(
+            out_dir, c, primitive=prim_path, controller=c, teach_script=teach, duration=duration
+        )
         s = read_series(r.log, frames=("ee",))
         m[c] = _measures(s)
         series.append((c, s))
@@ -98,60 +99,127 @@ def run(out_dir: Path, *, short: bool) -> Report:
     comp = "a compliant controller instead: Cartesian impedance"
     stiff = "a stiff controller instead: joint position control"
     claims = [
-        claim("position_tracks", "position control tracks accurately in free motion (RMS)",
-              "accurate tracking", p_free, "m", below=FREE_ERROR_ACCURATE_M,
-              control=(comp, i_free)),
-        claim("position_stiff", "position control: the 25 N push barely moves the EE (max "
-              "deviation)", "makes teaching impossible", p_disp, "m", below=STIFF_DISPLACEMENT_M,
-              control=(comp, i_disp)),
-        claim("impedance_yields", "impedance (S = 200 I): the push moves the EE (max deviation)",
-              "allows physical guidance", i_disp, "m", above=YIELD_DISPLACEMENT_M,
-              control=(stiff, p_disp)),
+        claim(
+            "position_tracks",
+            "position control tracks accurately in free motion (RMS)",
+            "accurate tracking",
+            p_free,
+            "m",
+            below=FREE_ERROR_ACCURATE_M,
+            control=(comp, i_free),
+        ),
+        claim(
+            "position_stiff",
+            "position control: the 25 N push barely moves the EE (max deviation)",
+            "makes teaching impossible",
+            p_disp,
+            "m",
+            below=STIFF_DISPLACEMENT_M,
+            control=(comp, i_disp),
+        ),
+        claim(
+            "impedance_yields",
+            "impedance (S = 200 I): the push moves the EE (max deviation)",
+            "allows physical guidance",
+            i_disp,
+            "m",
+            above=YIELD_DISPLACEMENT_M,
+            control=(stiff, p_disp),
+        ),
     ]
     if have_ttc:
         t_free, t_disp = m["ttc"]
-        r = run_logged(out_dir, "control_ttc_never_switches", primitive=prim_path,
-                       controller="ttc", teach_script=teach, duration=duration,
-                       controller_options={"f_s": F_NEVER})
+        r = run_logged(
+            out_dir,
+            "control_ttc_never_switches",
+            primitive=prim_path,
+            controller="ttc",
+            teach_script=teach,
+            duration=duration,
+            controller_options={"f_s": F_NEVER},
+        )
         n_free, n_disp = _measures(read_series(r.log, frames=("ee",)))
         claims += [
-            claim("impedance_tracks_worse", f"impedance's free-motion RMS error is > "
-                  f"{WORSE_FACTOR:g}x TTC's (ratio)", "penalizes the EE task without contacts",
-                  i_free / max(t_free, 1e-12), "", above=WORSE_FACTOR,
-                  control=(stiff + " in impedance's place (position / TTC)",
-                           p_free / max(t_free, 1e-12))),
-            claim("ttc_tracks", "TTC tracks like position control in free motion (RMS)",
-                  "tracking of position control", t_free, "m", below=FREE_ERROR_ACCURATE_M,
-                  control=(comp + " in TTC's place", i_free)),
-            claim("ttc_like_position", f"TTC's free-motion RMS error is < "
-                  f"{LIKE_POSITION_FACTOR:g}x position control's (ratio)",
-                  "tracking performances of position controllers", t_free / max(p_free, 1e-12),
-                  "", below=LIKE_POSITION_FACTOR,
-                  control=(comp + " in TTC's place (impedance / position)",
-                           i_free / max(p_free, 1e-12))),
-            claim("ttc_yields", "TTC yields under the strong push (f > f_s; max deviation)",
-                  "increased flexibility", t_disp, "m", above=YIELD_DISPLACEMENT_M,
-                  control=(f"TTC with f_s = {F_NEVER:g} N (T_ic never gets the priority)",
-                           n_disp)),
+            claim(
+                "impedance_tracks_worse",
+                f"impedance's free-motion RMS error is > {WORSE_FACTOR:g}x TTC's (ratio)",
+                "penalizes the EE task without contacts",
+                i_free / max(t_free, 1e-12),
+                "",
+                above=WORSE_FACTOR,
+                control=(
+                    stiff + " in impedance's place (position / TTC)",
+                    p_free / max(t_free, 1e-12),
+                ),
+            ),
+            claim(
+                "ttc_tracks",
+                "TTC tracks like position control in free motion (RMS)",
+                "tracking of position control",
+                t_free,
+                "m",
+                below=FREE_ERROR_ACCURATE_M,
+                control=(comp + " in TTC's place", i_free),
+            ),
+            claim(
+                "ttc_like_position",
+                f"TTC's free-motion RMS error is < "
+                f"{LIKE_POSITION_FACTOR:g}x position control's (ratio)",
+                "tracking performances of position controllers",
+                t_free / max(p_free, 1e-12),
+                "",
+                below=LIKE_POSITION_FACTOR,
+                control=(
+                    comp + " in TTC's place (impedance / position)",
+                    i_free / max(p_free, 1e-12),
+                ),
+            ),
+            claim(
+                "ttc_yields",
+                "TTC yields under the strong push (f > f_s; max deviation)",
+                "increased flexibility",
+                t_disp,
+                "m",
+                above=YIELD_DISPLACEMENT_M,
+                control=(f"TTC with f_s = {F_NEVER:g} N (T_ic never gets the priority)", n_disp),
+            ),
         ]
     else:
         claims += [
-            _missing("impedance_tracks_worse", "impedance tracks worse than TTC in free motion",
-                     "penalizes the EE task without contacts"),
-            _missing("ttc_tracks", "TTC tracks like position control in free motion",
-                     "tracking of position control"),
+            _missing(
+                "impedance_tracks_worse",
+                "impedance tracks worse than TTC in free motion",
+                "penalizes the EE task without contacts",
+            ),
+            _missing(
+                "ttc_tracks",
+                "TTC tracks like position control in free motion",
+                "tracking of position control",
+            ),
             _missing("ttc_yields", "TTC yields under the strong push", "increased flexibility"),
         ]
     fig = "fig6_controllers.png"
     errors_figure(series, out_dir / fig, title="EE tracking error through a 25 N push at 4-7 s")
-    notes = [PAPER_NOTE, "generation: seed 000's duration method on raw time ([Saveriano2015] "
-             "III-A, eq. 1 as printed; kinteach run --method duration) for every run's "
-             "reference"] + [
+    notes = [
+        PAPER_NOTE,
+        "generation: seed 000's duration method on raw time ([Saveriano2015] "
+        "III-A, eq. 1 as printed; kinteach run --method duration) for every run's "
+        "reference",
+    ] + [
         f"{c}: free-motion RMS error {v[0] * 1e3:.3f} mm, max deviation under the push "
-        f"{v[1] * 1e3:.1f} mm" for c, v in m.items()
+        f"{v[1] * 1e3:.1f} mm"
+        for c, v in m.items()
     ]
     if not have_ttc:
         notes.append("the ttc controller (kinteach.control.ttc_controller) is not in this build")
     notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), tuple(notes),
-                  series={c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()})
+    return Report(
+        NAME,
+        TITLE,
+        PAPER,
+        short,
+        tuple(claims),
+        (fig,),
+        tuple(notes),
+        series={c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()},
+    )

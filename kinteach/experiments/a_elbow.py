@@ -93,30 +93,30 @@ GENERATION_NOTE = (
 )
 
 
-def _clearance(r) -> float:  # noqa: ANN001 - RunFiles
+def _clearance(r) -> float:
     return float(r.summary["obstacles"]["ball"]["min_clearance_m"])
 
 
-def _taught_error(s) -> float:  # noqa: ANN001 - RunSeries
+def _taught_error(s) -> float:
     """Max EE tracking error ||x - x_d|| [m] while the teacher acts."""
     e = s.error("ee")
     return float(np.nanmax(e[s.mask])) if s.mask.any() else 0.0
 
 
-def _changes(prims) -> list[float]:  # noqa: ANN001
+def _changes(prims) -> list[float]:
     """max_t ||g_{i+1}(t) - g_i(t)|| [m] of the generated elbow motion, per refinement."""
     g = [generated(p, dt=0.001, method=METHOD) for p in prims]
     return [max_distance(a.mean, b.mean) for a, b in zip(g, g[1:], strict=False)]
 
 
-def _before(a, b, t_end: float) -> float:  # noqa: ANN001
+def _before(a, b, t_end: float) -> float:
     g1, g3 = generated(a, dt=0.001, method=METHOD), generated(b, dt=0.001, method=METHOD)
     n = min(len(g1.t), len(g3.t))
     pre = g1.t[:n] < t_end
     return float(np.max(np.linalg.norm(g1.mean[:n][pre] - g3.mean[:n][pre], axis=1)))
 
 
-def _executed_before(a, b, t_end: float) -> float:  # noqa: ANN001 - RunSeries
+def _executed_before(a, b, t_end: float) -> float:
     """max ||elbow_a(t) - elbow_b(t)|| [m] over the executed samples before ``t_end``."""
     m = min(len(a.t), len(b.t))
     pre = a.t[:m] < t_end
@@ -164,15 +164,19 @@ def run(out_dir: Path, *, short: bool) -> Report:
     sw = [switching(taught.summary, runs[-1][1])]
     windows = []
     for i in (2, 3):
-        r = run_logged(out_dir, f"teach{i}", teach_script=teach,
-                       nullspace=out_dir / f"elbow.r{i - 1}.json", **common)
+        r = run_logged(
+            out_dir,
+            f"teach{i}",
+            teach_script=teach,
+            nullspace=out_dir / f"elbow.r{i - 1}.json",
+            **common,
+        )
         s_i = read_series(r.log)
         runs.append((f"taught run {i}", s_i))
         ee_errors.append(_taught_error(s_i))
         sw.append(switching(r.summary, s_i))
         demos.append(read_run_demo(r.log, frame="elbow"))
-        new, rep = refine_step(prims[-1], demos[-1], eta=ETA,
-                               out_path=out_dir / f"elbow.r{i}.json")
+        new, rep = refine_step(prims[-1], demos[-1], eta=ETA, out_path=out_dir / f"elbow.r{i}.json")
         windows.append(rep.window)
         prims.append(new)
     final = run_logged(out_dir, "final", nullspace=out_dir / "elbow.r3.json", **common)
@@ -183,36 +187,61 @@ def run(out_dir: Path, *, short: bool) -> Report:
     # controls: no window on the same taught runs' demos; T_ee's priority off
     # (T_ic first, eq. 6 read in 3-D) under the same push; the anti-chatter rule off
     # no teacher: elbow.r1 run without the push, refined with it in the same windows
-    c_free = run_logged(out_dir, "control_untaught_ns1", nullspace=out_dir / "elbow.r1.json",
-                        **common)
+    c_free = run_logged(
+        out_dir, "control_untaught_ns1", nullspace=out_dir / "elbow.r1.json", **common
+    )
     free_demo = read_run_demo(c_free.log, frame="elbow")
     c_un = [ns]
     for i, w in enumerate(windows, start=2):
-        c_un.append(refine_step(c_un[-1], free_demo, eta=ETA, window=w or "auto",
-                                out_path=out_dir / f"control_untaught.r{i}.json")[0])
+        c_un.append(
+            refine_step(
+                c_un[-1],
+                free_demo,
+                eta=ETA,
+                window=w or "auto",
+                out_path=out_dir / f"control_untaught.r{i}.json",
+            )[0]
+        )
     c_eta = [ns]
     c_win = [ns]
     for i, demo in enumerate(demos[1:], start=2):
-        c_eta.append(refine_step(c_eta[-1], demo, eta=0.0,
-                                 out_path=out_dir / f"control_eta0.r{i}.json")[0])
-        c_win.append(refine_step(c_win[-1], demo, eta=ETA, window="all",
-                                 out_path=out_dir / f"control_nowindow.r{i}.json")[0])
-    c_prio = run_logged(out_dir, "control_tic_first", teach_script=teach,
-                        controller_options=PRIORITY_OFF, **common)
+        c_eta.append(
+            refine_step(c_eta[-1], demo, eta=0.0, out_path=out_dir / f"control_eta0.r{i}.json")[0]
+        )
+        c_win.append(
+            refine_step(
+                c_win[-1],
+                demo,
+                eta=ETA,
+                window="all",
+                out_path=out_dir / f"control_nowindow.r{i}.json",
+            )[0]
+        )
+    c_prio = run_logged(
+        out_dir, "control_tic_first", teach_script=teach, controller_options=PRIORITY_OFF, **common
+    )
     c_ee = _taught_error(read_series(c_prio.log))
-    c_final = run_logged(out_dir, "control_nowindow_final",
-                         nullspace=out_dir / "control_nowindow.r3.json", **common)
+    c_final = run_logged(
+        out_dir, "control_nowindow_final", nullspace=out_dir / "control_nowindow.r3.json", **common
+    )
     ran_before = _executed_before(runs[2][1], s_final, T_TEACH_S)
     c_ran_before = _executed_before(runs[2][1], read_series(c_final.log), T_TEACH_S)
-    c_chat = run_logged(out_dir, "control_chatter_teach1", teach_script=teach,
-                        controller_options=RULE_OFF, **common)
+    c_chat = run_logged(
+        out_dir, "control_chatter_teach1", teach_script=teach, controller_options=RULE_OFF, **common
+    )
     c_sw = switching(c_chat.summary, read_series(c_chat.log))
     # no teacher: a null-space primitive learned (the same way) from the run without the push
-    ns0, _ = learn_primitive([read_run_demo(before.log, frame="elbow")], n_states=N_STATES,
-                             name="elbow", frame="elbow", **{**PAPER_SETTINGS, "blend": BLEND})
+    ns0, _ = learn_primitive(
+        [read_run_demo(before.log, frame="elbow")],
+        n_states=N_STATES,
+        name="elbow",
+        frame="elbow",
+        **{**PAPER_SETTINGS, "blend": BLEND},
+    )
     save_primitive(ns0, out_dir / "control_untaught.r1.json", force=True)
-    c_untaught = run_logged(out_dir, "control_untaught_final",
-                            nullspace=out_dir / "control_untaught.r1.json", **common)
+    c_untaught = run_logged(
+        out_dir, "control_untaught_final", nullspace=out_dir / "control_untaught.r1.json", **common
+    )
 
     changes, c_changes, un_changes = _changes(prims), _changes(c_eta), _changes(c_un)
     changed = _before(prims[0], prims[-1], T_TEACH_S)
@@ -220,58 +249,101 @@ def run(out_dir: Path, *, short: bool) -> Report:
     c0, cN, cU = _clearance(before), _clearance(final), _clearance(c_untaught)
     untaught = "no teacher: the null-space primitive learned from the run without the push"
     claims = (
-        claim("each_iteration_changes_the_elbow", "every refinement changes the generated "
-              "elbow motion: the smallest of max |elbow.r(i+1) - elbow.r(i)| over i = 1, 2",
-              "three taught iterations refine the null-space primitive (Fig. 4)",
-              min(changes), "m", above=CHANGED_M,
-              control=("eta = 0 (no refinement) on the same taught runs", min(c_changes))),
-        claim("clearance_gain", "ball clearance: autonomous run minus the run before teaching",
-              "collision-free after three iterations", cN - c0, "m", above=CLEARANCE_GAIN_M,
-              control=(untaught, cU - c0)),
-        claim("autonomous_clear", "the autonomous run does not touch the ball (min clearance)",
-              "avoids the collision (Fig. 5c)", cN, "m", above=COLLISION_TOL_M,
-              control=("no null-space primitive: the run before teaching (Fig. 5a)", c0)),
-        claim("ee_error", "EE tracking error while teaching (max over the three taught runs' "
-              "interaction) and after (the autonomous run with --nullspace)",
-              "EE task kept while the elbow is taught (< 3 mm)", max(*ee_errors, ee_auto), "m",
-              below=EE_ERROR_M, control=(PRIORITY_OFF_TEXT + ", taught run 1", c_ee)),
-        claim("before_interaction_unchanged", f"elbow primitive before {T_TEACH_S:g} s: largest "
-              "change elbow.r1 -> elbow.r3", "first 5.4 s left unchanged", changed, "m",
-              below=UNCHANGED_M, control=("no correction window (--window all)", c_changed)),
-        claim("executed_before_unchanged", f"executed elbow motion before {T_TEACH_S:g} s: "
-              "taught run 2 (elbow.r1) vs the autonomous run (elbow.r3)",
-              "first 5.4 s left unchanged", ran_before, "m", below=UNCHANGED_M,
-              control=("no correction window: the autonomous run of control_nowindow.r3",
-                       c_ran_before)),
+        claim(
+            "each_iteration_changes_the_elbow",
+            "every refinement changes the generated "
+            "elbow motion: the smallest of max |elbow.r(i+1) - elbow.r(i)| over i = 1, 2",
+            "three taught iterations refine the null-space primitive (Fig. 4)",
+            min(changes),
+            "m",
+            above=CHANGED_M,
+            control=("eta = 0 (no refinement) on the same taught runs", min(c_changes)),
+        ),
+        claim(
+            "clearance_gain",
+            "ball clearance: autonomous run minus the run before teaching",
+            "collision-free after three iterations",
+            cN - c0,
+            "m",
+            above=CLEARANCE_GAIN_M,
+            control=(untaught, cU - c0),
+        ),
+        claim(
+            "autonomous_clear",
+            "the autonomous run does not touch the ball (min clearance)",
+            "avoids the collision (Fig. 5c)",
+            cN,
+            "m",
+            above=COLLISION_TOL_M,
+            control=("no null-space primitive: the run before teaching (Fig. 5a)", c0),
+        ),
+        claim(
+            "ee_error",
+            "EE tracking error while teaching (max over the three taught runs' "
+            "interaction) and after (the autonomous run with --nullspace)",
+            "EE task kept while the elbow is taught (< 3 mm)",
+            max(*ee_errors, ee_auto),
+            "m",
+            below=EE_ERROR_M,
+            control=(PRIORITY_OFF_TEXT + ", taught run 1", c_ee),
+        ),
+        claim(
+            "before_interaction_unchanged",
+            f"elbow primitive before {T_TEACH_S:g} s: largest change elbow.r1 -> elbow.r3",
+            "first 5.4 s left unchanged",
+            changed,
+            "m",
+            below=UNCHANGED_M,
+            control=("no correction window (--window all)", c_changed),
+        ),
+        claim(
+            "executed_before_unchanged",
+            f"executed elbow motion before {T_TEACH_S:g} s: "
+            "taught run 2 (elbow.r1) vs the autonomous run (elbow.r3)",
+            "first 5.4 s left unchanged",
+            ran_before,
+            "m",
+            below=UNCHANGED_M,
+            control=(
+                "no correction window: the autonomous run of control_nowindow.r3",
+                c_ran_before,
+            ),
+        ),
         no_chatter_claim("the three taught runs", sw, c_sw, "taught run 1"),
     )
     figs = ["fig4_elbow_primitive.png", "fig4_elbow_iterations.png"]
     lineage_figure(prims, demos, out_dir / figs[0])
-    iterations_figure(runs, out_dir / figs[1], frame="elbow", axes_idx=(0, 1, 2),
-                      mark_t=T_TEACH_S, title="elbow x, y, z against time per iteration")
-    notes = [GENERATION_NOTE,
-             f"ball clearance before {c0 * 1e3:.1f} mm (collided "
-             f"{before.summary['obstacles']['ball']['collided']}), autonomous {cN * 1e3:.1f} mm",
-             f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, "
-             f"{PUSH_S[0]:g}-{PUSH_S[1]:g} s",
-             "elbow primitive change per refinement: "
-             + ", ".join(f"{c * 1e3:.1f} mm" for c in changes),
-             "EE tracking error while taught per run: "
-             + ", ".join(f"{e * 1e3:.2f} mm" for e in ee_errors)
-             + f"; autonomous {ee_auto * 1e3:.2f} mm; before teaching "
-             f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.2f} mm (it hits the ball)",
-             switching_note(sw, c_sw)
-             + f"; the push fluctuates +-{TREMOR[0]:g} N at {TREMOR[1]:g} Hz (a person's hand: "
-             "without it the push never hovers near a threshold and the rule without its "
-             "anti-chatter design switched as few times, so the claim could not fail)",
-             "not claimed, measured: the same refinements (eta, windows) from a run of elbow.r1 "
-             "without the push change the elbow primitive by "
-             + ", ".join(f"{c * 1e3:.1f} mm" for c in un_changes)
-             + " (the executed elbow differs from elbow.r1's generation), as much as the taught "
-             "ones: the size of a change does not show the teacher's part; clearance_gain does",
-             f"control without a teacher: ball clearance {cU * 1e3:.1f} mm (the contact in the "
-             "run it learned from deflected the elbow, so it clears the ball by a little; the "
-             "gain over the untaught run is the claim)"]
+    iterations_figure(
+        runs,
+        out_dir / figs[1],
+        frame="elbow",
+        axes_idx=(0, 1, 2),
+        mark_t=T_TEACH_S,
+        title="elbow x, y, z against time per iteration",
+    )
+    notes = [
+        GENERATION_NOTE,
+        f"ball clearance before {c0 * 1e3:.1f} mm (collided "
+        f"{before.summary['obstacles']['ball']['collided']}), autonomous {cN * 1e3:.1f} mm",
+        f"push direction {np.round(d, 4).tolist()}, {PUSH_N:g} N, {PUSH_S[0]:g}-{PUSH_S[1]:g} s",
+        "elbow primitive change per refinement: " + ", ".join(f"{c * 1e3:.1f} mm" for c in changes),
+        "EE tracking error while taught per run: "
+        + ", ".join(f"{e * 1e3:.2f} mm" for e in ee_errors)
+        + f"; autonomous {ee_auto * 1e3:.2f} mm; before teaching "
+        f"{before.summary['frames']['ee']['error_max_m'] * 1e3:.2f} mm (it hits the ball)",
+        switching_note(sw, c_sw)
+        + f"; the push fluctuates +-{TREMOR[0]:g} N at {TREMOR[1]:g} Hz (a person's hand: "
+        "without it the push never hovers near a threshold and the rule without its "
+        "anti-chatter design switched as few times, so the claim could not fail)",
+        "not claimed, measured: the same refinements (eta, windows) from a run of elbow.r1 "
+        "without the push change the elbow primitive by "
+        + ", ".join(f"{c * 1e3:.1f} mm" for c in un_changes)
+        + " (the executed elbow differs from elbow.r1's generation), as much as the taught "
+        "ones: the size of a change does not show the teacher's part; clearance_gain does",
+        f"control without a teacher: ball clearance {cU * 1e3:.1f} mm (the contact in the "
+        "run it learned from deflected the elbow, so it clears the ball by a little; the "
+        "gain over the untaught run is the claim)",
+    ]
     try:  # Fig. 5: the robot at 9 s before teaching, while taught, autonomous (kinteach.render)
         from kinteach.render import render_snapshots
         from kinteach.render.video import write_png
@@ -281,13 +353,27 @@ def run(out_dir: Path, *, short: bool) -> Report:
         h = min(x.shape[0] for x in strips)
         write_png(out_dir / "fig5_snapshots.png", np.hstack([x[:h] for x in strips]), force=True)
         figs.append("fig5_snapshots.png")
-        notes.append(f"fig5_snapshots.png: (a) before teaching, (b) taught run 1, (c) autonomous, "
-                     f"each at {SNAPSHOT_S:g} s (kinteach.render replays the log without the "
-                     "scene's obstacles: the ball is not drawn)")
-    except Exception as e:  # noqa: BLE001 - the snapshot is optional (offscreen GL may lack)
+        notes.append(
+            f"fig5_snapshots.png: (a) before teaching, (b) taught run 1, (c) autonomous, "
+            f"each at {SNAPSHOT_S:g} s (kinteach.render replays the log without the "
+            "scene's obstacles: the ball is not drawn)"
+        )
+    except Exception as e:
         notes.append(f"snapshot skipped: {type(e).__name__}: {e}")
     notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), tuple(notes),
-                  series={"clearance_before_m": c0, "clearance_final_m": cN,
-                          "ee_error_max_m": ee_errors, "elbow_change_m": changes,
-                          "switching": [[x.transitions, x.reversals] for x in sw]})
+    return Report(
+        NAME,
+        TITLE,
+        PAPER,
+        short,
+        claims,
+        tuple(figs),
+        tuple(notes),
+        series={
+            "clearance_before_m": c0,
+            "clearance_final_m": cN,
+            "ee_error_max_m": ee_errors,
+            "elbow_change_m": changes,
+            "switching": [[x.transitions, x.reversals] for x in sw],
+        },
+    )

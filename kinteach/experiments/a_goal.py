@@ -100,7 +100,7 @@ def guide_script(offset: np.ndarray, i: int) -> str:
     )
 
 
-def _chain(prim, demos, *, eta: float, window, out: Path, tag: str) -> list:  # noqa: ANN001
+def _chain(prim, demos, *, eta: float, window, out: Path, tag: str) -> list:
     """Refine ``prim`` with each of ``demos`` in turn; revisions saved as ``TAG.rI.json``."""
     prims = [prim]
     for i, demo in enumerate(demos, start=2):
@@ -110,14 +110,14 @@ def _chain(prim, demos, *, eta: float, window, out: Path, tag: str) -> list:  # 
     return prims
 
 
-def _before(g0, gN, t_end: float) -> float:  # noqa: ANN001
+def _before(g0, gN, t_end: float) -> float:
     """max ||g0(t) - gN(t)|| [m] over t < t_end on the common samples."""
     n = min(len(g0.t), len(gN.t))
     pre = g0.t[:n] < t_end
     return float(np.max(np.linalg.norm(g0.mean[:n][pre] - gN.mean[:n][pre], axis=1)))
 
 
-def _onset(g0, gN, level: float = ONSET_M) -> float:  # noqa: ANN001
+def _onset(g0, gN, level: float = ONSET_M) -> float:
     """First time [s] the generated motion gN departs from g0 by more than ``level`` m."""
     n = min(len(g0.t), len(gN.t))
     corr = np.linalg.norm(gN.mean[:n] - g0.mean[:n], axis=1)  # (n,) m
@@ -125,7 +125,7 @@ def _onset(g0, gN, level: float = ONSET_M) -> float:  # noqa: ANN001
     return float(g0.t[k[0]]) if k.size else float("inf")
 
 
-def _run_change(a, b, t_end: float) -> float:  # noqa: ANN001 - RunSeries
+def _run_change(a, b, t_end: float) -> float:
     m = min(len(a.t), len(b.t))
     pre = a.t[:m] < t_end
     return float(np.max(np.linalg.norm(a.pos["ee"][:m][pre] - b.pos["ee"][:m][pre], axis=1)))
@@ -150,38 +150,56 @@ def run(out_dir: Path, *, short: bool) -> Report:
         offset = p_bar - generated(prims[-1]).mean[-1]  # (3,)
         script = out_dir / f"teach{i}.toml"
         script.write_text(guide_script(offset, i))
-        r = run_logged(out_dir, f"teach{i}", primitive=out_dir / f"pick.r{i}.json",
-                       controller="ttc", teach_script=script)
+        r = run_logged(
+            out_dir,
+            f"teach{i}",
+            primitive=out_dir / f"pick.r{i}.json",
+            controller="ttc",
+            teach_script=script,
+        )
         s_i = read_series(r.log, frames=("ee",))
         runs.append((f"taught run {i} (pick.r{i})", s_i))
         sw.append(switching(r.summary, s_i))
         demos.append(read_run_demo(r.log))
-        new, rep = refine_step(prims[-1], demos[-1], eta=ETA, window=WINDOW,
-                               out_path=out_dir / f"pick.r{i + 1}.json")
+        new, rep = refine_step(
+            prims[-1], demos[-1], eta=ETA, window=WINDOW, out_path=out_dir / f"pick.r{i + 1}.json"
+        )
         updated.append(rep.updated_states)
         windows.append(rep.window)
         prims.append(new)
         residuals.append(float(np.linalg.norm(generated(new).mean[-1] - p_bar)))
-    final = run_logged(out_dir, "final", primitive=out_dir / f"pick.r{N_ITER + 1}.json",
-                       controller="ttc")
+    final = run_logged(
+        out_dir, "final", primitive=out_dir / f"pick.r{N_ITER + 1}.json", controller="ttc"
+    )
     runs.append((f"autonomous (pick.r{N_ITER + 1})", read_series(final.log, frames=("ee",))))
     final_res = float(np.linalg.norm(np.asarray(final.summary["frames"]["ee"]["final"]) - p_bar))
 
     # controls. eta = 0: the teacher's runs would repeat taught run 1 (same primitive, same
     # offset), so its demo is reused; window off ("all"): the same taught runs refine every state
-    c_eta = _chain(prim, [demos[0]] * N_ITER, eta=0.0, window=WINDOW, out=out_dir,
-                   tag="control_eta0")
+    c_eta = _chain(
+        prim, [demos[0]] * N_ITER, eta=0.0, window=WINDOW, out=out_dir, tag="control_eta0"
+    )
     c_win = _chain(prim, demos, eta=ETA, window="all", out=out_dir, tag="control_nowindow")
     c_res = float(np.linalg.norm(generated(c_eta[-1]).mean[-1] - p_bar))
-    c_final = run_logged(out_dir, "control_eta0_final", primitive=out_dir / "control_eta0.r4.json",
-                         controller="ttc")
+    c_final = run_logged(
+        out_dir, "control_eta0_final", primitive=out_dir / "control_eta0.r4.json", controller="ttc"
+    )
     c_final_res = float(np.linalg.norm(
         np.asarray(c_final.summary["frames"]["ee"]["final"]) - p_bar))  # fmt: skip
-    c_win_final = run_logged(out_dir, "control_nowindow_final",
-                             primitive=out_dir / "control_nowindow.r4.json", controller="ttc")
-    c_chat = run_logged(out_dir, "control_chatter_teach1", primitive=prim_path,
-                        controller="ttc", teach_script=out_dir / "teach1.toml",
-                        controller_options=RULE_OFF)
+    c_win_final = run_logged(
+        out_dir,
+        "control_nowindow_final",
+        primitive=out_dir / "control_nowindow.r4.json",
+        controller="ttc",
+    )
+    c_chat = run_logged(
+        out_dir,
+        "control_chatter_teach1",
+        primitive=prim_path,
+        controller="ttc",
+        teach_script=out_dir / "teach1.toml",
+        controller_options=RULE_OFF,
+    )
     c_sw = switching(c_chat.summary, read_series(c_chat.log, frames=("ee",)))
 
     g0, gN = generated(prims[0], dt=0.001), generated(prims[-1], dt=0.001)  # the run's grid
@@ -200,33 +218,72 @@ def run(out_dir: Path, *, short: bool) -> Report:
     eta_off = "eta = 0 (no refinement), the same teacher; control_eta0.r4.json"
     win_off = "no correction window (--window all): every state refined; control_nowindow.r4"
     claims = (
-        claim("goal_residual_after_3", "generated goal of pick.r4 to p_bar (3 refinements)",
-              "reaches p_bar after three demonstrations", residuals[-1], "m", below=RESIDUAL_M,
-              control=(eta_off, c_res)),
-        claim("autonomous_reaches_p_bar", "the autonomous run of pick.r4 ends at p_bar "
-              "(final EE position to p_bar)", "reaches p_bar", final_res, "m", below=RESIDUAL_M,
-              control=(eta_off + ", its autonomous run", c_final_res)),
-        claim("before_interaction_unchanged", f"generated motion before {T_TEACH_S:g} s: "
-              "largest change pick.r1 -> pick.r4", "first 3 s left unchanged", changed, "m",
-              below=UNCHANGED_M, control=(win_off, _before(g0, g_win, T_TEACH_S))),
-        claim("before_interaction_run_unchanged", f"executed EE motion before {T_TEACH_S:g} s: "
-              "taught run 1 vs autonomous run", "first 3 s left unchanged", run_changed, "m",
-              below=UNCHANGED_M, control=(win_off + ", its autonomous run", c_run_changed)),
-        claim("correction_starts_at_touch", f"the first refinement departs from pick.r1 (by > "
-              f"{ONSET_M * 1e3:g} mm) at the touch: onset minus the window's start "
-              f"({t_touch:.2f} s)", "correction from the touch on (III-B)", onset, "s",
-              above=-ONSET_EARLY_S, below=ONSET_LATE_S, control=(win_off, c_onset)),
+        claim(
+            "goal_residual_after_3",
+            "generated goal of pick.r4 to p_bar (3 refinements)",
+            "reaches p_bar after three demonstrations",
+            residuals[-1],
+            "m",
+            below=RESIDUAL_M,
+            control=(eta_off, c_res),
+        ),
+        claim(
+            "autonomous_reaches_p_bar",
+            "the autonomous run of pick.r4 ends at p_bar (final EE position to p_bar)",
+            "reaches p_bar",
+            final_res,
+            "m",
+            below=RESIDUAL_M,
+            control=(eta_off + ", its autonomous run", c_final_res),
+        ),
+        claim(
+            "before_interaction_unchanged",
+            f"generated motion before {T_TEACH_S:g} s: largest change pick.r1 -> pick.r4",
+            "first 3 s left unchanged",
+            changed,
+            "m",
+            below=UNCHANGED_M,
+            control=(win_off, _before(g0, g_win, T_TEACH_S)),
+        ),
+        claim(
+            "before_interaction_run_unchanged",
+            f"executed EE motion before {T_TEACH_S:g} s: taught run 1 vs autonomous run",
+            "first 3 s left unchanged",
+            run_changed,
+            "m",
+            below=UNCHANGED_M,
+            control=(win_off + ", its autonomous run", c_run_changed),
+        ),
+        claim(
+            "correction_starts_at_touch",
+            f"the first refinement departs from pick.r1 (by > "
+            f"{ONSET_M * 1e3:g} mm) at the touch: onset minus the window's start "
+            f"({t_touch:.2f} s)",
+            "correction from the touch on (III-B)",
+            onset,
+            "s",
+            above=-ONSET_EARLY_S,
+            below=ONSET_LATE_S,
+            control=(win_off, c_onset),
+        ),
         no_chatter_claim("the three taught runs", sw, c_sw, "taught run 1"),
     )
     fig = "fig3_goal.png"
-    iterations_figure(runs, out_dir / fig, frame="ee", target=NEW_GOAL, mark_t=T_TEACH_S,
-                      title="EE x, y against time per iteration (dotted: p_bar)")
+    iterations_figure(
+        runs,
+        out_dir / fig,
+        frame="ee",
+        target=NEW_GOAL,
+        mark_t=T_TEACH_S,
+        title="EE x, y against time per iteration (dotted: p_bar)",
+    )
     notes = (
         GENERATION_NOTE,
         f"p = {list(PICK_GOAL)} m, p_bar = {list(NEW_GOAL)} m, eta = {ETA}, window: the "
         "interaction mask; updated states per refinement: "
         + "; ".join(str(list(u)) for u in updated)
-        + "; windows: " + "; ".join(f"{w[0]:.2f}-{w[1]:.2f} s" if w else "none" for w in windows),
+        + "; windows: "
+        + "; ".join(f"{w[0]:.2f}-{w[1]:.2f} s" if w else "none" for w in windows),
         f"the first refinement departs from pick.r1 at {t_touch + onset:.3f} s (touch "
         f"{t_touch:.3f} s); the correction pick.r1 -> pick.r{N_ITER + 1} rises from 10 % to "
         f"90 % of its {corr[-1] * 1e3:.0f} mm between {rise[0]:.2f} s and {rise[1]:.2f} s",
@@ -240,6 +297,17 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"{c_run_changed * 1e3:.1f} mm)",
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(NAME, TITLE, PAPER, short, claims, (fig,), notes,
-                  series={"goal_residual_m": residuals, "final_residual_m": final_res,
-                          "switching": [[x.transitions, x.reversals] for x in sw]})
+    return Report(
+        NAME,
+        TITLE,
+        PAPER,
+        short,
+        claims,
+        (fig,),
+        notes,
+        series={
+            "goal_residual_m": residuals,
+            "final_residual_m": final_res,
+            "switching": [[x.transitions, x.reversals] for x in sw],
+        },
+    )

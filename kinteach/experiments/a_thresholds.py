@@ -90,7 +90,7 @@ def generic_direction(d: np.ndarray, angle_deg: float = GENERIC_ANGLE_DEG) -> np
     return math.cos(a) * d + math.sin(a) * u
 
 
-def _point_displacement(s, s_free, d: np.ndarray) -> float:  # noqa: ANN001 - RunSeries
+def _point_displacement(s, s_free, d: np.ndarray) -> float:
     """Max displacement [m] of the elbow frame *along the push* ``d`` (3,) from the free run
     while the push acts: how far the teacher's push got the arm to go."""
     n = min(len(s.t), len(s_free.t))
@@ -127,9 +127,15 @@ def run(out_dir: Path, *, short: bool) -> Report:
     for reading in READINGS:
         for fs in (*F_S, F_NEVER):
             tag = f"fs{fs:g}_{reading}"
-            r = run_logged(out_dir, tag, primitive=prim_path, controller="ttc",
-                           teach_script=script, duration=duration,
-                           controller_options={"f_i": F_I, "f_s": fs, "interaction": reading})
+            r = run_logged(
+                out_dir,
+                tag,
+                primitive=prim_path,
+                controller="ttc",
+                teach_script=script,
+                duration=duration,
+                controller_options={"f_i": F_I, "f_s": fs, "interaction": reading},
+            )
             s = read_series(r.log)
             ttc = r.summary["ttc"]
             disp = _point_displacement(s, s_free, d)
@@ -146,15 +152,28 @@ def run(out_dir: Path, *, short: bool) -> Report:
                 series.append((f"f_s = {fs:g} N ({reading})", s))
     # the guidance ratio's control: the same push along the self-motion (no conflict with T_ee)
     along = out_dir / "control_selfmotion_push.toml"
-    along.write_text(push_script(
-        "the same push along the forearm point's self-motion (a-thresholds control)",
-        direction=d_self, magnitude=PUSH_N, start=PUSH_S[0], stop=PUSH_S[1],
-        point=CONTACT_POINT, why="a-thresholds: the guidance ratio's control (no conflict)"))
+    along.write_text(
+        push_script(
+            "the same push along the forearm point's self-motion (a-thresholds control)",
+            direction=d_self,
+            magnitude=PUSH_N,
+            start=PUSH_S[0],
+            stop=PUSH_S[1],
+            point=CONTACT_POINT,
+            why="a-thresholds: the guidance ratio's control (no conflict)",
+        )
+    )
     c_ease = {}
     for fs in (5.0, 30.0):
-        r = run_logged(out_dir, f"control_selfmotion_fs{fs:g}", primitive=prim_path,
-                       controller="ttc", teach_script=along, duration=duration,
-                       controller_options={"f_i": F_I, "f_s": fs, "interaction": "full"})
+        r = run_logged(
+            out_dir,
+            f"control_selfmotion_fs{fs:g}",
+            primitive=prim_path,
+            controller="ttc",
+            teach_script=along,
+            duration=duration,
+            controller_options={"f_i": F_I, "f_s": fs, "interaction": "full"},
+        )
         c_ease[fs] = _point_displacement(read_series(r.log), s_free, d_self) / PUSH_N
     v = {k: out[k, "full"] for k in (*F_S, F_NEVER)}
     va = {k: out[k, "along_force"] for k in (*F_S, F_NEVER)}
@@ -170,32 +189,72 @@ def run(out_dir: Path, *, short: bool) -> Report:
 
     never = f"f_s = {F_NEVER:g} N (the switch never fires)"
     claims = [
-        claim("fs5_direct_first_priority", "f_s = f_i = 5 N: the first transition goes to "
-              "[T_ic, T_ee] (1 = yes)", "T_ic inserted directly as first priority (Fig. 7a)",
-              first_to(v[5.0]), "", above=0.5, control=(never, first_to(v[F_NEVER]))),
-        claim("fs30_nullspace_only", "f_s = 30 N: time spent in [T_ic, T_ee]",
-              "T_ic always in the null space of T_ee (Fig. 7b)", t3(v[30.0]), "s", below=1e-9,
-              control=("f_s = 5 N (T_ic first at once)", t3(v[5.0]))),
-        claim("fs15_swaps", "f_s = 15 N: time spent in [T_ic, T_ee]",
-              "transitions between T_ic and T_ee (Fig. 7c)", t3(v[15.0]), "s", above=0.0,
-              control=(never, t3(v[F_NEVER]))),
-        claim("fs5_guiding_easier", "f_s = 5 N vs 30 N: the contact point's displacement per "
-              "newton, ratio", "physical guidance easier with f_s = f_i (V-A.2 i)",
-              ease(v[5.0], v[30.0]), "", above=EASIER_FACTOR,
-              control=("no conflict: the same push along the self-motion, 5 vs 30 N",
-                       c_ease[5.0] / max(c_ease[30.0], 1e-12))),
-        claim("fs5_conflict_ee_error", "f_s = 5 N, push in conflict with T_ee: EE deviation from "
-              "the free run while pushed", "errors in the primitive's execution accumulate "
-              "(V-A.2 i)", v[5.0]["ee_deviation_m"], "m", above=EE_ERROR_M,
-              control=("f_s = 30 N (T_ee keeps the priority)", v[30.0]["ee_deviation_m"])),
-        claim("fs30_ee_kept", "f_s = 30 N: EE deviation from the free run while pushed",
-              "T_ee executed, T_ic in its null space (V-A.2 ii)", v[30.0]["ee_deviation_m"], "m",
-              below=EE_ERROR_M, control=("f_s = 5 N (T_ic first)", v[5.0]["ee_deviation_m"])),
-        claim("along_force_no_conflict", "eq. 6 along the force (1-D): the largest EE deviation "
-              "over f_s = 5, 15, 30 N", "f_s has no practical effect when T_ic and T_ee do not "
-              "conflict (V-A.2 iii)", max(va[k]["ee_deviation_m"] for k in F_S), "m",
-              below=EE_ERROR_M, control=("eq. 6 in 3-D (the conflicting reading), f_s = 5 N",
-                                         v[5.0]["ee_deviation_m"])),
+        claim(
+            "fs5_direct_first_priority",
+            "f_s = f_i = 5 N: the first transition goes to [T_ic, T_ee] (1 = yes)",
+            "T_ic inserted directly as first priority (Fig. 7a)",
+            first_to(v[5.0]),
+            "",
+            above=0.5,
+            control=(never, first_to(v[F_NEVER])),
+        ),
+        claim(
+            "fs30_nullspace_only",
+            "f_s = 30 N: time spent in [T_ic, T_ee]",
+            "T_ic always in the null space of T_ee (Fig. 7b)",
+            t3(v[30.0]),
+            "s",
+            below=1e-9,
+            control=("f_s = 5 N (T_ic first at once)", t3(v[5.0])),
+        ),
+        claim(
+            "fs15_swaps",
+            "f_s = 15 N: time spent in [T_ic, T_ee]",
+            "transitions between T_ic and T_ee (Fig. 7c)",
+            t3(v[15.0]),
+            "s",
+            above=0.0,
+            control=(never, t3(v[F_NEVER])),
+        ),
+        claim(
+            "fs5_guiding_easier",
+            "f_s = 5 N vs 30 N: the contact point's displacement per newton, ratio",
+            "physical guidance easier with f_s = f_i (V-A.2 i)",
+            ease(v[5.0], v[30.0]),
+            "",
+            above=EASIER_FACTOR,
+            control=(
+                "no conflict: the same push along the self-motion, 5 vs 30 N",
+                c_ease[5.0] / max(c_ease[30.0], 1e-12),
+            ),
+        ),
+        claim(
+            "fs5_conflict_ee_error",
+            "f_s = 5 N, push in conflict with T_ee: EE deviation from the free run while pushed",
+            "errors in the primitive's execution accumulate (V-A.2 i)",
+            v[5.0]["ee_deviation_m"],
+            "m",
+            above=EE_ERROR_M,
+            control=("f_s = 30 N (T_ee keeps the priority)", v[30.0]["ee_deviation_m"]),
+        ),
+        claim(
+            "fs30_ee_kept",
+            "f_s = 30 N: EE deviation from the free run while pushed",
+            "T_ee executed, T_ic in its null space (V-A.2 ii)",
+            v[30.0]["ee_deviation_m"],
+            "m",
+            below=EE_ERROR_M,
+            control=("f_s = 5 N (T_ic first)", v[5.0]["ee_deviation_m"]),
+        ),
+        claim(
+            "along_force_no_conflict",
+            "eq. 6 along the force (1-D): the largest EE deviation over f_s = 5, 15, 30 N",
+            "f_s has no practical effect when T_ic and T_ee do not conflict (V-A.2 iii)",
+            max(va[k]["ee_deviation_m"] for k in F_S),
+            "m",
+            below=EE_ERROR_M,
+            control=("eq. 6 in 3-D (the conflicting reading), f_s = 5 N", v[5.0]["ee_deviation_m"]),
+        ),
     ]
     fig = "fig7_thresholds.png"
     weights_error_figure(series, out_dir / fig, definitions=v[15.0]["definitions"],
@@ -220,5 +279,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
             f"{x['force_max_n']:.1f} N"
         )
     notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(NAME, TITLE, PAPER, short, tuple(claims), (fig,), tuple(notes),
-                  series={f"{fs:g}/{rd}": x for (fs, rd), x in out.items()})
+    return Report(
+        NAME,
+        TITLE,
+        PAPER,
+        short,
+        tuple(claims),
+        (fig,),
+        tuple(notes),
+        series={f"{fs:g}/{rd}": x for (fs, rd), x in out.items()},
+    )

@@ -78,8 +78,10 @@ from kinteach.experiments.common import PAPER_NOTE, PAPER_SETTINGS, CpuClock, re
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-dance"
-TITLE = ("retargeted dance refined in four taught runs: right hand down to face height, torso "
-         "turned, left hand moved (tube)")
+TITLE = (
+    "retargeted dance refined in four taught runs: right hand down to face height, torso "
+    "turned, left hand moved (tube)"
+)
 PAPER = "seed 001 VI, Figs. 5-6"
 
 ROBOT = "justin19"
@@ -117,8 +119,12 @@ TORSO_PUSH_N = 25.0  # N: 7.5 N m about the yaw axis, above the torso's Fmax = 3
 LEFT_OFFSET = (0.0, 0.08, 0.08)  # m: the left hand out and up, away from the base
 TORSO_MIN_RAD = 0.02  # rad: the refined torso turns at least this much over the span
 LEFT_SHARE = 0.25  # the refined left hand moves at least this share of the teacher's offset
-SNAPSHOT_CAMERA = {"azimuth": 200.0, "elevation": -15.0, "distance": 2.8,
-                   "lookat": (0.5, 0.0, 1.25)}  # deg, deg, m, m: the whole upper body
+SNAPSHOT_CAMERA = {
+    "azimuth": 200.0,
+    "elevation": -15.0,
+    "distance": 2.8,
+    "lookat": (0.5, 0.0, 1.25),
+}  # deg, deg, m, m: the whole upper body
 SNAPSHOT_ROWS_S = (2.0, 5.0)  # s, Fig. 5's times: (a) r1 untaught, (b) taught run 1, (c) r5
 UNCHANGED_M = 0.02  # m or rad: frames outside --dims keep their motion within 2 cm (notes)
 TUBE_KEEP_TOL = 0.05  # m or rad: untouched dims' tube radii may fall this much (notes)
@@ -157,8 +163,9 @@ def intended_height(obs_path: Path, markers_path: Path, duration: float) -> floa
 
 def refined_dims(i: int) -> tuple[str, ...]:
     """``refine --dims`` of step i: the frames the teacher corrected in taught run i."""
-    return REFINED + (("torso",) if i == TORSO_STEP else ()) + (
-        ("l_hand",) if i == LEFT_STEP else ())
+    return (
+        REFINED + (("torso",) if i == TORSO_STEP else ()) + (("l_hand",) if i == LEFT_STEP else ())
+    )
 
 
 def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
@@ -223,8 +230,9 @@ def span_shift(prim: Any, g0: Any, g1: Any, frame: str, comp: str, u: Any = None
     return float(np.mean(d @ (np.asarray(u, dtype=float) / np.linalg.norm(u))))
 
 
-def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None,
-             duration: float) -> tuple[Path, dict]:
+def run_tube(
+    out_dir: Path, name: str, primitive: Any, teach_script: Path | None, duration: float
+) -> tuple[Path, dict]:
     """``kinteach run --robot justin19 --controller tube ... -o NAME.mcap --json > NAME.json``."""
     import json
 
@@ -233,16 +241,23 @@ def run_tube(out_dir: Path, name: str, primitive: Any, teach_script: Path | None
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
-    config = RunConfig(robot=ROBOT, primitive=primitive, controller="tube",
-                       teach_script=teach_script, duration=duration)
+    config = RunConfig(
+        robot=ROBOT,
+        primitive=primitive,
+        controller="tube",
+        teach_script=teach_script,
+        duration=duration,
+    )
     setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(log_path, force=True, metadata=setup.metadata,
-                      urdf_text=setup.robot.urdf_text) as log:
+    with RunLogWriter(
+        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
+    ) as log:
         result = simulate(setup, log)
     summary = dict(result.summary)
     (out_dir / f"{name}.json").write_text(
-        json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n")
+        json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n"
+    )
     return log_path, summary
 
 
@@ -351,13 +366,17 @@ def run(out_dir: Path, *, short: bool) -> Report:
         script = out_dir / f"teach{i}.toml"
         script.write_text(guide_script(dz, i))
         gen_s = float(trajs[-1].t[-1])
-        log, summary = run_tube(out_dir, f"teach{i}", out_dir / f"dance.r{i}.json", script,
-                                gen_s)
+        log, summary = run_tube(out_dir, f"teach{i}", out_dir / f"dance.r{i}.json", script, gen_s)
         inside.append(((summary.get("tube") or {}).get(HAND) or {}).get("inside_share"))
         demo = read_run_demo(log, primitive=prims[-1])
         demos.append(demo)
-        new, rep = refine_step(prims[-1], demo, eta=ETA, dims=refined_dims(i),
-                               out_path=out_dir / f"dance.r{i + 1}.json")
+        new, rep = refine_step(
+            prims[-1],
+            demo,
+            eta=ETA,
+            dims=refined_dims(i),
+            out_path=out_dir / f"dance.r{i + 1}.json",
+        )
         windows.append(tuple(rep.window) if rep.window else (0.0, gen_s))
         training.append((demo.t - demo.t[0], demo.data[:, prim.dims.index(f"{HAND}.z")]))
         prims.append(new)
@@ -383,22 +402,25 @@ def run(out_dir: Path, *, short: bool) -> Report:
     # the teacher inside the tube: run 1 again with a hand that pulls past the wall
     hard = out_dir / "control_hard_teach1.toml"
     hard.write_text(guide_script(pulls[0], 1, HARD_MAX_N))
-    hard_log, _ = run_tube(out_dir, "control_hard_teach1", out_dir / "dance.r1.json", hard,
-                           float(trajs[0].t[-1]))
+    hard_log, _ = run_tube(
+        out_dir, "control_hard_teach1", out_dir / "dance.r1.json", hard, float(trajs[0].t[-1])
+    )
     excess = max(hand_excess(out_dir / f"teach{i}.mcap") for i in range(1, N_STEPS + 1))
     c_excess = hand_excess(hard_log)
     # the tube widens because the teacher moved the hand: the same first refinement (window,
     # eta, dims) from a run of r1 without the teacher (Fig. 5(a)'s run)
-    untaught_log, _ = run_tube(out_dir, "untaught", out_dir / "dance.r1.json", None,
-                               float(trajs[0].t[-1]))
+    untaught_log, _ = run_tube(
+        out_dir, "untaught", out_dir / "dance.r1.json", None, float(trajs[0].t[-1])
+    )
     c_new1, _ = refine_step(prim, read_run_demo(untaught_log, primitive=prim), eta=ETA,
                             dims=REFINED, window=windows[0],
                             out_path=out_dir / "control_untaught.r2.json")  # fmt: skip
     r1_radius = hand_radius(prims[0], trajs[0])
     enlarge = hand_radius(prims[1], trajs[1]) / r1_radius
     c_enlarge = hand_radius(c_new1, generate(c_new1.model)) / r1_radius
-    final_log, _ = run_tube(out_dir, "final", out_dir / f"dance.r{N_STEPS + 1}.json", None,
-                            float(trajs[-1].t[-1]))
+    final_log, _ = run_tube(
+        out_dir, "final", out_dir / f"dance.r{N_STEPS + 1}.json", None, float(trajs[-1].t[-1])
+    )
     g0, gN = trajs[0], trajs[-1]
     changes = frame_changes(prims[0], g0, prims[-1], gN)
     c_changes = frame_changes(prims[0], g0, c_dims, g_dims)
@@ -426,48 +448,103 @@ def run(out_dir: Path, *, short: bool) -> Report:
     off_dims = "no --dims: every dim of the corrected states refined (control_alldims.r5)"
     hand_only = "--dims r_hand in every step: the correction not selected (control_handonly.r5)"
     claims = (
-        claim("hand_height_residual", f"mean generated right-hand height over {EVAL_SPAN_S} s "
-              f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
-              "moving approximately in the correct height (target < 3 cm)", residuals[-1], "m",
-              below=RESIDUAL_M,
-              control=("eta = 0 (no refinement) on the same taught runs", c_residual)),
-        claim("teacher_inside_tube", "largest excess of the right hand over its tube radius "
-              f"in the taught runs (a {GUIDE_MAX_N:g} N hand)", "the teacher moves the robot "
-              "inside the tube (coaching area, IV-D)", excess, "m", below=EXCESS_M,
-              control=(f"a {HARD_MAX_N:g} N hand pulling past the wall, taught run 1",
-                       c_excess)),
-        claim("tube_enlarged", "the first refinement widens the right hand's tube: mean "
-              f"radius over {EVAL_SPAN_S} s, r2 / r1", "iteratively enlarge the size of the "
-              "tube (IV-D)", enlarge, "", above=ENLARGE_FACTOR,
-              control=("no teacher: the same refinement from a run of r1 without the hand",
-                       c_enlarge)),
-        claim("torso_turned", f"the torso turned by the teacher in taught run {TORSO_STEP}: "
-              f"mean generated torso rotation change r1 -> r5 over {EVAL_SPAN_S} s",
-              "the teacher refined the torso's rotation (VI)", torso_turn, "rad",
-              above=TORSO_MIN_RAD, control=(hand_only, c_torso_turn)),
-        claim("left_hand_moved", f"the left hand moved by the teacher in taught run "
-              f"{LEFT_STEP}: mean generated change r1 -> r5 over {EVAL_SPAN_S} s along the "
-              f"teacher's offset, share of its {off_norm * 100:.1f} cm",
-              "the left hand positioned away from the mobile base (VI)", left_share, "",
-              above=LEFT_SHARE, control=(hand_only, c_left_share)),
-        claim("untouched_frames_unchanged", "largest change r1 -> r5 of the generated motion of "
-              f"any frame other than {', '.join(corrected)} (m, or rad for orientation-only "
-              "frames)", "only newly corrected motion elements are updated (IV-D)",
-              worst_change, "m|rad", below=UNCHANGED_M, control=(off_dims, c_worst_change)),
-        claim("untouched_tubes_kept", "largest decrease r1 -> r5 of any untouched dim's tube "
-              "radius, anywhere", "tube size not decreased for unnecessary parts (IV-D)",
-              shrink_untouched(gN), "m|rad", below=TUBE_KEEP_TOL,
-              control=(off_dims, shrink_untouched(g_dims))),
-        claim("tube_not_shrunk_outside", "largest decrease of any dim's tube radius r1 -> r5 "
-              f"more than {WINDOW_MARGIN_S:g} s outside the correction windows",
-              "tube size not decreased for unnecessary parts (IV-D)", shrink_outside(gN),
-              "m|rad", below=TUBE_TOL,
-              control=("no correction window (--window all): control_nowindow.r5",
-                       shrink_outside(g_win))),
+        claim(
+            "hand_height_residual",
+            f"mean generated right-hand height over {EVAL_SPAN_S} s "
+            f"after {N_STEPS} refinements to the intended (face) height z* = {z_star:.3f} m",
+            "moving approximately in the correct height (target < 3 cm)",
+            residuals[-1],
+            "m",
+            below=RESIDUAL_M,
+            control=("eta = 0 (no refinement) on the same taught runs", c_residual),
+        ),
+        claim(
+            "teacher_inside_tube",
+            "largest excess of the right hand over its tube radius "
+            f"in the taught runs (a {GUIDE_MAX_N:g} N hand)",
+            "the teacher moves the robot inside the tube (coaching area, IV-D)",
+            excess,
+            "m",
+            below=EXCESS_M,
+            control=(f"a {HARD_MAX_N:g} N hand pulling past the wall, taught run 1", c_excess),
+        ),
+        claim(
+            "tube_enlarged",
+            "the first refinement widens the right hand's tube: mean "
+            f"radius over {EVAL_SPAN_S} s, r2 / r1",
+            "iteratively enlarge the size of the tube (IV-D)",
+            enlarge,
+            "",
+            above=ENLARGE_FACTOR,
+            control=(
+                "no teacher: the same refinement from a run of r1 without the hand",
+                c_enlarge,
+            ),
+        ),
+        claim(
+            "torso_turned",
+            f"the torso turned by the teacher in taught run {TORSO_STEP}: "
+            f"mean generated torso rotation change r1 -> r5 over {EVAL_SPAN_S} s",
+            "the teacher refined the torso's rotation (VI)",
+            torso_turn,
+            "rad",
+            above=TORSO_MIN_RAD,
+            control=(hand_only, c_torso_turn),
+        ),
+        claim(
+            "left_hand_moved",
+            f"the left hand moved by the teacher in taught run "
+            f"{LEFT_STEP}: mean generated change r1 -> r5 over {EVAL_SPAN_S} s along the "
+            f"teacher's offset, share of its {off_norm * 100:.1f} cm",
+            "the left hand positioned away from the mobile base (VI)",
+            left_share,
+            "",
+            above=LEFT_SHARE,
+            control=(hand_only, c_left_share),
+        ),
+        claim(
+            "untouched_frames_unchanged",
+            "largest change r1 -> r5 of the generated motion of "
+            f"any frame other than {', '.join(corrected)} (m, or rad for orientation-only "
+            "frames)",
+            "only newly corrected motion elements are updated (IV-D)",
+            worst_change,
+            "m|rad",
+            below=UNCHANGED_M,
+            control=(off_dims, c_worst_change),
+        ),
+        claim(
+            "untouched_tubes_kept",
+            "largest decrease r1 -> r5 of any untouched dim's tube radius, anywhere",
+            "tube size not decreased for unnecessary parts (IV-D)",
+            shrink_untouched(gN),
+            "m|rad",
+            below=TUBE_KEEP_TOL,
+            control=(off_dims, shrink_untouched(g_dims)),
+        ),
+        claim(
+            "tube_not_shrunk_outside",
+            "largest decrease of any dim's tube radius r1 -> r5 "
+            f"more than {WINDOW_MARGIN_S:g} s outside the correction windows",
+            "tube size not decreased for unnecessary parts (IV-D)",
+            shrink_outside(gN),
+            "m|rad",
+            below=TUBE_TOL,
+            control=(
+                "no correction window (--window all): control_nowindow.r5",
+                shrink_outside(g_win),
+            ),
+        ),
     )
     fig = "fig6_hand_height.png"
-    dance_heights_figure(trajs, [p.dims.index(f"{HAND}.z") for p in prims], training,
-                         out_dir / fig, intended=z_star, windows=windows)
+    dance_heights_figure(
+        trajs,
+        [p.dims.index(f"{HAND}.z") for p in prims],
+        training,
+        out_dir / fig,
+        intended=z_star,
+        windows=windows,
+    )
     figs = [fig]
     snap_note = ""
     try:  # Fig. 5: (a) r1 without a teacher, (b) taught run 1, (c) r5 (kinteach.render)
@@ -482,10 +559,12 @@ def run(out_dir: Path, *, short: bool) -> Report:
         write_png(out_dir / "fig5_snapshots.png", np.vstack([x[:, :w] for x in rows]),
                   force=True)  # fmt: skip
         figs.append("fig5_snapshots.png")
-        snap_note = ("fig5_snapshots.png, rows as Fig. 5: (a) dance.r1 without a teacher, (b) "
-                     "taught run 1, (c) dance.r5 without a teacher, each at "
-                     f"{list(SNAPSHOT_ROWS_S)} s")
-    except Exception as e:  # noqa: BLE001 - the snapshots are optional (offscreen GL may lack)
+        snap_note = (
+            "fig5_snapshots.png, rows as Fig. 5: (a) dance.r1 without a teacher, (b) "
+            "taught run 1, (c) dance.r5 without a teacher, each at "
+            f"{list(SNAPSHOT_ROWS_S)} s"
+        )
+    except Exception as e:
         snap_note = f"snapshots skipped: {type(e).__name__}: {e}"
     notes = (
         PAPER_NOTE,
@@ -519,13 +598,24 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"share of time r_hand in its tube per taught run: {inside}",
         snap_note,
         "mean r_hand tube radius over the span per revision r1..r5: "
-        + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs,
-                                                                      strict=True)),
+        + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs, strict=True)),
         f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(NAME, TITLE, PAPER, short, claims, tuple(figs), notes,
-                  series={"hand_height_m": heights, "residual_m": residuals,
-                          "intended_height_m": z_star, "pull_m": pulls,
-                          "windows_s": [list(w) for w in windows],
-                          "frame_change": changes,
-                          "cpu_s": clock.elapsed})
+    return Report(
+        NAME,
+        TITLE,
+        PAPER,
+        short,
+        claims,
+        tuple(figs),
+        notes,
+        series={
+            "hand_height_m": heights,
+            "residual_m": residuals,
+            "intended_height_m": z_star,
+            "pull_m": pulls,
+            "windows_s": [list(w) for w in windows],
+            "frame_change": changes,
+            "cpu_s": clock.elapsed,
+        },
+    )

@@ -104,7 +104,7 @@ def controller_options(tube: str | None) -> dict:
     return out
 
 
-def hold_primitive(out_dir: Path):  # noqa: ANN201
+def hold_primitive(out_dir: Path):
     """Learn the hold primitive over :data:`FRAMES` and save it as ``hold.r1.json``."""
     from kinteach.hmm import learn
     from kinteach.primitive import Primitive, save_primitive
@@ -186,18 +186,38 @@ def run(out_dir: Path, *, short: bool) -> Report:
     t_on, t_off = stats["with_tube", "torso orientation"], stats[
         "control_no_tubes", "torso orientation"]  # fmt: skip
     claims = (
-        claim("elbow_held_by_tube", "the elbow's largest excess over its eq. 4 radius: below "
-              f"one wall depth ({depth_e:.3g} m)", "deviations kept near the tube borders "
-              "(Fig. 7)", e_on[1], "m", below=depth_e, control=(off, e_off[1])),
-        claim("torso_inside_tube", "the torso orientation's largest excess over its eq. 4 "
-              "radius (negative: inside)", "the tube disables refinement beyond its radius "
-              "(VI)", t_on[1], "rad", below=0.0, control=(off, t_off[1])),
-        claim("tubes_cut_elbow_deviation", "the elbow's largest deviation without tubes / "
-              f"with them (> {CUT_FACTOR:g})", "tube size as a tool to enable/disable "
-              "refinement (VI)", e_off[0] / max(e_on[0], 1e-12), "", above=CUT_FACTOR,
-              control=(f"the elbow's wall out of reach (its radius {WIDE_M:g} m, the other "
-                       "tubes eq. 4's): no tubes / control_wide_elbow_tube",
-                       e_off[0] / max(e_wide[0], 1e-12))),
+        claim(
+            "elbow_held_by_tube",
+            "the elbow's largest excess over its eq. 4 radius: below "
+            f"one wall depth ({depth_e:.3g} m)",
+            "deviations kept near the tube borders (Fig. 7)",
+            e_on[1],
+            "m",
+            below=depth_e,
+            control=(off, e_off[1]),
+        ),
+        claim(
+            "torso_inside_tube",
+            "the torso orientation's largest excess over its eq. 4 radius (negative: inside)",
+            "the tube disables refinement beyond its radius (VI)",
+            t_on[1],
+            "rad",
+            below=0.0,
+            control=(off, t_off[1]),
+        ),
+        claim(
+            "tubes_cut_elbow_deviation",
+            f"the elbow's largest deviation without tubes / with them (> {CUT_FACTOR:g})",
+            "tube size as a tool to enable/disable refinement (VI)",
+            e_off[0] / max(e_on[0], 1e-12),
+            "",
+            above=CUT_FACTOR,
+            control=(
+                f"the elbow's wall out of reach (its radius {WIDE_M:g} m, the other "
+                "tubes eq. 4's): no tubes / control_wide_elbow_tube",
+                e_off[0] / max(e_wide[0], 1e-12),
+            ),
+        ),
     )
     fig = "fig7_tube_errors.png"
     curves = {rname: {label: _curve(r["series"], frame, comp)
@@ -218,8 +238,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         notes.append(
             f"{label}: radius {np.nanmin(r):.4g}-{np.nanmax(r):.4g} {unit}; largest deviation "
             + ", ".join(f"{rn} {stats[rn, label][0]:.4g}" for rn in RUNS)
-            + f" {unit}" + (f" (paper, Fig. 7: {PAPER_SCALE[label]})" if label in PAPER_SCALE
-                            else "")
+            + f" {unit}"
+            + (f" (paper, Fig. 7: {PAPER_SCALE[label]})" if label in PAPER_SCALE else "")
         )
     notes += [
         "without the torso tube alone the torso's largest deviation is "

@@ -179,7 +179,7 @@ def render_snapshots(
             renderer.update_scene(d, camera=cam)
             images.append(renderer.render().copy())
         renderer.close()
-    except Exception:  # noqa: BLE001 - no GL context on this machine: the figure is optional
+    except Exception:
         return False
     finally:
         if ctx is not None:

@@ -35,16 +35,29 @@ def dance_heights_figure(
     """
     n = len(trajs)
     letters = "abcdefghij"
-    with panel_figure(n, 1, title="right-hand height per learning step ([Lee2011] Fig. 6)",
-                      panel=STRIP, sharex=True) as (fig, axs):
+    with panel_figure(
+        n,
+        1,
+        title="right-hand height per learning step ([Lee2011] Fig. 6)",
+        panel=STRIP,
+        sharex=True,
+    ) as (fig, axs):
         for k in range(n):
             ax = axs[k, 0]
             for j, (t, z) in enumerate(training[: k + 1]):
-                ax.plot(t, z, "--", color="k", lw=0.9, alpha=0.5 + 0.5 * (j == k),
-                        label="training data" if j == 0 else None)
+                ax.plot(
+                    t,
+                    z,
+                    "--",
+                    color="k",
+                    lw=0.9,
+                    alpha=0.5 + 0.5 * (j == k),
+                    label="training data" if j == 0 else None,
+                )
             tr = trajs[k]
-            ax.plot(tr.t, tr.mean[:, hand_z_index[k]], "-", color="tab:red", lw=1.6,
-                    label="generated")
+            ax.plot(
+                tr.t, tr.mean[:, hand_z_index[k]], "-", color="tab:red", lw=1.6, label="generated"
+            )
             ax.axhline(intended, color="tab:blue", ls=":", lw=1.2, label="intended (face)")
             if 1 <= k <= len(windows):
                 a, b = windows[k - 1]
@@ -75,8 +88,13 @@ def tube_errors_figure(
     ``units[label]`` the axis unit; ``without_label`` names the dashed run.
     """
     labels = list(with_tube)
-    with panel_figure(len(labels), 1, title="Cartesian errors against the tube radii "
-                      "([Lee2011] Fig. 7)", panel=STRIP, sharex=True) as (fig, axs):
+    with panel_figure(
+        len(labels),
+        1,
+        title="Cartesian errors against the tube radii ([Lee2011] Fig. 7)",
+        panel=STRIP,
+        sharex=True,
+    ) as (fig, axs):
         for r, label in enumerate(labels):
             ax = axs[r, 0]
             t, e = with_tube[label]

@@ -47,8 +47,7 @@ def experiment_section(r: Report, figure_dir: str) -> list[str]:
     for c in r.claims:
         k = c.control
         ctrl = (
-            f"{_cell(k.statement)} | {k.measured:.4g} {c.unit} | "
-            f"{'yes' if not k.passed else 'NO'}"
+            f"{_cell(k.statement)} | {k.measured:.4g} {c.unit} | {'yes' if not k.passed else 'NO'}"
             if k is not None
             else "none | - | -"
         )

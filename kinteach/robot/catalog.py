@@ -149,7 +149,7 @@ def describe_robots() -> dict:
     return {"robots": out, "example_robot_data": None if root is None else str(root)}
 
 
-def _entry(name: str, source: str, robot, description: str = "") -> dict:  # noqa: ANN001
+def _entry(name: str, source: str, robot, description: str = "") -> dict:
     return {
         "name": name,
         "source": source,

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from kinteach._toml import tomllib
-from kinteach.checks import is_finite_number  # noqa: F401 (re-exported)
+from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
 
 TOP_KEYS = ("name", "description", "frames", "home", "home_deg", "dynamics", "gains")

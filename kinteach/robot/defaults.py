@@ -99,14 +99,14 @@ def conditioning(J: np.ndarray, reach: float) -> float:
     return max(_cond(Js, 6), _cond(J[:3], 3))
 
 
-def _reach(model, data, frame_id: int, q: np.ndarray) -> float:  # noqa: ANN001
+def _reach(model, data, frame_id: int, q: np.ndarray) -> float:
     import pinocchio as pin
 
     pin.framesForwardKinematics(model, data, q)
     return max(float(np.linalg.norm(data.oMf[frame_id].translation)), 0.1)
 
 
-def home_condition(model, frame_id: int, q: np.ndarray) -> float:  # noqa: ANN001
+def home_condition(model, frame_id: int, q: np.ndarray) -> float:
     """``conditioning`` of the frame's Jacobian at q (nq,)."""
     import pinocchio as pin
 
@@ -118,7 +118,7 @@ def home_condition(model, frame_id: int, q: np.ndarray) -> float:  # noqa: ANN00
 
 def well_conditioned_home(
     model, frame_id: int, q_min: np.ndarray, q_max: np.ndarray, seed: int = 0
-) -> np.ndarray:  # noqa: ANN001 - pin.Model
+) -> np.ndarray:
     """The home pose of the module docstring, (nq,) rad; deterministic for a seed."""
     import pinocchio as pin
 

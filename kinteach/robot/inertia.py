@@ -44,7 +44,7 @@ def _group(urdf: Urdf, link: str) -> list[tuple[str, np.ndarray]]:
     return out
 
 
-def _axis_inertia(urdf: Urdf, joint) -> tuple[float, float]:  # noqa: ANN001 - urdf Joint
+def _axis_inertia(urdf: Urdf, joint) -> tuple[float, float]:
     """(mass [kg], inertia about the joint's axis through its origin [kg m^2]) of its body."""
     a = joint.axis  # (3,) in the child frame
     m_tot, I_axis = 0.0, 0.0

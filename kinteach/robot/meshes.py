@@ -73,7 +73,7 @@ def load_mesh(
         raw = _load(str(path), path.stat().st_mtime_ns)
     except InputError:
         raise
-    except Exception as e:  # noqa: BLE001 - trimesh/pycollada raise many kinds
+    except Exception as e:
         raise InputError(
             f"mesh {path}: cannot be read ({type(e).__name__}: {e})", path=urdf or path
         ) from None

@@ -132,7 +132,7 @@ def quat_of(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:  # noqa: ANN001
+def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:
     import mujoco
 
     g = body.add_geom()
@@ -168,7 +168,7 @@ def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:  # no
         g.rgba = (0.5, 0.5, 0.9, 0.4)
 
 
-def set_inertial(body, link, floor: float = 0.0) -> None:  # noqa: ANN001 - MjsBody, urdf Link
+def set_inertial(body, link, floor: float = 0.0) -> None:
     """A URDF link's inertial on a MuJoCo spec body: mass, CoM, principal axes and moments
     (each at least ``floor`` [kg m^2]); a link without mass gets none."""
     body.explicitinertial = True
@@ -238,7 +238,7 @@ def build_mujoco(
     arm = dict(zip(robot.joint_names, robot.armature, strict=True))
     damp = dict(zip(robot.joint_names, robot.damping, strict=True))
 
-    def add_link(parent_body, name: str, T_parent_link: np.ndarray, joint) -> None:  # noqa: ANN001
+    def add_link(parent_body, name: str, T_parent_link: np.ndarray, joint) -> None:
         link = urdf.links[name]
         if joint is None and name == WORLD_LINK:  # a fixed-base URDF's `world` is MuJoCo's world
             body = parent_body
@@ -343,7 +343,7 @@ def _tune_held(mj: MujocoRobot, robot: Robot) -> None:
         model.actuator_biasprm[act, 1:3] = (-kp, -kv)
 
 
-def _add_obstacles(spec, obstacles: Sequence[Obstacle], robot: Robot) -> None:  # noqa: ANN001
+def _add_obstacles(spec, obstacles: Sequence[Obstacle], robot: Robot) -> None:
     import mujoco
 
     types = {

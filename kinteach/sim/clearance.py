@@ -33,7 +33,7 @@ class Clearance:
 class ClearanceMonitor:
     """Tracks the minimum obstacle-robot distance over a run."""
 
-    def __init__(self, model, obstacle_geom: Mapping[str, int]) -> None:  # noqa: ANN001
+    def __init__(self, model, obstacle_geom: Mapping[str, int]) -> None:
         import mujoco
 
         self._mj = mujoco
@@ -44,11 +44,11 @@ class ClearanceMonitor:
             g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and g not in obstacle_ids
         ]
         self._robot_set = set(self.robot_geoms)
-        self._min = {name: math.inf for name in self.obstacles}
-        self._hit = {name: False for name in self.obstacles}
+        self._min = dict.fromkeys(self.obstacles, math.inf)
+        self._hit = dict.fromkeys(self.obstacles, False)
         self._fromto = np.zeros(6)
 
-    def update(self, data) -> None:  # noqa: ANN001 - MjData
+    def update(self, data) -> None:
         """Sample the distances at the current state (call after kinematics are current)."""
         if not self.obstacles:
             return

@@ -61,7 +61,7 @@ class ForceApplier:
         # Teacher repeats an unchanged force; its arrays are read-only) is not read again
         self._cache: dict[int, tuple[object, tuple]] = {}
 
-    def _scalars(self, f, cache: dict) -> tuple:  # noqa: ANN001 - AppliedForce-like
+    def _scalars(self, f, cache: dict) -> tuple:
         """(body, site, offset (3 floats), force (3 floats)) of ``f``, remembered in ``cache``
         for the next call when its arrays are read-only (the entry keeps ``f`` alive, so its
         id stays unique)."""
@@ -77,7 +77,7 @@ class ForceApplier:
         cache[id(f)] = (f, row)
         return row
 
-    def write(self, data, forces: Sequence) -> None:  # noqa: ANN001 - MjData
+    def write(self, data, forces: Sequence) -> None:
         """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``
         (the loop's per-step call: ``applied`` builds the log's view only when asked). With
         the C kernels (``kinteach.native.apply_forces``, ~1 us) or in scalar Python."""
@@ -133,7 +133,7 @@ class ForceApplier:
             ]
         return self._rows
 
-    def _write_python(self, data, forces: Sequence) -> None:  # noqa: ANN001 - MjData
+    def _write_python(self, data, forces: Sequence) -> None:
         """``write`` in scalar Python (the reference for the C kernel)."""
         xfrc = data.xfrc_applied  # (nbody, 6)
         for b in self._touched:
@@ -200,7 +200,7 @@ class ForceApplier:
             return {fr: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
         return force_norms(self.applied())
 
-    def apply(self, data, forces: Iterable) -> list[PointForce]:  # noqa: ANN001 - MjData
+    def apply(self, data, forces: Iterable) -> list[PointForce]:
         """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``.
 
         Returns what was applied, with world points, for the log.

@@ -181,7 +181,7 @@ class _Loop:
         self.taught_m: list[int] = []
 
     # -- logging ------------------------------------------------------------------------------
-    def _log_sample(self, t, q, qd, tau, ref_now, norms, est, tf) -> None:  # noqa: ANN001
+    def _log_sample(self, t, q, qd, tau, ref_now, norms, est, tf) -> None:
         log = self.log
         if log is None:
             return

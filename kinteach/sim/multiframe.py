@@ -268,9 +268,11 @@ def multiframe_references(
                     fid,
                     None,
                     None,
-                    _on_grid(t_src, 3.0 * np.sqrt(rt) + eps_t, grid) if kind != "orientation"
+                    _on_grid(t_src, 3.0 * np.sqrt(rt) + eps_t, grid)
+                    if kind != "orientation"
                     else None,
-                    _on_grid(t_src, 3.0 * np.sqrt(rr) + eps_r, grid) if kind != "position"
+                    _on_grid(t_src, 3.0 * np.sqrt(rr) + eps_r, grid)
+                    if kind != "position"
                     else None,
                 )
             )
@@ -307,8 +309,15 @@ def multiframe_references(
             _radius(var[:, list(ri)], eps_r) if ri is not None else None,
         )
     # held frames: their pose at the start configuration of the described frames
-    q_start, _ = track_frames(model, tasks, home, q_min=robot.q_min, q_max=robot.q_max,
-                              dt=prim.model.dt, start_iterations=START_ITERATIONS)
+    q_start, _ = track_frames(
+        model,
+        tasks,
+        home,
+        q_min=robot.q_min,
+        q_max=robot.q_max,
+        dt=prim.model.dt,
+        start_iterations=START_ITERATIONS,
+    )
     q_start = q_start[0]
     pin.framesForwardKinematics(model, data, q_start)
     T = t_src.shape[0]
@@ -319,8 +328,15 @@ def multiframe_references(
         R = np.tile(M.rotation, (T, 1, 1)) if kind != "position" and ri is None else None
         if P is not None or R is not None:
             tasks.append(Task(name, fids[name], P, R, HOLD_WEIGHT))
-    Q, res = track_frames(model, tasks, q_start, q_min=robot.q_min, q_max=robot.q_max,
-                          q_rest=q_start, dt=prim.model.dt)
+    Q, res = track_frames(
+        model,
+        tasks,
+        q_start,
+        q_min=robot.q_min,
+        q_max=robot.q_max,
+        q_rest=q_start,
+        dt=prim.model.dt,
+    )
     worst = int(np.argmax(res))
     described = sum(
         (3 if p is not None else 0) + (3 if r is not None else 0) for p, r in parts.values()

@@ -15,7 +15,6 @@ DISPLACEMENT_REL_TOL = 0.01  # asked ~10 %; measured 0.001 % after 6 s, ~1 % aft
 # slow null-space posture mode still settling); the static equilibrium is exactly f / S
 
 
-
 def _run(sim, ctrl, steps, f, push_from):
     import mujoco
     import pinocchio as pin
@@ -75,7 +74,7 @@ def test_steady_push_displaces_the_frame_by_f_over_s(sim) -> None:
 
 
 @pytest.mark.parametrize("orientation", ["lower", "pose"])
-def test_orientation_below_the_position_leaves_no_position_error(tmp_path, orientation) -> None:  # noqa: ANN001
+def test_orientation_below_the_position_leaves_no_position_error(tmp_path, orientation) -> None:
     """A 5-DoF arm (the LWR with A3 and A7 locked) holding its position with an orientation
     0.1 rad out of its reach: with the rotation in the position task's null space (``lower``)
     the frame settles on its reference (< 0.3 mm after 2 s; measured 0.07 mm, still settling

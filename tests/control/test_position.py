@@ -13,7 +13,6 @@ TRACK_TOL_M = 1e-3  # asked for: within 1 mm at the EE (measured ~0.1 mm)
 SERVO_TOL_RAD = 2e-3  # joint servo error on a 0.3 rad/s ramp (measured below 1e-3 rad)
 
 
-
 def _run(sim, ctrl, q0, steps, on_step):
     import mujoco
     import pinocchio as pin

@@ -139,7 +139,7 @@ def test_structurally_redundant_task_is_ignored() -> None:
 SAME = 1e-9  # relative: fast path vs SVD, rounding ~1e-13 at sigma_min >= 0.028; margin
 
 
-def _svd_formula(J, xdot, qdot, N, nv, lam=DEFAULT_DAMPING, rank_tol=1e-9):  # noqa: ANN001, ANN202
+def _svd_formula(J, xdot, qdot, N, nv, lam=DEFAULT_DAMPING, rank_tol=1e-9):
     """The module docstring's recursion written with np.linalg.svd, independent of the code."""
     Nk = np.eye(nv) if N is None else N
     q = np.zeros(nv) if qdot is None else qdot
@@ -154,7 +154,7 @@ def _svd_formula(J, xdot, qdot, N, nv, lam=DEFAULT_DAMPING, rank_tol=1e-9):  # n
     return q + dq, Nk - P
 
 
-def _random_case(rng: np.random.Generator, k: int, m: int, nv: int):  # noqa: ANN202
+def _random_case(rng: np.random.Generator, k: int, m: int, nv: int):
     """(J (m, nv), xdot, qdot, N): a previous task's projector, J's singular values well
     conditioned, near eps, below eps, or exactly rank-deficient (cycling with k)."""
     U, _ = np.linalg.qr(rng.normal(size=(m, m)))

@@ -45,7 +45,7 @@ def test_fast_first_task_declines_near_a_singularity() -> None:
     assert first_task(TaskTerm(J, np.ones(6)), project=False) == (None, None)
 
 
-def _lwr_jacobians(q_offset: float = 0.3):  # noqa: ANN202
+def _lwr_jacobians(q_offset: float = 0.3):
     """LWR at home + offset: EE (6, 7), link_4 (6, 7) and the forearm point r (3,) in world."""
     import pinocchio as pin
 
@@ -64,7 +64,7 @@ def _lwr_jacobians(q_offset: float = 0.3):  # noqa: ANN202
     return model, data, q, fid, J_ee, J, r
 
 
-def _point_velocity_fd(model, fid: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:  # noqa: ANN001
+def _point_velocity_fd(model, fid: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """Central-difference velocity (3,) of the point 0.2 m along z of frame ``fid`` (the
     ``local`` point of ``_lwr_jacobians``' r)."""
     import pinocchio as pin
@@ -183,7 +183,7 @@ def test_t_ic_below_t_ns_would_get_nothing_on_7_dof() -> None:
         ({"c": 0.005}, "'c'"),
     ],
 )
-def test_options_are_validated_naming_the_key(options, key) -> None:  # noqa: ANN001
+def test_options_are_validated_naming_the_key(options, key) -> None:
     """Bad values and unknown keys are InputErrors whose message names the key."""
     with pytest.raises(InputError, match=key):
         TTCOptions.from_mapping(options, path="cfg.toml")
@@ -284,7 +284,7 @@ def test_touch_reference_without_touch_is_the_primitives_table() -> None:
     assert list(p) == P[-1].tolist() and tuple(v) == (0.0, 0.0, 0.0)
 
 
-def _five_dof_lwr(tmp_path):  # noqa: ANN001, ANN202
+def _five_dof_lwr(tmp_path):
     """The LWR with A3 and A7 locked at home: a 5-DoF arm, where holding the flange's
     orientation while its position moves is not possible (3 + 3 task rows on 5 joints)."""
     from pathlib import Path
@@ -305,7 +305,7 @@ def _five_dof_lwr(tmp_path):  # noqa: ANN001, ANN202
 
 @pytest.mark.parametrize("orientation", ["lower", "pose"])
 def test_position_first_meets_the_position_task_where_the_pose_is_infeasible(
-    tmp_path,  # noqa: ANN001
+    tmp_path,
     orientation: str,
 ) -> None:
     """On a 5-DoF arm at its reference position with the orientation to hold 0.05 rad away,

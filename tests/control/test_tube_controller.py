@@ -14,7 +14,7 @@ PERTURB_RAD = 0.05  # joint perturbation off q_d, so every potential is off zero
 SEED = 3
 
 
-def _hold_primitive():  # noqa: ANN202
+def _hold_primitive():
     from kinteach.hmm import learn
     from kinteach.primitive import Primitive
     from kinteach.primitive.frames import frames_demo_from_joints
@@ -33,14 +33,14 @@ def _hold_primitive():  # noqa: ANN202
 
 
 @pytest.fixture(scope="module")
-def setup():  # noqa: ANN201
+def setup():
     from kinteach.sim.config import RunConfig
     from kinteach.sim.setup import prepare
 
     return prepare(RunConfig("justin19", _hold_primitive(), controller="tube", duration=0.5))
 
 
-def _state(setup, q, qd):  # noqa: ANN001, ANN202
+def _state(setup, q, qd):
     """Fill the loop's data as the loop does (coupled dynamics on the mimic model)."""
     import pinocchio as pin
 
@@ -50,7 +50,7 @@ def _state(setup, q, qd):  # noqa: ANN001, ANN202
     return model, data
 
 
-def test_damping_gives_the_modal_ratio(setup) -> None:  # noqa: ANN001
+def test_damping_gives_the_modal_ratio(setup) -> None:
     """At q = q_d the linearized impedance joints M e'' + D e' + K e = 0 have every mode above
     the floor damped with ratio zeta = 0.7, and the modes below it with 2 zeta omega_floor;
     the neck (head joints) is under joint PD, outside the impedance."""
@@ -77,11 +77,11 @@ def test_damping_gives_the_modal_ratio(setup) -> None:  # noqa: ANN001
     assert {names[int(j)] for j in c.pos_idx} == {"head_joint_1", "head_joint_2"}
 
 
-def model_nv(setup) -> int:  # noqa: ANN001
+def model_nv(setup) -> int:
     return int(setup.pin_model.nv)
 
 
-def test_step_is_eq7_at_rest(setup) -> None:  # noqa: ANN001
+def test_step_is_eq7_at_rest(setup) -> None:
     """At q = q_d, qd = qd_d = 0 with the reference at rest the torque is g(q) (s = 0, D e' = 0,
     M qdd_d = C qd_d = 0 up to the smoothing's tiny start acceleration)."""
     c = setup.controller
@@ -91,7 +91,7 @@ def test_step_is_eq7_at_rest(setup) -> None:  # noqa: ANN001
     assert np.allclose(tau, data.g, atol=1e-6)
 
 
-def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
+def test_step_equals_eq7_from_independent_terms(setup) -> None:
     """Off the reference and moving, the torque equals eq. 7 assembled from independent parts:
     g and M from ``Robot.dynamics()``, the Coriolis *matrix* ``dynamics().coriolis(q, qd)``
     times qd_d (the controller uses nle polarization), ``s`` and ``K`` from
@@ -132,7 +132,7 @@ def test_step_equals_eq7_from_independent_terms(setup) -> None:  # noqa: ANN001
 
 
 @pytest.mark.parametrize("moving", ["v_and_a", "a_only"])
-def test_step_with_a_moving_acceleration_equals_eq7(setup, moving: str) -> None:  # noqa: ANN001
+def test_step_with_a_moving_acceleration_equals_eq7(setup, moving: str) -> None:
     """With qdd_d (and qd_d) nonzero the torque still equals eq. 7 from independent terms:
     ``M qdd_d + C qd_d`` by the controller's rnea polarization (both moving) or its matrix
     product (qd_d at rest) against ``dynamics().mass_matrix`` and ``coriolis``; a few steps
@@ -169,7 +169,7 @@ def test_step_with_a_moving_acceleration_equals_eq7(setup, moving: str) -> None:
         c._moving_v[:], c._moving_a[:] = tables[2], tables[3]
 
 
-def test_hessian_blocks_equal_the_frame_wrench_hessians(setup) -> None:  # noqa: ANN001
+def test_hessian_blocks_equal_the_frame_wrench_hessians(setup) -> None:
     """The controller's stacked Cartesian Hessian (written with one indexed assignment) is the
     block diagonal of ``stiffness._frame_wrench``'s (6, 6) Hessians of the same frame errors,
     with zero blocks for the components a frame lacks."""
@@ -188,7 +188,7 @@ def test_hessian_blocks_equal_the_frame_wrench_hessians(setup) -> None:  # noqa:
     assert np.allclose(H, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max())
 
 
-def test_frame_errors_without_placement_views_are_the_same(setup) -> None:  # noqa: ANN001
+def test_frame_errors_without_placement_views_are_the_same(setup) -> None:
     """The fallback that reads ``data.oMf`` per step (for bindings whose SE3 members are not
     views) gives the same stacked Jacobian and wrench as the cached views."""
     c = setup.controller
@@ -213,7 +213,7 @@ KERNEL_TOL = 1e-12  # relative: the C kernel runs the same scalar formulas (libm
 
 
 @pytest.mark.parametrize("spread", [PERTURB_RAD, 1.5])
-def test_tube_errors_kernel_equals_the_python_formulas(setup, spread: float) -> None:  # noqa: ANN001
+def test_tube_errors_kernel_equals_the_python_formulas(setup, spread: float) -> None:
     """kinteach.native.tube_errors gives the Python path's stacked wrench, deviations, radii
     and axes (small deviations and, at 1.5 rad joint spread, large rotations past pi/2 that take
     the general angle-axis formula), and so the same torque."""

@@ -9,7 +9,7 @@ from kinteach.experiments import run_experiment
 from kinteach.experiments.report import write_report
 
 
-def run_short(name: str, out: Path):  # noqa: ANN201 - a Report
+def run_short(name: str, out: Path):
     """Run experiment ``name`` with ``short=True`` into ``out``; write and reread its report."""
     report = run_experiment(name, out, short=True)
     md, js = write_report(report, out)
@@ -25,7 +25,7 @@ def run_short(name: str, out: Path):  # noqa: ANN201 - a Report
     return report
 
 
-def failed(report) -> str:  # noqa: ANN001
+def failed(report) -> str:
     """The claims that fail or whose control passes, in words (an assertion message)."""
     out = []
     for c in report.claims:
@@ -37,7 +37,7 @@ def failed(report) -> str:  # noqa: ANN001
     return "; ".join(out)
 
 
-def assert_controls_fail(report) -> None:  # noqa: ANN001
+def assert_controls_fail(report) -> None:
     """Every claim holds and its control (the mechanism switched off) fails the criterion."""
     assert report.claims
     assert all(c.control is not None for c in report.claims), failed(report)

@@ -17,8 +17,7 @@ def test_b_tube_claims_hold_and_controls_fail(tmp_path):
 
     report = run_short("b-tube", tmp_path)
     assert_controls_fail(report)
-    for name in ("hold.r1.json", "with_tube.mcap", "control_no_tubes.mcap",
-                 "fig7_tube_errors.png"):
+    for name in ("hold.r1.json", "with_tube.mcap", "control_no_tubes.mcap", "fig7_tube_errors.png"):
         assert (tmp_path / name).is_file(), name
     on = RunLog.open(tmp_path / "with_tube.mcap").series("/tube", frame="torso")
     off = RunLog.open(tmp_path / "control_no_tubes.mcap").series("/tube", frame="torso")

@@ -7,7 +7,7 @@ import json
 from kinteach.experiments.report import Report, claim, report_markdown, write_report
 
 
-def _report(*claims) -> Report:  # noqa: ANN002
+def _report(*claims) -> Report:
     return Report("x-test", "a test", "seed 000 V", True, tuple(claims))
 
 
@@ -35,8 +35,7 @@ def test_report_json_and_markdown_carry_the_control(tmp_path) -> None:
     r = _report(claim("a", "the goal", "p", 0.001, "m", below=0.01, control=("eta = 0", 0.2)))
     md, js = write_report(r, tmp_path)
     doc = json.loads(js.read_text())
-    assert doc["claims"][0]["control"] == {"statement": "eta = 0", "measured": 0.2,
-                                           "passed": False}
+    assert doc["claims"][0]["control"] == {"statement": "eta = 0", "measured": 0.2, "passed": False}
     assert doc["passed"] is True and doc["claims"][0]["discriminates"] is True
     text = report_markdown(r)
     assert "control (mechanism off)" in text and "eta = 0" in text and "0.2 m" in text

@@ -24,8 +24,14 @@ def test_tour_new_goal_teaches_a_new_goal(tmp_path):
 
     prim, _ = learn_primitive([read_demo(p) for p in pick_demo_paths()], n_states=7)
     save_primitive(prim, tmp_path / "pick.json")
-    r = run_logged(tmp_path, "r1", primitive=tmp_path / "pick.json", controller="ttc",
-                   teach_script=shipped("teach", "new_goal.toml"), method="continuous")
+    r = run_logged(
+        tmp_path,
+        "r1",
+        primitive=tmp_path / "pick.json",
+        controller="ttc",
+        teach_script=shipped("teach", "new_goal.toml"),
+        method="continuous",
+    )
     p_bar = np.asarray(NEW_GOAL)
     assert len(r.summary["ttc"]["transitions"]) <= MAX_TRANSITIONS
     assert np.linalg.norm(np.asarray(r.summary["frames"]["ee"]["final"]) - p_bar) < 0.005

@@ -21,7 +21,7 @@ def sim_recipes() -> ModuleType:
     return _CACHE[0]
 
 
-def push_run(tmp: Path, controller: str, duration: float, start: float, cutoff_hz: float):  # noqa: ANN201
+def push_run(tmp: Path, controller: str, duration: float, start: float, cutoff_hz: float):
     """A ``RunConfig`` of the lwr4 on a 3 cm line primitive with a 20 N downward push on the EE
     from ``start`` [s] through a 2nd-order filter of ``cutoff_hz`` [Hz]."""
     import numpy as np

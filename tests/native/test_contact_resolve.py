@@ -41,7 +41,7 @@ def _chains(robot, model, tips=("ee",)) -> tuple[ct.ContactChain, ...]:
     return tuple(build_chain(model, robot.frame_id(model, t)) for t in tips)
 
 
-def _reference(model, data, chains, thr, tau_e, hint):  # noqa: ANN001, ANN202
+def _reference(model, data, chains, thr, tau_e, hint):
     """ForceEstimator.step's Python path after the observer: ((chain, index), p, f) or None."""
     best, best_i = -1, -1
     for n, chain in enumerate(chains):
@@ -55,14 +55,14 @@ def _reference(model, data, chains, thr, tau_e, hint):  # noqa: ANN001, ANN202
     return (best, i), p, f
 
 
-def _native(resolver, tau_e, hint):  # noqa: ANN001, ANN202
+def _native(resolver, tau_e, hint):
     p, f = np.full(3, np.nan), np.full(3, np.nan)
     hc, hi = (-1, -1) if hint is None else hint
     found = resolver.resolve(tau_e, hc, hi, p, f)
     return None if found is None else (found, p, f)
 
 
-def _assert_same(got, want) -> None:  # noqa: ANN001
+def _assert_same(got, want) -> None:
     if want is None:
         assert got is None
         return
@@ -71,7 +71,7 @@ def _assert_same(got, want) -> None:  # noqa: ANN001
         np.testing.assert_allclose(x, y, rtol=0, atol=REL_TOL * max(1.0, np.abs(y).max()))
 
 
-def _end_jacobian(model, data, chain, c):  # noqa: ANN001, ANN202
+def _end_jacobian(model, data, chain, c):
     p = ct.contact_point(data, chain, c)
     return p, ct.point_jacobian(model, data, chain.joints[c], p)
 
@@ -122,7 +122,7 @@ def test_point_jacobian_and_candidates_match_point_jacobian(sim) -> None:
             assert not J_C[:, chains[0].dofs[c] + 1 :].any()  # distal dofs do not move it
 
 
-def _contact_torque(model, data, chain, c, rng, noise, normal_to=None):  # noqa: ANN001, ANN202
+def _contact_torque(model, data, chain, c, rng, noise, normal_to=None):
     """tau_e = J_C^T f for a random ~20 N force at the end of link c (normal to the unit
     vector ``normal_to`` if given), plus relative noise."""
     _, J = _end_jacobian(model, data, chain, c)

@@ -136,7 +136,7 @@ def test_impedance_kernel_refuses_wrong_shapes() -> None:
 
 @needs_kernels
 @pytest.mark.parametrize("orientation", ["lower", "pose"])
-def test_impedance_controller_same_torque_with_and_without_kernels(sim, orientation) -> None:  # noqa: ANN001
+def test_impedance_controller_same_torque_with_and_without_kernels(sim, orientation) -> None:
     """The controller's C path and its numpy path give the same torque on random lwr4 states
     (Pinocchio's real Jacobians, gravity and frame views), in both orientation modes."""
     import pinocchio as pin

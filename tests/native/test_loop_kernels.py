@@ -24,13 +24,13 @@ RUN_TOL = 1e-9  # m: the C and numpy laws differ in the last bits, a 0.3 s run s
 
 
 class _F:
-    def __init__(self, frame: str, offset, force) -> None:  # noqa: ANN001
+    def __init__(self, frame: str, offset, force) -> None:
         self.frame = frame
         self.point_offset = np.asarray(offset, float)
         self.force = np.asarray(force, float)
 
 
-def _applier(mj, frames):  # noqa: ANN001, ANN202
+def _applier(mj, frames):
     return ForceApplier(
         {f: mj.link_body[link] for f, link in frames.items()},
         {f: mj.link_site[link] for f, link in frames.items()},
@@ -40,7 +40,7 @@ def _applier(mj, frames):  # noqa: ANN001, ANN202
 class _Pair:
     """Two MjData and two ForceAppliers on them: the kernel's and the Python one."""
 
-    def __init__(self, mj, frames) -> None:  # noqa: ANN001
+    def __init__(self, mj, frames) -> None:
         import mujoco
 
         self.mj = mj
@@ -48,7 +48,7 @@ class _Pair:
         self.a = (_applier(mj, frames), _applier(mj, frames))
         self.a[1]._kernel = None
 
-    def write_at(self, robot, rng: np.random.Generator, forces) -> None:  # noqa: ANN001
+    def write_at(self, robot, rng: np.random.Generator, forces) -> None:
         """Both appliers write ``forces`` at the same random state; they must agree."""
         import mujoco
 

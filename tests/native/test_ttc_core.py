@@ -24,7 +24,7 @@ STEPS = 400
 LINKS = ("link_2", "link_4", "link_6", "link_7")
 
 
-def _config(options: dict, nullspace: bool, duration: float = 1.0, script: Path | None = None):  # noqa: ANN202
+def _config(options: dict, nullspace: bool, duration: float = 1.0, script: Path | None = None):
     from kinteach.sim.config import RunConfig
 
     h = sim_recipes()  # tests/sim/conftest.py's primitive recipes
@@ -39,7 +39,7 @@ def _config(options: dict, nullspace: bool, duration: float = 1.0, script: Path 
                      teach_script=script, controller_options=options)  # fmt: skip
 
 
-def _pair(options: dict, nullspace: bool):  # noqa: ANN202
+def _pair(options: dict, nullspace: bool):
     """Two prepared setups of the same TTC run: one with the core, one with the Python laws."""
     from kinteach.sim.setup import prepare
 
@@ -49,7 +49,7 @@ def _pair(options: dict, nullspace: bool):  # noqa: ANN202
     return a, b
 
 
-def _links(model) -> list[str]:  # noqa: ANN001
+def _links(model) -> list[str]:
     names = {f.name for f in model.frames}
     return [n for n in LINKS if n in names]
 

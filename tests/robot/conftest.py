@@ -11,7 +11,7 @@ SHIPPED = ("lwr4", "justin19")
 
 
 @pytest.fixture(scope="module", params=SHIPPED)
-def shipped(request) -> Robot:  # noqa: ANN001
+def shipped(request) -> Robot:
     """Each shipped robot, loaded once per module."""
     return load_robot(request.param)
 

@@ -22,7 +22,7 @@ DT = 0.001
 
 
 @pytest.fixture(scope="module")
-def justin():  # noqa: ANN201
+def justin():
     return load_robot("justin19")
 
 
@@ -31,7 +31,7 @@ def _Rz(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def test_coordinates_are_the_actuated_joints(justin) -> None:  # noqa: ANN001
+def test_coordinates_are_the_actuated_joints(justin) -> None:
     """The passive joints own no coordinate: Pinocchio nq = nv = 19 = len(joint_names), the
     two mimic joints are listed as passive, and MuJoCo has no motor on them."""
     import mujoco
@@ -47,7 +47,7 @@ def test_coordinates_are_the_actuated_joints(justin) -> None:  # noqa: ANN001
         assert mujoco.mj_name2id(mj.model, mujoco.mjtObj.mjOBJ_JOINT, n) not in driven
 
 
-def test_chest_level_in_all_loaders(justin, helpers) -> None:  # noqa: ANN001
+def test_chest_level_in_all_loaders(justin, helpers) -> None:
     """Over 50 random configurations within the limits the chest's world orientation is
     Rz(q1) (level: only the torso pan turns it) in Pinocchio, MuJoCo (after set_state) and
     yourdfpy, to 1e-9."""
@@ -59,7 +59,7 @@ def test_chest_level_in_all_loaders(justin, helpers) -> None:  # noqa: ANN001
         assert err <= LEVEL_TOL, (fk.__name__, err)
 
 
-def test_set_state_sets_passive_joints_exactly(justin) -> None:  # noqa: ANN001
+def test_set_state_sets_passive_joints_exactly(justin) -> None:
     """set_state writes q4a = -q2, q4b = -q3 (and their velocities) exactly; coupling() maps
     qd to MuJoCo's qvel (qvel = G qd)."""
     import mujoco
@@ -77,7 +77,7 @@ def test_set_state_sets_passive_joints_exactly(justin) -> None:  # noqa: ANN001
     assert np.array_equal(d.qvel, mj.coupling() @ qd)
 
 
-def test_pinocchio_mimic_terms_match_coupled_dynamics(justin) -> None:  # noqa: ANN001
+def test_pinocchio_mimic_terms_match_coupled_dynamics(justin) -> None:
     """On the mimic model Pinocchio's rnea, nonLinearEffects, gravity and frame Jacobians equal
     the expanded model reduced by G (Robot.dynamics()); compute_all_terms fills M, nle and g
     with the same values."""
@@ -109,7 +109,7 @@ def test_pinocchio_mimic_terms_match_coupled_dynamics(justin) -> None:  # noqa: 
         assert np.allclose(data.g, g, rtol=0, atol=DYN_TOL * max(np.abs(g).max(), 1.0))
 
 
-def test_coriolis_matrix_properties(justin) -> None:  # noqa: ANN001
+def test_coriolis_matrix_properties(justin) -> None:
     """The coupled Coriolis matrix satisfies C qd + g = nle and dM/dt - 2 C is skew-symmetric
     (dM/dt by central differences of M along qd)."""
     dyn = justin.dynamics()
@@ -122,7 +122,7 @@ def test_coriolis_matrix_properties(justin) -> None:  # noqa: ANN001
     assert np.abs(S + S.T).max() <= FD_TOL * np.abs(Md).max()
 
 
-def _hold(justin, push_n: float, T: float = 2.0) -> tuple[float, float]:  # noqa: ANN001
+def _hold(justin, push_n: float, T: float = 2.0) -> tuple[float, float]:
     """(max chest tilt from level (rad), final max |q - home| (rad)) of a PD + Pinocchio gravity
     hold of home in MuJoCo, with an optional -y force at the right elbow ([Lee2011] VI profile)."""
     import mujoco
@@ -150,7 +150,7 @@ def _hold(justin, push_n: float, T: float = 2.0) -> tuple[float, float]:  # noqa
 
 
 @pytest.mark.slow
-def test_hold_keeps_chest_level(justin) -> None:  # noqa: ANN001
+def test_hold_keeps_chest_level(justin) -> None:
     """A 2 s MuJoCo hold of home with the default PD gains and Pinocchio gravity compensation
     keeps the chest level within 1e-3 rad (the coupling constraint is soft) and stays at home."""
     tilt, dq = _hold(justin, 0.0)
@@ -158,7 +158,7 @@ def test_hold_keeps_chest_level(justin) -> None:  # noqa: ANN001
 
 
 @pytest.mark.slow
-def test_elbow_push_keeps_chest_level(justin) -> None:  # noqa: ANN001
+def test_elbow_push_keeps_chest_level(justin) -> None:
     """Under a 55 N push at the right elbow the chest still stays level within 1e-3 rad."""
     tilt, _ = _hold(justin, PUSH_N)
     assert tilt <= SAG_TOL, tilt

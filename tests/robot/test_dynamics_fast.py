@@ -16,11 +16,11 @@ SEED = 17
 
 
 @pytest.fixture(scope="module")
-def justin():  # noqa: ANN201
+def justin():
     return load_robot("justin19")
 
 
-def _reference(justin, dyn, q: np.ndarray, qd: np.ndarray):  # noqa: ANN001, ANN202
+def _reference(justin, dyn, q: np.ndarray, qd: np.ndarray):
     """The straightforward computation, on fresh data."""
     import pinocchio as pin
 
@@ -37,7 +37,7 @@ def _reference(justin, dyn, q: np.ndarray, qd: np.ndarray):  # noqa: ANN001, ANN
     return data, G.T @ Mf @ G, G.T @ fdata.nle, G.T @ fdata.g
 
 
-def test_fast_all_terms_equal_the_reduced_expanded_model(justin) -> None:  # noqa: ANN001
+def test_fast_all_terms_equal_the_reduced_expanded_model(justin) -> None:
     """On random states (including qd = 0 and repeated calls on the same data, so nothing
     stale survives) data.M (both triangles, symmetric to rounding), nle and g equal the
     reduced expanded model to 1e-12 relative, and the joint placements, velocities, joint

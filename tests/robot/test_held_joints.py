@@ -25,7 +25,7 @@ RETURN_TOL = 1e-3  # m or rad: after the push, back where it was before within t
 ARM_TOL_RAD = 2e-3  # the arm's joints stay at home under their PD + gravity
 
 
-def _hold_run(name: str, servo: bool = True):  # noqa: ANN202
+def _hold_run(name: str, servo: bool = True):
     """3 s at home: the arm under joint PD + Pinocchio gravity, a 2 N push on the first held
     joint's link from 1.0 to 1.5 s. Returns (t (T,), held deviations (T, h), arm error (T,),
     the pushed joint's column)."""

@@ -24,12 +24,12 @@ ARM = """<robot name="a">
 </robot>"""
 
 
-def _load(tmp_path: Path, l2: str):  # noqa: ANN202
+def _load(tmp_path: Path, l2: str):
     (tmp_path / "a.urdf").write_text(ARM.format(l2=l2))
     return load_robot(str(tmp_path / "a.urdf"), frames={"ee": "l2"})
 
 
-def _mass_matrix_rank(robot) -> int:  # noqa: ANN001
+def _mass_matrix_rank(robot) -> int:
     import pinocchio as pin
 
     model, data = robot.pinocchio()

@@ -16,7 +16,7 @@ def _max_errors(a: dict, b: dict) -> tuple[float, float]:
     return float(dp), float(dR)
 
 
-def test_fk_every_link_three_libraries(shipped, helpers) -> None:  # noqa: ANN001
+def test_fk_every_link_three_libraries(shipped, helpers) -> None:
     """Every URDF link's world pose is the same in Pinocchio, MuJoCo and yourdfpy over 50
     random configurations within the limits (position <= 1e-9 m, rotation entries <= 1e-9)."""
     h = helpers
@@ -32,7 +32,7 @@ def test_fk_every_link_three_libraries(shipped, helpers) -> None:  # noqa: ANN00
         assert dp <= POS_TOL and dR <= ROT_TOL, (dp, dR)
 
 
-def test_mass_matrix_and_gravity_agree(shipped, helpers) -> None:  # noqa: ANN001
+def test_mass_matrix_and_gravity_agree(shipped, helpers) -> None:
     """MuJoCo's mj_fullM reduced by the coupling G (G^T M_mj G) equals the joint-space mass
     matrix (Pinocchio's crba, through Robot.dynamics() where mimic joints make Pinocchio's own
     crba wrong; both with armature), and G^T qfrc_bias at zero velocity equals Pinocchio's

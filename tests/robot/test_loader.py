@@ -191,9 +191,7 @@ def test_stl_mesh_inside_folder(tmp_path: Path) -> None:
         f.write(b"\0" * 80 + struct.pack("<I", len(tri)))
         for t in tri:
             f.write(struct.pack("<12fH", 0, 0, 0, *[c for v in t for c in v], 0))
-    text = TWO_LINK.replace(
-        '<box size="0.4 0.04 0.04"/>', '<mesh filename="meshes/tet.stl"/>'
-    )
+    text = TWO_LINK.replace('<box size="0.4 0.04 0.04"/>', '<mesh filename="meshes/tet.stl"/>')
     r = load_robot(str(_write(tmp_path, text)))
     mj = r.mujoco()
     assert mj.model.nmesh == 1

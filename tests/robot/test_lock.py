@@ -18,7 +18,7 @@ def test_matrix_rpy_inverts_rpy_matrix() -> None:
         assert np.abs(rpy_matrix(np.asarray(matrix_rpy(R))) - R).max() <= 1e-12
 
 
-def test_locked_robot_has_the_full_robots_poses(tmp_path) -> None:  # noqa: ANN001
+def test_locked_robot_has_the_full_robots_poses(tmp_path) -> None:
     """Locking lwr4's joint_a3 at 0.7 rad gives a 6-joint robot whose links sit where the full
     robot puts them with q3 = 0.7 (<= 1e-12 m)."""
     import pinocchio as pin

@@ -21,7 +21,7 @@ class Ob:
     euler: tuple = (0.0, 0.0, 0.0)
 
 
-def test_no_self_collision_at_home(shipped) -> None:  # noqa: ANN001
+def test_no_self_collision_at_home(shipped) -> None:
     """At the home configuration there is no contact at all (no obstacles): d.ncon == 0."""
     import mujoco
 
@@ -31,7 +31,7 @@ def test_no_self_collision_at_home(shipped) -> None:  # noqa: ANN001
     assert d.ncon == 0
 
 
-def test_joints_mapped_by_name(shipped) -> None:  # noqa: ANN001
+def test_joints_mapped_by_name(shipped) -> None:
     """q[i] lands in the MuJoCo joint named joint_names[i], whatever MuJoCo's own order, and
     get_state returns what set_state wrote; ctrl of motor i drives joint i with ctrlrange =
     +-effort."""
@@ -72,7 +72,7 @@ def test_justin_orders_differ() -> None:
     assert not np.array_equal(mj.qpos_index, np.arange(r.nq))
 
 
-def test_file_order_does_not_matter(tmp_path: Path, helpers) -> None:  # noqa: ANN001
+def test_file_order_does_not_matter(tmp_path: Path, helpers) -> None:
     """The LWR with its joints written in reverse file order loads with the same joint order
     and the same forward kinematics (1e-12 m)."""
     import re
@@ -146,7 +146,7 @@ def test_sites_at_link_origins_of_fused_links() -> None:
     assert np.allclose(f - w, 0.078 * z7, atol=1e-12)
 
 
-def test_joint_limits_in_radians(shipped) -> None:  # noqa: ANN001
+def test_joint_limits_in_radians(shipped) -> None:
     """MuJoCo's joint ranges equal the URDF limits in rad (MjSpec reads degrees by default)."""
     import mujoco
 
@@ -163,7 +163,7 @@ def test_joint_limits_in_radians(shipped) -> None:  # noqa: ANN001
 HOLD_TOL = 2e-5
 
 
-def test_default_gains_hold_home(shipped) -> None:  # noqa: ANN001
+def test_default_gains_hold_home(shipped) -> None:
     """The default joint PD gains plus Pinocchio gravity compensation bring MuJoCo from
     home + 0.05 rad back to home within 2 s at 1 ms steps (stable, the two models agree on g)."""
     import mujoco

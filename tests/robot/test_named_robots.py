@@ -24,11 +24,11 @@ pytestmark = pytest.mark.skipif(
 
 
 @pytest.fixture(scope="module", params=sorted(NAMED))
-def named(request):  # noqa: ANN001, ANN201
+def named(request):
     return load_robot(request.param)
 
 
-def test_loads_with_defaults(named) -> None:  # noqa: ANN001
+def test_loads_with_defaults(named) -> None:
     """A named robot loads with its arm's DoF, default ``ee`` and ``elbow`` frames, and a home
     pose strictly inside the limits whose ee Jacobian is well conditioned (not singular q = 0)."""
     import pinocchio as pin
@@ -45,7 +45,7 @@ def test_loads_with_defaults(named) -> None:  # noqa: ANN001
     assert home_condition(model, fid, np.zeros(named.nq)) > home_condition(model, fid, named.home)
 
 
-def test_off_arm_joints_locked(named) -> None:  # noqa: ANN001
+def test_off_arm_joints_locked(named) -> None:
     """Joints off the arm (fingers, torso, head, wheels) are locked: fixed in the simulated
     URDF text, noted, and absent from q."""
     if named.name == "ur5":
@@ -57,7 +57,7 @@ def test_off_arm_joints_locked(named) -> None:  # noqa: ANN001
     assert any("locked" in n for n in named.notes)
 
 
-def test_fk_every_link_three_libraries(named, helpers) -> None:  # noqa: ANN001
+def test_fk_every_link_three_libraries(named, helpers) -> None:
     """Every link's world pose is the same in Pinocchio, MuJoCo and yourdfpy over random
     configurations within the limits (position <= 1e-9 m, rotation entries <= 1e-9)."""
     h = helpers
@@ -69,7 +69,7 @@ def test_fk_every_link_three_libraries(named, helpers) -> None:  # noqa: ANN001
         assert dp <= POS_TOL and dR <= ROT_TOL, (dp, dR)
 
 
-def test_mass_matrix_and_gravity_agree(named, helpers) -> None:  # noqa: ANN001
+def test_mass_matrix_and_gravity_agree(named, helpers) -> None:
     """MuJoCo's mass matrix and gravity torque (reduced by the coupling G) equal Pinocchio's to
     1e-9 relative over random configurations."""
     import mujoco

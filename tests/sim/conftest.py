@@ -20,7 +20,7 @@ def home_ee_position(robot_name: str = "lwr4", frame: str = "ee") -> np.ndarray:
     return data.oMf[robot.frame_id(model, frame)].translation.copy()
 
 
-def line_primitive(p0, p1, *, duration=LINE_DURATION_S, states=4, frame="ee", seed=0):  # noqa: ANN001, ANN201
+def line_primitive(p0, p1, *, duration=LINE_DURATION_S, states=4, frame="ee", seed=0):
     """A primitive learned with kinteach.hmm.learn from 3 noisy min-jerk lines p0 -> p1."""
     from kinteach.hmm import learn
     from kinteach.primitive import Primitive
@@ -44,19 +44,19 @@ def ee_home() -> np.ndarray:
 
 
 @pytest.fixture(scope="session")
-def moving_primitive(ee_home):  # noqa: ANN001, ANN201
+def moving_primitive(ee_home):
     """The EE moves 8 cm in 1 s from its home position."""
     return line_primitive(ee_home, ee_home + np.array([0.05, 0.05, 0.04]))
 
 
 @pytest.fixture(scope="session")
-def still_primitive(ee_home):  # noqa: ANN001, ANN201
+def still_primitive(ee_home):
     """The EE holds its home position (a degenerate line of length 0.1 mm)."""
     return line_primitive(ee_home, ee_home + np.array([0.0, 0.0, 1e-4]))
 
 
 @pytest.fixture(scope="session")
-def recipes():  # noqa: ANN201
+def recipes():
     """This module, for tests that call its recipes with their own arguments (a conftest
     cannot be imported by name: another folder's conftest may hold the name)."""
     import sys

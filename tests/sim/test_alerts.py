@@ -6,7 +6,7 @@ from __future__ import annotations
 from kinteach.sim.alerts import MAX_PER_KIND, RELEASE_S, TRACKING_BOUND_M, RunAlerts
 
 
-def _feed(a: RunAlerts, samples) -> None:  # noqa: ANN001
+def _feed(a: RunAlerts, samples) -> None:
     for t, err, f_est, f_app in samples:
         a.sample(t, "ee", err, f_est, f_app)
 

@@ -11,7 +11,7 @@ from kinteach.sim.config import RunConfig
 CLEARANCE_TOL_M = 1e-4  # the still robot sags < 0.1 mm under stiff joint control
 
 
-def test_clearance_and_collision_of_placed_obstacles(still_primitive, ee_home) -> None:  # noqa: ANN001
+def test_clearance_and_collision_of_placed_obstacles(still_primitive, ee_home) -> None:
     """A sphere 0.15 m below the flange (radius 0.05) clears it by 0.10 m; one far away is
     reported at the distance cap; one around the flange origin collides."""
     from kinteach.sim.loop import simulate

@@ -12,7 +12,7 @@ POINT_TOL_M = 1e-12
 
 
 class _F:
-    def __init__(self, frame: str, offset, force) -> None:  # noqa: ANN001
+    def __init__(self, frame: str, offset, force) -> None:
         self.frame = frame
         self.point_offset = np.asarray(offset, float)
         self.force = np.asarray(force, float)
@@ -26,7 +26,7 @@ class _F:
         ("elbow", [0.0, 0.1, 0.15], [0.0, 55.0, 0.0]),
     ],
 )
-def test_offset_force_gives_point_jacobian_transpose_force(frame, offset, force) -> None:  # noqa: ANN001
+def test_offset_force_gives_point_jacobian_transpose_force(frame, offset, force) -> None:
     """qfrc of xfrc_applied (force + r x F at the CoM) equals J_p^T F, J_p the point Jacobian."""
     import mujoco
     import pinocchio as pin
@@ -80,7 +80,7 @@ def test_forces_are_cleared_the_next_step() -> None:
     assert not np.any(d.xfrc_applied)
 
 
-def _frozen_force(frame: str, offset, force) -> _F:  # noqa: ANN001
+def _frozen_force(frame: str, offset, force) -> _F:
     f = _F(frame, offset, force)
     f.point_offset.flags.writeable = False
     f.force.flags.writeable = False

@@ -15,11 +15,11 @@ from kinteach.sim.setup import prepare
 DIFFERENT_M = 1e-4  # m: the two methods' references differ by more than this somewhere
 
 
-def _setup(prim, method: str):  # noqa: ANN001, ANN202
+def _setup(prim, method: str):
     return prepare(RunConfig(robot="lwr4", primitive=prim, controller="position", method=method))
 
 
-def test_duration_method_gives_another_reference_and_is_recorded(recipes) -> None:  # noqa: ANN001
+def test_duration_method_gives_another_reference_and_is_recorded(recipes) -> None:
     """The same primitive generates a different reference with ``method = "duration"``
     ([Saveriano2015] III-A) than with the default continuous method ([Lee2011] IV-B); both
     start at the primitive's start, and the log's configuration names the method and the
@@ -38,7 +38,7 @@ def test_duration_method_gives_another_reference_and_is_recorded(recipes) -> Non
         assert cfg["primitives"][0]["time_axis"] == prim.time_axis
 
 
-def test_unknown_method_and_multiframe_duration_are_refused(recipes) -> None:  # noqa: ANN001
+def test_unknown_method_and_multiframe_duration_are_refused(recipes) -> None:
     """An unknown method is a ValueError naming the allowed ones; the duration method with the
     tube controller (multi-frame references) is an InputError saying what applies."""
     with pytest.raises(ValueError, match="continuous"):

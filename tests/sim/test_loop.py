@@ -16,7 +16,7 @@ PUSH_N = 20.0
 S_N_PER_M = 200.0  # [Saveriano2015] footnote 3
 
 
-def _push_script(tmp_path, magnitude=PUSH_N, frame="ee", start=0.0):  # noqa: ANN001, ANN202
+def _push_script(tmp_path, magnitude=PUSH_N, frame="ee", start=0.0):
     p = tmp_path / f"push_{frame}_{magnitude:g}.toml"
     p.write_text(
         f'name = "push"\n[[force]]\nframe = "{frame}"\nstart = {start}\n'
@@ -25,7 +25,7 @@ def _push_script(tmp_path, magnitude=PUSH_N, frame="ee", start=0.0):  # noqa: AN
     return p
 
 
-def _run(config, log=True, progress=None):  # noqa: ANN001, ANN202
+def _run(config, log=True, progress=None):
     from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
 
@@ -40,7 +40,7 @@ def _run(config, log=True, progress=None):  # noqa: ANN001, ANN202
     return result, buf.getvalue()
 
 
-def test_position_control_tracks_the_primitive_within_1mm(moving_primitive) -> None:  # noqa: ANN001
+def test_position_control_tracks_the_primitive_within_1mm(moving_primitive) -> None:
     """No teacher: stiff joint control keeps the EE within 1 mm of the primitive's reference."""
     result, _ = _run(RunConfig("lwr4", moving_primitive, controller="position"), log=False)
     assert result.status == "ok"
@@ -49,7 +49,7 @@ def test_position_control_tracks_the_primitive_within_1mm(moving_primitive) -> N
     assert result.summary["interaction"] == []
 
 
-def test_default_duration_is_generated_duration_plus_settling(moving_primitive) -> None:  # noqa: ANN001
+def test_default_duration_is_generated_duration_plus_settling(moving_primitive) -> None:
     """--duration defaults to the primitive's generated duration + SETTLE_S."""
     from kinteach.hmm import generate
     from kinteach.sim.setup import prepare
@@ -59,7 +59,7 @@ def test_default_duration_is_generated_duration_plus_settling(moving_primitive) 
     assert setup.duration == pytest.approx(traj.t[-1] - traj.t[0] + SETTLE_S, abs=1e-9)
 
 
-def test_impedance_yields_f_over_s_under_a_steady_push(still_primitive, tmp_path) -> None:  # noqa: ANN001
+def test_impedance_yields_f_over_s_under_a_steady_push(still_primitive, tmp_path) -> None:
     """A steady 20 N push down on the EE displaces it by f / S = 0.1 m (impedance, S = 200)."""
     cfg = RunConfig(
         "lwr4",
@@ -84,7 +84,7 @@ def test_impedance_yields_f_over_s_under_a_steady_push(still_primitive, tmp_path
     assert isinstance(log, RunLog)
 
 
-def _open(data: bytes, tmp_path):  # noqa: ANN001, ANN202
+def _open(data: bytes, tmp_path):
     from kinteach.record import RunLog
 
     p = tmp_path / "run.mcap"
@@ -92,7 +92,7 @@ def _open(data: bytes, tmp_path):  # noqa: ANN001, ANN202
     return RunLog.open(p)
 
 
-def test_absurd_gains_diverge_with_a_readable_log(still_primitive, tmp_path) -> None:  # noqa: ANN001
+def test_absurd_gains_diverge_with_a_readable_log(still_primitive, tmp_path) -> None:
     """Kp = 1e7 Nm/rad is unstable at 1 ms: DivergenceError, log status 'diverged' + summary."""
     from kinteach.record import open_run_log
     from kinteach.sim.loop import simulate
@@ -124,13 +124,13 @@ class _BreaksAt:
     """A controller that, at ``t_break``, finds the simulator's state non-finite (``nan``) or
     not, and fails as an SVD on a NaN Jacobian does (ArithmeticError)."""
 
-    def __init__(self, inner, loop, t_break: float, nan: bool) -> None:  # noqa: ANN001
+    def __init__(self, inner, loop, t_break: float, nan: bool) -> None:
         self.inner, self.loop, self.t_break, self.nan = inner, loop, t_break, nan
 
-    def __getattr__(self, name: str):  # noqa: ANN204
+    def __getattr__(self, name: str):
         return getattr(self.inner, name)
 
-    def step(self, t: float, q, qd):  # noqa: ANN001, ANN201
+    def step(self, t: float, q, qd):
         if t >= self.t_break:
             if self.nan:
                 self.loop.d.qpos[:] = np.nan
@@ -139,7 +139,7 @@ class _BreaksAt:
 
 
 @pytest.mark.parametrize("nan", [True, False])
-def test_a_numeric_breakdown_on_a_nan_state_is_a_divergence(still_primitive, nan) -> None:  # noqa: ANN001
+def test_a_numeric_breakdown_on_a_nan_state_is_a_divergence(still_primitive, nan) -> None:
     """An ArithmeticError from the controller while the state is non-finite ends the run as
     'diverged' (what the next monitor check would say); with a finite state it is a bug and
     propagates unchanged."""
@@ -159,7 +159,7 @@ def test_a_numeric_breakdown_on_a_nan_state_is_a_divergence(still_primitive, nan
             loop.run()
 
 
-def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> None:  # noqa: ANN001
+def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> None:
     """Ctrl-C (raised from the progress callback at 0.3 s) closes the log as 'interrupted'."""
     from kinteach.record import RunLog, open_run_log
     from kinteach.sim.loop import simulate
@@ -171,9 +171,8 @@ def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> 
 
     setup = prepare(RunConfig("lwr4", still_primitive, controller="impedance", duration=2.0))
     path = tmp_path / "int.mcap"
-    with pytest.raises(KeyboardInterrupt):
-        with open_run_log(path, metadata=setup.metadata) as w:
-            simulate(setup, w, progress)
+    with pytest.raises(KeyboardInterrupt), open_run_log(path, metadata=setup.metadata) as w:
+        simulate(setup, w, progress)
     log = RunLog.open(path)
     assert log.status == "interrupted"
     assert log.summary["steps"] == 300
@@ -181,7 +180,7 @@ def test_keyboard_interrupt_leaves_a_readable_log(still_primitive, tmp_path) -> 
     assert t[-1] == pytest.approx(0.3)  # the interrupted step was logged, not integrated
 
 
-def test_same_inputs_give_byte_identical_logs(moving_primitive, tmp_path) -> None:  # noqa: ANN001
+def test_same_inputs_give_byte_identical_logs(moving_primitive, tmp_path) -> None:
     """Two runs of the same inputs write the same MCAP bytes; summaries differ only in RTF."""
     cfg = RunConfig(
         "lwr4",
@@ -199,7 +198,7 @@ def test_same_inputs_give_byte_identical_logs(moving_primitive, tmp_path) -> Non
     assert "realtime_factor" not in _open(b1, tmp_path).summary
 
 
-def test_bad_inputs_are_input_errors(moving_primitive, tmp_path, monkeypatch) -> None:  # noqa: ANN001
+def test_bad_inputs_are_input_errors(moving_primitive, tmp_path, monkeypatch) -> None:
     """Unknown controller names, unavailable controllers and missing files: InputError."""
     from kinteach.sim import controllers
     from kinteach.sim.setup import prepare

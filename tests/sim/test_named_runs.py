@@ -31,7 +31,7 @@ def _primitive(
     name: str,
     move: tuple[float, float, float] = (0.025, 0.025, -0.025),
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-):  # noqa: ANN202
+):
     import pinocchio as pin
 
     from kinteach.demo.types import Demo
@@ -58,17 +58,17 @@ class _Wrenches:
         self.t: list[float] = []
         self.f: list[np.ndarray] = []
 
-    def wrench(self, t, applied, tau_ext_est, f_est, contact_link) -> None:  # noqa: ANN001
+    def wrench(self, t, applied, tau_ext_est, f_est, contact_link) -> None:
         self.t.append(t)
         self.f.append(np.asarray(f_est, dtype=float))
 
-    def __getattr__(self, name: str):  # noqa: ANN204
+    def __getattr__(self, name: str):
         if name.endswith(("_flat", "_views")):
             raise AttributeError(name)  # the loop's generic (dict) logging path
         return lambda *a, **k: None
 
 
-def _run(name: str, controller: str, teach=None, primitive=None, log=None):  # noqa: ANN001, ANN202
+def _run(name: str, controller: str, teach=None, primitive=None, log=None):
     from kinteach.sim.config import RunConfig
     from kinteach.sim.loop import simulate
 
@@ -96,7 +96,7 @@ def test_controller_tracks_a_reachable_primitive(name: str, controller: str) -> 
 
 
 @pytest.mark.parametrize("name", NAMED)
-def test_a_10N_push_is_estimated(name: str, tmp_path) -> None:  # noqa: ANN001
+def test_a_10N_push_is_estimated(name: str, tmp_path) -> None:
     """A 10 N step at the ee (0.5-2.5 s) under joint position control is estimated within 10 %
     (mean estimated force norm over 1.0-2.4 s, after the observer settles)."""
     script = tmp_path / "push.toml"
@@ -122,7 +122,7 @@ def test_unreachable_primitive_is_refused_before_the_run() -> None:
             _run("ur5", controller, primitive=prim)
 
 
-def test_position_first_on_a_five_dof_arm(tmp_path) -> None:  # noqa: ANN001
+def test_position_first_on_a_five_dof_arm(tmp_path) -> None:
     """A UR5 with wrist_2 locked (5 DoF) cannot reach a start 5 cm from home's ee with home's
     orientation: the start IK falls back to position first (orientation below it), and
     position, impedance and TTC then track the move within 3 mm. The URDF lives outside
@@ -164,7 +164,7 @@ def test_position_first_on_a_five_dof_arm(tmp_path) -> None:  # noqa: ANN001
         assert s["frames"]["ee"]["error_max_m"] <= TRACK_TOL_M, (controller, s["frames"])
 
 
-def _start(prim) -> np.ndarray:  # noqa: ANN001
+def _start(prim) -> np.ndarray:
     from kinteach.hmm import generate
 
     return np.asarray(generate(prim.model, dt=0.01).mean[0], dtype=float)

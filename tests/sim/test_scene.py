@@ -85,6 +85,7 @@ def test_bad_entries(tmp_path: Path, old: str, new: str, key: str, words: str) -
 def test_quaternion_matches_mujoco(euler: tuple[float, float, float]) -> None:
     """quat_wxyz equals mujoco.mju_euler2Quat with MuJoCo's default sequence "xyz"."""
     import mujoco
+
     q = np.zeros(4)
     mujoco.mju_euler2Quat(q, np.radians(euler), "xyz")
     got = Obstacle("o", "sphere", (0.0, 0.0, 0.0), (0.1,), euler).quat_wxyz

@@ -20,7 +20,7 @@ def _cfg(mode: str | None, controller: str = "ttc") -> RunConfig:
                      controller_options=opts)  # fmt: skip
 
 
-def _script(*stops: float | None):  # noqa: ANN202
+def _script(*stops: float | None):
     return SimpleNamespace(forces=[SimpleNamespace(stop=s) for s in stops], guides=[])
 
 
@@ -34,13 +34,13 @@ def _script(*stops: float | None):  # noqa: ANN202
         ("goal", (3.0,), T + HOLD_S + SETTLE_S),
     ],
 )
-def test_default_duration_allows_for_the_touch(mode, stops, expected) -> None:  # noqa: ANN001
+def test_default_duration_allows_for_the_touch(mode, stops, expected) -> None:
     """The primitive + settling, plus the waiting time a touch needs (documented rule)."""
     driven = [SimpleNamespace(duration_s=T)]
     assert default_duration(_cfg(mode), driven, _script(*stops)) == pytest.approx(expected)
 
 
-def test_controller_config_flags_win_and_bad_keys_name_the_file(tmp_path) -> None:  # noqa: ANN001
+def test_controller_config_flags_win_and_bad_keys_name_the_file(tmp_path) -> None:
     """A TOML's keys are merged under the flags; an unknown key is an InputError naming key and
     file; options for a controller without any are refused."""
     p = tmp_path / "c.toml"

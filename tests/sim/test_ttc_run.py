@@ -23,7 +23,7 @@ SIMPLEX = 1e-12  # weights: rounding over a few thousand steps
 NORM_SLACK = 1e-12  # Theorem 1 up to rounding in the blend
 
 
-def _push_script(tmp_path, magnitude: float, name: str = "push.toml"):  # noqa: ANN001, ANN202
+def _push_script(tmp_path, magnitude: float, name: str = "push.toml"):
     p = tmp_path / name
     p.write_text(
         f'name = "forearm push"\n[[force]]\n{FOREARM}start = {PUSH_S[0]}\nstop = {PUSH_S[1]}\n'
@@ -33,7 +33,7 @@ def _push_script(tmp_path, magnitude: float, name: str = "push.toml"):  # noqa: 
     return p
 
 
-def _run(prim, script, **options):  # noqa: ANN001, ANN003, ANN202
+def _run(prim, script, **options):
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
 
@@ -48,26 +48,26 @@ def _run(prim, script, **options):  # noqa: ANN001, ANN003, ANN202
 
 
 @pytest.fixture(scope="module")
-def weak(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
+def weak(still_primitive, tmp_path_factory):
     """10 N on the forearm: between f_i = 5 N and f_s = 15 N."""
     return _run(still_primitive, _push_script(tmp_path_factory.mktemp("weak"), 10.0))
 
 
 @pytest.fixture(scope="module")
-def strong(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
+def strong(still_primitive, tmp_path_factory):
     """25 N on the forearm: above f_s (default interaction reading, along_force)."""
     return _run(still_primitive, _push_script(tmp_path_factory.mktemp("strong"), 25.0))
 
 
 @pytest.fixture(scope="module")
-def strong_full(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
+def strong_full(still_primitive, tmp_path_factory):
     """25 N on the forearm, interaction = full (3-D T_ic)."""
     return _run(still_primitive, _push_script(tmp_path_factory.mktemp("full"), 25.0),
                 interaction="full")  # fmt: skip
 
 
 @pytest.fixture(scope="module")
-def ee_strong(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
+def ee_strong(still_primitive, tmp_path_factory):
     """25 N on the end effector along +y (default reading)."""
     p = tmp_path_factory.mktemp("ee") / "push.toml"
     p.write_text(
@@ -78,7 +78,7 @@ def ee_strong(still_primitive, tmp_path_factory):  # noqa: ANN001, ANN201
     return _run(still_primitive, p)
 
 
-def test_weak_push_moves_only_the_null_space(weak) -> None:  # noqa: ANN001
+def test_weak_push_moves_only_the_null_space(weak) -> None:
     """[T_ee, T_ic]: the EE stays within 1 mm of its reference while the elbow moves."""
     setup, result, elbow0 = weak
     ttc = result.summary["ttc"]
@@ -89,7 +89,7 @@ def test_weak_push_moves_only_the_null_space(weak) -> None:  # noqa: ANN001
     assert np.linalg.norm(elbow1 - elbow0) > ELBOW_MOVES_M
 
 
-def _swapped(result) -> dict:  # noqa: ANN001
+def _swapped(result) -> dict:
     ttc = result.summary["ttc"]
     tos = [tr["to"] for tr in ttc["transitions"]]
     assert tos[:2] == ["[T_ee, T_ic]", "[T_ic, T_ee]"]
@@ -98,11 +98,11 @@ def _swapped(result) -> dict:  # noqa: ANN001
     return ttc
 
 
-def _moved(setup, elbow0) -> float:  # noqa: ANN001
+def _moved(setup, elbow0) -> float:
     return float(np.linalg.norm(setup.pin_data.oMf[setup.frame_ids["elbow"]].translation - elbow0))
 
 
-def test_strong_forearm_push_swaps_priorities_and_the_self_motion_absorbs_it(strong, weak) -> None:  # noqa: ANN001
+def test_strong_forearm_push_swaps_priorities_and_the_self_motion_absorbs_it(strong, weak) -> None:
     """Above f_s the rule reaches [T_ic, T_ee]. With the 1-D reading (along_force) the stack
     has 1 + 6 = 7 rows on 7 DoF: T_ic first drives the forearm along the push faster than the
     weak push did, and the EE task is still met (EE within 1.5 mm: the servo's deflection)."""
@@ -114,7 +114,7 @@ def test_strong_forearm_push_swaps_priorities_and_the_self_motion_absorbs_it(str
     assert result.summary["frames"]["ee"]["error_max_m"] < STRONG_EE_DRIFT_M
 
 
-def test_strong_forearm_push_full_reading_displaces_the_ee(strong_full) -> None:  # noqa: ANN001
+def test_strong_forearm_push_full_reading_displaces_the_ee(strong_full) -> None:
     """With the 3-D reading (full) T_ic also holds the forearm point still across the push:
     3 + 6 = 9 rows on 7 DoF conflict, and T_ic first makes the EE give (> 2 cm)."""
     setup, result, _ = strong_full
@@ -122,7 +122,7 @@ def test_strong_forearm_push_full_reading_displaces_the_ee(strong_full) -> None:
     assert result.summary["frames"]["ee"]["error_max_m"] > FOLLOW_M
 
 
-def test_strong_ee_push_moves_the_ee_along_the_push(ee_strong) -> None:  # noqa: ANN001
+def test_strong_ee_push_moves_the_ee_along_the_push(ee_strong) -> None:
     """A strong push on the EE conflicts with T_ee by construction: with T_ic first the EE
     follows the push (+y by centimetres) and barely moves across it (x, z)."""
     setup, result, _ = ee_strong
@@ -134,7 +134,7 @@ def test_strong_ee_push_moves_the_ee_along_the_push(ee_strong) -> None:  # noqa:
 
 
 @pytest.mark.parametrize("which", ["weak", "strong", "strong_full", "ee_strong"])
-def test_weights_in_simplex_and_theorem_1_every_step(which, request) -> None:  # noqa: ANN001
+def test_weights_in_simplex_and_theorem_1_every_step(which, request) -> None:
     """w >= 0, sum w = 1 and ||qdot|| <= max_j ||qdot^j|| at every step of a run."""
     setup, _, _ = request.getfixturevalue(which)
     tr = setup.controller.trace
@@ -146,13 +146,13 @@ def test_weights_in_simplex_and_theorem_1_every_step(which, request) -> None:  #
     assert np.count_nonzero((W > 1e-6).sum(axis=1) > 1) > 100  # transitions really blended
 
 
-def test_no_jump_at_insertion_against_a_hard_switch(weak, still_primitive, tmp_path) -> None:  # noqa: ANN001
+def test_no_jump_at_insertion_against_a_hard_switch(weak, still_primitive, tmp_path) -> None:
     """Around the insertion of T_ic the per-step change of the commanded qdot stays far below
     that of a (near) hard switch (settling 1 ms): the weights spread it over the transition."""
     setup, _, _ = weak
     hard_setup, _, _ = _run(still_primitive, _push_script(tmp_path, 10.0), ttc_settling=0.001)
 
-    def worst(s) -> float:  # noqa: ANN001
+    def worst(s) -> float:
         tr = s.controller.trace
         t0 = s.controller.transitions[0]["t"]
         t, Q = np.array(tr["t"]), np.array(tr["qdot"])
@@ -165,7 +165,7 @@ def test_no_jump_at_insertion_against_a_hard_switch(weak, still_primitive, tmp_p
 
 def test_summary_and_log_carry_definitions_weights_transitions(
     weak, tmp_path, still_primitive
-) -> None:  # noqa: ANN001
+) -> None:
     """The summary lists the definitions, every transition (t, from, to, force) and the time per
     definition (summing to the run); the log's /ttc topic has the definition names and weights."""
     from kinteach.record import RunLog, open_run_log
@@ -196,7 +196,7 @@ def test_summary_and_log_carry_definitions_weights_transitions(
 
 def test_grasp_by_touch_stores_the_position_and_starts_from_it(
     moving_primitive, ee_home, tmp_path
-) -> None:  # noqa: ANN001
+) -> None:
     """wait_for_touch=start: the robot waits, a guide moves the EE 4 cm and lets go; the stored
     start is where the touch ended, the primitive then starts there and ends at its goal."""
     from kinteach.sim.loop import simulate

@@ -25,7 +25,7 @@ TABLE_II_FRAMES = {"torso": "orientation", "r_elbow": "position", "r_hand": "pos
                    "l_elbow": "position", "l_hand": "pose"}  # fmt: skip
 
 
-def motion_primitive(duration: float = 2.0, amplitude: float = 0.3, states: int = 5, frames=None):  # noqa: ANN001, ANN201
+def motion_primitive(duration: float = 2.0, amplitude: float = 0.3, states: int = 5, frames=None):
     """A multi-frame primitive (``frames``, default JUSTIN_FRAMES) of a min-jerk motion of a
     few joints, learned from three FK demos with timing variation."""
     from kinteach.hmm import learn
@@ -53,16 +53,16 @@ def motion_primitive(duration: float = 2.0, amplitude: float = 0.3, states: int 
 
 
 @pytest.fixture(scope="module")
-def wave():  # noqa: ANN201
+def wave():
     return motion_primitive()
 
 
 @pytest.fixture(scope="module")
-def hold():  # noqa: ANN201
+def hold():
     return motion_primitive(duration=1.0, amplitude=1e-3, states=2)
 
 
-def _run(prim, duration, **kw):  # noqa: ANN001, ANN003, ANN202
+def _run(prim, duration, **kw):
     from kinteach.sim.config import RunConfig
     from kinteach.sim.loop import simulate
 
@@ -70,7 +70,7 @@ def _run(prim, duration, **kw):  # noqa: ANN001, ANN003, ANN202
 
 
 @pytest.mark.slow
-def test_free_motion_tracks_q_d(wave, tmp_path) -> None:  # noqa: ANN001
+def test_free_motion_tracks_q_d(wave, tmp_path) -> None:
     """Without force the hands stay within 2 mm of FK(q_d) over a 2 s whole-body motion, every
     frame stays inside its tube, and the log carries /tube for every tube frame."""
     from kinteach.record import RunLog, open_run_log
@@ -95,7 +95,7 @@ def test_free_motion_tracks_q_d(wave, tmp_path) -> None:  # noqa: ANN001
             assert s["radius_t"].min() >= v["radius_min_m"] - 1e-12, name
 
 
-def _run_logged(prim, duration, log):  # noqa: ANN001, ANN202
+def _run_logged(prim, duration, log):
     from kinteach.sim.config import RunConfig
     from kinteach.sim.loop import simulate
 
@@ -141,7 +141,7 @@ BAD_CONFIGS = [
 
 
 @pytest.mark.parametrize(("text", "key"), BAD_CONFIGS)
-def test_bad_tube_config_names_the_key(tmp_path, text: str, key: str) -> None:  # noqa: ANN001
+def test_bad_tube_config_names_the_key(tmp_path, text: str, key: str) -> None:
     """A --controller-config TOML with a bad tube option is an InputError naming the key and
     the file."""
     from kinteach.errors import InputError
@@ -154,7 +154,7 @@ def test_bad_tube_config_names_the_key(tmp_path, text: str, key: str) -> None:  
     assert key in str(e.value) and "tube.toml" in str(e.value)
 
 
-def test_good_tube_config_and_flag_merge(tmp_path) -> None:  # noqa: ANN001
+def test_good_tube_config_and_flag_merge(tmp_path) -> None:
     """A full tube config loads as given; the --tube flag value replaces the file's ``tube``."""
     from kinteach.sim.config import load_controller_config
 
@@ -169,7 +169,7 @@ def test_good_tube_config_and_flag_merge(tmp_path) -> None:  # noqa: ANN001
 
 
 @pytest.mark.slow
-def test_cli_tube_flags_reach_the_controller(tmp_path) -> None:  # noqa: ANN001
+def test_cli_tube_flags_reach_the_controller(tmp_path) -> None:
     """``kinteach run --controller tube --controller-config F --tube ...`` runs justin19 and
     the summary reports the overridden radii and the config's per-frame kinds; ``--tube`` with
     another controller is a usage error (exit 2)."""
