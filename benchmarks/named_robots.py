@@ -18,7 +18,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sim"))
 
-import test_named_runs as T
+import test_named_runs as named
 
 from kinteach.robot import load_robot
 
@@ -37,11 +37,11 @@ def row(name: str, push: Path) -> str:
     meshes = ", ".join(f"{n} {k.upper()}" for k, n in sorted(kinds.items())) or "none"
     errs, rtf = [], []
     for c in ("position", "impedance", "ttc"):
-        s = T._run(name, c).summary
+        s = named._run(name, c).summary
         errs.append(f"{s['frames']['ee']['error_max_m'] * 1e3:.2f}")
         rtf.append(s["realtime_factor"])
-    log = T._Wrenches()
-    T._run(name, "position", teach=str(push), log=log)
+    log = named._Wrenches()
+    named._run(name, "position", teach=str(push), log=log)
     t, F = np.asarray(log.t), np.asarray(log.f)
     f = np.linalg.norm(F[(t > 1.0) & (t < 2.4)], axis=1).mean()
     return (
@@ -53,7 +53,7 @@ def row(name: str, push: Path) -> str:
 def main() -> None:
     import tempfile
 
-    names = sys.argv[1:] or list(T.NAMED)
+    names = sys.argv[1:] or list(named.NAMED)
     with tempfile.TemporaryDirectory() as d:
         push = Path(d) / "push.toml"
         push.write_text(

@@ -30,6 +30,8 @@ class DivergenceError(KinteachError):
     """The simulation diverged (NaN, runaway velocity, joint-limit blow-through)."""
 
     exit_code = 3
+    #: the run's result up to the divergence (``kinteach.sim.loop``; its summary for ``--json``)
+    result: object = None
 
 
 class GateError(KinteachError):

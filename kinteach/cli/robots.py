@@ -23,7 +23,7 @@ def list_cmd(as_json: bool) -> None:
       kinteach robots list
       kinteach robots list --json
     """
-    from kinteach.robot.catalog import describe_robots
+    from kinteach.robot.listing import describe_robots
 
     doc = describe_robots()
     if as_json:

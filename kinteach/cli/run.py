@@ -297,7 +297,7 @@ def run(
     from kinteach.fileio import check_output_path
     from kinteach.gates import check_gates, parse_gate
     from kinteach.record import open_run_log
-    from kinteach.sim.config import RunConfig, load_controller_config
+    from kinteach.sim.config import RunConfig, RunResult, load_controller_config
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
     from kinteach.sim.taught import taught_frame, write_taught_csv
@@ -353,7 +353,7 @@ def run(
         ) as log:
             result = _simulate_with_progress(simulate, setup, log)
     except DivergenceError as e:
-        if as_json and getattr(e, "result", None) is not None:
+        if as_json and isinstance(e.result, RunResult):
             emit_json(e.result.summary)
         raise
     except KeyboardInterrupt as e:

@@ -30,10 +30,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import eigh
-from scipy.linalg.lapack import dsygvd as _dsygvd
+from scipy.linalg import eigh, get_lapack_funcs
 
 from kinteach.errors import InputError
+
+(_dsygvd,) = get_lapack_funcs(("sygvd",), dtype=np.float64)  # scipy.linalg.lapack.dsygvd
 
 DEFAULT_ZETA = 0.7
 """Modal damping ratio (as seed 000's Cartesian impedance, ``d = 0.7``)."""

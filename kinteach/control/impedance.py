@@ -127,7 +127,8 @@ class CartesianImpedanceController:
         self._LWA = pin.LOCAL_WORLD_ALIGNED
         self._dposv = None  # scipy's LAPACK dposv, imported by the first numpy step
         self._kernel = None  # kinteach.native's impedance_tau, bound at reset when built
-        self._pose_views = None  # (p (3,), R (3, 3)): views into data.oMf[frame_id]
+        # (p (3,), R (3, 3)): views into data.oMf[frame_id]
+        self._pose_views: tuple[np.ndarray, np.ndarray] | None = None
         B = np.array(ctx.model.damping, dtype=float)  # (nv,) viscous joint damping [N m s/rad]
         self._B = B if np.any(B != 0.0) else None  # compensated like gravity (0: skipped)
 
@@ -157,13 +158,13 @@ class CartesianImpedanceController:
         """
         if self._R_d is None or self._q_rest is None:
             self.reset(t, q, qd)
-        kernel = self._kernel
-        if kernel is None:
+        kernel, views = self._kernel, self._pose_views  # both bound by reset
+        if kernel is None or views is None:
             return self._step_numpy(t, q, qd)
         data = self.ctx.data
         p_d, v_d, _a_d = self.reference.at(t)  # (3,) each
         J = self._jacobian(self.ctx.model, data, self.frame_id, self._LWA)  # (6, nv)
-        p, R = self._pose_views
+        p, R = views
         tau = np.empty(q.shape[0])  # (nv,)
         e_p = np.empty(3)  # (3,) [m]
         kernel(

@@ -128,9 +128,8 @@ def joint_path_from_cartesian(
     q_min = None if robot is None else robot.q_min
     q_max = None if robot is None else robot.q_max
     P = reference.table[0]  # (K+1, 3)
-    kw = {"q_min": q_min, "q_max": q_max}
     try:
-        Q = track_joint_trajectory(model, frame_id, P, R_ref, q0, ctx.dt, **kw)
+        Q = track_joint_trajectory(model, frame_id, P, R_ref, q0, ctx.dt, q_min=q_min, q_max=q_max)
     except InputError:
         if R_ref is None:
             raise
@@ -138,12 +137,14 @@ def joint_path_from_cartesian(
         # position first, the orientation as a lower-priority task
         try:
             Q = track_joint_trajectory(
-                model, frame_id, P, None, q0, ctx.dt, R_secondary=R_ref, **kw
+                model, frame_id, P, None, q0, ctx.dt, q_min=q_min, q_max=q_max, R_secondary=R_ref
             )
         except InputError:
             # the orientation's steps, clipped at joint limits, left the position behind (a
             # path that turns the frame far from R_ref): the position alone, as the start IK
-            Q = track_joint_trajectory(model, frame_id, P, None, q0, ctx.dt, **kw)
+            Q = track_joint_trajectory(
+                model, frame_id, P, None, q0, ctx.dt, q_min=q_min, q_max=q_max
+            )
     return Q, R_ref
 
 

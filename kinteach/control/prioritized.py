@@ -34,7 +34,7 @@ from collections.abc import Hashable, Sequence
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg import lapack
+from scipy.linalg import get_lapack_funcs
 
 DEFAULT_DAMPING = 0.02
 """``lambda`` of the damped inverse, in the task's units (m/rad per unit of qdot): with
@@ -44,8 +44,9 @@ the inverse gain is at most ``1 / eps ~ 35``."""
 DEFAULT_RANK_TOL = 1e-9
 """Singular values below ``rank_tol * max(1, sigma_max)`` are treated as exact zeros."""
 
-_gesdd = lapack.dgesdd
-_potrf, _trtri = lapack.dpotrf, lapack.dtrtri
+# scipy.linalg.lapack.dgesdd, dpotrf, dtrtri (the module's names come from a compiled star import
+# the type checker cannot see)
+_gesdd, _potrf, _trtri = get_lapack_funcs(("gesdd", "potrf", "trtri"), dtype=np.float64)
 
 
 class TaskTerm(NamedTuple):

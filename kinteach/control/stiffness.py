@@ -231,6 +231,7 @@ def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.
     Ht = Hr = None
     chi = fe.translation
     if chi is not None:
+        assert fe.p is not None and fe.p_d is not None  # given with a translation potential
         px, py, pz = fe.p.tolist()
         qx, qy, qz = fe.p_d.tolist()
         dx, dy, dz = px - qx, py - qy, pz - qz
@@ -242,6 +243,7 @@ def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.
             Ht = _radial_tangential(chi.stiffness_scalar(e) if e > 0.0 else g, g, n)
     chi = fe.rotation
     if chi is not None:
+        assert fe.R is not None and fe.R_d is not None  # given with a rotation potential
         theta, a = angle_axis_floats(fe.R @ fe.R_d.T)
         f = chi.force_scalar(theta)
         w[3], w[4], w[5] = f * a[0], f * a[1], f * a[2]
@@ -305,8 +307,10 @@ def tube_potential(frames: Sequence[FrameError]) -> float:
     V = 0.0
     for fe in frames:
         if fe.translation is not None:
+            assert fe.p is not None and fe.p_d is not None  # given with a translation potential
             V += float(fe.translation.potential(float(np.linalg.norm(fe.p - fe.p_d))))
         if fe.rotation is not None:
+            assert fe.R is not None and fe.R_d is not None  # given with a rotation potential
             theta, _ = rotation_angle_axis(fe.R @ fe.R_d.T)
             V += float(fe.rotation.potential(theta))
     return V

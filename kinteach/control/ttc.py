@@ -179,10 +179,12 @@ class TaskTransitionController:
             raise IndexError(
                 f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
             )
+        kernel = self._kernel
+        assert kernel is not None  # called only when the kernels are built
         self._target = target_index
         w = np.empty(self._X.shape[1])  # (l,) a new array: callers may keep the last one
         args = (self.A_d, self._X, self.B_d, target_index, self._X, w)
-        active = self._kernel(*args) if threshold is None else self._kernel(*args, threshold)
+        active = kernel(*args) if threshold is None else kernel(*args, threshold)
         self._x0 = None
         w.flags.writeable = False
         self._w = w

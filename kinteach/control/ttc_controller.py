@@ -103,7 +103,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.linalg import blas
+from scipy.linalg import get_blas_funcs
 
 from kinteach.control.grasp import TOUCH_MODES, TouchReference
 from kinteach.control.prioritized import (
@@ -119,7 +119,8 @@ from kinteach.control.transition import TransitionRule
 from kinteach.control.ttc import TaskTransitionController
 from kinteach.errors import InputError
 
-_symv = blas.dsymv  # y = alpha A x from A's upper (lower=0) triangle only
+# dsymv: y = alpha A x from A's upper (lower=0) triangle only
+(_symv,) = get_blas_funcs(("symv",), dtype=np.float64)
 
 T_NS = "T_ns"
 T_EE_P = "T_ee.p"
@@ -543,7 +544,8 @@ class TTCController:
             if f2 >= DIRECTION_MIN_N * DIRECTION_MIN_N:
                 k = 1.0 / math.sqrt(f2)
                 self._n = (fx * k, fy * k, fz * k)
-        if self._contact is None or (along and self._n is None):
+        n = self._n
+        if self._contact is None or (along and n is None):
             return TaskTerm(self._Z1 if along else self._Z3, self._zero1 if along else self._zero3)
         j, local, r = self._contact
         data = self._kin
@@ -551,14 +553,15 @@ class TTCController:
             r = rotate(data.oMi[j].rotation.tolist(), local)  # p - o, world
         J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
         if along:
-            n0, n1, n2 = self._n
+            assert n is not None  # returned above otherwise
+            n0, n1, n2 = n
             xdot = self.opts.admittance * (n0 * fx + n1 * fy + n2 * fz)  # c n^T f_e, m/s
             kern = self._k
             if kern is not None:
                 row = np.empty((1, J.shape[1]))  # (1, nv)
                 kern.push_row(J, *r, n0, n1, n2, row)
                 return TaskTerm(row, np.array([xdot]))
-            return TaskTerm(push_row(J, r, self._n), np.array([xdot]))
+            return TaskTerm(push_row(J, r, n), np.array([xdot]))
         J_c = point_jacobian_rows(J, r)  # (3, nv) v_p = v_o + w x r = (Jv - [r]_x Jw) qd
         return TaskTerm(J_c, self.opts.admittance * f_e)
 
@@ -853,7 +856,8 @@ class TTCController:
             q0 = qdot_one
         else:
             q0 = self._solve_one(self.stacks[0], terms)
-        v = self.v_max  # (nv,)
+        v, inv_v = self.v_max, self._inv_vmax  # (nv,) each
+        assert v is not None and inv_v is not None  # called only with the robot's speed limits
         delta = qdot - q0  # (nv,)
         alpha = 1.0
         inside = bool(np.all(np.abs(q0) <= v))
@@ -876,13 +880,14 @@ class TTCController:
                     hi = (np.copysign(v[nz], d[nz]) - qp[nz]) / d[nz]  # >= 0
                     out = qp + min(1.0, float(hi.min())) * d
             bound = max(bound, float(np.linalg.norm(qp)))
-        ratio = max(map(abs, (out * self._inv_vmax).tolist()))
+        ratio = max(map(abs, (out * inv_v).tolist()))
         if ratio > 1.0:
             out = out / ratio
         return out, bound
 
     def _ns_term(self, t: float) -> TaskTerm:
         """``T_ns``: the null-space frame's position, ``v_ref + K_p e`` (clipped), 3-D."""
+        assert self.ns is not None  # called only with a null-space frame
         ns_frame, ns_fid, Pn, Vn, kend = self.ns
         k = int(self.touch.primitive_time(t) * self._inv_dt + 0.5)
         k = k if k < kend else kend
@@ -960,7 +965,9 @@ class TTCController:
         """``ttc_definition`` (the rule's target), ``ttc_weights`` (l,), ``ref`` {frame:
         (p_ref (3,) m, R_ref (3, 3) | None)} for the EE and the null-space frame, ``q_ref``,
         ``qdot_cmd`` (nv,) rad/s, ``ttc_force_n`` (the filtered force norm)."""
-        ref = {self.frame: (self._p_ref, self.R0)}
+        ref: dict[str, tuple[Sequence[float], np.ndarray | None]] = {
+            self.frame: (self._p_ref, self.R0)
+        }
         if self.ns is not None and self._core is not None:  # the row the core used
             ref[self.ns[0]] = (self.ns[2][min(self._ns_k, self.ns[4])], None)
         elif self.ns is not None and self._ns_ref is not None:

@@ -94,6 +94,7 @@ from kinteach.control.stiffness import (
     _radial_tangential_flat,
     _sech2,
 )
+from kinteach.control.tube_frames import DEFAULT_FRAMES, POSITION_FRAMES
 from kinteach.errors import InputError
 
 STATS_EVERY = 10  # steps between two tube statistics samples (10 ms at 1 kHz)
@@ -107,18 +108,6 @@ POS_GAINS = (1500.0, 1500.0, 30.0)  # Table II elbow/hand position: k0, kl [N/m]
 HAND_ROT_GAINS = (100.0, 100.0, 3.0)  # Table II hand orientation: [Nm/rad], [Nm]
 TORSO_ROT_GAINS = (800.0, 1600.0, 3.0)  # Table II torso orientation: [Nm/rad], [Nm]
 
-DEFAULT_FRAMES: dict[str, dict[str, str]] = {
-    # [Lee2011] Table II's frames; the head is position-controlled (VI)
-    "justin19": {
-        "torso": "orientation",
-        "r_elbow": "position",
-        "r_hand": "pose",
-        "l_elbow": "position",
-        "l_hand": "pose",
-    },
-    "lwr4": {"ee": "pose", "elbow": "position"},
-}
-POSITION_FRAMES: dict[str, tuple[str, ...]] = {"justin19": ("head",)}
 FRAME_KEYS = ("kind", "k0_t", "kl_t", "Fmax_t", "delta_t", "k0_r", "kl_r", "Fmax_r", "delta_r",
               "k0", "kl", "Fmax")  # fmt: skip
 TOP_KEYS = ("frames", "tube", "config", "zeta", "omega_floor", "damping_every", "eps_t", "eps_r",
@@ -389,12 +378,25 @@ class _Frame:
                  "over", "p_d", "R_d", "R_d9", "R_view", "radius_r", "radius_t", "row", "t_view",
                  "theta")  # fmt: skip
 
-    def __init__(self, name, fid, row, gains_t, gains_r, p_d, R_d, radius_t, radius_r) -> None:
+    def __init__(
+        self,
+        name: str,
+        fid: int,
+        row: int,
+        gains_t: tuple[float, float, float] | None,
+        gains_r: tuple[float, float, float] | None,
+        p_d: list[list[float]],
+        R_d: np.ndarray,
+        radius_t: list[float] | None,
+        radius_r: list[float] | None,
+    ) -> None:
         self.name, self.fid, self.row = name, fid, row
         self.gains_t, self.gains_r = gains_t, gains_r  # (k0, kl, Fmax) or None
         self.p_d, self.R_d = p_d, R_d  # (K+1, 3) lists, (K+1, 3, 3) array
         self.R_d9 = R_d.reshape(R_d.shape[0], 9)  # (K+1, 9) view: one row's tolist() per step
-        self.t_view = self.R_view = None  # views of data.oMf[fid] (TubeController.__init__)
+        # views of data.oMf[fid] (TubeController.__init__), both or neither
+        self.t_view: np.ndarray | None = None
+        self.R_view: np.ndarray | None = None
         self.radius_t, self.radius_r = radius_t, radius_r  # (K+1,) lists or None
         self.d_t = self.d_r = 0.0  # radii in force at this step
         self.e_t = self.theta = 0.0  # deviations of this step: m, rad
@@ -571,8 +573,13 @@ class TubeController:
         out = []
         for fr in self.frames:
             M = data.oMf[fr.fid]
-            chi_t = None if fr.gains_t is None else TubeStiffness(*fr.gains_t, fr.radius_t[k])
-            chi_r = None if fr.gains_r is None else TubeStiffness(*fr.gains_r, fr.radius_r[k])
+            chi_t = chi_r = None
+            if fr.gains_t is not None:
+                assert fr.radius_t is not None  # resolved with the gains (build)
+                chi_t = TubeStiffness(*fr.gains_t, fr.radius_t[k])
+            if fr.gains_r is not None:
+                assert fr.radius_r is not None  # resolved with the gains (build)
+                chi_r = TubeStiffness(*fr.gains_r, fr.radius_r[k])
             out.append(
                 FrameError(
                     self._getJ(model, data, fr.fid, self._LWA),
@@ -602,10 +609,11 @@ class TubeController:
         self._state_fresh = True  # the loop below writes the frames' attributes itself
         for r, fid, tv, Rv, gt, p_d, rad_t, gr, R_d9, rad_r, fr in self._hot:
             Jb[r : r + 6] = getJ(model, data, fid, LWA)
-            if tv is None:  # bindings without member views: read the placement itself
+            if tv is None or Rv is None:  # bindings without member views: read the placement
                 X = data.oMf[fid]
                 tv, Rv = X.translation, X.rotation
             if gt is not None:
+                assert rad_t is not None  # resolved with the gains (build)
                 px, py, pz = tv.tolist()
                 qx, qy, qz = p_d[k]
                 dx, dy, dz = px - qx, py - qy, pz - qz
@@ -615,6 +623,7 @@ class TubeController:
                 w[r], w[r + 1], w[r + 2] = g * dx, g * dy, g * dz
                 fr.e_t, fr.d_t, fr.dvec = e, d, (dx, dy, dz)
             if gr is not None:
+                assert rad_r is not None  # resolved with the gains (build)
                 # E = R R_d^T (world): trace and skew part from the rows, E_ij = R_i . Rd_j
                 (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Rv.tolist()
                 a00, a01, a02, a10, a11, a12, a20, a21, a22 = R_d9[k].tolist()
@@ -822,13 +831,30 @@ def _radius_table(
     return np.full(n, eps)
 
 
+def with_config(options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` with a ``config`` TOML file's entries merged in (the options win)."""
+    options = dict(options)
+    if options.get("config"):
+        doc = load_tube_config(options.pop("config"))
+        frames_opt = {**doc.pop("frames", {}), **dict(options.get("frames") or {})}
+        options = {**doc, **options, "frames": frames_opt}
+    return options
+
+
+def tube_epsilons(options: Mapping[str, Any]) -> tuple[float, float]:
+    """``(eps_t [m], eps_r [rad])``, eq. 4's radius floors, from the options (and config)."""
+    options = with_config(options)
+    return _float(options.get("eps_t", 0.01), "eps_t"), _float(options.get("eps_r", 0.05), "eps_r")
+
+
 def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> TubeController:
     """The ``tube`` plugin of ``kinteach.sim.controllers``: a :class:`TubeController` for a run.
 
-    ``refs.multiframe`` (a ``MultiFrameReferences``, when ``prepare`` resolved a multi-frame or
-    joint-space primitive) gives q_d; otherwise q_d comes from the single frame's position
-    reference by the same multi-frame IK, the robot's other tube frames held at their start
-    pose. Options: see :func:`resolve_frames` and :func:`load_tube_config`.
+    ``refs.multiframe`` (a ``MultiFrameReferences``) gives q_d: the run resolves it, for a
+    multi-frame or joint-space primitive from its frames, for a single frame's position
+    reference by the same multi-frame IK with the robot's other tube frames held at their start
+    pose (``kinteach.sim.multiframe.single_frame_references``). Options: see
+    :func:`resolve_frames` and :func:`load_tube_config`.
     """
     from kinteach.primitive import Primitive  # noqa: F401  (type only)
 
@@ -838,17 +864,16 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
         raise InputError(
             f"tube controller: unknown option {unknown[0]!r}; allowed: " + ", ".join(TOP_KEYS)
         )
-    if options.get("config"):
-        doc = load_tube_config(options.pop("config"))
-        frames_opt = {**doc.pop("frames", {}), **dict(options.get("frames") or {})}
-        options = {**doc, **options, "frames": frames_opt}
+    options = with_config(options)
     robot = ctx.robot
     robot_name = str(getattr(robot, "name", ""))
-    eps_t = _float(options.get("eps_t", 0.01), "eps_t")
-    eps_r = _float(options.get("eps_r", 0.05), "eps_r")
+    eps_t, eps_r = tube_epsilons(options)
     mf = getattr(refs, "multiframe", None)
     if mf is None:
-        mf = _single_frame_references(ctx, refs, robot_name, eps_t, eps_r)
+        raise ValueError(
+            "the tube controller needs the run's frame references (refs.multiframe, "
+            "kinteach.sim.multiframe.single_frame_references for a single-frame primitive)"
+        )
     prim_frames = {tr.name: (tr.radius_t is not None, tr.radius_r is not None)
                    for tr in mf.tracks}  # fmt: skip
     if mf.kind == "joints":
@@ -894,48 +919,3 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
         damping_every=int(options.get("damping_every", DAMPING_EVERY)),
         references=references,
     )
-
-
-def _single_frame_references(
-    ctx: ControllerContext, refs: Any, robot_name: str, eps_t: float, eps_r: float
-) -> Any:
-    """MultiFrameReferences for a plain ``x, y, z`` run: the frame's reference positions, the
-    robot's default tube frames held at their pose at ``q0``."""
-    import pinocchio as pin
-
-    from kinteach.control.reference import JointReference
-    from kinteach.sim.multiframe import (
-        HOLD_WEIGHT,
-        FrameTrack,
-        MultiFrameReferences,
-        Task,
-        track_frames,
-    )
-
-    model, robot = ctx.model, ctx.robot
-    q0 = np.asarray(refs.q0, dtype=float)
-    grid = refs.reference.grid()
-    step = max(1, int(round(0.01 / ctx.dt)))  # IK at 100 Hz, then the C2 spline
-    idx = np.unique(np.r_[np.arange(0, grid.size, step), grid.size - 1])
-    P = refs.reference.table[0][idx]  # (T, 3)
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q0)
-    tasks = [Task(refs.frame, refs.fid, P, np.tile(refs.R0, (idx.size, 1, 1)))]
-    for f, kind in DEFAULT_FRAMES.get(robot_name, {}).items():
-        if f == refs.frame or robot is None:
-            continue
-        fid = int(robot.frame_id(model, f))
-        M = data.oMf[fid]
-        tasks.append(Task(f, fid, np.tile(M.translation, (idx.size, 1)) if kind != "orientation"
-                          else None, np.tile(M.rotation, (idx.size, 1, 1)) if kind != "position"
-                          else None, HOLD_WEIGHT))  # fmt: skip
-    q_min = None if robot is None else robot.q_min
-    q_max = None if robot is None else robot.q_max
-    Q, _res = track_frames(
-        model, tasks, q0, q_min=q_min, q_max=q_max, q_rest=q0, dt=ctx.dt * step, start_iterations=50
-    )
-    joint = JointReference(grid[idx], Q, dt=ctx.dt)
-    tr = FrameTrack(
-        refs.frame, refs.fid, refs.reference.table[0], None, np.full(grid.size, eps_t), None
-    )
-    return MultiFrameReferences(joint, (tr,), Q[0].copy(), float(grid[-1]), "single")

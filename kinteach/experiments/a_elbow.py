@@ -42,13 +42,13 @@ import numpy as np
 
 from kinteach.experiments.common import (
     N_STATES,
-    PAPER_SETTINGS,
     CpuClock,
     generated,
     joint_config_at,
     learn_pick,
     max_distance,
     no_chatter_claim,
+    paper_settings,
     push_script,
     read_series,
     refine_step,
@@ -157,7 +157,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     runs.append(("taught run 1", read_series(taught.log)))
     demos: list[Demo] = [read_run_demo(taught.log, frame="elbow")]
     ns, _ = learn_primitive(demos[:1], n_states=N_STATES, name="elbow", frame="elbow",
-                            **{**PAPER_SETTINGS, "blend": BLEND})  # fmt: skip
+                            **paper_settings(BLEND))  # fmt: skip
     save_primitive(ns, out_dir / "elbow.r1.json", force=True)
     prims = [ns]
     ee_errors = [_taught_error(runs[-1][1])]
@@ -236,7 +236,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         n_states=N_STATES,
         name="elbow",
         frame="elbow",
-        **{**PAPER_SETTINGS, "blend": BLEND},
+        **paper_settings(BLEND),
     )
     save_primitive(ns0, out_dir / "control_untaught.r1.json", force=True)
     c_untaught = run_logged(

@@ -74,7 +74,7 @@ from typing import Any
 
 import numpy as np
 
-from kinteach.experiments.common import PAPER_NOTE, PAPER_SETTINGS, CpuClock, refine_step, shipped
+from kinteach.experiments.common import PAPER_NOTE, CpuClock, paper_settings, refine_step, shipped
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-dance"
@@ -214,6 +214,13 @@ def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
     return text
 
 
+def _columns(part: tuple[int, int, int] | None, frame: str, what: str) -> list[int]:
+    """The dim indices of ``frame``'s position or rotation triple (``split_frames``)."""
+    if part is None:
+        raise ValueError(f"the primitive has no {what} dims for frame {frame!r}")
+    return list(part)
+
+
 def span_shift(prim: Any, g0: Any, g1: Any, frame: str, comp: str, u: Any = None) -> float:
     """Mean over ``EVAL_SPAN_S`` of the generated change g0 -> g1 of ``frame``'s position
     (``comp = "t"``, m) or rotation vector (``"r"``, rad): its norm, or its component along the
@@ -221,7 +228,7 @@ def span_shift(prim: Any, g0: Any, g1: Any, frame: str, comp: str, u: Any = None
     from kinteach.primitive.frames import split_frames
 
     pos, rot = split_frames(prim)[frame]
-    idx = list(pos if comp == "t" else rot)
+    idx = _columns(pos, frame, "position") if comp == "t" else _columns(rot, frame, "rotation")
     n = min(len(g0.t), len(g1.t))
     span = (g0.t[:n] >= EVAL_SPAN_S[0]) & (g0.t[:n] <= EVAL_SPAN_S[1])
     d = g1.mean[:n, idx][span] - g0.mean[:n, idx][span]  # (S, 3)
@@ -280,7 +287,7 @@ def hand_radius(prim: Any, traj: Any) -> float:
     from kinteach.sim.multiframe import DEFAULT_EPS_T
 
     pos, _ = split_frames(prim)[HAND]
-    r = 3.0 * np.sqrt(traj.var[:, list(pos)].sum(axis=1)) + DEFAULT_EPS_T  # (T,)
+    r = 3.0 * np.sqrt(traj.var[:, _columns(pos, HAND, "position")].sum(axis=1)) + DEFAULT_EPS_T
     span = (traj.t >= EVAL_SPAN_S[0]) & (traj.t <= EVAL_SPAN_S[1])
     return float(np.mean(r[span]))
 
@@ -307,7 +314,7 @@ def frame_changes(prim0: Any, g0: Any, prim1: Any, g1: Any) -> dict[str, float]:
     n = min(len(g0.t), len(g1.t))
     out = {}
     for frame, (pos, rot) in split_frames(prim0).items():
-        idx = list(pos if pos is not None else rot)
+        idx = list(pos) if pos is not None else _columns(rot, frame, "rotation")
         d = g1.mean[:n, idx] - g0.mean[:n, idx]
         out[frame] = float(np.max(np.linalg.norm(d, axis=1)))
     return out
@@ -325,7 +332,10 @@ def tube_shares(prim0: Any, g0: Any, g1: Any, skip: Sequence[str]) -> dict[str, 
     for frame, (pos, rot) in split_frames(prim0).items():
         if frame in skip:
             continue
-        idx, eps = (list(pos), DEFAULT_EPS_T) if pos is not None else (list(rot), DEFAULT_EPS_R)
+        if pos is not None:
+            idx, eps = list(pos), DEFAULT_EPS_T
+        else:
+            idx, eps = _columns(rot, frame, "rotation"), DEFAULT_EPS_R
         d = np.linalg.norm(g1.mean[:n, idx] - g0.mean[:n, idx], axis=1)  # (T,)
         r0 = 3.0 * np.sqrt(g0.var[:n, idx].sum(axis=1)) + eps  # (T,)
         r1 = 3.0 * np.sqrt(g1.var[:n, idx].sum(axis=1)) + eps
@@ -352,7 +362,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
     duration = float(obs.t[-1] - obs.t[0])
     z_star = intended_height(obs_path, markers_path, duration)
     prim, _ = learn_primitive(
-        [obs], n_states=N_STATES, frame=HAND, name="dance", **{**PAPER_SETTINGS, "blend": BLEND}
+        [obs], n_states=N_STATES, frame=HAND, name="dance", **paper_settings(BLEND)
     )
     save_primitive(prim, out_dir / "dance.r1.json", force=True)
     prims, trajs = [prim], [generate(prim.model)]

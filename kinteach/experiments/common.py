@@ -23,7 +23,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -35,9 +35,18 @@ NEW_GOAL = (-0.5, 0.006, 0.027)  # m, [Saveriano2015] V-A p_bar
 N_BATCH_DEMOS = 5  # [Saveriano2015] V-A: "learned in batch mode from 5 demonstrations"
 N_STATES = 7  # [Saveriano2015] V-A: 7 hidden states, 1 Gaussian each
 ROBOT = "lwr4"
+
+
+class PaperSettings(TypedDict):
+    """``learn_primitive``'s keywords for the papers' settings (``**`` them into the call)."""
+
+    time: str
+    blend: str
+
+
 #: The papers learn on raw seconds and generate with eq. 1 as printed; the experiments that
 #: reproduce them do too (kinteach's defaults are aligned time and the smooth blend).
-PAPER_SETTINGS = {"time": "raw", "blend": "eq1"}
+PAPER_SETTINGS: PaperSettings = {"time": "raw", "blend": "eq1"}
 #: What each report says of them.
 PAPER_NOTE = (
     "primitives learned on raw time and generated with [Lee2011] eq. 1 as printed (the papers' "
@@ -47,6 +56,11 @@ TTC_MODULE = "kinteach.control.ttc_controller"
 #: [Saveriano2015] III-A: seed 000 generates its references with the duration-based method
 #: (docs/design.md 4.2); the a-* runs do too (``kinteach run --method duration``).
 PAPER_METHOD = "duration"
+
+
+def paper_settings(blend: str | None = None) -> PaperSettings:
+    """:data:`PAPER_SETTINGS` (a new dict) with ``blend`` in place of eq. 1 when given."""
+    return {**PAPER_SETTINGS, "blend": blend or PAPER_SETTINGS["blend"]}
 
 
 def shipped(folder: str, name: str) -> Path:
@@ -97,7 +111,7 @@ def learn_pick(
     from kinteach.primitive.ops import learn_primitive
 
     demos = [read_demo(p) for p in pick_demo_paths(n_demos)]
-    settings = {**PAPER_SETTINGS, **({"blend": blend} if blend else {})}
+    settings = paper_settings(blend)
     prim, fit = learn_primitive(demos, n_states=N_STATES, n_gaussians=1, name=name, **settings)
     path = out_dir / f"{name}.r1.json"
     save_primitive(prim, path, force=True)
@@ -312,7 +326,7 @@ def selfmotion_direction(
 def push_script(
     name: str,
     *,
-    direction: Sequence[float],
+    direction: Sequence[float] | np.ndarray,
     magnitude: float,
     start: float,
     stop: float,
@@ -355,7 +369,7 @@ TREMOR_TAIL_S = 0.4
 def _tremor_entries(
     frame: str,
     point: Sequence[float],
-    direction: Sequence[float],
+    direction: Sequence[float] | np.ndarray,
     tremor: tuple[float, float],
     t0: float,
     t1: float,

@@ -15,6 +15,7 @@ Data: ``ContactResolver`` (the force estimator's contact link, point and force) 
 
 from __future__ import annotations
 
+import importlib
 import os
 from types import ModuleType
 
@@ -34,10 +35,10 @@ def _load() -> ModuleType | None:
         _STALE = True
         return None
     try:
-        from kinteach.native import _kernels
+        # by name: a compiled module, which the type checker cannot read
+        return importlib.import_module(__name__ + "._kernels")
     except ImportError:
         return None
-    return _kernels
 
 
 _KERNELS = _load()

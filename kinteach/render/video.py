@@ -46,7 +46,7 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float, *, f
     if ext not in VIDEO_EXTENSIONS:
         raise InputError(f"a video is {' or '.join(VIDEO_EXTENSIONS)}", path=p)
     try:
-        import imageio.v2 as imageio
+        import imageio.v2 as imageio  # pyright: ignore[reportMissingImports]  (the render extra)
     except ImportError:
         raise InputError("video output needs imageio: pip install 'kinteach[render]'") from None
     n = 0

@@ -32,6 +32,14 @@ COMPLETION_MASS_KG = 0.01  # 10 g: negligible against an arm, enough for a finit
 COMPLETION_RADIUS_M = 0.02
 
 
+def _sub(el: ET.Element, tag: str) -> ET.Element:
+    """``el``'s ``<tag>`` (the URDF reader has checked that each ``<inertial>`` has one)."""
+    sub = el.find(tag)
+    if sub is None:
+        raise ValueError(f"<{el.tag}> has no <{tag}>")
+    return sub
+
+
 def _group(urdf: Urdf, link: str) -> list[tuple[str, np.ndarray]]:
     """``(link, T_child_link)`` for ``link`` and every link fixed to it."""
     out, stack = [], [(link, np.eye(4))]
@@ -78,7 +86,7 @@ def complete_inertias(text: str, urdf: Urdf) -> tuple[str, list[str]]:
         if m < MIN_BODY_MASS_KG or ine is None:
             mass0 = 0.0
             if ine is not None:
-                mass0 = float(ine.find("mass").get("value", "0"))
+                mass0 = float(_sub(ine, "mass").get("value", "0"))
                 el.remove(ine)
             add = 0.4 * COMPLETION_MASS_KG * r2
             ine = ET.SubElement(el, "inertial")
@@ -91,9 +99,9 @@ def complete_inertias(text: str, urdf: Urdf) -> tuple[str, list[str]]:
                 f"a {COMPLETION_MASS_KG:g} kg sphere of radius {COMPLETION_RADIUS_M:g} m"
             )
         else:
-            mass = float(ine.find("mass").get("value", "0")) if ine is not None else 0.0
+            mass = float(_sub(ine, "mass").get("value", "0")) if ine is not None else 0.0
             add = 0.4 * max(mass, COMPLETION_MASS_KG) * r2
-            i_el = ine.find("inertia")
+            i_el = _sub(ine, "inertia")
             for k in ("ixx", "iyy", "izz"):
                 i_el.set(k, repr(float(i_el.get(k, "0")) + add))
             notes.append(

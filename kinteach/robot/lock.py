@@ -57,16 +57,19 @@ def lock_joints(text: str, values: Mapping[str, float], path: Path) -> str:
 
     InputError naming ``path`` for an unknown or already fixed joint."""
     root = ET.fromstring(text)
-    joints = {j.get("name"): j for j in root.findall("joint")}
+    joints = {j.get("name", ""): j for j in root.findall("joint")}  # read_urdf named them all
     locked = dict(values)
     for name, el in joints.items():  # followers of locked leaders
         mim = el.find("mimic")
-        if mim is not None and mim.get("joint") in values and el.get("type") == "fixed":
+        leader = None if mim is None else mim.get("joint")
+        if mim is None or leader is None or leader not in values:
+            continue
+        if el.get("type") == "fixed":
             el.remove(mim)  # a fixed joint's <mimic> (some exporters write one) follows nothing
-        elif mim is not None and mim.get("joint") in values:
+        else:
             mult = float(mim.get("multiplier", "1"))
             off = float(mim.get("offset", "0"))
-            locked.setdefault(name, mult * float(values[mim.get("joint")]) + off)
+            locked.setdefault(name, mult * float(values[leader]) + off)
     for name, q in locked.items():
         el = joints.get(name)
         if el is None or el.get("type") == "fixed":

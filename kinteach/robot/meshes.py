@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -53,7 +54,10 @@ def _load(path: str, mtime_ns: int) -> MeshData:
 
     suffix = Path(path).suffix.lower().lstrip(".")
     with open(path, "rb") as f:
-        loaded = trimesh.load(f, file_type=suffix, force="mesh", process=False)
+        # force="mesh" returns a Trimesh (load_scene(...).to_mesh()); load() is typed Geometry
+        loaded = cast(
+            "trimesh.Trimesh", trimesh.load(f, file_type=suffix, force="mesh", process=False)
+        )
     V = np.asarray(loaded.vertices, dtype=float)  # (n, 3)
     F = np.asarray(loaded.faces, dtype=np.int32)  # (m, 3)
     V.setflags(write=False)

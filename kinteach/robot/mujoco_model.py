@@ -58,10 +58,14 @@ class Obstacle(Protocol):
     m. euler: degrees, MuJoCo's default intrinsic xyz sequence (optional, default 0).
     """
 
-    name: str
-    shape: str
-    pos: Sequence[float]
-    size: Sequence[float]
+    @property
+    def name(self) -> str: ...
+    @property
+    def shape(self) -> str: ...
+    @property
+    def pos(self) -> Sequence[float]: ...
+    @property
+    def size(self) -> Sequence[float]: ...
 
 
 @dataclass(frozen=True)
@@ -148,6 +152,8 @@ def _add_shape(spec, body, shape: Shape, name: str, visual: bool) -> None:
     else:
         from kinteach.robot.meshes import collision_hull, load_mesh
 
+        if shape.mesh is None:
+            raise ValueError(f"geom {name!r}: a {shape.kind!r} shape without a mesh file")
         data = load_mesh(shape.mesh, shape.size)
         if not visual:
             data = collision_hull(data)
@@ -210,12 +216,15 @@ def _groups(robot: Robot) -> tuple[dict[str, str], dict[str, str | None]]:
 
 def _hops(a: str, b: str, up: dict[str, str | None]) -> int:
     path_a = [a]
-    while up[path_a[-1]] is not None:
-        path_a.append(up[path_a[-1]])
+    while (nxt := up[path_a[-1]]) is not None:
+        path_a.append(nxt)
     depth = {h: i for i, h in enumerate(path_a)}
     n, h = 0, b
     while h not in depth:
-        h, n = up[h], n + 1
+        nxt = up[h]
+        if nxt is None:
+            raise ValueError(f"links {a!r} and {b!r} are in different trees")
+        h, n = nxt, n + 1
     return n + depth[h]
 
 

@@ -280,7 +280,7 @@ def load_robot(
 
         fid = model.getFrameId(all_frames["ee"], pin.FrameType.BODY)
         q_srdf = np.clip([srdf.get(n, 0.0) for n in joints], q_min, q_max)
-        if srdf and home_condition(model, fid, q_srdf) <= HOME_MAX_CONDITION:
+        if named is not None and srdf and home_condition(model, fid, q_srdf) <= HOME_MAX_CONDITION:
             q_home = q_srdf
             notes.append(f"home from the SRDF group_state {named.state!r} (within the limits)")
         else:

@@ -259,6 +259,17 @@ class _Reader:
             )
         return Inertial(mass, self.origin(el), I)
 
+    def joint_link(self, el: ET.Element, name: str, role: str, links: dict[str, Link]) -> str:
+        """The link named by joint ``name``'s ``<parent>`` or ``<child>`` (``role``)."""
+        sub = el.find(role)
+        link = None if sub is None else sub.get("link")
+        if link is None or link not in links:
+            raise self.fail(
+                f"joint {name!r}: {role} link {link!r} is not defined; "
+                f"available links: {', '.join(links)}"
+            )
+        return link
+
     def joint(self, el: ET.Element, links: dict[str, Link]) -> Joint:
         name, jtype = el.get("name"), el.get("type")
         if not name:
@@ -267,15 +278,8 @@ class _Reader:
             raise self.fail(
                 f"joint {name!r}: type {jtype!r} is not supported (use {', '.join(JOINT_TYPES)})"
             )
-        pe, ce = el.find("parent"), el.find("child")
-        parent = None if pe is None else pe.get("link")
-        child = None if ce is None else ce.get("link")
-        for role, link in (("parent", parent), ("child", child)):
-            if link not in links:
-                raise self.fail(
-                    f"joint {name!r}: {role} link {link!r} is not defined; "
-                    f"available links: {', '.join(links)}"
-                )
+        parent = self.joint_link(el, name, "parent", links)
+        child = self.joint_link(el, name, "child", links)
         ax = el.find("axis")
         axis = np.array([1.0, 0.0, 0.0]) if ax is None else self.floats(ax, "xyz", 3)
         if jtype != "fixed":

@@ -162,7 +162,7 @@ Fmax_t, delta_t, k0_r, kl_r, Fmax_r, delta_r``) and ``tube`` (radius overrides, 
 
 
 def load_controller_config(
-    path: str | os.PathLike[str], controller: str, overrides: Mapping[str, Any] | None = None
+    path: str | os.PathLike[str] | None, controller: str, overrides: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
     """Controller options from a TOML file (may be None: flags only), flags winning.
 

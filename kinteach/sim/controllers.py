@@ -117,6 +117,19 @@ CONTROLLERS: dict[str, Factory] = {
 }
 
 
+def tube_references(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -> RunReferences:
+    """``refs`` with the tube controller's q_d for a single-frame primitive: the frame's path by
+    multi-frame IK, the robot's other tube frames held (``single_frame_references``)."""
+    from dataclasses import replace
+
+    from kinteach.control.tube_controller import tube_epsilons
+    from kinteach.sim.multiframe import single_frame_references
+
+    eps_t, eps_r = tube_epsilons(options)
+    robot_name = str(getattr(ctx.robot, "name", ""))
+    return replace(refs, multiframe=single_frame_references(ctx, refs, robot_name, eps_t, eps_r))
+
+
 def build_controller(
     name: str,
     robot: Any,
@@ -153,6 +166,8 @@ def build_controller(
     )
     ctx = ControllerContext(model=model, data=data, robot=robot, dt=dt, estimator=estimator)
     try:
+        if name == "tube" and multiframe is None:  # q_d by IK of the single frame's path
+            refs = tube_references(ctx, refs, options)
         return CONTROLLERS[name](ctx, refs, options)
     except (TypeError, ValueError) as e:  # an unknown option keyword or a bad value
         raise InputError(f"controller {name!r}: {e}") from None

@@ -56,7 +56,8 @@ class ForceApplier:
         # arrays read-only) of the last write
         self._arrays: tuple | None = None  # (data, xfrc_applied, site_xpos, site_xmat, xipos)
         self._touched: list[int] = []
-        self._rows: list[tuple] = []  # (frame, p0, p1, p2, F0, F1, F2) of the last write
+        # (frame, p0, p1, p2, F0, F1, F2) of the last write; None: still in _pending
+        self._rows: list[tuple] | None = []
         # the scalars of the forces of the last call, by object: a force handed in again (the
         # Teacher repeats an unchanged force; its arrays are read-only) is not read again
         self._cache: dict[int, tuple[object, tuple]] = {}
@@ -125,6 +126,7 @@ class ForceApplier:
     def _written(self) -> list[tuple]:
         """(frame, p0, p1, p2, F0, F1, F2) of each force of the last ``write``."""
         if self._rows is None:
+            assert self._pending is not None  # set by the write that cleared _rows
             forces, rows, pts, _clear, _frozen = self._pending
             P = pts.tolist()
             self._rows = [
@@ -190,8 +192,9 @@ class ForceApplier:
 
     def norms(self) -> dict[str, float]:
         """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
-        if self._rows is None and len(self._pending[1]) == 1:  # the kernel's one force
-            forces, rows = self._pending[0], self._pending[1]
+        pending = self._pending
+        if self._rows is None and pending is not None and len(pending[1]) == 1:  # one force
+            forces, rows = pending[0], pending[1]
             _b, _s, _o0, _o1, _o2, F0, F1, F2 = rows[0]
             return {forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
         rows = self._written()

@@ -213,6 +213,7 @@ class _Loop:
                 )
             log.frames_views(t, self._frames_layout, self._sorted_views, refs, R_refs)
         elif flat:  # one flat list in the sorted-name order /frames keeps (writer.frames_flat)
+            assert rows is not None  # None only on the kernels' path above
             vals: list[float] = []
             layout = []
             for i, name in self._frame_order:  # (without the kernels: see frames_views)
@@ -227,6 +228,7 @@ class _Loop:
                 layout.append((name, 3, 4, -1 if r is None else len(r), -1 if R_ref is None else 4))
             log.frames_flat(t, tuple(layout), vals)
         else:
+            assert rows is not None
             frames = {}
             for (name, _fid), (x, y, z, qx, qy, qz, qw) in zip(self.frame_items, rows, strict=True):
                 R_ref = tel_ref[name][1] if name in tel_ref else None
@@ -364,7 +366,7 @@ class _Loop:
                 computeAllTerms(pm, pd, q, qd)
                 updateFramePlacements(pm, pd)
                 logging = k % log_every == 0
-                if clamp_into is not None:
+                if clamp_into is not None and track_error is not None:  # the kernels' path
                     tau = empty(nv)
                     clamp_into(ctrl.step(t, q, qd), tau_max, tau, ctrl_view)
                     for _name, P_arr, p_view, acc in track_tables:
@@ -472,7 +474,7 @@ class _Loop:
             self.log.close(status)
         if status == "diverged":
             err = DivergenceError(f"simulation diverged: {cause}")
-            err.result = result  # type: ignore[attr-defined]
+            err.result = result
             raise err
         if status == "interrupted":
             raise KeyboardInterrupt(cause)

@@ -123,6 +123,14 @@ def _task_rows(data: Any, model: Any, task: Task, k: int, pin: Any) -> tuple[lis
     return Js, es
 
 
+def _samples(task: Task) -> int:
+    """K+1, the number of samples of a task (its positions', else its rotations')."""
+    a = task.positions if task.positions is not None else task.rotations
+    if a is None:
+        raise ValueError(f"task {task!r} has neither positions nor rotations")
+    return len(a)
+
+
 def track_frames(
     model: Any,
     tasks: Sequence[Task],
@@ -154,7 +162,7 @@ def track_frames(
     q_max = model.upperPositionLimit if q_max is None else np.asarray(q_max, dtype=float)
     q = np.clip(np.asarray(q_init, dtype=float).copy(), q_min, q_max)
     q_rest = q.copy() if q_rest is None else np.asarray(q_rest, dtype=float)
-    T = next(len(t.positions if t.positions is not None else t.rotations) for t in tasks)
+    T = next(_samples(t) for t in tasks)
     reg = (IK_LAMBDA**2 + IK_POSTURE) * np.eye(model.nv)
     Q = np.empty((T, model.nq))
     res = np.empty(T)
@@ -419,10 +427,10 @@ def prepare_multiframe(
     import pinocchio as pin
 
     from kinteach.control.reference import CartesianReference
-    from kinteach.sim.setup import DrivenFrame
+    from kinteach.sim.driven import DrivenFrame
 
     if controller == "tube":
-        from kinteach.control.tube_controller import DEFAULT_FRAMES
+        from kinteach.control.tube_frames import DEFAULT_FRAMES
 
         hold = DEFAULT_FRAMES.get(str(robot.name), {})
     else:
@@ -433,6 +441,7 @@ def prepare_multiframe(
     if with_pos:
         main = next((tr for tr in with_pos if tr.name == prim.frame), with_pos[0])
         name, fid, P = main.name, main.fid, main.positions
+        assert P is not None  # main is one of with_pos
     else:
         name = "ee" if "ee" in robot.frames else next(iter(robot.frames))
         fid = int(robot.frame_id(model, name))
@@ -448,3 +457,42 @@ def prepare_multiframe(
                      int(prim.revision), prim.content_sha256, prim.time_axis)  # fmt: skip
     driven = DrivenFrame(name, fid, view, reference, "ee", refs.duration_s)
     return refs, driven
+
+
+def single_frame_references(
+    ctx: Any, refs: Any, robot_name: str, eps_t: float, eps_r: float
+) -> MultiFrameReferences:
+    """MultiFrameReferences for a plain ``x, y, z`` run: the frame's reference positions, the
+    robot's default tube frames held at their pose at ``q0``."""
+    import pinocchio as pin
+
+    from kinteach.control.reference import JointReference
+    from kinteach.control.tube_frames import DEFAULT_FRAMES
+
+    model, robot = ctx.model, ctx.robot
+    q0 = np.asarray(refs.q0, dtype=float)
+    grid = refs.reference.grid()
+    step = max(1, int(round(0.01 / ctx.dt)))  # IK at 100 Hz, then the C2 spline
+    idx = np.unique(np.r_[np.arange(0, grid.size, step), grid.size - 1])
+    P = refs.reference.table[0][idx]  # (T, 3)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q0)
+    tasks = [Task(refs.frame, refs.fid, P, np.tile(refs.R0, (idx.size, 1, 1)))]
+    for f, kind in DEFAULT_FRAMES.get(robot_name, {}).items():
+        if f == refs.frame or robot is None:
+            continue
+        fid = int(robot.frame_id(model, f))
+        M = data.oMf[fid]
+        tasks.append(Task(f, fid, np.tile(M.translation, (idx.size, 1)) if kind != "orientation"
+                          else None, np.tile(M.rotation, (idx.size, 1, 1)) if kind != "position"
+                          else None, HOLD_WEIGHT))  # fmt: skip
+    q_min = None if robot is None else robot.q_min
+    q_max = None if robot is None else robot.q_max
+    Q, _res = track_frames(
+        model, tasks, q0, q_min=q_min, q_max=q_max, q_rest=q0, dt=ctx.dt * step, start_iterations=50
+    )
+    joint = JointReference(grid[idx], Q, dt=ctx.dt)
+    tr = FrameTrack(
+        refs.frame, refs.fid, refs.reference.table[0], None, np.full(grid.size, eps_t), None
+    )
+    return MultiFrameReferences(joint, (tr,), Q[0].copy(), float(grid[-1]), "single")

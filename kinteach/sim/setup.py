@@ -26,21 +26,10 @@ import numpy as np
 
 from kinteach.errors import InputError
 from kinteach.sim.config import SETTLE_S, RunConfig
+from kinteach.sim.driven import DrivenFrame
 
 POSITION_DIMS = ("x", "y", "z")
 TOUCH_WAIT_S = 5.0  # s a wait-for-touch run allows for the touch when the script does not end
-
-
-@dataclass(frozen=True, slots=True)
-class DrivenFrame:
-    """A frame driven by a primitive: its name, pin frame id and the reference (x_d, v_d, a_d)."""
-
-    name: str
-    fid: int
-    primitive: Any  # kinteach.primitive.Primitive
-    reference: Any  # kinteach.control.reference.CartesianReference
-    role: str  # "ee" or "nullspace"
-    duration_s: float
 
 
 @dataclass(slots=True)
@@ -347,14 +336,18 @@ def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFr
     R_home = data.oMf[main.fid].rotation.copy()  # (3, 3)
     p_start = np.asarray(main.reference.at(0.0)[0], dtype=float).copy()  # (3,)
     args = (model, main.fid, p_start)
-    kw = {"robot_name": str(robot.name), "frame_name": main.name}
+
+    def ik(R_target: np.ndarray | None, R_secondary: np.ndarray | None = None) -> np.ndarray:
+        return solve_ik(*args, R_target, home, robot.q_min, robot.q_max, R_secondary=R_secondary,
+                        robot_name=str(robot.name), frame_name=str(main.name))  # fmt: skip
+
     try:
-        q0 = solve_ik(*args, R_home, home, robot.q_min, robot.q_max, **kw)
+        q0 = ik(R_home)
     except InputError:  # position first, the home orientation as far as it goes (a 6-DoF arm)
         try:
-            q0 = solve_ik(*args, None, home, robot.q_min, robot.q_max, R_secondary=R_home, **kw)
+            q0 = ik(None, R_secondary=R_home)
         except InputError:  # the secondary task kept the position from converging: drop it
-            q0 = solve_ik(*args, None, home, robot.q_min, robot.q_max, **kw)
+            q0 = ik(None)
     return np.asarray(q0, dtype=float)
 
 

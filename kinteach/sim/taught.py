@@ -48,7 +48,7 @@ def taught_frame(
             or the log has no such frame.
     """
     taught = result.taught
-    frame = frame or taught["frame"]
+    frame = str(frame or taught["frame"])
     if frame == taught["frame"]:
         t, pos = list(taught["t"]), list(taught["positions"])
         cols = tuple(columns) or tuple(taught["columns"])

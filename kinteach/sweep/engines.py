@@ -121,8 +121,9 @@ def run_dask(
     """Run the payloads on the Dask cluster at ``address`` (``tcp://HOST:PORT``); ``execute``
     as for ``run_local`` (importable by the workers)."""
     try:
-        from distributed import Client, as_completed
-        from distributed.scheduler import KilledWorker
+        # the cluster extra, absent where kinteach is type-checked without it
+        from distributed import Client, as_completed  # pyright: ignore[reportMissingImports]
+        from distributed.scheduler import KilledWorker  # pyright: ignore[reportMissingImports]
     except ImportError:
         raise InputError(
             "--scheduler needs Dask: pip install 'kinteach[cluster]' (dask[distributed])"

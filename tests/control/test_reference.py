@@ -58,7 +58,7 @@ def test_returned_arrays_are_read_only() -> None:
     t = np.linspace(0.0, 1.0, 5)
     ref = CartesianReference(t, _cubic(t))
     p, _, _ = ref.at(0.5)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         p[0] = 1.0
 
 

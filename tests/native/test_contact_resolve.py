@@ -309,7 +309,7 @@ def test_bad_arguments_raise(sim) -> None:
     for args, exc in bad:
         with pytest.raises(exc):
             CR(*args, DAMP, 0.05, 1e-3, 1e-6)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="damping, residual_rel, axis_tol and tie_rel"):
         CR(data.J, (good,), thr, -1.0, 0.05, 1e-3, 1e-6)
     tau_e, p, f = np.ones(7), np.empty(3), np.empty(3)
     ro = np.empty(3)

@@ -107,9 +107,11 @@ def test_absurd_gains_diverge_with_a_readable_log(still_primitive, tmp_path) -> 
     )
     setup = prepare(cfg)
     path = tmp_path / "div.mcap"
-    with pytest.raises(DivergenceError, match="diverged") as info:
-        with open_run_log(path, metadata=setup.metadata) as w:
-            simulate(setup, w)
+    with (
+        pytest.raises(DivergenceError, match="diverged") as info,
+        open_run_log(path, metadata=setup.metadata) as w,
+    ):
+        simulate(setup, w)
     assert info.value.exit_code == 3
     assert "\n" not in str(info.value)
     from kinteach.record import RunLog, open_run_log
