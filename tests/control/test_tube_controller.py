@@ -220,8 +220,10 @@ def test_tube_errors_kernel_equals_the_python_formulas(setup, spread: float) -> 
     from kinteach import native
 
     c = setup.controller
-    if native.kernels() is None and not os.environ.get("CI"):  # CI builds them (tests/native)
-        pytest.skip("C kernels not built (KINTEACH_NATIVE=0?)")
+    # switched off (KINTEACH_NATIVE=0, CI's numpy pass), or not built outside CI (CI builds them)
+    off = os.environ.get("KINTEACH_NATIVE", "1") == "0"
+    if native.kernels() is None and (off or not os.environ.get("CI")):
+        pytest.skip("C kernels switched off or not built")
     assert c._tube_errors is not None  # the kernels are there and the frames have views
     rng = np.random.default_rng(SEED + 4)
     kernel = c._tube_errors
