@@ -17,9 +17,9 @@ The library's entry points (``kinteach.api``, the CLI's twin) are importable fro
 ``import kinteach`` and ``kinteach --help`` start fast.
 """
 
-from typing import TYPE_CHECKING
-
 from kinteach.version import __version__
+
+TYPE_CHECKING = False  # typing's own constant, without importing typing at start-up
 
 if TYPE_CHECKING:
     from kinteach.api import (

@@ -12,16 +12,20 @@ from __future__ import annotations
 
 import sys
 
-from kinteach.cli.signals import (
-    EXIT_SIGINT,
-    EXIT_SIGTERM,
-    Terminated,
-    caused_by_interrupt,
-    install_handlers,
-    interrupt,
-    interrupted_code,
-    terminate,
-)
+try:
+    from kinteach.cli.signals import (
+        EXIT_SIGINT,
+        EXIT_SIGTERM,
+        Terminated,
+        caused_by_interrupt,
+        install_handlers,
+        interrupt,
+        interrupted_code,
+        terminate,
+    )
+except KeyboardInterrupt:  # Ctrl-C while the handlers themselves import: the same one line
+    sys.stderr.write("kinteach: interrupted\n")
+    sys.exit(130)
 
 __all__ = [
     "EXIT_SIGINT",

@@ -128,8 +128,10 @@ def test_signal_at_start_up(seeds, tmp_path: Path, sig: int, delay: float) -> No
         text=True,
     )
     time.sleep(delay)
-    if proc.poll() is not None:
-        pytest.skip("finished before the signal")
+    if proc.poll() is not None:  # the command beat the signal: then it finished cleanly
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0 and out.exists(), err
+        return
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     if proc.returncode == 1 and "init_import_site" in err and sig == signal.SIGINT:
