@@ -126,11 +126,26 @@ class CartesianImpedanceController:
         self._log3 = pin.log3
         self._LWA = pin.LOCAL_WORLD_ALIGNED
         self._dposv = None  # scipy's LAPACK dposv, imported by the first numpy step
-        self._kernel = None  # kinteach.native's impedance_tau, bound at reset when built
-        # (p (3,), R (3, 3)): views into data.oMf[frame_id]
-        self._pose_views: tuple[np.ndarray, np.ndarray] | None = None
         B = np.array(ctx.model.damping, dtype=float)  # (nv,) viscous joint damping [N m s/rad]
         self._B = B if np.any(B != 0.0) else None  # compensated like gravity (0: skipped)
+        self._bind_law()
+
+    def _bind_law(self) -> None:
+        """Choose the law's form once (at construction and at each ``reset``): the C kernel
+        ``impedance_tau`` when built, else ``_step_numpy`` (the reference)."""
+        from kinteach import native
+
+        k = native.kernels()
+        self._kernel = None if k is None else k.impedance_tau
+        self._law = self._step_numpy if self._kernel is None else self._step_kernel
+        # (p (3,), R (3, 3)): views into data.oMf[frame_id]; Pinocchio updates it in place
+        oMf = self.ctx.data.oMf[self.frame_id]
+        self._pose_views = (oMf.translation, oMf.rotation)
+
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether ``step`` runs the C kernel (bound at construction and reset)."""
+        return self._kernel is not None
 
     def reset(self, t0: float, q0: np.ndarray, qd0: np.ndarray) -> None:
         import pinocchio as pin
@@ -142,29 +157,23 @@ class CartesianImpedanceController:
             self._R_d = data.oMf[self.frame_id].rotation.copy()
         given = self._q_rest_given
         self._q_rest = np.array(q0, dtype=float) if given is None else given
-        from kinteach import native
-
-        k = native.kernels()
-        self._kernel = None if k is None else k.impedance_tau
-        # views into data.oMf[frame_id]: Pinocchio updates the placement in place
-        oMf = self.ctx.data.oMf[self.frame_id]
-        self._pose_views = (oMf.translation, oMf.rotation)
+        self._bind_law()
 
     def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Joint torque (nv,) [Nm] of the module docstring's law.
-
-        With the C kernels (``kinteach.native``) the law after the Jacobian is one call
-        (~4 us a step for 7 DoF in all); without them ``_step_numpy`` (~13 us).
-        """
+        """Joint torque (nv,) [Nm] of the module docstring's law, in the form bound at
+        construction or ``reset`` (after the Jacobian one C call, or ``_step_numpy``)."""
         if self._R_d is None or self._q_rest is None:
             self.reset(t, q, qd)
-        kernel, views = self._kernel, self._pose_views  # both bound by reset
-        if kernel is None or views is None:
-            return self._step_numpy(t, q, qd)
+        return self._law(t, q, qd)
+
+    def _step_kernel(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """The law by ``kinteach.native.impedance_tau`` (the same formulas as ``_step_numpy``)."""
+        kernel = self._kernel
+        assert kernel is not None  # bound only when the kernels are built
         data = self.ctx.data
         p_d, v_d, _a_d = self.reference.at(t)  # (3,) each
         J = self._jacobian(self.ctx.model, data, self.frame_id, self._LWA)  # (6, nv)
-        p, R = views
+        p, R = self._pose_views
         tau = np.empty(q.shape[0])  # (nv,)
         e_p = np.empty(3)  # (3,) [m]
         kernel(
@@ -193,10 +202,10 @@ class CartesianImpedanceController:
         return tau
 
     def _step_numpy(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """The law in numpy (the reference for the C kernel; ~13 us for 7 DoF): the 6x6 SPD
-        solve by LAPACK ``dposv``, the 6-vector wrench in Python floats, numpy only for the
+        """The law in numpy (the reference for the C kernel): the 6x6 SPD solve by LAPACK
+        ``dposv``, the 6-vector wrench in Python floats, numpy only for the
         (6, nv) products."""
-        if self._dposv is None:  # scipy.linalg costs ~0.2 s of import: only this path needs it
+        if self._dposv is None:  # scipy.linalg is imported only where this form runs
             from scipy.linalg.lapack import dposv  # pyright: ignore[reportAttributeAccessIssue]
 
             self._dposv = dposv

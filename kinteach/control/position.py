@@ -8,7 +8,7 @@ with this same law, as the real one does through FRI (docs/design.md 4.4): ``Joi
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -157,6 +157,9 @@ class JointVelocityServo:
     """
 
     name = "joint_velocity_servo"
+    step: Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+    """``step(t, q, qd)``: the torque (nv,) [Nm] of the class docstring's law, ``q_d`` advanced;
+    the C kernel's form or the numpy one, bound at construction."""
 
     def __init__(self, ctx: ControllerContext, *, kp=None, kd=None, q0=None) -> None:
         self.ctx = ctx
@@ -175,6 +178,8 @@ class JointVelocityServo:
         ok = all(np.asarray(a).dtype == np.float64 and np.shape(a) == (nv,)
                  for a in (self.Kp, self.Kd, self.q_min, self.q_max))  # fmt: skip
         self._kernel = k.servo_step if k is not None and ok else None
+        # the law's form, chosen once: C (kinteach.native.servo_step) or numpy (the reference)
+        self.step = self._step_numpy if self._kernel is None else self._step_kernel
 
     @property
     def q_d(self) -> np.ndarray:
@@ -197,14 +202,24 @@ class JointVelocityServo:
         self._qdot = qdot
         self._q_used, self._q_d = self._q_d, q_d_next
 
-    def step(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether ``step`` is the C kernel's (bound at construction)."""
+        return self._kernel is not None
+
+    def _step_kernel(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """``step`` by ``kinteach.native.servo_step``: the two lines of ``_step_numpy`` in C."""
         kernel = self._kernel
-        if kernel is not None:  # the same two lines in C (kinteach.native.servo_step)
-            tau, q_next = np.empty(q.shape[0]), np.empty(q.shape[0])
-            kernel(self.ctx.data.g, self.Kp, self.Kd, self._q_d, self._qdot, q, qd,
-                   self.ctx.dt, self.q_min, self.q_max, tau, q_next)  # fmt: skip
-            self._q_used, self._q_d = self._q_d, q_next
-            return tau
+        assert kernel is not None  # bound only when the kernels are built
+        tau, q_next = np.empty(q.shape[0]), np.empty(q.shape[0])
+        kernel(self.ctx.data.g, self.Kp, self.Kd, self._q_d, self._qdot, q, qd,
+               self.ctx.dt, self.q_min, self.q_max, tau, q_next)  # fmt: skip
+        self._q_used, self._q_d = self._q_d, q_next
+        return tau
+
+    def _step_numpy(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """``g + Kp (q_d - q) + Kd (qdot - qd)`` (nv,) [Nm], then ``q_d`` integrated and
+        clipped (the reference form)."""
         tau = self.ctx.data.g + self.Kp * (self._q_d - q) + self.Kd * (self._qdot - qd)
         self._q_used = self._q_d
         self._q_d = np.clip(self._q_d + self._qdot * self.ctx.dt, self.q_min, self.q_max)

@@ -34,7 +34,7 @@ renormalizes, so the returned weights are in the simplex to machine precision.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from math import comb, factorial
 from typing import Any
 
@@ -69,7 +69,17 @@ class TaskTransitionController:
         settling_time: 2 % settling time of one transition, s.
         dt: control period, s.
         initial_index: the definition active at start (``w = e_initial``).
+
+    The step is bound once, at construction: the C kernel ``ttc_weights`` when built, else the
+    numpy step (the reference, ``kinteach.native.numpy_only()``).
     """
+
+    step: Callable[[int], np.ndarray]
+    """``step(target_index)``: advance one period ``dt`` with ``w_d = e_target`` held over the
+    step; returns ``w`` (l,)."""
+    step_active: Callable[[int, float], tuple[np.ndarray, Sequence[int]]]
+    """``step_active(target_index, threshold)``: ``(step(target_index), active(threshold))`` in
+    one call (the loop's; with the C kernel one kernel call, the indices then a tuple)."""
 
     def __init__(
         self,
@@ -114,8 +124,12 @@ class TaskTransitionController:
         self._X = np.zeros((n, l))  # (n, l) state of every weight
         from kinteach import native
 
-        k = native.kernels()
+        k = native.kernels()  # the form of eq. 2's step, chosen once (docs/design.md 2)
         self._kernel = None if k is None else k.ttc_weights
+        if self._kernel is None:
+            self.step, self.step_active = self._step_numpy, self._step_active_numpy
+        else:
+            self.step, self.step_active = self._step_kernel, self._step_active_kernel
         self._X[0, initial_index] = 1.0
         self._target = initial_index
         self._update_weights()
@@ -165,22 +179,36 @@ class TaskTransitionController:
             x0 = self._x0 = self._X[0].tolist()
         return [j for j, wj in enumerate(x0) if wj > threshold]
 
-    def step_active(self, target_index: int, threshold: float) -> tuple[np.ndarray, Sequence[int]]:
-        """``(step(target_index), active(threshold))`` in one call (the loop's: with the C
-        kernels one kernel call; the indices are then a tuple)."""
-        if self._kernel is None:
-            return self.step(target_index), self.active(threshold)
-        return self._kernel_step(target_index, threshold)
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether the C kernel steps eq. 2 (bound at construction)."""
+        return self._kernel is not None
 
-    def _kernel_step(self, target_index: int, threshold: float | None) -> tuple[np.ndarray, Any]:
-        """``step`` by ``kinteach.native.ttc_weights`` (X in place; ``active`` then reads X[0]
-        when asked): ``(w, the active tuple or None without a threshold)``."""
+    def _check_target(self, target_index: int) -> None:
         if not 0 <= target_index < len(self._B_cols):
             raise IndexError(
                 f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
             )
+
+    def _step_active_numpy(
+        self, target_index: int, threshold: float
+    ) -> tuple[np.ndarray, Sequence[int]]:
+        return self._step_numpy(target_index), self.active(threshold)
+
+    def _step_active_kernel(
+        self, target_index: int, threshold: float
+    ) -> tuple[np.ndarray, Sequence[int]]:
+        return self._kernel_step(target_index, threshold)
+
+    def _step_kernel(self, target_index: int) -> np.ndarray:
+        return self._kernel_step(target_index, None)[0]
+
+    def _kernel_step(self, target_index: int, threshold: float | None) -> tuple[np.ndarray, Any]:
+        """``step`` by ``kinteach.native.ttc_weights`` (X in place; ``active`` then reads X[0]
+        when asked): ``(w, the active tuple or None without a threshold)``."""
+        self._check_target(target_index)
         kernel = self._kernel
-        assert kernel is not None  # called only when the kernels are built
+        assert kernel is not None  # bound only when the kernels are built
         self._target = target_index
         w = np.empty(self._X.shape[1])  # (l,) a new array: callers may keep the last one
         args = (self.A_d, self._X, self.B_d, target_index, self._X, w)
@@ -190,14 +218,9 @@ class TaskTransitionController:
         self._w = w
         return w, active
 
-    def step(self, target_index: int) -> np.ndarray:
-        """Advance one period ``dt`` with ``w_d = e_target`` held over the step; returns ``w``."""
-        if self._kernel is not None:  # the same step in one call (kinteach.native.ttc_weights)
-            return self._kernel_step(target_index, None)[0]
-        if not 0 <= target_index < len(self._B_cols):
-            raise IndexError(
-                f"target_index {target_index} out of range for {self._X.shape[1]} definitions"
-            )
+    def _step_numpy(self, target_index: int) -> np.ndarray:
+        """The step in numpy (the reference for the kernel): ``X <- A_d X + B_d e_target^T``."""
+        self._check_target(target_index)
         self._target = target_index
         X = self.A_d @ self._X  # (n, l)
         X += self._B_cols[target_index]  # column target_index += B_d

@@ -40,8 +40,8 @@ class MomentumObserver:
     the estimate overshoots, so values above 1 are refused too unless ``allow_overshoot``).
     """
 
-    __slots__ = ("_D", "_Kdt", "_M", "_a", "_c", "_kernel", "_qd_prev", "_r", "_symv", "dt",
-                 "gain")  # fmt: skip
+    __slots__ = ("_D", "_Kdt", "_M", "_a", "_c", "_kernel", "_qd_prev", "_r", "_step", "_symv",
+                 "dt", "gain")  # fmt: skip
 
     def __init__(
         self,
@@ -74,6 +74,7 @@ class MomentumObserver:
 
         k = native.kernels()  # the whole step in C (in place), or None: the numpy step
         self._kernel = None if k is None else k.observer_step
+        self._step = self._step_numpy if self._kernel is None else self._step_kernel  # once
         self._symv = None  # the numpy step's BLAS symv, imported by its first call
 
     def reset(self) -> None:
@@ -91,18 +92,31 @@ class MomentumObserver:
         applied from now to the next step; ``data`` holds fresh ``M`` and ``nle`` at (q, qd).
 
         Returns the estimate (nv,) [Nm] of the external torque that acted over the last step.
+        The C kernel's form or the numpy one, chosen at construction (``uses_kernel``).
         """
+        return self._step(q, qd, tau, data)
+
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether ``step`` runs the C kernel ``observer_step`` (bound at construction)."""
+        return self._kernel is not None
+
+    def _step_kernel(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> np.ndarray:
+        """``step`` by ``kinteach.native.observer_step``: (*) in place, in C."""
         kernel = self._kernel
-        if kernel is not None:  # the same update in place (kinteach.native.observer_step)
-            have = self._qd_prev is not None
-            if not have:
-                self._qd_prev, self._c = np.empty_like(self._r), np.empty_like(self._r)
-            r = self._r.copy()  # a new array, as the numpy step returns: callers may keep it
-            kernel(data.M, data.nle, qd, tau, self._D, self._M, self._qd_prev, r, self._c,
-                   self.gain, self._a, self._Kdt, have)  # fmt: skip
-            self._r = r
-            return r
-        if self._symv is None:  # scipy.linalg costs ~0.2 s of import: only this path needs it
+        assert kernel is not None  # bound only when the kernels are built
+        have = self._qd_prev is not None
+        if not have:
+            self._qd_prev, self._c = np.empty_like(self._r), np.empty_like(self._r)
+        r = self._r.copy()  # a new array, as the numpy step returns: callers may keep it
+        kernel(data.M, data.nle, qd, tau, self._D, self._M, self._qd_prev, r, self._c,
+               self.gain, self._a, self._Kdt, have)  # fmt: skip
+        self._r = r
+        return r
+
+    def _step_numpy(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> np.ndarray:
+        """(*) in numpy (the reference for the kernel): ``M_k`` kept, BLAS ``symv``."""
+        if self._symv is None:  # scipy.linalg is imported only where this form runs
             from scipy.linalg.blas import dsymv  # pyright: ignore[reportAttributeAccessIssue]
 
             self._symv = dsymv  # y <- alpha A x + beta y from A's upper triangle

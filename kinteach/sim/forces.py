@@ -6,17 +6,17 @@ at another point p of the body is the same wrench as F at the CoM plus the momen
 site at the link origin, ``p = site_xpos + site_xmat @ offset``, so after ``mj_step1`` point and
 CoM belong to the same configuration (after a full ``mj_step`` both are one step behind qpos).
 
-Per-step work is scalar Python: a 3-vector cross product with numpy costs ~20 us (§6). The
-loop calls ``write`` every step (~2 us for one force; a force object seen at the previous step
-with read-only arrays, as the Teacher hands out, is not read again) and ``applied``/``norms``
-only when it needs them.
+Per-step work is scalar Python or one C call: numpy's per-call overhead dominates a
+3-vector cross product (§6). The loop calls ``write`` every step (a force object seen at the
+previous step with read-only arrays, as the Teacher hands out, is not read again) and
+``applied``/``norms`` only when it needs them.
 """
 
 from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +43,11 @@ class ForceApplier:
         frame_site: semantic frame -> MuJoCo site id at the frame's link origin.
     """
 
+    write: Callable[[object, Sequence], None]
+    """``write(data, forces)``: clear last step's forces, then add each ``AppliedForce(frame,
+    point_offset, force)`` (the loop's per-step call: ``applied`` builds the log's view only
+    when asked). The C kernel's form or the scalar Python one, bound at construction."""
+
     def __init__(self, frame_body: Mapping[str, int], frame_site: Mapping[str, int]) -> None:
         self.frame_body = dict(frame_body)
         self.frame_site = dict(frame_site)
@@ -50,6 +55,7 @@ class ForceApplier:
 
         k = native.kernels()
         self._kernel = None if k is None else k.apply_forces  # None: the scalar Python below
+        self.write = self._write_python if self._kernel is None else self._write_kernel  # once
         self._points: dict[int, object] = {}  # rows -> (rows, 3) buffer the kernel writes into
         self._offsets: dict[int, tuple] = {}  # id(read-only offset array) -> (it, its floats)
         self._pending: tuple | None = None  # (forces, rows, points, bodies cleared, all
@@ -78,13 +84,16 @@ class ForceApplier:
         cache[id(f)] = (f, row)
         return row
 
-    def write(self, data, forces: Sequence) -> None:
-        """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``
-        (the loop's per-step call: ``applied`` builds the log's view only when asked). With
-        the C kernels (``kinteach.native.apply_forces``, ~1 us) or in scalar Python."""
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether ``write`` runs the C kernel ``apply_forces`` (bound at construction)."""
+        return self._kernel is not None
+
+    def _write_kernel(self, data, forces: Sequence) -> None:
+        """``write`` by ``kinteach.native.apply_forces`` (the same formulas as
+        ``_write_python``; held forces' scalars are not read again)."""
         kernel = self._kernel
-        if kernel is None:
-            return self._write_python(data, forces)
+        assert kernel is not None  # bound only when the kernels are built
         last = self._pending
         if last is not None and last[4] and _same_objects(forces, last[0]):  # held forces
             rows, pts, clear = last[1], last[2], last[3]

@@ -147,9 +147,13 @@ def test_impedance_controller_same_torque_with_and_without_kernels(sim, orientat
     pin.framesForwardKinematics(model, d0, robot.home)
     p0 = d0.oMf[fid].translation.copy()
     ref = CartesianReference(np.array([0.0, 1.0]), np.stack([p0, p0 + 0.05]))
-    ctrl = CartesianImpedanceController(ControllerContext(model, data, robot, 1e-3), "ee", fid, ref,
-                                        orientation=orientation)  # fmt: skip
+    ctx = ControllerContext(model, data, robot, 1e-3)
+    ctrl = CartesianImpedanceController(ctx, "ee", fid, ref, orientation=orientation)
     ctrl.reset(0.0, robot.home, np.zeros(model.nv))
+    with native.numpy_only():
+        ref_ctrl = CartesianImpedanceController(ctx, "ee", fid, ref, orientation=orientation)
+        ref_ctrl.reset(0.0, robot.home, np.zeros(model.nv))
+    assert ctrl.uses_kernel and not ref_ctrl.uses_kernel
     rng = np.random.default_rng(7)
     for i in range(30):
         q = robot.home + rng.normal(0.0, 0.3, model.nv)
@@ -158,7 +162,7 @@ def test_impedance_controller_same_torque_with_and_without_kernels(sim, orientat
         pin.updateFramePlacements(model, data)
         t = i / 30
         tau_c = ctrl.step(t, q, qd)
-        tau_n = ctrl._step_numpy(t, q, qd)
+        tau_n = ref_ctrl.step(t, q, qd)
         np.testing.assert_allclose(
             tau_c, tau_n, rtol=0, atol=LAW_REL_TOL * np.abs(tau_n).max() * 10
         )
@@ -179,8 +183,9 @@ def test_observer_kernel_matches_the_momentum_observer(damped: bool) -> None:
         rng = np.random.default_rng(nv + damped)
         model = type("M", (), {"nv": nv})()
         D = rng.uniform(0.1, 2.0, nv) if damped else None
-        obs = MomentumObserver(model, 1e-3, 100.0, damping=D)
-        obs._kernel = None  # the numpy step, as the reference
+        with native.numpy_only():  # the numpy step, as the reference
+            obs = MomentumObserver(model, 1e-3, 100.0, damping=D)
+        assert not obs.uses_kernel
         Mp, qp, r, c = np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv), np.zeros(nv)
         for k in range(20):
             A = rng.standard_normal((nv, nv))

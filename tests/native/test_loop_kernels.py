@@ -45,8 +45,10 @@ class _Pair:
 
         self.mj = mj
         self.d = (mujoco.MjData(mj.model), mujoco.MjData(mj.model))
-        self.a = (_applier(mj, frames), _applier(mj, frames))
-        self.a[1]._kernel = None
+        with native.numpy_only():
+            python = _applier(mj, frames)
+        self.a = (_applier(mj, frames), python)
+        assert self.a[0].uses_kernel and not python.uses_kernel
 
     def write_at(self, robot, rng: np.random.Generator, forces) -> None:
         """Both appliers write ``forces`` at the same random state; they must agree."""
@@ -135,14 +137,9 @@ def test_a_run_gives_the_same_numbers_with_and_without_kernels(tmp_path: Path) -
     from kinteach.sim import simulate
 
     cfg = push_run(tmp_path, "impedance", duration=0.5, start=0.1, cutoff_hz=5.0)
-    results = {}
-    saved = native._KERNELS
-    try:
-        for mode in ("native", "python"):
-            native._KERNELS = saved if mode == "native" else None
-            results[mode] = simulate(cfg)
-    finally:
-        native._KERNELS = saved
+    results = {"native": simulate(cfg)}
+    with native.numpy_only():
+        results["python"] = simulate(cfg)
     a, b = results["native"], results["python"]
     for name, e in a.summary["frames"].items():
         f = b.summary["frames"][name]
@@ -178,24 +175,18 @@ def test_contact_force_matches_the_python_candidate(sim) -> None:
     robot, model, data, _mj, _md = sim
     chain = contact.build_chain(model, model.getFrameId(robot.frames["ee"]))
     rng = np.random.default_rng(12)
-    saved = native._KERNELS
-    try:
-        for _ in range(30):
-            q = robot.home + rng.normal(0.0, 0.5, model.nv)
-            pin.computeAllTerms(model, data, q, np.zeros(model.nv))
-            tau_e = rng.normal(0.0, 10.0, model.nv)
-            for c in range(len(chain.joints)):
-                out = {}
-                for mode in ("native", "python"):
-                    native._KERNELS = saved if mode == "native" else None
-                    out[mode] = contact._candidate(model, data, chain, c, tau_e, 5e-3, True)
-                (p1, f1, r1, J1), (p2, f2, r2, J2) = out["native"], out["python"]
-                np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-14)
-                np.testing.assert_allclose(J1, J2, rtol=0, atol=1e-14)
-                np.testing.assert_allclose(f1, f2, rtol=1e-10, atol=1e-10)
-                assert r1 == pytest.approx(r2, rel=1e-10, abs=1e-12)
-    finally:
-        native._KERNELS = saved
+    for _ in range(30):
+        q = robot.home + rng.normal(0.0, 0.5, model.nv)
+        pin.computeAllTerms(model, data, q, np.zeros(model.nv))
+        tau_e = rng.normal(0.0, 10.0, model.nv)
+        for c in range(len(chain.joints)):
+            p1, f1, r1, J1 = contact._candidate(model, data, chain, c, tau_e, 5e-3, True)
+            with native.numpy_only():
+                p2, f2, r2, J2 = contact._candidate(model, data, chain, c, tau_e, 5e-3, True)
+            np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(J1, J2, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(f1, f2, rtol=1e-10, atol=1e-10)
+            assert r1 == pytest.approx(r2, rel=1e-10, abs=1e-12)
 
 
 def test_servo_step_matches_the_numpy_servo(sim) -> None:
@@ -206,9 +197,10 @@ def test_servo_step_matches_the_numpy_servo(sim) -> None:
 
     robot, model, data, _mj, _md = sim
     ctx = ControllerContext(model, data, robot, 1e-3)
-    a, b = JointVelocityServo(ctx), JointVelocityServo(ctx)
-    assert a._kernel is not None
-    b._kernel = None
+    a = JointVelocityServo(ctx)
+    with native.numpy_only():
+        b = JointVelocityServo(ctx)
+    assert a.uses_kernel and not b.uses_kernel
     rng = np.random.default_rng(13)
     for s in (a, b):
         s.reset(0.0, robot.home, np.zeros(model.nv))
@@ -229,9 +221,9 @@ def test_ttc_weights_match_the_numpy_step(order_s: int) -> None:
 
     defs = (("T_ee",), ("T_ee", "T_ic"), ("T_ic", "T_ee"))
     a = TaskTransitionController(defs, order_s=order_s, settling_time=0.5, dt=1e-3)
-    b = TaskTransitionController(defs, order_s=order_s, settling_time=0.5, dt=1e-3)
-    assert a._kernel is not None
-    b._kernel = None
+    with native.numpy_only():
+        b = TaskTransitionController(defs, order_s=order_s, settling_time=0.5, dt=1e-3)
+    assert a.uses_kernel and not b.uses_kernel
     rng = np.random.default_rng(order_s)
     target = 0
     for k in range(3000):
@@ -250,8 +242,9 @@ def test_ttc_step_active_matches_step_then_active(order_s: int) -> None:
 
     defs = (("T_ee",), ("T_ee", "T_ic"), ("T_ic", "T_ee"))
     a = TaskTransitionController(defs, order_s=order_s, settling_time=0.3, dt=1e-3)
-    b = TaskTransitionController(defs, order_s=order_s, settling_time=0.3, dt=1e-3)
-    b._kernel = None
+    with native.numpy_only():
+        b = TaskTransitionController(defs, order_s=order_s, settling_time=0.3, dt=1e-3)
+    assert a.uses_kernel and not b.uses_kernel
     rng = np.random.default_rng(10 + order_s)
     target = 0
     held, copies = [], []
