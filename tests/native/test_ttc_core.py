@@ -5,6 +5,7 @@ run."""
 from __future__ import annotations
 
 import os
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
@@ -40,12 +41,15 @@ def _config(options: dict, nullspace: bool, duration: float = 1.0, script: Path 
 
 
 def _pair(options: dict, nullspace: bool):
-    """Two prepared setups of the same TTC run: one with the core, one with the Python laws."""
+    """Two prepared setups of the same TTC run: one with the core, one with the Python laws
+    in their numpy form (built inside ``native.numpy_only()``, the reference)."""
     from kinteach.sim.setup import prepare
 
-    a, b = prepare(_config(options, nullspace)), prepare(_config(options, nullspace))
-    assert a.controller._core is not None
-    b.controller._core = None
+    a = prepare(_config(options, nullspace))
+    with native.numpy_only():
+        b = prepare(_config(options, nullspace))
+    assert not b.controller.uses_core
+    assert a.controller.uses_core or options.get("feedback") == "commanded"
     return a, b
 
 
@@ -54,26 +58,12 @@ def _links(model) -> list[str]:
     return [n for n in LINKS if n in names]
 
 
-@pytest.mark.parametrize(
-    ("options", "nullspace"),
-    [
-        ({}, False),
-        ({"interaction": "full"}, False),
-        ({}, True),
-        ({"interaction": "full", "ttc_order": 2, "f_s": 8.0}, True),
-        ({"wait_for_touch": "both"}, False),
-        ({"acceleration_feedforward": False}, True),
-        ({"orientation": "pose"}, False),
-        ({"orientation": "pose", "interaction": "full"}, True),
-    ],
-)
-def test_core_steps_equal_the_python_laws(options: dict, nullspace: bool) -> None:
-    """At random states (joint speed limits reached at many of them) and random estimates
-    (no contact, weak and strong pushes on four links, estimates missing for a step), the
-    core's torque, commanded qdot, weights, transitions and trace equal the Python path's."""
+def _step_both(a, b) -> None:
+    """Step both setups at the same random states (joint speed limits reached at many) and
+    random estimates (no contact, weak and strong pushes on four links, estimates missing for
+    a step); their torques and commanded qdot must agree at every step."""
     import pinocchio as pin
 
-    a, b = _pair({**options, "record": True}, nullspace)
     robot = a.robot
     links = _links(a.pin_model)
     rng = np.random.default_rng(7)
@@ -103,10 +93,35 @@ def test_core_steps_equal_the_python_laws(options: dict, nullspace: bool) -> Non
         tau_a = a.controller.step(t, q, qd)
         tau_b = b.controller.step(t, q, qd)
         np.testing.assert_allclose(tau_a, tau_b, rtol=0, atol=STEP_TOL)
-        np.testing.assert_allclose(a.controller._qdot, b.controller._qdot, rtol=0, atol=STEP_TOL)
+        qdot_a, qdot_b = a.controller.telemetry()["qdot_cmd"], b.controller.telemetry()["qdot_cmd"]
+        np.testing.assert_allclose(qdot_a, qdot_b, rtol=0, atol=STEP_TOL)
+
+
+@pytest.mark.parametrize(
+    ("options", "nullspace"),
+    [
+        ({}, False),
+        ({"interaction": "full"}, False),
+        ({}, True),
+        ({"interaction": "full", "ttc_order": 2, "f_s": 8.0}, True),
+        ({"wait_for_touch": "both"}, False),
+        ({"acceleration_feedforward": False}, True),
+        ({"orientation": "pose"}, False),
+        ({"orientation": "pose", "interaction": "full"}, True),
+    ],
+)
+def test_core_steps_equal_the_python_laws(options: dict, nullspace: bool) -> None:
+    """At random states (joint speed limits reached at many of them) and random estimates
+    (no contact, weak and strong pushes on four links, estimates missing for a step), the
+    core's torque, commanded qdot, weights, transitions and trace equal the Python path's."""
+    a, b = _pair({**options, "record": True}, nullspace)
+    _step_both(a, b)
     ca, cb = a.controller, b.controller
     assert ca.transitions == cb.transitions
-    assert ca._steps_in == cb._steps_in
+    assert ca.transitions, "the pushes never switched the definition"
+    assert (
+        ca.summary()["ttc"]["time_in_definition_s"] == cb.summary()["ttc"]["time_in_definition_s"]
+    )
     np.testing.assert_allclose(ca.trace["bound"], cb.trace["bound"], rtol=0, atol=STEP_TOL)
     np.testing.assert_allclose(ca.trace["w"], cb.trace["w"], rtol=0, atol=1e-15)
     limited = np.mean(np.array(cb.trace["bound"]) > np.array(cb.trace["qdot_norm"]) + 1e-9)
@@ -117,12 +132,25 @@ def test_core_steps_equal_the_python_laws(options: dict, nullspace: bool) -> Non
         np.testing.assert_allclose(ta["ref"][name][0], tb["ref"][name][0], atol=1e-15)
 
 
+@pytest.mark.parametrize("interaction", ["along_force", "full"])
+def test_python_step_with_kernels_equals_its_numpy_form(interaction: str) -> None:
+    """Where the core does not apply (``feedback = commanded``) the Python step runs with the
+    C kernels' pieces (stacks, log3, push row, M qddot); it equals its numpy form step by
+    step."""
+    a, b = _pair({"feedback": "commanded", "interaction": interaction, "record": True}, True)
+    assert not a.controller.uses_core
+    _step_both(a, b)
+    assert a.controller.transitions == b.controller.transitions
+    np.testing.assert_allclose(a.controller.trace["bound"], b.controller.trace["bound"], rtol=0,
+                               atol=STEP_TOL)  # fmt: skip
+
+
 def test_core_is_not_used_where_it_does_not_apply() -> None:
     """``feedback = commanded`` (kinematics at q_d) runs the Python laws."""
     from kinteach.sim.setup import prepare
 
     s = prepare(_config({"feedback": "commanded"}, False))
-    assert s.controller._core is None
+    assert not s.controller.uses_core
 
 
 @pytest.mark.slow
@@ -139,11 +167,10 @@ def test_a_ttc_run_gives_the_same_numbers_with_and_without_the_core(tmp_path: Pa
     )
     results, used_core = {}, {}
     for mode in ("core", "python"):
-        s = prepare(_config({}, True, script=script))
-        if mode == "python":
-            s.controller._core = None
-        used_core[mode] = s.controller._core is not None
-        results[mode] = simulate(s)
+        with native.numpy_only() if mode == "python" else nullcontext():  # built and reset
+            s = prepare(_config({}, True, script=script))
+            results[mode] = simulate(s)
+        used_core[mode] = s.controller.uses_core
     a, b = results["core"].summary, results["python"].summary
     assert a["ttc"]["transitions"] == b["ttc"]["transitions"]
     assert a["ttc"]["time_in_definition_s"] == b["ttc"]["time_in_definition_s"]
@@ -210,8 +237,9 @@ def test_core_brakes_at_the_joint_limits_as_the_python_laws() -> None:
         q_d = a.controller.servo.q_d.copy()
         ta, tb = a.controller.step(k * 1e-3, q, qd), b.controller.step(k * 1e-3, q, qd)
         np.testing.assert_allclose(ta, tb, rtol=0, atol=STEP_TOL)
-        qdot = a.controller._qdot
-        np.testing.assert_allclose(qdot, b.controller._qdot, rtol=0, atol=STEP_TOL)
+        qdot = a.controller.telemetry()["qdot_cmd"]
+        np.testing.assert_allclose(qdot, b.controller.telemetry()["qdot_cmd"], rtol=0,
+                                   atol=STEP_TOL)  # fmt: skip
         hi = (a.controller.servo.q_max - q_d) / LIMIT_BRAKE_S
         assert np.all(qdot <= hi + 1e-12)
         braked += int(np.any(np.isclose(qdot, hi, rtol=0, atol=1e-12)))
