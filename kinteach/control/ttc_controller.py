@@ -28,10 +28,10 @@ does not apply (no kernels, ``feedback = commanded``, a Data with mimic-extended
 ``reset`` (``uses_core``).
 
 The parts: :mod:`~kinteach.control.ttc_options` (``TTCOptions``, the definitions),
-:mod:`~kinteach.control.ttc_law` (task rows, speed limit, brake), :mod:`~kinteach.control.ttc_forms`
-(the Python step's C or numpy forms), :mod:`~kinteach.control.ttc_core` (``TTCCore``) and
-:mod:`~kinteach.control.ttc_book` (transitions, errors, trace); every name stays importable from
-here.
+:mod:`~kinteach.control.ttc_tasks` (step 3 in Python), :mod:`~kinteach.control.ttc_law` (task
+rows, speed limit, brake), :mod:`~kinteach.control.ttc_forms` (the Python step's C or numpy
+pieces), :mod:`~kinteach.control.ttc_core` (``TTCCore``) and :mod:`~kinteach.control.ttc_book`
+(transitions, errors, trace); the names once defined here stay importable from here.
 
 Definitions (index = Table I's)::
 
@@ -39,44 +39,13 @@ Definitions (index = Table I's)::
     with one (T_ns):          [T_ee, T_ns]    [T_ee, T_ic, T_ns]    [T_ic, T_ee, T_ns]
 
 With a null-space primitive ``T_ic`` sits *above* ``T_ns`` in the weak-push definition
-(``DEFINITIONS_TEACH``, the order of ``kinteach.control.tasks.DEFINITIONS_NULLSPACE``). On the
-7-DoF LWR ``T_ee`` (6-D) leaves one redundant direction (the elbow's self-motion); a 3-D
-``T_ns`` takes it all, so a ``T_ic`` below it would get nothing and a weak push on the elbow
-could never reshape the elbow motion -- which is exactly what null-space teaching needs (seed
-000 V-A.2: the elbow is taught with ``f_i = 5 N`` while the EE error stays < 3 mm). With
-``[T_ee, T_ic, T_ns]`` the push drives the self-motion (the EE keeps its task), the elbow
-primitive takes over again when the touch ends, and a push on the EE (whose ``T_ic`` is fully
-inside ``T_ee``'s span, so projects to nothing) still leaves ``T_ns`` in charge.
+(``DEFINITIONS_TEACH``; :mod:`~kinteach.control.ttc_options` says why).
 
 Two readings of the interaction task, eq. 6 ``xdot_ic = c f_e`` (``TTCOptions.interaction``,
-``kinteach run --interaction``), with ``J_C`` the contact point's (3, nv) Jacobian:
-
-- ``along_force`` (default), 1-D: ``n^T J_C qdot = c ||f_e||``, ``n = f_e / ||f_e||``. The
-  teacher's force commands the contact point's speed *along the push*; what the point does
-  perpendicular to it is left to the other tasks. ``[T_ic, T_ee]`` has 1 + 6 = 7 rows on the
-  7-DoF LWR, so both tasks are met whenever the stack is nonsingular: a push that the EE task
-  can follow (on the elbow, along its self-motion) leaves the EE where it was even with
-  ``T_ic`` first (seed 000 V-A.2 i: "``T_ee`` and ``T_ic`` are not in conflict"), and a push
-  on the EE moves it along the push at ``c ||f_e||`` while the EE task keeps the orientation
-  and the motion across the push. ``n`` is held while ``||f_e|| < DIRECTION_MIN_N`` and the
-  task velocity is ``c n^T f_e``, continuous as the force fades.
-- ``full``, 3-D: ``J_C qdot = c f_e``. Also demands *zero* velocity of the contact point
-  perpendicular to the push. A human teacher's hand goes where the link goes; a push of fixed
-  world direction does not: on the elbow it drifts off the self-motion as the elbow swings,
-  and with ``T_ic`` first the 3 + 6 = 9 rows conflict, so the EE gives (docs/house.md, "TTC's
-  readings measured").
-
-Why ``along_force`` is the default: eq. 6 is an admittance, a force commands a velocity; a
-teacher who pushes in one direction states a speed in that direction and nothing about the
-others (a hand pushing a link goes along with it sideways). Reading the zero components of
-``f_e`` across the push as "hold still there" adds two constraints the teacher never gave, and
-those are what conflicted with ``T_ee`` (the seed 000 experiments with both readings:
-docs/house.md, "TTC's readings measured"). ``full`` remains for comparison and for a teacher
-model whose hand follows the link.
-
-Task feedback is saturated: the position error fed back is clipped to ``MAX_TASK_SPEED / K_p``,
-so returning to the reference after the teacher let go (the EE may be centimetres away after a
-strong push) runs at most at ``MAX_TASK_SPEED`` (plus the reference's own velocity).
+``kinteach run --interaction``): ``along_force`` (default, 1-D, the contact point's speed along
+the push) and ``full`` (3-D); :mod:`~kinteach.control.ttc_tasks` says what each does and why the
+first is the default. Task feedback is saturated at ``MAX_TASK_SPEED``
+(:mod:`~kinteach.control.ttc_law`).
 
 Orientation below the position (``TTCOptions.orientation``, default ``auto``: the run's
 ``RunReferences.orientation``): for a primitive that gives the frame's position only, ``T_ee``
@@ -118,10 +87,8 @@ from kinteach.control.ttc_law import (
     LIMIT_BRAKE_S,
     MAX_TASK_SPEED,
     SETTLED_S,
-    Contact,
     NullspaceTask,
     brake,
-    clip_error,
     first_task,
     point_in_frame,
     point_jacobian_rows,
@@ -141,6 +108,7 @@ from kinteach.control.ttc_options import (
     TTCOptions,
     definition_name,
 )
+from kinteach.control.ttc_tasks import PythonTasks
 
 __all__ = [
     "ACTIVE_WEIGHT",
@@ -231,10 +199,7 @@ class TTCController:
         robot = ctx.robot
         self.v_max = None if robot is None else np.asarray(robot.v_max, dtype=float)
         self._joint_of: dict[str, int] = {}
-        self._Z3 = np.zeros((3, self.nv))
         self._zero3 = np.zeros(3)
-        self._Z1 = np.zeros((1, self.nv))
-        self._zero1 = np.zeros(1)
         self._along = options.interaction == "along_force"
         self._inv_dt = 1.0 / ctx.dt
         self._inv_vmax = None if self.v_max is None else 1.0 / self.v_max
@@ -263,16 +228,15 @@ class TTCController:
         self._index = 0
         # the weights start at rest at e_0 (eq. 4-5): stepping eq. 2 would change nothing
         self._held = self._settled_steps
-        self._contact: Contact | None = None  # _contact_point
-        self._n: tuple[float, float, float] | None = None  # along_force: push direction, world
         self._p_ref: Sequence[float] = [0.0, 0.0, 0.0]
         self._ns_ref: Sequence[float] | None = None
         self._ns_k = 0
         self._qdot = np.zeros(self.nv)
-        self._kin = self.ctx.data
         k = native.kernels()
         self._stacks: Stacks = stacks_for(k, self.nv, self.stacks)
         self._laws = small_laws_for(k)
+        self._tasks = PythonTasks(self.ctx.model, self.fid, self.R0, self.opts,
+                                  self.orientation_lower, self._laws, self._e_max2)  # fmt: skip
         task = CoreTask(self.fid, self.R0, self.ns, self.stacks, self._along, self._e_max2,
                         self.v_max)  # fmt: skip
         self._core = make_core(k, self.ctx, self.servo, self.opts, task)  # or None
@@ -379,16 +343,15 @@ class TTCController:
     def _step_python(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """``step`` with the tasks, stacks and speed limit below (the core's reference)."""
         pin, data, model, opts = self._pin, self.ctx.data, self.ctx.model, self.opts
+        tasks = self._tasks
         est = getattr(self.ctx.estimator, "last", None)
         if est is not None and est.link is not None:
             f_e = est.f_e  # (3,) N, world
             f = math.sqrt(float(f_e @ f_e))
-            self._contact_point(est)
+            tasks.touch(self._joint_of_link(est.link), data, est.point)
         else:
             f_e, f = None, 0.0
-            c = self._contact
-            if c is not None and c.offset is not None:  # no new estimate: p - o is stale
-                self._contact = c._replace(offset=None)
+            tasks.no_estimate()
         raw = self.rule.step(f)
         p_meas = data.oMf[self.fid].translation.tolist()
         if self._commanded:  # closed-loop IK on the commanded joint reference q_d
@@ -397,30 +360,23 @@ class TTCController:
             pin.updateFramePlacements(model, kin)
         else:
             kin = data
-        self._kin = kin
-        M = kin.oMf[self.fid]
-        p = M.translation.tolist() if self._commanded else p_meas
+        p = kin.oMf[self.fid].translation.tolist() if self._commanded else p_meas
         p_ref, v_ref, index = self._target(t, raw, p_meas)
         w, active = self._definition(t, index)
-        # T_ee: 6-D, xdot = [v_ref + K_p e_p (clipped); K_o vee(log(R0 R^T))]
-        kp, ko = opts.position_gain, opts.orientation_gain
-        e0, e1, e2 = clip_error(p_ref[0] - p[0], p_ref[1] - p[1], p_ref[2] - p[2], self._e_max2)
-        w_rot = self._laws.rotation_error(self.R0, M.rotation)  # vee(log(R0 R^T)), rad
-        xdot_ee = np.array([v_ref[0] + kp * e0, v_ref[1] + kp * e1, v_ref[2] + kp * e2,
-                            ko * w_rot[0], ko * w_rot[1], ko * w_rot[2]])  # fmt: skip
-        J_ee = pin.getFrameJacobian(model, kin, self.fid, self._LWA)  # (6, nv)
-        terms = {T_EE: TaskTerm(J_ee, xdot_ee)}  # [T_ic, T_ee] solves it as one 6-D task
-        if self.orientation_lower:  # where it leads: position (3,), then orientation (3,)
-            terms[T_EE_P] = TaskTerm(J_ee[:3], xdot_ee[:3])
-            terms[T_EE_R] = TaskTerm(J_ee[3:], xdot_ee[3:])
+        terms = tasks.ee(kin, p, p_ref, v_ref)
         self._p_ref = p_ref
         if self._adapted:
             self.book.errors[self.frame].add(p_meas, p_ref)
-        if self.ns is not None:
-            terms[T_NS] = self._ns_term(t)
+        ns = self.ns
+        if ns is not None:
+            r, v = ns.at(int(self.touch.primitive_time(t) * self._inv_dt + 0.5))
+            terms[T_NS] = tasks.ns(kin, ns, r, v)
+            self._ns_ref = r
+            if self._adapted:
+                self.book.errors[ns.frame].add(data.oMf[ns.fid].translation.tolist(), r)
         if (self._uses_ic[active[0]] if len(active) == 1 else
                 any(self._uses_ic[j] for j in active)):  # fmt: skip
-            terms[T_IC] = self._ic_term(self._zero3 if f_e is None else f_e)
+            terms[T_IC] = tasks.ic(kin, self._zero3 if f_e is None else f_e)
         qdots = None  # (l, nv) with several active definitions
         if len(active) == 1:
             j = active[0]
@@ -476,59 +432,6 @@ class TTCController:
             tau = self._laws.add_inertia(tau, self._inv_dt, self.ctx.data.M, qdot, self._qdot)
         self._qdot = qdot
         return tau
-
-    def _contact_point(self, est: Any) -> None:
-        """Remember the touched link's joint and the contact point (:class:`Contact`): ``local
-        = R^T (p - o)`` in the joint's frame at this step's ``data``, and ``p - o`` (world)."""
-        j = self._joint_of_link(est.link)
-        Mj = self.ctx.data.oMi[j]
-        local, d = point_in_frame(
-            Mj.rotation.tolist(), Mj.translation.tolist(), est.point.tolist()
-        )  # = Mj.actInv(p), p - o
-        self._contact = Contact(j, local, d)
-
-    def _ic_term(self, f_e: np.ndarray) -> TaskTerm:
-        """``T_ic`` on the contact point's Jacobian ``J_C`` (3, nv) (eq. 6; module docstring).
-
-        ``full``: ``(J_C, c f_e)``, 3 rows. ``along_force``: ``(n^T J_C, c n^T f_e)``, 1 row,
-        ``n`` the push direction (held while ``||f_e|| < DIRECTION_MIN_N``). A zero task (no
-        row the IK can use) before any contact or any direction is known.
-        """
-        along = self._along
-        if along:
-            fx, fy, fz = f_e.tolist()
-            f2 = fx * fx + fy * fy + fz * fz
-            if f2 >= DIRECTION_MIN_N * DIRECTION_MIN_N:
-                k = 1.0 / math.sqrt(f2)
-                self._n = (fx * k, fy * k, fz * k)
-        n, contact = self._n, self._contact
-        if contact is None or (along and n is None):
-            return TaskTerm(self._Z1 if along else self._Z3, self._zero1 if along else self._zero3)
-        j, r = contact.joint, contact.offset
-        data = self._kin
-        if r is None or self._commanded:  # r = R local at the current pose of the joint
-            r = rotate(data.oMi[j].rotation.tolist(), contact.local)  # p - o, world
-        J = self._pin.getJointJacobian(self.ctx.model, data, j, self._LWA)  # (6, nv)
-        if along:
-            assert n is not None  # returned above otherwise
-            xdot = self.opts.admittance * (n[0] * fx + n[1] * fy + n[2] * fz)  # c n^T f_e, m/s
-            return TaskTerm(self._laws.push_row(J, r, n), np.array([xdot]))
-        J_c = point_jacobian_rows(J, r)  # (3, nv) v_p = v_o + w x r = (Jv - [r]_x Jw) qd
-        return TaskTerm(J_c, self.opts.admittance * f_e)
-
-    def _ns_term(self, t: float) -> TaskTerm:
-        """``T_ns``: the null-space frame's position, ``v_ref + K_p e`` (clipped), 3-D."""
-        ns = self.ns
-        assert ns is not None  # called only with a null-space frame
-        r, v = ns.at(int(self.touch.primitive_time(t) * self._inv_dt + 0.5))
-        pn = self._kin.oMf[ns.fid].translation.tolist()
-        e0, e1, e2 = clip_error(r[0] - pn[0], r[1] - pn[1], r[2] - pn[2], self._e_max2)
-        kp = self.opts.position_gain
-        J = self._pin.getFrameJacobian(self.ctx.model, self._kin, ns.fid, self._LWA)[:3]  # (3, nv)
-        self._ns_ref = r
-        if self._adapted:
-            self.book.errors[ns.frame].add(self.ctx.data.oMf[ns.fid].translation.tolist(), r)
-        return TaskTerm(J, np.array([v[0] + kp * e0, v[1] + kp * e1, v[2] + kp * e2]))
 
     # -- reports --------------------------------------------------------------------------------
     def telemetry(self) -> Mapping[str, Any]:

@@ -39,7 +39,9 @@ the dance's rising hand: -58 N m read by the observer as a contact, then T_ic to
 only within ``v_max * LIMIT_BRAKE_S`` (0.1-0.18 rad) of a limit."""
 
 MAX_TASK_SPEED = 0.25
-"""m/s: largest feedback velocity of a position task (the error is clipped to this / K_p)."""
+"""m/s: largest feedback velocity of a position task (the error is clipped to this / K_p), so
+returning to the reference after the teacher let go (the EE may be centimetres away after a
+strong push) runs at most at this speed (plus the reference's own velocity)."""
 
 
 def first_task(term: TaskTerm, project: bool) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -2,8 +2,20 @@
 
 :class:`TTCOptions` holds the keys of ``--controller-config`` and ``RunConfig.controller_options``
 (validated by :meth:`TTCOptions.from_mapping`, errors naming the key and its allowed values); the
-definitions are Table I's of [Saveriano2015] (``kinteach.control.ttc_controller``'s docstring
-says why ``T_ic`` sits above ``T_ns`` in the weak-push definition).
+definitions are Table I's of [Saveriano2015] (index = Table I's)::
+
+    no null-space primitive:  [T_ee]          [T_ee, T_ic]          [T_ic, T_ee]
+    with one (T_ns):          [T_ee, T_ns]    [T_ee, T_ic, T_ns]    [T_ic, T_ee, T_ns]
+
+With a null-space primitive ``T_ic`` sits *above* ``T_ns`` in the weak-push definition
+(``DEFINITIONS_TEACH``, the order of ``kinteach.control.tasks.DEFINITIONS_NULLSPACE``). On the
+7-DoF LWR ``T_ee`` (6-D) leaves one redundant direction (the elbow's self-motion); a 3-D
+``T_ns`` takes it all, so a ``T_ic`` below it would get nothing and a weak push on the elbow
+could never reshape the elbow motion -- which is exactly what null-space teaching needs (seed
+000 V-A.2: the elbow is taught with ``f_i = 5 N`` while the EE error stays < 3 mm). With
+``[T_ee, T_ic, T_ns]`` the push drives the self-motion (the EE keeps its task), the elbow
+primitive takes over again when the touch ends, and a push on the EE (whose ``T_ic`` is fully
+inside ``T_ee``'s span, so projects to nothing) still leaves ``T_ns`` in charge.
 """
 
 from __future__ import annotations
@@ -29,13 +41,13 @@ DEFINITIONS_TEACH: tuple[tuple[str, ...], ...] = (
     (T_EE, T_IC, T_NS),
     (T_IC, T_EE, T_NS),
 )
-"""Table I with a null-space primitive; ``T_ic`` above ``T_ns`` (``ttc_controller``'s docstring)."""
+"""Table I with a null-space primitive; ``T_ic`` above ``T_ns`` (the module docstring)."""
 
 FEEDBACKS = ("commanded", "measured")
 """Where the task errors are taken (``TTCOptions.feedback``)."""
 
 INTERACTIONS = ("along_force", "full")
-"""Readings of eq. 6 (``TTCOptions.interaction``; ``ttc_controller``'s docstring says what each
+"""Readings of eq. 6 (``TTCOptions.interaction``; ``kinteach.control.ttc_tasks`` says what each
 does)."""
 
 
@@ -64,15 +76,15 @@ class TTCOptions:
         position_gain, orientation_gain: ``K_p``, ``K_o`` of the task feedback, 1/s.
         interaction: reading of eq. 6 (``--interaction``): ``along_force`` (default, 1-D:
             ``n^T xdot_C = c n^T f_e``, n the push direction) or ``full`` (3-D:
-            ``xdot_C = c f_e``); see the module docstring.
+            ``xdot_C = c f_e``); see :mod:`kinteach.control.ttc_tasks`.
         feedback: ``measured`` (default: task errors and Jacobians at the measured ``q``, so
             the EE task also corrects the servo's deflection under a push) or ``commanded``
             (at the integrated joint reference ``q_d``: closed-loop IK on the kinematic state
             the servo is commanded, as a kinematic controller over FRI does).
         acceleration_feedforward: add ``M(q) qddot_d`` (the finite difference of the
             commanded ``qdot``) to the servo's torque, as the position controller does.
-        orientation: ``auto`` (default), ``lower`` or ``pose`` (:data:`ORIENTATIONS`; the
-            module docstring).
+        orientation: ``auto`` (default), ``lower`` or ``pose`` (:data:`ORIENTATIONS`;
+            :mod:`kinteach.control.ttc_controller`).
         wait_for_touch: ``none``, ``start``, ``goal``, ``both`` (``--wait-for-touch``).
         goal_position: a release position stored earlier, (3,) m, or None.
         record: keep a per-step trace (weights, ||qdot||, max_j ||qdot^j||, qdot) for tests.
