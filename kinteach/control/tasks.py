@@ -33,7 +33,12 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from kinteach.control.orientation import orientation_error
-from kinteach.control.prioritized import DEFAULT_DAMPING, TaskTerm, prioritized_step
+from kinteach.control.prioritized import (
+    DEFAULT_DAMPING,
+    CholeskyMemo,
+    TaskTerm,
+    prioritized_step,
+)
 
 T_EE = "T_ee"
 T_IC = "T_ic"
@@ -143,6 +148,7 @@ def definition_velocities(
     *,
     active: Sequence[int] | None = None,
     damping: float = DEFAULT_DAMPING,
+    memo: CholeskyMemo | None = None,
 ) -> np.ndarray:
     """``qdot^j`` of every definition by prioritized IK, stacked (l, nv).
 
@@ -156,6 +162,8 @@ def definition_velocities(
         active: indices of the definitions to solve (the others' rows are left 0, e.g. those
             whose TTC weight is exactly 0); None solves all.
         damping: ``lambda`` of the damped inverse.
+        memo: remembers the levels (keyed by their stack prefix) where the Cholesky path
+            declined, across calls (``kinteach.control.prioritized.CholeskyMemo``; cost only).
 
     Raises:
         KeyError: an active definition names a task that ``terms`` lacks (lists the available).
@@ -181,8 +189,9 @@ def definition_velocities(
         for k in range(known, len(names)):
             prefix = names[: k + 1]
             qdot, N = prioritized_step(
-                terms[names[k]], qdot, N, nv, damping=damping, project=prefix in extended
-            )
+                terms[names[k]], qdot, N, nv, damping=damping, project=prefix in extended,
+                memo=memo, key=prefix,
+            )  # fmt: skip
             solved[prefix] = (qdot, N)
         if qdot is not None:
             qdots[j] = qdot

@@ -24,6 +24,7 @@ from kinteach.control.prioritized import (
     TaskTerm,
     prioritized_step,
 )
+from kinteach.control.tasks import definition_velocities
 from kinteach.control.ttc_law import push_row
 
 Terms = Mapping[str, TaskTerm]
@@ -43,13 +44,13 @@ class Stacks(Protocol):
 
 
 class NumpyStacks:
-    """The stacks by :func:`~kinteach.control.prioritized.prioritized_step` (the reference):
-    a prefix shared by several active definitions is solved once; levels where the Cholesky
-    path declined are remembered (``CholeskyMemo``, cost only)."""
+    """The stacks by :func:`~kinteach.control.prioritized.prioritized_step` (the reference;
+    ``many`` is :func:`~kinteach.control.tasks.definition_velocities`: a prefix shared by
+    several active definitions is solved once); levels where the Cholesky path declined are
+    remembered (``CholeskyMemo``, cost only)."""
 
     def __init__(self, nv: int, stacks: tuple[tuple[str, ...], ...]) -> None:
         self.nv, self.stacks = nv, stacks
-        self._extended = {d[:k] for d in stacks for k in range(1, len(d))}  # prefixes projected
         self._memo = CholeskyMemo()
         self._zero = np.zeros(nv)
 
@@ -65,26 +66,7 @@ class NumpyStacks:
         return self._zero if qdot is None else qdot
 
     def many(self, active: Sequence[int], terms: Terms) -> np.ndarray:
-        qdots = np.zeros((len(self.stacks), self.nv))  # (l, nv)
-        solved: dict[tuple[str, ...], tuple[np.ndarray | None, np.ndarray | None]] = {
-            (): (None, None)
-        }
-        for j in active:
-            names = self.stacks[j]
-            known = len(names)
-            while names[:known] not in solved:
-                known -= 1
-            qdot, N = solved[names[:known]]
-            for k in range(known, len(names)):
-                prefix = names[: k + 1]
-                qdot, N = prioritized_step(
-                    terms[names[k]], qdot, N, self.nv, project=prefix in self._extended,
-                    memo=self._memo, key=prefix,
-                )  # fmt: skip
-                solved[prefix] = (qdot, N)
-            if qdot is not None:
-                qdots[j] = qdot
-        return qdots
+        return definition_velocities(self.stacks, terms, self.nv, active=active, memo=self._memo)
 
 
 class KernelStacks:

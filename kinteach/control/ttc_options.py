@@ -50,6 +50,13 @@ INTERACTIONS = ("along_force", "full")
 """Readings of eq. 6 (``TTCOptions.interaction``; ``kinteach.control.ttc_tasks`` says what each
 does)."""
 
+_CHOICES = (
+    ("feedback", FEEDBACKS),
+    ("interaction", INTERACTIONS),
+    ("orientation", ORIENTATIONS),
+    ("wait_for_touch", TOUCH_MODES),
+)  # the options that name one of a few choices
+
 
 def definition_name(definition: tuple[str, ...]) -> str:
     """``"[T_ee, T_ic]"`` for ``("T_ee", "T_ic")``."""
@@ -135,42 +142,17 @@ class TTCOptions:
                 raise InputError(
                     f"TTC option ttc_order = {v!r}: must be an integer in 0..6", path=path
                 )
-        if "feedback" in vals and vals["feedback"] not in FEEDBACKS:
-            raise InputError(
-                f"TTC option feedback = {vals['feedback']!r}: must be one of "
-                + ", ".join(FEEDBACKS),
-                path=path,
-            )
-        if "interaction" in vals and vals["interaction"] not in INTERACTIONS:
-            raise InputError(
-                f"TTC option interaction = {vals['interaction']!r}: must be one of "
-                + ", ".join(INTERACTIONS),
-                path=path,
-            )
-        if "orientation" in vals and vals["orientation"] not in ORIENTATIONS:
-            raise InputError(
-                f"TTC option orientation = {vals['orientation']!r}: must be one of "
-                + ", ".join(ORIENTATIONS),
-                path=path,
-            )
-        if "latch" in vals and not isinstance(vals["latch"], bool):
-            raise InputError(
-                f"TTC option latch = {vals['latch']!r}: must be true or false", path=path
-            )
-        if "acceleration_feedforward" in vals and not isinstance(
-            vals["acceleration_feedforward"], bool
-        ):
-            raise InputError(
-                f"TTC option acceleration_feedforward = {vals['acceleration_feedforward']!r}: "
-                "must be true or false",
-                path=path,
-            )
-        if "wait_for_touch" in vals and vals["wait_for_touch"] not in TOUCH_MODES:
-            raise InputError(
-                f"TTC option wait_for_touch = {vals['wait_for_touch']!r}: must be one of "
-                + ", ".join(TOUCH_MODES),
-                path=path,
-            )
+        for key, choices in _CHOICES:
+            if key in vals and vals[key] not in choices:
+                raise InputError(
+                    f"TTC option {key} = {vals[key]!r}: must be one of " + ", ".join(choices),
+                    path=path,
+                )
+        for key in ("latch", "acceleration_feedforward"):
+            if key in vals and not isinstance(vals[key], bool):
+                raise InputError(
+                    f"TTC option {key} = {vals[key]!r}: must be true or false", path=path
+                )
         if vals.get("goal_position") is not None:
             g = vals["goal_position"]
             ok = isinstance(g, list | tuple) and len(g) == 3
