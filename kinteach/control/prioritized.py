@@ -23,8 +23,9 @@ the inverse and in the projector. Because every inverse direction ``V`` lies in 
 ``N_{k-1}`` and ``J_i N_{k-1} = 0`` for higher-priority tasks ``i < k`` (exactly, when those
 tasks are not rank-deficient), lower-priority tasks never change the velocity of a higher one.
 
-Cost: one LAPACK ``dgesdd`` (about 7 us on 6x7) and a few small products per task; a one-row
-task and a well-conditioned one take cheaper, equivalent paths (:func:`prioritized_step`).
+Cost: one LAPACK ``dgesdd`` and a few small products per task; a one-row task and a
+well-conditioned one take cheaper, equivalent paths (:func:`prioritized_step`; the timings are
+in docs/house.md).
 """
 
 from __future__ import annotations
@@ -65,8 +66,8 @@ class CholeskyMemo:
     """Where :func:`cholesky_step` declined: such a level skips it for ``retry`` calls.
 
     A level that stays rank-deficient (``[T_ic, T_ee]`` with ``T_ic`` inside ``T_ee``'s span:
-    a push on the end effector) or near-singular would otherwise pay the Cholesky (~4 us on a
-    6x7) before every SVD. Only the cost depends on it: the Cholesky path is taken only when it
+    a push on the end effector) or near-singular would otherwise pay the Cholesky before
+    every SVD. Only the cost depends on it: the Cholesky path is taken only when it
     equals the SVD's result.
     """
 
@@ -95,7 +96,8 @@ def damped_gain_bound(damping: float = DEFAULT_DAMPING) -> float:
 
 
 def _svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Thin SVD ``A = U diag(s) Vt``; LAPACK gesdd directly (np.linalg.svd costs ~2x more)."""
+    """Thin SVD ``A = U diag(s) Vt``; LAPACK gesdd directly (np.linalg.svd's wrapper costs more
+    than the factorization at this size)."""
     U, s, Vt, info = _gesdd(A, compute_uv=1, full_matrices=0)
     if info != 0:  # gesdd did not converge (rare): fall back to the QR-iteration driver
         U, s, Vt = np.linalg.svd(A, full_matrices=False)
@@ -173,7 +175,8 @@ def prioritized_step(
         qdot: (nv,) velocity of the stack so far (None: empty stack, 0).
         N: (nv, nv) its null-space projector (None: identity).
         nv: number of joint velocities.
-        project: also return the updated projector (False for the last task saves ~3 us).
+        project: also return the updated projector (False for the last task saves its
+            products).
         memo, key: a :class:`CholeskyMemo` and this level's key in it (e.g. the stack's task
             names), so a level where the Cholesky path keeps declining goes straight to the
             SVD (the result is the same; only the cost differs).

@@ -18,6 +18,7 @@ import math
 import operator
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,6 +34,26 @@ class PointForce:
     def as_dict(self) -> dict:
         """The /wrench ``applied`` entry."""
         return {"frame": self.frame, "point": list(self.point), "force": list(self.force)}
+
+
+class _KernelWrite(NamedTuple):
+    """What the kernel's last ``write`` was given and wrote (read back only when asked)."""
+
+    forces: list  # the AppliedForce objects
+    rows: tuple  # (body, site, o0, o1, o2, F0, F1, F2) per force, the kernel's input
+    points: np.ndarray  # (n, 3) world points [m] the kernel wrote
+    cleared: tuple  # bodies whose xfrc_applied rows the write zeroed first
+    frozen: bool  # every array read-only: the same objects again hold the same values
+
+
+class _MjArrays(NamedTuple):
+    """An MjData and the arrays the kernel reads and writes (they never move)."""
+
+    data: object
+    xfrc_applied: np.ndarray
+    site_xpos: np.ndarray
+    site_xmat: np.ndarray
+    xipos: np.ndarray
 
 
 class ForceApplier:
@@ -56,11 +77,10 @@ class ForceApplier:
         k = native.kernels()
         self._kernel = None if k is None else k.apply_forces  # None: the scalar Python below
         self.write = self._write_python if self._kernel is None else self._write_kernel  # once
-        self._points: dict[int, object] = {}  # rows -> (rows, 3) buffer the kernel writes into
+        self._points: dict[int, np.ndarray] = {}  # rows -> (rows, 3) buffer the kernel writes into
         self._offsets: dict[int, tuple] = {}  # id(read-only offset array) -> (it, its floats)
-        self._pending: tuple | None = None  # (forces, rows, points, bodies cleared, all
-        # arrays read-only) of the last write
-        self._arrays: tuple | None = None  # (data, xfrc_applied, site_xpos, site_xmat, xipos)
+        self._pending: _KernelWrite | None = None  # the kernel's last write
+        self._arrays: _MjArrays | None = None  # the MjData the kernel last wrote into
         self._touched: list[int] = []
         # (frame, p0, p1, p2, F0, F1, F2) of the last write; None: still in _pending
         self._rows: list[tuple] | None = []
@@ -95,8 +115,8 @@ class ForceApplier:
         kernel = self._kernel
         assert kernel is not None  # bound only when the kernels are built
         last = self._pending
-        if last is not None and last[4] and _same_objects(forces, last[0]):  # held forces
-            rows, pts, clear = last[1], last[2], last[3]
+        if last is not None and last.frozen and _same_objects(forces, last.forces):  # held
+            rows, pts, clear = last.rows, last.points, last.cleared
         else:  # new force objects (a filtered or ramped force makes one every step)
             fbody, fsite, ocache = self.frame_body, self.frame_site, self._offsets
             rows_l = []
@@ -124,20 +144,24 @@ class ForceApplier:
             clear = tuple(self._touched)  # the kernel zeros the rows' own bodies too
             self._touched = [r[0] for r in rows]
         arrays = self._arrays
-        if arrays is None or arrays[0] is not data:  # MjData's arrays never move
-            arrays = self._arrays = (data, data.xfrc_applied, data.site_xpos, data.site_xmat,
-                                     data.xipos)  # fmt: skip
-        kernel(arrays[1], arrays[2], arrays[3], arrays[4], clear, rows, pts)
-        if last is None or rows is not last[1]:
-            self._pending = (list(forces), rows, pts, clear, frozen)  # -> self._rows when asked
+        if arrays is None or arrays.data is not data:  # MjData's arrays never move
+            arrays = self._arrays = _MjArrays(data, data.xfrc_applied, data.site_xpos,
+                                              data.site_xmat, data.xipos)  # fmt: skip
+        kernel(arrays.xfrc_applied, arrays.site_xpos, arrays.site_xmat, arrays.xipos, clear,
+               rows, pts)  # fmt: skip
+        if last is None or rows is not last.rows:  # -> self._rows when asked
+            self._pending = _KernelWrite(list(forces), rows, pts, clear, frozen)
         self._rows = None
 
     def _written(self) -> list[tuple]:
         """(frame, p0, p1, p2, F0, F1, F2) of each force of the last ``write``."""
         if self._rows is None:
             assert self._pending is not None  # set by the write that cleared _rows
-            forces, rows, pts, _clear, _frozen = self._pending
-            P = pts.tolist()
+            forces, rows, P = (
+                self._pending.forces,
+                self._pending.rows,
+                self._pending.points.tolist(),
+            )
             self._rows = [
                 (f.frame, *P[i], r[5], r[6], r[7])
                 for i, (f, r) in enumerate(zip(forces, rows, strict=True))
@@ -202,10 +226,9 @@ class ForceApplier:
     def norms(self) -> dict[str, float]:
         """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
         pending = self._pending
-        if self._rows is None and pending is not None and len(pending[1]) == 1:  # one force
-            forces, rows = pending[0], pending[1]
-            _b, _s, _o0, _o1, _o2, F0, F1, F2 = rows[0]
-            return {forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
+        if self._rows is None and pending is not None and len(pending.rows) == 1:  # one force
+            _b, _s, _o0, _o1, _o2, F0, F1, F2 = pending.rows[0]
+            return {pending.forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
         rows = self._written()
         if len(rows) == 1:
             fr, _p0, _p1, _p2, F0, F1, F2 = rows[0]

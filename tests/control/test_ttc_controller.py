@@ -396,3 +396,16 @@ def test_the_orientation_yields_first_to_the_joint_speed_limits(orientation: str
         assert miss < 1e-9, miss
     else:
         assert miss > 1e-3, miss
+
+
+def test_the_split_modules_keep_every_old_name_importable() -> None:
+    """``ttc_controller`` re-exports the names it defined before it was split (callers such as
+    ``kinteach.sim.config`` and the tests import them from there), and they are the parts'
+    own objects, not copies."""
+    from kinteach.control import ttc_controller, ttc_law, ttc_options
+
+    for name in ttc_controller.__all__:
+        assert hasattr(ttc_controller, name), name
+    assert ttc_controller.TTCOptions is ttc_options.TTCOptions
+    assert ttc_controller.LIMIT_BRAKE_S is ttc_law.LIMIT_BRAKE_S
+    assert ttc_controller.push_row is ttc_law.push_row
