@@ -48,6 +48,29 @@ def angle_axis_floats(E: np.ndarray) -> tuple[float, tuple[float, float, float]]
     return theta, (ax / n, ay / n, az / n)
 
 
+def error_angle_axis(R: np.ndarray, R_d9: np.ndarray) -> tuple[float, tuple[float, float, float]]:
+    """:func:`angle_axis_floats` of the error ``E = R R_d^T`` from ``R`` (3, 3) and ``R_d``'s
+    9 entries in row order (9,), without forming ``E`` when ``theta < pi / 2``.
+
+    There the trace and the skew part of ``E`` (``E_ij = R_i . Rd_j``, rows) carry the angle
+    and the axis well; for larger angles (rare) ``E`` is formed and the general formula runs.
+    The compiled form is the rotation part of ``tube_errors`` in ``kinteach/native/_kernels.c``.
+    """
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = R_d9.tolist()
+    tr = (r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 + r12 * a12
+          + r20 * a20 + r21 * a21 + r22 * a22)  # fmt: skip
+    vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22
+    vy = r00 * a20 + r01 * a21 + r02 * a22 - r20 * a00 - r21 * a01 - r22 * a02
+    vz = r10 * a00 + r11 * a01 + r12 * a02 - r00 * a10 - r01 * a11 - r02 * a12
+    c = 0.5 * (tr - 1.0)  # cos(theta)
+    if c > 0.0:
+        s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(theta)
+        theta = math.atan2(0.5 * s2, c if c < 1.0 else 1.0)
+        return theta, ((vx / s2, vy / s2, vz / s2) if s2 > 0.0 else (0.0, 0.0, 0.0))
+    return angle_axis_floats(R @ R_d9.reshape(3, 3).T)
+
+
 def rotation_angle_axis(E: np.ndarray) -> tuple[float, np.ndarray]:
     """Angle and axis of a rotation matrix: ``E = exp(theta [a]_x)``.
 

@@ -57,6 +57,31 @@ def _sech2(u: float) -> float:
     return 4.0 * z / ((1.0 + z) * (1.0 + z))
 
 
+def tube_force(x: float, k0: float, kl: float, Fmax: float, delta: float) -> tuple[float, float]:
+    """``(f(x), f(x) / x)`` of [Lee2011] eq. 8 for a norm ``x >= 0``, N (Nm) and N/m (Nm/rad).
+
+    ``f / x`` is the tangential stiffness of a potential on a norm; it tends to ``k0`` at
+    ``x = 0`` (its series ``k0 (1 - u^2 / 3)``, ``u = k0 x / Fmax``, below ``u = 1e-6``). The
+    compiled form is ``tube_force_c`` in ``kinteach/native/_kernels.c``, operation for operation.
+    """
+    u = k0 * x / Fmax
+    f = Fmax * math.tanh(u)
+    g = k0 * (1.0 - u * u / 3.0) if u < 1e-6 else f / x  # f / x -> k0 at 0
+    if x >= delta and x > 0.0:
+        wall = Fmax * _logcosh(kl * (x - delta) / Fmax)  # the soft wall f_l
+        f += wall
+        g += wall / x
+    return f, g
+
+
+def tube_slope(x: float, k0: float, kl: float, Fmax: float, delta: float) -> float:
+    """``f'(x)`` of eq. 8 for a norm ``x >= 0``: the radial stiffness, N/m or Nm/rad."""
+    k = k0 * _sech2(k0 * x / Fmax)
+    if x >= delta:
+        k += kl * math.tanh(kl * (x - delta) / Fmax)
+    return k
+
+
 def _np_logcosh(u: np.ndarray) -> np.ndarray:
     a = np.abs(u)
     return a + np.log1p(np.exp(-2.0 * a)) - LN2
@@ -105,50 +130,29 @@ class TubeStiffness:
                 raise InputError(f"tube stiffness {name} = {value!r}: must be {allowed}")
             object.__setattr__(self, name, v)
 
-    # --- scalar versions (plain math, ~0.3 us) -------------------------------------------------
+    # --- the law on one float (the one form of eq. 8 in Python: tube_force, tube_slope) -------
     def force_scalar(self, x: float) -> float:
-        """``f(x)`` (eq. 8) for a float x, N or Nm."""
-        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
-        f = F * math.tanh(k0 * x / F)
-        ax = abs(x)
-        if ax >= delta:
-            f += math.copysign(F * _logcosh(kl * (ax - delta) / F), x)
-        return f
+        """``f(x)`` (eq. 8) for a float x, N or Nm (odd in x)."""
+        return math.copysign(tube_force(abs(x), self.k0, self.kl, self.Fmax, self.delta)[0], x)
 
     def stiffness_scalar(self, x: float) -> float:
-        """``df/dx`` for a float x, N/m or Nm/rad."""
-        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
-        k = k0 * _sech2(k0 * x / F)
-        ax = abs(x)
-        if ax >= delta:
-            k += kl * math.tanh(kl * (ax - delta) / F)
-        return k
+        """``df/dx`` for a float x, N/m or Nm/rad (even in x)."""
+        return tube_slope(abs(x), self.k0, self.kl, self.Fmax, self.delta)
 
     def force_over_x_scalar(self, x: float) -> float:
         """``f(x) / x`` (the tangential stiffness of a potential on a norm); ``k0`` at x = 0."""
-        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
-        u = k0 * x / F
-        g = k0 * (1.0 - u * u / 3.0) if abs(u) < 1e-6 else F * math.tanh(u) / x  # tanh(u)/u
-        ax = abs(x)
-        if ax >= delta and ax > 0.0:  # f_l / x; -> 0 as x -> 0 when delta = 0
-            g += F * _logcosh(kl * (ax - delta) / F) / ax
-        return g
+        return tube_force(abs(x), self.k0, self.kl, self.Fmax, self.delta)[1]
 
-    # --- vectorised versions ------------------------------------------------------------------
+    # --- elementwise (the same law per element) -----------------------------------------------
     def force(self, x: np.ndarray | float) -> np.ndarray:
         """``f(x)`` (eq. 8), elementwise, N or Nm."""
         x = np.asarray(x, dtype=float)
-        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
-        outside = np.maximum(np.abs(x) - delta, 0.0)  # 0 inside the tube
-        return F * np.tanh(k0 * x / F) + np.sign(x) * F * _np_logcosh(kl * outside / F)
+        return np.array([self.force_scalar(v) for v in x.ravel().tolist()]).reshape(x.shape)
 
     def stiffness(self, x: np.ndarray | float) -> np.ndarray:
         """``df/dx``, elementwise, N/m or Nm/rad."""
         x = np.asarray(x, dtype=float)
-        k0, kl, F, delta = self.k0, self.kl, self.Fmax, self.delta
-        z = np.exp(-2.0 * np.abs(k0 * x / F))
-        outside = np.maximum(np.abs(x) - delta, 0.0)
-        return k0 * 4.0 * z / (1.0 + z) ** 2 + kl * np.tanh(kl * outside / F)
+        return np.array([self.stiffness_scalar(v) for v in x.ravel().tolist()]).reshape(x.shape)
 
     def potential(self, x: np.ndarray | float) -> np.ndarray:
         """``V_s(x) = int_0^x f`` in closed form, elementwise, J (N m or Nm rad)."""
@@ -193,26 +197,43 @@ def _half_cot_ratio(theta: float) -> float:
     return h * math.cos(h) / math.sin(h)
 
 
-def _radial_tangential(k_r: float, k_t: float, a: tuple[float, float, float]) -> list[list[float]]:
-    """(3, 3) ``k_r a a^T + k_t (I - a a^T)`` as nested lists (plain floats are faster here)."""
-    ax, ay, az = a
-    dk = k_r - k_t
-    xy, xz, yz = dk * ax * ay, dk * ax * az, dk * ay * az
-    return [
-        [k_t + dk * ax * ax, xy, xz],
-        [xy, k_t + dk * ay * ay, yz],
-        [xz, yz, k_t + dk * az * az],
-    ]
-
-
 def _radial_tangential_flat(
     k_r: float, k_t: float, a: tuple[float, float, float]
 ) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """:func:`_radial_tangential` as its 9 entries in row order (one indexed write per step)."""
+    """(3, 3) ``k_r a a^T + k_t (I - a a^T)`` as its 9 entries in row order (plain floats are
+    faster than numpy here; one indexed write per damping update)."""
     ax, ay, az = a
     dk = k_r - k_t
     xy, xz, yz = dk * ax * ay, dk * ax * az, dk * ay * az
     return (k_t + dk * ax * ax, xy, xz, xy, k_t + dk * ay * ay, yz, xz, yz, k_t + dk * az * az)
+
+
+Gains = tuple[float, float, float]  # (k0, kl, Fmax) of eq. 8
+
+
+def translation_hessian(
+    e: float, d: tuple[float, float, float], gains: Gains, delta: float
+) -> tuple[float, ...]:
+    """Hessian (3, 3), row order, of ``V_s(||p - p_d||)`` at ``e = ||d||``, ``d = p - p_d`` [m]:
+    ``f'(e) n n^T + f(e)/e (I - n n^T)``, ``n = d / e`` (radial ``f'``, ``k0`` at e = 0), N/m."""
+    k0, kl, Fmax = gains
+    _f, g = tube_force(e, k0, kl, Fmax, delta)
+    kr = tube_slope(e, k0, kl, Fmax, delta) if e > 0.0 else g
+    n = (d[0] / e, d[1] / e, d[2] / e) if e > 0.0 else (0.0, 0.0, 0.0)
+    return _radial_tangential_flat(kr, g, n)
+
+
+def rotation_hessian(
+    theta: float, a: tuple[float, float, float], gains: Gains, delta: float
+) -> tuple[float, ...]:
+    """Symmetric Hessian (3, 3), row order, of ``V_s(theta)`` along world angular velocities at
+    angle ``theta`` [rad] and axis ``a``: ``f' a a^T + f/theta (theta/2) cot(theta/2) (I - a
+    a^T)`` (see :func:`_frame_wrench`), Nm/rad."""
+    k0, kl, Fmax = gains
+    _f, g = tube_force(theta, k0, kl, Fmax, delta)
+    kt = g * _half_cot_ratio(theta)  # tangential
+    kr = tube_slope(theta, k0, kl, Fmax, delta) if theta > 0.0 else kt
+    return _radial_tangential_flat(kr, kt, a)
 
 
 def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
@@ -228,7 +249,7 @@ def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.
     symmetric part is what is used (the skew part does no work in a quadratic form).
     """
     w = [0.0] * 6
-    Ht = Hr = None
+    H = np.zeros((6, 6)) if hessian else None
     chi = fe.translation
     if chi is not None:
         assert fe.p is not None and fe.p_d is not None  # given with a translation potential
@@ -238,24 +259,18 @@ def _frame_wrench(fe: FrameError, hessian: bool = True) -> tuple[np.ndarray, np.
         e = math.sqrt(dx * dx + dy * dy + dz * dz)
         g = chi.force_over_x_scalar(e)  # f(e) / e, k0 at e = 0
         w[0], w[1], w[2] = g * dx, g * dy, g * dz
-        if hessian:
-            n = (dx / e, dy / e, dz / e) if e > 0.0 else (0.0, 0.0, 0.0)
-            Ht = _radial_tangential(chi.stiffness_scalar(e) if e > 0.0 else g, g, n)
+        if H is not None:
+            gains = (chi.k0, chi.kl, chi.Fmax)
+            H[:3, :3] = np.reshape(translation_hessian(e, (dx, dy, dz), gains, chi.delta), (3, 3))
     chi = fe.rotation
     if chi is not None:
         assert fe.R is not None and fe.R_d is not None  # given with a rotation potential
         theta, a = angle_axis_floats(fe.R @ fe.R_d.T)
         f = chi.force_scalar(theta)
         w[3], w[4], w[5] = f * a[0], f * a[1], f * a[2]
-        if hessian:
-            kt = chi.force_over_x_scalar(theta) * _half_cot_ratio(theta)  # tangential
-            Hr = _radial_tangential(chi.stiffness_scalar(theta) if theta > 0.0 else kt, kt, a)
-    if not hessian:
-        return np.array(w), None
-    z3 = [0.0, 0.0, 0.0]
-    top = [z3, z3, z3] if Ht is None else Ht
-    bot = [z3, z3, z3] if Hr is None else Hr
-    H = np.array([r + z3 for r in top] + [z3 + r for r in bot])  # (6, 6)
+        if H is not None:
+            gains = (chi.k0, chi.kl, chi.Fmax)
+            H[3:, 3:] = np.reshape(rotation_hessian(theta, a, gains, chi.delta), (3, 3))
     return np.array(w), H
 
 

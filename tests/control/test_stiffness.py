@@ -102,13 +102,17 @@ def test_logcosh_integral_series_and_closed_form_agree() -> None:
     np.testing.assert_allclose(logcosh_integral(u), ref, rtol=1e-9, atol=1e-15)
 
 
-def test_scalar_and_vectorised_versions_agree() -> None:
-    """force_scalar / stiffness_scalar equal force / stiffness elementwise."""
+def test_force_and_slope_equal_eq8_written_out() -> None:
+    """``force`` / ``stiffness`` (elementwise, the one scalar law per element) equal eq. 8 and
+    its derivative written out here in numpy, inside and outside the tube, for both signs."""
     x = np.linspace(-0.4, 0.4, 81)
-    np.testing.assert_allclose(HAND_T.force(x), [HAND_T.force_scalar(v) for v in x], rtol=1e-13)
-    np.testing.assert_allclose(
-        HAND_T.stiffness(x), [HAND_T.stiffness_scalar(v) for v in x], rtol=1e-12, atol=1e-12
-    )
+    k0, kl, F, delta = HAND_T.k0, HAND_T.kl, HAND_T.Fmax, HAND_T.delta
+    out = np.maximum(np.abs(x) - delta, 0.0)
+    f = F * np.tanh(k0 * x / F) + np.sign(x) * F * np.log(np.cosh(kl * out / F))
+    df = k0 / np.cosh(k0 * x / F) ** 2 + kl * np.tanh(kl * out / F)
+    np.testing.assert_allclose(HAND_T.force(x), f, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(HAND_T.stiffness(x), df, rtol=1e-12, atol=1e-12)
+    assert HAND_T.force(x.reshape(9, 9)).shape == (9, 9)
 
 
 def test_no_wall_with_infinite_delta_and_no_overflow() -> None:
@@ -226,9 +230,9 @@ def test_at_the_reference_torque_is_zero_and_K_is_exact(name: str, chain) -> Non
 
 
 def test_radial_tangential_flat_is_the_matrix_row_by_row() -> None:
-    """``_radial_tangential_flat`` lists ``k_r a a^T + k_t (I - a a^T)`` row by row, equal to
-    the nested-list version and to the matrix formula for random unit axes."""
-    from kinteach.control.stiffness import _radial_tangential, _radial_tangential_flat
+    """``_radial_tangential_flat`` lists ``k_r a a^T + k_t (I - a a^T)`` row by row (the
+    matrix formula) for random unit axes."""
+    from kinteach.control.stiffness import _radial_tangential_flat
 
     rng = np.random.default_rng(4)
     for _ in range(10):
@@ -237,8 +241,5 @@ def test_radial_tangential_flat_is_the_matrix_row_by_row() -> None:
         k_r, k_t = rng.uniform(0.0, 2000.0, size=2)
         ax = tuple(float(v) for v in a)
         flat = _radial_tangential_flat(float(k_r), float(k_t), ax)
-        assert list(flat) == [
-            v for row in _radial_tangential(float(k_r), float(k_t), ax) for v in row
-        ]
         ref = k_r * np.outer(a, a) + k_t * (np.eye(3) - np.outer(a, a))
         assert np.allclose(np.reshape(flat, (3, 3)), ref, rtol=0, atol=1e-12 * 2000.0)

@@ -188,24 +188,39 @@ def test_hessian_blocks_equal_the_frame_wrench_hessians(setup) -> None:
     assert np.allclose(H, ref, rtol=0, atol=TORQUE_TOL * np.abs(ref).max())
 
 
+def _forms(c, setup):
+    """The numpy form (chosen with ``kinteach.native.numpy_only()``) and the form the run
+    binds by default, each writing its own J (6m, nv) and w (6m,)."""
+    from kinteach import native
+    from kinteach.control.tube_wrench import bind_frame_errors
+
+    m6 = 6 * len(c.frames)
+    arrays = [(np.zeros((m6, c.nv)), np.zeros(m6)) for _ in range(2)]
+    model, data = setup.pin_model, setup.pin_data
+    with native.numpy_only():
+        ref = bind_frame_errors(c.frames, model, data, *arrays[0])
+    return (ref, *arrays[0]), (bind_frame_errors(c.frames, model, data, *arrays[1]), *arrays[1])
+
+
 def test_frame_errors_without_placement_views_are_the_same(setup) -> None:
-    """The fallback that reads ``data.oMf`` per step (for bindings whose SE3 members are not
-    views) gives the same stacked Jacobian and wrench as the cached views."""
+    """The numpy form that reads ``data.oMf`` per step (for bindings whose SE3 members are not
+    views) gives the same stacked Jacobian, wrench and deviations as with the cached views."""
+    from dataclasses import replace
+
+    from kinteach.control.tube_wrench import NumpyFrameErrors
+
     c = setup.controller
     rng = np.random.default_rng(SEED + 3)
     k = c.K_end // 2
     _state(setup, c.Pq[k] + PERTURB_RAD * rng.standard_normal(c.nv), np.zeros(c.nv))
-    c._errors(k)
-    J, x = c._J.copy(), c._xw.copy()
-    hot, kernel = c._hot, c._tube_errors
-    c._hot = [(h[0], h[1], None, None, *h[4:]) for h in hot]
-    c._tube_errors = None  # the Python path reads the placements itself
-    try:
-        c._J[:] = 0.0
-        c._errors(k)
-    finally:
-        c._hot, c._tube_errors = hot, kernel
-    assert np.array_equal(c._J, J) and np.array_equal(c._xw, x)
+    (views, J, w), _default = _forms(c, setup)
+    views.errors(k)
+    bare = [replace(fr, t_view=None, R_view=None) for fr in c.frames]
+    J2, w2 = np.zeros_like(J), np.zeros_like(w)
+    copies = NumpyFrameErrors(bare, setup.pin_model, setup.pin_data, J2, w2)
+    copies.errors(k)
+    assert np.array_equal(J2, J) and np.array_equal(w2, w) and np.abs(w).max() > 0.0
+    assert copies.deviations() == views.deviations()
     assert all(fr.t_view is not None for fr in c.frames)  # this stack's bindings give views
 
 
@@ -214,32 +229,42 @@ KERNEL_TOL = 1e-12  # relative: the C kernel runs the same scalar formulas (libm
 
 @pytest.mark.parametrize("spread", [PERTURB_RAD, 1.5])
 def test_tube_errors_kernel_equals_the_python_formulas(setup, spread: float) -> None:
-    """kinteach.native.tube_errors gives the Python path's stacked wrench, deviations, radii
+    """kinteach.native.tube_errors gives the numpy form's stacked wrench, deviations, radii
     and axes (small deviations and, at 1.5 rad joint spread, large rotations past pi/2 that take
-    the general angle-axis formula), and so the same torque."""
+    the general angle-axis formula), and so the same torque (the controller reset inside and
+    outside ``numpy_only()``)."""
     from kinteach import native
+    from kinteach.control.tube_wrench import NativeFrameErrors, NumpyFrameErrors
 
     c = setup.controller
     # switched off (KINTEACH_NATIVE=0, CI's numpy pass), or not built outside CI (CI builds them)
     off = os.environ.get("KINTEACH_NATIVE", "1") == "0"
     if native.kernels() is None and (off or not os.environ.get("CI")):
         pytest.skip("C kernels switched off or not built")
-    assert c._tube_errors is not None  # the kernels are there and the frames have views
+    (ref, J_n, w_n), (kern, J_c, w_c) = _forms(c, setup)
+    assert isinstance(ref, NumpyFrameErrors) and isinstance(kern, NativeFrameErrors)
     rng = np.random.default_rng(SEED + 4)
-    kernel = c._tube_errors
+    large = 0
     for _ in range(20):
         k = int(rng.integers(0, c.K_end + 1))
         q = c.Pq[k] + spread * rng.standard_normal(c.nv)
         qd = rng.standard_normal(c.nv)
         _state(setup, q, qd)
-        out = {}
-        for mode in ("python", "native"):
-            c._tube_errors = None if mode == "python" else kernel
-            c._count = 1  # no damping update or statistics inside step
-            c._errors(k)
-            c._sync_state()
-            attrs = [(fr.e_t, fr.d_t, *fr.dvec, fr.theta, *fr.a, fr.d_r) for fr in c.frames]
-            out[mode] = (c._xw.copy(), np.array(attrs), c.step(k * c._dt, q, qd))
-        c._tube_errors = kernel
-        for a, b in zip(out["native"], out["python"], strict=True):
+        ref.errors(k)
+        kern.errors(k)
+        devs = np.array(kern.deviations())
+        devs_n = np.array(ref.deviations())
+        large += int((devs_n[:, 5] > np.pi / 2).any())
+        taus = []
+        for numpy_form in (True, False):
+            if numpy_form:
+                with native.numpy_only():
+                    c.reset(0.0, q, qd)
+            else:
+                c.reset(0.0, q, qd)
+            taus.append(c.step(k * setup.config.dt, q, qd))
+        np.testing.assert_array_equal(J_c, J_n)
+        for a, b in ((w_c, w_n), (devs, devs_n), (taus[1], taus[0])):
             np.testing.assert_allclose(a, b, rtol=KERNEL_TOL, atol=KERNEL_TOL * 1e-3)
+    c.reset(0.0, c.Pq[0], np.zeros(c.nv))
+    assert (large > 0) == (spread > 1.0)  # the general formula ran at the large spread
