@@ -796,14 +796,15 @@ done:
     return PyFloat_FromDouble(res);
 }
 
-/* ---- the refinement tube ([Lee2011] eq. 7-10, kinteach.control.tube_controller) --------- */
+/* ---- the refinement tube ([Lee2011] eq. 7-10, kinteach.control.tube_wrench) ------------- */
 
 static double logcosh_c(double u) { /* ln cosh u without overflow (stiffness._logcosh) */
     u = fabs(u);
     return u + log1p(exp(-2.0 * u)) - M_LN2;
 }
 
-/* (f(x), f(x) / x) of eq. 8 for x >= 0 (tube_controller._tube_force, operation for operation) */
+/* (f(x), f(x) / x) of eq. 8 for x >= 0 (the compiled form of kinteach.control.stiffness.tube_force,
+ * operation for operation) */
 static void tube_force_c(double x, double k0, double kl, double F, double delta, double *f_out,
                          double *g_out) {
     const double u = k0 * x / F;
@@ -851,7 +852,8 @@ static void angle_axis_c(const double E[9], double *theta, double a[3]) {
  *   (p (3,), R (3, 3), P_d (K+1, 3), R_d9 (K+1, 9), rad_t (K+1,) | None, gains_t | None,
  *    rad_r (K+1,) | None, gains_r | None), gains = (k0, kl, Fmax);
  * w[6i:6i+6] <- the frame's wrench [g (p - p_d); f(theta) a] (components a frame lacks: 0),
- * state[i] <- [e_t, d_t, dx, dy, dz, theta, ax, ay, az, d_r] (TubeController._errors). */
+ * state[i] <- [e_t, d_t, dx, dy, dz, theta, ax, ay, az, d_r] (tube_wrench.FrameDeviation; the
+ * numpy form is tube_wrench.NumpyFrameErrors, the angle-axis orientation.error_angle_axis). */
 static int gains3(PyObject *o, double g[3]) {
     if (!PyTuple_Check(o) || PyTuple_GET_SIZE(o) != 3) {
         PyErr_SetString(PyExc_ValueError, "tube_errors: gains are (k0, kl, Fmax)");
@@ -1632,7 +1634,7 @@ static PyMethodDef methods[] = {
      "(kinteach.estimation.contact)."},
     {"tube_errors", (PyCFunction)(void (*)(void))py_tube_errors, METH_FASTCALL,
      "tube_errors(frames, k, w, state): every tube frame's wrench (eq. 8-10) into w (6m,) and "
-     "its deviations into state (m, 10) (kinteach.control.tube_controller)."},
+     "its deviations into state (m, 10) (kinteach.control.tube_wrench)."},
     {"observer_step", (PyCFunction)(void (*)(void))py_observer_step, METH_FASTCALL,
      "observer_step(M, nle, qd, tau, D, M_prev, qd_prev, r, c, gain, a, kdt, have_prev): one "
      "step of the momentum observer in place (kinteach.estimation.observer)."},

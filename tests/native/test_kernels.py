@@ -179,8 +179,8 @@ def test_observer_kernel_matches_the_momentum_observer(damped: bool) -> None:
         rng = np.random.default_rng(nv + damped)
         model = type("M", (), {"nv": nv})()
         D = rng.uniform(0.1, 2.0, nv) if damped else None
-        obs = MomentumObserver(model, 1e-3, 100.0, damping=D)
-        obs._kernel = None  # the numpy step, as the reference
+        with native.numpy_only():  # the numpy step, as the reference
+            obs = MomentumObserver(model, 1e-3, 100.0, damping=D)
         Mp, qp, r, c = np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv), np.zeros(nv)
         for k in range(20):
             A = rng.standard_normal((nv, nv))
