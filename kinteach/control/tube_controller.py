@@ -73,6 +73,7 @@ from kinteach.control.tube_options import (
     parse_radius_overrides,
     radius_table,
     resolve_frames,
+    robot_tube,
     tube_epsilons,
     validate_options,
     with_config,
@@ -383,7 +384,6 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
         )
     options = with_config(options)
     robot = ctx.robot
-    robot_name = str(getattr(robot, "name", ""))
     eps_t, eps_r = tube_epsilons(options)
     mf = getattr(refs, "multiframe", None)
     if mf is None:
@@ -395,7 +395,7 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
                    for tr in mf.tracks}  # fmt: skip
     if mf.kind == "joints":
         prim_frames = {}
-    specs, _pos_frames = resolve_frames(robot_name, prim_frames, options)
+    specs, _pos_frames = resolve_frames(robot_tube(robot), prim_frames, options)
     model = ctx.model
     n = mf.joint.table[0].shape[0]
     frames = []

@@ -3,11 +3,10 @@
 Which frames carry a tube and with which parameters (:func:`resolve_frames`), the radius
 overrides of ``--tube`` (:func:`parse_radius_overrides`), the config file
 (:func:`load_tube_config`, :func:`with_config`) and eq. 4's radius floors
-(:func:`tube_epsilons`). Defaults ([Lee2011] Table II): torso orientation k0 = 800,
-kl = 1600 Nm/rad, Fmax = 3 Nm; elbow and hand position 1500, 1500 N/m, 30 N; hand
-orientation 100, 100 Nm/rad, 3 Nm. Frames Table II does not list (chest, ee, elbow of other
-robots): positions as the hands, orientations as the hand's unless the name is ``chest`` (as
-the torso).
+(:func:`tube_epsilons`). The defaults are the robot's: its robot.toml ``[tube]`` table
+(frames, position-controlled frames, [Lee2011] Table II's gains), or for a robot without one
+the fallback rule of :data:`kinteach.robot.tube.FALLBACK` (positions with the hands' gains,
+orientations with the hand's unless the frame is ``torso`` or ``chest``).
 """
 
 from __future__ import annotations
@@ -21,12 +20,8 @@ from typing import Any
 import numpy as np
 
 from kinteach._toml import tomllib
-from kinteach.control.tube_frames import DEFAULT_FRAMES, POSITION_FRAMES
 from kinteach.errors import InputError
-
-POS_GAINS = (1500.0, 1500.0, 30.0)  # Table II elbow/hand position: k0, kl [N/m], Fmax [N]
-HAND_ROT_GAINS = (100.0, 100.0, 3.0)  # Table II hand orientation: [Nm/rad], [Nm]
-TORSO_ROT_GAINS = (800.0, 1600.0, 3.0)  # Table II torso orientation: [Nm/rad], [Nm]
+from kinteach.robot.tube import FALLBACK, TubeDefaults
 
 FRAME_KEYS = ("kind", "k0_t", "kl_t", "Fmax_t", "delta_t", "k0_r", "kl_r", "Fmax_r", "delta_r",
               "k0", "kl", "Fmax")  # fmt: skip
@@ -35,10 +30,15 @@ TOP_KEYS = ("frames", "tube", "config", "zeta", "omega_floor", "damping_every", 
 
 
 def default_gains(frame: str, component: str) -> tuple[float, float, float]:
-    """Table II ``(k0, kl, Fmax)`` for a frame's ``"t"`` (translation) or ``"r"`` component."""
-    if component == "t":
-        return POS_GAINS
-    return TORSO_ROT_GAINS if frame in ("torso", "chest") else HAND_ROT_GAINS
+    """Table II ``(k0, kl, Fmax)`` for a frame's ``"t"`` (translation) or ``"r"`` component by
+    the fallback rule (a robot without ``[tube]``; a robot's own: ``robot.tube.gains_for``)."""
+    return FALLBACK.gains_for(frame, component)
+
+
+def robot_tube(robot: object) -> TubeDefaults:
+    """The robot's tube frames and gains (``Robot.tube``), the fallback rule without a robot."""
+    tube = getattr(robot, "tube", None)
+    return tube if isinstance(tube, TubeDefaults) else FALLBACK
 
 
 @dataclass(frozen=True, slots=True)
@@ -180,13 +180,14 @@ def parse_radius_overrides(text: str) -> dict[str, dict[str, float]]:
 
 
 def resolve_frames(
-    robot_name: str, prim_frames: Mapping[str, tuple[bool, bool]], options: Mapping[str, Any]
+    robot: TubeDefaults, prim_frames: Mapping[str, tuple[bool, bool]], options: Mapping[str, Any]
 ) -> tuple[list[TubeFrameSpec], tuple[str, ...]]:
     """The tube frames and the position-controlled frames of a run.
 
-    Tube frames: the robot's defaults (:data:`DEFAULT_FRAMES`; else the primitive's frames) plus
-    the primitive's frames, minus the position-controlled ones (:data:`POSITION_FRAMES`, option
-    ``position_frames``), then the per-frame options (``frames``/``config`` TOML ``[frames.X]``:
+    Tube frames: the robot's (``robot.frames``, robot.toml ``[tube]``; a robot without it has
+    none) plus the primitive's frames, minus the position-controlled ones
+    (``robot.position_frames``, option ``position_frames``), with the robot's gains
+    (``robot.gains_for``), then the per-frame options (``frames``/``config`` TOML ``[frames.X]``:
     ``kind``, ``k0_t, kl_t, Fmax_t, delta_t, k0_r, kl_r, Fmax_r, delta_r``, or ``k0, kl, Fmax``
     for a frame with one component; ``tube``: radius overrides, :func:`parse_radius_overrides`).
     """
@@ -197,9 +198,9 @@ def resolve_frames(
     if tube:
         for f, d in (parse_radius_overrides(tube) if isinstance(tube, str) else tube).items():
             per_frame.setdefault(f, {}).update(dict(d))
-    pos_frames = tuple(options.get("position_frames", POSITION_FRAMES.get(robot_name, ())))
+    pos_frames = tuple(options.get("position_frames", robot.position_frames))
     kinds: dict[str, list[bool]] = {}
-    for f, kind in DEFAULT_FRAMES.get(robot_name, {}).items():
+    for f, kind in robot.frames.items():
         kinds[f] = list(_kind_parts(kind))
     for f, (has_t, has_r) in prim_frames.items():
         k = kinds.setdefault(f, [False, False])
@@ -226,7 +227,7 @@ def resolve_frames(
             if not has:
                 comps[c] = None
                 continue
-            vals = list(default_gains(f, c))
+            vals = list(robot.gains_for(f, c))
             for j, key in enumerate(("k0", "kl", "Fmax")):
                 if f"{key}_{c}" in d:
                     vals[j] = nonnegative_float(d[f"{key}_{c}"], f"tube frame {f} {key}_{c}")

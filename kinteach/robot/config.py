@@ -12,6 +12,8 @@ armature = 0.02                 # kg m^2 (kg for prismatic), both simulators
 damping = 0.0                   # N m s/rad, both simulators (overrides URDF <dynamics damping>)
 [gains]                         # free-form; tables keyed by joint names become (nq,) arrays
 joint_kp = { joint_a1 = 2000.0 }
+[tube]                          # the tube controller's frames and gains (kinteach.robot.tube)
+frames = { ee = "pose", elbow = "position" }
 ```
 """
 
@@ -27,8 +29,9 @@ import numpy as np
 from kinteach._toml import tomllib
 from kinteach.checks import is_finite_number
 from kinteach.errors import InputError
+from kinteach.robot.tube import FALLBACK, TubeDefaults, read_tube_table
 
-TOP_KEYS = ("name", "description", "frames", "home", "home_deg", "dynamics", "gains")
+TOP_KEYS = ("name", "description", "frames", "home", "home_deg", "dynamics", "gains", "tube")
 DYNAMICS_KEYS = ("armature", "damping")
 
 
@@ -44,6 +47,7 @@ class RobotConfig:
     armature: float | dict[str, float] = 0.0
     damping: float | dict[str, float] | None = None
     gains: dict[str, Any] = field(default_factory=dict)
+    tube: TubeDefaults = FALLBACK  # [tube]; without it, the fallback rule
 
 
 def read_config(path: Path) -> RobotConfig:
@@ -95,9 +99,11 @@ def read_config(path: Path) -> RobotConfig:
     name = doc.get("name")
     if name is not None and not isinstance(name, str):
         raise fail("name must be a string")
+    tube = read_tube_table(doc["tube"], fail) if "tube" in doc else FALLBACK
     return RobotConfig(
-        path, name, str(doc.get("description", "")), dict(frames), home, armature, damping, gains
-    )
+        path, name, str(doc.get("description", "")), dict(frames), home, armature, damping, gains,
+        tube,
+    )  # fmt: skip
 
 
 def _show(v: object) -> str:

@@ -17,6 +17,7 @@ import numpy as np
 from kinteach.errors import InputError
 from kinteach.robot.config import RobotConfig, per_joint, read_config, resolve_gains
 from kinteach.robot.packages import PackageResolver
+from kinteach.robot.tube import FALLBACK, TubeDefaults, check_tube_frames
 from kinteach.robot.urdf import Urdf, read_urdf
 
 if TYPE_CHECKING:
@@ -60,6 +61,8 @@ class Robot:
             (MuJoCo position actuators, ``kinteach.robot.mujoco_model``), so they stay put
             under gravity and contact; the controllers' Pinocchio model has them locked.
         sim_urdf: the URDF MuJoCo builds (``held`` joints moving), or None: ``urdf``.
+        tube: the tube controller's frames and gains (robot.toml [tube], else the fallback
+            rule; ``kinteach.robot.tube``).
     """
 
     name: str
@@ -81,6 +84,7 @@ class Robot:
     locked: Mapping[str, float] = field(default_factory=dict)  # joints fixed at these values
     held: Mapping[str, float] = field(default_factory=dict)  # of locked: servoed in MuJoCo
     sim_urdf: Urdf | None = None  # the URDF MuJoCo simulates (held joints moving), or urdf
+    tube: TubeDefaults = FALLBACK  # robot.toml [tube] (kinteach.robot.tube)
 
     @property
     def nq(self) -> int:
@@ -269,6 +273,8 @@ def load_robot(
                 f"{', '.join(urdf.links)}",
                 path=src,
             )
+    if cfg.tube is not FALLBACK:  # robot.toml's own [tube]: its frames must exist
+        check_tube_frames(cfg.tube, all_frames, urdf.links, cfg.path or urdf_path)
     J = [urdf.joints[n] for n in joints]
     q_min = np.array([j.lower for j in J])
     q_max = np.array([j.upper for j in J])
@@ -317,6 +323,7 @@ def load_robot(
         locked=locked,
         held=held,
         sim_urdf=sim_urdf,
+        tube=cfg.tube,
     )
 
 

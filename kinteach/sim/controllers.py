@@ -126,8 +126,7 @@ def tube_references(ctx: Any, refs: RunReferences, options: Mapping[str, Any]) -
     from kinteach.sim.multiframe import single_frame_references
 
     eps_t, eps_r = tube_epsilons(options)
-    robot_name = str(getattr(ctx.robot, "name", ""))
-    return replace(refs, multiframe=single_frame_references(ctx, refs, robot_name, eps_t, eps_r))
+    return replace(refs, multiframe=single_frame_references(ctx, refs, eps_t, eps_r))
 
 
 def build_controller(

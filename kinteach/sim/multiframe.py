@@ -429,12 +429,7 @@ def prepare_multiframe(
     from kinteach.control.reference import CartesianReference
     from kinteach.sim.driven import DrivenFrame
 
-    if controller == "tube":
-        from kinteach.control.tube_frames import DEFAULT_FRAMES
-
-        hold = DEFAULT_FRAMES.get(str(robot.name), {})
-    else:
-        hold = {}
+    hold = dict(robot.tube.frames) if controller == "tube" else {}  # robot.toml [tube]
     refs = multiframe_references(robot, model, prim, dt, hold=hold)
     with_pos = [tr for tr in refs.tracks if tr.positions is not None]
     grid = refs.joint.grid()
@@ -460,14 +455,13 @@ def prepare_multiframe(
 
 
 def single_frame_references(
-    ctx: Any, refs: Any, robot_name: str, eps_t: float, eps_r: float
+    ctx: Any, refs: Any, eps_t: float, eps_r: float
 ) -> MultiFrameReferences:
     """MultiFrameReferences for a plain ``x, y, z`` run: the frame's reference positions, the
-    robot's default tube frames held at their pose at ``q0``."""
+    robot's tube frames (robot.toml ``[tube]``) held at their pose at ``q0``."""
     import pinocchio as pin
 
     from kinteach.control.reference import JointReference
-    from kinteach.control.tube_frames import DEFAULT_FRAMES
 
     model, robot = ctx.model, ctx.robot
     q0 = np.asarray(refs.q0, dtype=float)
@@ -478,8 +472,8 @@ def single_frame_references(
     data = model.createData()
     pin.framesForwardKinematics(model, data, q0)
     tasks = [Task(refs.frame, refs.fid, P, np.tile(refs.R0, (idx.size, 1, 1)))]
-    for f, kind in DEFAULT_FRAMES.get(robot_name, {}).items():
-        if f == refs.frame or robot is None:
+    for f, kind in ({} if robot is None else robot.tube.frames).items():
+        if f == refs.frame:
             continue
         fid = int(robot.frame_id(model, f))
         M = data.oMf[fid]
