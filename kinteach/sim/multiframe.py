@@ -472,8 +472,8 @@ def single_frame_references(
     data = model.createData()
     pin.framesForwardKinematics(model, data, q0)
     tasks = [Task(refs.frame, refs.fid, P, np.tile(refs.R0, (idx.size, 1, 1)))]
-    for f, kind in ({} if robot is None else robot.tube.frames).items():
-        if f == refs.frame:
+    for f, kind in ({} if robot is None else robot.tube.frames).items():  # robot.toml [tube]
+        if f == refs.frame or robot is None:
             continue
         fid = int(robot.frame_id(model, f))
         M = data.oMf[fid]
