@@ -22,16 +22,32 @@ NO_WALL_M = 1e6  # logged translation radius of a frame without a wall (delta = 
 INSIDE_SLACK = 1e-9  # relative: a deviation equal to the radius counts as inside
 
 
+class _ComponentStats:
+    """Running count inside, largest deviation and smallest radius of one frame component."""
+
+    __slots__ = ("max_dev", "min_radius", "n_in")
+
+    def __init__(self) -> None:
+        self.n_in, self.max_dev, self.min_radius = 0, 0.0, math.inf
+
+    def add(self, dev: float, radius: float) -> bool:
+        """Count one sample (m or rad); True when it is inside its radius."""
+        ok = dev <= radius * (1.0 + INSIDE_SLACK)
+        self.n_in += ok
+        self.max_dev = max(self.max_dev, dev)
+        self.min_radius = min(self.min_radius, radius)
+        return ok
+
+
 class _FrameStats:
     """Running counts and extremes of one frame's samples."""
 
-    __slots__ = ("max_r", "max_t", "min_rad_r", "min_rad_t", "n", "n_in", "n_in_r", "n_in_t",
-                 "over")  # fmt: skip
+    __slots__ = ("n", "n_in", "over", "r", "t")
 
     def __init__(self) -> None:
-        self.n = self.n_in = self.n_in_t = self.n_in_r = 0
-        self.max_t = self.max_r = self.over = 0.0
-        self.min_rad_t = self.min_rad_r = math.inf
+        self.n = self.n_in = 0
+        self.over = 0.0  # largest deviation / radius
+        self.t, self.r = _ComponentStats(), _ComponentStats()
 
 
 class TubeStatistics:
@@ -49,24 +65,12 @@ class TubeStatistics:
         for fr, st, dv in zip(self.frames, self._stats, devs, strict=True):
             inside = True
             st.n += 1
-            if fr.gains_t is not None:
-                e, r = dv.e_t, dv.d_t
-                ok = e <= r * (1.0 + INSIDE_SLACK)
-                st.n_in_t += ok
-                inside &= ok
-                st.max_t = max(st.max_t, e)
-                st.min_rad_t = min(st.min_rad_t, r)
-                if r > 0.0:
-                    st.over = max(st.over, e / r)
-            if fr.gains_r is not None:
-                th, r = dv.theta, dv.d_r
-                ok = th <= r * (1.0 + INSIDE_SLACK)
-                st.n_in_r += ok
-                inside &= ok
-                st.max_r = max(st.max_r, th)
-                st.min_rad_r = min(st.min_rad_r, r)
-                if r > 0.0:
-                    st.over = max(st.over, th / r)
+            for has, comp, e, r in ((fr.gains_t is not None, st.t, dv.e_t, dv.d_t),
+                                    (fr.gains_r is not None, st.r, dv.theta, dv.d_r)):  # fmt: skip
+                if has:
+                    inside &= comp.add(e, r)
+                    if r > 0.0:
+                        st.over = max(st.over, e / r)
             st.n_in += inside
 
     def summary(self) -> dict[str, Any]:
@@ -81,15 +85,15 @@ class TubeStatistics:
             }
             if fr.gains_t is not None:
                 d.update(
-                    inside_share_t=round(st.n_in_t / n, 6),
-                    deviation_max_m=_num(st.max_t),
-                    radius_min_m=_num(st.min_rad_t),
+                    inside_share_t=round(st.t.n_in / n, 6),
+                    deviation_max_m=_num(st.t.max_dev),
+                    radius_min_m=_num(st.t.min_radius),
                 )
             if fr.gains_r is not None:
                 d.update(
-                    inside_share_r=round(st.n_in_r / n, 6),
-                    deviation_max_rad=_num(st.max_r),
-                    radius_min_rad=_num(st.min_rad_r),
+                    inside_share_r=round(st.r.n_in / n, 6),
+                    deviation_max_rad=_num(st.r.max_dev),
+                    radius_min_rad=_num(st.r.min_radius),
                 )
             out[fr.name] = d
         return {"tube": out}
