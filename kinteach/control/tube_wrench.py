@@ -135,12 +135,12 @@ class NumpyFrameErrors(_Jacobians):
             )
             for fr in frames
         ]  # fmt: skip
-        self._devs = [NO_DEVIATION] * len(frames)
+        self._dev_rows = [tuple(NO_DEVIATION)] * len(frames)  # FrameDeviation's fields per frame
 
     def errors(self, k: int) -> None:
         self.stack()
         data, w = self.data, self._wl
-        devs = self._devs
+        rows = self._dev_rows
         for i, fr in enumerate(self._hot):
             r, tv, Rv = fr.row, fr.t_view, fr.R_view
             if tv is None or Rv is None:  # bindings without member views: read the placement
@@ -163,11 +163,11 @@ class NumpyFrameErrors(_Jacobians):
                 d_r = fr.radius_r[k]
                 f, _g = tube_force(th, *fr.gains_r, d_r)
                 w[r + 3], w[r + 4], w[r + 5] = f * a[0], f * a[1], f * a[2]
-            devs[i] = FrameDeviation(e, d_t, dx, dy, dz, th, a[0], a[1], a[2], d_r)
+            rows[i] = (e, d_t, dx, dy, dz, th, a[0], a[1], a[2], d_r)  # named when read
         self.w[:] = w
 
     def deviations(self) -> list[FrameDeviation]:
-        return list(self._devs)
+        return [FrameDeviation(*row) for row in self._dev_rows]
 
 
 class KernelFrame(NamedTuple):
