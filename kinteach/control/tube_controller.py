@@ -54,7 +54,7 @@ views of ``data.oMf``. What a step costs: ``benchmarks/tube_loop.py`` and docs/d
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -81,8 +81,10 @@ from kinteach.control.tube_options import (
 from kinteach.control.tube_stats import INSIDE_SLACK, NO_WALL_M, TubeStatistics, telemetry
 from kinteach.control.tube_wrench import (
     FrameDeviation,
+    ResolvedFrame,
     TubeFrame,
     bind_frame_errors,
+    frames_on_grid,
     hessian_entries,
     hessian_index,
 )
@@ -98,6 +100,7 @@ __all__ = [
     "STILL_QDD",
     "TOP_KEYS",
     "FrameDeviation",
+    "ResolvedFrame",
     "TubeController",
     "TubeFrame",
     "TubeFrameSpec",
@@ -123,8 +126,8 @@ class TubeController:
     Args:
         ctx: the controller context (model, fresh data, robot, dt).
         joint_ref: ``JointReference`` q_d on the control grid.
-        frames: ``(spec, fid, radius_t (K+1,) | None, radius_r (K+1,) | None)`` per tube frame;
-            the radii already resolved (primitive, eps or override) in m / rad.
+        frames: a :class:`~kinteach.control.tube_wrench.ResolvedFrame` per tube frame (spec,
+            frame id, radii (K+1,) already resolved: primitive, eps or override, m / rad).
         position_joints: indices of the joints under joint PD (the neck); they must move no
             tube frame (their Jacobian columns are then zero, so ``s`` and ``K`` vanish there).
         zeta, omega_floor: damping ratio and modal-frequency floor [rad/s] of the damping.
@@ -139,7 +142,7 @@ class TubeController:
         self,
         ctx: ControllerContext,
         joint_ref: Any,
-        frames: list[tuple[TubeFrameSpec, int, np.ndarray | None, np.ndarray | None]],
+        frames: Sequence[ResolvedFrame],
         *,
         position_joints: tuple[int, ...] = (),
         zeta: float = DEFAULT_ZETA,
@@ -156,8 +159,8 @@ class TubeController:
         for what, v in (("zeta", zeta), ("omega_floor", omega_floor)):
             if not (math.isfinite(v) and v >= 0.0) or (what == "zeta" and v == 0.0):
                 raise InputError(f"tube controller {what} = {v!r} out of range")
-        for spec, *_ in frames:  # k0, kl, Fmax > 0 (InputError naming the field)
-            for gains in (spec.translation, spec.rotation):
+        for rf in frames:  # k0, kl, Fmax > 0 (InputError naming the field)
+            for gains in (rf.spec.translation, rf.spec.rotation):
                 if gains is not None:
                     TubeStiffness(*gains, 0.0)
         model = ctx.model
@@ -181,7 +184,7 @@ class TubeController:
             else (np.full(nv, 100.0), np.full(nv, 5.0))
         )
         self.Kp, self.Kd = Kp[self.pos_idx], Kd[self.pos_idx]
-        self.frames = _frames_on_grid(model, ctx.data, self.Pq, frames)
+        self.frames = frames_on_grid(model, ctx.data, self.Pq, frames)
         self.references = dict(references or {})
         # The feedback torque J^T w + D e_dot + Kp e in one product B^T x (step):
         # B = [J (6m, nv); D_full (nv, nv); diag(Kp_full)], x = [w; qd - qd_d; q - q_d].
@@ -329,42 +332,6 @@ class TubeController:
         return self._D
 
 
-def _frames_on_grid(
-    model: Any,
-    data: Any,
-    Pq: np.ndarray,
-    frames: list[tuple[TubeFrameSpec, int, np.ndarray | None, np.ndarray | None]],
-) -> list[TubeFrame]:
-    """The tube frames with their desired poses ``FK(q_d)`` on the grid (``Pq`` (K+1, nv)) and
-    views of ``data.oMf`` (the loop's data; they follow its ``updateFramePlacements``, since
-    Pinocchio's bindings return views of the SE3's members)."""
-    import pinocchio as pin
-
-    fk = model.createData()
-    n = Pq.shape[0]
-    P = [np.empty((n, 3)) for _ in frames]
-    R = [np.empty((n, 3, 3)) for _ in frames]
-    for k in range(n):
-        pin.framesForwardKinematics(model, fk, Pq[k])
-        for i, (_spec, fid, *_) in enumerate(frames):
-            P[i][k] = fk.oMf[fid].translation
-            R[i][k] = fk.oMf[fid].rotation
-    out = []
-    oMf = data.oMf
-    for i, (spec, fid, rt, rr) in enumerate(frames):
-        X = oMf[fid]
-        views = np.shares_memory(X.translation, oMf[fid].translation)
-        out.append(
-            TubeFrame(
-                spec.name, fid, 6 * i, spec.translation, spec.rotation, P[i], R[i],
-                None if rt is None else np.asarray(rt, float),
-                None if rr is None else np.asarray(rr, float),
-                X.translation if views else None, X.rotation if views else None,
-            )
-        )  # fmt: skip
-    return out
-
-
 def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> TubeController:
     """The ``tube`` plugin of ``kinteach.sim.controllers``: a :class:`TubeController` for a run.
 
@@ -416,11 +383,11 @@ def build(ctx: ControllerContext, refs: Any, options: Mapping[str, Any]) -> Tube
             if spec.rotation is None
             else radius_table(spec.delta_r, None if tr is None else tr.radius_r, eps_r, n)
         )
-        frames.append((spec, fid, rt, rr))
+        frames.append(ResolvedFrame(spec, fid, rt, rr))
     # joints that move no tube frame -> joint PD (the neck)
     moved = np.zeros(model.nv, dtype=bool)
-    for _spec, fid, *_ in frames:
-        j = int(model.frames[fid].parentJoint)
+    for rf in frames:
+        j = int(model.frames[rf.fid].parentJoint)
         for jj in model.supports[j].tolist():
             if jj > 0:
                 moved[model.joints[jj].idx_v] = True

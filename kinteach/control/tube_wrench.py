@@ -18,6 +18,7 @@ chooses numpy).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
@@ -25,6 +26,7 @@ import numpy as np
 
 from kinteach.control.orientation import error_angle_axis
 from kinteach.control.stiffness import Gains, rotation_hessian, translation_hessian, tube_force
+from kinteach.control.tube_options import TubeFrameSpec
 
 
 class FrameDeviation(NamedTuple):
@@ -75,6 +77,51 @@ class TubeFrame:
     radius_r: np.ndarray | None
     t_view: np.ndarray | None = None
     R_view: np.ndarray | None = None
+
+
+class ResolvedFrame(NamedTuple):
+    """A tube frame as a run resolves it (``tube_controller.build``)."""
+
+    spec: TubeFrameSpec  # name, gains, radius overrides
+    fid: int  # Pinocchio frame id
+    radius_t: np.ndarray | list[float] | None  # (K+1,) m: override, primitive or eps
+    radius_r: np.ndarray | list[float] | None  # (K+1,) rad
+
+
+def frames_on_grid(
+    model: Any,
+    data: Any,
+    Pq: np.ndarray,
+    frames: Sequence[ResolvedFrame],
+) -> list[TubeFrame]:
+    """The tube frames with their desired poses ``FK(q_d)`` on the grid (``Pq`` (K+1, nv)) and
+    views of ``data.oMf`` (the loop's data; they follow its ``updateFramePlacements``, since
+    Pinocchio's bindings return views of the SE3's members)."""
+    import pinocchio as pin
+
+    fk = model.createData()
+    n = Pq.shape[0]
+    P = [np.empty((n, 3)) for _ in frames]
+    R = [np.empty((n, 3, 3)) for _ in frames]
+    for k in range(n):
+        pin.framesForwardKinematics(model, fk, Pq[k])
+        for i, rf in enumerate(frames):
+            P[i][k] = fk.oMf[rf.fid].translation
+            R[i][k] = fk.oMf[rf.fid].rotation
+    out = []
+    oMf = data.oMf
+    for i, (spec, fid, rt, rr) in enumerate(frames):
+        X = oMf[fid]
+        views = np.shares_memory(X.translation, oMf[fid].translation)
+        out.append(
+            TubeFrame(
+                spec.name, fid, 6 * i, spec.translation, spec.rotation, P[i], R[i],
+                None if rt is None else np.asarray(rt, float),
+                None if rr is None else np.asarray(rr, float),
+                X.translation if views else None, X.rotation if views else None,
+            )
+        )  # fmt: skip
+    return out
 
 
 class FrameErrors(Protocol):
