@@ -848,6 +848,39 @@ static void angle_axis_c(const double E[9], double *theta, double a[3]) {
     a[0] = ax / n, a[1] = ay / n, a[2] = az / n;
 }
 
+/* angle and axis of E = R R_d^T from R (3, 3) and row k of R_d9 (K+1, 9)
+ * (orientation.error_angle_axis): below pi / 2 from the trace and skew part of E (E_ij = R_i .
+ * Rd_j), without forming E; else E is formed and angle_axis_c runs. */
+static void error_angle_axis_c(const view R, const view Rd, Py_ssize_t k, double *theta,
+                               double a[3]) {
+    const double r00 = V2(R, 0, 0), r01 = V2(R, 0, 1), r02 = V2(R, 0, 2);
+    const double r10 = V2(R, 1, 0), r11 = V2(R, 1, 1), r12 = V2(R, 1, 2);
+    const double r20 = V2(R, 2, 0), r21 = V2(R, 2, 1), r22 = V2(R, 2, 2);
+    const double a00 = V2(Rd, k, 0), a01 = V2(Rd, k, 1), a02 = V2(Rd, k, 2);
+    const double a10 = V2(Rd, k, 3), a11 = V2(Rd, k, 4), a12 = V2(Rd, k, 5);
+    const double a20 = V2(Rd, k, 6), a21 = V2(Rd, k, 7), a22 = V2(Rd, k, 8);
+    const double tr = r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 +
+                      r12 * a12 + r20 * a20 + r21 * a21 + r22 * a22;
+    const double vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22;
+    const double vy = r00 * a20 + r01 * a21 + r02 * a22 - r20 * a00 - r21 * a01 - r22 * a02;
+    const double vz = r10 * a00 + r11 * a01 + r12 * a02 - r00 * a10 - r01 * a11 - r02 * a12;
+    const double c = 0.5 * (tr - 1.0);
+    if (c > 0.0) {
+        const double s2 = sqrt(vx * vx + vy * vy + vz * vz);
+        *theta = atan2(0.5 * s2, c < 1.0 ? c : 1.0);
+        if (s2 > 0.0) a[0] = vx / s2, a[1] = vy / s2, a[2] = vz / s2;
+        else a[0] = a[1] = a[2] = 0.0;
+        return;
+    }
+    const double Rr[3][3] = {{r00, r01, r02}, {r10, r11, r12}, {r20, r21, r22}};
+    const double Ad[3][3] = {{a00, a01, a02}, {a10, a11, a12}, {a20, a21, a22}};
+    double E[9];
+    for (int x = 0; x < 3; x++)
+        for (int y = 0; y < 3; y++)
+            E[3 * x + y] = Rr[x][0] * Ad[y][0] + Rr[x][1] * Ad[y][1] + Rr[x][2] * Ad[y][2];
+    angle_axis_c(E, theta, a);
+}
+
 /* tube_errors(frames, k, w (6m,), state (m, 10)): each frame i is a tuple
  *   (p (3,), R (3, 3), P_d (K+1, 3), R_d9 (K+1, 9), rad_t (K+1,) | None, gains_t | None,
  *    rad_r (K+1,) | None, gains_r | None), gains = (k0, kl, Fmax);
@@ -932,34 +965,8 @@ static PyObject *py_tube_errors(PyObject *self, PyObject *const *args, Py_ssize_
             ok = 0;
         }
         if (ok && has_r && gains3(gr, g3) == 0) {
-            const view R = v[1], Rd = v[3];
-            const double r00 = V2(R, 0, 0), r01 = V2(R, 0, 1), r02 = V2(R, 0, 2);
-            const double r10 = V2(R, 1, 0), r11 = V2(R, 1, 1), r12 = V2(R, 1, 2);
-            const double r20 = V2(R, 2, 0), r21 = V2(R, 2, 1), r22 = V2(R, 2, 2);
-            const double a00 = V2(Rd, k, 0), a01 = V2(Rd, k, 1), a02 = V2(Rd, k, 2);
-            const double a10 = V2(Rd, k, 3), a11 = V2(Rd, k, 4), a12 = V2(Rd, k, 5);
-            const double a20 = V2(Rd, k, 6), a21 = V2(Rd, k, 7), a22 = V2(Rd, k, 8);
-            const double tr = r00 * a00 + r01 * a01 + r02 * a02 + r10 * a10 + r11 * a11 +
-                              r12 * a12 + r20 * a20 + r21 * a21 + r22 * a22;
-            const double vx = r20 * a10 + r21 * a11 + r22 * a12 - r10 * a20 - r11 * a21 - r12 * a22;
-            const double vy = r00 * a20 + r01 * a21 + r02 * a22 - r20 * a00 - r21 * a01 - r22 * a02;
-            const double vz = r10 * a00 + r11 * a01 + r12 * a02 - r00 * a10 - r01 * a11 - r02 * a12;
-            const double c = 0.5 * (tr - 1.0);
-            const double s2 = sqrt(vx * vx + vy * vy + vz * vz);
             double th, a[3];
-            if (c > 0.0) {
-                th = atan2(0.5 * s2, c < 1.0 ? c : 1.0);
-                if (s2 > 0.0) a[0] = vx / s2, a[1] = vy / s2, a[2] = vz / s2;
-                else a[0] = a[1] = a[2] = 0.0;
-            } else { /* E = R R_d^T: E_ij = R_i . Rd_j */
-                const double Rr[3][3] = {{r00, r01, r02}, {r10, r11, r12}, {r20, r21, r22}};
-                const double Ad[3][3] = {{a00, a01, a02}, {a10, a11, a12}, {a20, a21, a22}};
-                double E[9];
-                for (int x = 0; x < 3; x++)
-                    for (int y = 0; y < 3; y++)
-                        E[3 * x + y] = Rr[x][0] * Ad[y][0] + Rr[x][1] * Ad[y][1] + Rr[x][2] * Ad[y][2];
-                angle_axis_c(E, &th, a);
-            }
+            error_angle_axis_c(v[1], v[3], k, &th, a);
             const double d = V1(v[5], k);
             double f, g;
             tube_force_c(th, g3[0], g3[1], g3[2], d, &f, &g);
