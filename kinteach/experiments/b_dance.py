@@ -74,7 +74,15 @@ from typing import Any
 
 import numpy as np
 
-from kinteach.experiments.common import PAPER_NOTE, CpuClock, paper_settings, refine_step, shipped
+from kinteach.experiments.common import (
+    PAPER_NOTE,
+    CpuClock,
+    paper_settings,
+    refine_step,
+    shipped,
+    simulate_logged,
+    write_summary,
+)
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-dance"
@@ -241,12 +249,7 @@ def run_tube(
     out_dir: Path, name: str, primitive: Any, teach_script: Path | None, duration: float
 ) -> tuple[Path, dict]:
     """``kinteach run --robot justin19 --controller tube ... -o NAME.mcap --json > NAME.json``."""
-    import json
-
-    from kinteach.record import RunLogWriter
     from kinteach.sim.config import RunConfig
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
 
     config = RunConfig(
         robot=ROBOT,
@@ -255,16 +258,9 @@ def run_tube(
         teach_script=teach_script,
         duration=duration,
     )
-    setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(
-        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
-    ) as log:
-        result = simulate(setup, log)
-    summary = dict(result.summary)
-    (out_dir / f"{name}.json").write_text(
-        json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n"
-    )
+    summary = dict(simulate_logged(config, log_path).summary)
+    write_summary(out_dir / f"{name}.json", summary)
     return log_path, summary
 
 

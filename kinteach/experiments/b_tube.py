@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach.experiments.common import PAPER_NOTE, CpuClock
+from kinteach.experiments.common import PAPER_NOTE, CpuClock, simulate_logged
 from kinteach.experiments.report import Report, claim
 
 NAME = "b-tube"
@@ -135,20 +135,15 @@ def hold_primitive(out_dir: Path):
 
 def _run(out_dir: Path, name: str, prim_path: Path, duration: float, tube: str | None) -> dict:
     """One logged tube run; returns its summary and its ``/tube`` series per frame."""
-    from kinteach.record import RunLog, RunLogWriter
+    from kinteach.record import RunLog
     from kinteach.resources import data_dir
     from kinteach.sim.config import RunConfig
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
 
     config = RunConfig(ROBOT, str(prim_path), controller="tube", duration=duration,
                        teach_script=str(data_dir("teach") / TEACH),
                        controller_options=controller_options(tube))  # fmt: skip
-    setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(log_path, force=True, metadata=setup.metadata,
-                      urdf_text=setup.robot.urdf_text) as log:  # fmt: skip
-        result = simulate(setup, log)
+    result = simulate_logged(config, log_path)
     log = RunLog.open(log_path)
     series = {f: log.series("/tube", frame=f) for f in FRAMES}
     return {"summary": dict(result.summary), "series": series}

@@ -148,10 +148,7 @@ def run_logged(
 ) -> RunFiles:
     """``kinteach run ... --method METHOD -o NAME.mcap --demo-out NAME.csv --json > NAME.json``
     in ``out_dir`` (``method``: the reference's generation, seed 000's by default)."""
-    from kinteach.record import RunLogWriter
     from kinteach.sim.config import RunConfig
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
     from kinteach.sim.taught import write_taught_csv
 
     config = RunConfig(
@@ -165,17 +162,32 @@ def run_logged(
         controller_options=dict(controller_options or {}),
         method=method,
     )
-    setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(
-        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
-    ) as log:
-        result = simulate(setup, log)
+    result = simulate_logged(config, log_path)
     csv_path = out_dir / f"{name}.csv"
     write_taught_csv(result.taught, csv_path, force=True)
-    js = out_dir / f"{name}.json"
-    js.write_text(json.dumps(dict(result.summary), indent=1, sort_keys=True, default=str) + "\n")
+    js = write_summary(out_dir / f"{name}.json", result.summary)
     return RunFiles(name, result, log_path, csv_path, js)
+
+
+def simulate_logged(config: Any, log_path: Path) -> Any:
+    """``kinteach run ... -o LOG``: prepare ``config`` (a ``RunConfig``), simulate it with its
+    run log written to ``log_path`` (``open_run_log``); returns the ``RunResult``."""
+    from kinteach.record import open_run_log
+    from kinteach.sim.loop import simulate
+    from kinteach.sim.setup import prepare
+
+    setup = prepare(config)
+    with open_run_log(
+        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
+    ) as log:
+        return simulate(setup, log)
+
+
+def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
+    """``kinteach run --json > PATH``: a run's summary as indented, key-sorted JSON."""
+    path.write_text(json.dumps(dict(summary), indent=1, sort_keys=True, default=str) + "\n")
+    return path
 
 
 def refine_step(
