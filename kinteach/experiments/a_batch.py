@@ -26,7 +26,7 @@ from kinteach.experiments.common import (
     CpuClock,
     learn_pick,
 )
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "a-batch"
 TITLE = "pick-and-place learned in batch from 5 demonstrations, 7 states"
@@ -162,15 +162,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"not claimed: the duration method's mean leaves the demos' time-aligned envelope by "
         f"{d_exc * 1e3:.1f} mm (the 5 mm margin fails): its expected stays make the motion "
         f"{tr_d.t[-1]:.2f} s, longer than every demo (8.5-11.8 s), so on the demos' clock it lags",
-        f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        claims,
-        (fig,),
-        notes,
-        series={"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()},
-    )
+    series = {"state_times_s": tmu.tolist(), "goal": tr.mean[-1].tolist()}
+    return experiment_report(__name__, short, claims, (fig,), notes, cpu_s=clock.elapsed,
+                             series=series)  # fmt: skip

@@ -45,7 +45,7 @@ from kinteach.experiments.common import (
     shipped,
     ttc_available,
 )
-from kinteach.experiments.report import Claim, Report, claim
+from kinteach.experiments.report import Claim, Report, claim, experiment_report
 
 NAME = "a-controllers"
 TITLE = "EE tracking error through the same push: position, impedance, TTC"
@@ -212,14 +212,6 @@ def run(out_dir: Path, *, short: bool) -> Report:
     ]
     if not have_ttc:
         notes.append("the ttc controller (kinteach.control.ttc_controller) is not in this build")
-    notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        tuple(claims),
-        (fig,),
-        tuple(notes),
-        series={c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()},
-    )
+    series = {c: {"free_rms_m": v[0], "displacement_m": v[1]} for c, v in m.items()}
+    return experiment_report(__name__, short, claims, (fig,), notes, cpu_s=clock.elapsed,
+                             series=series)  # fmt: skip

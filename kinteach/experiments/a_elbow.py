@@ -58,7 +58,7 @@ from kinteach.experiments.common import (
     shipped,
     switching_note,
 )
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "a-elbow"
 TITLE = "elbow taught away from an obstacle in three iterations; null-space primitive"
@@ -360,15 +360,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         )
     except Exception as e:
         notes.append(f"snapshot skipped: {type(e).__name__}: {e}")
-    notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
+    return experiment_report(
+        __name__,
         short,
         claims,
-        tuple(figs),
-        tuple(notes),
+        figs,
+        notes,
+        cpu_s=clock.elapsed,
         series={
             "clearance_before_m": c0,
             "clearance_final_m": cN,

@@ -53,7 +53,7 @@ from kinteach.experiments.common import (
     run_logged,
     switching_note,
 )
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "a-goal"
 TITLE = "goal refined from p to p_bar in three taught runs (TTC, f_i/f_s = 5/15 N)"
@@ -295,16 +295,14 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"{c_final_res * 1e3:.0f} mm); without the window the motion before {T_TEACH_S:g} s "
         f"moves {_before(g0, g_win, T_TEACH_S) * 1e3:.1f} mm (executed "
         f"{c_run_changed * 1e3:.1f} mm)",
-        f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
+    return experiment_report(
+        __name__,
         short,
         claims,
         (fig,),
         notes,
+        cpu_s=clock.elapsed,
         series={
             "goal_residual_m": residuals,
             "final_residual_m": final_res,

@@ -61,7 +61,7 @@ from kinteach.experiments.common import (
     run_logged,
     selfmotion_direction,
 )
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "a-thresholds"
 TITLE = "generic forearm push under TTC with f_s = 5, 15, 30 N (f_i = 5 N), both eq. 6 readings"
@@ -278,14 +278,6 @@ def run(out_dir: Path, *, short: bool) -> Report:
             f"the push {x['displacement_per_n_m'] * 1e3:.2f} mm/N; interaction force max "
             f"{x['force_max_n']:.1f} N"
         )
-    notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        tuple(claims),
-        (fig,),
-        tuple(notes),
-        series={f"{fs:g}/{rd}": x for (fs, rd), x in out.items()},
-    )
+    series = {f"{fs:g}/{rd}": x for (fs, rd), x in out.items()}
+    return experiment_report(__name__, short, claims, (fig,), notes, cpu_s=clock.elapsed,
+                             series=series)  # fmt: skip

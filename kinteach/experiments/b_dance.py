@@ -83,7 +83,7 @@ from kinteach.experiments.common import (
     simulate_logged,
     write_summary,
 )
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "b-dance"
 TITLE = (
@@ -605,16 +605,15 @@ def run(out_dir: Path, *, short: bool) -> Report:
         snap_note,
         "mean r_hand tube radius over the span per revision r1..r5: "
         + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs, strict=True)),
-        f"cpu {clock.elapsed:.1f} s",
     )
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
+    cpu_s = clock.elapsed
+    return experiment_report(
+        __name__,
         short,
         claims,
-        tuple(figs),
+        figs,
         notes,
+        cpu_s=cpu_s,
         series={
             "hand_height_m": heights,
             "residual_m": residuals,
@@ -622,6 +621,6 @@ def run(out_dir: Path, *, short: bool) -> Report:
             "pull_m": pulls,
             "windows_s": [list(w) for w in windows],
             "frame_change": changes,
-            "cpu_s": clock.elapsed,
+            "cpu_s": cpu_s,
         },
     )

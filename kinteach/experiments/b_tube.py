@@ -51,7 +51,7 @@ from pathlib import Path
 import numpy as np
 
 from kinteach.experiments.common import PAPER_NOTE, CpuClock, simulate_logged
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "b-tube"
 TITLE = "refinement tube (radii from the learned variance) under a 55 N push at the right elbow"
@@ -246,8 +246,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
     ]
     series = {rname: {label: {"t": c[0].tolist(), "deviation": c[1].tolist()}
                       for label, c in cs.items()} for rname, cs in curves.items()}  # fmt: skip
-    return Report(NAME, TITLE, PAPER, short, claims, (fig,), tuple(notes),
-                  {"radius": {k: [float(np.nanmin(v[1])), float(np.nanmax(v[1]))]
-                              for k, v in radius.items()},
-                   "max_deviation": {f"{a}/{b}": v[0] for (a, b), v in stats.items()},
-                   "curves": series})  # fmt: skip
+    series = {"radius": {k: [float(np.nanmin(v[1])), float(np.nanmax(v[1]))]
+                         for k, v in radius.items()},
+              "max_deviation": {f"{a}/{b}": v[0] for (a, b), v in stats.items()},
+              "curves": series}  # fmt: skip
+    return experiment_report(__name__, short, claims, (fig,), notes, series=series)

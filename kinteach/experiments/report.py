@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -83,6 +84,25 @@ class Report:
     def passed(self) -> bool:
         """Every claim holds and every claim's control fails."""
         return all(c.discriminates for c in self.claims)
+
+
+def experiment_report(
+    module: str,
+    short: bool,
+    claims: Sequence[Claim],
+    figures: Sequence[str],
+    notes: Sequence[str],
+    *,
+    cpu_s: float | None = None,
+    series: dict | None = None,
+) -> Report:
+    """The ``Report`` of the experiment module named ``module`` (its ``NAME``, ``TITLE`` and
+    ``PAPER``; an experiment passes ``__name__``), ``notes`` closed by the line
+    ``cpu {cpu_s:.1f} s`` when ``cpu_s`` [s] is given."""
+    m = sys.modules[module]
+    tail = () if cpu_s is None else (f"cpu {cpu_s:.1f} s",)
+    return Report(m.NAME, m.TITLE, m.PAPER, short, tuple(claims), tuple(figures),
+                  (*notes, *tail), dict(series or {}))  # fmt: skip
 
 
 def claim(
