@@ -59,6 +59,7 @@ from kinteach.experiments.common import (
     switching_note,
 )
 from kinteach.experiments.report import Report, claim, experiment_report
+from kinteach.experiments.snapshots import snapshot_figure
 
 NAME = "a-elbow"
 TITLE = "elbow taught away from an obstacle in three iterations; null-space primitive"
@@ -345,13 +346,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "gain over the untaught run is the claim)",
     ]
     try:  # Fig. 5: the robot at 9 s before teaching, while taught, autonomous (kinteach.render)
-        from kinteach.render import render_snapshots
-        from kinteach.render.video import write_png
-
-        strips = [render_snapshots(log, [SNAPSHOT_S]) for log in (before.log, taught.log,
-                                                                   final.log)]  # fmt: skip
-        h = min(x.shape[0] for x in strips)
-        write_png(out_dir / "fig5_snapshots.png", np.hstack([x[:h] for x in strips]), force=True)
+        snapshot_figure((before.log, taught.log, final.log), [SNAPSHOT_S],
+                        out_dir / "fig5_snapshots.png", stack="columns")  # fmt: skip
         figs.append("fig5_snapshots.png")
         notes.append(
             f"fig5_snapshots.png: (a) before teaching, (b) taught run 1, (c) autonomous, "

@@ -68,7 +68,6 @@ nothing: the shipped dance is 9 s, seven runs cost ~7 x (IK + 9 s at the tube lo
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -83,7 +82,38 @@ from kinteach.experiments.common import (
     simulate_logged,
     write_summary,
 )
+from kinteach.experiments.dance_measures import (
+    WINDOW_MARGIN_S,
+    frame_changes,
+    hand_excess,
+    hand_radius,
+    mean_height,
+    span_shift,
+    windows_outside,
+)
+from kinteach.experiments.dance_teacher import (
+    EVAL_SPAN_S,
+    GUIDE_MAX_N,
+    GUIDE_STIFFNESS,
+    HAND,
+    HARD_MAX_N,
+    LEFT_OFFSET,
+    LEFT_STEP,
+    REFINED,
+    ROBOT,
+    TEACH_START_S,
+    TEACH_STOP_S,
+    TORSO_POINT,
+    TORSO_PUSH,
+    TORSO_PUSH_N,
+    TORSO_STEP,
+    dance_frames,
+    guide_script,
+    intended_height,
+    refined_dims,
+)
 from kinteach.experiments.report import Report, claim, experiment_report
+from kinteach.experiments.snapshots import snapshot_figure
 
 NAME = "b-dance"
 TITLE = (
@@ -92,39 +122,14 @@ TITLE = (
 )
 PAPER = "seed 001 VI, Figs. 5-6"
 
-ROBOT = "justin19"
 N_STATES = 10  # [Lee2011] VI: "ten states and one Gaussian model for each state"
 N_STEPS = 4  # [Lee2011] VI: "four kinesthetic demonstrations"
 ETA = 0.8  # forgetting factor (weight of each taught run); see the module docstring
-HAND = "r_hand"
-TAUGHT_ARM = ("r_hand", "r_elbow")  # the teacher moves the hand; the elbow of that arm follows
-UNTOUCHED = "l_hand"
-TEACH_START_S = 2.0  # s, the teacher takes the hand (the dancer's hand is up from 1.63 s)
-TEACH_STOP_S = 7.0  # s, and lets go (the dancer lowers it from 7.37 s)
-EVAL_SPAN_S = (2.5, 6.5)  # s: where the hand height is judged (inside the teacher's span)
-GUIDE_STIFFNESS = 3000.0  # N/m, a firm human hand (docs/design.md 3.4: 1000-3000 N/m)
-GUIDE_DAMPING = 100.0  # N s/m
-GUIDE_MAX_N = 60.0  # N: a hand that moves the robot's hand inside its tube (coaching area)
-HARD_MAX_N = 250.0  # N: the control teacher, who pulls ~0.1 m past the tube wall
 EXCESS_M = 0.03  # m: the teacher keeps the hand within 3 cm of its tube border
 ENLARGE_FACTOR = 1.2  # the first refinement widens the hand's tube in the span >= 1.2x
-GUIDE_RAMP_S = 0.3  # s
 RESIDUAL_M = 0.03  # m, the issue's target for the hand-height residual
-UNTOUCHED_M = 0.03  # m: the left hand may follow the torso, which yields inside its tube
-# (torso orientation Fmax = 3 N m, Table II; eps_r = 0.05 rad at ~0.5 m lever: ~2.5 cm)
-UNTOUCHED_TUBE_SHARE = 1.0  # untouched frames' change / their r1 tube radius: inside the tube
-WINDOW_MARGIN_S = 0.5  # s: "outside the correction windows" keeps this distance from them
 TUBE_TOL = 0.01  # tube radius (m or rad per dim) may fall this much outside the windows
 BLEND = "smooth"  # compact blend (the notes: why)
-REFINED = (HAND,)  # refine --dims in every step: the right hand, corrected in every run
-TORSO_STEP, LEFT_STEP = 2, 3  # the taught runs in which the teacher also turns the torso / ...
-# ... positions the left hand ([Lee2011] VI: "pulling the right hand down, rotating the torso,
-# and positioning the left hand away from its mobile base")
-TORSO_POINT = (0.0, 0.3, 0.0)  # m in torso_link_3 (its y is world y): the left shoulder's side
-TORSO_PUSH = (-1.0, 0.0, 0.0)  # world: push the left side back -> the torso turns about +z
-TORSO_STOP_S = 6.5  # s: the push's 2 Hz filtered step falls below f_i before TEACH_STOP_S
-TORSO_PUSH_N = 25.0  # N: 7.5 N m about the yaw axis, above the torso's Fmax = 3 N m (Table II)
-LEFT_OFFSET = (0.0, 0.08, 0.08)  # m: the left hand out and up, away from the base
 TORSO_MIN_RAD = 0.02  # rad: the refined torso turns at least this much over the span
 LEFT_SHARE = 0.25  # the refined left hand moves at least this share of the teacher's offset
 SNAPSHOT_CAMERA = {
@@ -136,113 +141,6 @@ SNAPSHOT_CAMERA = {
 SNAPSHOT_ROWS_S = (2.0, 5.0)  # s, Fig. 5's times: (a) r1 untaught, (b) taught run 1, (c) r5
 UNCHANGED_M = 0.02  # m or rad: frames outside --dims keep their motion within 2 cm (notes)
 TUBE_KEEP_TOL = 0.05  # m or rad: untouched dims' tube radii may fall this much (notes)
-HEAD_POINT = (0.02, 0.0, 0.1)  # m, the head marker's robot point (retarget mapping, head_link_2)
-
-
-def dance_frames() -> dict[str, str]:
-    """[Lee2011] VI's frame selection (``frames.JUSTIN_FRAMES``)."""
-    from kinteach.primitive.frames import JUSTIN_FRAMES
-
-    return dict(JUSTIN_FRAMES)
-
-
-def intended_height(obs_path: Path, markers_path: Path, duration: float) -> float:
-    """``z*`` of the module docstring [m]."""
-    import pinocchio as pin
-
-    from kinteach.demo.dance import raise_profile
-    from kinteach.demo.readers import read_demo
-    from kinteach.retarget.markers import read_markers
-    from kinteach.robot import load_robot
-
-    robot = load_robot(ROBOT)
-    demo = read_demo(obs_path, columns=robot.joint_names)
-    mk = read_markers(markers_path)
-    up = raise_profile(demo.t - demo.t[0], duration) > 0.999  # (T,)
-    model, data = robot.pinocchio()
-    fid = robot.frame_id(model, "head")
-    z = []
-    for q in demo.data[up]:
-        pin.framesForwardKinematics(model, data, q)
-        z.append(float(data.oMf[fid].act(np.asarray(HEAD_POINT))[2]))
-    dancer = mk.marker("r_hand")[:, 2] - mk.marker("head")[:, 2]  # (T,)
-    return float(np.mean(z) + np.mean(dancer[up]))
-
-
-def refined_dims(i: int) -> tuple[str, ...]:
-    """``refine --dims`` of step i: the frames the teacher corrected in taught run i."""
-    return (
-        REFINED + (("torso",) if i == TORSO_STEP else ()) + (("l_hand",) if i == LEFT_STEP else ())
-    )
-
-
-def guide_script(dz: float, i: int, max_force: float = GUIDE_MAX_N) -> str:
-    """The i-th teacher: a guide on the right hand toward its reference shifted down by dz; in
-    run :data:`TORSO_STEP` a push that turns the torso, in run :data:`LEFT_STEP` a guide that
-    moves the left hand by :data:`LEFT_OFFSET`."""
-    fmt = ", ".join
-    text = (
-        f'name = "b-dance teacher {i}: pull the right hand down by {dz * 100:.1f} cm"\n\n'
-        "[[guide]]\n"
-        f'frame = "{HAND}"\n'
-        f"start = {TEACH_START_S}             # s\n"
-        f"stop = {TEACH_STOP_S}              # s\n"
-        f"offset = [0.0, 0.0, {-dz!r}]   # m: down by what is still missing\n"
-        f"stiffness = {GUIDE_STIFFNESS}        # N/m\n"
-        f"damping = {GUIDE_DAMPING}            # N s/m\n"
-        f"max_force = {max_force}          # N\n"
-        f"ramp = {GUIDE_RAMP_S}                # s\n"
-    )
-    if i == TORSO_STEP:
-        text += (
-            "\n# the other hand turns the torso: the left side pushed back\n"
-            "[[force]]\n"
-            'frame = "torso"\n'
-            f"point = [{fmt(repr(v) for v in TORSO_POINT)}]   # m, in the frame\n"
-            f"start = {TEACH_START_S}\n"
-            f"stop = {TORSO_STOP_S}   # s: the filtered push has faded by the hand's stop\n"
-            f"direction = [{fmt(repr(v) for v in TORSO_PUSH)}]   # world\n"
-            f"magnitude = {TORSO_PUSH_N}   # N\n"
-            'profile = "step"\n'
-            "filter = { order = 2, cutoff_hz = 2.0 }\n"
-        )
-    if i == LEFT_STEP:
-        text += (
-            "\n# the other hand moves the left hand away from the mobile base\n"
-            "[[guide]]\n"
-            'frame = "l_hand"\n'
-            f"start = {TEACH_START_S}\n"
-            f"stop = {TEACH_STOP_S}\n"
-            f"offset = [{fmt(repr(v) for v in LEFT_OFFSET)}]   # m\n"
-            f"stiffness = {GUIDE_STIFFNESS}\n"
-            f"damping = {GUIDE_DAMPING}\n"
-            f"max_force = {max_force}\n"
-            f"ramp = {GUIDE_RAMP_S}\n"
-        )
-    return text
-
-
-def _columns(part: tuple[int, int, int] | None, frame: str, what: str) -> list[int]:
-    """The dim indices of ``frame``'s position or rotation triple (``split_frames``)."""
-    if part is None:
-        raise ValueError(f"the primitive has no {what} dims for frame {frame!r}")
-    return list(part)
-
-
-def span_shift(prim: Any, g0: Any, g1: Any, frame: str, comp: str, u: Any = None) -> float:
-    """Mean over ``EVAL_SPAN_S`` of the generated change g0 -> g1 of ``frame``'s position
-    (``comp = "t"``, m) or rotation vector (``"r"``, rad): its norm, or its component along the
-    unit vector ``u`` (3,)."""
-    from kinteach.primitive.frames import split_frames
-
-    pos, rot = split_frames(prim)[frame]
-    idx = _columns(pos, frame, "position") if comp == "t" else _columns(rot, frame, "rotation")
-    n = min(len(g0.t), len(g1.t))
-    span = (g0.t[:n] >= EVAL_SPAN_S[0]) & (g0.t[:n] <= EVAL_SPAN_S[1])
-    d = g1.mean[:n, idx][span] - g0.mean[:n, idx][span]  # (S, 3)
-    if u is None:
-        return float(np.mean(np.linalg.norm(d, axis=1)))
-    return float(np.mean(d @ (np.asarray(u, dtype=float) / np.linalg.norm(u))))
 
 
 def run_tube(
@@ -262,82 +160,6 @@ def run_tube(
     summary = dict(simulate_logged(config, log_path).summary)
     write_summary(out_dir / f"{name}.json", summary)
     return log_path, summary
-
-
-def _column(prim: Any, traj: Any, dim: str) -> np.ndarray:
-    return traj.mean[:, prim.dims.index(dim)]
-
-
-def hand_excess(log: Path) -> float:
-    """Largest excess [m] of the right hand's deviation over its tube radius in a run log."""
-    from kinteach.record import RunLog
-
-    s = RunLog.open(log).series("/tube", frame=HAND)
-    return float(np.nanmax(np.asarray(s["deviation_t"]) - np.asarray(s["radius_t"])))
-
-
-def hand_radius(prim: Any, traj: Any) -> float:
-    """Mean r_hand translation tube radius [m] over ``EVAL_SPAN_S`` (kinteach.sim.multiframe's
-    ``3 sqrt(trace var) + eps_t``)."""
-    from kinteach.primitive.frames import split_frames
-    from kinteach.sim.multiframe import DEFAULT_EPS_T
-
-    pos, _ = split_frames(prim)[HAND]
-    r = 3.0 * np.sqrt(traj.var[:, _columns(pos, HAND, "position")].sum(axis=1)) + DEFAULT_EPS_T
-    span = (traj.t >= EVAL_SPAN_S[0]) & (traj.t <= EVAL_SPAN_S[1])
-    return float(np.mean(r[span]))
-
-
-def mean_height(prim: Any, traj: Any) -> float:
-    """Mean generated right-hand z over ``EVAL_SPAN_S`` [m]."""
-    span = (traj.t >= EVAL_SPAN_S[0]) & (traj.t <= EVAL_SPAN_S[1])
-    return float(np.mean(_column(prim, traj, f"{HAND}.z")[span]))
-
-
-def _windows_outside(t: np.ndarray, windows: Sequence[tuple[float, float]]) -> np.ndarray:
-    """(T,) True where ``t`` keeps ``WINDOW_MARGIN_S`` from every correction window."""
-    out = np.ones(t.shape, dtype=bool)
-    for a, b in windows:
-        out &= (t < a - WINDOW_MARGIN_S) | (t > b + WINDOW_MARGIN_S)
-    return out
-
-
-def frame_changes(prim0: Any, g0: Any, prim1: Any, g1: Any) -> dict[str, float]:
-    """Per frame: max over time of the change of its generated position (m) or, for
-    orientation-only frames, its rotation vector (rad), between two primitives."""
-    from kinteach.primitive.frames import split_frames
-
-    n = min(len(g0.t), len(g1.t))
-    out = {}
-    for frame, (pos, rot) in split_frames(prim0).items():
-        idx = list(pos) if pos is not None else _columns(rot, frame, "rotation")
-        d = g1.mean[:n, idx] - g0.mean[:n, idx]
-        out[frame] = float(np.max(np.linalg.norm(d, axis=1)))
-    return out
-
-
-def tube_shares(prim0: Any, g0: Any, g1: Any, skip: Sequence[str]) -> dict[str, float]:
-    """Per frame not in ``skip``: max over time of its generated change r1 -> r5 divided by its
-    r1 tube radius (the scalar radius the tube controller uses, ``kinteach.sim.multiframe``:
-    ``3 sqrt(trace var) + eps``), and the largest decrease of that radius anywhere."""
-    from kinteach.primitive.frames import split_frames
-    from kinteach.sim.multiframe import DEFAULT_EPS_R, DEFAULT_EPS_T
-
-    n = min(len(g0.t), len(g1.t))
-    out = {}
-    for frame, (pos, rot) in split_frames(prim0).items():
-        if frame in skip:
-            continue
-        if pos is not None:
-            idx, eps = list(pos), DEFAULT_EPS_T
-        else:
-            idx, eps = _columns(rot, frame, "rotation"), DEFAULT_EPS_R
-        d = np.linalg.norm(g1.mean[:n, idx] - g0.mean[:n, idx], axis=1)  # (T,)
-        r0 = 3.0 * np.sqrt(g0.var[:n, idx].sum(axis=1)) + eps  # (T,)
-        r1 = 3.0 * np.sqrt(g1.var[:n, idx].sum(axis=1)) + eps
-        out[frame] = float(np.max(d / r0))
-        out[f"{frame}.radius_decrease"] = float(np.max(r0 - r1))
-    return out
 
 
 def run(out_dir: Path, *, short: bool) -> Report:
@@ -441,7 +263,7 @@ def run(out_dir: Path, *, short: bool) -> Report:
 
     def shrink_outside(g: Any) -> float:
         n = min(len(g0.t), len(g.t))
-        out = _windows_outside(g0.t[:n], windows)
+        out = windows_outside(g0.t[:n], windows)
         d = g0.tube[:n][out] - g.tube[:n][out]
         return float(d.max()) if d.size else 0.0
 
@@ -554,16 +376,9 @@ def run(out_dir: Path, *, short: bool) -> Report:
     figs = [fig]
     snap_note = ""
     try:  # Fig. 5: (a) r1 without a teacher, (b) taught run 1, (c) r5 (kinteach.render)
-        from kinteach.render import render_snapshots
-        from kinteach.render.camera import Camera
-        from kinteach.render.video import write_png
-
-        cam = Camera(**SNAPSHOT_CAMERA)  # one view for the three rows
-        rows = [render_snapshots(log, SNAPSHOT_ROWS_S, camera=cam)
-                for log in (untaught_log, out_dir / "teach1.mcap", final_log)]  # fmt: skip
-        w = min(x.shape[1] for x in rows)
-        write_png(out_dir / "fig5_snapshots.png", np.vstack([x[:, :w] for x in rows]),
-                  force=True)  # fmt: skip
+        snapshot_figure((untaught_log, out_dir / "teach1.mcap", final_log), SNAPSHOT_ROWS_S,
+                        out_dir / "fig5_snapshots.png", stack="rows",
+                        camera=SNAPSHOT_CAMERA)  # fmt: skip
         figs.append("fig5_snapshots.png")
         snap_note = (
             "fig5_snapshots.png, rows as Fig. 5: (a) dance.r1 without a teacher, (b) "
