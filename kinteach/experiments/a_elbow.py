@@ -356,18 +356,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         )
     except Exception as e:
         notes.append(f"snapshot skipped: {type(e).__name__}: {e}")
+    series = {
+        "clearance_before_m": c0,
+        "clearance_final_m": cN,
+        "ee_error_max_m": ee_errors,
+        "elbow_change_m": changes,
+        "switching": [[x.transitions, x.reversals] for x in sw],
+    }
     return experiment_report(
-        __name__,
-        short,
-        claims,
-        figs,
-        notes,
-        cpu_s=clock.elapsed,
-        series={
-            "clearance_before_m": c0,
-            "clearance_final_m": cN,
-            "ee_error_max_m": ee_errors,
-            "elbow_change_m": changes,
-            "switching": [[x.transitions, x.reversals] for x in sw],
-        },
+        __name__, short, claims, figs, notes, cpu_s=clock.elapsed, series=series
     )

@@ -296,16 +296,11 @@ def run(out_dir: Path, *, short: bool) -> Report:
         f"moves {_before(g0, g_win, T_TEACH_S) * 1e3:.1f} mm (executed "
         f"{c_run_changed * 1e3:.1f} mm)",
     )
+    series = {
+        "goal_residual_m": residuals,
+        "final_residual_m": final_res,
+        "switching": [[x.transitions, x.reversals] for x in sw],
+    }
     return experiment_report(
-        __name__,
-        short,
-        claims,
-        (fig,),
-        notes,
-        cpu_s=clock.elapsed,
-        series={
-            "goal_residual_m": residuals,
-            "final_residual_m": final_res,
-            "switching": [[x.transitions, x.reversals] for x in sw],
-        },
+        __name__, short, claims, (fig,), notes, cpu_s=clock.elapsed, series=series
     )

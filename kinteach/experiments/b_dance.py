@@ -422,20 +422,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         + ", ".join(f"{hand_radius(p, g) * 100:.1f} cm" for p, g in zip(prims, trajs, strict=True)),
     )
     cpu_s = clock.elapsed
-    return experiment_report(
-        __name__,
-        short,
-        claims,
-        figs,
-        notes,
-        cpu_s=cpu_s,
-        series={
-            "hand_height_m": heights,
-            "residual_m": residuals,
-            "intended_height_m": z_star,
-            "pull_m": pulls,
-            "windows_s": [list(w) for w in windows],
-            "frame_change": changes,
-            "cpu_s": cpu_s,
-        },
-    )
+    series = {
+        "hand_height_m": heights,
+        "residual_m": residuals,
+        "intended_height_m": z_star,
+        "pull_m": pulls,
+        "windows_s": [list(w) for w in windows],
+        "frame_change": changes,
+        "cpu_s": cpu_s,
+    }
+    return experiment_report(__name__, short, claims, figs, notes, cpu_s=cpu_s, series=series)
