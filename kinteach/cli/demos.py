@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from kinteach.cli.options import folder_output_option
 from kinteach.errors import InputError
 
 
@@ -38,14 +39,7 @@ def demos() -> None:
 @click.option("--start", callback=_point, help="Start X,Y,Z [m] (pick: -0.25,-0.45,0.15).")
 @click.option("--goal", callback=_point, help="Goal X,Y,Z [m] (pick: -0.6,0.14,0.027).")
 @click.option("--rate", type=float, default=100.0, show_default=True, help="Sample rate [Hz].")
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False),
-    help="Folder for demo_00.csv, demo_01.csv, ... (created if missing).",
-)
+@folder_output_option("Folder for demo_00.csv, demo_01.csv, ... (created if missing).")
 @click.option("--force", is_flag=True, help="Overwrite existing demo files.")
 def synth(kind, count, seed, start, goal, rate, out_dir, force) -> None:
     """Write COUNT synthetic human demonstrations of a point-to-point motion.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, json_option, say
+from kinteach.cli.options import emit_json, folder_output_option, json_option, say
 
 
 @click.group()
@@ -40,14 +40,7 @@ def list_cmd(as_json):
 
 @experiment.command("run")
 @click.argument("name")
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False),
-    help="Folder for the report (report.md, report.json) and figures.",
-)
+@folder_output_option("Folder for the report (report.md, report.json) and figures.")
 @click.option("--short", is_flag=True, help="The shortened setting CI runs (same claims).")
 @click.option("--force", is_flag=True, help="Write into an existing, non-empty folder.")
 @json_option

@@ -4,19 +4,13 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import force_option, output_option, say
+from kinteach.cli.options import force_option, method_option, output_option, say
 
 
 @click.command()
 @click.argument("primitive", type=click.Path(dir_okay=False))
 @output_option("CSV to write: t, the dims, var_<dim>, tube_<dim> ('-' for stdout).")
-@click.option(
-    "--method",
-    type=click.Choice(["continuous", "duration"]),
-    default="continuous",
-    show_default=True,
-    help="continuous: seed 001 IV-B; duration: seed 000 III-A.",
-)
+@method_option("continuous: seed 001 IV-B; duration: seed 000 III-A.")
 @click.option(
     "--dt", type=float, default=None, help="Sample period in s (default: the primitive's)."
 )

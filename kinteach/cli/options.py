@@ -30,6 +30,29 @@ def output_option(help_text: str, required: bool = True):
     )
 
 
+def folder_output_option(help_text: str, dest: str = "out_dir"):
+    """``-o/--output FOLDER`` (required), passed as ``dest``."""
+    return click.option(
+        "-o", "--output", dest, required=True, type=click.Path(file_okay=False), help=help_text
+    )
+
+
+def file_option(*decls: str, help_text: str):
+    """An optional input or output file flag (``None`` when not given)."""
+    return click.option(*decls, type=click.Path(dir_okay=False), default=None, help=help_text)
+
+
+def method_option(help_text: str):
+    """``--method continuous|duration``: how a primitive's trajectory is generated."""
+    return click.option(
+        "--method",
+        type=click.Choice(["continuous", "duration"]),
+        default="continuous",
+        show_default=True,
+        help=help_text,
+    )
+
+
 def say(message: str) -> None:
     """A human line on stderr."""
     click.echo(message, err=True)

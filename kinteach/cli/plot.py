@@ -4,19 +4,12 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import force_option, say
+from kinteach.cli.options import force_option, method_option, output_option, say
 
 
 @click.command()
 @click.argument("inputs", nargs=-1, type=click.Path(dir_okay=False))
-@click.option(
-    "-o",
-    "--output",
-    "output",
-    required=True,
-    type=click.Path(dir_okay=False, allow_dash=True),
-    help="PNG to write ('-' for stdout).",
-)
+@output_option("PNG to write ('-' for stdout).")
 @click.option(
     "--demos",
     "demos",
@@ -24,12 +17,8 @@ from kinteach.cli.options import force_option, say
     type=click.Path(dir_okay=False),
     help="A demonstration to draw with the primitives (.csv, .npz or a run log .mcap); repeat.",
 )
-@click.option(
-    "--method",
-    type=click.Choice(["continuous", "duration"]),
-    default="continuous",
-    show_default=True,
-    help="How the drawn mean and tube are generated (seed 001 IV-B / seed 000 III-A).",
+@method_option(
+    "How the drawn mean and tube are generated (seed 001 IV-B / seed 000 III-A).",
 )
 @force_option
 def plot(inputs, output, demos, method, force) -> None:

@@ -8,7 +8,14 @@ from __future__ import annotations
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    file_option,
+    force_option,
+    json_option,
+    output_option,
+    say,
+)
 
 DEFAULT = "markers"
 
@@ -43,12 +50,10 @@ def retarget() -> None:
 @click.option(
     "--robot", "robot_spec", default="justin19", show_default=True, help="Robot name or URDF path."
 )
-@click.option(
+@file_option(
     "--mapping",
     "mapping_path",
-    default=None,
-    type=click.Path(dir_okay=False),
-    help="Marker mapping TOML (default: the robot's shipped mapping).",
+    help_text="Marker mapping TOML (default: the robot's shipped mapping).",
 )
 @output_option("Demonstration to write: .csv (columns) or .mcap (kinteach run log).")
 @force_option

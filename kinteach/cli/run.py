@@ -7,29 +7,27 @@ import sys
 
 import click
 
-from kinteach.cli.options import emit_json, force_option, json_option, output_option, say
+from kinteach.cli.options import (
+    emit_json,
+    file_option,
+    force_option,
+    json_option,
+    method_option,
+    output_option,
+    say,
+)
 from kinteach.errors import InputError
 
 
-def _frames(pairs: tuple[str, ...]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for p in pairs:
-        name, sep, link = p.partition("=")
-        if not sep or not name or not link:
-            raise InputError(f"--frame expects NAME=LINK (e.g. ee=tool0), got {p!r}")
-        out[name] = link
-    return out
-
-
-def _package_dirs(pairs: tuple[str, ...]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for p in pairs:
-        name, sep, folder = p.partition("=")
-        if not sep or not name or not folder:
-            raise InputError(
-                f"--package-dir expects NAME=DIR (e.g. my_robot=./src/my_robot), got {p!r}"
-            )
-        out[name] = folder
+def _pairs(values: tuple[str, ...], flag: str, form: str, example: str) -> list[tuple[str, str]]:
+    """A repeatable ``NAME=VALUE`` flag's values as ``[(name, value)]``; InputError naming
+    ``form`` (``"NAME=LINK"``) and an ``example`` for a value that is not one."""
+    out = []
+    for p in values:
+        name, sep, value = p.partition("=")
+        if not sep or not name or not value:
+            raise InputError(f"{flag} expects {form} (e.g. {example}), got {p!r}")
+        out.append((name, value))
     return out
 
 
@@ -42,13 +40,7 @@ def _demo_outputs(demo_out, ns_out, pairs, nullspace, output) -> list[tuple[str 
         if nullspace is None:
             raise InputError("--nullspace-demo-out needs --nullspace", path=ns_out)
         outs.append(("<nullspace>", ns_out))
-    for p in pairs:
-        frame, sep, path = p.partition("=")
-        if not sep or not frame or not path:
-            raise InputError(
-                f"--frame-demo-out expects FRAME=FILE (e.g. elbow=elbow.csv), got {p!r}"
-            )
-        outs.append((frame, path))
+    outs += _pairs(pairs, "--frame-demo-out", "FRAME=FILE", "elbow=elbow.csv")
     seen = {os.path.abspath(output)} if output != "-" else set()
     for frame, path in outs:
         if path == "-" or os.path.abspath(path) in seen:
@@ -106,11 +98,9 @@ def _one_line(result, output: str) -> str:
     type=click.Path(dir_okay=False),
     help="Primitive JSON driving its frame (dims x, y, z in m).",
 )
-@click.option(
+@file_option(
     "--nullspace",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="A second primitive for another frame (e.g. the elbow), below the EE task.",
+    help_text="A second primitive for another frame (e.g. the elbow), below the EE task.",
 )
 @click.option(
     "--controller",
@@ -118,17 +108,9 @@ def _one_line(result, output: str) -> str:
     type=click.Choice(["ttc", "tube", "impedance", "position"]),
     help="Controller: TTC, refinement tube, Cartesian impedance, joint position.",
 )
-@click.option(
-    "--teach-script",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Teach script TOML (scripted forces and guiding hands).",
-)
-@click.option(
-    "--scene",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Scene TOML with [[obstacle]] entries; clearances go into the summary.",
+@file_option("--teach-script", help_text="Teach script TOML (scripted forces and guiding hands).")
+@file_option(
+    "--scene", help_text="Scene TOML with [[obstacle]] entries; clearances go into the summary."
 )
 @click.option(
     "--duration",
@@ -137,11 +119,9 @@ def _one_line(result, output: str) -> str:
     help="Sim time in s. Default: the primitive's generated duration + 1.0 s settling.",
 )
 @output_option("Run log (MCAP) to write; '-' streams it to stdout (then --json is refused).")
-@click.option(
+@file_option(
     "--demo-out",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Also write the taught motion (t, x, y, z, interaction) as CSV at the log rate "
+    help_text="Also write the taught motion (t, x, y, z, interaction) as CSV at the log rate "
     "(only when the run completes).",
 )
 @click.option(
@@ -166,11 +146,9 @@ def _one_line(result, output: str) -> str:
     show_default=True,
     help="Rate of the logged topics in Hz.",
 )
-@click.option(
+@file_option(
     "--controller-config",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="TOML of controller options (TTC: f_i, f_s, admittance, ttc_order, ttc_settling, "
+    help_text="TOML of controller options (TTC: f_i, f_s, admittance, ttc_order, ttc_settling, "
     "hysteresis, force_filter, dwell, release, latch, position_gain, orientation_gain, "
     "interaction, wait_for_touch, goal_position; tube: zeta, omega_floor, damping_every, eps_t, "
     "eps_r, "
@@ -214,19 +192,13 @@ def _one_line(result, output: str) -> str:
     help="TTC: set the grasp (start) and/or release (goal) position by touch: the robot waits, "
     "compliant, until the teacher has moved the end effector there and let go.",
 )
-@click.option(
-    "--method",
-    type=click.Choice(["continuous", "duration"]),
-    default="continuous",
-    show_default=True,
-    help="Generation of the reference, as `kinteach generate --method`: continuous ([Lee2011] "
+@method_option(
+    "Generation of the reference, as `kinteach generate --method`: continuous ([Lee2011] "
     "IV-B) or duration ([Saveriano2015] III-A; single-frame primitives).",
 )
-@click.option(
+@file_option(
     "--nullspace-demo-out",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Also write the null-space frame's motion (t, x, y, z, interaction) as CSV (needs "
+    help_text="Also write the null-space frame's motion (t, x, y, z, interaction) as CSV (needs "
     "--nullspace and -o FILE).",
 )
 @click.option(
@@ -326,8 +298,10 @@ def run(
             robot=robot,
             primitive=primitive,
             controller=controller,
-            frames=_frames(frame_pairs),
-            package_dirs=_package_dirs(package_dir_pairs),
+            frames=dict(_pairs(frame_pairs, "--frame", "NAME=LINK", "ee=tool0")),
+            package_dirs=dict(
+                _pairs(package_dir_pairs, "--package-dir", "NAME=DIR", "my_robot=./src/my_robot")
+            ),  # fmt: skip
             nullspace=nullspace,
             teach_script=teach_script,
             scene=scene,

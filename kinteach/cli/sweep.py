@@ -8,13 +8,12 @@ from typing import Any
 
 import click
 
-from kinteach.cli.options import emit_json, json_option, say
+from kinteach.cli.options import emit_json, folder_output_option, json_option, say
 
 
 @click.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "output", required=True, type=click.Path(file_okay=False),
-              help="Folder of the sweep's results (created; a rerun resumes it).")  # fmt: skip
+@folder_output_option("Folder of the sweep's results (created; a rerun resumes it).", "output")
 @click.option("--jobs", type=click.IntRange(min=1), default=None,
               help="Local worker processes (default: the CPU count).")  # fmt: skip
 @click.option("--scheduler", metavar="tcp://HOST:PORT", default=None,

@@ -209,10 +209,16 @@ def _array(doc: Mapping[str, Any], key: str, ndim: int, source: str) -> np.ndarr
     return a
 
 
+def _object(value: Any, what: str, source: str) -> dict:
+    """``value`` if it is a JSON object, else an InputError naming ``what`` and ``source``."""
+    if not isinstance(value, dict):
+        raise InputError(f"{what} must be a JSON object", path=source)
+    return value
+
+
 def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
     """Validate a parsed JSON document and build the Primitive (InputError names ``source``)."""
-    if not isinstance(doc, dict):
-        raise InputError("top level must be a JSON object", path=source)
+    doc = _object(doc, "top level", source)
     _check_version(doc, source)
     for key in ("revision", "dims", "model", "content_sha256"):
         if key not in doc:
@@ -232,15 +238,11 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
     parent = doc.get("parent_sha256")
     if parent is not None and not isinstance(parent, str):
         raise InputError("parent_sha256 must be a string or null", path=source)
-    m = doc["model"]
-    if not isinstance(m, dict):
-        raise InputError("model must be a JSON object", path=source)
+    m = _object(doc["model"], "model", source)
     pi = _array(m, "initial", 1, source)
     A = _array(m, "transition", 2, source)
     if "mixture" in m:
-        mix = m["mixture"]
-        if not isinstance(mix, dict):
-            raise InputError("model.mixture must be a JSON object", path=source)
+        mix = _object(m["mixture"], "model.mixture", source)
         c = _array(mix, "weights", 2, source)
         mu = _array(mix, "means", 3, source)
         Sigma = _array(mix, "covariances", 4, source)
@@ -262,9 +264,7 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
         )
     phase_mu = phase_S = None
     if "phase" in m:
-        ph = m["phase"]
-        if not isinstance(ph, dict):
-            raise InputError("model.phase must be a JSON object", path=source)
+        ph = _object(m["phase"], "model.phase", source)
         phase_mu = _array(ph, "means", 3, source)
         phase_S = _array(ph, "covariances", 4, source)
     try:
@@ -287,8 +287,7 @@ def primitive_from_doc(doc: Any, *, source: str = "<memory>") -> Primitive:
     for key in ("name", "frame"):
         if key in doc and not isinstance(doc[key], str):
             raise InputError(f"{key} must be a string, got {type(doc[key]).__name__}", path=source)
-    if not isinstance(doc.get("provenance") or {}, dict):
-        raise InputError("provenance must be a JSON object", path=source)
+    _object(doc.get("provenance") or {}, "provenance", source)
     try:
         return Primitive(
             model=hmm,
