@@ -79,7 +79,6 @@ from kinteach.experiments.common import (
     paper_settings,
     refine_step,
     shipped,
-    simulate_logged,
     write_summary,
 )
 from kinteach.experiments.dance_measures import (
@@ -147,17 +146,12 @@ def run_tube(
     out_dir: Path, name: str, primitive: Any, teach_script: Path | None, duration: float
 ) -> tuple[Path, dict]:
     """``kinteach run --robot justin19 --controller tube ... -o NAME.mcap --json > NAME.json``."""
-    from kinteach.sim.config import RunConfig
+    from kinteach.api import simulate_run
 
-    config = RunConfig(
-        robot=ROBOT,
-        primitive=primitive,
-        controller="tube",
-        teach_script=teach_script,
-        duration=duration,
-    )
     log_path = out_dir / f"{name}.mcap"
-    summary = dict(simulate_logged(config, log_path).summary)
+    result = simulate_run(ROBOT, primitive, controller="tube", duration=duration,
+                          teach_script=teach_script, log=log_path)  # fmt: skip
+    summary = dict(result.summary)
     write_summary(out_dir / f"{name}.json", summary)
     return log_path, summary
 

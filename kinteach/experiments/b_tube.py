@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kinteach.experiments.common import PAPER_NOTE, CpuClock, simulate_logged
+from kinteach.experiments.common import PAPER_NOTE, CpuClock
 from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "b-tube"
@@ -135,15 +135,14 @@ def hold_primitive(out_dir: Path):
 
 def _run(out_dir: Path, name: str, prim_path: Path, duration: float, tube: str | None) -> dict:
     """One logged tube run; returns its summary and its ``/tube`` series per frame."""
+    from kinteach.api import simulate_run
     from kinteach.record import RunLog
     from kinteach.resources import data_dir
-    from kinteach.sim.config import RunConfig
 
-    config = RunConfig(ROBOT, str(prim_path), controller="tube", duration=duration,
-                       teach_script=str(data_dir("teach") / TEACH),
-                       controller_options=controller_options(tube))  # fmt: skip
     log_path = out_dir / f"{name}.mcap"
-    result = simulate_logged(config, log_path)
+    result = simulate_run(ROBOT, str(prim_path), controller="tube", duration=duration,
+                          teach_script=str(data_dir("teach") / TEACH), log=log_path,
+                          controller_options=controller_options(tube))  # fmt: skip
     log = RunLog.open(log_path)
     series = {f: log.series("/tube", frame=f) for f in FRAMES}
     return {"summary": dict(result.summary), "series": series}

@@ -148,40 +148,18 @@ def run_logged(
 ) -> RunFiles:
     """``kinteach run ... --method METHOD -o NAME.mcap --demo-out NAME.csv --json > NAME.json``
     in ``out_dir`` (``method``: the reference's generation, seed 000's by default)."""
-    from kinteach.sim.config import RunConfig
+    from kinteach.api import simulate_run
     from kinteach.sim.taught import write_taught_csv
 
-    config = RunConfig(
-        robot=ROBOT,
-        primitive=primitive,
-        controller=controller,
-        nullspace=nullspace,
-        teach_script=teach_script,
-        scene=scene,
-        duration=duration,
-        controller_options=dict(controller_options or {}),
-        method=method,
-    )
     log_path = out_dir / f"{name}.mcap"
-    result = simulate_logged(config, log_path)
+    result = simulate_run(ROBOT, primitive, controller=controller, duration=duration,
+                          teach_script=teach_script, log=log_path,
+                          controller_options=controller_options, nullspace=nullspace,
+                          scene=scene, method=method)  # fmt: skip
     csv_path = out_dir / f"{name}.csv"
     write_taught_csv(result.taught, csv_path, force=True)
     js = write_summary(out_dir / f"{name}.json", result.summary)
     return RunFiles(name, result, log_path, csv_path, js)
-
-
-def simulate_logged(config: Any, log_path: Path) -> Any:
-    """``kinteach run ... -o LOG``: prepare ``config`` (a ``RunConfig``), simulate it with its
-    run log written to ``log_path`` (``open_run_log``); returns the ``RunResult``."""
-    from kinteach.record import open_run_log
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
-
-    setup = prepare(config)
-    with open_run_log(
-        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
-    ) as log:
-        return simulate(setup, log)
 
 
 def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
