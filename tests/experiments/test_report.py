@@ -58,3 +58,18 @@ def test_runs_generation_in_json_and_markdown(tmp_path) -> None:
     _, js = write_report(r, tmp_path)
     assert json.loads(js.read_text())["runs"] == runs
     assert "| teach1 | duration | ee: raw |" in report_markdown(r)
+
+
+def test_experiment_report_reads_the_module_header_and_closes_notes_with_cpu() -> None:
+    """``experiment_report(__name__, ...)`` takes NAME, TITLE and PAPER of the named module and
+    ends the notes with the CPU line only when a CPU time is given."""
+    from kinteach.experiments import b_tube
+    from kinteach.experiments.report import experiment_report
+
+    c = claim("a", "s", "p", 0.001, "m", below=0.01, control=("off", 0.2))
+    r = experiment_report(b_tube.__name__, True, [c], ["f.png"], ["n1"], cpu_s=12.34,
+                          series={"k": 1})  # fmt: skip
+    assert (r.experiment, r.title, r.paper) == (b_tube.NAME, b_tube.TITLE, b_tube.PAPER)
+    assert r.claims == (c,) and r.figures == ("f.png",) and r.series == {"k": 1}
+    assert r.notes == ("n1", "cpu 12.3 s")
+    assert experiment_report(b_tube.__name__, False, [c], [], ["n1"]).notes == ("n1",)
