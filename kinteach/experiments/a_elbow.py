@@ -58,7 +58,8 @@ from kinteach.experiments.common import (
     shipped,
     switching_note,
 )
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
+from kinteach.experiments.snapshots import snapshot_figure
 
 NAME = "a-elbow"
 TITLE = "elbow taught away from an obstacle in three iterations; null-space primitive"
@@ -345,13 +346,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
         "gain over the untaught run is the claim)",
     ]
     try:  # Fig. 5: the robot at 9 s before teaching, while taught, autonomous (kinteach.render)
-        from kinteach.render import render_snapshots
-        from kinteach.render.video import write_png
-
-        strips = [render_snapshots(log, [SNAPSHOT_S]) for log in (before.log, taught.log,
-                                                                   final.log)]  # fmt: skip
-        h = min(x.shape[0] for x in strips)
-        write_png(out_dir / "fig5_snapshots.png", np.hstack([x[:h] for x in strips]), force=True)
+        snapshot_figure((before.log, taught.log, final.log), [SNAPSHOT_S],
+                        out_dir / "fig5_snapshots.png", stack="columns")  # fmt: skip
         figs.append("fig5_snapshots.png")
         notes.append(
             f"fig5_snapshots.png: (a) before teaching, (b) taught run 1, (c) autonomous, "
@@ -360,20 +356,13 @@ def run(out_dir: Path, *, short: bool) -> Report:
         )
     except Exception as e:
         notes.append(f"snapshot skipped: {type(e).__name__}: {e}")
-    notes.append(f"cpu {clock.elapsed:.1f} s")
-    return Report(
-        NAME,
-        TITLE,
-        PAPER,
-        short,
-        claims,
-        tuple(figs),
-        tuple(notes),
-        series={
-            "clearance_before_m": c0,
-            "clearance_final_m": cN,
-            "ee_error_max_m": ee_errors,
-            "elbow_change_m": changes,
-            "switching": [[x.transitions, x.reversals] for x in sw],
-        },
+    series = {
+        "clearance_before_m": c0,
+        "clearance_final_m": cN,
+        "ee_error_max_m": ee_errors,
+        "elbow_change_m": changes,
+        "switching": [[x.transitions, x.reversals] for x in sw],
+    }
+    return experiment_report(
+        __name__, short, claims, figs, notes, cpu_s=clock.elapsed, series=series
     )

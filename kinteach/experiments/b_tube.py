@@ -51,7 +51,7 @@ from pathlib import Path
 import numpy as np
 
 from kinteach.experiments.common import PAPER_NOTE, CpuClock
-from kinteach.experiments.report import Report, claim
+from kinteach.experiments.report import Report, claim, experiment_report
 
 NAME = "b-tube"
 TITLE = "refinement tube (radii from the learned variance) under a 55 N push at the right elbow"
@@ -135,20 +135,14 @@ def hold_primitive(out_dir: Path):
 
 def _run(out_dir: Path, name: str, prim_path: Path, duration: float, tube: str | None) -> dict:
     """One logged tube run; returns its summary and its ``/tube`` series per frame."""
-    from kinteach.record import RunLog, RunLogWriter
+    from kinteach.api import simulate_run
+    from kinteach.record import RunLog
     from kinteach.resources import data_dir
-    from kinteach.sim.config import RunConfig
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
 
-    config = RunConfig(ROBOT, str(prim_path), controller="tube", duration=duration,
-                       teach_script=str(data_dir("teach") / TEACH),
-                       controller_options=controller_options(tube))  # fmt: skip
-    setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(log_path, force=True, metadata=setup.metadata,
-                      urdf_text=setup.robot.urdf_text) as log:  # fmt: skip
-        result = simulate(setup, log)
+    result = simulate_run(ROBOT, str(prim_path), controller="tube", duration=duration,
+                          teach_script=str(data_dir("teach") / TEACH), log=log_path,
+                          controller_options=controller_options(tube))  # fmt: skip
     log = RunLog.open(log_path)
     series = {f: log.series("/tube", frame=f) for f in FRAMES}
     return {"summary": dict(result.summary), "series": series}
@@ -251,8 +245,8 @@ def run(out_dir: Path, *, short: bool) -> Report:
     ]
     series = {rname: {label: {"t": c[0].tolist(), "deviation": c[1].tolist()}
                       for label, c in cs.items()} for rname, cs in curves.items()}  # fmt: skip
-    return Report(NAME, TITLE, PAPER, short, claims, (fig,), tuple(notes),
-                  {"radius": {k: [float(np.nanmin(v[1])), float(np.nanmax(v[1]))]
-                              for k, v in radius.items()},
-                   "max_deviation": {f"{a}/{b}": v[0] for (a, b), v in stats.items()},
-                   "curves": series})  # fmt: skip
+    series = {"radius": {k: [float(np.nanmin(v[1])), float(np.nanmax(v[1]))]
+                         for k, v in radius.items()},
+              "max_deviation": {f"{a}/{b}": v[0] for (a, b), v in stats.items()},
+              "curves": series}  # fmt: skip
+    return experiment_report(__name__, short, claims, (fig,), notes, series=series)
