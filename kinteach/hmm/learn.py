@@ -22,6 +22,7 @@ import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
 from kinteach.hmm.blend import segment_bounds, smooth_weights
+from kinteach.hmm.borders import fitted_borders
 from kinteach.hmm.em import SpatialParams, baum_welch, e_step, ridge
 from kinteach.hmm.inference import forward_backward, viterbi_paths
 from kinteach.hmm.lines import blended_lines, line_gaussian
@@ -268,6 +269,7 @@ def joint_model(data: Pooled, p: SpatialParams, dt: float, blend: str = "smooth"
     Sigma[..., 1:, 1:] += np.diag(r)
     if M == 1:
         lo, hi = run_extents(path, data, N)
+        lo, hi = fitted_borders(data.X[:, 0], data.X[:, 1:], w_t, lo, hi)
         tmu, ttS = 0.5 * (lo + hi), (hi - lo) ** 2 / 12.0  # (N,) each state's own span
         t = data.X[:, 0]
         zeta = smooth_weights(t, *segment_bounds(tmu, ttS))  # (L, N)
