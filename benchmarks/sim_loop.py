@@ -368,11 +368,8 @@ def main() -> None:
                 runs["simulate (log)"].append(full(last, tmp / "run.mcap"))
                 runs["simulate (sync log)"].append(full(prepare(cfg), tmp / "s.mcap", False))
                 if args.numpy and native.kernels() is not None:
-                    kernels, native._KERNELS = native._KERNELS, None  # read as a run starts
-                    try:
+                    with native.numpy_only():  # the forms are bound as a run starts
                         numpy_run = full(prepare(cfg), tmp / "n.mcap")
-                    finally:
-                        native._KERNELS = kernels
                     runs.setdefault("log, numpy laws", []).append(numpy_run)
             rows = {k: (min(w for w, _ in v), min(c for _, c in v)) for k, v in runs.items()}
             steps = round(T / cfg.dt)
