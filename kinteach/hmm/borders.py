@@ -12,7 +12,9 @@ starting from EM's borders and never making a state shorter than :data:`MIN_SHAR
 The residual is summed over the dims scaled by their spread (metres and radians weigh alike) and
 computed on the samples' weighted means in :data:`BINS` equal time bins (the demos' mean motion:
 on a common grid, the least-squares fit to all demos is the fit to their mean), and minimised by
-Powell's method (scipy) over the log-lengths of the states.
+a compass search on the borders (``fitted_borders``): the residual is cheap and the borders few
+and bounded, and importing scipy.optimize would cost ``kinteach learn`` more start-up than the
+whole search takes (docs/reproduction.md).
 """
 
 from __future__ import annotations
@@ -21,21 +23,21 @@ import numpy as np
 
 from kinteach.hmm.blend import segment_bounds, smooth_weights
 
-#: Time bins the samples are averaged in before the fit (at most one per sample period).
+#: Equal time bins the samples are averaged in before the fit.
 BINS = 200
-#: No state gets shorter than this share of the mean state length: the borders follow the
-#: motion's corners without making a state so short that its line turns steep (a tighter floor,
-#: 0.2, let a 10-state dance primitive's peak acceleration rise 1.5x; docs/reproduction.md).
+#: No state gets shorter than this share of the mean state length (or than EM made it): the
+#: borders follow the motion's corners without making a state so short that its line turns
+#: steep (a floor of 0.2 let a 10-state dance primitive's peak acceleration rise 1.5x;
+#: docs/reproduction.md).
 MIN_SHARE = 0.5
-#: Powell's tolerance on the log-lengths (a 1 % change of a length) and on the residual.
-XTOL = 1e-2
-FTOL = 1e-6
-#: Powell iterations at most (each a line search along every direction): the borders need to
-#: improve on EM's, not to reach the last digit of the optimum.
-SWEEPS = 3
+#: The compass search's first and last step, as shares of the mean state length.
+FIRST_STEP = 0.25
+LAST_STEP = 0.01
 
 
-def blend_residual(t: np.ndarray, S: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+def blend_residual(
+    t: np.ndarray, S: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> float:
     """Weighted sum of squared residuals of the lines fitted through the blend of the states
     spanning ``[lo_i, hi_i]`` (``kinteach.hmm.lines.blended_lines``' fit, without its
     covariances).
@@ -82,32 +84,41 @@ def fitted_borders(
     """The states' extents (start, end) (N,) [s] with the inner borders moved to where the
     blend of lines fits the samples best (module docstring); EM's extents if that is no better.
 
+    A compass search: each inner border in turn tries a step of ``h`` later and earlier and
+    keeps the first that lowers the residual and leaves every state at least the floor long;
+    after a pass without a gain ``h`` halves, from :data:`FIRST_STEP` to :data:`LAST_STEP` of
+    the mean state length. Deterministic, a few hundred residuals for 20 states.
+
     Args:
         t: (n,) times [s] on the aligned axis. S: (n, D) the spatial samples. w: (n,) weights.
         lo, hi: (N,) EM's extents, consecutive states meeting (``hi_i = lo_{i+1}``).
     """
-    from scipy.optimize import minimize
-
     N = len(lo)
     if N < 2:
         return lo, hi
-    a, total = float(lo[0]), float(hi[-1] - lo[0])
-    t, S, w = binned(t, S / spread(S, w), w, a, total)
-    floor = MIN_SHARE / N  # share of the whole span
+    a, end = float(lo[0]), float(hi[-1])
+    tb, Sb, wb = binned(t, S / spread(S, w), w, a, end - a)
+    mean_len = (end - a) / N
+    b = np.asarray(hi[:-1], dtype=float).copy()
+    floor = min(MIN_SHARE * mean_len, float(np.diff(np.r_[a, b, end]).min()))  # EM's may be less
 
-    def extents(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e = np.exp(np.r_[z, 0.0] - max(float(z.max(initial=0.0)), 0.0))
-        share = floor + (1.0 - N * floor) * e / e.sum()
-        edges = a + total * np.r_[0.0, np.cumsum(share)]
-        return edges[:-1], edges[1:]
+    def residual(b: np.ndarray) -> float:
+        edges = np.r_[a, b, end]
+        return blend_residual(tb, Sb, wb, edges[:-1], edges[1:])
 
-    length = np.maximum(hi - lo, 1e-9)
-    share0 = np.maximum(length / length.sum() - floor, 1e-9)
-    z0 = np.log(share0[:-1] / share0[-1])
-    cost = lambda z: blend_residual(t, S, w, *extents(z))  # noqa: E731
-    res = minimize(
-        cost, z0, method="Powell", options={"xtol": XTOL, "ftol": FTOL, "maxiter": SWEEPS}
-    )
-    if not res.fun < cost(z0):
-        return lo, hi
-    return extents(res.x)
+    best = residual(b)
+    h = FIRST_STEP * mean_len
+    while h >= LAST_STEP * mean_len:
+        gained = False
+        for i in range(N - 1):
+            for step in (h, -h):
+                c = b.copy()
+                c[i] += step
+                lengths = np.diff(np.r_[a, c, end])
+                if np.all(lengths >= floor) and (r := residual(c)) < best:
+                    b, best, gained = c, r, True
+                    break
+        if not gained:
+            h *= 0.5
+    edges = np.r_[a, b, end]
+    return edges[:-1], edges[1:]
