@@ -19,8 +19,9 @@ import math
 import numpy as np
 
 # Below this sin(theta) the axis is read from the symmetric part of E instead of its skew part
-# (near theta = pi the skew part vanishes and loses the axis).
-_SIN_SMALL = 1e-6
+# (near theta = pi the skew part vanishes and loses the axis: at sin(theta) = 1e-6 the skew
+# axis is off by 2e-10 rad, from the symmetric part by 1e-16).
+_SIN_SMALL = 1e-3
 
 
 def angle_axis_floats(E: np.ndarray) -> tuple[float, tuple[float, float, float]]:

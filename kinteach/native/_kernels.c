@@ -101,42 +101,44 @@ static double as_double(PyObject *o, int *bad) {
 
 /* ---- rotation log ---------------------------------------------------------------------- */
 
-/* w = log(R) (3,) [rad]: theta = atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2), w = theta a.
- * Small angles: theta / (2 sin theta) by its series; near pi: the axis from the largest
- * diagonal of (R + R^T) / 2 - cos(theta) I = (1 - cos theta) a a^T, signed by vee(R - R^T). */
-static void log3_c(const view R, double w[3]) {
-    const double r00 = V2(R, 0, 0), r01 = V2(R, 0, 1), r02 = V2(R, 0, 2);
-    const double r10 = V2(R, 1, 0), r11 = V2(R, 1, 1), r12 = V2(R, 1, 2);
-    const double r20 = V2(R, 2, 0), r21 = V2(R, 2, 1), r22 = V2(R, 2, 2);
-    const double u0 = r21 - r12, u1 = r02 - r20, u2 = r10 - r01; /* 2 sin(theta) a */
-    double c = 0.5 * (r00 + r11 + r22 - 1.0);
-    const double s = 0.5 * sqrt(u0 * u0 + u1 * u1 + u2 * u2);
-    if (c > 1.0) c = 1.0;
-    if (c < -1.0) c = -1.0;
-    const double theta = atan2(s, c);
-    if (theta < 1e-4) { /* theta / (2 sin theta) = 1/2 (1 + theta^2 / 6 + O(theta^4)) */
-        const double f = 0.5 * (1.0 + theta * theta / 6.0);
-        w[0] = f * u0, w[1] = f * u1, w[2] = f * u2;
+/* angle and axis of E (3x3 row-major) (orientation.angle_axis_floats) */
+static void angle_axis_c(const double E[9], double *theta, double a[3]) {
+    const double e00 = E[0], e01 = E[1], e02 = E[2], e10 = E[3], e11 = E[4], e12 = E[5];
+    const double e20 = E[6], e21 = E[7], e22 = E[8];
+    const double vx = e21 - e12, vy = e02 - e20, vz = e10 - e01;
+    double c = 0.5 * (e00 + e11 + e22 - 1.0);
+    c = c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c);
+    const double s2 = sqrt(vx * vx + vy * vy + vz * vz);
+    *theta = atan2(0.5 * s2, c);
+    if (c > 0.0 || 0.5 * s2 > 1e-3) { /* orientation._SIN_SMALL */
+        if (s2 == 0.0) {
+            a[0] = a[1] = a[2] = 0.0;
+            return;
+        }
+        a[0] = vx / s2, a[1] = vy / s2, a[2] = vz / s2;
         return;
     }
-    if (theta < M_PI - 1e-3) {
-        const double f = theta / (2.0 * s);
-        w[0] = f * u0, w[1] = f * u1, w[2] = f * u2;
-        return;
-    }
-    const double k = 1.0 - c; /* > 0 here */
-    const double B[3][3] = {{r00 - c, 0.5 * (r01 + r10), 0.5 * (r02 + r20)},
-                            {0.5 * (r01 + r10), r11 - c, 0.5 * (r12 + r21)},
-                            {0.5 * (r02 + r20), 0.5 * (r12 + r21), r22 - c}};
+    const double d[3] = {e00 - c, e11 - c, e22 - c};
     int i = 0;
-    if (B[1][1] > B[i][i]) i = 1;
-    if (B[2][2] > B[i][i]) i = 2;
-    const double n = sqrt(B[i][i] * k);
-    double a0 = B[0][i] / n, a1 = B[1][i] / n, a2 = B[2][i] / n;
-    const double an = sqrt(a0 * a0 + a1 * a1 + a2 * a2);
-    a0 /= an, a1 /= an, a2 /= an;
-    if (a0 * u0 + a1 * u1 + a2 * u2 < 0.0) a0 = -a0, a1 = -a1, a2 = -a2;
-    w[0] = theta * a0, w[1] = theta * a1, w[2] = theta * a2;
+    if (d[1] > d[i]) i = 1; /* max(range(3), key=d.__getitem__): the first of equal maxima */
+    if (d[2] > d[i]) i = 2;
+    const double B[3][3] = {{e00 - c, 0.5 * (e01 + e10), 0.5 * (e02 + e20)},
+                            {0.5 * (e01 + e10), e11 - c, 0.5 * (e12 + e21)},
+                            {0.5 * (e02 + e20), 0.5 * (e12 + e21), e22 - c}};
+    double ax = B[i][0], ay = B[i][1], az = B[i][2];
+    if (ax * vx + ay * vy + az * vz < 0.0) ax = -ax, ay = -ay, az = -az;
+    const double n = sqrt(ax * ax + ay * ay + az * az);
+    a[0] = ax / n, a[1] = ay / n, a[2] = az / n;
+}
+
+/* w = log(R) (3,) [rad]: theta a from angle_axis_c (the one form of the rotation log; its
+ * numpy twin is orientation.rotation_log). */
+static void log3_c(const view R, double w[3]) {
+    double E[9], theta, a[3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) E[3 * i + j] = V2(R, i, j);
+    angle_axis_c(E, &theta, a);
+    w[0] = theta * a[0], w[1] = theta * a[1], w[2] = theta * a[2];
 }
 
 static PyObject *py_log3(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
@@ -816,36 +818,6 @@ static void tube_force_c(double x, double k0, double kl, double F, double delta,
         g += wall / x;
     }
     *f_out = f, *g_out = g;
-}
-
-/* angle and axis of E (3x3 row-major) (orientation.angle_axis_floats) */
-static void angle_axis_c(const double E[9], double *theta, double a[3]) {
-    const double e00 = E[0], e01 = E[1], e02 = E[2], e10 = E[3], e11 = E[4], e12 = E[5];
-    const double e20 = E[6], e21 = E[7], e22 = E[8];
-    const double vx = e21 - e12, vy = e02 - e20, vz = e10 - e01;
-    double c = 0.5 * (e00 + e11 + e22 - 1.0);
-    c = c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c);
-    const double s2 = sqrt(vx * vx + vy * vy + vz * vz);
-    *theta = atan2(0.5 * s2, c);
-    if (c > 0.0 || 0.5 * s2 > 1e-6) {
-        if (s2 == 0.0) {
-            a[0] = a[1] = a[2] = 0.0;
-            return;
-        }
-        a[0] = vx / s2, a[1] = vy / s2, a[2] = vz / s2;
-        return;
-    }
-    const double d[3] = {e00 - c, e11 - c, e22 - c};
-    int i = 0;
-    if (d[1] > d[i]) i = 1; /* max(range(3), key=d.__getitem__): the first of equal maxima */
-    if (d[2] > d[i]) i = 2;
-    const double B[3][3] = {{e00 - c, 0.5 * (e01 + e10), 0.5 * (e02 + e20)},
-                            {0.5 * (e01 + e10), e11 - c, 0.5 * (e12 + e21)},
-                            {0.5 * (e02 + e20), 0.5 * (e12 + e21), e22 - c}};
-    double ax = B[i][0], ay = B[i][1], az = B[i][2];
-    if (ax * vx + ay * vy + az * vz < 0.0) ax = -ax, ay = -ay, az = -az;
-    const double n = sqrt(ax * ax + ay * ay + az * az);
-    a[0] = ax / n, a[1] = ay / n, a[2] = az / n;
 }
 
 /* angle and axis of E = R R_d^T from R (3, 3) and row k of R_d9 (K+1, 9)
