@@ -244,16 +244,21 @@ def parts(setup) -> dict[str, float]:
 
     from kinteach.record import open_run_log
     from kinteach.sim.loop import _Loop
+    from kinteach.sim.samples import SampleLog
 
     pm, pd = setup.pin_model, setup.pin_data
     mj = setup.mj
-    loop = _Loop(setup, open_run_log(io.BytesIO()), None)  # the synchronous writer
+    loop = _Loop(setup, None, None)
     bg_dir = tempfile.TemporaryDirectory()
     bg_log = open_run_log(Path(bg_dir.name) / "parts.mcap")  # a BackgroundRunLogWriter
-    bg_loop = _Loop(setup, bg_log, None)
+    applier, frames = loop.teaching.applier, loop.teaching.force_frames
+    # samples without /tf (tf_every: never after the first), from each writer
+    sync = SampleLog(setup, open_run_log(io.BytesIO()), applier, frames, 10**9, loop.kernels)
+    bg = SampleLog(setup, bg_log, applier, frames, 10**9, loop.kernels)
+    sync.samples = bg.samples = 1
     d = loop.d
     mujoco.mj_step1(mj.model, d)
-    q, qd = d.qpos[loop.qi].copy(), d.qvel[loop.vi].copy()
+    q, qd = d.qpos[loop.plant.qi].copy(), d.qvel[loop.plant.vi].copy()
     all_terms = pin.computeAllTerms
     if getattr(setup.robot, "passive_joints", ()):
         all_terms = setup.robot.dynamics().compute_all_terms
@@ -284,21 +289,16 @@ def parts(setup) -> dict[str, float]:
         "controller.step": lambda: ctrl.step(1.0, q, qd),
         "observer step": lambda: est.step(q, qd, tau, pd, False),
         "observer + contact resolve": lambda: est.step(q, qd, tau, pd, True),
-        "teacher.forces + apply": lambda: loop.applier.write(d, teacher.forces(tick(), points)),
-        "log sample (no /tf)": lambda: loop._log_sample(
-            tick(), q, qd, tau, ref_now, push, est, False
-        ),
-        "log /tf": lambda: loop._log_sample(tick(), q, qd, tau, ref_now, push, est, True),
-        "log sample, background writer": lambda: bg_loop._log_sample(
-            tick(), q, qd, tau, ref_now, push, est, False
-        ),
+        "teacher.forces + apply": lambda: applier.write(d, teacher.forces(tick(), points)),
+        "log sample (no /tf)": lambda: sync.write(tick(), q, qd, tau, ref_now, push),
+        "log /tf": lambda: sync.transforms(tick()),
+        "log sample, background writer": lambda: bg.write(tick(), q, qd, tau, ref_now, push),
     }
     out = {}
     for name, f in cases.items():
         n = 500
         best = min(timeit.repeat(f, number=n, repeat=3, timer=time.process_time))
         out[name] = best / n * 1e6
-    out["log /tf"] -= out["log sample (no /tf)"]
     bg_log.close()
     bg_dir.cleanup()
     return out

@@ -1,33 +1,29 @@
 """The closed loop: MuJoCo physics, Pinocchio model, controller, teacher, observer, log.
 
-Each 1 ms step k at sim time ``t = k dt``:
+Each 1 ms step k at sim time ``t = k dt`` runs these phases (each a method of ``_Loop``):
 
-1. ``mj_step1``: MuJoCo's position and velocity stages for the current ``qpos``/``qvel``, so its
-   kinematics (``xipos``, ``site_xpos``) belong to the state being controlled (after a full
-   ``mj_step`` they lag ``qpos`` by one step, docs/design.md §6);
-2. read ``q, qd`` in Pinocchio order; ``pin.computeAllTerms`` (``Robot.dynamics()``'s on a robot
+1. **sense**: ``mj_step1`` (MuJoCo's position and velocity stages for the current
+   ``qpos``/``qvel``, so its kinematics -- ``xipos``, ``site_xpos`` -- belong to the state being
+   controlled; after a full ``mj_step`` they lag ``qpos`` by one step, docs/design.md §6); read
+   ``q, qd`` in Pinocchio order; ``pin.computeAllTerms`` (``Robot.dynamics()``'s on a robot
    with passive mimic joints) + ``pin.updateFramePlacements`` once;
-3. ``tau = controller.step(t, q, qd)``, clamped to ``robot.tau_max``;
-4. teacher forces at the frames' points -> ``xfrc_applied`` (force, plus the moment ``r x F`` of
-   the point's offset from the body CoM, :mod:`kinteach.sim.forces`);
-5. the force observer steps with the applied torque;
-6. torque into the actuators, ``mj_step2`` (acceleration and integration).
+2. **control**: ``tau = controller.step(t, q, qd)``, clamped to ``robot.tau_max``, into the
+   actuators; the tracking errors against the references;
+3. **teach**: the teacher's forces at the frames' points -> ``xfrc_applied`` (force, plus the
+   moment ``r x F`` of the point's offset from the body CoM, :mod:`kinteach.sim.forces`);
+4. **estimate**: the force observer steps with the applied torque;
+5. **log** (at ``config.log_rate``, 100 Hz by default): the taught motion, clearance, warnings
+   and the logged sample (:mod:`kinteach.sim.samples`);
+6. **check** (every ``CHECK_EVERY`` steps): divergence, progress;
 
-Logged at ``config.log_rate`` (100 Hz by default): /joint_states, /frames, /wrench (applied,
-estimated), /interaction, and TTC/tube telemetry when the controller has it
-(``telemetry()["ttc_weights"]``/``["ttc_definition"]`` -> /ttc; ``telemetry()["tube"]`` =
-``{frame: (dev_t [m], radius_t [m], dev_r [rad] | None, radius_r [rad] | None)}`` -> /tube). A
-controller with a ``summary()`` method adds its keys to the run summary. /tf (every URDF link,
-for Foxglove's 3D panel) is logged at ``TF_RATE_HZ`` = 25 Hz (every 4th sample at 100 Hz; at
-the log rate when that is lower): a 3D view needs no more, and each /tf message formats 7
-floats per link (~45 us for the LWR's 9 links, ~130 us for justin19's 26, in the log process).
-/frames keeps the named frames' poses at the full log rate.
+then ``mj_step2`` (acceleration and integration). /tf (every URDF link, for Foxglove's 3D
+panel) is logged at ``TF_RATE_HZ`` = 25 Hz (every 4th sample at 100 Hz; at the log rate when
+that is lower): a 3D view needs no more. A controller with a ``summary()`` method adds its keys
+to the run summary (:mod:`kinteach.sim.summary`).
 
 With the C kernels (``kinteach.native``) the loop's glue runs there: the torque limits into
-``MjData.ctrl``, the tracking-error sums, the divergence test, the teacher's forces into
-``xfrc_applied`` and the logged poses; /frames and /wrench go to the writer as flat lists
-(``frames_flat``, ``wrench_flat``). Without them the same steps run in Python.
-The per-step statistics (tracking errors, interaction windows) use every step.
+``MjData.ctrl``, the tracking-error sums, the divergence pre-test, the teacher's forces into
+``xfrc_applied`` and the logged poses. The choice is made once, when the loop is built.
 
 Stops: divergence (NaN, runaway velocity, joint-limit blow-through; :mod:`kinteach.sim.monitor`)
 writes the log with status ``diverged`` and raises ``DivergenceError`` (exit 3); Ctrl-C
@@ -41,7 +37,8 @@ import math
 import operator
 import time
 from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -51,16 +48,13 @@ from kinteach.sim.clearance import ClearanceMonitor
 from kinteach.sim.config import RunConfig, RunResult
 from kinteach.sim.forces import ForceApplier
 from kinteach.sim.monitor import CHECK_EVERY, DivergenceMonitor
+from kinteach.sim.samples import SampleLog
 from kinteach.sim.setup import RunSetup, prepare
 from kinteach.sim.stats import InteractionWindows, TrackingError
+from kinteach.sim.summary import RunStats, run_result
 
-PROGRESS_EVERY = (
-    100  # steps (a multiple of CHECK_EVERY) between two progress callbacks (0.1 s of sim time)
-)
-
+PROGRESS_EVERY = 100  # steps (a multiple of CHECK_EVERY) between progress calls (0.1 s sim)
 TF_RATE_HZ = 25.0  # highest rate of /tf (every link, for Foxglove's 3D view); module docstring
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
 
 Progress = Callable[[float, float], None]  # (t [s], duration [s])
 
@@ -73,404 +67,330 @@ def _index(idx: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
-def _quat_wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method, scalar math)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-    tr = r00 + r11 + r22
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        return (0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s)
-    if r00 > r11 and r00 > r22:
-        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
-        return ((r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s)
-    if r11 > r22:
-        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
-        return ((r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s)
-    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
-    return ((r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s)
+@dataclass(frozen=True, slots=True)
+class _Plant:
+    """The simulator and the model of one run: MuJoCo's model and data, Pinocchio's, and the
+    index maps between them (fixed for the run; the arrays they hold change every step)."""
+
+    m: Any  # mujoco.MjModel
+    d: Any  # mujoco.MjData
+    pm: Any  # pinocchio.Model
+    pd: Any  # pinocchio.Data (oMf: the frames' placements after sense)
+    qpos: np.ndarray  # d.qpos, (nq_mj,)
+    qvel: np.ndarray  # d.qvel
+    ctrl: np.ndarray  # d.ctrl
+    qi: slice | np.ndarray  # MuJoCo qpos indices of Pinocchio's q
+    vi: slice | np.ndarray  # MuJoCo dof indices of Pinocchio's qd
+    ai: slice | np.ndarray  # MuJoCo actuator indices of Pinocchio's tau
+    nv: int  # Pinocchio's velocity dimension
+    ctrl_view: np.ndarray | None  # d.ctrl[ai] as a view (ai a slice), for the kernels' clamp
+    tau_max: np.ndarray  # (nv,) N m | N
+    neg_tau_max: np.ndarray  # -tau_max
+    compute_all_terms: Callable  # pin.computeAllTerms or the mimic-joint robot's own
+    update_frames: Callable  # pin.updateFramePlacements
+    frame_velocity: Callable  # pin.getFrameVelocity
+    lwa: Any  # pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    mj_step1: Callable
+    mj_step2: Callable
+    bad_qacc: Any  # d.warning[mjWARN_BADQACC] (its .number counts MuJoCo's resets)
+
+
+class _Reference(NamedTuple):
+    """A driven frame's per-step reference table, held after its end."""
+
+    name: str
+    fid: int  # Pinocchio frame id
+    P: list[list[float]]  # (K+1, 3) m, rows as lists
+    kend: int  # K, the last row
+    add: Callable  # its TrackingError.add
+
+
+class _KernelSums(NamedTuple):
+    """The same reference for the kernels' ``track_error``, with the sums it accumulates."""
+
+    name: str
+    P: np.ndarray  # (K+1, 3) m, C-contiguous
+    p_view: np.ndarray  # the frame's translation in oMf (a view, current after sense)
+    acc: np.ndarray  # (6,) n, sum of squares, max square, final position
+
+
+@dataclass(frozen=True, slots=True)
+class _Teaching:
+    """The teacher's side of the run (``forces`` None: no teacher)."""
+
+    forces: Callable | None  # Teacher.forces(t, points) -> list of forces
+    applier: ForceApplier
+    force_frames: tuple[str, ...]  # the frames the script acts on
+    guides: tuple[tuple[str, int], ...]  # (frame, fid) of the guiding hands' frames
+    start_pos: dict[str, np.ndarray]  # frame -> position at t = 0 [m] (filled at reset)
+    window_add: Callable  # the run's InteractionWindows.add
+
+
+class _Step:
+    """The mutable state of the current step, as the phases hand it on."""
+
+    __slots__ = ("k", "t", "logging", "q", "qd", "tau", "ref_now", "norms", "last_forces")
+
+    def __init__(self, nv: int) -> None:
+        self.k = 0
+        self.t = 0.0  # s
+        self.logging = False  # a log-rate step
+        self.q = self.qd = self.tau = np.zeros(nv)  # Pinocchio order; tau commanded, clamped
+        self.ref_now: dict[str, list[float]] = {}  # frame -> reference position now [m]
+        self.norms: dict[str, float] = {}  # frame -> |applied force| [N]
+        self.last_forces: list = []  # the teacher's forces behind ``norms``
+
+
+def _same(a: list, b: list) -> bool:
+    """Whether two force lists hold the same objects (the Teacher repeats unchanged forces)."""
+    return len(a) == len(b) and all(map(operator.is_, a, b))
 
 
 class _Loop:
-    """One run's mutable state; ``run`` is the hot loop."""
+    """One run: built from a prepared setup, ``run`` drives the phases."""
 
     def __init__(self, setup: RunSetup, log: Any, progress: Progress | None) -> None:
         import mujoco
+        import pinocchio as pin
 
-        self.mujoco = mujoco
-        self.s = setup
-        self.log = log
-        self.progress = progress
-        self.cfg: RunConfig = setup.config
-        robot = setup.robot
-        mj = setup.mj
-        self.m = mj.model
-        self.d = mujoco.MjData(self.m)
-        self.qi = _index(mj.qpos_index)
-        self.vi = _index(mj.dof_index)
-        self.ai = _index(mj.actuator_index)
-        self.names = tuple(robot.joint_names)
-        self.tau_max = np.asarray(robot.tau_max, dtype=float)
-        nv = setup.pin_model.nv
-        self.nv = nv
-        # start at rest at q0
-        mj.set_state(self.d, setup.q0, np.zeros(nv))
-        mujoco.mj_forward(self.m, self.d)
-        # teacher force application
-        frames = setup.teach_script.frames if setup.teach_script is not None else ()
-        self.force_frames = tuple(frames)
-        link_of = {n: robot.frames.get(n, n) for n in frames}
-        self.applier = ForceApplier(
-            {n: int(mj.link_body[link_of[n]]) for n in frames},
-            {n: int(mj.link_site[link_of[n]]) for n in frames},
-        )
-        self.monitor = DivergenceMonitor(self.names, robot.q_min, robot.q_max, robot.v_max)
-        self.clearance = ClearanceMonitor(self.m, dict(getattr(mj, "obstacle_geom", {}) or {}))
-        self.errors = {d.name: TrackingError() for d in setup.driven}
-        self.windows = InteractionWindows(self.cfg.f_interaction)
-        self.interaction_frames = tuple(dict.fromkeys([*self.force_frames]))
-        guides = setup.teach_script.guides if setup.teach_script is not None else ()
-        self.guide_frames = tuple(dict.fromkeys(g.frame for g in guides))
-        # per-step reference tables (K+1, 3), held after their end
-        self.ref_tables = []
-        for dfr in setup.driven:
-            P = dfr.reference.table[0]
-            add = self.errors[dfr.name].add
-            self.ref_tables.append((dfr.name, dfr.fid, P.tolist(), P.shape[0] - 1, add))
         from kinteach import native
 
-        self.kernels = native.kernels()  # None: the loop's glue in Python
-        # with the kernels: (name, P (K+1, 3) C-contiguous, oMf translation view, acc (6,))
-        self.track_tables = [
-            (dfr.name, np.ascontiguousarray(dfr.reference.table[0], dtype=float),
-             setup.pin_data.oMf[dfr.fid].translation, np.zeros(6))
-            for dfr in setup.driven
-        ]  # fmt: skip
-        import pinocchio as pin
-
-        self.link_fids = [
-            (setup.pin_model.frames[i].name, i)
-            for i in range(setup.pin_model.nframes)
-            if setup.pin_model.frames[i].type == pin.FrameType.BODY
-        ]
-        self.link_names = tuple(n for n, _ in self.link_fids)
-        self.link_ids = tuple(i for _, i in self.link_fids)
-        self.frame_items = tuple(setup.frame_ids.items())
-        # (translation, rotation) views into data.oMf (updated in place) for poses_xyzquat
-        oMf = setup.pin_data.oMf
-        self.frame_views = tuple((oMf[f].translation, oMf[f].rotation) for _, f in self.frame_items)
-        self.link_views = tuple((oMf[f].translation, oMf[f].rotation) for f in self.link_ids)
-        self._frame_poses = np.zeros((len(self.frame_views), 7))
-        # /frames' order (sorted names) over frame_items' rows, for the flat fast path
-        self._frame_order = sorted(
-            ((i, name) for i, (name, _f) in enumerate(self.frame_items)), key=lambda e: e[1]
+        self.setup, self.log, self.progress = setup, log, progress
+        self.controller, self.estimator = setup.controller, setup.estimator
+        cfg, robot, mj = setup.config, setup.robot, setup.mj
+        m = mj.model
+        self.d = d = mujoco.MjData(m)
+        mj.set_state(d, setup.q0, np.zeros(setup.pin_model.nv))  # at rest at q0
+        mujoco.mj_forward(m, d)
+        ai = _index(mj.actuator_index)
+        compute_all_terms = pin.computeAllTerms
+        if getattr(robot, "passive_joints", ()):  # mimic joints: Pinocchio's refuses them
+            compute_all_terms = robot.dynamics().compute_all_terms
+        kern = native.kernels()  # None: the loop's glue in Python
+        tau_max = np.asarray(robot.tau_max, dtype=float)
+        self.plant = _Plant(
+            m, d, setup.pin_model, setup.pin_data, d.qpos, d.qvel, d.ctrl,
+            _index(mj.qpos_index), _index(mj.dof_index), ai, setup.pin_model.nv,
+            d.ctrl[ai] if kern is not None and isinstance(ai, slice) else None,
+            tau_max, -tau_max, compute_all_terms, pin.updateFramePlacements,
+            pin.getFrameVelocity, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+            mujoco.mj_step1, mujoco.mj_step2, d.warning[mujoco.mjtWarning.mjWARN_BADQACC],
+        )  # fmt: skip
+        self.stats = RunStats(
+            errors={dfr.name: TrackingError() for dfr in setup.driven},
+            windows=InteractionWindows(cfg.f_interaction),
+            clearance=ClearanceMonitor(m, dict(getattr(mj, "obstacle_geom", {}) or {})),
+            alerts=RunAlerts(f_i=cfg.f_interaction),
         )
-        self._flat_log = log is not None and hasattr(log, "frames_flat")
-        self._sorted_views = tuple(self.frame_views[i] for i, _name in self._frame_order)
-        self._frames_pattern: tuple | None = None  # which references were None last sample
-        self._frames_layout: tuple = ()
-        self._link_poses = np.zeros((len(self.link_views), 7))
-        self._xyzquat = pin.SE3ToXYZQUAT  # (7,) x y z qx qy qz qw of an SE3
-        self._zero_nv = np.zeros(nv)
-        self._ref_quats: dict[str, tuple[list, tuple]] = {}  # frame -> (R_ref rows, quat)
-        # /tf every tf_every logged samples: TF_RATE_HZ at most, the log rate if lower
-        self.tf_every = max(1, round(self.cfg.log_rate / TF_RATE_HZ))
-        self.start_pos = {}
-        self.alerts = RunAlerts(f_i=self.cfg.f_interaction)
-        self.taught_t: list[float] = []
-        self.taught_p: list[tuple[float, float, float]] = []
-        self.taught_m: list[int] = []
+        self.references = tuple(
+            _Reference(dfr.name, dfr.fid, (P := dfr.reference.table[0]).tolist(), P.shape[0] - 1,
+                       self.stats.errors[dfr.name].add)
+            for dfr in setup.driven
+        )  # fmt: skip
+        oMf = setup.pin_data.oMf
+        self.kernel_sums = tuple(
+            _KernelSums(dfr.name, np.ascontiguousarray(dfr.reference.table[0], dtype=float),
+                        oMf[dfr.fid].translation, np.zeros(6))
+            for dfr in setup.driven
+        )  # fmt: skip
+        script = setup.teach_script
+        frames = tuple(script.frames) if script is not None else ()
+        link_of = {n: robot.frames.get(n, n) for n in frames}
+        guides = dict.fromkeys(g.frame for g in (script.guides if script is not None else ()))
+        self.teaching = _Teaching(
+            forces=setup.teacher.forces if setup.teacher is not None else None,
+            applier=ForceApplier({n: int(mj.link_body[link_of[n]]) for n in frames},
+                                 {n: int(mj.link_site[link_of[n]]) for n in frames}),
+            force_frames=frames,
+            guides=tuple((n, setup.frame_ids[n]) for n in guides),
+            start_pos={},
+            window_add=self.stats.windows.add,
+        )  # fmt: skip
+        self.monitor = DivergenceMonitor(robot.joint_names, robot.q_min, robot.q_max, robot.v_max)
+        tf_every = max(1, round(cfg.log_rate / TF_RATE_HZ))  # TF_RATE_HZ, the log rate if lower
+        self.samples = None if log is None else SampleLog(
+            setup, log, self.teaching.applier, tuple(dict.fromkeys(frames)), tf_every, kern
+        )  # fmt: skip
+        self.kernels = kern
+        self.needs_contact = bool(getattr(setup.controller, "needs_contact", False))
+        # the one choice of form: the kernels' glue or the same steps in numpy
+        self.control = self._control_kernels if kern is not None else self._control_numpy
+        self.state_ok = kern.state_ok if kern is not None else None
 
-    # -- logging ------------------------------------------------------------------------------
-    def _log_sample(self, t, q, qd, tau, ref_now, norms, est, tf) -> None:
-        log = self.log
-        if log is None:
-            return
-        oMf = self.s.pin_data.oMf
-        xyzquat = self._xyzquat
-        log.joint_state(t, self.names, q, qd, tau)
-        tel = self.s.controller.telemetry() or {}
-        tel_ref = tel.get("ref") or {}
+    # -- the phases ---------------------------------------------------------------------------
+    def sense(self, st: _Step) -> None:
+        """Reads MuJoCo's state; writes ``st.q``, ``st.qd`` and Pinocchio's data for them (the
+        dynamics terms, ``oMf``), after MuJoCo's position and velocity stages (``mj_step1``)."""
+        p = self.plant
+        p.mj_step1(p.m, p.d)
+        st.q = q = p.qpos[p.qi].copy()
+        st.qd = qd = p.qvel[p.vi].copy()
+        p.compute_all_terms(p.pm, p.pd, q, qd)
+        p.update_frames(p.pm, p.pd)
+
+    def _control_numpy(self, st: _Step) -> None:
+        """control: reads ``st.t, st.q, st.qd``; writes ``st.tau`` (clamped to the torque
+        limits) into ``MjData.ctrl``, ``st.ref_now`` and the tracking errors."""
+        p = self.plant
+        tau = np.minimum(np.maximum(self.controller.step(st.t, st.q, st.qd), p.neg_tau_max),
+                         p.tau_max)  # fmt: skip
+        p.ctrl[p.ai] = tau
+        st.tau = tau
+        k = st.k
+        oMf = p.pd.oMf
+        ref_now = {}
+        for name, fid, P, kend, add in self.references:
+            r = P[k if k < kend else kend]
+            ref_now[name] = r
+            p0, p1, p2 = oMf[fid].translation.tolist()
+            add(p0, p1, p2, r[0], r[1], r[2])
+        st.ref_now = ref_now
+
+    def _control_kernels(self, st: _Step) -> None:
+        """control with the kernels: as ``_control_numpy``; the tracking sums stay in
+        ``kernel_sums`` until the end, ``st.ref_now`` is renewed only when logged or guided."""
+        p = self.plant
         kern = self.kernels
-        flat = self._flat_log
-        if flat and kern is not None:
-            rows = None  # frames_views reads the poses itself
-        elif kern is not None:  # every frame's x y z qx qy qz qw in one call
-            kern.poses_xyzquat(self.frame_views, self._frame_poses)
-            rows = self._frame_poses.tolist()
-        else:
-            rows = [xyzquat(oMf[fid]).tolist() for _name, fid in self.frame_items]
-        if flat and kern is not None:  # poses, references and quaternions packed in C
-            refs = tuple(ref_now.get(name) for _i, name in self._frame_order)
-            R_refs = tuple(
-                tel_ref[name][1] if name in tel_ref else None for _i, name in self._frame_order
-            )
-            pattern = tuple(r is None for r in refs) + tuple(R is None for R in R_refs)
-            if pattern != self._frames_pattern:
-                self._frames_pattern = pattern
-                self._frames_layout = tuple(
-                    (name, 3, 4, -1 if r is None else 3, -1 if R is None else 4)
-                    for (_i, name), r, R in zip(self._frame_order, refs, R_refs, strict=True)
+        assert kern is not None  # chosen in __init__ only with the kernels
+        tau = np.empty(p.nv)
+        kern.clamp_into(self.controller.step(st.t, st.q, st.qd), p.tau_max, tau, p.ctrl_view)
+        if p.ctrl_view is None:
+            p.ctrl[p.ai] = tau
+        st.tau = tau
+        k = st.k
+        track_error = kern.track_error
+        for _name, P, p_view, acc in self.kernel_sums:
+            track_error(P, k, p_view, acc)
+        if st.logging or self.teaching.guides:
+            st.ref_now = {r.name: r.P[k if k < r.kend else r.kend] for r in self.references}
+
+    def teach(self, st: _Step) -> None:
+        """Reads ``st.t``, ``st.ref_now`` and the guided frames' poses and velocities; writes
+        the teacher's forces into ``MjData.xfrc_applied``, ``st.norms`` and the interaction
+        windows."""
+        tg = self.teaching
+        points = None
+        if tg.guides:
+            p = self.plant
+            oMf = p.pd.oMf
+            points = {}
+            for name, fid in tg.guides:
+                ref = st.ref_now.get(name)
+                points[name] = (
+                    oMf[fid].translation,
+                    p.frame_velocity(p.pm, p.pd, fid, p.lwa).linear,
+                    tg.start_pos[name] if ref is None else ref,
                 )
-            log.frames_views(t, self._frames_layout, self._sorted_views, refs, R_refs)
-        elif flat:  # one flat list in the sorted-name order /frames keeps (writer.frames_flat)
-            assert rows is not None  # None only on the kernels' path above
-            vals: list[float] = []
-            layout = []
-            for i, name in self._frame_order:  # (without the kernels: see frames_views)
-                x, y, z, qx, qy, qz, qw = rows[i]
-                vals += (x, y, z, qw, qx, qy, qz)
-                r = ref_now.get(name)
-                R_ref = tel_ref[name][1] if name in tel_ref else None
-                if r is not None:
-                    vals += r
-                if R_ref is not None:
-                    vals += self._ref_quat(name, R_ref)
-                layout.append((name, 3, 4, -1 if r is None else len(r), -1 if R_ref is None else 4))
-            log.frames_flat(t, tuple(layout), vals)
-        else:
-            assert rows is not None
-            frames = {}
-            for (name, _fid), (x, y, z, qx, qy, qz, qw) in zip(self.frame_items, rows, strict=True):
-                R_ref = tel_ref[name][1] if name in tel_ref else None
-                ref_quat = None if R_ref is None else self._ref_quat(name, R_ref)
-                frames[name] = ([x, y, z], [qw, qx, qy, qz], ref_now.get(name), ref_quat)
-            log.frames(t, frames)
-        if tf:
-            if kern is not None:
-                poses = self._link_poses
-                kern.poses_xyzquat(self.link_views, poses)
-            else:
-                poses = [xyzquat(oMf[fid]) for fid in self.link_ids]  # (n,) of (7,)
-            log.transforms_xyzquat(t, "world", self.link_names, poses)
-        etel = est.telemetry() if est is not None else {}
-        tau_e = etel.get("tau_ext", self._zero_nv)
-        f_e = etel.get("f", _ZERO3)
-        if flat:
-            vals = []
-            items = []
-            for fr, p0, p1, p2, F0, F1, F2 in self.applier._written():
-                vals += (F0, F1, F2, p0, p1, p2)
-                items.append((fr, None, 3, 3))
-            tl, fl = tau_e.tolist(), f_e.tolist()
-            vals += tl
-            vals += fl
-            log.wrench_flat(t, tuple(items), vals, len(tl), len(fl), etel.get("contact_link"))
-        else:
-            log.wrench(
-                t,
-                applied=self.applier.applied_dicts(),
-                tau_ext_est=tau_e,
-                f_est=f_e,
-                contact_link=etel.get("contact_link"),
+        assert tg.forces is not None  # run() calls teach only with a teacher
+        forces = tg.forces(st.t, points)
+        if forces or st.last_forces:
+            tg.applier.write(self.d, forces)
+            if not _same(forces, st.last_forces):  # norms depend on the forces only
+                st.norms = tg.applier.norms()
+                st.last_forces = forces
+        t, norms = st.t, st.norms
+        for name in tg.force_frames:
+            tg.window_add(t, name, norms.get(name, 0.0))
+
+    def estimate(self, st: _Step) -> None:
+        """Reads ``st.q, st.qd, st.tau`` and Pinocchio's data; steps the force observer (its
+        contact resolution on logged steps, or every step for a controller that needs it)."""
+        est = self.estimator
+        assert est is not None  # run() calls estimate only with an estimator
+        est.step(st.q, st.qd, st.tau, self.plant.pd, st.logging or self.needs_contact)
+
+    def log_sample(self, st: _Step) -> None:
+        """Reads the step's state; writes the taught motion, clearance, warnings and the logged
+        sample (on log-rate steps)."""
+        stats, f_i = self.stats, self.setup.config.f_interaction
+        name = self.setup.driven[0].name
+        p0, p1, p2 = self.plant.pd.oMf[self.setup.driven[0].fid].translation.tolist()
+        norms = st.norms
+        stats.taught.t.append(st.t)
+        stats.taught.positions.append((p0, p1, p2))
+        stats.taught.interaction.append(int(any(v > f_i for v in norms.values())))
+        stats.clearance.update(self.d)
+        if self.samples is not None:
+            self.samples.write(st.t, st.q, st.qd, st.tau, st.ref_now, norms)
+        r = st.ref_now.get(name)
+        if r is not None:
+            f_est = self.estimator.telemetry().get("f") if self.estimator is not None else None
+            stats.alerts.sample(
+                st.t,
+                name,
+                math.dist((p0, p1, p2), tuple(r)),
+                0.0 if f_est is None else float(np.linalg.norm(f_est)),
+                max(norms.values(), default=0.0),
             )
-        f_i = self.cfg.f_interaction
-        for frame in self.interaction_frames:
-            f = norms.get(frame, 0.0)
-            log.interaction(t, frame, f > f_i, f)
-        if "ttc_weights" in tel:
-            log.ttc(t, str(tel.get("ttc_definition", "")), tel["ttc_weights"])
-        tube = tel.get("tube")
-        if tube:
-            if flat:
-                log.tubes(t, [(frame, *v) for frame, v in tube.items()])
-            else:
-                for frame, (dev_t, rad_t, dev_r, rad_r) in tube.items():
-                    log.tube(t, frame, dev_t, rad_t, dev_r, rad_r)
 
-    def _ref_quat(self, name: str, R_ref: np.ndarray) -> tuple[float, float, float, float]:
-        """``_quat_wxyz(R_ref)``, recomputed only when R_ref's values change (usually held)."""
-        R = R_ref.tolist()
-        hit = self._ref_quats.get(name)
-        if hit is not None and hit[0] == R:
-            return hit[1]
-        quat = _quat_wxyz(R_ref)
-        self._ref_quats[name] = (R, quat)
-        return quat
+    def check(self, st: _Step) -> str | None:
+        """Reads ``st.q, st.qd`` and MuJoCo's warnings; returns the divergence's cause, or None
+        (then calls ``progress`` every ``PROGRESS_EVERY`` steps)."""
+        mon, bad_qacc = self.monitor, self.plant.bad_qacc
+        ok = self.state_ok  # the kernels' quick test of a sane state; None: the full check
+        if ok is None or not (
+            ok(st.q, st.qd, mon.lo, mon.hi, mon.vlim) and bad_qacc.number <= mon.warnings_seen
+        ):
+            div = mon.check(st.t, st.q, st.qd, bad_qacc.number)
+            if div is not None:
+                return div.cause
+        if self.progress is not None and st.k % PROGRESS_EVERY == 0:
+            self.progress(st.t, self.setup.duration)
+        return None
 
-    # -- the loop -----------------------------------------------------------------------------
+    # -- the driver ---------------------------------------------------------------------------
     def run(self) -> RunResult:
-        import pinocchio as pin
-
-        mujoco = self.mujoco
-        m, d = self.m, self.d
-        s = self.s
-        pm, pd = s.pin_model, s.pin_data
-        ctrl = s.controller
-        est = s.estimator
-        teacher = s.teacher
-        dt = self.cfg.dt
-        steps = s.steps
-        log_every = self.cfg.log_every
-        qi, vi, ai = self.qi, self.vi, self.ai
-        tau_max = self.tau_max
-        neg_tau_max = -tau_max
-        qpos, qvel, dctrl = d.qpos, d.qvel, d.ctrl
-        computeAllTerms = pin.computeAllTerms
-        if getattr(s.robot, "passive_joints", ()):  # mimic joints: Pinocchio's refuses them
-            computeAllTerms = s.robot.dynamics().compute_all_terms
-        updateFramePlacements = pin.updateFramePlacements
-        getFrameVelocity = pin.getFrameVelocity
-        LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        mj_step1, mj_step2 = mujoco.mj_step1, mujoco.mj_step2
-        minimum, maximum = np.minimum, np.maximum
-        oMf = pd.oMf
-        ref_tables = self.ref_tables
-        windows = self.windows
-        applier = self.applier
-        force_frames = self.force_frames
-        guide_frames = self.guide_frames
-        fid_of = s.frame_ids
-        primary = s.driven[0]
-        p_name, p_fid = primary.name, primary.fid
-        f_i = self.cfg.f_interaction
-        taught_t, taught_p, taught_m = self.taught_t, self.taught_p, self.taught_m
-        progress = self.progress
-        bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
-        needs_contact = bool(getattr(ctrl, "needs_contact", False))
-        tau = np.zeros(self.nv)
+        """Resets the controller and steps the phases to the end, a divergence or Ctrl-C."""
+        p, cfg = self.plant, self.setup.config
+        self.controller.reset(0.0, p.qpos[p.qi].copy(), p.qvel[p.vi].copy())
+        for name in self.teaching.force_frames:
+            fid = self.setup.frame_ids[name]
+            self.teaching.start_pos[name] = p.pd.oMf[fid].translation.copy()
+        st = _Step(p.nv)
         status, cause = "ok", None
-        norms: dict[str, float] = {}
-        ctrl.reset(0.0, qpos[qi].copy(), qvel[vi].copy())
-        for name in force_frames:
-            self.start_pos[name] = oMf[fid_of[name]].translation.copy()
-        start_pos = self.start_pos
-        tf_every = self.tf_every
-        samples = 0  # logged samples so far
-        last_forces: list = []  # the teacher's forces behind ``norms``
-        clearance_update = self.clearance.update
-        log_sample = self._log_sample
-        monitor_check = self.monitor.check
-        teacher_forces = teacher.forces if teacher is not None else None
-        window_add = windows.add
-        kern = self.kernels
-        nv = self.nv
-        empty = np.empty
-        track_tables = self.track_tables
-        monitor = self.monitor
-        mon_lo, mon_hi, mon_vlim = monitor.lo, monitor.hi, monitor.vlim
-        if kern is not None:
-            clamp_into, track_error, state_ok = kern.clamp_into, kern.track_error, kern.state_ok
-            ctrl_view = dctrl[ai] if isinstance(ai, slice) else None  # a view into MjData.ctrl
-        else:
-            clamp_into = track_error = state_ok = ctrl_view = None
-        ref_now: dict = {}
-        alerts = self.alerts
+        # bound once: at 1 kHz the attribute lookups would cost more than the calls
+        sense, control, log_sample, check = self.sense, self.control, self.log_sample, self.check
+        teach = self.teach if self.teaching.forces is not None else None
+        estimate = self.estimate if self.estimator is not None else None
+        mj_step2, m, d = p.mj_step2, p.m, p.d
+        dt, log_every, steps = cfg.dt, cfg.log_every, self.setup.steps
         t0_wall = time.perf_counter()
-        k = 0
         try:
             for k in range(steps):
-                t = k * dt
-                mj_step1(m, d)
-                q = qpos[qi].copy()
-                qd = qvel[vi].copy()
-                computeAllTerms(pm, pd, q, qd)
-                updateFramePlacements(pm, pd)
-                logging = k % log_every == 0
-                if clamp_into is not None and track_error is not None:  # the kernels' path
-                    tau = empty(nv)
-                    clamp_into(ctrl.step(t, q, qd), tau_max, tau, ctrl_view)
-                    for _name, P_arr, p_view, acc in track_tables:
-                        track_error(P_arr, k, p_view, acc)
-                    if logging or guide_frames:
-                        ref_now = {
-                            name: P[k if k < kend else kend] for name, _f, P, kend, _a in ref_tables
-                        }
-                else:
-                    tau = minimum(maximum(ctrl.step(t, q, qd), neg_tau_max), tau_max)
-                    ref_now = {}
-                    for name, fid, P, kend, add in ref_tables:
-                        r = P[k if k < kend else kend]
-                        ref_now[name] = r
-                        p0, p1, p2 = oMf[fid].translation.tolist()
-                        add(p0, p1, p2, r[0], r[1], r[2])
-                if teacher_forces is not None:
-                    points = None
-                    if guide_frames:
-                        points = {}
-                        for name in guide_frames:
-                            fid = fid_of[name]
-                            ref = ref_now.get(name)
-                            points[name] = (
-                                oMf[fid].translation,
-                                getFrameVelocity(pm, pd, fid, LWA).linear,
-                                start_pos[name] if ref is None else ref,
-                            )
-                    forces = teacher_forces(t, points)
-                    if forces or last_forces:
-                        applier.write(d, forces)
-                        if not _same(forces, last_forces):  # norms depend on the forces only
-                            norms = applier.norms()
-                            last_forces = forces
-                    for name in force_frames:
-                        window_add(t, name, norms.get(name, 0.0))
-                if est is not None:
-                    est.step(q, qd, tau, pd, logging or needs_contact)
-                if ctrl_view is None:
-                    dctrl[ai] = tau
-                if logging:
-                    p0, p1, p2 = oMf[p_fid].translation.tolist()
-                    taught_t.append(t)
-                    taught_p.append((p0, p1, p2))
-                    taught_m.append(int(any(v > f_i for v in norms.values())))
-                    clearance_update(d)
-                    log_sample(t, q, qd, tau, ref_now, norms, est, samples % tf_every == 0)
-                    samples += 1
-                    r = ref_now.get(p_name)
-                    if r is not None:
-                        f_est = est.telemetry().get("f") if est is not None else None
-                        alerts.sample(
-                            t,
-                            p_name,
-                            math.dist((p0, p1, p2), tuple(r)),
-                            0.0 if f_est is None else float(np.linalg.norm(f_est)),
-                            max(norms.values(), default=0.0),
-                        )
-                if k % CHECK_EVERY == 0:
-                    if state_ok is None or not (
-                        state_ok(q, qd, mon_lo, mon_hi, mon_vlim)
-                        and bad_qacc.number <= monitor.warnings_seen
-                    ):
-                        div = monitor_check(t, q, qd, bad_qacc.number)
-                        if div is not None:
-                            status, cause = "diverged", div.cause
-                            break
-                    if progress is not None and k % PROGRESS_EVERY == 0:
-                        progress(t, s.duration)
+                st.k, st.t, st.logging = k, k * dt, k % log_every == 0
+                sense(st)
+                control(st)
+                if teach is not None:
+                    teach(st)
+                if estimate is not None:
+                    estimate(st)
+                if st.logging:
+                    log_sample(st)
+                if k % CHECK_EVERY == 0 and (cause := check(st)) is not None:
+                    status = "diverged"
+                    break
                 mj_step2(m, d)
             else:
-                k = steps
+                st.k = steps
         except KeyboardInterrupt:
-            status, cause = "interrupted", f"interrupted by the user at t = {k * dt:.3f} s"
+            status, cause = "interrupted", f"interrupted by the user at t = {st.k * dt:.3f} s"
         except (ArithmeticError, np.linalg.LinAlgError) as e:
             # a numeric breakdown (an SVD that cannot converge on NaN) between two monitor
             # checks is the divergence the next check would report; with a finite state it is
             # a bug and propagates
-            q_now, qd_now = qpos[qi], qvel[vi]
-            if np.all(np.isfinite(q_now)) and np.all(np.isfinite(qd_now)):
+            if np.all(np.isfinite(p.qpos[p.qi])) and np.all(np.isfinite(p.qvel[p.vi])):
                 raise
             status = "diverged"
-            cause = f"non-finite state at t = {k * dt:.3f} s (the controller stopped: {e})"
-        wall = time.perf_counter() - t0_wall
-        if kern is not None:  # the kernels' sums into the summary's TrackingErrors
-            for name, _P, _p, acc in track_tables:
-                self.errors[name].set_sums(*acc.tolist())
-        summary = self._summary(status, k, wall)
-        result = RunResult(
-            status=status,
-            summary=summary,
-            steps=k,
-            wall_s=wall,
-            cause=cause,
-            taught={
-                "t": self.taught_t,
-                "columns": tuple(primary.primitive.dims),
-                "positions": self.taught_p,
-                "interaction": self.taught_m,
-                "frame": p_name,
-            },
-        )
+            cause = f"non-finite state at t = {st.k * dt:.3f} s (the controller stopped: {e})"
+        return self._finish(status, cause, st.k, time.perf_counter() - t0_wall)
+
+    def _finish(self, status: str, cause: str | None, steps: int, wall: float) -> RunResult:
+        """The result; the log closed with the summary; the stop's exception raised."""
+        for name, _P, _p, acc in self.kernel_sums if self.kernels is not None else ():
+            self.stats.errors[name].set_sums(*acc.tolist())  # the kernels' sums
+        result = run_result(self.setup, self.stats, status, cause, steps, wall)
         if self.log is not None:
-            self.log.summary({k_: v for k_, v in summary.items() if k_ != "realtime_factor"})
+            self.log.summary({k: v for k, v in result.summary.items() if k != "realtime_factor"})
             self.log.close(status)
         if status == "diverged":
             err = DivergenceError(f"simulation diverged: {cause}")
@@ -479,30 +399,6 @@ class _Loop:
         if status == "interrupted":
             raise KeyboardInterrupt(cause)
         return result
-
-    def _summary(self, status: str, steps: int, wall: float) -> dict:
-        dt = self.cfg.dt
-        sim_t = steps * dt
-        return {
-            "status": status,
-            "duration_s": round(sim_t, 9),
-            "steps": steps,
-            "realtime_factor": round(sim_t / wall, 2) if wall > 0 else math.inf,
-            "controller": self.cfg.controller,
-            "robot": str(self.s.robot.name),
-            "frames": {name: e.as_dict() for name, e in self.errors.items()},
-            "interaction": self.windows.finish(),
-            "obstacles": {n: c.as_dict() for n, c in self.clearance.result().items()},
-            # a controller's own summary (TTC: definitions, transitions, time per definition;
-            # tube: per-frame deviation, radius and share of time inside the tube)
-            **(self.s.controller.summary() if hasattr(self.s.controller, "summary") else {}),
-            **({"warnings": self.alerts.as_list()} if self.alerts.items else {}),
-        }
-
-
-def _same(a: list, b: list) -> bool:
-    """Whether two force lists hold the same objects (the Teacher repeats unchanged forces)."""
-    return len(a) == len(b) and all(map(operator.is_, a, b))
 
 
 def simulate(

@@ -149,8 +149,8 @@ def test_a_numeric_breakdown_on_a_nan_state_is_a_divergence(still_primitive, nan
     from kinteach.sim.setup import prepare
 
     setup = prepare(RunConfig("lwr4", still_primitive, controller="ttc", duration=0.3))
-    loop = _Loop(setup, None, None)
-    setup.controller = _BreaksAt(setup.controller, loop, 0.1, nan)
+    setup.controller = breaks = _BreaksAt(setup.controller, None, 0.1, nan)
+    loop = breaks.loop = _Loop(setup, None, None)
     if nan:
         with pytest.raises(DivergenceError, match="non-finite state at t = 0.100 s") as info:
             loop.run()
