@@ -41,6 +41,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from kinteach.record import wire
+from kinteach.record.encode import TopicEncoder
 from kinteach.record.format import run_metadata, time_ns
 from kinteach.record.jsontext import F64, floats
 from kinteach.record.producer import RecordProducer
@@ -121,9 +122,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         urdf_name: str = "robot.urdf",
     ) -> None:
         run_metadata(metadata)  # the synchronous writer's ValueErrors, here
-        self._names: dict[str, str] = {}
-        self._joint_names = None
-        self._templates: dict[tuple, str] = {}
+        self._enc = TopicEncoder()  # RunLogWriter's, for the calls formatted here
         self._tube_sids: dict[tuple, int] = {}  # (frame, has dev_r, has radius_r) -> id
         self._flat: dict[str, FlatShape] = {}  # topic -> the shape of its last flat call
         self._js: JointStateShape | None = None

@@ -336,3 +336,20 @@ def test_tube_template_gives_the_dumps_bytes() -> None:
                "deviation_r": None if dr is None else float(dr),
                "radius_r": None if rr is None else float(rr)}  # fmt: skip
         assert bodies[-1] == dumps(ref)
+
+
+def test_the_writer_class_writes_here_and_only_the_factory_chooses(tmp_path: Path) -> None:
+    """``RunLogWriter(path)`` is a synchronous writer even where ``open_run_log(path)`` would
+    hand the work to a log process: the class never returns another one, the factory is the
+    one place that chooses."""
+    from kinteach.record import RunLogWriter
+    from kinteach.record.factory import background_wanted
+
+    path = tmp_path / "direct.mcap"
+    with RunLogWriter(path) as w:
+        assert type(w) is RunLogWriter
+        w.interaction(0.0, "ee", False, 0.0)
+    assert RunLog.open(path).status == "ok"
+    if background_wanted(tmp_path / "other.mcap"):
+        with open_run_log(tmp_path / "other.mcap") as w:
+            assert type(w) is not RunLogWriter
