@@ -2,7 +2,7 @@
 
 ``BackgroundRunLogWriter`` has ``RunLogWriter``'s API (``record.open_run_log(path)`` returns one,
 see ``factory.background_wanted``). Its topic methods pack the call's floats into records
-(:mod:`kinteach.record.wire`, ~1-3 us a call) and append them to a buffer that goes, every
+(:mod:`kinteach.record.wire`; their cost: docs/house.md) and append them to a buffer that goes, every
 ``FLUSH_BYTES``, into a shared-memory ring (:mod:`kinteach.record.ring`). The log process
 (:mod:`kinteach.record.logproc`) replays the records on a synchronous ``RunLogWriter``: the
 file has the bytes the synchronous writer gives for the same calls (tests/record checks a real
@@ -18,8 +18,8 @@ Guarantees:
 - ``close(status)`` sends the summary and status, waits for the log process, which finishes
   the MCAP, fsyncs it and moves it into place (temp file beside the target, as
   ``fileio.atomic_output``); ``abort()`` makes it delete the temp file (no output);
-- the log process is a fork of this one (~5 ms; ``KINTEACH_LOG_PROCESS=spawn`` starts a new
-  interpreter instead, ~0.2 s of imports): it closes every inherited descriptor but its own four,
+- the log process is a fork of this one (``KINTEACH_LOG_PROCESS=spawn`` starts a new
+  interpreter instead, which has to import what it needs): it closes every inherited descriptor but its own four,
   freezes the inherited objects (none of this process's finalizers runs there) and leaves by
   ``os._exit``;
 - the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own

@@ -87,8 +87,8 @@ class ForkedProcess:
 
 
 def fork_log_process(fds: list[int], tmp: str, path: Path, force: bool) -> ForkedProcess:
-    """The log process as a fork of this one (~2 ms; a new interpreter takes ~0.2 s to import
-    what it needs, which for a short fast run was most of the log's wall time). The child starts
+    """The log process as a fork of this one (a new interpreter would first import what it
+    needs, for a short run most of the log's wall time; docs/house.md). The child starts
     its own session, keeps only ``fds`` open (so other writers' doorbell pipes still see their
     producer go away), freezes the objects it inherited (no finalizer of this process runs in
     it), replays the ring and leaves by ``os._exit``."""

@@ -43,9 +43,9 @@ from kinteach.record.ring import (
 
 FLUSH_BYTES = 16 << 10  # records buffered here before they go into the ring (what the log
 # process still has to replay when the run closes)
-START_BYTES = 64 << 10  # records buffered before the log process starts (~0.4 s of an LWR
-# log at 100 Hz, so its ~0.3 s start overlaps the run): a log that closes smaller is replayed
-# here at close, without a process
+START_BYTES = 64 << 10  # records buffered before the log process starts (a few tenths of a
+# second of an LWR log at 100 Hz, so the process's start overlaps the run): a log that closes
+# smaller is replayed here at close, without a process
 MAX_STRUCTURES = 4096  # distinct call shapes given an id; beyond, calls go as ready JSON
 PACK_ERRORS = (TypeError, ValueError, BufferError, OverflowError)
 _frec = wire.float_record

@@ -37,8 +37,7 @@ import math
 import operator
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -46,7 +45,7 @@ from kinteach.errors import DivergenceError
 from kinteach.sim.alerts import RunAlerts
 from kinteach.sim.clearance import ClearanceMonitor
 from kinteach.sim.config import RunConfig, RunResult
-from kinteach.sim.forces import ForceApplier
+from kinteach.sim.loopstate import StepState, build_plant, build_references, build_teaching
 from kinteach.sim.monitor import CHECK_EVERY, DivergenceMonitor
 from kinteach.sim.samples import SampleLog
 from kinteach.sim.setup import RunSetup, prepare
@@ -59,88 +58,6 @@ TF_RATE_HZ = 25.0  # highest rate of /tf (every link, for Foxglove's 3D view); m
 Progress = Callable[[float, float], None]  # (t [s], duration [s])
 
 
-def _index(idx: np.ndarray) -> slice | np.ndarray:
-    """A slice when ``idx`` is contiguous (a view read costs less than fancy indexing)."""
-    idx = np.asarray(idx, dtype=int)
-    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
-        return slice(int(idx[0]), int(idx[0] + idx.size))
-    return idx
-
-
-@dataclass(frozen=True, slots=True)
-class _Plant:
-    """The simulator and the model of one run: MuJoCo's model and data, Pinocchio's, and the
-    index maps between them (fixed for the run; the arrays they hold change every step)."""
-
-    m: Any  # mujoco.MjModel
-    d: Any  # mujoco.MjData
-    pm: Any  # pinocchio.Model
-    pd: Any  # pinocchio.Data (oMf: the frames' placements after sense)
-    qpos: np.ndarray  # d.qpos, (nq_mj,)
-    qvel: np.ndarray  # d.qvel
-    ctrl: np.ndarray  # d.ctrl
-    qi: slice | np.ndarray  # MuJoCo qpos indices of Pinocchio's q
-    vi: slice | np.ndarray  # MuJoCo dof indices of Pinocchio's qd
-    ai: slice | np.ndarray  # MuJoCo actuator indices of Pinocchio's tau
-    nv: int  # Pinocchio's velocity dimension
-    ctrl_view: np.ndarray | None  # d.ctrl[ai] as a view (ai a slice), for the kernels' clamp
-    tau_max: np.ndarray  # (nv,) N m | N
-    neg_tau_max: np.ndarray  # -tau_max
-    compute_all_terms: Callable  # pin.computeAllTerms or the mimic-joint robot's own
-    update_frames: Callable  # pin.updateFramePlacements
-    frame_velocity: Callable  # pin.getFrameVelocity
-    lwa: Any  # pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    mj_step1: Callable
-    mj_step2: Callable
-    bad_qacc: Any  # d.warning[mjWARN_BADQACC] (its .number counts MuJoCo's resets)
-
-
-class _Reference(NamedTuple):
-    """A driven frame's per-step reference table, held after its end."""
-
-    name: str
-    fid: int  # Pinocchio frame id
-    P: list[list[float]]  # (K+1, 3) m, rows as lists
-    kend: int  # K, the last row
-    add: Callable  # its TrackingError.add
-
-
-class _KernelSums(NamedTuple):
-    """The same reference for the kernels' ``track_error``, with the sums it accumulates."""
-
-    name: str
-    P: np.ndarray  # (K+1, 3) m, C-contiguous
-    p_view: np.ndarray  # the frame's translation in oMf (a view, current after sense)
-    acc: np.ndarray  # (6,) n, sum of squares, max square, final position
-
-
-@dataclass(frozen=True, slots=True)
-class _Teaching:
-    """The teacher's side of the run (``forces`` None: no teacher)."""
-
-    forces: Callable | None  # Teacher.forces(t, points) -> list of forces
-    applier: ForceApplier
-    force_frames: tuple[str, ...]  # the frames the script acts on
-    guides: tuple[tuple[str, int], ...]  # (frame, fid) of the guiding hands' frames
-    start_pos: dict[str, np.ndarray]  # frame -> position at t = 0 [m] (filled at reset)
-    window_add: Callable  # the run's InteractionWindows.add
-
-
-class _Step:
-    """The mutable state of the current step, as the phases hand it on."""
-
-    __slots__ = ("k", "t", "logging", "q", "qd", "tau", "ref_now", "norms", "last_forces")
-
-    def __init__(self, nv: int) -> None:
-        self.k = 0
-        self.t = 0.0  # s
-        self.logging = False  # a log-rate step
-        self.q = self.qd = self.tau = np.zeros(nv)  # Pinocchio order; tau commanded, clamped
-        self.ref_now: dict[str, list[float]] = {}  # frame -> reference position now [m]
-        self.norms: dict[str, float] = {}  # frame -> |applied force| [N]
-        self.last_forces: list = []  # the teacher's forces behind ``norms``
-
-
 def _same(a: list, b: list) -> bool:
     """Whether two force lists hold the same objects (the Teacher repeats unchanged forces)."""
     return len(a) == len(b) and all(map(operator.is_, a, b))
@@ -150,62 +67,26 @@ class _Loop:
     """One run: built from a prepared setup, ``run`` drives the phases."""
 
     def __init__(self, setup: RunSetup, log: Any, progress: Progress | None) -> None:
-        import mujoco
-        import pinocchio as pin
-
         from kinteach import native
 
         self.setup, self.log, self.progress = setup, log, progress
         self.controller, self.estimator = setup.controller, setup.estimator
-        cfg, robot, mj = setup.config, setup.robot, setup.mj
-        m = mj.model
-        self.d = d = mujoco.MjData(m)
-        mj.set_state(d, setup.q0, np.zeros(setup.pin_model.nv))  # at rest at q0
-        mujoco.mj_forward(m, d)
-        ai = _index(mj.actuator_index)
-        compute_all_terms = pin.computeAllTerms
-        if getattr(robot, "passive_joints", ()):  # mimic joints: Pinocchio's refuses them
-            compute_all_terms = robot.dynamics().compute_all_terms
+        cfg = setup.config
         kern = native.kernels()  # None: the loop's glue in Python
-        tau_max = np.asarray(robot.tau_max, dtype=float)
-        self.plant = _Plant(
-            m, d, setup.pin_model, setup.pin_data, d.qpos, d.qvel, d.ctrl,
-            _index(mj.qpos_index), _index(mj.dof_index), ai, setup.pin_model.nv,
-            d.ctrl[ai] if kern is not None and isinstance(ai, slice) else None,
-            tau_max, -tau_max, compute_all_terms, pin.updateFramePlacements,
-            pin.getFrameVelocity, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
-            mujoco.mj_step1, mujoco.mj_step2, d.warning[mujoco.mjtWarning.mjWARN_BADQACC],
-        )  # fmt: skip
+        self.plant = build_plant(setup, kern)
+        self.d = self.plant.d
         self.stats = RunStats(
             errors={dfr.name: TrackingError() for dfr in setup.driven},
             windows=InteractionWindows(cfg.f_interaction),
-            clearance=ClearanceMonitor(m, dict(getattr(mj, "obstacle_geom", {}) or {})),
+            clearance=ClearanceMonitor(
+                self.plant.m, dict(getattr(setup.mj, "obstacle_geom", {}) or {})
+            ),
             alerts=RunAlerts(f_i=cfg.f_interaction),
         )
-        self.references = tuple(
-            _Reference(dfr.name, dfr.fid, (P := dfr.reference.table[0]).tolist(), P.shape[0] - 1,
-                       self.stats.errors[dfr.name].add)
-            for dfr in setup.driven
-        )  # fmt: skip
-        oMf = setup.pin_data.oMf
-        self.kernel_sums = tuple(
-            _KernelSums(dfr.name, np.ascontiguousarray(dfr.reference.table[0], dtype=float),
-                        oMf[dfr.fid].translation, np.zeros(6))
-            for dfr in setup.driven
-        )  # fmt: skip
-        script = setup.teach_script
-        frames = tuple(script.frames) if script is not None else ()
-        link_of = {n: robot.frames.get(n, n) for n in frames}
-        guides = dict.fromkeys(g.frame for g in (script.guides if script is not None else ()))
-        self.teaching = _Teaching(
-            forces=setup.teacher.forces if setup.teacher is not None else None,
-            applier=ForceApplier({n: int(mj.link_body[link_of[n]]) for n in frames},
-                                 {n: int(mj.link_site[link_of[n]]) for n in frames}),
-            force_frames=frames,
-            guides=tuple((n, setup.frame_ids[n]) for n in guides),
-            start_pos={},
-            window_add=self.stats.windows.add,
-        )  # fmt: skip
+        self.references, self.kernel_sums = build_references(setup, self.stats.errors)
+        self.teaching = build_teaching(setup, self.stats.windows.add)
+        frames = self.teaching.force_frames
+        robot = setup.robot
         self.monitor = DivergenceMonitor(robot.joint_names, robot.q_min, robot.q_max, robot.v_max)
         tf_every = max(1, round(cfg.log_rate / TF_RATE_HZ))  # TF_RATE_HZ, the log rate if lower
         self.samples = None if log is None else SampleLog(
@@ -218,7 +99,7 @@ class _Loop:
         self.state_ok = kern.state_ok if kern is not None else None
 
     # -- the phases ---------------------------------------------------------------------------
-    def sense(self, st: _Step) -> None:
+    def sense(self, st: StepState) -> None:
         """Reads MuJoCo's state; writes ``st.q``, ``st.qd`` and Pinocchio's data for them (the
         dynamics terms, ``oMf``), after MuJoCo's position and velocity stages (``mj_step1``)."""
         p = self.plant
@@ -228,7 +109,7 @@ class _Loop:
         p.compute_all_terms(p.pm, p.pd, q, qd)
         p.update_frames(p.pm, p.pd)
 
-    def _control_numpy(self, st: _Step) -> None:
+    def _control_numpy(self, st: StepState) -> None:
         """control: reads ``st.t, st.q, st.qd``; writes ``st.tau`` (clamped to the torque
         limits) into ``MjData.ctrl``, ``st.ref_now`` and the tracking errors."""
         p = self.plant
@@ -246,7 +127,7 @@ class _Loop:
             add(p0, p1, p2, r[0], r[1], r[2])
         st.ref_now = ref_now
 
-    def _control_kernels(self, st: _Step) -> None:
+    def _control_kernels(self, st: StepState) -> None:
         """control with the kernels: as ``_control_numpy``; the tracking sums stay in
         ``kernel_sums`` until the end, ``st.ref_now`` is renewed only when logged or guided."""
         p = self.plant
@@ -264,7 +145,7 @@ class _Loop:
         if st.logging or self.teaching.guides:
             st.ref_now = {r.name: r.P[k if k < r.kend else r.kend] for r in self.references}
 
-    def teach(self, st: _Step) -> None:
+    def teach(self, st: StepState) -> None:
         """Reads ``st.t``, ``st.ref_now`` and the guided frames' poses and velocities; writes
         the teacher's forces into ``MjData.xfrc_applied``, ``st.norms`` and the interaction
         windows."""
@@ -292,14 +173,14 @@ class _Loop:
         for name in tg.force_frames:
             tg.window_add(t, name, norms.get(name, 0.0))
 
-    def estimate(self, st: _Step) -> None:
+    def estimate(self, st: StepState) -> None:
         """Reads ``st.q, st.qd, st.tau`` and Pinocchio's data; steps the force observer (its
         contact resolution on logged steps, or every step for a controller that needs it)."""
         est = self.estimator
         assert est is not None  # run() calls estimate only with an estimator
         est.step(st.q, st.qd, st.tau, self.plant.pd, st.logging or self.needs_contact)
 
-    def log_sample(self, st: _Step) -> None:
+    def log_sample(self, st: StepState) -> None:
         """Reads the step's state; writes the taught motion, clearance, warnings and the logged
         sample (on log-rate steps)."""
         stats, f_i = self.stats, self.setup.config.f_interaction
@@ -323,7 +204,7 @@ class _Loop:
                 max(norms.values(), default=0.0),
             )
 
-    def check(self, st: _Step) -> str | None:
+    def check(self, st: StepState) -> str | None:
         """Reads ``st.q, st.qd`` and MuJoCo's warnings; returns the divergence's cause, or None
         (then calls ``progress`` every ``PROGRESS_EVERY`` steps)."""
         mon, bad_qacc = self.monitor, self.plant.bad_qacc
@@ -346,7 +227,7 @@ class _Loop:
         for name in self.teaching.force_frames:
             fid = self.setup.frame_ids[name]
             self.teaching.start_pos[name] = p.pd.oMf[fid].translation.copy()
-        st = _Step(p.nv)
+        st = StepState(p.nv)
         status, cause = "ok", None
         # bound once: at 1 kHz the attribute lookups would cost more than the calls
         sense, control, log_sample, check = self.sense, self.control, self.log_sample, self.check

@@ -7,7 +7,7 @@ A run has diverged when (checked in this order):
 - a joint blows through a limit: ``q_j`` beyond ``[q_min_j, q_max_j]`` by more than
   ``LIMIT_MARGIN_RAD`` (MuJoCo's URDF limits are soft constraints, so a small excursion is normal).
 
-The check is a handful of vectorized numpy calls (~5 us), so the loop runs it every few steps
+The check is a handful of vectorized numpy calls, so the loop runs it every few steps
 (``CHECK_EVERY``): NaN and runaway velocities persist, so they are still caught within 10 ms.
 """
 
