@@ -3,8 +3,8 @@
 ``BackgroundRunLogWriter`` has ``RunLogWriter``'s API (``record.open_run_log(path)`` returns one,
 see ``factory.background_wanted``). Its topic methods pack the call's floats into records
 (:mod:`kinteach.record.wire`; their cost: docs/house.md) and append them to a buffer that
-goes, every ``FLUSH_BYTES``, into a shared-memory ring (:mod:`kinteach.record.ring`). The log process
-(:mod:`kinteach.record.logproc`) replays the records on a synchronous ``RunLogWriter``: the
+goes, every ``FLUSH_BYTES``, into a shared-memory ring (:mod:`kinteach.record.ring`). The log
+process (:mod:`kinteach.record.logproc`) replays the records on a synchronous ``RunLogWriter``: the
 file has the bytes the synchronous writer gives for the same calls (tests/record checks a real
 run byte for byte). Calls the fast path does not know (``message``, ``transforms``, unusual
 types) are formatted here, by ``RunLogWriter``'s own code, and sent as ready JSON.
@@ -20,8 +20,8 @@ Guarantees:
   ``fileio.atomic_output``); ``abort()`` makes it delete the temp file (no output);
 - the log process is a fork of this one (``KINTEACH_LOG_PROCESS=spawn`` starts a new
   interpreter instead, which has to import what it needs): it closes every inherited
-  descriptor but its own four, freezes the inherited objects (none of this process's finalizers runs there) and leaves by
-  ``os._exit``;
+  descriptor but its own four, freezes the inherited objects (none of this process's
+  finalizers runs there) and leaves by ``os._exit``;
 - the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own
   session): the loop catches them and closes the log with status "interrupted". If this
   process dies without closing (SIGKILL), the log process sees its doorbell pipe close, deletes
