@@ -41,7 +41,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from kinteach.record import wire
-from kinteach.record.encode import TopicEncoder
+from kinteach.record.encode import TopicEncoder, applied_fields
 from kinteach.record.format import run_metadata, time_ns
 from kinteach.record.jsontext import F64, floats
 from kinteach.record.producer import RecordProducer
@@ -291,11 +291,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         vals = [float(t)]
         items = []
         for a in applied:
-            if isinstance(a, Mapping):
-                frame, point, force, label = a["frame"], a["point"], a["force"], a.get("label")
-            else:
-                frame, point, force = a.frame, a.point_offset, a.force
-                label = getattr(a, "label", None)
+            frame, point, force, label = applied_fields(a)
             f, pt = floats(force), floats(point)
             if not label:
                 label = None

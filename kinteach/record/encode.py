@@ -34,6 +34,14 @@ if TYPE_CHECKING:
 Pose = tuple[Any, Any, Any, Any]  # pos (3,) m, quat_wxyz (4,), ref_pos (3,) | None, ref_quat
 
 
+def applied_fields(a: Any) -> tuple[Any, Any, Any, Any]:
+    """(frame, point, force, label | None) of an applied force: a dict with those keys (label
+    optional) or an object with ``frame``, ``point_offset``, ``force`` (and ``label``)."""
+    if isinstance(a, Mapping):
+        return a["frame"], a["point"], a["force"], a.get("label")
+    return a.frame, a.point_offset, a.force, getattr(a, "label", None)
+
+
 class TopicEncoder:
     """Formats messages; caches the JSON literals of names and the templates of structures."""
 
@@ -190,11 +198,7 @@ class TopicEncoder:
         estimates (each may be None)."""
         items, t0, t1, t2 = [], 0.0, 0.0, 0.0
         for a in applied:
-            if isinstance(a, Mapping):
-                frame, point, force, label = a["frame"], a["point"], a["force"], a.get("label")
-            else:
-                frame, point, force = a.frame, a.point_offset, a.force
-                label = getattr(a, "label", None)
+            frame, point, force, label = applied_fields(a)
             f = floats(force)
             lab = ',"label":%s' % json_string(label) if label else ""
             items.append(
