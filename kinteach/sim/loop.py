@@ -66,6 +66,9 @@ def _same(a: list, b: list) -> bool:
 class _Loop:
     """One run: built from a prepared setup, ``run`` drives the phases."""
 
+    clamp_into: Callable[..., None]  # kinteach.native's (set only with the kernels)
+    track_error: Callable[..., None]
+
     def __init__(self, setup: RunSetup, log: Any, progress: Progress | None) -> None:
         from kinteach import native
 
@@ -96,18 +99,20 @@ class _Loop:
         self.needs_contact = bool(getattr(setup.controller, "needs_contact", False))
         # the one choice of form: the kernels' glue or the same steps in numpy
         self.control = self._control_kernels if kern is not None else self._control_numpy
-        self.state_ok = kern.state_ok if kern is not None else None
+        self.state_ok = kern.state_ok if kern is not None else None  # None: the full check
+        if kern is not None:  # the kernels' functions _control_kernels calls
+            self.clamp_into, self.track_error = kern.clamp_into, kern.track_error
 
     # -- the phases ---------------------------------------------------------------------------
     def sense(self, st: StepState) -> None:
         """Reads MuJoCo's state; writes ``st.q``, ``st.qd`` and Pinocchio's data for them (the
         dynamics terms, ``oMf``), after MuJoCo's position and velocity stages (``mj_step1``)."""
         p = self.plant
-        p.mj_step1(p.m, p.d)
+        p.mj_step1()
         st.q = q = p.qpos[p.qi].copy()
         st.qd = qd = p.qvel[p.vi].copy()
-        p.compute_all_terms(p.pm, p.pd, q, qd)
-        p.update_frames(p.pm, p.pd)
+        p.dynamics(q, qd)
+        p.place_frames()
 
     def _control_numpy(self, st: StepState) -> None:
         """control: reads ``st.t, st.q, st.qd``; writes ``st.tau`` (clamped to the torque
@@ -131,15 +136,13 @@ class _Loop:
         """control with the kernels: as ``_control_numpy``; the tracking sums stay in
         ``kernel_sums`` until the end, ``st.ref_now`` is renewed only when logged or guided."""
         p = self.plant
-        kern = self.kernels
-        assert kern is not None  # chosen in __init__ only with the kernels
         tau = np.empty(p.nv)
-        kern.clamp_into(self.controller.step(st.t, st.q, st.qd), p.tau_max, tau, p.ctrl_view)
+        self.clamp_into(self.controller.step(st.t, st.q, st.qd), p.tau_max, tau, p.ctrl_view)
         if p.ctrl_view is None:
             p.ctrl[p.ai] = tau
         st.tau = tau
         k = st.k
-        track_error = kern.track_error
+        track_error = self.track_error
         for _name, P, p_view, acc in self.kernel_sums:
             track_error(P, k, p_view, acc)
         if st.logging or self.teaching.guides:
@@ -233,7 +236,7 @@ class _Loop:
         sense, control, log_sample, check = self.sense, self.control, self.log_sample, self.check
         teach = self.teach if self.teaching.forces is not None else None
         estimate = self.estimate if self.estimator is not None else None
-        mj_step2, m, d = p.mj_step2, p.m, p.d
+        mj_step2 = p.mj_step2
         dt, log_every, steps = cfg.dt, cfg.log_every, self.setup.steps
         t0_wall = time.perf_counter()
         try:
@@ -250,7 +253,7 @@ class _Loop:
                 if k % CHECK_EVERY == 0 and (cause := check(st)) is not None:
                     status = "diverged"
                     break
-                mj_step2(m, d)
+                mj_step2()
             else:
                 st.k = steps
         except KeyboardInterrupt:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -46,12 +47,13 @@ class Plant:
     ctrl_view: np.ndarray | None  # d.ctrl[ai] as a view (ai a slice), for the kernels' clamp
     tau_max: np.ndarray  # (nv,) N m | N
     neg_tau_max: np.ndarray  # -tau_max
-    compute_all_terms: Callable  # pin.computeAllTerms or the mimic-joint robot's own
-    update_frames: Callable  # pin.updateFramePlacements
+    # bound to the run's data once (a 1 kHz loop: no argument lookups per call)
+    dynamics: Callable  # (q, qd): pin.computeAllTerms (or a mimic-joint robot's own) on pm, pd
+    place_frames: Callable  # (): pin.updateFramePlacements on pm, pd
     frame_velocity: Callable  # pin.getFrameVelocity
     lwa: Any  # pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    mj_step1: Callable
-    mj_step2: Callable
+    mj_step1: Callable  # (): mujoco.mj_step1 on m, d (position and velocity stages)
+    mj_step2: Callable  # (): mujoco.mj_step2 on m, d (acceleration and integration)
     bad_qacc: Any  # d.warning[mjWARN_BADQACC] (its .number counts MuJoCo's resets)
 
 
@@ -119,9 +121,11 @@ def build_plant(setup: RunSetup, kernels: Any | None) -> Plant:
         m, d, setup.pin_model, setup.pin_data, d.qpos, d.qvel, d.ctrl,
         index_map(mj.qpos_index), index_map(mj.dof_index), ai, setup.pin_model.nv,
         d.ctrl[ai] if kernels is not None and isinstance(ai, slice) else None,
-        tau_max, -tau_max, compute_all_terms, pin.updateFramePlacements,
+        tau_max, -tau_max, partial(compute_all_terms, setup.pin_model, setup.pin_data),
+        partial(pin.updateFramePlacements, setup.pin_model, setup.pin_data),
         pin.getFrameVelocity, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
-        mujoco.mj_step1, mujoco.mj_step2, d.warning[mujoco.mjtWarning.mjWARN_BADQACC],
+        partial(mujoco.mj_step1, m, d), partial(mujoco.mj_step2, m, d),
+        d.warning[mujoco.mjtWarning.mjWARN_BADQACC],
     )  # fmt: skip
 
 
