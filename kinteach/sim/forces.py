@@ -6,18 +6,19 @@ at another point p of the body is the same wrench as F at the CoM plus the momen
 site at the link origin, ``p = site_xpos + site_xmat @ offset``, so after ``mj_step1`` point and
 CoM belong to the same configuration (after a full ``mj_step`` both are one step behind qpos).
 
-Per-step work is scalar Python: a 3-vector cross product with numpy costs ~20 us (§6). The
-loop calls ``write`` every step (~2 us for one force; a force object seen at the previous step
-with read-only arrays, as the Teacher hands out, is not read again) and ``applied``/``norms``
-only when it needs them.
+Per-step work is scalar Python or one C call: numpy's per-call overhead dominates a
+3-vector cross product (§6). The loop calls ``write`` every step (a force object seen at the
+previous step with read-only arrays, as the Teacher hands out, is not read again) and
+``applied``/``norms`` only when it needs them.
 """
 
 from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -35,6 +36,26 @@ class PointForce:
         return {"frame": self.frame, "point": list(self.point), "force": list(self.force)}
 
 
+class _KernelWrite(NamedTuple):
+    """What the kernel's last ``write`` was given and wrote (read back only when asked)."""
+
+    forces: list  # the AppliedForce objects
+    rows: tuple  # (body, site, o0, o1, o2, F0, F1, F2) per force, the kernel's input
+    points: np.ndarray  # (n, 3) world points [m] the kernel wrote
+    cleared: tuple  # bodies whose xfrc_applied rows the write zeroed first
+    frozen: bool  # every array read-only: the same objects again hold the same values
+
+
+class _MjArrays(NamedTuple):
+    """An MjData and the arrays the kernel reads and writes (they never move)."""
+
+    data: object
+    xfrc_applied: np.ndarray
+    site_xpos: np.ndarray
+    site_xmat: np.ndarray
+    xipos: np.ndarray
+
+
 class ForceApplier:
     """Writes world-frame point forces into ``data.xfrc_applied`` each step.
 
@@ -43,6 +64,11 @@ class ForceApplier:
         frame_site: semantic frame -> MuJoCo site id at the frame's link origin.
     """
 
+    write: Callable[[object, Sequence], None]
+    """``write(data, forces)``: clear last step's forces, then add each ``AppliedForce(frame,
+    point_offset, force)`` (the loop's per-step call: ``applied`` builds the log's view only
+    when asked). The C kernel's form or the scalar Python one, bound at construction."""
+
     def __init__(self, frame_body: Mapping[str, int], frame_site: Mapping[str, int]) -> None:
         self.frame_body = dict(frame_body)
         self.frame_site = dict(frame_site)
@@ -50,11 +76,11 @@ class ForceApplier:
 
         k = native.kernels()
         self._kernel = None if k is None else k.apply_forces  # None: the scalar Python below
-        self._points: dict[int, object] = {}  # rows -> (rows, 3) buffer the kernel writes into
+        self.write = self._write_python if self._kernel is None else self._write_kernel  # once
+        self._points: dict[int, np.ndarray] = {}  # rows -> (rows, 3) buffer the kernel writes into
         self._offsets: dict[int, tuple] = {}  # id(read-only offset array) -> (it, its floats)
-        self._pending: tuple | None = None  # (forces, rows, points, bodies cleared, all
-        # arrays read-only) of the last write
-        self._arrays: tuple | None = None  # (data, xfrc_applied, site_xpos, site_xmat, xipos)
+        self._pending: _KernelWrite | None = None  # the kernel's last write
+        self._arrays: _MjArrays | None = None  # the MjData the kernel last wrote into
         self._touched: list[int] = []
         # (frame, p0, p1, p2, F0, F1, F2) of the last write; None: still in _pending
         self._rows: list[tuple] | None = []
@@ -78,16 +104,19 @@ class ForceApplier:
         cache[id(f)] = (f, row)
         return row
 
-    def write(self, data, forces: Sequence) -> None:
-        """Clear last step's forces, then add each ``AppliedForce(frame, point_offset, force)``
-        (the loop's per-step call: ``applied`` builds the log's view only when asked). With
-        the C kernels (``kinteach.native.apply_forces``, ~1 us) or in scalar Python."""
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether ``write`` runs the C kernel ``apply_forces`` (bound at construction)."""
+        return self._kernel is not None
+
+    def _write_kernel(self, data, forces: Sequence) -> None:
+        """``write`` by ``kinteach.native.apply_forces`` (the same formulas as
+        ``_write_python``; held forces' scalars are not read again)."""
         kernel = self._kernel
-        if kernel is None:
-            return self._write_python(data, forces)
+        assert kernel is not None  # bound only when the kernels are built
         last = self._pending
-        if last is not None and last[4] and _same_objects(forces, last[0]):  # held forces
-            rows, pts, clear = last[1], last[2], last[3]
+        if last is not None and last.frozen and _same_objects(forces, last.forces):  # held
+            rows, pts, clear = last.rows, last.points, last.cleared
         else:  # new force objects (a filtered or ramped force makes one every step)
             fbody, fsite, ocache = self.frame_body, self.frame_site, self._offsets
             rows_l = []
@@ -115,20 +144,24 @@ class ForceApplier:
             clear = tuple(self._touched)  # the kernel zeros the rows' own bodies too
             self._touched = [r[0] for r in rows]
         arrays = self._arrays
-        if arrays is None or arrays[0] is not data:  # MjData's arrays never move
-            arrays = self._arrays = (data, data.xfrc_applied, data.site_xpos, data.site_xmat,
-                                     data.xipos)  # fmt: skip
-        kernel(arrays[1], arrays[2], arrays[3], arrays[4], clear, rows, pts)
-        if last is None or rows is not last[1]:
-            self._pending = (list(forces), rows, pts, clear, frozen)  # -> self._rows when asked
+        if arrays is None or arrays.data is not data:  # MjData's arrays never move
+            arrays = self._arrays = _MjArrays(data, data.xfrc_applied, data.site_xpos,
+                                              data.site_xmat, data.xipos)  # fmt: skip
+        kernel(arrays.xfrc_applied, arrays.site_xpos, arrays.site_xmat, arrays.xipos, clear,
+               rows, pts)  # fmt: skip
+        if last is None or rows is not last.rows:  # -> self._rows when asked
+            self._pending = _KernelWrite(list(forces), rows, pts, clear, frozen)
         self._rows = None
 
     def _written(self) -> list[tuple]:
         """(frame, p0, p1, p2, F0, F1, F2) of each force of the last ``write``."""
         if self._rows is None:
             assert self._pending is not None  # set by the write that cleared _rows
-            forces, rows, pts, _clear, _frozen = self._pending
-            P = pts.tolist()
+            forces, rows, P = (
+                self._pending.forces,
+                self._pending.rows,
+                self._pending.points.tolist(),
+            )
             self._rows = [
                 (f.frame, *P[i], r[5], r[6], r[7])
                 for i, (f, r) in enumerate(zip(forces, rows, strict=True))
@@ -193,10 +226,9 @@ class ForceApplier:
     def norms(self) -> dict[str, float]:
         """Norm of the summed force per frame [N] of the last ``write`` (``force_norms``)."""
         pending = self._pending
-        if self._rows is None and pending is not None and len(pending[1]) == 1:  # one force
-            forces, rows = pending[0], pending[1]
-            _b, _s, _o0, _o1, _o2, F0, F1, F2 = rows[0]
-            return {forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
+        if self._rows is None and pending is not None and len(pending.rows) == 1:  # one force
+            _b, _s, _o0, _o1, _o2, F0, F1, F2 = pending.rows[0]
+            return {pending.forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
         rows = self._written()
         if len(rows) == 1:
             fr, _p0, _p1, _p2, F0, F1, F2 = rows[0]
