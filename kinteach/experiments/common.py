@@ -148,34 +148,24 @@ def run_logged(
 ) -> RunFiles:
     """``kinteach run ... --method METHOD -o NAME.mcap --demo-out NAME.csv --json > NAME.json``
     in ``out_dir`` (``method``: the reference's generation, seed 000's by default)."""
-    from kinteach.record import RunLogWriter
-    from kinteach.sim.config import RunConfig
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
+    from kinteach.api import simulate_run
     from kinteach.sim.taught import write_taught_csv
 
-    config = RunConfig(
-        robot=ROBOT,
-        primitive=primitive,
-        controller=controller,
-        nullspace=nullspace,
-        teach_script=teach_script,
-        scene=scene,
-        duration=duration,
-        controller_options=dict(controller_options or {}),
-        method=method,
-    )
-    setup = prepare(config)
     log_path = out_dir / f"{name}.mcap"
-    with RunLogWriter(
-        log_path, force=True, metadata=setup.metadata, urdf_text=setup.robot.urdf_text
-    ) as log:
-        result = simulate(setup, log)
+    result = simulate_run(ROBOT, primitive, controller=controller, duration=duration,
+                          teach_script=teach_script, log=log_path,
+                          controller_options=controller_options, nullspace=nullspace,
+                          scene=scene, method=method)  # fmt: skip
     csv_path = out_dir / f"{name}.csv"
     write_taught_csv(result.taught, csv_path, force=True)
-    js = out_dir / f"{name}.json"
-    js.write_text(json.dumps(dict(result.summary), indent=1, sort_keys=True, default=str) + "\n")
+    js = write_summary(out_dir / f"{name}.json", result.summary)
     return RunFiles(name, result, log_path, csv_path, js)
+
+
+def write_summary(path: Path, summary: Mapping[str, Any]) -> Path:
+    """``kinteach run --json > PATH``: a run's summary as indented, key-sorted JSON."""
+    path.write_text(json.dumps(dict(summary), indent=1, sort_keys=True, default=str) + "\n")
+    return path
 
 
 def refine_step(
