@@ -2,9 +2,9 @@
 
 ``BackgroundRunLogWriter`` has ``RunLogWriter``'s API (``record.open_run_log(path)`` returns one,
 see ``factory.background_wanted``). Its topic methods pack the call's floats into records
-(:mod:`kinteach.record.wire`, ~1-3 us a call) and append them to a buffer that goes, every
-``FLUSH_BYTES``, into a shared-memory ring (:mod:`kinteach.record.ring`). The log process
-(:mod:`kinteach.record.logproc`) replays the records on a synchronous ``RunLogWriter``: the
+(:mod:`kinteach.record.wire`; their cost: docs/house.md) and append them to a buffer that
+goes, every ``FLUSH_BYTES``, into a shared-memory ring (:mod:`kinteach.record.ring`). The log
+process (:mod:`kinteach.record.logproc`) replays the records on a synchronous ``RunLogWriter``: the
 file has the bytes the synchronous writer gives for the same calls (tests/record checks a real
 run byte for byte). Calls the fast path does not know (``message``, ``transforms``, unusual
 types) are formatted here, by ``RunLogWriter``'s own code, and sent as ready JSON.
@@ -18,10 +18,10 @@ Guarantees:
 - ``close(status)`` sends the summary and status, waits for the log process, which finishes
   the MCAP, fsyncs it and moves it into place (temp file beside the target, as
   ``fileio.atomic_output``); ``abort()`` makes it delete the temp file (no output);
-- the log process is a fork of this one (~5 ms; ``KINTEACH_LOG_PROCESS=spawn`` starts a new
-  interpreter instead, ~0.2 s of imports): it closes every inherited descriptor but its own four,
-  freezes the inherited objects (none of this process's finalizers runs there) and leaves by
-  ``os._exit``;
+- the log process is a fork of this one (``KINTEACH_LOG_PROCESS=spawn`` starts a new
+  interpreter instead, which has to import what it needs): it closes every inherited
+  descriptor but its own four, freezes the inherited objects (none of this process's
+  finalizers runs there) and leaves by ``os._exit``;
 - the log process ignores Ctrl-C and SIGTERM sent to the terminal's process group (its own
   session): the loop catches them and closes the log with status "interrupted". If this
   process dies without closing (SIGKILL), the log process sees its doorbell pipe close, deletes
@@ -41,6 +41,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from kinteach.record import wire
+from kinteach.record.encode import TopicEncoder, applied_fields
 from kinteach.record.format import run_metadata, time_ns
 from kinteach.record.jsontext import F64, floats
 from kinteach.record.producer import RecordProducer
@@ -121,9 +122,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         urdf_name: str = "robot.urdf",
     ) -> None:
         run_metadata(metadata)  # the synchronous writer's ValueErrors, here
-        self._names: dict[str, str] = {}
-        self._joint_names = None
-        self._templates: dict[tuple, str] = {}
+        self._enc = TopicEncoder()  # RunLogWriter's, for the calls formatted here
         self._tube_sids: dict[tuple, int] = {}  # (frame, has dev_r, has radius_r) -> id
         self._flat: dict[str, FlatShape] = {}  # topic -> the shape of its last flat call
         self._js: JointStateShape | None = None
@@ -292,11 +291,7 @@ class BackgroundRunLogWriter(RecordProducer, RunLogWriter):
         vals = [float(t)]
         items = []
         for a in applied:
-            if isinstance(a, Mapping):
-                frame, point, force, label = a["frame"], a["point"], a["force"], a.get("label")
-            else:
-                frame, point, force = a.frame, a.point_offset, a.force
-                label = getattr(a, "label", None)
+            frame, point, force, label = applied_fields(a)
             f, pt = floats(force), floats(point)
             if not label:
                 label = None
