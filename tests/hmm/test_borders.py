@@ -57,7 +57,7 @@ def test_a_border_moves_to_the_corner_and_the_residual_falls():
 def test_five_states_meet_5_mm_on_the_synthetic_set_only_with_fitted_borders(monkeypatch):
     """Issue 12's synthetic set at 5 states (the benchmark's): the default primitive is within
     5 mm RMS of the demos' aligned mean; with EM's borders kept (the step switched off) it is
-    not (measured 4.83 and 5.02 mm)."""
+    not (measured 4.74 and 5.02 mm)."""
     aligned = align_demos(warped_s_demos(5, seed=0, dt=0.01), "aligned")
 
     def on_phase(t, X):
