@@ -120,3 +120,21 @@ def rotation_exp(phi: np.ndarray) -> np.ndarray:
         + (math.sin(theta) / theta) * P
         + ((1.0 - math.cos(theta)) / (theta * theta)) * (P @ P)
     )
+
+
+def quat_wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a (3, 3) rotation matrix (Shepperd's method, scalar math;
+    ``quat_of`` in ``kinteach/native/_kernels.c`` is its compiled twin)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    tr = r00 + r11 + r22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        return (0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s)
+    if r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        return ((r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s)
+    if r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        return ((r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s)
+    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+    return ((r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s)

@@ -153,7 +153,7 @@ class ForceApplier:
             self._pending = _KernelWrite(list(forces), rows, pts, clear, frozen)
         self._rows = None
 
-    def _written(self) -> list[tuple]:
+    def written(self) -> list[tuple]:
         """(frame, p0, p1, p2, F0, F1, F2) of each force of the last ``write``."""
         if self._rows is None:
             assert self._pending is not None  # set by the write that cleared _rows
@@ -213,14 +213,14 @@ class ForceApplier:
         """What the last ``write`` applied, with world points, for the log."""
         return [
             PointForce(fr, (p0, p1, p2), (F0, F1, F2))
-            for fr, p0, p1, p2, F0, F1, F2 in self._written()
+            for fr, p0, p1, p2, F0, F1, F2 in self.written()
         ]
 
     def applied_dicts(self) -> list[dict]:
         """``[a.as_dict() for a in self.applied()]`` (the /wrench entries), built directly."""
         return [
             {"frame": fr, "point": [p0, p1, p2], "force": [F0, F1, F2]}
-            for fr, p0, p1, p2, F0, F1, F2 in self._written()
+            for fr, p0, p1, p2, F0, F1, F2 in self.written()
         ]
 
     def norms(self) -> dict[str, float]:
@@ -229,7 +229,7 @@ class ForceApplier:
         if self._rows is None and pending is not None and len(pending.rows) == 1:  # one force
             _b, _s, _o0, _o1, _o2, F0, F1, F2 = pending.rows[0]
             return {pending.forces[0].frame: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}
-        rows = self._written()
+        rows = self.written()
         if len(rows) == 1:
             fr, _p0, _p1, _p2, F0, F1, F2 = rows[0]
             return {fr: math.sqrt(F0 * F0 + F1 * F1 + F2 * F2)}

@@ -21,11 +21,11 @@ The same run gives the same bytes on the first two; a ``dicts`` writer formats t
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from kinteach.control.orientation import quat_wxyz
 from kinteach.sim.forces import ForceApplier
 from kinteach.sim.setup import RunSetup
 
@@ -33,23 +33,6 @@ _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 
 Quat = tuple[float, float, float, float]  # w, x, y, z
-
-
-def quat_wxyz(R: np.ndarray) -> Quat:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method, scalar math)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-    tr = r00 + r11 + r22
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        return (0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s)
-    if r00 > r11 and r00 > r22:
-        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
-        return ((r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s)
-    if r11 > r22:
-        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
-        return ((r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s)
-    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
-    return ((r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s)
 
 
 class SampleLog:
@@ -224,7 +207,7 @@ class SampleLog:
         """``flat``: the applied forces and the estimates in one list (``wrench_flat``)."""
         vals: list[float] = []
         items = []
-        for fr, p0, p1, p2, F0, F1, F2 in self.applier._written():
+        for fr, p0, p1, p2, F0, F1, F2 in self.applier.written():
             vals += (F0, F1, F2, p0, p1, p2)
             items.append((fr, None, 3, 3))
         tl, fl = tau_e.tolist(), f_e.tolist()

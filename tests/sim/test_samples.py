@@ -7,8 +7,8 @@ import io
 import numpy as np
 import pytest
 
+from kinteach.control.orientation import quat_wxyz
 from kinteach.sim.config import RunConfig
-from kinteach.sim.samples import quat_wxyz
 
 QUAT_TOL = 1e-12  # Shepperd's method in double precision against Eigen's
 
