@@ -44,7 +44,9 @@ def check_reachable(
     P = np.asarray(positions, dtype=float)
     dt = float(t[1] - t[0]) if t.size > 1 else CHECK_PERIOD_S
     every = max(1, int(round(CHECK_PERIOD_S / dt)))
-    idx = np.unique(np.r_[np.arange(0, len(t), every), len(t) - 1])
+    idx = np.arange(0, len(t), every)  # and the last sample (np.unique would import numpy.ma)
+    if idx[-1] != len(t) - 1:
+        idx = np.r_[idx, len(t) - 1]
     Q = track_joint_trajectory(
         model, frame_id, P[idx], None, q0, every * dt, q_min=q_min, q_max=q_max,
         max_error_m=None,

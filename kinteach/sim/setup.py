@@ -238,14 +238,16 @@ def prepare(config: RunConfig) -> RunSetup:
     obstacles = tuple(scene.obstacles) if scene is not None else ()
     mj = robot.mujoco(obstacles=obstacles, timestep=config.dt)
 
+    duration = config.duration
+    if duration is None:
+        duration = default_duration(config, driven, script)
     if multiframe is not None:
         q0 = multiframe.q0
     else:
         q0 = start_configuration(robot, model, data, driven)
-        _check_reach(robot, model, driven[0], q0, config.dt, _path_or_none(config.primitive))
-    duration = config.duration
-    if duration is None:
-        duration = default_duration(config, driven, script)
+        _check_reach(
+            robot, model, driven[0], q0, config.dt, duration, _path_or_none(config.primitive)
+        )
     steps = int(math.floor(duration / config.dt + 1e-9))
 
     frame_ids = {d.name: d.fid for d in driven}
@@ -352,14 +354,23 @@ def start_configuration(robot: Any, model: Any, data: Any, driven: list[DrivenFr
 
 
 def _check_reach(
-    robot: Any, model: Any, main: DrivenFrame, q0: np.ndarray, dt: float, path: Any
+    robot: Any,
+    model: Any,
+    main: DrivenFrame,
+    q0: np.ndarray,
+    dt: float,
+    duration: float,
+    path: Any,
 ) -> None:
     """Every controller's precondition: the main frame's path is reachable by position
-    (``kinteach.control.reach``; InputError naming the first unreachable sample)."""
+    (``kinteach.control.reach``; InputError naming the first unreachable sample), over the
+    part of the path the run's ``duration`` [s] reaches (a shorter run never drives the rest)."""
     from kinteach.control.reach import check_reachable
 
     P, _V, _A = main.reference.table
     t = main.reference.t_start + dt * np.arange(P.shape[0])  # the control grid
+    n = max(1, int(np.searchsorted(t, duration + 1e-9, side="right")))
+    P, t = P[:n], t[:n]
     check_reachable(
         model, main.fid, t, P, q0, robot.q_min, robot.q_max,
         robot_name=str(robot.name), frame_name=main.name, path=path,

@@ -122,6 +122,21 @@ def test_unreachable_primitive_is_refused_before_the_run() -> None:
             _run("ur5", controller, primitive=prim)
 
 
+def test_reach_is_checked_over_the_part_of_the_path_a_run_drives() -> None:
+    """The 3 m move leaves ur5's workspace late in its 3 s (the cosine ramp is slow at first):
+    an impedance run of 0.05 s, which never drives that part, is prepared; a run of the whole
+    path is refused (the check reads the path up to the run's duration; the position
+    controller's joint reference covers the whole path and checks it all)."""
+    from kinteach.errors import InputError
+    from kinteach.sim.config import RunConfig
+    from kinteach.sim.setup import prepare
+
+    prim = _primitive("ur5", move=(3.0, 0.0, 0.0))
+    prepare(RunConfig(robot="ur5", primitive=prim, controller="impedance", duration=0.05))
+    with pytest.raises(InputError, match=r"t = \d+\.\d+ s .* not reachable"):
+        prepare(RunConfig(robot="ur5", primitive=prim, controller="impedance", duration=3.0))
+
+
 def test_position_first_on_a_five_dof_arm(tmp_path) -> None:
     """A UR5 with wrist_2 locked (5 DoF) cannot reach a start 5 cm from home's ee with home's
     orientation: the start IK falls back to position first (orientation below it), and
