@@ -9,6 +9,8 @@ stderr and ships a pure-Python wheel, and ``kinteach.native`` runs the numpy law
   environment variables (``CC``, ``CFLAGS``, ``LDFLAGS``). On GCC and Clang kinteach adds
   ``-std=c99 -ffp-contract=off`` (no fused multiply-adds, so results do not depend on the
   CPU's FMA support) and no ``-march``.
+- numpy: the kernels read arrays through numpy's C API (``numpy/arrayobject.h``), so numpy
+  (>= 2, whose headers build extensions that run on numpy 1.26 too) is a build requirement.
 - Warnings: the compiler's output goes to stderr (``pip install -v`` shows it).
   ``KINTEACH_STRICT_BUILD=1`` (set by ``.ci/run``) makes warnings errors (``-Werror``) and a
   failed compile a failed build.
@@ -50,6 +52,14 @@ def strict() -> bool:
     return os.environ.get(STRICT_ENV, "").strip().lower() in ("1", "true", "yes", "on")
 
 
+def numpy_include() -> str:
+    """numpy's C headers (the kernels read arrays through numpy's C API): a build requirement,
+    ``numpy>=2`` (an extension built against numpy 2 also runs with numpy 1.26)."""
+    import numpy
+
+    return numpy.get_include()
+
+
 def compile_kernels(root: Path, dest: Path) -> Path | None:
     """Compile the extension into the folder ``dest``; its path, or None (with a message on
     stderr). Raises under ``KINTEACH_STRICT_BUILD=1`` instead of returning None."""
@@ -57,6 +67,13 @@ def compile_kernels(root: Path, dest: Path) -> Path | None:
     from setuptools.command.build_ext import build_ext
 
     digest = _extension_module(root).sources_sha256(root / NATIVE)
+    try:
+        include = numpy_include()
+    except ImportError as e:
+        if strict():
+            raise RuntimeError(f"kinteach: numpy's headers are needed ({STRICT_ENV}=1)") from e
+        print(f"kinteach: no C kernels ({e}); the numpy laws will be used", file=sys.stderr)
+        return None
     name = "_kernels" + sysconfig.get_config_var("EXT_SUFFIX")
     with tempfile.TemporaryDirectory(prefix="kinteach-build-") as tmp:
         info = Path(tmp) / "_sources_hash.c"
@@ -65,7 +82,10 @@ def compile_kernels(root: Path, dest: Path) -> Path | None:
             f'const char kinteach_sources_sha256[] = "KINTEACH_SOURCES_SHA256={digest}";\n'
         )
         ext = Extension(
-            "kinteach.native._kernels", [str(root / SOURCE), str(info)], libraries=["m"]
+            "kinteach.native._kernels",
+            [str(root / SOURCE), str(info)],
+            include_dirs=[include],
+            libraries=["m"],
         )
 
         class BuildExt(build_ext):

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from kinteach.control.interface import ControllerContext
+from kinteach.control.interface import ControllerContext, data_views
 from kinteach.control.reference import CartesianReference
 
 STIFFNESS = 200.0  # S [N/m], [Saveriano2015] footnote 3
@@ -141,6 +141,7 @@ class CartesianImpedanceController:
         # (p (3,), R (3, 3)): views into data.oMf[frame_id]; Pinocchio updates it in place
         oMf = self.ctx.data.oMf[self.frame_id]
         self._pose_views = (oMf.translation, oMf.rotation)
+        self._g = data_views(self.ctx.data).g  # (nv,) a view, fresh each step
 
     @property
     def uses_kernel(self) -> bool:
@@ -186,7 +187,7 @@ class CartesianImpedanceController:
             v_d,
             self._R_d,
             self._q_rest,
-            data.g if self._B is None else data.g + self._B * qd,
+            self._g if self._B is None else self._g + self._B * qd,
             self.S,
             self.D,
             self.K_r,
@@ -250,7 +251,7 @@ class CartesianImpedanceController:
             )
         )  # (6,)
         self._p_d, self._err = p_d, e_p
-        g = data.g if self._B is None else data.g + self._B * qd  # (nv,)
+        g = self._g if self._B is None else self._g + self._B * qd  # (nv,)
         return g + J.T @ z + tau0
 
     def telemetry(self) -> Mapping[str, Any]:

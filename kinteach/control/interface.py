@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -76,6 +76,28 @@ class ControllerContext:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.dt) and self.dt > 0.0):
             raise ValueError(f"ControllerContext.dt must be a positive period, got {self.dt}")
+
+
+class DataViews(NamedTuple):
+    """numpy views of a Pinocchio Data's dynamics terms: ``M`` (nv, nv) (upper triangle valid),
+    ``nle`` (nv,) and ``g`` (nv,).
+
+    Each read of ``data.M`` (or ``nle``, ``g``) through the bindings builds a new numpy array
+    around the Data's memory. That memory is sized once, when the Data is made, and Pinocchio's
+    algorithms fill it in place, so views taken once hold every step's fresh values: a per-step
+    law reads them instead (``data_views``)."""
+
+    data: Any  # the pinocchio.Data they view
+    M: np.ndarray
+    nle: np.ndarray
+    g: np.ndarray
+
+
+def data_views(data: Any, last: DataViews | None = None) -> DataViews:
+    """``last`` if it views ``data``, else new ``DataViews`` of ``data``."""
+    if last is not None and last.data is data:
+        return last
+    return DataViews(data, data.M, data.nle, data.g)
 
 
 class MassMatrixView:

@@ -242,6 +242,9 @@ class TTCController:
         self._core = make_core(k, self.ctx, self.servo, self.opts, task)  # or None
         self._step = self._step_python if self._core is None else self._step_core
         self._adapted = self.touch.adapted
+        oMf = self.ctx.data.oMf  # the frames' positions as views (Pinocchio updates them in place)
+        self._p_views = (oMf[self.fid].translation,
+                         None if self.ns is None else oMf[self.ns.fid].translation)  # fmt: skip
         frames = [self.frame] if self.ns is None else [self.frame, self.ns.frame]
         self.book = TTCBook(self.names, frames)
 
@@ -315,8 +318,8 @@ class TTCController:
         else:
             f = core.contact(-1, None, None)
         raw = self.rule.step(f)
-        oMf = self.ctx.data.oMf
-        p_meas = oMf[self.fid].translation.tolist() if self._adapted else None
+        p_view, ns_view = self._p_views
+        p_meas = p_view.tolist() if self._adapted else None
         p_ref, v_ref, index = self._target(t, raw, p_meas)
         w, active = self._definition(t, index)
         self._p_ref = p_ref
@@ -327,7 +330,8 @@ class TTCController:
         if p_meas is not None:
             self.book.errors[self.frame].add(p_meas, p_ref)
             if ns is not None:
-                self.book.errors[ns.frame].add(oMf[ns.fid].translation.tolist(), ns.at(k_ns)[0])
+                assert ns_view is not None  # bound with ns at reset
+                self.book.errors[ns.frame].add(ns_view.tolist(), ns.at(k_ns)[0])
         nv = self.nv
         qdot, tau, q_next = np.empty(nv), np.empty(nv), np.empty(nv)  # rad/s, Nm, rad
         servo = self.servo  # step 5 in the same call: the servo's law, + M(q) qddot_d

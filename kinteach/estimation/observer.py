@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinteach.control.interface import DataViews, data_views
+
 DEFAULT_GAIN = 100.0  # K_O [1/s]; see the module docstring
 
 
@@ -41,7 +43,7 @@ class MomentumObserver:
     """
 
     __slots__ = ("_D", "_Kdt", "_M", "_a", "_c", "_kernel", "_qd_prev", "_r", "_step", "_symv",
-                 "dt", "gain")  # fmt: skip
+                 "_views", "dt", "gain")  # fmt: skip
 
     def __init__(
         self,
@@ -76,6 +78,7 @@ class MomentumObserver:
         self._kernel = None if k is None else k.observer_step
         self._step = self._step_numpy if self._kernel is None else self._step_kernel  # once
         self._symv = None  # the numpy step's BLAS symv, imported by its first call
+        self._views: DataViews | None = None  # views of the last step's data's M and nle
 
     def reset(self) -> None:
         """Forget the history: the next ``step`` restarts the observer with ``r = 0``."""
@@ -89,7 +92,9 @@ class MomentumObserver:
 
     def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, data) -> np.ndarray:
         """Update with the state ``q``, ``qd`` of this step and the torque ``tau`` (nv,) [Nm]
-        applied from now to the next step; ``data`` holds fresh ``M`` and ``nle`` at (q, qd).
+        applied from now to the next step; ``data`` (a ``pinocchio.Data``) holds fresh ``M`` and
+        ``nle`` at (q, qd). They are read through views taken when a new ``data`` object first
+        comes (``kinteach.control.interface.data_views``): its arrays must be filled in place.
 
         Returns the estimate (nv,) [Nm] of the external torque that acted over the last step.
         The C kernel's form or the numpy one, chosen at construction (``uses_kernel``).
@@ -109,7 +114,8 @@ class MomentumObserver:
         if not have:
             self._qd_prev, self._c = np.empty_like(self._r), np.empty_like(self._r)
         r = self._r.copy()  # a new array, as the numpy step returns: callers may keep it
-        kernel(data.M, data.nle, qd, tau, self._D, self._M, self._qd_prev, r, self._c,
+        v = self._views = data_views(data, self._views)
+        kernel(v.M, v.nle, qd, tau, self._D, self._M, self._qd_prev, r, self._c,
                self.gain, self._a, self._Kdt, have)  # fmt: skip
         self._r = r
         return r
@@ -126,7 +132,8 @@ class MomentumObserver:
             r -= self._c
             self._r = r
         tau_known = tau if self._D is None else tau - self._D * qd  # (nv,)
-        np.copyto(self._M, data.M)  # M_k+1; symv reads its upper triangle (all crba fills)
+        v = self._views = data_views(data, self._views)
+        np.copyto(self._M, v.M)  # M_k+1; symv reads its upper triangle (all crba fills)
         self._qd_prev = qd.copy()
-        self._c = self._Kdt * (tau_known - data.nle)
+        self._c = self._Kdt * (tau_known - v.nle)
         return self._r

@@ -43,6 +43,8 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_22_API_VERSION
+#include <numpy/arrayobject.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -61,6 +63,36 @@ typedef struct {
 /* Acquire a float64 buffer of ndim 1 (n0) or 2 (n0, n1); n < 0: any length. */
 static int get_view(PyObject *o, Py_buffer *b, view *v, int ndim, Py_ssize_t n0, Py_ssize_t n1,
                     int writable, const char *name) {
+    if (PyArray_Check(o)) { /* numpy's own fields: its buffer export costs ~60 ns per array */
+        PyArrayObject *a = (PyArrayObject *)o;
+        b->obj = NULL; /* nothing for PyBuffer_Release to release */
+        if (writable && !PyArray_ISWRITEABLE(a)) {
+            PyErr_Format(PyExc_TypeError, "%s: a float64 array (writable) is required", name);
+            return -1;
+        }
+        if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(a) || PyArray_NDIM(a) != ndim) {
+            PyErr_Format(PyExc_ValueError, "%s: a float64 array of %d dimension(s) is required",
+                         name, ndim);
+            return -1;
+        }
+        const npy_intp *shape = PyArray_DIMS(a), *strides = PyArray_STRIDES(a);
+        v->p = (double *)PyArray_DATA(a);
+        v->n0 = shape[0];
+        v->s0 = strides[0] / 8;
+        v->n1 = ndim == 2 ? shape[1] : 1;
+        v->s1 = ndim == 2 ? strides[1] / 8 : 0;
+        if ((strides[0] % 8) || (ndim == 2 && (strides[1] % 8)) || (n0 >= 0 && v->n0 != n0) ||
+            (ndim == 2 && n1 >= 0 && v->n1 != n1)) {
+            if (ndim == 2)
+                PyErr_Format(PyExc_ValueError, "%s: shape (%zd, %zd) where (%zd, %zd) is required",
+                             name, v->n0, v->n1, n0, n1);
+            else
+                PyErr_Format(PyExc_ValueError, "%s: length %zd where %zd is required", name,
+                             v->n0, n0);
+            return -1;
+        }
+        return 0;
+    }
     int flags = PyBUF_STRIDES | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(o, b, flags) < 0) {
         PyErr_Format(PyExc_TypeError, "%s: a float64 array%s is required", name,
@@ -1653,6 +1685,7 @@ static struct PyModuleDef module = {
 };
 
 PyMODINIT_FUNC PyInit__kernels(void) {
+    import_array(); /* numpy's C API (get_view); returns NULL with numpy's error on failure */
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
     if (contact_resolve_module_init(m) < 0 || ttc_core_module_init(m) < 0) {

@@ -47,24 +47,31 @@ class RunAlerts:
         if f_applied_n >= APPLIED_ZERO_N:
             self._last_touch = t
         free = t - self._last_touch > RELEASE_S  # no teacher now nor just before
-        self._check(
-            "tracking", t, error_m > self.bound_m and free,
-            f"frame {frame} is {1e3 * error_m:.1f} mm from its reference (bound "
-            f"{1e3 * self.bound_m:.0f} mm) with no teacher force",
-        )  # fmt: skip
-        self._check(
-            "phantom_contact", t, f_est_n > self.f_i and free,
-            f"estimated external force {f_est_n:.1f} N (above f_i = {self.f_i:g} N) with no "
-            "applied force: model error read as contact",
-        )  # fmt: skip
+        if self._check("tracking", error_m > self.bound_m and free):
+            self._add(
+                "tracking", t,
+                f"frame {frame} is {1e3 * error_m:.1f} mm from its reference (bound "
+                f"{1e3 * self.bound_m:.0f} mm) with no teacher force",
+            )  # fmt: skip
+        if self._check("phantom_contact", f_est_n > self.f_i and free):
+            self._add(
+                "phantom_contact", t,
+                f"estimated external force {f_est_n:.1f} N (above f_i = {self.f_i:g} N) with no "
+                "applied force: model error read as contact",
+            )  # fmt: skip
 
-    def _check(self, kind: str, t: float, cond: bool, message: str) -> None:
-        if cond and not self._on.get(kind, False):
-            n = self._count.get(kind, 0)
-            if n < MAX_PER_KIND:
-                self.items.append({"kind": kind, "t": round(t, 6), "message": message})
-            self._count[kind] = n + 1
+    def _check(self, kind: str, cond: bool) -> bool:
+        """Whether ``cond`` has just turned true (a new warning of ``kind``; the message is
+        formatted only then)."""
+        rising = cond and not self._on.get(kind, False)
         self._on[kind] = cond
+        return rising
+
+    def _add(self, kind: str, t: float, message: str) -> None:
+        n = self._count.get(kind, 0)
+        if n < MAX_PER_KIND:
+            self.items.append({"kind": kind, "t": round(t, 6), "message": message})
+        self._count[kind] = n + 1
 
     def as_list(self) -> list[dict]:
         """The warnings in time order."""

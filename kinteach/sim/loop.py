@@ -87,6 +87,11 @@ class _Loop:
             alerts=RunAlerts(f_i=cfg.f_interaction),
         )
         self.references, self.kernel_sums = build_references(setup, self.stats.errors)
+        # the taught motion's frame (the first driven one) and its position, a view into oMf
+        self.taught_frame = (
+            setup.driven[0].name,
+            self.plant.pd.oMf[setup.driven[0].fid].translation,
+        )
         self.teaching = build_teaching(setup, self.stats.windows.add)
         frames = self.teaching.force_frames
         robot = setup.robot
@@ -187,8 +192,8 @@ class _Loop:
         """Reads the step's state; writes the taught motion, clearance, warnings and the logged
         sample (on log-rate steps)."""
         stats, f_i = self.stats, self.setup.config.f_interaction
-        name = self.setup.driven[0].name
-        p0, p1, p2 = self.plant.pd.oMf[self.setup.driven[0].fid].translation.tolist()
+        name, p_view = self.taught_frame
+        p0, p1, p2 = p_view.tolist()
         norms = st.norms
         stats.taught.t.append(st.t)
         stats.taught.positions.append((p0, p1, p2))
@@ -203,7 +208,7 @@ class _Loop:
                 st.t,
                 name,
                 math.dist((p0, p1, p2), tuple(r)),
-                0.0 if f_est is None else float(np.linalg.norm(f_est)),
+                0.0 if f_est is None else math.hypot(*f_est.tolist()),
                 max(norms.values(), default=0.0),
             )
 

@@ -18,10 +18,11 @@ FORMS_TOL = 0.05  # Nm: (*) vs the Coriolis-matrix form; the latter's rectangle-
 
 
 class _Data:
-    """A stand-in for pin.Data with a constant M and nle."""
+    """A stand-in for pin.Data with a constant M and nle (and g, which the observer reads with
+    them through ``data_views``)."""
 
     def __init__(self, M: np.ndarray, nle: np.ndarray) -> None:
-        self.M, self.nle = M, nle
+        self.M, self.nle, self.g = M, nle, np.zeros_like(nle)
 
 
 def test_first_order_step_response_by_hand() -> None:

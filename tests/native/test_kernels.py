@@ -193,6 +193,7 @@ def test_observer_kernel_matches_the_momentum_observer(damped: bool) -> None:
             data = _Data()
             data.M = np.triu(M) + np.tril(rng.standard_normal((nv, nv)), -1) * 1e3
             data.nle = rng.standard_normal(nv)
+            data.g = np.zeros(nv)  # read with M and nle (a new _Data each step: new views)
             qd, tau = rng.standard_normal(nv), rng.standard_normal(nv)
             ref = obs.step(qd * 0.0, qd, tau, data).copy()
             K.observer_step(
