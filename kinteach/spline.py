@@ -13,7 +13,11 @@ closed by the boundary condition: ``"clamped"`` ``m_0 = m_{n-1} = 0``; ``"natura
 ``t_{n-2}`` (scipy's rows). On interval i, with ``u = x - t_i``, the cubic Hermite form is
 ``p = y_i + m_i u + c2 u^2 + c3 u^3``, ``c2 = (3 s_i - 2 m_i - m_{i+1}) / h_i``,
 ``c3 = (m_i + m_{i+1} - 2 s_i) / h_i^2``. Outside ``[t_0, t_{n-1}]`` the end cubics extrapolate
-(as scipy's default). ``tests/test_spline.py`` checks values and derivatives against scipy.
+(as scipy's default). The tridiagonal system is solved by ``kinteach.native``'s
+``tridiag_solve`` where the C kernels are built (a reference of 10^4 knots, a 10 s primitive at
+1 kHz, is solved once per run), else by ``_thomas`` in Python floats, its reference: the same
+steps in the same order. ``tests/test_spline.py`` checks values and derivatives against scipy,
+and the two solves against each other.
 """
 
 from __future__ import annotations
@@ -97,7 +101,14 @@ def _slopes(h: np.ndarray, s: np.ndarray, t: np.ndarray, bc_type: str) -> np.nda
         lower[-1], diag[-1] = d1, h[-2]
         rhs[-1] = (h[-1] ** 2 * s[-2] + (2.0 * d1 + h[-1]) * h[-2] * s[-1]) / d1
     # "clamped": rows 0 and n-1 are m = 0 (diag 1, rhs 0) as initialised
-    return _thomas(lower, diag, upper, rhs)
+    from kinteach import native
+
+    k = native.kernels()
+    if k is None:
+        return _thomas(lower, diag, upper, rhs)
+    m = np.empty_like(rhs)
+    k.tridiag_solve(lower, diag, upper, rhs, m)  # _thomas's steps in C
+    return m
 
 
 def _thomas(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:

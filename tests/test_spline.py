@@ -46,3 +46,39 @@ def test_bad_input_says_what_is_allowed() -> None:
         CubicSpline(np.arange(3.0), np.zeros(3), bc_type="periodic")
     with pytest.raises(ValueError, match="nu must be"):
         CubicSpline(np.arange(3.0), np.zeros(3))(0.5, 3)
+
+
+@pytest.mark.parametrize("bc_type", ["clamped", "natural", "not-a-knot"])
+def test_the_c_solve_equals_the_python_one(bc_type: str) -> None:
+    """The kernels' ``tridiag_solve`` takes ``_thomas``'s steps in the same order: the same
+    slopes to the last bits (the C form runs where the kernels are built; the numpy pass of CI
+    runs the Python form only, against scipy above)."""
+    from kinteach import native
+
+    if native.kernels() is None:
+        pytest.skip("the C kernels are not built or are switched off (KINTEACH_NATIVE=0)")
+    rng = np.random.default_rng(7)
+    t = np.cumsum(rng.uniform(0.001, 0.02, 3000))
+    y = np.cumsum(rng.standard_normal((3000, 3)), axis=0)
+    with native.numpy_only():
+        ref = CubicSpline(t, y, bc_type=bc_type)
+    fast = CubicSpline(t, y, bc_type=bc_type)
+    x = np.linspace(t[0], t[-1], 7001)
+    for nu in (0, 1, 2):
+        np.testing.assert_allclose(fast(x, nu), ref(x, nu), rtol=1e-13, atol=1e-12)
+
+
+def test_the_c_solve_refuses_mismatched_shapes() -> None:
+    from kinteach import native
+
+    k = native.kernels()
+    if k is None:
+        pytest.skip("the C kernels are not built or are switched off (KINTEACH_NATIVE=0)")
+    a, b, c = np.zeros(5), np.ones(5), np.zeros(5)
+    with pytest.raises(ValueError, match="d: shape"):
+        k.tridiag_solve(a, b, c, np.zeros((4, 2)), np.zeros((5, 2)))
+    with pytest.raises(ValueError, match="x: shape"):
+        k.tridiag_solve(a, b, c, np.zeros((5, 2)), np.zeros((5, 3)))
+    x = np.zeros((5, 2))
+    k.tridiag_solve(a, b, c, np.arange(10.0).reshape(5, 2), x)  # b = 1: x = d
+    np.testing.assert_array_equal(x, np.arange(10.0).reshape(5, 2))

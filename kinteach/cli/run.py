@@ -267,14 +267,13 @@ def run(
     """
     from kinteach.errors import DivergenceError
     from kinteach.fileio import check_output_path
-    from kinteach.gates import check_gates, parse_gate
     from kinteach.record import open_run_log
     from kinteach.sim.config import RunConfig, RunResult, load_controller_config
     from kinteach.sim.loop import simulate
     from kinteach.sim.setup import prepare
     from kinteach.sim.taught import taught_frame, write_taught_csv
 
-    gates = [parse_gate(g) for g in fail_if]
+    gates = _parse_gates(fail_if)
     flags = {"f_i": f_i, "f_s": f_s, "admittance": admittance, "ttc_order": ttc_order,
              "ttc_settling": ttc_settling, "interaction": interaction,
              "wait_for_touch": wait_for_touch}  # fmt: skip
@@ -347,7 +346,20 @@ def run(
         emit_json(result.summary)
     else:
         say(_one_line(result, output))
-    check_gates(gates, result.summary)
+    if gates:
+        from kinteach.gates import check_gates
+
+        check_gates(gates, result.summary)
+
+
+def _parse_gates(fail_if: tuple[str, ...]) -> list:
+    """The ``--fail-if`` gates, parsed before the run (kinteach.gates is imported only when one
+    is given: a run without gates starts faster)."""
+    if not fail_if:
+        return []
+    from kinteach.gates import parse_gate
+
+    return [parse_gate(g) for g in fail_if]
 
 
 def _flag_message(text: str) -> str:

@@ -46,11 +46,18 @@ References: [Lee2011] (seed 001), [Saveriano2015] (seed 000), see ``kinteach``;
 in speech recognition", Proc. IEEE 77(2), 1989 (scaling, multiple observation sequences).
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from kinteach.hmm.generate import Trajectory, duration, generate, tube_radius
-from kinteach.hmm.incremental import RefineReport, refine
 from kinteach.hmm.inference import Posterior, forward_backward, loglikelihood, posterior, viterbi
 from kinteach.hmm.learn import FitReport, learn
 from kinteach.hmm.model import HMM
+
+if TYPE_CHECKING:
+    from kinteach.hmm.incremental import RefineReport, refine
 
 __all__ = [
     "HMM",
@@ -68,3 +75,16 @@ __all__ = [
     "tube_radius",
     "viterbi",
 ]
+
+# ``refine`` is imported on first use (a run generates only: ``kinteach run`` starts faster).
+# ``learn`` cannot be: its function shares the name of its module, which the import system
+# would bind here in its place.
+_LAZY = {"RefineReport": "kinteach.hmm.incremental", "refine": "kinteach.hmm.incremental"}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module 'kinteach.hmm' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value

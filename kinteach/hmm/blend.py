@@ -118,6 +118,8 @@ def within_state(
     zeta: np.ndarray, x: np.ndarray, xmu: np.ndarray, xxS: np.ndarray, c: np.ndarray
 ) -> np.ndarray:
     """GMR weights h (T, N, M) ``zeta_i c_im N_im(x) / sum_m c_im N_im(x)`` of the components
-    within each state (M = 1: h = zeta)."""
+    within each state (M = 1: h = zeta, exactly what the general form gives, without it)."""
+    if c.shape[1] == 1:  # one Gaussian per state: its share of the state is 1
+        return zeta[:, :, None].copy()
     logb, logNc = component_logpdf(x, xmu, xxS, c)
     return zeta[:, :, None] * np.exp(logNc - logb[:, :, None])

@@ -29,6 +29,7 @@
  *   clamp_into(raw, limit, tau, ctrl)                          torque limits, into MjData.ctrl
  *   track_error(P, k, p, acc)                                  tracking error statistics
  *   state_ok(q, qd, lo, hi, vlim) -> bool                      the divergence monitor's test
+ *   tridiag_solve(a, b, c, d, x)                               a spline's knot slopes
  *   apply_forces(xfrc, site_xpos, site_xmat, xipos, clear, rows, points)   teacher forces
  *   poses_xyzquat(poses, out)                                  frame poses for the log
  *   pack_floats(buf, sid, parts) -> n                          a log record's floats
@@ -1254,6 +1255,59 @@ static PyObject *py_track_error(PyObject *self, PyObject *const *args, Py_ssize_
     Py_RETURN_NONE;
 }
 
+/* tridiag_solve(a, b, c, d, x): x (n, D) <- the solution of the tridiagonal system with
+ * sub-diagonal a, diagonal b, super-diagonal c (n,) and right-hand sides d (n, D) by forward
+ * elimination and back substitution, in the order of kinteach.spline._thomas (its reference). */
+static PyObject *py_tridiag_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "tridiag_solve(a, b, c, d, x) takes 5 arguments");
+        return NULL;
+    }
+    Py_buffer b[5];
+    view v[5];
+    int got = 0, ok = 0;
+    if (get_view(args[0], &b[0], &v[0], 1, -1, -1, 0, "a") < 0) return NULL;
+    const Py_ssize_t n = v[0].n0;
+    got = 1;
+    if (get_view(args[1], &b[1], &v[1], 1, n, -1, 0, "b") < 0) goto done;
+    got = 2;
+    if (get_view(args[2], &b[2], &v[2], 1, n, -1, 0, "c") < 0) goto done;
+    got = 3;
+    if (get_view(args[3], &b[3], &v[3], 2, n, -1, 0, "d") < 0) goto done;
+    got = 4;
+    if (get_view(args[4], &b[4], &v[4], 2, n, v[3].n1, 1, "x") < 0) goto done;
+    got = 5;
+    if (n < 1) {
+        PyErr_SetString(PyExc_ValueError, "tridiag_solve: an empty system");
+        goto done;
+    }
+    double *cp = PyMem_Malloc(2 * (size_t)n * sizeof(double)); /* modified super, pivots */
+    if (cp == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    double *w = cp + n;
+    w[0] = V1(v[1], 0);
+    cp[0] = V1(v[2], 0) / w[0];
+    for (Py_ssize_t i = 1; i < n; i++) {
+        w[i] = V1(v[1], i) - V1(v[0], i) * cp[i - 1];
+        cp[i] = V1(v[2], i) / w[i];
+    }
+    for (Py_ssize_t k = 0; k < v[3].n1; k++) {
+        V2(v[4], 0, k) = V2(v[3], 0, k) / w[0];
+        for (Py_ssize_t i = 1; i < n; i++)
+            V2(v[4], i, k) = (V2(v[3], i, k) - V1(v[0], i) * V2(v[4], i - 1, k)) / w[i];
+        for (Py_ssize_t i = n - 2; i >= 0; i--) V2(v[4], i, k) -= cp[i] * V2(v[4], i + 1, k);
+    }
+    PyMem_Free(cp);
+    ok = 1;
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* state_ok(q, qd, lo, hi, vlim) -> bool: finite, |qd| <= vlim, lo <= q <= hi (the test
  * kinteach.sim.monitor.DivergenceMonitor.check makes; it tells the cause when this is False). */
 static PyObject *py_state_ok(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
@@ -1661,6 +1715,9 @@ static PyMethodDef methods[] = {
     {"track_error", (PyCFunction)(void (*)(void))py_track_error, METH_FASTCALL,
      "track_error(P, k, p, acc): acc (6,) = [n, sum of squares, max square, p] updated with "
      "|p - P[min(k, K)]|^2 (kinteach.sim.stats.TrackingError)."},
+    {"tridiag_solve", (PyCFunction)(void (*)(void))py_tridiag_solve, METH_FASTCALL,
+     "tridiag_solve(a, b, c, d, x): x (n, D) <- the tridiagonal system's solution (sub a, "
+     "diagonal b, super c (n,), right-hand sides d (n, D); kinteach.spline)."},
     {"state_ok", (PyCFunction)(void (*)(void))py_state_ok, METH_FASTCALL,
      "state_ok(q, qd, lo, hi, vlim) -> bool: finite, |qd| <= vlim and lo <= q <= hi."},
     {"apply_forces", (PyCFunction)(void (*)(void))py_apply_forces, METH_FASTCALL,

@@ -42,9 +42,27 @@ Records
 - attachments ``robot.urdf`` and ``summary.json`` (the run summary, docs/design.md 3.6).
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from kinteach.record.factory import open_run_log
-from kinteach.record.reader import RunLog
-from kinteach.record.rundemo import read_run_demo
 from kinteach.record.writer import RunLogWriter
 
+if TYPE_CHECKING:
+    from kinteach.record.reader import RunLog
+    from kinteach.record.rundemo import read_run_demo
+
 __all__ = ["RunLog", "RunLogWriter", "open_run_log", "read_run_demo"]
+
+# The readers are imported on first use: a run only writes (``kinteach run`` starts faster).
+_LAZY = {"RunLog": "kinteach.record.reader", "read_run_demo": "kinteach.record.rundemo"}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module 'kinteach.record' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value

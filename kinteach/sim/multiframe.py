@@ -407,14 +407,6 @@ class FrameView:
     time_axis: str = "raw"  # the primitive's (``Primitive.time_axis``)
 
 
-def needs_multiframe(prim: Any, robot: Any, controller: str) -> bool:
-    """True when a run must resolve ``prim`` here: multi-frame or joint-space dims, or any
-    primitive run with the tube controller (which needs the whole body's q_d)."""
-    from kinteach.primitive.frames import is_multiframe
-
-    return controller == "tube" or is_joint_space(prim, robot.joint_names) or is_multiframe(prim)
-
-
 def prepare_multiframe(
     robot: Any, model: Any, prim: Any, dt: float, controller: str
 ) -> tuple[MultiFrameReferences, Any]:

@@ -175,10 +175,16 @@ def prepare(config: RunConfig) -> RunSetup:
     model, data = robot.pinocchio()
 
     prim = _load_primitive(config.primitive, "primitive")
-    from kinteach.sim.multiframe import needs_multiframe, prepare_multiframe
+    from kinteach.primitive.frames import is_joint_space, is_multiframe
 
     multiframe = None  # multi-frame / joint-space primitives and tube runs: kinteach.sim.multiframe
-    if needs_multiframe(prim, robot, config.controller):
+    if (
+        config.controller == "tube"  # which needs the whole body's q_d
+        or is_joint_space(prim, robot.joint_names)
+        or is_multiframe(prim)
+    ):
+        from kinteach.sim.multiframe import prepare_multiframe  # imported only for these runs
+
         if config.method != "continuous":
             raise InputError(
                 f"--method {config.method} applies to single-frame primitives; multi-frame "

@@ -199,3 +199,18 @@ def test_bad_method_and_dt_raise():
         generate(hand_model(), method="spline")
     with pytest.raises(ValueError, match="dt"):
         generate(hand_model(), dt=0.0)
+
+
+def test_within_state_with_one_gaussian_per_state_is_zeta_as_the_general_form_gives() -> None:
+    """M = 1 takes a shortcut (h = zeta): the same numbers as the general form's
+    ``zeta c N / b`` on the same inputs, to the last bit."""
+    from kinteach.hmm.blend import component_logpdf, within_state
+
+    rng = np.random.default_rng(3)
+    T, N = 400, 6
+    x = np.linspace(0.0, 5.0, T)
+    xmu, xxS = rng.uniform(0.0, 5.0, (N, 1)), rng.uniform(0.01, 1.0, (N, 1))
+    zeta = rng.uniform(0.0, 1.0, (T, N))
+    logb, logNc = component_logpdf(x, xmu, xxS, np.ones((N, 1)))
+    general = zeta[:, :, None] * np.exp(logNc - logb[:, :, None])
+    np.testing.assert_array_equal(within_state(zeta, x, xmu, xxS, np.ones((N, 1))), general)
