@@ -13,9 +13,6 @@ import sys
 # about 2x per call on 2 cores (measured: dgesdd 13.4 vs 6.9 us). Set before numpy is imported;
 # a user's explicit setting wins.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-# MuJoCo picks its GL backend when first imported; without a display only EGL renders offscreen.
-if not os.environ.get("DISPLAY"):
-    os.environ.setdefault("MUJOCO_GL", "egl")
 
 import click
 
@@ -39,6 +36,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("kinteach.cli.render:render", "Replay a run log as a video or a strip of frames."),
     "robots": ("kinteach.cli.robots:robots", "List the robots that run by name, with frames."),
 }
+
+# MuJoCo picks its GL backend when first imported, and without a display only EGL renders
+# offscreen: the commands that render get MUJOCO_GL=egl (unless set) before their modules load.
+# The others do not: with it, `import mujoco` also imports PyOpenGL's EGL (~50 ms of start-up).
+RENDERING_COMMANDS = ("experiment", "render")
 
 
 class KinteachClickError(click.ClickException):
@@ -125,6 +127,8 @@ class LazyGroup(click.Group):
             return None
         target, _ = COMMANDS[cmd_name]
         module_name, attr = target.split(":")
+        if cmd_name in RENDERING_COMMANDS and not os.environ.get("DISPLAY"):
+            os.environ.setdefault("MUJOCO_GL", "egl")
         try:
             module = importlib.import_module(module_name)
         except ModuleNotFoundError as e:
