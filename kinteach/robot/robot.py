@@ -151,13 +151,14 @@ def available_robots() -> list[str]:
 
 def _find_urdf(spec: str) -> tuple[Path, NamedRobot | None]:
     from kinteach.resources import data_dir
-    from kinteach.robot.catalog import named_robots, urdf_of
 
     p = Path(spec)
     looks_like_path = p.suffix.lower() == ".urdf" or "/" in spec or "\\" in spec or p.exists()
     if not looks_like_path:
         if spec in available_robots():
             return data_dir("robots") / spec / URDF_NAME, None
+        from kinteach.robot.catalog import named_robots, urdf_of  # example-robot-data's
+
         named = named_robots()
         if spec in named:
             return urdf_of(named[spec]), named[spec]

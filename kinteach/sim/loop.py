@@ -60,7 +60,7 @@ Progress = Callable[[float, float], None]  # (t [s], duration [s])
 
 def _same(a: list, b: list) -> bool:
     """Whether two force lists hold the same objects (the Teacher repeats unchanged forces)."""
-    return len(a) == len(b) and all(map(operator.is_, a, b))
+    return a is b or (len(a) == len(b) and all(map(operator.is_, a, b)))
 
 
 class _Loop:

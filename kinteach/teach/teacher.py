@@ -88,6 +88,8 @@ class Teacher:
             for i, spec in enumerate(script.forces)
         ]
         self._last: list[tuple[float, AppliedForce] | None] = [None] * len(script.forces)
+        self._out: list[AppliedForce] = []  # the last call's list: handed out again when every
+        # force in it is held and no guide acts (the loop then sees the same list object)
         self._guide_labels = [f"guide[{i}]" for i in range(len(script.guides))]
         self._dt_tol = DT_REL_TOL * self.dt + 1e-12
 
@@ -97,7 +99,8 @@ class Teacher:
         """The forces at time t (s), advancing the teacher's state by one dt.
 
         The arrays of the returned forces are read-only (an unchanged force is the same object
-        as at the previous call)."""
+        as at the previous call), and when no force changed the list itself is the previous
+        call's: treat it as read-only too."""
         last_t = self._last_t
         if last_t is not None and abs(t - last_t - self.dt) > self._dt_tol:
             raise ValueError(
@@ -106,6 +109,8 @@ class Teacher:
         self._last_t = t
         out: list[AppliedForce] = []
         script = self.script
+        held = True  # every force of this step is the previous step's object, in its place
+        prev = self._out
         for i, spec in enumerate(script.forces):
             u = spec.profile.magnitude(t)
             flt = self._filters[i]
@@ -117,18 +122,25 @@ class Teacher:
             if abs(m) >= FORCE_EPS:
                 last = self._last[i]
                 if last is not None and last[0] == m:
+                    held = held and len(out) < len(prev) and prev[len(out)] is last[1]
                     out.append(last[1])
                     continue
                 frame, (u0, u1, u2), point, label = self._consts[i]
                 a = AppliedForce(frame, point, _frozen((m * u0, m * u1, m * u2)), label)
                 self._last[i] = (m, a)
                 out.append(a)
-        if script.guides:
-            pts = points or {}
-            for i, g in enumerate(script.guides):
-                f = self._guide_force(i, g, t, pts)
-                if f is not None and math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) >= FORCE_EPS:
-                    out.append(AppliedForce(g.frame, _ZERO3, _frozen(f), self._guide_labels[i]))
+                held = False
+        if not script.guides:
+            if held and len(out) == len(prev):
+                return prev  # the same list: nothing changed
+            self._out = out
+            return out
+        pts = points or {}
+        for i, g in enumerate(script.guides):
+            f = self._guide_force(i, g, t, pts)
+            if f is not None and math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) >= FORCE_EPS:
+                out.append(AppliedForce(g.frame, _ZERO3, _frozen(f), self._guide_labels[i]))
+        self._out = out
         return out
 
     def firmness(self, i: int) -> float:
