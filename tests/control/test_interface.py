@@ -9,6 +9,7 @@ from kinteach.control.interface import (
     Controller,
     ControllerContext,
     MassMatrixView,
+    data_views,
     default_joint_gains,
 )
 
@@ -56,3 +57,29 @@ def test_context_refuses_a_bad_period_and_controllers_satisfy_the_protocol() -> 
     ref = JointReference(np.array([0.0, 1.0]), np.zeros((2, model.nq)))
     assert isinstance(JointPositionController(ctx, ref), Controller)
     assert isinstance(JointVelocityServo(ctx), Controller)
+
+
+def test_data_views_follow_pinocchio_in_place_and_are_kept_per_data() -> None:
+    """Views taken once hold each new state's M, nle and g (Pinocchio fills the Data's memory in
+    place), and are reused for the same Data only; a copy taken instead would go stale (the
+    control below)."""
+    import pinocchio as pin
+
+    from kinteach.robot import load_robot
+
+    robot = load_robot("lwr4")
+    model, data = robot.pinocchio()
+    rng = np.random.default_rng(2)
+    q0 = np.array(robot.home, dtype=float)
+    pin.computeAllTerms(model, data, q0, np.zeros(model.nv))
+    v = data_views(data)
+    stale = data.M.copy()
+    assert data_views(data, v) is v
+    assert data_views(model.createData(), v) is not v
+    for _ in range(3):
+        q, qd = q0 + rng.uniform(-0.3, 0.3, model.nq), rng.uniform(-1.0, 1.0, model.nv)
+        pin.computeAllTerms(model, data, q, qd)
+        np.testing.assert_array_equal(v.M, data.M)
+        np.testing.assert_array_equal(v.nle, data.nle)
+        np.testing.assert_array_equal(v.g, data.g)
+    assert not np.array_equal(stale, v.M)

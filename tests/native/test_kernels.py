@@ -319,3 +319,35 @@ def test_small_ttc_kernels_match_numpy() -> None:
         ref = y + 1e3 * M @ (x - xp)
         K.symv_add(y, 1e3, M_up, x, xp)
         np.testing.assert_allclose(y, ref, rtol=1e-12, atol=1e-9)
+
+
+@needs_kernels
+def test_kernels_take_numpy_arrays_and_buffers_alike() -> None:
+    """Arrays reach the kernels through numpy's C API (strides, dtype, byte order and
+    writability read from the array), anything else through the buffer protocol: the same
+    results for a strided view, a copy and a memoryview, and the same refusals."""
+    assert K is not None  # needs_kernels
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-1.0, 1.0, 14)[::2]  # a strided view (7,)
+    lo, hi, vlim = -np.ones(7), np.ones(7), np.full(7, 2.0)
+    assert K.state_ok(q, q, lo, hi, vlim) is True
+    assert K.state_ok(q.copy(), memoryview(q.copy()), lo, hi, vlim) is True
+    assert K.state_ok(q + 5.0, q, lo, hi, vlim) is False
+    raw, limit = rng.uniform(-3.0, 3.0, 7), np.ones(7)
+    out_np, out_mv = np.empty(7), np.empty(7)
+    K.clamp_into(raw, limit, out_np, None)
+    K.clamp_into(memoryview(raw), memoryview(limit), memoryview(out_mv), None)
+    np.testing.assert_array_equal(out_np, np.clip(raw, -1.0, 1.0))
+    np.testing.assert_array_equal(out_mv, out_np)
+    frozen = np.empty(7)
+    frozen.flags.writeable = False
+    with pytest.raises(TypeError, match="writable"):
+        K.clamp_into(raw, limit, frozen, None)
+    with pytest.raises(ValueError, match="float64"):
+        K.state_ok(q.astype(">f8"), q, lo, hi, vlim)  # the other byte order
+    with pytest.raises(ValueError, match="float64"):
+        K.state_ok(q.astype(np.float32), q, lo, hi, vlim)
+    with pytest.raises(ValueError, match="dimension"):
+        K.state_ok(q.reshape(7, 1), q, lo, hi, vlim)
+    with pytest.raises(ValueError, match="length"):
+        K.state_ok(q, q[:6], lo, hi, vlim)

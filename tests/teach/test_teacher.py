@@ -151,3 +151,21 @@ def test_unchanged_force_is_handed_out_again_read_only() -> None:
     assert not (a1.force.flags.writeable or a1.point_offset.flags.writeable)
     np.testing.assert_array_equal(a2.force, [0.0, 0.0, -20.0])
     assert b2.force[0] > b1.force[0] > 0.0
+
+
+def test_an_unchanged_step_hands_out_the_previous_list() -> None:
+    """When every force is held (the same objects) the list itself is the previous call's; a
+    force that changes, appears or goes makes a new one."""
+    push = ForceSpec("ee", (0.0, 0.0, 0.0), (0.0, 0.0, -1.0), ForceProfile("step", 20.0, 0.002))
+    teacher = Teacher(TeachScript("s", forces=(push,)), 1e-3)
+    before = teacher.forces(0.0, {})
+    assert before == [] and teacher.forces(1e-3, {}) is before  # nothing yet
+    on = teacher.forces(2e-3, {})  # the step
+    assert len(on) == 1 and on is not before
+    assert teacher.forces(3e-3, {}) is on and teacher.forces(4e-3, {}) is on  # held
+    filt = ForceSpec("ee", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), ForceProfile("step", 5.0, 0.0),
+                     FilterSpec(1, 1.0))  # fmt: skip
+    moving = Teacher(TeachScript("s", forces=(filt,)), 1e-3)
+    moving.forces(0.0, {})
+    lists = [moving.forces(k * 1e-3, {}) for k in range(1, 4)]
+    assert lists[0] is not lists[1] and lists[1] is not lists[2]  # the filter's output moves
