@@ -17,6 +17,7 @@ The library's entry points (``kinteach.api``, the CLI's twin) are importable fro
 ``import kinteach`` and ``kinteach --help`` start fast.
 """
 
+from kinteach.lazy import lazy_getattr
 from kinteach.version import __version__
 
 TYPE_CHECKING = False  # typing's own constant, without importing typing at start-up
@@ -44,10 +45,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    """The API's names, imported from ``kinteach.api`` on first use."""
-    if name in __all__:
-        from kinteach import api
-
-        return getattr(api, name)
-    raise AttributeError(f"module 'kinteach' has no attribute {name!r}")
+# the API's names, imported from kinteach.api on first use
+__getattr__ = lazy_getattr(__name__, {n: "kinteach.api" for n in __all__ if n != "__version__"})

@@ -30,6 +30,8 @@ References: [Saveriano2015] seed 000 (TTC, Sec. IV); [Lee2011] seed 001 (tube, S
 
 from typing import TYPE_CHECKING
 
+from kinteach.lazy import lazy_getattr
+
 if TYPE_CHECKING:
     from kinteach.control.damping import CachedDamping, double_diagonalization_damping
     from kinteach.control.orientation import (
@@ -133,14 +135,7 @@ _MODULE_OF = {
 }
 
 
-def __getattr__(name: str) -> object:
-    """The package's names, imported from their modules on first use: importing one module
-    of the package (``kinteach.control.reference`` for an impedance run) does not import the
-    others and the scipy parts they need (scipy.linalg, scipy.special: ~0.3 s;
-    docs/DEVELOPING.md, start-up)."""
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+# the package's names, imported from their modules on first use: importing one module of the
+# package (kinteach.control.reference for an impedance run) does not import the others and the
+# scipy parts they need (scipy.linalg, scipy.special: ~0.3 s; docs/DEVELOPING.md, start-up)
+__getattr__ = lazy_getattr(__name__, {n: f"{__name__}.{m}" for n, m in _MODULE_OF.items()})

@@ -48,13 +48,13 @@ in speech recognition", Proc. IEEE 77(2), 1989 (scaling, multiple observation se
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from kinteach.hmm.generate import Trajectory, duration, generate, tube_radius
 from kinteach.hmm.inference import Posterior, forward_backward, loglikelihood, posterior, viterbi
 from kinteach.hmm.learn import FitReport, learn
 from kinteach.hmm.model import HMM
+from kinteach.lazy import lazy_getattr
 
 if TYPE_CHECKING:
     from kinteach.hmm.incremental import RefineReport, refine
@@ -79,12 +79,6 @@ __all__ = [
 # ``refine`` is imported on first use (a run generates only: ``kinteach run`` starts faster).
 # ``learn`` cannot be: its function shares the name of its module, which the import system
 # would bind here in its place.
-_LAZY = {"RefineReport": "kinteach.hmm.incremental", "refine": "kinteach.hmm.incremental"}
-
-
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module 'kinteach.hmm' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_LAZY[name]), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_getattr(
+    __name__, {"RefineReport": "kinteach.hmm.incremental", "refine": "kinteach.hmm.incremental"}
+)

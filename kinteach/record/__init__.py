@@ -44,9 +44,9 @@ Records
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from kinteach.lazy import lazy_getattr
 from kinteach.record.factory import open_run_log
 from kinteach.record.writer import RunLogWriter
 
@@ -56,13 +56,7 @@ if TYPE_CHECKING:
 
 __all__ = ["RunLog", "RunLogWriter", "open_run_log", "read_run_demo"]
 
-# The readers are imported on first use: a run only writes (``kinteach run`` starts faster).
-_LAZY = {"RunLog": "kinteach.record.reader", "read_run_demo": "kinteach.record.rundemo"}
-
-
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module 'kinteach.record' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_LAZY[name]), name)
-    globals()[name] = value
-    return value
+# the readers are imported on first use: a run only writes (``kinteach run`` starts faster)
+__getattr__ = lazy_getattr(
+    __name__, {"RunLog": "kinteach.record.reader", "read_run_demo": "kinteach.record.rundemo"}
+)

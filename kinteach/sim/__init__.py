@@ -25,22 +25,23 @@ f_i      interaction threshold on the applied force norm (5 N)              N
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
+
+from kinteach.lazy import lazy_getattr
+
+if TYPE_CHECKING:
+    from kinteach.sim.config import RunConfig, RunResult
+    from kinteach.sim.loop import simulate
+    from kinteach.sim.setup import prepare
 
 __all__ = ["RunConfig", "RunResult", "prepare", "simulate"]
 
-
-def __getattr__(name: str) -> Any:
-    if name in ("RunConfig", "RunResult"):
-        from kinteach.sim import config
-
-        return getattr(config, name)
-    if name == "simulate":
-        from kinteach.sim.loop import simulate
-
-        return simulate
-    if name == "prepare":
-        from kinteach.sim.setup import prepare
-
-        return prepare
-    raise AttributeError(f"module 'kinteach.sim' has no attribute {name!r}")
+__getattr__ = lazy_getattr(
+    __name__,
+    {
+        "RunConfig": "kinteach.sim.config",
+        "RunResult": "kinteach.sim.config",
+        "prepare": "kinteach.sim.setup",
+        "simulate": "kinteach.sim.loop",
+    },
+)

@@ -30,22 +30,23 @@ a bug, with its type in ``cause``); ``lost`` (its worker died ``ATTEMPTS`` times
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
+
+from kinteach.lazy import lazy_getattr
+
+if TYPE_CHECKING:
+    from kinteach.sweep.runner import SweepReport, run_sweep
+    from kinteach.sweep.spec import load_sweep_spec
+    from kinteach.sweep.tasks import iter_tasks
 
 __all__ = ["SweepReport", "iter_tasks", "load_sweep_spec", "run_sweep"]
 
-
-def __getattr__(name: str) -> Any:
-    if name == "load_sweep_spec":
-        from kinteach.sweep.spec import load_sweep_spec
-
-        return load_sweep_spec
-    if name == "iter_tasks":
-        from kinteach.sweep.tasks import iter_tasks
-
-        return iter_tasks
-    if name in ("run_sweep", "SweepReport"):
-        from kinteach.sweep import runner
-
-        return getattr(runner, name)
-    raise AttributeError(f"module 'kinteach.sweep' has no attribute {name!r}")
+__getattr__ = lazy_getattr(
+    __name__,
+    {
+        "SweepReport": "kinteach.sweep.runner",
+        "iter_tasks": "kinteach.sweep.tasks",
+        "load_sweep_spec": "kinteach.sweep.spec",
+        "run_sweep": "kinteach.sweep.runner",
+    },
+)
