@@ -23,6 +23,7 @@ try:
         interrupted_code,
         terminate,
     )
+    from kinteach.cli.startup import own_process
 except KeyboardInterrupt:  # Ctrl-C while the handlers themselves import: the same one line
     sys.stderr.write("kinteach: interrupted\n")
     sys.exit(130)
@@ -43,6 +44,7 @@ __all__ = [
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     install_handlers()
+    own_process()  # this process is the console script's: kinteach.cli.startup
     try:
         from kinteach.cli.main import main as cli_main
     except Exception as e:

@@ -16,6 +16,7 @@ from kinteach.cli.options import (
     output_option,
     say,
 )
+from kinteach.cli.startup import setting_up
 from kinteach.errors import InputError
 
 
@@ -265,58 +266,60 @@ def run(
 
     Demo CSVs carry the frame's own interaction mask (teacher force at that frame > 5 N).
     """
-    from kinteach.errors import DivergenceError
-    from kinteach.fileio import check_output_path
-    from kinteach.record import open_run_log
-    from kinteach.sim.config import RunConfig, RunResult, load_controller_config
-    from kinteach.sim.loop import simulate
-    from kinteach.sim.setup import prepare
-    from kinteach.sim.taught import taught_frame, write_taught_csv
+    with setting_up():  # the imports and the set-up, the garbage collector paused
+        from kinteach.errors import DivergenceError
+        from kinteach.fileio import check_output_path
+        from kinteach.record import open_run_log
+        from kinteach.sim.config import RunConfig, RunResult, load_controller_config
+        from kinteach.sim.loop import simulate
+        from kinteach.sim.setup import prepare
+        from kinteach.sim.taught import taught_frame, write_taught_csv
 
-    gates = _parse_gates(fail_if)
-    flags = {"f_i": f_i, "f_s": f_s, "admittance": admittance, "ttc_order": ttc_order,
-             "ttc_settling": ttc_settling, "interaction": interaction,
-             "wait_for_touch": wait_for_touch}  # fmt: skip
-    given = [k for k, v in flags.items() if v is not None]
-    if given and controller != "ttc":
-        flag = "--" + given[0].replace("_", "-")
-        raise InputError(f"{flag} applies to --controller ttc only")
-    if tube_radii and controller != "tube":
-        raise InputError("--tube applies to --controller tube only")
-    flags["tube"] = ";".join(tube_radii) or None  # the flag replaces a config's `tube`
-    options = load_controller_config(controller_config, controller, flags)
-    demo_outs = _demo_outputs(demo_out, nullspace_demo_out, frame_demo_pairs, nullspace, output)
-    if output == "-" and as_json:
-        raise InputError("-o - streams the log to stdout, which --json also needs; drop one")
-    if output != "-":
-        check_output_path(output, force=force)
-    for _frame, path in demo_outs:
-        check_output_path(path, force=force)
-    try:
-        config = RunConfig(
-            robot=robot,
-            primitive=primitive,
-            controller=controller,
-            frames=dict(_pairs(frame_pairs, "--frame", "NAME=LINK", "ee=tool0")),
-            package_dirs=dict(
-                _pairs(package_dir_pairs, "--package-dir", "NAME=DIR", "my_robot=./src/my_robot")
-            ),  # fmt: skip
-            nullspace=nullspace,
-            teach_script=teach_script,
-            scene=scene,
-            duration=duration,
-            log_rate=log_rate,
-            controller_options=options,
-            method=method,
-        )
-    except ValueError as e:  # an out-of-range --duration or --log-rate
-        raise InputError(_flag_message(str(e))) from None
-    try:
-        setup = prepare(config)
-    except InputError as e:  # e.g. an unreachable path from IK, which knows no file names
-        if e.path is not None or "primitive" in str(e):
-            raise
-        raise InputError(f"{e} (primitive {primitive}, robot {robot})") from None
+        gates = _parse_gates(fail_if)
+        flags = {"f_i": f_i, "f_s": f_s, "admittance": admittance, "ttc_order": ttc_order,
+                 "ttc_settling": ttc_settling, "interaction": interaction,
+                 "wait_for_touch": wait_for_touch}  # fmt: skip
+        given = [k for k, v in flags.items() if v is not None]
+        if given and controller != "ttc":
+            flag = "--" + given[0].replace("_", "-")
+            raise InputError(f"{flag} applies to --controller ttc only")
+        if tube_radii and controller != "tube":
+            raise InputError("--tube applies to --controller tube only")
+        flags["tube"] = ";".join(tube_radii) or None  # the flag replaces a config's `tube`
+        options = load_controller_config(controller_config, controller, flags)
+        demo_outs = _demo_outputs(demo_out, nullspace_demo_out, frame_demo_pairs, nullspace, output)
+        if output == "-" and as_json:
+            raise InputError("-o - streams the log to stdout, which --json also needs; drop one")
+        if output != "-":
+            check_output_path(output, force=force)
+        for _frame, path in demo_outs:
+            check_output_path(path, force=force)
+        frames = _pairs(frame_pairs, "--frame", "NAME=LINK", "ee=tool0")
+        example = "my_robot=./src/my_robot"
+        package_dirs = _pairs(package_dir_pairs, "--package-dir", "NAME=DIR", example)
+        try:
+            config = RunConfig(
+                robot=robot,
+                primitive=primitive,
+                controller=controller,
+                frames=dict(frames),
+                package_dirs=dict(package_dirs),
+                nullspace=nullspace,
+                teach_script=teach_script,
+                scene=scene,
+                duration=duration,
+                log_rate=log_rate,
+                controller_options=options,
+                method=method,
+            )
+        except ValueError as e:  # an out-of-range --duration or --log-rate
+            raise InputError(_flag_message(str(e))) from None
+        try:
+            setup = prepare(config)
+        except InputError as e:  # e.g. an unreachable path from IK, which knows no file names
+            if e.path is not None or "primitive" in str(e):
+                raise
+            raise InputError(f"{e} (primitive {primitive}, robot {robot})") from None
     for note in setup.robot.notes:  # what loading repaired, completed, locked or defaulted
         say(f"kinteach: robot {setup.robot.name}: {note}")
     target = sys.stdout.buffer if output == "-" else output
