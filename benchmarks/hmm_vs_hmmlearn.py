@@ -49,8 +49,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 from kinteach.hmm import HMM, learn, loglikelihood  # noqa: E402
+from kinteach.hmm.batch import initial_params, pool  # noqa: E402
 from kinteach.hmm.em import baum_welch, ridge  # noqa: E402
-from kinteach.hmm.learn import initial_params, pool  # noqa: E402
 
 DT = 0.005  # s, 200 Hz
 

@@ -5,8 +5,10 @@
 Both are run as fresh processes, interleaved, ``--repeat`` times, with bytecode caching on (an
 inherited ``PYTHONDONTWRITEBYTECODE`` is dropped: without .pyc files every run compiles ~150
 modules, ~0.3 s); the best wall time of each is the one least disturbed by other jobs. Prints
-both times and their ratio (the target: at most 1.5, docs/DEVELOPING.md, start-up), and which
-heavy modules the run imported (``-X importtime``: scipy's parts above all).
+both times and their ratio (the target: at most 1.5, docs/DEVELOPING.md, start-up), the median
+of the ratios of the pairs run one after the other (on a machine whose speed drifts, two bests
+can come from different minutes; a pair shares one), and which heavy modules the run imported
+(``-X importtime``: scipy's parts above all).
 Not a test; exit status 0.
 """
 
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -58,6 +61,8 @@ def main() -> None:
     print(f"import mujoco, pinocchio      {min(tb):6.3f} s")
     print(f"kinteach run (0.1 s, {args.controller}) {min(tr):6.3f} s")
     print(f"ratio                         {min(tr) / min(tb):6.2f}  (target <= 1.5)")
+    pairs = statistics.median(r / b for r, b in zip(tr, tb, strict=True))
+    print(f"median ratio of the pairs     {pairs:6.2f}")
     print(f"heavy modules the run imported: {', '.join(imported) or 'none'}")
 
 

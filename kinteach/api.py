@@ -33,9 +33,9 @@ import numpy as np
 
 if TYPE_CHECKING:
     from kinteach.demo.types import Demo
+    from kinteach.hmm.batch import FitReport
     from kinteach.hmm.generate import Trajectory
     from kinteach.hmm.incremental import RefineReport
-    from kinteach.hmm.learn import FitReport
     from kinteach.primitive.types import Primitive
     from kinteach.record.reader import RunLog
     from kinteach.sim.config import RunResult

@@ -52,11 +52,11 @@ from typing import TYPE_CHECKING
 
 from kinteach.hmm.generate import Trajectory, duration, generate, tube_radius
 from kinteach.hmm.inference import Posterior, forward_backward, loglikelihood, posterior, viterbi
-from kinteach.hmm.learn import FitReport, learn
 from kinteach.hmm.model import HMM
 from kinteach.lazy import lazy_getattr
 
 if TYPE_CHECKING:
+    from kinteach.hmm.batch import FitReport, learn
     from kinteach.hmm.incremental import RefineReport, refine
 
 __all__ = [
@@ -76,9 +76,15 @@ __all__ = [
     "viterbi",
 ]
 
-# ``refine`` is imported on first use (a run generates only: ``kinteach run`` starts faster).
-# ``learn`` cannot be: its function shares the name of its module, which the import system
-# would bind here in its place.
+# ``learn`` and ``refine`` are imported on first use (a run generates only: ``kinteach run``
+# starts faster). ``learn``'s module is ``batch``: a module named ``learn`` would be bound here in
+# the function's place by the import system.
 __getattr__ = lazy_getattr(
-    __name__, {"RefineReport": "kinteach.hmm.incremental", "refine": "kinteach.hmm.incremental"}
+    __name__,
+    {
+        "FitReport": "kinteach.hmm.batch",
+        "learn": "kinteach.hmm.batch",
+        "RefineReport": "kinteach.hmm.incremental",
+        "refine": "kinteach.hmm.incremental",
+    },
 )

@@ -1,7 +1,7 @@
 """Where the states of an aligned primitive meet: the borders the blend of lines fits best.
 
 On an aligned axis EM finds the segmentation (each state's extent the mean of its Viterbi runs,
-``kinteach.hmm.learn.run_extents``), and the states' lines are then fitted through the smooth
+``kinteach.hmm.batch.run_extents``), and the states' lines are then fitted through the smooth
 blend (``kinteach.hmm.lines.blended_lines``). EM places a border where the joint Gaussians over
 ``[t, s]`` trade off best, which is not where a blend of straight lines follows a curved motion
 best: with few states the generated mean cuts the demonstrations' corners. This step moves the

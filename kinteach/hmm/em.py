@@ -55,7 +55,7 @@ class SpatialParams:
 
 @dataclass(frozen=True, slots=True)
 class EMLog:
-    """What happened in an EM run (see ``kinteach.hmm.learn.FitReport``)."""
+    """What happened in an EM run (see ``kinteach.hmm.batch.FitReport``)."""
 
     log_likelihoods: tuple[float, ...]
     objectives: tuple[float, ...]

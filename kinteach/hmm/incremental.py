@@ -4,7 +4,7 @@ Two sequences: the new demonstration with weight ``eta`` and the trajectory gene
 current model (continuous method, on the model's dt) with weight ``1 - eta``. Weighted
 Baum-Welch starting from the old parameters gives pi, A, c, smu and ssS (the standard M-step,
 covariance about the updated mean); the Viterbi paths of both weighted sequences give the new
-tmu, ttS and tsS (``kinteach.hmm.learn.temporal_model``).
+tmu, ttS and tsS (``kinteach.hmm.batch.temporal_model``).
 
 Rules this module adds, where the papers are silent:
 
@@ -62,11 +62,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kinteach.hmm._errors import HMMInputError
+from kinteach.hmm.batch import pool, temporal_model
 from kinteach.hmm.em import SpatialParams, _restore, baum_welch, m_step, ridge
 from kinteach.hmm.emission import mixture_logpdf
 from kinteach.hmm.generate import generate
 from kinteach.hmm.inference import forward_backward
-from kinteach.hmm.learn import pool, temporal_model
 from kinteach.hmm.model import HMM
 from kinteach.hmm.segments import refit_segments
 

@@ -3,7 +3,7 @@
 [Lee2011] Table I, [Saveriano2015] III-A. State i has M Gaussian components over
 ``o = [t; s]`` (time first, seconds; then the D spatial dims in their own units) with mixture
 weights ``c_im``. EM only sees the spatial block (``smu``, ``ssS``); the temporal block
-(``tmu``, ``ttS``, ``tsS``) comes from the Viterbi alignment (see ``kinteach.hmm.learn``).
+(``tmu``, ``ttS``, ``tsS``) comes from the Viterbi alignment (see ``kinteach.hmm.batch``).
 """
 
 from __future__ import annotations

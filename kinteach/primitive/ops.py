@@ -19,15 +19,15 @@ from kinteach.demo.types import Demo
 from kinteach.errors import InputError
 from kinteach.fileio import sha256_file
 from kinteach.hmm import generate, learn, refine
+from kinteach.hmm.batch import FitReport
 from kinteach.hmm.generate import Trajectory
 from kinteach.hmm.incremental import RefineReport
-from kinteach.hmm.learn import FitReport
 from kinteach.primitive.io import primitive_to_doc
 from kinteach.primitive.types import Primitive
 from kinteach.version import __version__
 
 #: EM's relative tolerance on an aligned axis: there the model's parameters come from the
-#: segmentation EM finds (``kinteach.hmm.learn.joint_model``), which settles long before the
+#: segmentation EM finds (``kinteach.hmm.batch.joint_model``), which settles long before the
 #: likelihood's sixth digit (``benchmarks/reproduction.py``: 7-16 iterations instead of 22-100,
 #: the same RMS within 0.3 mm).
 ALIGNED_TOL = 1e-4

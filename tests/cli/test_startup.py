@@ -20,9 +20,10 @@ SLOW = ("scipy.interpolate", "scipy.optimize", "scipy.special")
 SLOW_WITH_KERNELS = ("scipy.linalg",)
 
 
-# not used by a run without --fail-if: imported only where needed (kinteach/hmm, kinteach/record)
+# not used by a run without --fail-if: imported only where needed (kinteach/hmm, kinteach/record);
+# learning and refinement among them
 UNUSED = ("kinteach.gates", "kinteach.record.reader", "kinteach.hmm.incremental",
-          "kinteach.sim.multiframe", "OpenGL")  # fmt: skip
+          "kinteach.hmm.batch", "kinteach.sim.multiframe", "OpenGL")  # fmt: skip
 
 
 def _imported(argv: list[str], env: dict[str, str]) -> set[str]:

@@ -73,7 +73,7 @@ def test_five_states_meet_5_mm_on_the_synthetic_set_only_with_fitted_borders(mon
 
     with_step = rms()
     monkeypatch.setattr(
-        sys.modules["kinteach.hmm.learn"], "fitted_borders", lambda t, S, w, lo, hi: (lo, hi)
+        sys.modules["kinteach.hmm.batch"], "fitted_borders", lambda t, S, w, lo, hi: (lo, hi)
     )
     without = rms()
     assert with_step <= 5e-3 < without, (with_step, without)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from kinteach.hmm import learn
+from kinteach.hmm.batch import initial_params, pool
 from kinteach.hmm.em import FALL_TOL, RIDGE_REL, SpatialParams, baum_welch, ridge
-from kinteach.hmm.learn import initial_params, pool
 
 
 @pytest.mark.parametrize(
